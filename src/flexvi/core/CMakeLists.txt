@@ -1,0 +1,4 @@
+flexvi_area(core
+  SOURCES files.cc parallel.cc
+  DEPS Threads::Threads
+  TESTS files_test.cc)

@@ -1,0 +1,124 @@
+#include "flexvi/core/files.h"
+
+#include <glob.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "flexvi/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace flexvi {
+
+void WriteFileAtomically(const std::string& path, const std::string& contents) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    Require(out.good(), "cannot write '" + path +
+                            "': check that its folder exists and is writable");
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    out.flush();
+    if (!out.good()) {
+      std::remove(tmp.c_str());
+      throw Error("writing '" + path + "' failed (disk full?); nothing was written");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error("cannot replace '" + path + "': check permissions of its folder");
+  }
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  Require(in.good(), "cannot read '" + path + "': check that the file exists");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool FileExists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+namespace {
+
+bool IsImageName(const std::string& name) {
+  std::string ext = fs::path(name).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" ||
+         ext == ".tif" || ext == ".tiff" || ext == ".pgm" || ext == ".ppm";
+}
+
+}  // namespace
+
+std::vector<std::string> ExpandImageSet(const std::string& spec) {
+  Require(!spec.empty(), "no images given: pass a glob, a folder or a list file");
+  std::vector<std::string> paths;
+  std::error_code ec;
+  if (fs::is_directory(spec, ec)) {
+    for (const auto& entry : fs::directory_iterator(spec, ec)) {
+      if (entry.is_regular_file() && IsImageName(entry.path().string()))
+        paths.push_back(entry.path().string());
+    }
+    Require(!paths.empty(), "folder '" + spec + "' holds no images (.png, .jpg, ...)");
+  } else {
+    const std::string ext = fs::path(spec).extension().string();
+    if ((ext == ".txt" || ext == ".lst") && fs::is_regular_file(spec, ec)) {
+      std::istringstream list(ReadFile(spec));
+      const fs::path base = fs::path(spec).parent_path();
+      std::string line;
+      while (std::getline(list, line)) {
+        while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+        if (line.empty() || line[0] == '#') continue;
+        fs::path p(line);
+        if (p.is_relative()) p = base / p;
+        Require(FileExists(p.string()), "image list '" + spec + "' names '" + line +
+                                            "', which does not exist: fix the list");
+        paths.push_back(p.string());
+      }
+      Require(!paths.empty(), "image list '" + spec + "' names no images");
+      return paths;  // A list keeps the user's order.
+    }
+    glob_t g{};
+    const int rc = ::glob(spec.c_str(), 0, nullptr, &g);
+    if (rc == 0) {
+      for (size_t i = 0; i < g.gl_pathc; ++i)
+        if (FileExists(g.gl_pathv[i])) paths.push_back(g.gl_pathv[i]);
+    }
+    globfree(&g);
+    if (paths.empty()) {
+      const fs::path parent = fs::path(spec).parent_path();
+      if (!parent.empty() && !fs::exists(parent, ec))
+        throw Error("folder '" + parent.string() + "' does not exist: check the image path");
+      throw Error("'" + spec + "' matches no image files: check the glob (quote it)");
+    }
+  }
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed) {
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  uint64_t h = seed;
+  for (size_t i = 0; i < size; ++i) {
+    h ^= bytes[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::string HexString(uint64_t value) {
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(value));
+  return buf;
+}
+
+}  // namespace flexvi

@@ -1,0 +1,31 @@
+// File helpers: atomic writes, reading whole files, and expanding an image-set
+// specification (glob, list file or folder) into a sorted list of paths.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace flexvi {
+
+// Writes `contents` to `path` atomically: into a temporary file beside it, then
+// renamed over it, so that an error or Ctrl-C never leaves a half-written file.
+void WriteFileAtomically(const std::string& path, const std::string& contents);
+
+// Reads a whole file; throws flexvi::Error when it cannot be read.
+std::string ReadFile(const std::string& path);
+
+bool FileExists(const std::string& path);
+
+// Expands an image-set specification into sorted, existing file paths:
+//  - a folder: every *.png, *.jpg, *.jpeg, *.bmp, *.tif(f), *.pgm in it;
+//  - a list file (ending in .txt or .lst): one path a line, relative to the file;
+//  - otherwise a shell glob ("images/left_*.png").
+// Throws flexvi::Error when nothing matches or a listed file is missing.
+std::vector<std::string> ExpandImageSet(const std::string& spec);
+
+// 64-bit FNV-1a hash, used to key caches by content (not cryptographic).
+uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed = 1469598103934665603ULL);
+std::string HexString(uint64_t value);
+
+}  // namespace flexvi

@@ -1,0 +1,67 @@
+#include "flexvi/core/files.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/parallel.h"
+
+namespace fs = std::filesystem;
+
+namespace flexvi {
+namespace {
+
+class FilesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("flexvi_files_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(FilesTest, AtomicWriteReplacesAndLeavesNoTemporary) {
+  const std::string path = (dir_ / "a.yaml").string();
+  WriteFileAtomically(path, "one");
+  WriteFileAtomically(path, "two");
+  EXPECT_EQ(ReadFile(path), "two");
+  int entries = 0;
+  for (auto& e : fs::directory_iterator(dir_)) (void)e, ++entries;
+  EXPECT_EQ(entries, 1);
+}
+
+TEST_F(FilesTest, AtomicWriteIntoMissingFolderThrows) {
+  EXPECT_THROW(WriteFileAtomically((dir_ / "no" / "a.yaml").string(), "x"), Error);
+}
+
+TEST_F(FilesTest, ExpandsGlobFolderAndList) {
+  for (const char* n : {"b.png", "a.png", "c.txt"}) WriteFileAtomically((dir_ / n).string(), "x");
+  auto globbed = ExpandImageSet((dir_ / "*.png").string());
+  ASSERT_EQ(globbed.size(), 2u);
+  EXPECT_EQ(fs::path(globbed[0]).filename(), "a.png");
+  EXPECT_EQ(ExpandImageSet(dir_.string()).size(), 2u);
+  WriteFileAtomically((dir_ / "list.txt").string(), "b.png\n# comment\na.png\n");
+  auto listed = ExpandImageSet((dir_ / "list.txt").string());
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(fs::path(listed[0]).filename(), "b.png");  // The list's order is kept.
+}
+
+TEST_F(FilesTest, BadSpecsGiveErrors) {
+  EXPECT_THROW(ExpandImageSet((dir_ / "*.jpg").string()), Error);
+  EXPECT_THROW(ExpandImageSet("/nonexistent_flexvi/*.png"), Error);
+  WriteFileAtomically((dir_ / "list.txt").string(), "missing.png\n");
+  EXPECT_THROW(ExpandImageSet((dir_ / "list.txt").string()), Error);
+}
+
+TEST(ParallelForTest, VisitsEveryIndexOnceAndRethrows) {
+  std::vector<std::atomic<int>> hits(1000);
+  ParallelFor(hits.size(), 4, [&](size_t i) { hits[i]++; });
+  for (auto& h : hits) EXPECT_EQ(h.load(), 1);
+  EXPECT_THROW(ParallelFor(10, 2, [](size_t i) { if (i == 3) throw Error("x"); }), Error);
+}
+
+}  // namespace
+}  // namespace flexvi
