@@ -1,3 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(camera)
+add_subdirectory(target)
+add_subdirectory(synth)

@@ -1,0 +1,219 @@
+#include "flexvi/synth/render.h"
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+
+namespace flexvi {
+
+namespace {
+constexpr double kPixelsPerSpacing = 48.0;
+constexpr double kMarginSpacings = 1.5;  // white border around the pattern
+constexpr int kBlack = 30, kWhite = 220, kBackground = 90;
+}  // namespace
+
+void PoseSamplingOptions::Check() const {
+  Require(min_distance > 0 && max_distance >= min_distance, "pose distances must be 0 < min <= max");
+  Require(max_tilt_deg >= 0 && max_tilt_deg < 80, "tilt must be within 0..80 degrees");
+  Require(max_roll_deg >= 0 && max_roll_deg < 45, "roll must be within 0..45 degrees");
+}
+
+Camera ExampleCamera() {
+  return Camera(1360, 1024, DistortionModel::kOpenCV5,
+                {2600.0, 2598.0, 684.0, 506.0, -0.15, 0.45, 0.0008, -0.0005, -1.2, 0, 0, 0});
+}
+
+std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& pattern, int count,
+                                      uint64_t seed, const PoseSamplingOptions& options) {
+  options.Check();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0, 1), u11(-1, 1);
+  const auto points = pattern.Points();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : points) centre += p;
+  centre /= points.size();
+  std::vector<Rigid3> poses;
+  const double deg = M_PI / 180.0;
+  for (int attempt = 0; poses.size() < static_cast<size_t>(count); ++attempt) {
+    Require(attempt < 1000 * count,
+            "cannot place the target inside the image: lower the distance range or the tilt");
+    const double z = options.min_distance + u01(rng) * (options.max_distance - options.min_distance);
+    const Eigen::Vector2d pixel(camera.width() * (0.5 + 0.35 * u11(rng)),
+                                camera.height() * (0.5 + 0.35 * u11(rng)));
+    const Eigen::Vector2d xy((pixel.x() - camera.cx()) / camera.fx(),
+                             (pixel.y() - camera.cy()) / camera.fy());
+    const Eigen::Matrix3d r =
+        (Eigen::AngleAxisd(u11(rng) * options.max_roll_deg * deg, Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(u11(rng) * options.max_tilt_deg * deg, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(u11(rng) * options.max_tilt_deg * deg, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    const Eigen::Vector3d target_centre_in_camera(xy.x() * z, xy.y() * z, z);
+    const Rigid3 pose(r, target_centre_in_camera - r * centre);
+    bool inside = true;
+    for (int i = 0; i < pattern.NumPoints() && inside; ++i) {
+      // Also keep the target's outer squares in view.
+      for (double dx : {-1.0, 1.0})
+        for (double dy : {-1.0, 1.0}) {
+          const Eigen::Vector3d pc = pose * (points[i] + pattern.spacing * Eigen::Vector3d(dx, dy, 0));
+          if (pc.z() <= 0) { inside = false; break; }
+          const Eigen::Vector2d px = camera.Project(pc);
+          const double m = options.margin_px;
+          if (px.x() < m || px.y() < m || px.x() > camera.width() - 1 - m ||
+              px.y() > camera.height() - 1 - m)
+            inside = false;
+        }
+    }
+    if (inside) poses.push_back(pose);
+  }
+  return poses;
+}
+
+TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
+    : camera_(camera), pattern_(pattern), pixels_per_unit_(kPixelsPerSpacing / pattern.spacing) {
+  // The target's face. Texture pixel (u, v) shows the target point
+  // ((u + 0.5) / ppu - offset, (v + 0.5) / ppu - offset), so square edges fall between
+  // texture pixels and interpolation does not shift them.
+  const double s = pattern.spacing;
+  const double extent_x = (pattern.kind == PatternKind::kCirclesAsymmetric ? 2 * pattern.columns : pattern.columns) * s;
+  const double offset = kMarginSpacings * s + s;
+  const int tw = static_cast<int>(std::ceil((extent_x + 2 * offset) * pixels_per_unit_));
+  const int th = static_cast<int>(std::ceil((pattern.rows * s + 2 * offset) * pixels_per_unit_));
+  texture_ = cv::Mat(th, tw, CV_8U, cv::Scalar(kWhite));
+  for (int v = 0; v < th; ++v) {
+    auto* row = texture_.ptr<uint8_t>(v);
+    for (int u = 0; u < tw; ++u) {
+      const double x = (u + 0.5) / pixels_per_unit_ - offset;
+      const double y = (v + 0.5) / pixels_per_unit_ - offset;
+      if (pattern.kind == PatternKind::kChessboard) {
+        if (x < -s || y < -s || x > pattern.columns * s || y > pattern.rows * s) continue;
+        const long i = static_cast<long>(std::floor(x / s)), j = static_cast<long>(std::floor(y / s));
+        if (((i + j) % 2 + 2) % 2 == 0) row[u] = kBlack;
+      } else {
+        // Circles of diameter half the spacing at the pattern points.
+        const double r = 0.25 * s;
+        for (int k = 0; k < pattern.NumPoints(); ++k) {
+          const Eigen::Vector3d c = pattern.Point(k);
+          if (std::abs(c.x() - x) < r && std::abs(c.y() - y) < r &&
+              (c.x() - x) * (c.x() - x) + (c.y() - y) * (c.y() - y) < r * r) {
+            row[u] = kBlack;
+            break;
+          }
+        }
+      }
+    }
+  }
+  // For every output (distorted) pixel, the ideal pinhole pixel it sees.
+  std::vector<cv::Point2d> pixels;
+  pixels.reserve(static_cast<size_t>(camera.width()) * camera.height());
+  for (int y = 0; y < camera.height(); ++y)
+    for (int x = 0; x < camera.width(); ++x) pixels.emplace_back(x, y);
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  std::vector<cv::Point2d> ideal;
+  cv::undistortPoints(pixels, ideal, k, camera.Distortion(), cv::noArray(), k,
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-10));
+  ideal_x_.create(camera.height(), camera.width(), CV_32F);
+  ideal_y_.create(camera.height(), camera.width(), CV_32F);
+  for (int y = 0, i = 0; y < camera.height(); ++y)
+    for (int x = 0; x < camera.width(); ++x, ++i) {
+      ideal_x_.at<float>(y, x) = static_cast<float>(ideal[i].x);
+      ideal_y_.at<float>(y, x) = static_cast<float>(ideal[i].y);
+    }
+}
+
+std::vector<Eigen::Vector2d> TargetRenderer::TruePoints(const Rigid3& T_camera_target) const {
+  std::vector<Eigen::Vector2d> out;
+  for (const auto& p : pattern_.Points()) out.push_back(camera_.Project(T_camera_target * p));
+  return out;
+}
+
+cv::Mat TargetRenderer::Render(const Rigid3& T_camera_target, double blur_sigma_px,
+                               double noise_sigma, uint64_t seed) const {
+  const double s = pattern_.spacing;
+  const double offset = kMarginSpacings * s + s;
+  // Homography texture pixel -> ideal image pixel: K [r1 r2 t] A.
+  Eigen::Matrix3d a;
+  a << 1 / pixels_per_unit_, 0, 0.5 / pixels_per_unit_ - offset, 0, 1 / pixels_per_unit_,
+      0.5 / pixels_per_unit_ - offset, 0, 0, 1;
+  Eigen::Matrix3d rt;
+  const Eigen::Matrix3d r = T_camera_target.RotationMatrix();
+  rt.col(0) = r.col(0);
+  rt.col(1) = r.col(1);
+  rt.col(2) = T_camera_target.translation();
+  const Eigen::Matrix3d h = camera_.CameraMatrix() * rt * a;
+  cv::Mat hcv;
+  cv::eigen2cv(h, hcv);
+  // Render the ideal image a little larger than the output, since distortion pulls in
+  // content from outside the frame.
+  const int pad = camera_.width() / 4;
+  cv::Mat shift = (cv::Mat_<double>(3, 3) << 1, 0, pad, 0, 1, pad, 0, 0, 1);
+  cv::Mat ideal;
+  cv::warpPerspective(texture_, ideal, shift * hcv,
+                      cv::Size(camera_.width() + 2 * pad, camera_.height() + 2 * pad), cv::INTER_AREA,
+                      cv::BORDER_CONSTANT, cv::Scalar(kBackground));
+  cv::Mat mx = ideal_x_ + pad, my = ideal_y_ + pad;
+  cv::Mat image;
+  cv::remap(ideal, image, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(kBackground));
+  cv::Mat f;
+  image.convertTo(f, CV_32F);
+  if (blur_sigma_px > 0) cv::GaussianBlur(f, f, cv::Size(0, 0), blur_sigma_px);
+  if (noise_sigma > 0) {
+    cv::RNG rng(seed);
+    cv::Mat noise(f.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, noise_sigma);
+    f += noise;
+  }
+  f.convertTo(image, CV_8U);  // saturating
+  return image;
+}
+
+void WriteSyntheticCameraSet(const std::string& folder, const Camera& camera,
+                             const Pattern& pattern, const SynthSetOptions& options) {
+  Require(options.num_views >= 1, "number of views must be at least 1");
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  Require(!ec, "cannot create folder '" + folder + "': " + ec.message());
+  const auto poses = RandomTargetPoses(camera, pattern, options.num_views, options.seed, options.poses);
+  const TargetRenderer renderer(camera, pattern);
+  nlohmann::json views = nlohmann::json::array();
+  for (size_t i = 0; i < poses.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "img_%03zu.png", i);
+    const cv::Mat image =
+        renderer.Render(poses[i], options.blur_sigma_px, options.noise_sigma, options.seed * 1000 + i);
+    std::vector<uchar> png;
+    cv::imencode(".png", image, png);
+    WriteFileAtomically(folder + "/" + name, std::string(png.begin(), png.end()));
+    nlohmann::json m = nlohmann::json::array();
+    const Eigen::Matrix4d t = poses[i].Matrix();
+    for (int r = 0; r < 4; ++r) m.push_back({t(r, 0), t(r, 1), t(r, 2), t(r, 3)});
+    nlohmann::json pts = nlohmann::json::array();
+    for (const auto& p : renderer.TruePoints(poses[i])) pts.push_back({p.x(), p.y()});
+    views.push_back({{"file", name}, {"T_camera_target", m}, {"points", pts}});
+  }
+  const auto& p = camera.params();
+  nlohmann::json truth = {
+      {"image_width", camera.width()},
+      {"image_height", camera.height()},
+      {"distortion_model", DistortionModelName(camera.model())},
+      {"intrinsics", {{"fx", p[0]}, {"fy", p[1]}, {"cx", p[2]}, {"cy", p[3]}}},
+      {"distortion_coefficients", camera.Distortion()},
+      {"pattern", pattern.ToString()},
+      {"unit", pattern.unit},
+      {"blur_sigma_px", options.blur_sigma_px},
+      {"noise_sigma", options.noise_sigma},
+      {"seed", options.seed},
+      {"views", views}};
+  WriteFileAtomically(folder + "/ground_truth.json", truth.dump(1));
+}
+
+}  // namespace flexvi

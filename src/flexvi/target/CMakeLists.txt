@@ -1,0 +1,8 @@
+flexvi_area(target
+  SOURCES pattern.cc detect.cc
+  DEPS flexvi_core Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
+       nlohmann_json::nlohmann_json
+  TESTS detect_test.cc)
+if(TARGET flexvi_target_test)
+  target_link_libraries(flexvi_target_test PRIVATE flexvi_synth)
+endif()

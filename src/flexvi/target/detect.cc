@@ -1,0 +1,213 @@
+#include "flexvi/target/detect.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/core/parallel.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace flexvi {
+
+void DetectorOptions::Check() const {
+  Require(subpix_half_window >= 1 && subpix_half_window <= 50,
+          "sub-pixel window half-size must be 1..50 pixels");
+  Require(threads >= 0, "thread count must not be negative");
+}
+
+std::string DetectorOptions::Key(const Pattern& pattern) const {
+  // Bump the version when detection code changes what it returns.
+  return "v1;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
+         std::to_string(pattern.rows) + ";sb=" + std::to_string(sector_based) +
+         ";win=" + std::to_string(subpix_half_window);
+}
+
+std::string DefaultCacheDir() {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+    return std::string(xdg) + "/flexvi";
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return std::string(home) + "/.cache/flexvi";
+  return "";
+}
+
+void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* points) {
+  auto& p = *points;
+  const int cols = pattern.columns, rows = pattern.rows;
+  if (static_cast<int>(p.size()) != cols * rows || pattern.kind == PatternKind::kCirclesAsymmetric)
+    return;
+  // Right-handed in the image: row direction x column direction > 0 (y points down), as
+  // for a board seen from its front. A mirrored numbering reverses each row.
+  const Eigen::Vector2d along_row = p[cols - 1] - p[0];
+  const Eigen::Vector2d along_col = p[(rows - 1) * cols] - p[0];
+  if (along_row.x() * along_col.y() - along_row.y() * along_col.x() < 0) {
+    for (int r = 0; r < rows; ++r)
+      std::reverse(p.begin() + r * cols, p.begin() + (r + 1) * cols);
+  }
+  // The 180-degree ambiguity: point 0 is where the diagonal from it to the last point runs
+  // along the image direction (cols-1, rows-1), i.e. top-left for an upright board.
+  const Eigen::Vector2d diagonal = p.back() - p.front();
+  if (diagonal.dot(Eigen::Vector2d(cols - 1, rows - 1)) < 0) std::reverse(p.begin(), p.end());
+}
+
+Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
+                        const DetectorOptions& options) {
+  Detection d;
+  d.width = grey.cols;
+  d.height = grey.rows;
+  const cv::Size size(pattern.columns, pattern.rows);
+  std::vector<cv::Point2f> corners;
+  bool found = false;
+  switch (pattern.kind) {
+    case PatternKind::kChessboard:
+      if (options.sector_based) {
+        found = cv::findChessboardCornersSB(grey, size, corners,
+                                            cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
+      } else {
+        found = cv::findChessboardCorners(
+            grey, size, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+        if (found) {
+          const int w = options.subpix_half_window;
+          cv::cornerSubPix(grey, corners, cv::Size(w, w), cv::Size(-1, -1),
+                           cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+        }
+      }
+      break;
+    case PatternKind::kCirclesSymmetric:
+      found = cv::findCirclesGrid(grey, size, corners, cv::CALIB_CB_SYMMETRIC_GRID);
+      break;
+    case PatternKind::kCirclesAsymmetric:
+      found = cv::findCirclesGrid(grey, size, corners, cv::CALIB_CB_ASYMMETRIC_GRID);
+      break;
+  }
+  if (!found || static_cast<int>(corners.size()) != pattern.NumPoints()) {
+    d.reason = "target " + pattern.KindName() + " " + std::to_string(pattern.columns) + "x" +
+               std::to_string(pattern.rows) + " not found";
+    return d;
+  }
+  d.found = true;
+  for (const auto& c : corners) d.points.emplace_back(c.x, c.y);
+  CanonicaliseOrder(pattern, &d.points);
+  return d;
+}
+
+namespace {
+
+json DetectionToJson(const Detection& d) {
+  json j = {{"file", d.file}, {"width", d.width}, {"height", d.height}, {"found", d.found}};
+  if (!d.found) j["reason"] = d.reason;
+  json pts = json::array();
+  for (const auto& p : d.points) pts.push_back({p.x(), p.y()});
+  j["points"] = pts;
+  return j;
+}
+
+Detection DetectionFromJson(const json& j) {
+  Detection d;
+  d.file = j.value("file", "");
+  d.width = j.at("width");
+  d.height = j.at("height");
+  d.found = j.at("found");
+  d.reason = j.value("reason", "");
+  for (const auto& p : j.at("points")) d.points.emplace_back(p.at(0), p.at(1));
+  return d;
+}
+
+}  // namespace
+
+std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
+                                      const Pattern& pattern, const DetectorOptions& options,
+                                      const std::function<void(size_t, size_t)>& progress) {
+  options.Check();
+  const std::string key = options.Key(pattern);
+  const uint64_t key_hash = Fnv1a64(key.data(), key.size());
+  if (!options.cache_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(options.cache_dir, ec);  // An unusable cache only costs time.
+  }
+  std::vector<Detection> out(files.size());
+  std::atomic<size_t> done{0};
+  const int threads = options.threads > 0 ? options.threads : DefaultThreadCount();
+  ParallelFor(files.size(), threads, [&](size_t i) {
+    const std::string bytes = ReadFile(files[i]);
+    const std::string cache_file =
+        options.cache_dir.empty()
+            ? ""
+            : options.cache_dir + "/" +
+                  HexString(Fnv1a64(bytes.data(), bytes.size(), key_hash)) + ".json";
+    if (!cache_file.empty() && FileExists(cache_file)) {
+      try {
+        out[i] = DetectionFromJson(json::parse(ReadFile(cache_file)));
+        out[i].file = files[i];
+        out[i].from_cache = true;
+      } catch (const std::exception&) {
+        out[i] = Detection();  // A corrupt cache entry is recomputed.
+      }
+    }
+    if (!out[i].from_cache) {
+      cv::Mat grey;
+      try {
+        grey = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
+                                    const_cast<char*>(bytes.data())),
+                            cv::IMREAD_GRAYSCALE);
+      } catch (const cv::Exception&) {
+      }
+      Require(!grey.empty(), "cannot decode image '" + files[i] +
+                                 "' (corrupt or not an image): remove it from the set");
+      out[i] = DetectInImage(grey, pattern, options);
+      out[i].file = files[i];
+      if (!cache_file.empty()) {
+        try {
+          WriteFileAtomically(cache_file, DetectionToJson(out[i]).dump());
+        } catch (const Error&) {
+          // A read-only cache is not an error: the run only repeats detection next time.
+        }
+      }
+    }
+    const size_t n = ++done;
+    if (progress) progress(n, files.size());
+  });
+  for (const auto& d : out) {
+    Require(d.width == out.front().width && d.height == out.front().height,
+            "images differ in size ('" + out.front().file + "' is " +
+                std::to_string(out.front().width) + "x" + std::to_string(out.front().height) +
+                ", '" + d.file + "' is " + std::to_string(d.width) + "x" +
+                std::to_string(d.height) + "): give one camera's images per set");
+  }
+  return out;
+}
+
+std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection>& detections) {
+  json j = {{"pattern", pattern.ToString()},
+            {"point_order", "row-major: point i is (i % columns, i / columns) * spacing"},
+            {"unit", pattern.unit}};
+  json images = json::array();
+  for (const auto& d : detections) images.push_back(DetectionToJson(d));
+  j["images"] = images;
+  return j.dump(1);
+}
+
+std::vector<Detection> DetectionsFromJson(const std::string& text, Pattern* pattern) {
+  try {
+    const json j = json::parse(text);
+    if (pattern) *pattern = Pattern::Parse(j.at("pattern"));
+    std::vector<Detection> out;
+    for (const auto& im : j.at("images")) out.push_back(DetectionFromJson(im));
+    return out;
+  } catch (const json::exception& e) {
+    throw Error(std::string("detections file is not valid flexvi JSON (") + e.what() +
+                "): regenerate it with 'flexvi detect'");
+  }
+}
+
+}  // namespace flexvi

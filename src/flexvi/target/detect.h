@@ -1,0 +1,70 @@
+// Target detection in images: OpenCV's chessboard detector with sub-pixel refinement
+// (or its sector-based detector), and circle grids. Corners are numbered canonically
+// (see docs/conventions.md): a 9 x 7 board looks the same turned by 180 degrees and
+// detectors number it from either end, so the numbering is fixed by the image geometry.
+// Detections of an image set are computed in parallel and cached on disk, keyed by the
+// image content and the detector settings.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "flexvi/target/pattern.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace flexvi {
+
+struct DetectorOptions {
+  // Chessboards: use cv::findChessboardCornersSB (sector-based, slower, more robust to
+  // blur and partial lighting) instead of cv::findChessboardCorners + cornerSubPix.
+  bool sector_based = false;
+  // Half-size in pixels of the cornerSubPix search window (OpenCV's sample: 11x11 -> 5).
+  int subpix_half_window = 5;
+  // Folder of the detection cache; empty disables caching. Default: $XDG_CACHE_HOME/flexvi
+  // or ~/.cache/flexvi (see DefaultCacheDir()).
+  std::string cache_dir;
+  // Worker threads for an image set (default: all cores).
+  int threads = 0;
+
+  void Check() const;
+  // A string identifying every setting that changes a detection (part of the cache key).
+  std::string Key(const Pattern& pattern) const;
+};
+
+std::string DefaultCacheDir();
+
+struct Detection {
+  std::string file;
+  int width = 0;
+  int height = 0;
+  bool found = false;
+  std::string reason;                    // why not found (empty when found)
+  std::vector<Eigen::Vector2d> points;   // canonical order, pattern.Point(i) <-> points[i]
+  bool from_cache = false;
+};
+
+// Detects the pattern in one greyscale image; never throws for a target not found.
+Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern, const DetectorOptions& options);
+
+// Puts points detected for `pattern` into the canonical numbering (in place).
+void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* points);
+
+// Detects in every file, in parallel, using the cache. Throws flexvi::Error for an
+// unreadable or corrupt image, or images of different sizes. `progress(done, total)` is
+// called from worker threads as images complete.
+std::vector<Detection> DetectImageSet(
+    const std::vector<std::string>& files, const Pattern& pattern, const DetectorOptions& options,
+    const std::function<void(size_t, size_t)>& progress = nullptr);
+
+// JSON text of detections ({"pattern": ..., "images": [...]}).
+std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection>& detections);
+// Reads what DetectionsToJson wrote.
+std::vector<Detection> DetectionsFromJson(const std::string& json_text, Pattern* pattern);
+
+}  // namespace flexvi

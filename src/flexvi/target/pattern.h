@@ -1,0 +1,41 @@
+// Calibration targets: which pattern, its size and spacing, and its points in the
+// target frame (x along a row of the pattern, y down its columns, z = 0 on the board,
+// so z points into the board, away from a camera that sees its front).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace flexvi {
+
+enum class PatternKind {
+  kChessboard,          // inner corners of a chessboard
+  kCirclesSymmetric,    // a grid of circles, rows aligned
+  kCirclesAsymmetric,   // OpenCV's asymmetric circle grid (alternate rows shifted)
+};
+
+struct Pattern {
+  PatternKind kind = PatternKind::kChessboard;
+  int columns = 0;       // points along a row (inner corners for a chessboard)
+  int rows = 0;          // points along a column
+  double spacing = 0.0;  // distance between neighbouring points, in `unit`
+  std::string unit = "mm";
+
+  // Parses "kind:COLSxROWS:SPACING[unit]", e.g. "chessboard:9x7:20" or
+  // "circles:4x11:15mm"; kinds: chessboard, circles, acircles. The unit defaults to mm.
+  // Throws flexvi::Error with the expected form on a malformed string.
+  static Pattern Parse(const std::string& text);
+  std::string ToString() const;
+  std::string KindName() const;
+  int NumPoints() const { return columns * rows; }
+  // Point i of the pattern in the target frame, in `unit`.
+  Eigen::Vector3d Point(int index) const;
+  std::vector<Eigen::Vector3d> Points() const;
+  // Indices of neighbouring point pairs (along rows and along columns) whose nominal
+  // distance is `spacing` (for chessboards and symmetric grids).
+  std::vector<std::pair<int, int>> NeighbourPairs() const;
+};
+
+}  // namespace flexvi
