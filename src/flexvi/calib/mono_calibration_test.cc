@@ -1,0 +1,245 @@
+#include "flexvi/calib/mono_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <random>
+
+#include "flexvi/calib/reprojection_cost.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/synth/render.h"
+
+namespace flexvi {
+namespace {
+
+const Pattern kBoard = Pattern::Parse("chessboard:9x7:20");
+
+// Exact projections of random poses, with Gaussian pixel noise.
+std::vector<ViewObservations> SyntheticViews(const Camera& camera, int count, double noise_px,
+                                             uint64_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0, noise_px);
+  std::vector<ViewObservations> views;
+  for (const Rigid3& pose : RandomTargetPoses(camera, kBoard, count, seed)) {
+    ViewObservations v;
+    v.object_points = kBoard.Points();
+    for (const auto& p : v.object_points)
+      v.image_points.push_back(camera.Project(pose * p) + Eigen::Vector2d(noise(rng), noise(rng)));
+    views.push_back(v);
+  }
+  return views;
+}
+
+struct OpenCVResult {
+  double rms;
+  Eigen::Matrix3d k;
+  std::vector<double> d;
+  std::vector<double> std_dev;
+};
+
+int OpenCVFlags(const MonoCalibrationOptions& o) {
+  int flags = 0;
+  if (o.fix_principal_point) flags |= cv::CALIB_FIX_PRINCIPAL_POINT;
+  if (o.fix_aspect_ratio) flags |= cv::CALIB_FIX_ASPECT_RATIO;
+  if (o.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  if (o.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (o.model == DistortionModel::kRational8) flags |= cv::CALIB_RATIONAL_MODEL;
+  return flags;
+}
+
+OpenCVResult RunOpenCV(const std::vector<ViewObservations>& views, int w, int h, int flags) {
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  for (const auto& v : views) {
+    obj.emplace_back();
+    img.emplace_back();
+    for (size_t i = 0; i < v.object_points.size(); ++i) {
+      obj.back().emplace_back(v.object_points[i].x(), v.object_points[i].y(), 0.f);
+      img.back().emplace_back(v.image_points[i].x(), v.image_points[i].y());
+    }
+  }
+  cv::Mat k = cv::Mat::eye(3, 3, CV_64F), d, sd, se, pe;
+  std::vector<cv::Mat> rv, tv;
+  OpenCVResult r;
+  r.rms = cv::calibrateCamera(obj, img, cv::Size(w, h), k, d, rv, tv, sd, se, pe, flags);
+  cv::cv2eigen(k, r.k);
+  r.d.assign(d.begin<double>(), d.end<double>());
+  r.std_dev.assign(sd.begin<double>(), sd.end<double>());
+  return r;
+}
+
+// Same objective and optimum as OpenCV, and the same covariance, under each flag set.
+void ExpectSameAsOpenCV(const std::vector<ViewObservations>& views, int w, int h,
+                        MonoCalibrationOptions o, const std::string& label) {
+  const MonoCalibrationResult ours = CalibrateCamera(views, w, h, o);
+  const OpenCVResult cv = RunOpenCV(views, w, h, OpenCVFlags(o));
+  EXPECT_LE(ours.rms_px, cv.rms * (1 + 1e-6)) << label;
+  EXPECT_NEAR(ours.rms_px, cv.rms, cv.rms * 1e-3) << label;
+  // OpenCV's std-dev vector: fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6 ...
+  const auto& p = ours.camera.params();
+  const double cvp[kNumIntrinsics] = {cv.k(0, 0), cv.k(1, 1), cv.k(0, 2), cv.k(1, 2), cv.d[0],
+                                      cv.d[1], cv.d[2], cv.d[3], cv.d.size() > 4 ? cv.d[4] : 0,
+                                      cv.d.size() > 5 ? cv.d[5] : 0, cv.d.size() > 6 ? cv.d[6] : 0,
+                                      cv.d.size() > 7 ? cv.d[7] : 0};
+  const int n = o.model == DistortionModel::kRational8 ? 12 : 9;
+  int free_params = 6 * static_cast<int>(views.size());
+  for (int i = 0; i < n; ++i) free_params += cv.std_dev[i] != 0;
+  const double points = ours.points_used;
+  const double opencv_to_ours = std::sqrt((points - free_params) / (2 * points - free_params));
+  for (int i = 0; i < n; ++i) {
+    const double sd = cv.std_dev[i];
+    if (sd == 0 && i == 0 && o.fix_aspect_ratio) {  // fx tied to fy in both
+      EXPECT_NEAR(p[0] / p[1], cvp[0] / cvp[1], 1e-12) << label;
+      continue;
+    }
+    if (sd == 0) {  // fixed in both
+      EXPECT_NEAR(p[i], cvp[i], 1e-9 * (1 + std::abs(cvp[i]))) << label << " " << IntrinsicNames()[i];
+      continue;
+    }
+    EXPECT_LT(std::abs(p[i] - cvp[i]), 0.1 * sd) << label << " " << IntrinsicNames()[i];
+    // OpenCV scales the covariance by sum(r^2) / (points - params); the residual variance
+    // per coordinate is sum(r^2) / (2 points - params), which is what we use (checked
+    // against Monte-Carlo truth below). Same Jacobian, so the ratio is exactly that.
+    EXPECT_NEAR(ours.std_dev[i], sd * opencv_to_ours, 0.01 * sd) << label << " std " << IntrinsicNames()[i];
+  }
+}
+
+TEST(MonoCalibrationTest, NoiseFreeRecoversTruth) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 15, 0.0, 1);
+  const auto r = CalibrateCamera(views, truth.width(), truth.height(), MonoCalibrationOptions());
+  EXPECT_LT(r.rms_px, 1e-6);
+  for (int i = 0; i < 9; ++i)
+    EXPECT_NEAR(r.camera.params()[i], truth.params()[i], 1e-6 * (1 + std::abs(truth.params()[i])))
+        << IntrinsicNames()[i];
+  EXPECT_NEAR(r.board_warp.norm(), 0.0, 1e-6);
+  EXPECT_TRUE(r.rejected_points.empty());
+}
+
+TEST(MonoCalibrationTest, MatchesOpenCVOnSyntheticPointsUnderEveryFlag) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 20, 0.25, 2);
+  MonoCalibrationOptions o = MonoCalibrationOptions::OpenCVCompatible();
+  ExpectSameAsOpenCV(views, truth.width(), truth.height(), o, "default");
+  o.fix_principal_point = true;
+  ExpectSameAsOpenCV(views, truth.width(), truth.height(), o, "fix principal point");
+  o = MonoCalibrationOptions::OpenCVCompatible();
+  o.zero_tangential = true;
+  o.fix_k3 = true;
+  ExpectSameAsOpenCV(views, truth.width(), truth.height(), o, "zero tangential, fix k3");
+  o = MonoCalibrationOptions::OpenCVCompatible();
+  o.fix_aspect_ratio = true;  // OpenCV keeps the ratio of its input matrix: identity -> 1
+  ExpectSameAsOpenCV(views, truth.width(), truth.height(), o, "fix aspect ratio");
+  o = MonoCalibrationOptions::OpenCVCompatible();
+  o.model = DistortionModel::kRational8;
+  const MonoCalibrationResult rational = CalibrateCamera(views, truth.width(), truth.height(), o);
+  const OpenCVResult cvr = RunOpenCV(views, truth.width(), truth.height(), OpenCVFlags(o));
+  // The rational model is poorly conditioned; the optimum must be at least as good.
+  EXPECT_LE(rational.rms_px, cvr.rms * (1 + 1e-6));
+}
+
+// The standard deviations predict the real spread of the estimates over noise draws.
+TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
+  const Camera truth = ExampleCamera();
+  const auto poses_seed = 21;
+  const int trials = 40;
+  std::vector<double> fx, cy;
+  double predicted_fx = 0, predicted_cy = 0;
+  for (int t = 0; t < trials; ++t) {
+    // Same poses (seed), new noise: re-project with noise drawn from the trial's seed.
+    auto views = SyntheticViews(truth, 15, 0.0, poses_seed);
+    std::mt19937 rng(1000 + t);
+    std::normal_distribution<double> noise(0, 0.3);
+    for (auto& v : views)
+      for (auto& p : v.image_points) p += Eigen::Vector2d(noise(rng), noise(rng));
+    const auto r = CalibrateCamera(views, truth.width(), truth.height(),
+                                   MonoCalibrationOptions::OpenCVCompatible());
+    fx.push_back(r.camera.fx());
+    cy.push_back(r.camera.cy());
+    predicted_fx += r.std_dev[0] / trials;
+    predicted_cy += r.std_dev[3] / trials;
+  }
+  auto spread = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
+    return std::sqrt(s);
+  };
+  // With 40 trials the sample std is within about +-25% of the true one (2 sigma).
+  EXPECT_NEAR(spread(fx) / predicted_fx, 1.0, 0.3);
+  EXPECT_NEAR(spread(cy) / predicted_cy, 1.0, 0.3);
+}
+
+TEST(MonoCalibrationTest, RejectsPlantedOutliersAndStaysAccurate) {
+  const Camera truth = ExampleCamera();
+  auto views = SyntheticViews(truth, 20, 0.2, 3);
+  const std::vector<std::pair<int, int>> planted = {{1, 5}, {4, 30}, {9, 62}, {15, 0}};
+  for (auto [v, i] : planted) views[v].image_points[i] += Eigen::Vector2d(6.0, -5.0);
+  MonoCalibrationOptions o;
+  const auto r = CalibrateCamera(views, truth.width(), truth.height(), o);
+  for (auto [v, i] : planted) {
+    const bool found = std::any_of(r.rejected_points.begin(), r.rejected_points.end(),
+                                   [&](const RejectedPoint& p) { return p.view == v && p.point == i; });
+    EXPECT_TRUE(found) << v << ":" << i;
+  }
+  EXPECT_LE(r.rejected_points.size(), planted.size() + 12);  // few good points lost
+  EXPECT_NEAR(r.rms_px, 0.2 * std::sqrt(2.0), 0.05);
+  EXPECT_NEAR(r.camera.fx(), truth.fx(), 4 * r.std_dev[0]);
+  EXPECT_NEAR(r.camera.cy(), truth.cy(), 4 * r.std_dev[3]);
+  EXPECT_TRUE(r.views[1].points_rejected >= 1);
+}
+
+TEST(MonoCalibrationTest, EstimatesBoardBow) {
+  const Camera truth = ExampleCamera();
+  const Eigen::Vector2d bow(-0.25, 0.15);  // mm, z into the board
+  const BoardExtent extent{0, 160, 0, 120};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<ViewObservations> views;
+  for (const Rigid3& pose : RandomTargetPoses(truth, kBoard, 25, 5)) {
+    ViewObservations v;
+    v.object_points = kBoard.Points();
+    for (const auto& p : v.object_points) {
+      const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
+      const Eigen::Vector3d bent(p.x(), p.y(), bow.x() * (1 - xn * xn) + bow.y() * (1 - yn * yn));
+      v.image_points.push_back(truth.Project(pose * bent) + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+    views.push_back(v);
+  }
+  const auto flat = CalibrateCamera(views, truth.width(), truth.height(),
+                                    MonoCalibrationOptions::OpenCVCompatible());
+  const auto bowed = CalibrateCamera(views, truth.width(), truth.height(), MonoCalibrationOptions());
+  EXPECT_NEAR(bowed.board_warp.x(), bow.x(), 4 * bowed.board_warp_std.x() + 0.01);
+  EXPECT_NEAR(bowed.board_warp.y(), bow.y(), 4 * bowed.board_warp_std.y() + 0.01);
+  EXPECT_LT(bowed.rms_px, flat.rms_px);
+  EXPECT_LT(std::abs(bowed.camera.fx() - truth.fx()), std::abs(flat.camera.fx() - truth.fx()));
+}
+
+TEST(MonoCalibrationTest, TooFewViewsIsAnError) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 2, 0.1, 6);
+  EXPECT_THROW(CalibrateCamera(views, truth.width(), truth.height(), {}), Error);
+}
+
+// Real images: the same optimum as OpenCV on the same detections.
+TEST(MonoCalibrationRealTest, MatchesOpenCVOnRealImages) {
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  auto files = ExpandImageSet(dir + "/cam1_*.jpg");
+  files.resize(30);
+  const auto detections = DetectImageSet(files, kBoard, DetectorOptions());
+  const auto views = ViewsFromDetections(kBoard, detections);
+  ASSERT_GE(views.size(), 20u);
+  ExpectSameAsOpenCV(views, detections[0].width, detections[0].height,
+                     MonoCalibrationOptions::OpenCVCompatible(), "real");
+  // A physical fact: the board's bow is a fraction of a millimetre, not more.
+  const auto r = CalibrateCamera(views, detections[0].width, detections[0].height, {});
+  EXPECT_LT(r.board_warp.norm(), 1.5);
+  EXPECT_LT(r.rms_px, 1.0);
+}
+
+}  // namespace
+}  // namespace flexvi
