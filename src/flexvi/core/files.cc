@@ -48,6 +48,17 @@ bool FileExists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
+void RequireWritableOutput(const std::string& path) {
+  Require(!path.empty(), "no output file given");
+  fs::path parent = fs::path(path).parent_path();
+  if (parent.empty()) parent = ".";
+  std::error_code ec;
+  Require(fs::is_directory(parent, ec), "cannot write '" + path + "': folder '" +
+                                            parent.string() + "' does not exist");
+  Require(::access(parent.c_str(), W_OK) == 0,
+          "cannot write '" + path + "': folder '" + parent.string() + "' is not writable");
+}
+
 namespace {
 
 bool IsImageName(const std::string& name) {

@@ -17,6 +17,10 @@ std::string ReadFile(const std::string& path);
 
 bool FileExists(const std::string& path);
 
+// Throws flexvi::Error unless `path` can be written (its folder exists): checked before
+// long work, so that a typo in an output path does not cost a whole run.
+void RequireWritableOutput(const std::string& path);
+
 // Expands an image-set specification into sorted, existing file paths:
 //  - a folder: every *.png, *.jpg, *.jpeg, *.bmp, *.tif(f), *.pgm in it;
 //  - a list file (ending in .txt or .lst): one path a line, relative to the file;

@@ -1,0 +1,94 @@
+// flexvi calibrate camera: intrinsics and distortion from images of a target.
+#include <iostream>
+#include <memory>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/camera_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct CalibrateCameraArgs {
+  DetectionArgs detection;
+  std::string output;
+  std::string ros_output;
+  bool json = false;
+  bool opencv_compatible = false;
+  bool rational = false;
+  bool fix_principal_point = false;
+  bool fix_aspect_ratio = false;
+  bool zero_tangential = false;
+  bool fix_k3 = false;
+  bool no_board_warp = false;
+  double outlier_sigmas = MonoCalibrationOptions().outlier_sigmas;
+};
+
+void Run(const CalibrateCameraArgs& a) {
+  const Pattern pattern = Pattern::Parse(a.detection.pattern);
+  RequireWritableOutput(a.output);
+  if (!a.ros_output.empty()) RequireWritableOutput(a.ros_output);
+  const auto detections = DetectAll(a.detection, pattern);
+  std::vector<std::pair<std::string, std::string>> skipped;
+  const auto views = ViewsFromDetections(pattern, detections, &skipped);
+  MonoCalibrationOptions o = a.opencv_compatible ? MonoCalibrationOptions::OpenCVCompatible()
+                                                 : MonoCalibrationOptions();
+  if (!a.opencv_compatible) {
+    o.outlier_sigmas = a.outlier_sigmas;
+    o.estimate_board_warp = !a.no_board_warp;
+  }
+  o.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
+  o.fix_principal_point = a.fix_principal_point;
+  o.fix_aspect_ratio = a.fix_aspect_ratio;
+  o.zero_tangential = a.zero_tangential;
+  o.fix_k3 = a.fix_k3;
+  o.threads = a.detection.threads;
+  Info("calibrating from " + std::to_string(views.size()) + " views (" +
+       std::to_string(skipped.size()) + " images without the target)");
+  const MonoCalibrationResult r =
+      CalibrateCamera(views, detections.front().width, detections.front().height, o);
+  // Outputs are written only once everything succeeded, each atomically.
+  WriteFileAtomically(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
+  if (!a.ros_output.empty()) WriteFileAtomically(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
+  for (const auto& v : r.views)
+    if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
+  if (a.json) {
+    std::cout << CalibrationJson(r, pattern, skipped).dump(1) << "\n";
+    return;
+  }
+  const auto& p = r.camera.params();
+  std::printf("rms %.4f px over %d points in %zu views (%zu corners rejected)\n", r.rms_px,
+              r.points_used, r.views.size(), r.rejected_points.size());
+  const int n = 4 + NumDistortionCoefficients(r.camera.model());
+  for (int i = 0; i < n; ++i)
+    std::printf("%-3s %14.6f +- %.6f\n", IntrinsicNames()[i], p[i], r.std_dev[i]);
+  if (r.board_warp_estimated)
+    std::printf("board bow %.4f %.4f %s\n", r.board_warp.x(), r.board_warp.y(), pattern.unit.c_str());
+  std::printf("written %s\n", a.output.c_str());
+}
+
+}  // namespace
+
+void AddCalibrateCamera(CLI::App* calibrate) {
+  auto args = std::make_shared<CalibrateCameraArgs>();
+  auto* cmd = calibrate->add_subcommand("camera", "intrinsics and distortion of one camera");
+  args->detection.Add(cmd);
+  cmd->add_option("-o,--output", args->output, "OpenCV YAML camera file to write")->required();
+  cmd->add_option("--ros", args->ros_output, "also write a ROS camera_info YAML");
+  cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_flag("--opencv-compatible", args->opencv_compatible,
+                "no board bow, no corner rejection: results comparable to cv::calibrateCamera");
+  cmd->add_flag("--rational", args->rational, "rational distortion model (k1..k6, p1, p2)");
+  cmd->add_flag("--fix-principal-point", args->fix_principal_point, "keep cx, cy at the image centre");
+  cmd->add_flag("--fix-aspect-ratio", args->fix_aspect_ratio, "keep fx / fy = 1");
+  cmd->add_flag("--zero-tangential", args->zero_tangential, "p1 = p2 = 0");
+  cmd->add_flag("--fix-k3", args->fix_k3, "k3 = 0");
+  cmd->add_flag("--no-board-warp", args->no_board_warp, "assume a flat target");
+  cmd->add_option("--outlier-sigmas", args->outlier_sigmas,
+                  "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# End-to-end checks of the flexvi command line: results on synthetic truth, and bad
+# input giving one line, exit code 2 and no output file.
+set -u
+FLEXVI=$1
+SHARED=${2:-}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+
+# expect_error NAME OUTPUT_FILE CMD...: exit 2, one line on stderr, no output file.
+expect_error() {
+  local name=$1 out=$2
+  shift 2
+  "$@" >"$T/stdout" 2>"$T/stderr"
+  local rc=$?
+  local lines
+  lines=$(grep -c 'error' "$T/stderr")
+  if [ "$rc" -ne 2 ]; then bad "$name: exit code $rc, want 2"; return; fi
+  if [ "$lines" -ne 1 ] || [ "$(tail -1 "$T/stderr" | grep -c '^flexvi: error: ')" -ne 1 ]; then
+    bad "$name: want exactly one 'flexvi: error:' line, last"; cat "$T/stderr"; return
+  fi
+  if [ -e "$out" ]; then bad "$name: wrote $out"; return; fi
+  ok
+}
+
+"$FLEXVI" synth camera --out "$T/set" --views 14 --seed 3 >/dev/null || bad "synth camera failed"
+"$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam.yaml" \
+  --ros "$T/cam_ros.yaml" --no-cache --json >"$T/cal.json" 2>/dev/null || bad "calibrate camera failed"
+python3 - "$T/cal.json" <<'PY' && ok || bad "calibrate camera JSON against the truth"
+import json, sys
+r = json.load(open(sys.argv[1]))
+for key in ("rms", "image_width", "image_height", "camera_matrix", "distortion_coefficients",
+            "std_dev", "views_used", "views_rejected"):
+    assert key in r, key
+k = r["camera_matrix"]
+# The example camera's truth: fx 2600, fy 2598, cx 684, cy 506 (synth/render.cc).
+assert abs(k[0][0] - 2600) < 5 and abs(k[1][1] - 2598) < 5, k
+assert abs(k[0][2] - 684) < 5 and abs(k[1][2] - 506) < 5, k
+assert r["rms"] < 0.2 and len(r["views_used"]) == 14 and r["image_width"] == 1360
+assert r["unit"] == "mm"
+PY
+grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "$T/cam_ros.yaml" && ok || bad "output files"
+
+"$FLEXVI" detect --images "$T/set/img_00*.png" --pattern chessboard:9x7:20 -o "$T/det.json" \
+  --draw "$T/drawn" --no-cache 2>/dev/null && [ -s "$T/det.json" ] && [ -s "$T/drawn/img_000.png" ] && ok || bad "detect"
+"$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/undist" >/dev/null \
+  && [ -s "$T/undist/img_000.png" ] && ok || bad "undistort"
+# A second run uses the cache.
+"$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/c1.yaml" --cache "$T/cache" >/dev/null 2>&1
+"$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/c2.yaml" --cache "$T/cache" >/dev/null 2>&1
+[ "$(ls "$T/cache" | wc -l)" -eq 14 ] && ok || bad "cache holds one entry per image"
+
+expect_error "glob matches nothing" "$T/o1.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.bmp" -o "$T/o1.yaml"
+expect_error "missing folder" "$T/o2.yaml" "$FLEXVI" calibrate camera --images "$T/nope/*.png" -o "$T/o2.yaml"
+expect_error "wrong pattern" "$T/o3.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
+expect_error "malformed pattern" "$T/o4.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern 9x7 -o "$T/o4.yaml"
+expect_error "too few views" "$T/o5.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
+expect_error "unknown option" "$T/o6.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"
+mkdir -p "$T/corrupt" && cp "$T/set/img_000.png" "$T/set/img_001.png" "$T/set/img_002.png" "$T/corrupt/" && echo junk >"$T/corrupt/img_003.png"
+expect_error "corrupt image" "$T/o7.yaml" "$FLEXVI" calibrate camera --images "$T/corrupt/*.png" -o "$T/o7.yaml" --no-cache
+expect_error "output folder missing" "$T/no/o8.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
+expect_error "missing camera file" "$T/u" "$FLEXVI" undistort --camera "$T/none.yaml" --images "$T/set/img_000.png" --out-dir "$T/u"
+
+if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
+  "$FLEXVI" calibrate camera --images "$SHARED/stereo-chessboard-9x7/cam1_0*.jpg" -o "$T/real.yaml" \
+    --cache "$T/cache" --json >"$T/real.json" 2>/dev/null || bad "real calibration failed"
+  python3 - "$T/real.json" <<'PY' && ok || bad "real calibration result"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["rms"] < 0.5, r["rms"]
+# 20.0 mm squares: the recovered board bow is a fraction of a millimetre.
+assert abs(r["board_warp"]["value"][0]) < 1.5 and abs(r["board_warp"]["value"][1]) < 1.5
+assert len(r["views_used"]) >= 25
+PY
+else
+  echo "SKIP: ../shared/data not found; real-image CLI checks skipped"
+fi
+
+echo "cli: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,46 @@
+// Shared pieces of the flexvi subcommands: progress on stderr, detection of an image set
+// with the standard options, and JSON views of results.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "flexvi/calib/mono_calibration.h"
+#include "flexvi/target/detect.h"
+
+namespace flexvi::app {
+
+// Options every command that detects targets shares.
+struct DetectionArgs {
+  std::string images;
+  std::string pattern = "chessboard:9x7:20";
+  std::string detector = "classic";  // classic | sector
+  std::string cache_dir;             // empty: the default cache folder
+  bool no_cache = false;
+  int threads = 0;
+  void Add(CLI::App* cmd, bool images_required = true);
+  DetectorOptions Options() const;
+};
+
+// Progress lines on stderr ("flexvi: detecting 40/120"), at most every 10%.
+void Progress(const std::string& what, size_t done, size_t total);
+void Info(const std::string& line);
+
+// Expands the image set and detects, with progress; throws flexvi::Error when no image
+// shows the target.
+std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern);
+
+nlohmann::json MatrixJson(const Eigen::MatrixXd& m);
+nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
+                               const std::vector<std::pair<std::string, std::string>>& skipped);
+
+void AddCalibrateCamera(CLI::App* calibrate);
+void AddDetect(CLI::App* app);
+void AddUndistort(CLI::App* app);
+void AddSynthCamera(CLI::App* synth);
+void AddDemo(CLI::App* app);
+
+}  // namespace flexvi::app

@@ -1,0 +1,44 @@
+// flexvi: one binary, one subcommand per question. Results go to stdout (--json for
+// machines), progress to stderr. Bad input: one line on stderr and exit code 2.
+#include <cstdio>
+#include <exception>
+
+#include <opencv2/core.hpp>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"flexvi: calibration of cameras, stereo rigs and hand-eye setups"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "flexvi 0.1.0");
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate a camera")->require_subcommand(1);
+  auto* synth = app.add_subcommand("synth", "synthesise data with known ground truth")->require_subcommand(1);
+  flexvi::app::AddCalibrateCamera(calibrate);
+  flexvi::app::AddDetect(&app);
+  flexvi::app::AddUndistort(&app);
+  flexvi::app::AddSynthCamera(synth);
+  flexvi::app::AddDemo(&app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "flexvi: error: %s (see --help)\n", e.what());
+    return 2;
+  } catch (const flexvi::Error& e) {
+    std::fprintf(stderr, "flexvi: error: %s\n", e.what());
+    return 2;
+  } catch (const cv::Exception& e) {
+    std::fprintf(stderr, "flexvi: error: OpenCV could not process the input (%s)\n", e.err.c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "flexvi: internal error: %s (please report it)\n", e.what());
+    return 1;
+  }
+  return 0;
+}

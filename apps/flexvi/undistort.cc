@@ -1,0 +1,69 @@
+// flexvi undistort: images without lens distortion, through OpenCV's remap.
+#include <filesystem>
+#include <memory>
+
+#include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/camera_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct UndistortArgs {
+  std::string camera;
+  std::string images;
+  std::string out_dir;
+  double alpha = 0.0;
+};
+
+void Run(const UndistortArgs& a) {
+  const Camera camera = ReadOpenCVCamera(a.camera);
+  const auto files = ExpandImageSet(a.images);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  cv::Mat k, map1, map2;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  const cv::Size size(camera.width(), camera.height());
+  const cv::Mat new_k = cv::getOptimalNewCameraMatrix(k, camera.Distortion(), size, a.alpha, size);
+  cv::initUndistortRectifyMap(k, camera.Distortion(), cv::noArray(), new_k, size, CV_16SC2, map1, map2);
+  for (size_t i = 0; i < files.size(); ++i) {
+    const cv::Mat image = cv::imread(files[i], cv::IMREAD_UNCHANGED);
+    Require(!image.empty(), "cannot decode image '" + files[i] + "'");
+    Require(image.cols == camera.width() && image.rows == camera.height(),
+            "image '" + files[i] + "' is not " + std::to_string(camera.width()) + "x" +
+                std::to_string(camera.height()) + " like the camera file");
+    cv::Mat out;
+    cv::remap(image, out, map1, map2, cv::INTER_LINEAR);
+    std::vector<uchar> png;
+    cv::imencode(".png", out, png);
+    WriteFileAtomically(a.out_dir + "/" + std::filesystem::path(files[i]).stem().string() + ".png",
+                        std::string(png.begin(), png.end()));
+    if (files.size() >= 20) Progress("undistorting", i + 1, files.size());
+  }
+  std::printf("undistorted %zu images into %s\n", files.size(), a.out_dir.c_str());
+}
+
+}  // namespace
+
+void AddUndistort(CLI::App* app) {
+  auto args = std::make_shared<UndistortArgs>();
+  auto* cmd = app->add_subcommand("undistort", "remove lens distortion from images");
+  cmd->add_option("--camera", args->camera, "OpenCV YAML camera file")->required();
+  cmd->add_option("--images", args->images, "image set: glob, folder or list file")->required();
+  cmd->add_option("--out-dir", args->out_dir, "folder for the undistorted PNGs")->required();
+  cmd->add_option("--alpha", args->alpha, "0: only valid pixels, 1: keep every source pixel")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

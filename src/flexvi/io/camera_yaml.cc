@@ -1,0 +1,124 @@
+#include "flexvi/io/camera_yaml.h"
+
+#include <ctime>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+
+namespace flexvi {
+
+namespace {
+
+cv::Mat CameraMatrixMat(const Camera& camera) {
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  return k;
+}
+
+cv::Mat DistortionMat(const Camera& camera) {
+  const std::vector<double> d = camera.Distortion();
+  return cv::Mat(d, true).reshape(1, static_cast<int>(d.size()));
+}
+
+void WriteCamera(cv::FileStorage& fs, const Camera& camera) {
+  fs << "image_width" << camera.width();
+  fs << "image_height" << camera.height();
+  fs << "camera_matrix" << CameraMatrixMat(camera);
+  fs << "distortion_coefficients" << DistortionMat(camera);
+  fs << "distortion_model" << DistortionModelName(camera.model());
+}
+
+std::string TimeStamp() {
+  std::time_t now = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%d %H:%M:%S", std::localtime(&now));
+  return buf;
+}
+
+}  // namespace
+
+std::string CameraToOpenCVYaml(const Camera& camera) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  WriteCamera(fs, camera);
+  return fs.releaseAndGetString();
+}
+
+std::string CameraCalibrationToOpenCVYaml(const MonoCalibrationResult& r, const Pattern& pattern) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "calibration_time" << TimeStamp();
+  fs << "nr_of_frames" << static_cast<int>(r.views.size());
+  fs << "board_width" << pattern.columns;
+  fs << "board_height" << pattern.rows;
+  fs << "square_size" << pattern.spacing;
+  fs << "pattern" << pattern.ToString();
+  fs << "unit" << pattern.unit;
+  WriteCamera(fs, r.camera);
+  fs << "avg_reprojection_error" << r.rms_px;
+  std::vector<double> per_view, sd(r.std_dev.begin(), r.std_dev.end());
+  for (const auto& v : r.views) per_view.push_back(v.rms_px);
+  fs << "per_view_reprojection_errors" << cv::Mat(per_view, true);
+  sd.resize(4 + NumDistortionCoefficients(r.camera.model()));
+  fs << "intrinsics_std_dev" << cv::Mat(sd, true);
+  if (r.board_warp_estimated) {
+    fs << "board_warp" << cv::Mat(std::vector<double>{r.board_warp.x(), r.board_warp.y()}, true);
+  }
+  fs << "rejected_corners" << static_cast<int>(r.rejected_points.size());
+  return fs.releaseAndGetString();
+}
+
+Camera ReadOpenCVCamera(const std::string& path) {
+  Require(FileExists(path), "camera file '" + path + "' does not exist");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception&) {
+  }
+  Require(fs.isOpened(), "cannot parse '" + path + "' as OpenCV YAML/XML");
+  cv::Mat k, d;
+  int width = 0, height = 0;
+  // The stereo file's keys (M1/D1) are accepted as well, for the left camera.
+  fs["camera_matrix"] >> k;
+  if (k.empty()) fs["M1"] >> k;
+  fs["distortion_coefficients"] >> d;
+  if (d.empty()) fs["D1"] >> d;
+  fs["image_width"] >> width;
+  fs["image_height"] >> height;
+  Require(k.rows == 3 && k.cols == 3, "'" + path + "' has no 3x3 camera_matrix");
+  Require(!d.empty(), "'" + path + "' has no distortion_coefficients");
+  Require(width > 0 && height > 0, "'" + path + "' has no image_width/image_height");
+  Eigen::Matrix3d ke;
+  k.convertTo(k, CV_64F);
+  cv::cv2eigen(k, ke);
+  d.convertTo(d, CV_64F);
+  std::vector<double> dist(d.begin<double>(), d.end<double>());
+  if (dist.size() > 8) dist.resize(8);
+  return Camera::FromOpenCV(width, height, ke, dist);
+}
+
+std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name) {
+  std::ostringstream s;
+  s.precision(17);
+  auto row = [&](const std::vector<double>& v) {
+    s << "[";
+    for (size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+    s << "]\n";
+  };
+  s << "image_width: " << c.width() << "\nimage_height: " << c.height() << "\ncamera_name: " << name
+    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: ";
+  row({c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1});
+  const auto d = c.Distortion();
+  s << "distortion_model: " << DistortionModelName(c.model()) << "\ndistortion_coefficients:\n  rows: 1\n  cols: "
+    << d.size() << "\n  data: ";
+  row(d);
+  s << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: ";
+  row({1, 0, 0, 0, 1, 0, 0, 0, 1});
+  s << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: ";
+  row({c.fx(), 0, c.cx(), 0, 0, c.fy(), c.cy(), 0, 0, 0, 1, 0});
+  return s.str();
+}
+
+}  // namespace flexvi
