@@ -56,7 +56,7 @@ grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "
 
 expect_error "glob matches nothing" "$T/o1.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.bmp" -o "$T/o1.yaml"
 expect_error "missing folder" "$T/o2.yaml" "$FLEXVI" calibrate camera --images "$T/nope/*.png" -o "$T/o2.yaml"
-expect_error "wrong pattern" "$T/o3.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
+expect_error "wrong pattern" "$T/o3.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[0-2].png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
 expect_error "malformed pattern" "$T/o4.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern 9x7 -o "$T/o4.yaml"
 expect_error "too few views" "$T/o5.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
 expect_error "unknown option" "$T/o6.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"

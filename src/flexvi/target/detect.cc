@@ -23,14 +23,17 @@ namespace flexvi {
 void DetectorOptions::Check() const {
   Require(subpix_half_window >= 1 && subpix_half_window <= 50,
           "sub-pixel window half-size must be 1..50 pixels");
+  Require(max_search_side_px == 0 || max_search_side_px >= 200,
+          "maximum search size must be 0 (off) or at least 200 pixels");
   Require(threads >= 0, "thread count must not be negative");
 }
 
 std::string DetectorOptions::Key(const Pattern& pattern) const {
   // Bump the version when detection code changes what it returns.
-  return "v1;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
+  return "v2;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
          std::to_string(pattern.rows) + ";sb=" + std::to_string(sector_based) +
-         ";win=" + std::to_string(subpix_half_window);
+         ";win=" + std::to_string(subpix_half_window) +
+         ";side=" + std::to_string(max_search_side_px);
 }
 
 std::string DefaultCacheDir() {
@@ -74,8 +77,26 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
         found = cv::findChessboardCornersSB(grey, size, corners,
                                             cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
       } else {
-        found = cv::findChessboardCorners(
-            grey, size, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+        const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+        const int side = std::max(grey.cols, grey.rows);
+        bool gate = true;
+        std::vector<cv::Point2f> coarse;
+        if (options.max_search_side_px > 0 && side > options.max_search_side_px) {
+          const double scale = static_cast<double>(options.max_search_side_px) / side;
+          cv::Mat small;
+          cv::resize(grey, small, cv::Size(), scale, scale, cv::INTER_AREA);
+          gate = cv::findChessboardCorners(small, size, coarse, flags);
+          // Pixel centres: x_full = (x_small + 0.5) / scale - 0.5.
+          for (auto& c : coarse)
+            c = (c + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(1.0 / scale) - cv::Point2f(0.5f, 0.5f);
+        }
+        if (gate) {
+          found = cv::findChessboardCorners(grey, size, corners, flags);
+          if (!found && !coarse.empty()) {
+            corners = coarse;
+            found = true;
+          }
+        }
         if (found) {
           const int w = options.subpix_half_window;
           cv::cornerSubPix(grey, corners, cv::Size(w, w), cv::Size(-1, -1),

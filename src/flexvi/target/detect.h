@@ -24,6 +24,13 @@ struct DetectorOptions {
   // Chessboards: use cv::findChessboardCornersSB (sector-based, slower, more robust to
   // blur and partial lighting) instead of cv::findChessboardCorners + cornerSubPix.
   bool sector_based = false;
+  // Images whose longer side exceeds this are first searched at a reduced scale, as a
+  // gate: OpenCV's search can take 40 s on a 1360 x 1024 image where the board has
+  // another size than asked (a wrong --pattern), about 2.5 s at 820 px. Where the gate
+  // finds the board, the corners come from the full-resolution search (the same corners
+  // as OpenCV's pipeline). On the real captures the gate misses 1 image of 240.
+  // 0: search at full size only.
+  int max_search_side_px = 820;
   // Half-size in pixels of the cornerSubPix search window (OpenCV's sample: 11x11 -> 5).
   int subpix_half_window = 5;
   // Folder of the detection cache; empty disables caching. Default: $XDG_CACHE_HOME/flexvi
