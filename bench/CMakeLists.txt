@@ -1,1 +1,3 @@
-
+add_executable(calib_bench calib_bench.cc)
+target_link_libraries(calib_bench PRIVATE flexvi_calib flexvi_synth flexvi_core opencv_calib3d)
+set_target_properties(calib_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

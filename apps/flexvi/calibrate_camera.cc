@@ -44,7 +44,6 @@ void Run(const CalibrateCameraArgs& a) {
   o.fix_aspect_ratio = a.fix_aspect_ratio;
   o.zero_tangential = a.zero_tangential;
   o.fix_k3 = a.fix_k3;
-  o.threads = a.detection.threads;
   Info("calibrating from " + std::to_string(views.size()) + " views (" +
        std::to_string(skipped.size()) + " images without the target)");
   const MonoCalibrationResult r =

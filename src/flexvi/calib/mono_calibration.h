@@ -36,7 +36,9 @@ struct MonoCalibrationOptions {
   // Diagnostics: a view is flagged when its RMS exceeds this multiple of the median's.
   double flag_view_factor = 3.0;
   int max_iterations = 100;          // Levenberg-Marquardt iterations a solve
-  int threads = 0;                   // 0: all cores
+  // Solver threads. 1 is fastest here: each view is small, and thread hand-offs cost
+  // more than they save (docs/benchmarks.md); 0: all cores.
+  int threads = 1;
   bool compute_std_dev = true;       // standard deviations from the covariance
 
   // The settings under which results are comparable to cv::calibrateCamera's.

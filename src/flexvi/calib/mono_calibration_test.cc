@@ -243,3 +243,26 @@ TEST(MonoCalibrationRealTest, MatchesOpenCVOnRealImages) {
 
 }  // namespace
 }  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// All 120 real images of camera 1, with the bow modelled: mrcal 2.2, an independent
+// solver, estimates a bow of about -0.23 mm on these images, fx about 2620 and cy about
+// 561 (../shared/notes/peer-figures.md); a flat-board fit gives fx about 2592, cy 614.
+TEST(MonoCalibrationRealTest, BoardBowAgreesWithMrcal) {
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), kBoard, DetectorOptions());
+  const auto views = ViewsFromDetections(kBoard, detections);
+  ASSERT_GE(views.size(), 115u);
+  const auto r = CalibrateCamera(views, detections[0].width, detections[0].height, {});
+  EXPECT_NEAR(r.board_warp.x(), -0.23, 0.05);
+  EXPECT_NEAR(r.camera.fx(), 2620, 8);
+  EXPECT_NEAR(r.camera.cy(), 561, 12);
+  // Rejection removes a few percent of corners at most.
+  EXPECT_LT(r.rejected_points.size(), 0.04 * views.size() * kBoard.NumPoints());
+}
+
+}  // namespace
+}  // namespace flexvi

@@ -1,0 +1,134 @@
+// Benchmark: our camera solver against cv::calibrateCamera on the same detections, at 12,
+// 24, 48 and 96 real views (../shared/data) and 264 synthetic views. Prints a Markdown
+// table (seconds, RMS) for docs/benchmarks.md. Optionally writes the detections as an
+// mrcal corners cache (--mrcal-corners FILE, with the view list it used) so that
+// bench/mrcal_compare.sh can time mrcal on exactly the same corners.
+//
+//   build/bin/calib_bench [--shared ../shared/data] [--threads 2] [--mrcal-corners F]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "flexvi/calib/mono_calibration.h"
+#include "flexvi/core/files.h"
+#include "flexvi/synth/render.h"
+
+using namespace flexvi;
+
+namespace {
+
+double Seconds(const std::chrono::steady_clock::time_point& t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double OpenCVCalibrate(const std::vector<ViewObservations>& views, int w, int h, double* seconds) {
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  for (const auto& v : views) {
+    obj.emplace_back();
+    img.emplace_back();
+    for (size_t i = 0; i < v.object_points.size(); ++i) {
+      obj.back().emplace_back(v.object_points[i].x(), v.object_points[i].y(), 0.f);
+      img.back().emplace_back(v.image_points[i].x(), v.image_points[i].y());
+    }
+  }
+  cv::Mat k, d;
+  std::vector<cv::Mat> rv, tv;
+  const auto t0 = std::chrono::steady_clock::now();
+  const double rms = cv::calibrateCamera(obj, img, cv::Size(w, h), k, d, rv, tv);
+  *seconds = Seconds(t0);
+  return rms;
+}
+
+double OursCalibrate(const std::vector<ViewObservations>& views, int w, int h, int threads,
+                     int repeats, double* seconds) {
+  MonoCalibrationOptions o = MonoCalibrationOptions::OpenCVCompatible();
+  o.threads = threads;
+  std::vector<double> times;
+  double rms = 0;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    rms = CalibrateCamera(views, w, h, o).rms_px;
+    times.push_back(Seconds(t0));
+  }
+  std::sort(times.begin(), times.end());
+  *seconds = times[times.size() / 2];
+  return rms;
+}
+
+void Row(const std::string& label, const std::vector<ViewObservations>& views, int w, int h, int threads) {
+  double t_cv = 0, t_ours = 0, t_ours1 = 0;
+  const double rms_cv = OpenCVCalibrate(views, w, h, &t_cv);
+  const int repeats = views.size() > 100 ? 3 : 7;
+  const double rms_ours = OursCalibrate(views, w, h, threads, repeats, &t_ours);
+  OursCalibrate(views, w, h, 1, repeats, &t_ours1);
+  std::printf("| %s | %zu | %.4f | %.8f | %.8f | %.4f | %.4f | %.0fx | %.0fx |\n", label.c_str(),
+              views.size(), t_cv, rms_cv, rms_ours, t_ours1, t_ours, t_cv / t_ours1, t_cv / t_ours);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string shared = "../shared/data", mrcal_corners;
+  int threads = 2;
+  bool real_only = false;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--shared")) shared = argv[i + 1];
+    if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--mrcal-corners")) mrcal_corners = argv[i + 1];
+    if (!std::strcmp(argv[i], "--real-only")) real_only = std::atoi(argv[i + 1]) != 0;
+  }
+  cv::setNumThreads(1);
+  std::printf("| set | views | OpenCV s | OpenCV RMS | ours RMS | ours s (1 thread) | ours s (%d threads) | speed-up 1 thread | speed-up %d threads |\n",
+              threads, threads);
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const std::string dir = shared + "/stereo-chessboard-9x7";
+  if (std::filesystem::exists(dir)) {
+    DetectorOptions d;
+    d.cache_dir = DefaultCacheDir();
+    const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), pattern, d);
+    const auto views = ViewsFromDetections(pattern, detections);
+    for (size_t n : {12, 24, 48, 96}) {
+      if (views.size() < n) break;
+      Row("real cam1", std::vector<ViewObservations>(views.begin(), views.begin() + n),
+          detections[0].width, detections[0].height, threads);
+    }
+    if (!mrcal_corners.empty()) {
+      // mrcal's corners cache: "filename x y level" per point, "filename - - -" when none.
+      std::ofstream out(mrcal_corners);
+      out << "# filename x y level\n";
+      for (const auto& det : detections) {
+        const std::string name = std::filesystem::path(det.file).filename().string();
+        if (!det.found) { out << name << " - - -\n"; continue; }
+        for (const auto& p : det.points) out << name << " " << p.x() << " " << p.y() << " 0\n";
+      }
+    }
+  } else {
+    std::printf("(no %s: real rows skipped)\n", dir.c_str());
+  }
+  if (real_only) return 0;
+  // 264 synthetic views: exact projections plus 0.2 px noise.
+  const Camera truth = ExampleCamera();
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0, 0.2);
+  std::vector<ViewObservations> synth;
+  for (const Rigid3& pose : RandomTargetPoses(truth, pattern, 264, 1)) {
+    ViewObservations v;
+    v.object_points = pattern.Points();
+    for (const auto& p : v.object_points)
+      v.image_points.push_back(truth.Project(pose * p) + Eigen::Vector2d(noise(rng), noise(rng)));
+    synth.push_back(v);
+  }
+  Row("synthetic", synth, truth.width(), truth.height(), threads);
+  return 0;
+}
