@@ -49,8 +49,9 @@ double OpenCVCalibrate(const std::vector<ViewObservations>& views, int w, int h,
 }
 
 double OursCalibrate(const std::vector<ViewObservations>& views, int w, int h, int threads,
-                     int repeats, double* seconds) {
-  MonoCalibrationOptions o = MonoCalibrationOptions::OpenCVCompatible();
+                     int repeats, double* seconds, bool full_model = false) {
+  MonoCalibrationOptions o =
+      full_model ? MonoCalibrationOptions() : MonoCalibrationOptions::OpenCVCompatible();
   o.threads = threads;
   std::vector<double> times;
   double rms = 0;
@@ -65,13 +66,15 @@ double OursCalibrate(const std::vector<ViewObservations>& views, int w, int h, i
 }
 
 void Row(const std::string& label, const std::vector<ViewObservations>& views, int w, int h, int threads) {
-  double t_cv = 0, t_ours = 0, t_ours1 = 0;
+  double t_cv = 0, t_ours = 0, t_ours1 = 0, t_full = 0;
   const double rms_cv = OpenCVCalibrate(views, w, h, &t_cv);
   const int repeats = views.size() > 100 ? 3 : 7;
   const double rms_ours = OursCalibrate(views, w, h, threads, repeats, &t_ours);
   OursCalibrate(views, w, h, 1, repeats, &t_ours1);
-  std::printf("| %s | %zu | %.4f | %.8f | %.8f | %.4f | %.4f | %.0fx | %.0fx |\n", label.c_str(),
-              views.size(), t_cv, rms_cv, rms_ours, t_ours1, t_ours, t_cv / t_ours1, t_cv / t_ours);
+  const double rms_full = OursCalibrate(views, w, h, 1, repeats, &t_full, true);
+  std::printf("| %s | %zu | %.4f | %.8f | %.8f | %.4f | %.4f | %.0fx | %.0fx | %.4f | %.4f |\n",
+              label.c_str(), views.size(), t_cv, rms_cv, rms_ours, t_ours1, t_ours, t_cv / t_ours1,
+              t_cv / t_ours, t_full, rms_full);
   std::fflush(stdout);
 }
 
@@ -88,9 +91,9 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--real-only")) real_only = std::atoi(argv[i + 1]) != 0;
   }
   cv::setNumThreads(1);
-  std::printf("| set | views | OpenCV s | OpenCV RMS | ours RMS | ours s (1 thread) | ours s (%d threads) | speed-up 1 thread | speed-up %d threads |\n",
+  std::printf("| set | views | OpenCV s | OpenCV RMS | ours RMS | ours s (1 thread) | ours s (%d threads) | speed-up 1 thread | speed-up %d threads | ours s, bow + outliers (1 thread) | its RMS |\n",
               threads, threads);
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
   const std::string dir = shared + "/stereo-chessboard-9x7";
   if (std::filesystem::exists(dir)) {
