@@ -1,0 +1,70 @@
+#include "flexvi/synth/handeye_poses.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "flexvi/core/error.h"
+
+namespace flexvi {
+
+void SynthHandEyeOptions::Check() const {
+  Require(num_poses >= 3, "synthetic hand-eye sets need at least 3 poses");
+  Require(num_outliers >= 0 && num_outliers < num_poses, "outliers must be fewer than poses");
+  Require(rotation_noise_deg >= 0 && translation_noise >= 0, "noise must not be negative");
+}
+
+SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {
+  o.Check();
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> n01(0, 1);
+  const double deg = M_PI / 180.0;
+  auto random_unit = [&]() {
+    Eigen::Vector3d v(n01(rng), n01(rng), n01(rng));
+    return Eigen::Vector3d(v.normalized());
+  };
+  SynthHandEyeSet s;
+  // A camera mounted 100 mm off the flange, looking along the flange's z, turned a bit.
+  s.T_flange_camera = Rigid3::FromAxisAngle(Eigen::Vector3d(0.1, -0.2, 1.3), Eigen::Vector3d(40, -90, 120));
+  s.T_base_target = Rigid3::FromAxisAngle(Eigen::Vector3d(0.05, 0.02, 0.6), Eigen::Vector3d(900, 300, 50));
+  // Nominal camera pose: looking down at the target centre from camera_distance.
+  const Rigid3 T_target_camera0 =
+      Rigid3::FromAxisAngle(Eigen::Vector3d(M_PI, 0, 0), Eigen::Vector3d(60, 40, -o.camera_distance));
+  const Eigen::Vector3d centre(60, 40, 0);
+  auto noise = [&]() {
+    const Eigen::Vector3d dr(n01(rng), n01(rng), n01(rng)), dt(n01(rng), n01(rng), n01(rng));
+    return Rigid3::FromAxisAngle(dr * o.rotation_noise_deg * deg, dt * o.translation_noise);
+  };
+  s.poses.unit = "mm";
+  s.poses.source = "synthetic";
+  for (int i = 0; i < o.num_poses; ++i) {
+    // Turn the camera about the target centre, about a random axis, then shift it.
+    const Rigid3 turn = Rigid3(Eigen::Matrix3d::Identity(), centre) *
+                        Rigid3::FromAxisAngle(random_unit() * (0.3 + 0.7 * std::abs(u(rng))) * o.max_rotation_deg * deg,
+                                              Eigen::Vector3d::Zero()) *
+                        Rigid3(Eigen::Matrix3d::Identity(), -centre);
+    const Rigid3 shift(Eigen::Matrix3d::Identity(),
+                       Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng)) * o.max_translation);
+    const Rigid3 T_target_camera = shift * turn * T_target_camera0;
+    const Rigid3 T_base_flange = s.T_base_target * T_target_camera * s.T_flange_camera.Inverse();
+    // Robot error at the flange (its frame), camera error in the camera frame.
+    s.poses.T_base_flange.push_back(T_base_flange * noise());
+    s.poses.T_camera_target.push_back(noise() * T_target_camera.Inverse());
+  }
+  std::vector<int> idx(o.num_poses);
+  std::iota(idx.begin(), idx.end(), 0);
+  std::shuffle(idx.begin(), idx.end(), rng);
+  for (int k = 0; k < o.num_outliers; ++k) {
+    const int i = idx[k];
+    s.outliers.push_back(i);
+    s.poses.T_camera_target[i] =
+        Rigid3::FromAxisAngle(random_unit() * o.outlier_rotation_deg * deg, random_unit() * o.outlier_translation) *
+        s.poses.T_camera_target[i];
+  }
+  std::sort(s.outliers.begin(), s.outliers.end());
+  return s;
+}
+
+}  // namespace flexvi
