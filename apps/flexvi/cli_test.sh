@@ -65,6 +65,51 @@ expect_error "corrupt image" "$T/o7.yaml" "$FLEXVI" calibrate camera --images "$
 expect_error "output folder missing" "$T/no/o8.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
 expect_error "missing camera file" "$T/u" "$FLEXVI" undistort --camera "$T/none.yaml" --images "$T/set/img_000.png" --out-dir "$T/u"
 
+# Hand-eye from a synthetic pose set: the truth is in the file.
+"$FLEXVI" synth handeye -o "$T/he.json" --seed 2 >/dev/null || bad "synth handeye"
+"$FLEXVI" calibrate handeye --poses "$T/he.json" -o "$T/he.yaml" --json >"$T/he_out.json" 2>/dev/null || bad "calibrate handeye"
+python3 - "$T/he.json" "$T/he_out.json" <<'PY' && ok || bad "hand-eye result against the truth"
+import json, sys
+truth = json.load(open(sys.argv[1]))["truth"]["T_flange_camera"]
+r = json.load(open(sys.argv[2]))
+x = r["T_flange_camera"]
+assert max(abs(x[i][3] - truth[i][3]) for i in range(3)) < 2.0, (x, truth)
+assert max(abs(x[i][j] - truth[i][j]) for i in range(3) for j in range(3)) < 0.005
+assert r["translation_variance_sum"] > 0 and r["unit"] == "mm" and len(r["quaternion_xyzw"]) == 4
+PY
+# Hand-eye from images: robot poses made for a known X from the synthetic set's truth.
+python3 - "$T/set/ground_truth.json" "$T/robot.json" <<'PY' || bad "robot pose file"
+import json, math, sys
+gt = json.load(open(sys.argv[1]))
+def mul(a, b): return [[sum(a[i][k] * b[k][j] for k in range(4)) for j in range(4)] for i in range(4)]
+def inv(t):
+    r = [[t[j][i] for j in range(3)] for i in range(3)]
+    p = [-sum(r[i][k] * t[k][3] for k in range(3)) for i in range(3)]
+    return [r[0] + [p[0]], r[1] + [p[1]], r[2] + [p[2]], [0, 0, 0, 1]]
+c, s = math.cos(0.4), math.sin(0.4)
+X = [[c, -s, 0, 30], [s, c, 0, -60], [0, 0, 1, 110], [0, 0, 0, 1]]          # T_flange_camera
+C = [[1, 0, 0, 800], [0, -1, 0, 200], [0, 0, -1, -100], [0, 0, 0, 1]]       # T_base_target
+poses = [{"T_base_flange": mul(mul(C, inv(v["T_camera_target"])), inv(X))} for v in gt["views"]]
+json.dump({"units": "mm", "poses": poses, "truth_T_flange_camera": X}, open(sys.argv[2], "w"))
+PY
+"$FLEXVI" calibrate handeye --images "$T/set/*.png" --camera "$T/set/true_camera.yaml" --robot-poses "$T/robot.json" \
+  --pattern chessboard:9x7:20 --cache "$T/cache" -o "$T/he_img.yaml" --json >"$T/he_img.json" 2>/dev/null || bad "calibrate handeye from images"
+python3 - "$T/robot.json" "$T/he_img.json" <<'PY' && ok || bad "hand-eye from images against the truth"
+import json, sys
+truth = json.load(open(sys.argv[1]))["truth_T_flange_camera"]
+x = json.load(open(sys.argv[2]))["T_flange_camera"]
+assert max(abs(x[i][3] - truth[i][3]) for i in range(3)) < 1.0, (x, truth)
+assert max(abs(x[i][j] - truth[i][j]) for i in range(3) for j in range(3)) < 0.002
+PY
+printf '{"units": "mm", "poses": [{"T_base_flange": [[1.3,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}' >"$T/bad_rot.json"
+expect_error "non-orthonormal rotation" "$T/h1.yaml" "$FLEXVI" calibrate handeye --poses "$T/bad_rot.json" -o "$T/h1.yaml"
+python3 -c "import json,sys; d=json.load(open(sys.argv[1])); d['poses']=d['poses'][:2]; json.dump(d,open(sys.argv[2],'w'))" "$T/he.json" "$T/two.json"
+expect_error "fewer than three poses" "$T/h2.yaml" "$FLEXVI" calibrate handeye --poses "$T/two.json" -o "$T/h2.yaml"
+expect_error "missing pose file" "$T/h3.yaml" "$FLEXVI" calibrate handeye --poses "$T/none.json" -o "$T/h3.yaml"
+"$FLEXVI" synth handeye -o "$T/flat.json" --max-rotation 0.5 --rotation-noise 0 --translation-noise 0 >/dev/null
+expect_error "degenerate motions" "$T/h4.yaml" "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h4.yaml"
+"$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h5.yaml" --allow-degenerate >/dev/null 2>&1 && grep -q "warnings" "$T/h5.yaml" && ok || bad "--allow-degenerate keeps the warning"
+
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   "$FLEXVI" calibrate camera --images "$SHARED/stereo-chessboard-9x7/cam1_0*.jpg" -o "$T/real.yaml" \
     --cache "$T/cache" --json >"$T/real.json" 2>/dev/null || bad "real calibration failed"

@@ -41,6 +41,8 @@ void AddCalibrateCamera(CLI::App* calibrate);
 void AddDetect(CLI::App* app);
 void AddUndistort(CLI::App* app);
 void AddSynthCamera(CLI::App* synth);
+void AddCalibrateHandEye(CLI::App* calibrate);
+void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 
 }  // namespace flexvi::app

@@ -13,6 +13,7 @@
 #include "flexvi/handeye/andreff.h"
 #include "flexvi/handeye/horaud.h"
 #include "flexvi/handeye/park_martin.h"
+#include "flexvi/handeye/robot_world.h"
 #include "flexvi/handeye/tsai_lenz.h"
 
 namespace flexvi {
@@ -28,7 +29,10 @@ HandEyeMethod ParseHandEyeMethod(const std::string& n) {
   if (n == "horaud") return HandEyeMethod::kHoraud;
   if (n == "andreff") return HandEyeMethod::kAndreff;
   if (n == "daniilidis") return HandEyeMethod::kDaniilidis;
-  throw Error("unknown hand-eye method '" + n + "': use refined, park, tsai, horaud, andreff or daniilidis");
+  if (n == "shah") return HandEyeMethod::kShah;
+  if (n == "li") return HandEyeMethod::kLi;
+  throw Error("unknown hand-eye method '" + n +
+              "': use refined, park, tsai, horaud, andreff, daniilidis, shah or li");
 }
 
 std::string HandEyeMethodName(HandEyeMethod m) {
@@ -39,6 +43,8 @@ std::string HandEyeMethodName(HandEyeMethod m) {
     case HandEyeMethod::kHoraud: return "horaud";
     case HandEyeMethod::kAndreff: return "andreff";
     case HandEyeMethod::kDaniilidis: return "daniilidis";
+    case HandEyeMethod::kShah: return "shah";
+    case HandEyeMethod::kLi: return "li";
   }
   return "?";
 }
@@ -204,6 +210,12 @@ Rigid3 SolveHandEye(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V,
     case HandEyeMethod::kAndreff: return SolveAndreff(movements);
     case HandEyeMethod::kDaniilidis: return OpenCVDaniilidis(G, V);
     case HandEyeMethod::kRefined: return Refine(G, V, SolveParkMartin(movements)).X;
+    case HandEyeMethod::kShah:
+    case HandEyeMethod::kLi: {
+      std::vector<Rigid3> b;
+      for (const auto& v : V) b.push_back(v.Inverse());
+      return (method == HandEyeMethod::kShah ? SolveShah(G, b) : SolveLi(G, b)).X;
+    }
   }
   return Rigid3();
 }

@@ -21,6 +21,8 @@ enum class HandEyeMethod {
   kHoraud,
   kAndreff,
   kDaniilidis,  // OpenCV's implementation (all pairs only)
+  kShah,        // robot-world AX = ZB on absolute poses (no movement pairs)
+  kLi,          // robot-world AX = ZB, one linear system
 };
 enum class HandEyeSetup { kEyeInHand, kEyeToHand };
 

@@ -44,7 +44,8 @@ const std::vector<std::pair<const char*, cv::HandEyeCalibrationMethod>> kOpenCVM
 
 const HandEyeMethod kAllMethods[] = {HandEyeMethod::kRefined, HandEyeMethod::kParkMartin,
                                      HandEyeMethod::kTsaiLenz, HandEyeMethod::kHoraud,
-                                     HandEyeMethod::kAndreff, HandEyeMethod::kDaniilidis};
+                                     HandEyeMethod::kAndreff, HandEyeMethod::kDaniilidis,
+                                     HandEyeMethod::kShah, HandEyeMethod::kLi};
 
 TEST(HandEyeTest, NoiseFreeEveryMethodRecoversX) {
   SynthHandEyeOptions so;
@@ -53,7 +54,9 @@ TEST(HandEyeTest, NoiseFreeEveryMethodRecoversX) {
   const auto s = MakeSyntheticHandEye(so);
   for (PairMode pairs : {PairMode::kAll, PairMode::kConsecutive}) {
     for (HandEyeMethod m : kAllMethods) {
-      if (m == HandEyeMethod::kDaniilidis && pairs != PairMode::kAll) continue;
+      if ((m == HandEyeMethod::kDaniilidis || m == HandEyeMethod::kShah || m == HandEyeMethod::kLi) &&
+          pairs != PairMode::kAll)
+        continue;
       HandEyeOptions o;
       o.method = m;
       o.pairs = pairs;
@@ -211,6 +214,14 @@ TEST(HandEyeRealTest, DefaultBeatsOpenCVOnRealPoses) {
     EXPECT_LT(ours.translation_variance_sum, theirs.translation_variance_sum) << name;
   }
   std::printf("ours (refined)    variance sum %.4f mm^2\n", ours.translation_variance_sum);
+  // X turns by about 180 degrees here, where Tsai-Lenz's parametrisation degenerates:
+  // OpenCV's Tsai gives 28 mm^2; ours, re-solved relative to a first estimate, matches Park.
+  HandEyeOptions tsai;
+  tsai.method = HandEyeMethod::kTsaiLenz;
+  HandEyeOptions park;
+  park.method = HandEyeMethod::kParkMartin;
+  EXPECT_LT(CalibrateHandEye(poses, tsai).translation_variance_sum,
+            1.05 * CalibrateHandEye(poses, park).translation_variance_sum);
   // The peers' figure for OpenCV's Park on this file (../shared/notes/peer-figures.md).
   EXPECT_LT(ours.translation_variance_sum, 0.80);
 }

@@ -153,6 +153,29 @@ PoseSet ParsePoseSetCsv(const std::string& text, const std::string& source) {
   return out;
 }
 
+std::vector<Rigid3> LoadRobotPoses(const std::string& path, std::string* unit) {
+  json doc;
+  try {
+    doc = json::parse(ReadFile(path));
+  } catch (const json::exception& e) {
+    throw Error("'" + path + "' is not valid JSON (" + std::string(e.what()) + ")");
+  }
+  Require(doc.contains("poses") && doc["poses"].is_array(), "'" + path + "' has no \"poses\" array");
+  if (unit) *unit = doc.value("units", doc.value("unit", std::string("mm")));
+  std::vector<Rigid3> out;
+  int index = 0;
+  for (const auto& p : doc["poses"]) {
+    const std::string where = "'" + path + "' pose " + std::to_string(index++);
+    if (p.contains("T_base_flange")) {
+      out.push_back(TransformFromJson(p["T_base_flange"], where + " T_base_flange"));
+    } else {
+      Require(p.contains("T_flange_base"), where + " has no T_base_flange (or T_flange_base)");
+      out.push_back(TransformFromJson(p["T_flange_base"], where + " T_flange_base").Inverse());
+    }
+  }
+  return out;
+}
+
 PoseSet LoadPoseSet(const std::string& path) {
   const std::string text = ReadFile(path);
   if (path.size() > 4 && path.substr(path.size() - 4) == ".csv") return ParsePoseSetCsv(text, path);

@@ -33,6 +33,10 @@ struct PoseSet {
 PoseSet LoadPoseSet(const std::string& path);
 PoseSet ParsePoseSetJson(const std::string& text, const std::string& source);
 PoseSet ParsePoseSetCsv(const std::string& text, const std::string& source);
+// Robot poses only ({"units": ..., "poses": [{"T_base_flange": ...}]}, or T_flange_base),
+// for pairing with camera poses computed from images.
+std::vector<Rigid3> LoadRobotPoses(const std::string& path, std::string* unit);
+
 // Writes the 2014 JSON form (T_base_flange, T_object_camera).
 std::string PoseSetToJson(const PoseSet& poses);
 

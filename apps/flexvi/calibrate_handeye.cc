@@ -1,0 +1,180 @@
+// flexvi calibrate handeye: the camera-robot transform from matched poses (or from images
+// of a target and the robot's poses), with the diagnostics of how well it fits.
+#include <iostream>
+#include <memory>
+
+#include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/handeye/calibrate_handeye.h"
+#include "flexvi/io/camera_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct HandEyeArgs {
+  std::string poses;
+  DetectionArgs detection;  // image input
+  std::string camera;
+  std::string robot_poses;
+  std::string method = "refined";
+  std::string pairs = "all";
+  std::string setup = "eye-in-hand";
+  std::string output;
+  bool json = false;
+  bool allow_degenerate = false;
+};
+
+// Camera poses from images: PnP with the camera's intrinsics, paired with robot poses in
+// file order. Images without the target drop their robot pose too.
+PoseSet PosesFromImages(const HandEyeArgs& a) {
+  Require(!a.camera.empty() && !a.robot_poses.empty(),
+          "image input needs --camera (intrinsics) and --robot-poses (JSON with T_base_flange)");
+  const Camera camera = ReadOpenCVCamera(a.camera);
+  const Pattern pattern = Pattern::Parse(a.detection.pattern);
+  std::string unit;
+  const auto robot = LoadRobotPoses(a.robot_poses, &unit);
+  Require(unit == pattern.unit, "robot poses are in " + unit + " but the pattern spacing in " +
+                                    pattern.unit + ": give both in one unit (e.g. --pattern chessboard:9x7:20mm)");
+  const auto detections = DetectAll(a.detection, pattern);
+  Require(detections.size() == robot.size(),
+          std::to_string(detections.size()) + " images but " + std::to_string(robot.size()) +
+              " robot poses: they must match one to one, in sorted file order");
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  std::vector<cv::Point3d> obj;
+  for (const auto& p : pattern.Points()) obj.emplace_back(p.x(), p.y(), p.z());
+  PoseSet out;
+  out.unit = unit;
+  out.source = a.detection.images;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    if (!detections[i].found) {
+      Info(detections[i].file + ": " + detections[i].reason + "; its robot pose is left out");
+      continue;
+    }
+    std::vector<cv::Point2d> img;
+    for (const auto& p : detections[i].points) img.emplace_back(p.x(), p.y());
+    cv::Vec3d rvec, tvec;
+    cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
+    cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+    out.T_base_flange.push_back(robot[i]);
+    out.T_camera_target.push_back(Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]),
+                                                        Eigen::Vector3d(tvec[0], tvec[1], tvec[2])));
+  }
+  Require(out.T_base_flange.size() >= 3, "the target was found in fewer than 3 images; hand-eye needs 3 poses");
+  return out;
+}
+
+nlohmann::json ResultJson(const HandEyeResult& r, const HandEyeOptions& o) {
+  using nlohmann::json;
+  const double deg = 180.0 / M_PI;
+  json movements = json::array();
+  for (const auto& m : r.movements)
+    movements.push_back({{"i", m.i}, {"j", m.j}, {"translation", m.translation}, {"rotation_deg", m.rotation_deg}});
+  json per_pose = json::array();
+  for (const auto& c : r.fixed_per_pose)
+    per_pose.push_back({{"translation", {c.translation().x(), c.translation().y(), c.translation().z()}}});
+  const Eigen::Vector4d q = r.X.QuaternionXyzw();
+  const Eigen::Vector3d rpy = r.X.RollPitchYaw() * deg;
+  return {{r.x_name, MatrixJson(r.X.Matrix())},
+          {"matrix_layout", "4x4 row-major, " + r.x_name + " maps " +
+                                (o.setup == HandEyeSetup::kEyeInHand ? "camera to flange" : "camera to base") +
+                                " coordinates"},
+          {"translation", {r.X.translation().x(), r.X.translation().y(), r.X.translation().z()}},
+          {"quaternion_xyzw", {q[0], q[1], q[2], q[3]}},
+          {"roll_pitch_yaw_deg", {rpy[0], rpy[1], rpy[2]}},
+          {"unit", r.unit},
+          {"method", HandEyeMethodName(o.method)},
+          {"pairs", o.pairs == PairMode::kAll ? "all" : "consecutive"},
+          {"setup", o.setup == HandEyeSetup::kEyeInHand ? "eye-in-hand" : "eye-to-hand"},
+          {"translation_std", {r.translation_std.x(), r.translation_std.y(), r.translation_std.z()}},
+          {"rotation_std_deg", {r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z()}},
+          {"precision_of", r.fixed_name},
+          {"translation_variance", {r.translation_variance.x(), r.translation_variance.y(), r.translation_variance.z()}},
+          {"translation_variance_sum", r.translation_variance_sum},
+          {"rotation_spread_deg", r.rotation_spread_deg},
+          {"movements", movements},
+          {"per_pose_" + r.fixed_name, per_pose},
+          {"warnings", r.warnings}};
+}
+
+std::string ResultYaml(const HandEyeResult& r, const HandEyeOptions& o) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  cv::Mat m;
+  cv::eigen2cv(Eigen::Matrix4d(r.X.Matrix()), m);
+  fs << r.x_name << m;
+  const Eigen::Vector4d q = r.X.QuaternionXyzw();
+  const Eigen::Vector3d rpy = r.X.RollPitchYaw() * (180.0 / M_PI);
+  fs << "translation" << cv::Mat(std::vector<double>{r.X.translation().x(), r.X.translation().y(), r.X.translation().z()}, true);
+  fs << "quaternion_xyzw" << cv::Mat(std::vector<double>{q[0], q[1], q[2], q[3]}, true);
+  fs << "roll_pitch_yaw_deg" << cv::Mat(std::vector<double>{rpy[0], rpy[1], rpy[2]}, true);
+  fs << "unit" << r.unit;
+  fs << "method" << HandEyeMethodName(o.method);
+  fs << "setup" << (o.setup == HandEyeSetup::kEyeInHand ? "eye-in-hand" : "eye-to-hand");
+  fs << "translation_std" << cv::Mat(std::vector<double>{r.translation_std.x(), r.translation_std.y(), r.translation_std.z()}, true);
+  fs << "rotation_std_deg" << cv::Mat(std::vector<double>{r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z()}, true);
+  fs << "translation_variance" << cv::Mat(std::vector<double>{r.translation_variance.x(), r.translation_variance.y(), r.translation_variance.z()}, true);
+  fs << "translation_variance_sum" << r.translation_variance_sum;
+  fs << "rotation_spread_deg" << r.rotation_spread_deg;
+  fs << "warnings" << "[";
+  for (const auto& w : r.warnings) fs << w;
+  fs << "]";
+  return fs.releaseAndGetString();
+}
+
+void Run(const HandEyeArgs& a) {
+  RequireWritableOutput(a.output);
+  HandEyeOptions o;
+  o.method = ParseHandEyeMethod(a.method);
+  o.pairs = a.pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
+  o.setup = a.setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
+  o.allow_degenerate = a.allow_degenerate;
+  Require(a.poses.empty() != a.detection.images.empty(),
+          "give either --poses FILE or --images GLOB with --camera and --robot-poses");
+  const PoseSet poses = a.poses.empty() ? PosesFromImages(a) : LoadPoseSet(a.poses);
+  const HandEyeResult r = CalibrateHandEye(poses, o);
+  for (const auto& w : r.warnings) Info("warning: " + w);
+  WriteFileAtomically(a.output, ResultYaml(r, o));
+  if (a.json) {
+    std::cout << ResultJson(r, o).dump(1) << "\n";
+    return;
+  }
+  const Eigen::Matrix4d m = r.X.Matrix();
+  std::printf("%s (%s, %zu poses, %zu movements, method %s):\n", r.x_name.c_str(), r.unit.c_str(),
+              poses.T_base_flange.size(), r.movements.size(), HandEyeMethodName(o.method).c_str());
+  for (int i = 0; i < 4; ++i) std::printf("  %12.6f %12.6f %12.6f %12.4f\n", m(i, 0), m(i, 1), m(i, 2), m(i, 3));
+  std::printf("%s translation variance %.4f %.4f %.4f, sum %.4f %s^2; rotation spread %.4f deg\n",
+              r.fixed_name.c_str(), r.translation_variance.x(), r.translation_variance.y(),
+              r.translation_variance.z(), r.translation_variance_sum, r.unit.c_str(), r.rotation_spread_deg);
+  std::printf("written %s\n", a.output.c_str());
+}
+
+}  // namespace
+
+void AddCalibrateHandEye(CLI::App* calibrate) {
+  auto args = std::make_shared<HandEyeArgs>();
+  auto* cmd = calibrate->add_subcommand("handeye", "camera-robot transform (AX = XB)");
+  cmd->add_option("--poses", args->poses, "pose file: JSON (T_base_flange + T_object_camera or T_camera_target) or CSV");
+  args->detection.Add(cmd, false);
+  cmd->add_option("--camera", args->camera, "with --images: OpenCV YAML intrinsics");
+  cmd->add_option("--robot-poses", args->robot_poses, "with --images: JSON of T_base_flange, one per image (sorted)");
+  cmd->add_option("--method", args->method, "refined | park | tsai | horaud | andreff | daniilidis | shah | li")
+      ->check(CLI::IsMember({"refined", "park", "tsai", "horaud", "andreff", "daniilidis", "shah", "li"}))
+      ->capture_default_str();
+  cmd->add_option("--pairs", args->pairs, "movement pairs: all | consecutive")
+      ->check(CLI::IsMember({"all", "consecutive"}))->capture_default_str();
+  cmd->add_option("--setup", args->setup, "eye-in-hand (X = T_flange_camera) | eye-to-hand (X = T_base_camera)")
+      ->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "YAML file to write")->required();
+  cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_flag("--allow-degenerate", args->allow_degenerate, "solve degenerate motions anyway (the warning stays in the output)");
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,46 @@
+// flexvi synth handeye: a pose set for a known T_flange_camera, with noise and outliers.
+#include <memory>
+
+#include "common.h"
+#include "flexvi/core/files.h"
+#include "flexvi/synth/handeye_poses.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct SynthHandEyeArgs {
+  std::string output;
+  SynthHandEyeOptions options;
+};
+
+void Run(const SynthHandEyeArgs& a) {
+  RequireWritableOutput(a.output);
+  const SynthHandEyeSet s = MakeSyntheticHandEye(a.options);
+  nlohmann::json doc = nlohmann::json::parse(PoseSetToJson(s.poses));
+  doc["truth"] = {{"T_flange_camera", MatrixJson(s.T_flange_camera.Matrix())},
+                  {"T_base_target", MatrixJson(s.T_base_target.Matrix())},
+                  {"outlier_poses", s.outliers}};
+  WriteFileAtomically(a.output, doc.dump(1));
+  std::printf("wrote %d poses (%zu outliers) to %s; the truth is in its \"truth\" entry\n",
+              a.options.num_poses, s.outliers.size(), a.output.c_str());
+}
+
+}  // namespace
+
+void AddSynthHandEye(CLI::App* synth) {
+  auto args = std::make_shared<SynthHandEyeArgs>();
+  auto* cmd = synth->add_subcommand("handeye", "robot and camera poses for a known hand-eye transform");
+  auto& o = args->options;
+  cmd->add_option("-o,--output", args->output, "JSON pose file to write")->required();
+  cmd->add_option("--poses", o.num_poses, "number of poses")->check(CLI::Range(3, 100000))->capture_default_str();
+  cmd->add_option("--distance", o.camera_distance, "camera to target, mm")->capture_default_str();
+  cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->capture_default_str();
+  cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->capture_default_str();
+  cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->capture_default_str();
+  cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->capture_default_str();
+  cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app
