@@ -12,6 +12,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/handeye/calibrate_handeye.h"
+#include "flexvi/handeye/reprojection_refine.h"
 #include "flexvi/io/camera_yaml.h"
 
 namespace flexvi::app {
@@ -33,7 +34,13 @@ struct HandEyeArgs {
 
 // Camera poses from images: PnP with the camera's intrinsics, paired with robot poses in
 // file order. Images without the target drop their robot pose too.
-PoseSet PosesFromImages(const HandEyeArgs& a) {
+struct ImagePoses {
+  PoseSet poses;
+  Camera camera;
+  std::vector<CornerObservations> corners;
+};
+
+ImagePoses PosesFromImages(const HandEyeArgs& a) {
   Require(!a.camera.empty() && !a.robot_poses.empty(),
           "image input needs --camera (intrinsics) and --robot-poses (JSON with T_base_flange)");
   const Camera camera = ReadOpenCVCamera(a.camera);
@@ -50,7 +57,9 @@ PoseSet PosesFromImages(const HandEyeArgs& a) {
   cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
   std::vector<cv::Point3d> obj;
   for (const auto& p : pattern.Points()) obj.emplace_back(p.x(), p.y(), p.z());
-  PoseSet out;
+  ImagePoses result;
+  result.camera = camera;
+  PoseSet& out = result.poses;
   out.unit = unit;
   out.source = a.detection.images;
   for (size_t i = 0; i < detections.size(); ++i) {
@@ -64,11 +73,12 @@ PoseSet PosesFromImages(const HandEyeArgs& a) {
     cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
     cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
     out.T_base_flange.push_back(robot[i]);
+    result.corners.push_back({pattern.Points(), detections[i].points});
     out.T_camera_target.push_back(Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]),
                                                         Eigen::Vector3d(tvec[0], tvec[1], tvec[2])));
   }
   Require(out.T_base_flange.size() >= 3, "the target was found in fewer than 3 images; hand-eye needs 3 poses");
-  return out;
+  return result;
 }
 
 nlohmann::json ResultJson(const HandEyeResult& r, const HandEyeOptions& o) {
@@ -137,12 +147,29 @@ void Run(const HandEyeArgs& a) {
   o.allow_degenerate = a.allow_degenerate;
   Require(a.poses.empty() != a.detection.images.empty(),
           "give either --poses FILE or --images GLOB with --camera and --robot-poses");
-  const PoseSet poses = a.poses.empty() ? PosesFromImages(a) : LoadPoseSet(a.poses);
-  const HandEyeResult r = CalibrateHandEye(poses, o);
+  ImagePoses from_images;
+  if (a.poses.empty()) from_images = PosesFromImages(a);
+  const PoseSet poses = a.poses.empty() ? from_images.poses : LoadPoseSet(a.poses);
+  HandEyeResult r = CalibrateHandEye(poses, o);
+  double reprojection_rms = -1;
+  if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined) {
+    // With images, the refinement minimises the corners' reprojection error instead.
+    std::vector<Rigid3> g = poses.T_base_flange;
+    if (o.setup == HandEyeSetup::kEyeToHand)
+      for (auto& t : g) t = t.Inverse();
+    const auto refined = RefineHandEyeByReprojection(from_images.camera, g, from_images.corners, r.X,
+                                                     MeanPose(r.fixed_per_pose));
+    r.X = refined.X;
+    reprojection_rms = refined.rms_px;
+    EvaluateHandEye(poses, o, &r);
+    Info("refined on the corners' reprojection error: RMS " + std::to_string(refined.rms_px) + " px");
+  }
   for (const auto& w : r.warnings) Info("warning: " + w);
   WriteFileAtomically(a.output, ResultYaml(r, o));
   if (a.json) {
-    std::cout << ResultJson(r, o).dump(1) << "\n";
+    auto j = ResultJson(r, o);
+    if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
+    std::cout << j.dump(1) << "\n";
     return;
   }
   const Eigen::Matrix4d m = r.X.Matrix();

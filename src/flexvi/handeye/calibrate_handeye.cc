@@ -55,6 +55,19 @@ void HandEyeOptions::Check() const {
           "the daniilidis method (OpenCV's) uses all pairs only: drop --pairs consecutive");
 }
 
+Rigid3 MeanPose(const std::vector<Rigid3>& poses) {
+  Eigen::Matrix3d rs = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d ts = Eigen::Vector3d::Zero();
+  for (const auto& c : poses) {
+    rs += c.RotationMatrix();
+    ts += c.translation();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(rs, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  return Rigid3(Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose()), ts / poses.size());
+}
+
 namespace {
 
 // Pose consistency of G_i X V_i = C (C = T_base_target), measured in the camera frame:
@@ -109,18 +122,9 @@ Rigid3 FromParams(const std::array<double, 6>& p) {
 }
 
 Rigid3 MeanOfFixed(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, const Rigid3& X) {
-  // Chordal mean rotation, arithmetic mean translation.
-  Eigen::Matrix3d rs = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d ts = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < G.size(); ++i) {
-    const Rigid3 c = G[i] * X * V[i];
-    rs += c.RotationMatrix();
-    ts += c.translation();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(rs, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
-  return Rigid3(Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose()), ts / G.size());
+  std::vector<Rigid3> fixed;
+  for (size_t i = 0; i < G.size(); ++i) fixed.push_back(G[i] * X * V[i]);
+  return MeanPose(fixed);
 }
 
 struct Refinement {
@@ -255,7 +259,7 @@ void EvaluateHandEye(const PoseSet& poses, const HandEyeOptions& o, HandEyeResul
   for (const auto& c : r->fixed_per_pose)
     r->translation_variance += (c.translation() - mean).cwiseAbs2() / (n - 1);
   r->translation_variance_sum = r->translation_variance.sum();
-  const Rigid3 mean_pose = MeanOfFixed(G, V, r->X);
+  const Rigid3 mean_pose = MeanPose(r->fixed_per_pose);
   double sq = 0;
   for (const auto& c : r->fixed_per_pose) sq += std::pow(RotationAngleBetween(c, mean_pose) / kDeg, 2);
   r->rotation_spread_deg = std::sqrt(sq / n);

@@ -71,6 +71,9 @@ HandEyeResult CalibrateHandEye(const PoseSet& poses, const HandEyeOptions& optio
 // Diagnostics of a given X on a pose set (used by every method and by experiments).
 void EvaluateHandEye(const PoseSet& poses, const HandEyeOptions& options, HandEyeResult* result);
 
+// Mean of rigid transforms: chordal mean rotation, arithmetic mean translation.
+Rigid3 MeanPose(const std::vector<Rigid3>& poses);
+
 // Closed-form or refined X from movements and poses, no checks or diagnostics.
 Rigid3 SolveHandEye(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V,
                     const std::vector<Movement>& movements, HandEyeMethod method);

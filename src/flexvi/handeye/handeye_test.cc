@@ -228,3 +228,38 @@ TEST(HandEyeRealTest, DefaultBeatsOpenCVOnRealPoses) {
 
 }  // namespace
 }  // namespace flexvi
+
+#include "flexvi/handeye/reprojection_refine.h"
+#include "flexvi/synth/render.h"
+
+namespace flexvi {
+namespace {
+
+// From corners seen in images (0.2 px noise) and exact robot poses, the reprojection
+// refinement recovers X from a start 1 degree and 5 mm off.
+TEST(HandEyeReprojectionTest, RecoversXFromCorners) {
+  SynthHandEyeOptions so;
+  so.rotation_noise_deg = 0;
+  so.translation_noise = 0;
+  const auto s = MakeSyntheticHandEye(so);
+  const Camera camera = ExampleCamera();
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.2);
+  std::vector<CornerObservations> views;
+  for (const auto& v : s.poses.T_camera_target) {
+    CornerObservations c;
+    c.object_points = pattern.Points();
+    for (const auto& p : c.object_points)
+      c.image_points.push_back(camera.Project(v * p) + Eigen::Vector2d(noise(rng), noise(rng)));
+    views.push_back(c);
+  }
+  const Rigid3 x0 = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.01, 0.01), Eigen::Vector3d(5, -3, 2)) * s.T_flange_camera;
+  const auto r = RefineHandEyeByReprojection(camera, s.poses.T_base_flange, views, x0, s.T_base_target);
+  EXPECT_LT(RotationAngleBetween(r.X, s.T_flange_camera) / kDeg, 0.01);
+  EXPECT_LT(TranslationDistance(r.X, s.T_flange_camera), 0.2);
+  EXPECT_NEAR(r.rms_px, 0.2 * std::sqrt(2.0), 0.03);
+}
+
+}  // namespace
+}  // namespace flexvi
