@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/opencv_reference.h"
 #include "flexvi/core/files.h"
 #include "flexvi/synth/render.h"
 
@@ -30,22 +31,9 @@ double Seconds(const std::chrono::steady_clock::time_point& t0) {
 }
 
 double OpenCVCalibrate(const std::vector<ViewObservations>& views, int w, int h, double* seconds) {
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> img;
-  for (const auto& v : views) {
-    obj.emplace_back();
-    img.emplace_back();
-    for (size_t i = 0; i < v.object_points.size(); ++i) {
-      obj.back().emplace_back(v.object_points[i].x(), v.object_points[i].y(), 0.f);
-      img.back().emplace_back(v.image_points[i].x(), v.image_points[i].y());
-    }
-  }
-  cv::Mat k, d;
-  std::vector<cv::Mat> rv, tv;
-  const auto t0 = std::chrono::steady_clock::now();
-  const double rms = cv::calibrateCamera(obj, img, cv::Size(w, h), k, d, rv, tv);
-  *seconds = Seconds(t0);
-  return rms;
+  const OpenCVCalibration r = CalibrateWithOpenCV(views, w, h, 0);
+  *seconds = r.seconds;
+  return r.rms;
 }
 
 double OursCalibrate(const std::vector<ViewObservations>& views, int w, int h, int threads,

@@ -1,5 +1,5 @@
 flexvi_area(calib
-  SOURCES reprojection_cost.cc mono_calibration.cc
+  SOURCES reprojection_cost.cc mono_calibration.cc opencv_reference.cc
   DEPS flexvi_camera flexvi_geometry flexvi_target Ceres::ceres opencv_calib3d
   TESTS reprojection_cost_test.cc mono_calibration_test.cc)
 if(TARGET flexvi_calib_test)

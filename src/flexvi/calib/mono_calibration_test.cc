@@ -7,6 +7,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <random>
 
+#include "flexvi/calib/opencv_reference.h"
 #include "flexvi/calib/reprojection_cost.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -33,57 +34,19 @@ std::vector<ViewObservations> SyntheticViews(const Camera& camera, int count, do
   return views;
 }
 
-struct OpenCVResult {
-  double rms;
-  Eigen::Matrix3d k;
-  std::vector<double> d;
-  std::vector<double> std_dev;
-};
-
-int OpenCVFlags(const MonoCalibrationOptions& o) {
-  int flags = 0;
-  if (o.fix_principal_point) flags |= cv::CALIB_FIX_PRINCIPAL_POINT;
-  if (o.fix_aspect_ratio) flags |= cv::CALIB_FIX_ASPECT_RATIO;
-  if (o.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
-  if (o.fix_k3) flags |= cv::CALIB_FIX_K3;
-  if (o.model == DistortionModel::kRational8) flags |= cv::CALIB_RATIONAL_MODEL;
-  return flags;
-}
-
-OpenCVResult RunOpenCV(const std::vector<ViewObservations>& views, int w, int h, int flags) {
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> img;
-  for (const auto& v : views) {
-    obj.emplace_back();
-    img.emplace_back();
-    for (size_t i = 0; i < v.object_points.size(); ++i) {
-      obj.back().emplace_back(v.object_points[i].x(), v.object_points[i].y(), 0.f);
-      img.back().emplace_back(v.image_points[i].x(), v.image_points[i].y());
-    }
-  }
-  cv::Mat k = cv::Mat::eye(3, 3, CV_64F), d, sd, se, pe;
-  std::vector<cv::Mat> rv, tv;
-  OpenCVResult r;
-  r.rms = cv::calibrateCamera(obj, img, cv::Size(w, h), k, d, rv, tv, sd, se, pe, flags);
-  cv::cv2eigen(k, r.k);
-  r.d.assign(d.begin<double>(), d.end<double>());
-  r.std_dev.assign(sd.begin<double>(), sd.end<double>());
-  return r;
-}
-
 // Same objective and optimum as OpenCV, and the same covariance, under each flag set.
 void ExpectSameAsOpenCV(const std::vector<ViewObservations>& views, int w, int h,
                         MonoCalibrationOptions o, const std::string& label) {
   const MonoCalibrationResult ours = CalibrateCamera(views, w, h, o);
-  const OpenCVResult cv = RunOpenCV(views, w, h, OpenCVFlags(o));
+  const OpenCVCalibration cv = CalibrateWithOpenCV(views, w, h, OpenCVCalibrationFlags(o));
   EXPECT_LE(ours.rms_px, cv.rms * (1 + 1e-6)) << label;
   EXPECT_NEAR(ours.rms_px, cv.rms, cv.rms * 1e-3) << label;
   // OpenCV's std-dev vector: fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6 ...
   const auto& p = ours.camera.params();
-  const double cvp[kNumIntrinsics] = {cv.k(0, 0), cv.k(1, 1), cv.k(0, 2), cv.k(1, 2), cv.d[0],
-                                      cv.d[1], cv.d[2], cv.d[3], cv.d.size() > 4 ? cv.d[4] : 0,
-                                      cv.d.size() > 5 ? cv.d[5] : 0, cv.d.size() > 6 ? cv.d[6] : 0,
-                                      cv.d.size() > 7 ? cv.d[7] : 0};
+  const double cvp[kNumIntrinsics] = {cv.camera_matrix(0, 0), cv.camera_matrix(1, 1), cv.camera_matrix(0, 2), cv.camera_matrix(1, 2), cv.distortion[0],
+                                      cv.distortion[1], cv.distortion[2], cv.distortion[3], cv.distortion.size() > 4 ? cv.distortion[4] : 0,
+                                      cv.distortion.size() > 5 ? cv.distortion[5] : 0, cv.distortion.size() > 6 ? cv.distortion[6] : 0,
+                                      cv.distortion.size() > 7 ? cv.distortion[7] : 0};
   const int n = o.model == DistortionModel::kRational8 ? 12 : 9;
   int free_params = 6 * static_cast<int>(views.size());
   for (int i = 0; i < n; ++i) free_params += cv.std_dev[i] != 0;
@@ -136,7 +99,7 @@ TEST(MonoCalibrationTest, MatchesOpenCVOnSyntheticPointsUnderEveryFlag) {
   o = MonoCalibrationOptions::OpenCVCompatible();
   o.model = DistortionModel::kRational8;
   const MonoCalibrationResult rational = CalibrateCamera(views, truth.width(), truth.height(), o);
-  const OpenCVResult cvr = RunOpenCV(views, truth.width(), truth.height(), OpenCVFlags(o));
+  const OpenCVCalibration cvr = CalibrateWithOpenCV(views, truth.width(), truth.height(), OpenCVCalibrationFlags(o));
   // The rational model is poorly conditioned; the optimum must be at least as good.
   EXPECT_LE(rational.rms_px, cvr.rms * (1 + 1e-6));
 }

@@ -6,17 +6,6 @@
 
 namespace flexvi {
 
-namespace {
-
-Eigen::Matrix<double, 9, 9> Kron(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  Eigen::Matrix<double, 9, 9> k;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) k.block<3, 3>(3 * i, 3 * j) = a(i, j) * b;
-  return k;
-}
-
-}  // namespace
-
 Rigid3 SolveAndreff(const std::vector<Movement>& movements) {
   Require(movements.size() >= 2, "Andreff needs at least 2 movements");
   // Column-major vec: vec(R_A R_X) = (I kron R_A) vec(R_X), vec(R_X R_B) = (R_B^T kron I) vec(R_X).
@@ -28,7 +17,7 @@ Rigid3 SolveAndreff(const std::vector<Movement>& movements) {
   for (size_t k = 0; k < movements.size(); ++k) {
     const Eigen::Matrix3d ra = movements[k].A.RotationMatrix(), rb = movements[k].B.RotationMatrix();
     const Eigen::Vector3d ta = movements[k].A.translation(), tb = movements[k].B.translation();
-    a.block<9, 9>(12 * k, 0) = Kron(I, ra) - Kron(rb.transpose(), I);
+    a.block<9, 9>(12 * k, 0) = Kron3(I, ra) - Kron3(rb.transpose(), I);
     for (int c = 0; c < 3; ++c) a.block<3, 3>(12 * k + 9, 3 * c) = -tb[c] * I;
     a.block<3, 3>(12 * k + 9, 9) = ra - I;
     b.segment<3>(12 * k + 9) = -ta;

@@ -27,6 +27,13 @@ Eigen::Vector3d SolveHandEyeTranslation(const std::vector<Movement>& movements,
   return a.colPivHouseholderQr().solve(b);
 }
 
+Eigen::Matrix<double, 9, 9> Kron3(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  Eigen::Matrix<double, 9, 9> k;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) k.block<3, 3>(3 * i, 3 * j) = a(i, j) * b;
+  return k;
+}
+
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d d = Eigen::Matrix3d::Identity();

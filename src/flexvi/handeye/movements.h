@@ -33,6 +33,10 @@ std::vector<Movement> BuildMovements(const std::vector<Rigid3>& G, const std::ve
 Eigen::Vector3d SolveHandEyeTranslation(const std::vector<Movement>& movements,
                                         const Eigen::Matrix3d& R_X);
 
+// Kronecker product of two 3x3 matrices (for the vec-form solvers: with column-major vec,
+// vec(A X B) = (B^T kron A) vec(X)).
+Eigen::Matrix<double, 9, 9> Kron3(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
 // Nearest rotation matrix (in the Frobenius sense) to m, by SVD.
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m);
 

@@ -10,23 +10,15 @@ namespace flexvi {
 
 namespace {
 
-Eigen::Matrix<double, 9, 9> Kron(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  Eigen::Matrix<double, 9, 9> k;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) k.block<3, 3>(3 * i, 3 * j) = a(i, j) * b;
-  return k;
-}
-
 Eigen::Matrix3d Unvec(const Eigen::VectorXd& v, int offset) {
   Eigen::Matrix3d m;
   for (int c = 0; c < 3; ++c) m.col(c) = v.segment<3>(offset + 3 * c);
   return m;
 }
 
-// R_A t_X - t_Z = R_Z t_B - t_A, least squares in (t_X, t_Z).
-void SolveTranslations(const std::vector<Rigid3>& A, const std::vector<Rigid3>& B,
-                       const Eigen::Matrix3d& rx, const Eigen::Matrix3d& rz, Eigen::Vector3d* tx,
-                       Eigen::Vector3d* tz) {
+// Given both rotations: R_A t_X - t_Z = R_Z t_B - t_A, least squares in (t_X, t_Z).
+RobotWorldSolution WithTranslations(const std::vector<Rigid3>& A, const std::vector<Rigid3>& B,
+                                    const Eigen::Matrix3d& rx, const Eigen::Matrix3d& rz) {
   Eigen::MatrixXd m(3 * A.size(), 6);
   Eigen::VectorXd b(3 * A.size());
   for (size_t i = 0; i < A.size(); ++i) {
@@ -35,9 +27,7 @@ void SolveTranslations(const std::vector<Rigid3>& A, const std::vector<Rigid3>& 
     b.segment<3>(3 * i) = rz * B[i].translation() - A[i].translation();
   }
   const Eigen::VectorXd t = m.colPivHouseholderQr().solve(b);
-  *tx = t.head<3>();
-  *tz = t.tail<3>();
-  (void)rx;
+  return {Rigid3(rx, Eigen::Vector3d(t.head<3>())), Rigid3(rz, Eigen::Vector3d(t.tail<3>()))};
 }
 
 void CheckInput(const std::vector<Rigid3>& A, const std::vector<Rigid3>& B) {
@@ -51,8 +41,8 @@ RobotWorldSolution SolveShah(const std::vector<Rigid3>& A, const std::vector<Rig
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   Eigen::MatrixXd k(9 * A.size(), 18);
   for (size_t i = 0; i < A.size(); ++i) {
-    k.block<9, 9>(9 * i, 0) = Kron(I, A[i].RotationMatrix());
-    k.block<9, 9>(9 * i, 9) = -Kron(B[i].RotationMatrix().transpose(), I);
+    k.block<9, 9>(9 * i, 0) = Kron3(I, A[i].RotationMatrix());
+    k.block<9, 9>(9 * i, 9) = -Kron3(B[i].RotationMatrix().transpose(), I);
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(k, Eigen::ComputeFullV);
   const Eigen::VectorXd v = svd.matrixV().col(17);
@@ -60,14 +50,7 @@ RobotWorldSolution SolveShah(const std::vector<Rigid3>& A, const std::vector<Rig
   // The null vector has an arbitrary scale and sign: fix them so that det(R_X) = +1.
   const double scale = std::cbrt(rx.determinant());
   Require(std::abs(scale) > 1e-12, "AX = ZB rotation is undetermined: the poses are degenerate");
-  rx = NearestRotation(rx / scale);
-  rz = NearestRotation(rz / scale);
-  RobotWorldSolution s;
-  Eigen::Vector3d tx, tz;
-  SolveTranslations(A, B, rx, rz, &tx, &tz);
-  s.X = Rigid3(rx, tx);
-  s.Z = Rigid3(rz, tz);
-  return s;
+  return WithTranslations(A, B, NearestRotation(rx / scale), NearestRotation(rz / scale));
 }
 
 RobotWorldSolution SolveLi(const std::vector<Rigid3>& A, const std::vector<Rigid3>& B) {
@@ -79,8 +62,8 @@ RobotWorldSolution SolveLi(const std::vector<Rigid3>& A, const std::vector<Rigid
   for (size_t i = 0; i < A.size(); ++i) {
     const Eigen::Matrix3d ra = A[i].RotationMatrix(), rb = B[i].RotationMatrix();
     const Eigen::Vector3d tb = B[i].translation();
-    m.block<9, 9>(12 * i, 0) = Kron(I, ra);
-    m.block<9, 9>(12 * i, 9) = -Kron(rb.transpose(), I);
+    m.block<9, 9>(12 * i, 0) = Kron3(I, ra);
+    m.block<9, 9>(12 * i, 9) = -Kron3(rb.transpose(), I);
     // R_A t_X + t_A = R_Z t_B + t_Z, with R_Z t_B = (t_B^T kron I) vec(R_Z).
     for (int c = 0; c < 3; ++c) m.block<3, 3>(12 * i + 9, 9 + 3 * c) = -tb[c] * I;
     m.block<3, 3>(12 * i + 9, 18) = ra;
@@ -88,13 +71,7 @@ RobotWorldSolution SolveLi(const std::vector<Rigid3>& A, const std::vector<Rigid
     b.segment<3>(12 * i + 9) = -A[i].translation();
   }
   const Eigen::VectorXd x = m.colPivHouseholderQr().solve(b);
-  const Eigen::Matrix3d rx = NearestRotation(Unvec(x, 0)), rz = NearestRotation(Unvec(x, 9));
-  RobotWorldSolution s;
-  Eigen::Vector3d tx, tz;
-  SolveTranslations(A, B, rx, rz, &tx, &tz);
-  s.X = Rigid3(rx, tx);
-  s.Z = Rigid3(rz, tz);
-  return s;
+  return WithTranslations(A, B, NearestRotation(Unvec(x, 0)), NearestRotation(Unvec(x, 9)));
 }
 
 }  // namespace flexvi

@@ -1,0 +1,44 @@
+#include "flexvi/calib/opencv_reference.h"
+
+#include <chrono>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+namespace flexvi {
+
+int OpenCVCalibrationFlags(const MonoCalibrationOptions& o) {
+  int flags = 0;
+  if (o.fix_principal_point) flags |= cv::CALIB_FIX_PRINCIPAL_POINT;
+  if (o.fix_aspect_ratio) flags |= cv::CALIB_FIX_ASPECT_RATIO;
+  if (o.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  if (o.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (o.model == DistortionModel::kRational8) flags |= cv::CALIB_RATIONAL_MODEL;
+  return flags;
+}
+
+OpenCVCalibration CalibrateWithOpenCV(const std::vector<ViewObservations>& views, int w, int h,
+                                      int flags) {
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  for (const auto& v : views) {
+    obj.emplace_back();
+    img.emplace_back();
+    for (size_t i = 0; i < v.object_points.size(); ++i) {
+      obj.back().emplace_back(v.object_points[i].x(), v.object_points[i].y(), v.object_points[i].z());
+      img.back().emplace_back(v.image_points[i].x(), v.image_points[i].y());
+    }
+  }
+  cv::Mat k = cv::Mat::eye(3, 3, CV_64F), d, sd, se, pe;
+  std::vector<cv::Mat> rv, tv;
+  OpenCVCalibration r;
+  const auto t0 = std::chrono::steady_clock::now();
+  r.rms = cv::calibrateCamera(obj, img, cv::Size(w, h), k, d, rv, tv, sd, se, pe, flags);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  cv::cv2eigen(k, r.camera_matrix);
+  r.distortion.assign(d.begin<double>(), d.end<double>());
+  r.std_dev.assign(sd.begin<double>(), sd.end<double>());
+  return r;
+}
+
+}  // namespace flexvi
