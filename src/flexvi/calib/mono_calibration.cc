@@ -52,10 +52,7 @@ std::vector<ViewObservations> ViewsFromDetections(
   return views;
 }
 
-namespace {
-
-// Indices of intrinsics held constant under the options.
-std::vector<int> ConstantIntrinsics(const MonoCalibrationOptions& o) {
+std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& o) {
   std::vector<int> c;
   if (o.fix_aspect_ratio) c.push_back(0);
   if (o.fix_principal_point) { c.push_back(2); c.push_back(3); }
@@ -64,6 +61,8 @@ std::vector<int> ConstantIntrinsics(const MonoCalibrationOptions& o) {
   if (o.model == DistortionModel::kOpenCV5) { c.push_back(9); c.push_back(10); c.push_back(11); }
   return c;
 }
+
+namespace {
 
 struct SolverState {
   std::array<double, kNumIntrinsics> intrinsics{};
@@ -92,7 +91,7 @@ int Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptio
   ceres::Problem problem(po);
   const double aspect = o.fix_aspect_ratio ? o.aspect_ratio : 0.0;
   problem.AddParameterBlock(s->intrinsics.data(), kNumIntrinsics);
-  const std::vector<int> constant = ConstantIntrinsics(o);
+  const std::vector<int> constant = ConstantIntrinsicIndices(o);
   if (!constant.empty())
     problem.SetManifold(s->intrinsics.data(), new ceres::SubsetManifold(kNumIntrinsics, constant));
   auto* ordering = new ceres::ParameterBlockOrdering;
@@ -146,7 +145,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
                    const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
                    int num_residuals, MonoCalibrationResult* result) {
   std::vector<int> free_idx;
-  const std::vector<int> constant = ConstantIntrinsics(o);
+  const std::vector<int> constant = ConstantIntrinsicIndices(o);
   for (int i = 0; i < kNumIntrinsics; ++i)
     if (std::find(constant.begin(), constant.end(), i) == constant.end()) free_idx.push_back(i);
   const int nf = static_cast<int>(free_idx.size());

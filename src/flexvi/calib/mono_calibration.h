@@ -94,6 +94,9 @@ struct MonoCalibrationResult {
 MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int image_width,
                                       int image_height, const MonoCalibrationOptions& options);
 
+// Indices (camera.h layout) of the intrinsics the options hold constant.
+std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& options);
+
 // Names of the intrinsic parameters in camera.h's layout: fx fy cx cy k1 .. k6.
 const std::array<const char*, kNumIntrinsics>& IntrinsicNames();
 

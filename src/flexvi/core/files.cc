@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <cctype>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "flexvi/core/error.h"
@@ -114,6 +116,55 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
   }
   std::sort(paths.begin(), paths.end());
   return paths;
+}
+
+namespace {
+
+// The last run of digits in a file's stem, or -1.
+long LastNumber(const std::string& path) {
+  const std::string stem = fs::path(path).stem().string();
+  long value = -1;
+  for (size_t i = 0; i < stem.size();) {
+    if (!std::isdigit(static_cast<unsigned char>(stem[i]))) { ++i; continue; }
+    size_t j = i;
+    while (j < stem.size() && std::isdigit(static_cast<unsigned char>(stem[j]))) ++j;
+    value = std::stol(stem.substr(i, std::min<size_t>(j - i, 15)));
+    i = j;
+  }
+  return value;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> PairImagesByNumber(
+    const std::vector<std::string>& left, const std::vector<std::string>& right,
+    std::vector<std::string>* unmatched) {
+  std::map<long, std::string> l, r;
+  for (const auto* set : {&left, &right}) {
+    auto& m = set == &left ? l : r;
+    for (const auto& f : *set) {
+      const long k = LastNumber(f);
+      if (k < 0) {
+        if (unmatched) unmatched->push_back(f);
+        continue;
+      }
+      const auto [it, inserted] = m.emplace(k, f);
+      Require(inserted, "'" + it->second + "' and '" + f + "' carry the same number " +
+                            std::to_string(k) + ": give a pairs list instead");
+    }
+  }
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [k, f] : l) {
+    auto it = r.find(k);
+    if (it == r.end()) {
+      if (unmatched) unmatched->push_back(f);
+    } else {
+      out.emplace_back(f, it->second);
+    }
+  }
+  for (const auto& [k, f] : r)
+    if (!l.count(k) && unmatched) unmatched->push_back(f);
+  return out;
 }
 
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed) {

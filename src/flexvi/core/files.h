@@ -28,6 +28,13 @@ void RequireWritableOutput(const std::string& path);
 // Throws flexvi::Error when nothing matches or a listed file is missing.
 std::vector<std::string> ExpandImageSet(const std::string& spec);
 
+// Pairs left and right images by the last number in their file names (cam1_014.jpg with
+// cam2_014.jpg), in increasing number. Files without a partner (or without a number) go
+// to `unmatched`. Throws flexvi::Error when a number appears twice in one set.
+std::vector<std::pair<std::string, std::string>> PairImagesByNumber(
+    const std::vector<std::string>& left, const std::vector<std::string>& right,
+    std::vector<std::string>* unmatched);
+
 // 64-bit FNV-1a hash, used to key caches by content (not cryptographic).
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed = 1469598103934665603ULL);
 std::string HexString(uint64_t value);

@@ -30,7 +30,7 @@ void DetectorOptions::Check() const {
 
 std::string DetectorOptions::Key(const Pattern& pattern) const {
   // Bump the version when detection code changes what it returns.
-  return "v2;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
+  return "v3;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
          std::to_string(pattern.rows) + ";sb=" + std::to_string(sector_based) +
          ";win=" + std::to_string(subpix_half_window) +
          ";side=" + std::to_string(max_search_side_px);

@@ -31,8 +31,10 @@ struct DetectorOptions {
   // as OpenCV's pipeline). On the real captures the gate misses 1 image of 240.
   // 0: search at full size only.
   int max_search_side_px = 820;
-  // Half-size in pixels of the cornerSubPix search window (OpenCV's sample: 11x11 -> 5).
-  int subpix_half_window = 5;
+  // cornerSubPix's winSize, i.e. half the side of its search window: 11 is OpenCV's
+  // sample's Size(11, 11), a 23 x 23 window. On the real 1360 x 1024 captures it matters:
+  // half-size 5 triangulates neighbour distances with twice the error (docs/benchmarks.md).
+  int subpix_half_window = 11;
   // Folder of the detection cache; empty disables caching. Default: $XDG_CACHE_HOME/flexvi
   // or ~/.cache/flexvi (see DefaultCacheDir()).
   std::string cache_dir;

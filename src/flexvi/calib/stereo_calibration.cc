@@ -1,0 +1,399 @@
+#include "flexvi/calib/stereo_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "flexvi/calib/reprojection_cost.h"
+#include "flexvi/core/error.h"
+
+namespace flexvi {
+
+void StereoCalibrationOptions::Check() const {
+  mono.Check();
+  Require(min_gate_px > 0 && gate_factor > 1, "epipolar gate must be positive");
+}
+
+StereoCalibrationOptions StereoCalibrationOptions::OpenCVCompatible() {
+  StereoCalibrationOptions o;
+  o.mono = MonoCalibrationOptions::OpenCVCompatible();
+  o.reject_inconsistent_pairs = false;
+  return o;
+}
+
+Eigen::Matrix3d EssentialMatrix(const Rigid3& T_right_left) {
+  return Skew(T_right_left.translation()) * T_right_left.RotationMatrix();
+}
+
+Eigen::Matrix3d FundamentalMatrix(const Camera& left, const Camera& right, const Rigid3& T_right_left) {
+  Eigen::Matrix3d f = right.CameraMatrix().inverse().transpose() * EssentialMatrix(T_right_left) *
+                      left.CameraMatrix().inverse();
+  return f / f(2, 2);
+}
+
+double EpipolarRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                   const std::vector<Eigen::Vector2d>& lp, const std::vector<Eigen::Vector2d>& rp) {
+  const Eigen::Matrix3d e = EssentialMatrix(T_right_left);
+  const double f = 0.5 * (right.fx() + right.fy());
+  double sq = 0;
+  for (size_t i = 0; i < lp.size(); ++i) {
+    const Eigen::Vector2d l = left.Unproject(lp[i]), r = right.Unproject(rp[i]);
+    const Eigen::Vector3d line = e * Eigen::Vector3d(l.x(), l.y(), 1);
+    const double d = Eigen::Vector3d(r.x(), r.y(), 1).dot(line) / line.head<2>().norm();
+    sq += d * d * f * f;
+  }
+  return std::sqrt(sq / std::max<size_t>(1, lp.size()));
+}
+
+namespace {
+
+// Right camera's reprojection: p_right = T_right_left * T_left_target * P(warped).
+struct RightPointError {
+  RightPointError(const Eigen::Vector3d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& basis, double aspect)
+      : p_(p), u_(u), basis_(basis), aspect_(aspect) {}
+  template <typename T>
+  bool operator()(const T* intrinsics, const T* pose, const T* rig, const T* warp, T* residual) const {
+    const T p[3] = {T(p_.x()), T(p_.y()), T(p_.z()) + warp[0] * basis_.x() + warp[1] * basis_.y()};
+    T pl[3], pr[3];
+    ceres::AngleAxisRotatePoint(pose, p, pl);
+    for (int k = 0; k < 3; ++k) pl[k] += pose[3 + k];
+    ceres::AngleAxisRotatePoint(rig, pl, pr);
+    for (int k = 0; k < 3; ++k) pr[k] += rig[3 + k];
+    T in[kNumIntrinsics];
+    for (int k = 0; k < kNumIntrinsics; ++k) in[k] = intrinsics[k];
+    if (aspect_ > 0) in[0] = T(aspect_) * intrinsics[1];
+    T px[2];
+    ProjectToPixel(in, pr, px);
+    residual[0] = px[0] - u_.x();
+    residual[1] = px[1] - u_.y();
+    return true;
+  }
+  static ceres::CostFunction* Create(const Eigen::Vector3d& p, const Eigen::Vector2d& u,
+                                     const Eigen::Vector2d& basis, double aspect) {
+    return new ceres::AutoDiffCostFunction<RightPointError, 2, kNumIntrinsics, 6, 6, 2>(
+        new RightPointError(p, u, basis, aspect));
+  }
+  Eigen::Vector3d p_;
+  Eigen::Vector2d u_, basis_;
+  double aspect_;
+};
+
+std::array<double, 6> Params(const Rigid3& t) {
+  const Eigen::Vector3d w = t.AxisAngle();
+  return {w.x(), w.y(), w.z(), t.translation().x(), t.translation().y(), t.translation().z()};
+}
+
+Rigid3 FromParams(const std::array<double, 6>& p) {
+  return Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5]));
+}
+
+Rigid3 SolvePose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
+                 const std::vector<Eigen::Vector2d>& img) {
+  std::vector<cv::Point3d> o;
+  std::vector<cv::Point2d> u;
+  for (size_t i = 0; i < obj.size(); ++i) {
+    o.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
+    u.emplace_back(img[i].x(), img[i].y());
+  }
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  cv::Vec3d rvec, tvec;
+  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
+  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
+}
+
+struct LeftPointError {
+  LeftPointError(const Camera& c, const Eigen::Vector3d& p, const Eigen::Vector2d& u)
+      : in_(c.params()), p_(p), u_(u) {}
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const T p[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
+    T pc[3];
+    ceres::AngleAxisRotatePoint(pose, p, pc);
+    for (int k = 0; k < 3; ++k) pc[k] += pose[3 + k];
+    T in[kNumIntrinsics];
+    for (int k = 0; k < kNumIntrinsics; ++k) in[k] = T(in_[k]);
+    T px[2];
+    ProjectToPixel(in, pc, px);
+    residual[0] = px[0] - u_.x();
+    residual[1] = px[1] - u_.y();
+    return true;
+  }
+  std::array<double, kNumIntrinsics> in_;
+  Eigen::Vector3d p_;
+  Eigen::Vector2d u_;
+};
+
+struct JointState {
+  std::array<double, kNumIntrinsics> left{}, right{};
+  std::array<double, 6> rig{};
+  std::vector<std::array<double, 6>> poses;
+  std::array<double, 2> warp{0, 0};
+  std::vector<std::vector<char>> active_left, active_right;
+};
+
+void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
+                const StereoCalibrationOptions& o, const BoardExtent& extent, JointState* s) {
+  ceres::Problem problem;
+  const double aspect = o.mono.fix_aspect_ratio ? o.mono.aspect_ratio : 0.0;
+  const bool warp = o.mono.estimate_board_warp;
+  for (int v : used) {
+    const auto& p = pairs[v];
+    std::vector<Eigen::Vector3d> obj;
+    std::vector<Eigen::Vector2d> img;
+    for (size_t i = 0; i < p.object_points.size(); ++i)
+      if (s->active_left[v][i]) {
+        obj.push_back(p.object_points[i]);
+        img.push_back(p.left_points[i]);
+      }
+    std::vector<double*> blocks = {s->left.data(), s->poses[v].data()};
+    if (warp) blocks.push_back(s->warp.data());
+    problem.AddResidualBlock(ViewReprojectionCost::Create(obj, img, warp, extent, aspect), nullptr, blocks);
+    for (size_t i = 0; i < p.object_points.size(); ++i) {
+      if (!s->active_right[v][i]) continue;
+      const double xn = extent.Xn(p.object_points[i].x()), yn = extent.Yn(p.object_points[i].y());
+      problem.AddResidualBlock(
+          RightPointError::Create(p.object_points[i], p.right_points[i], Eigen::Vector2d(1 - xn * xn, 1 - yn * yn), aspect),
+          nullptr, s->right.data(), s->poses[v].data(), s->rig.data(), s->warp.data());
+    }
+  }
+  if (!warp) problem.SetParameterBlockConstant(s->warp.data());
+  const std::vector<int> constant = ConstantIntrinsicIndices(o.mono);
+  for (double* intr : {s->left.data(), s->right.data()}) {
+    if (o.fix_intrinsics) {
+      problem.SetParameterBlockConstant(intr);
+    } else if (!constant.empty()) {
+      problem.SetManifold(intr, new ceres::SubsetManifold(kNumIntrinsics, constant));
+    }
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.num_threads = o.mono.threads > 0 ? o.mono.threads : 1;
+  so.max_num_iterations = o.mono.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-12;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  Require(summary.IsSolutionUsable(), "the stereo solver failed: " + summary.message);
+}
+
+Camera Model(const Camera& like, const std::array<double, kNumIntrinsics>& p, const MonoCalibrationOptions& o) {
+  Camera c(like.width(), like.height(), like.model(), p);
+  if (o.fix_aspect_ratio) c.mutable_params()[0] = o.aspect_ratio * p[1];
+  return c;
+}
+
+}  // namespace
+
+double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                    const std::vector<Eigen::Vector3d>& obj, const std::vector<Eigen::Vector2d>& lp,
+                    const std::vector<Eigen::Vector2d>& rp, Rigid3* T_left_target) {
+  std::array<double, 6> pose = Params(SolvePose(left, obj, lp));
+  std::array<double, 6> rig = Params(T_right_left);
+  std::array<double, kNumIntrinsics> rin = right.params();
+  std::array<double, 2> warp{0, 0};
+  ceres::Problem problem;
+  for (size_t i = 0; i < obj.size(); ++i) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LeftPointError, 2, 6>(new LeftPointError(left, obj[i], lp[i])),
+                             nullptr, pose.data());
+    problem.AddResidualBlock(RightPointError::Create(obj[i], rp[i], Eigen::Vector2d::Zero(), 0.0), nullptr,
+                             rin.data(), pose.data(), rig.data(), warp.data());
+  }
+  problem.SetParameterBlockConstant(rin.data());
+  problem.SetParameterBlockConstant(rig.data());
+  problem.SetParameterBlockConstant(warp.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.logging_type = ceres::SILENT;
+  so.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (T_left_target) *T_left_target = FromParams(pose);
+  return std::sqrt(2 * summary.final_cost / (2.0 * obj.size()));
+}
+
+StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations>& pairs,
+                                        const Camera& left, const Camera& right,
+                                        const StereoCalibrationOptions& o) {
+  o.Check();
+  Require(pairs.size() >= 3, "only " + std::to_string(pairs.size()) +
+                                 " image pairs show the target in both cameras; stereo calibration needs at least 3");
+  std::vector<StereoPairObservations> work = pairs;
+  const size_t n = work.size();
+  StereoCalibrationResult result;
+  result.pairs.resize(n);
+  // Per-pair target poses in each camera, and the rig each pair implies.
+  std::vector<Rigid3> T_left(n), T_right(n), rig(n);
+  for (size_t v = 0; v < n; ++v) {
+    result.pairs[v].left_file = work[v].left_file;
+    result.pairs[v].right_file = work[v].right_file;
+    Require(work[v].left_points.size() == work[v].object_points.size() &&
+                work[v].right_points.size() == work[v].object_points.size(),
+            "pair '" + work[v].left_file + "' has mismatched point lists");
+    T_left[v] = SolvePose(left, work[v].object_points, work[v].left_points);
+    T_right[v] = SolvePose(right, work[v].object_points, work[v].right_points);
+    rig[v] = T_right[v] * T_left[v].Inverse();
+  }
+  // The rig that agrees best with all others (a medoid): a wrong pair cannot move it.
+  auto medoid = [&]() {
+    double scale = 0;
+    for (const auto& r : rig) scale += r.translation().norm() / n;  // baseline: rad -> unit
+    size_t best = 0;
+    double best_cost = 1e300;
+    for (size_t i = 0; i < n; ++i) {
+      std::vector<double> d;
+      for (size_t j = 0; j < n; ++j)
+        d.push_back(TranslationDistance(rig[i], rig[j]) + scale * RotationAngleBetween(rig[i], rig[j]));
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      if (d[d.size() / 2] < best_cost) { best_cost = d[d.size() / 2]; best = i; }
+    }
+    return rig[best];
+  };
+  Rigid3 rig0 = medoid();
+  // Consistent numbering: a right view numbered from the other end implies a rig turned
+  // by about 180 degrees; renumber it and solve its pose again.
+  if (o.reject_inconsistent_pairs) {
+    bool changed = false;
+    for (size_t v = 0; v < n; ++v) {
+      if (RotationAngleBetween(rig[v], rig0) < M_PI / 2) continue;
+      std::reverse(work[v].right_points.begin(), work[v].right_points.end());
+      T_right[v] = SolvePose(right, work[v].object_points, work[v].right_points);
+      rig[v] = T_right[v] * T_left[v].Inverse();
+      result.pairs[v].right_renumbered = true;
+      changed = true;
+    }
+    if (changed) rig0 = medoid();
+  }
+  JointState s;
+  s.left = left.params();
+  s.right = right.params();
+  s.rig = Params(rig0);
+  for (size_t v = 0; v < n; ++v) s.poses.push_back(Params(T_left[v]));
+  s.active_left.assign(n, {});
+  s.active_right.assign(n, {});
+  for (size_t v = 0; v < n; ++v) {
+    s.active_left[v].assign(work[v].object_points.size(), 1);
+    s.active_right[v].assign(work[v].object_points.size(), 1);
+  }
+  BoardExtent extent{1e300, -1e300, 1e300, -1e300};
+  for (const auto& p : work.front().object_points) {
+    extent.x_min = std::min(extent.x_min, p.x());
+    extent.x_max = std::max(extent.x_max, p.x());
+    extent.y_min = std::min(extent.y_min, p.y());
+    extent.y_max = std::max(extent.y_max, p.y());
+  }
+
+  auto gate = [&](const Camera& l, const Camera& r, const Rigid3& rg) {
+    std::vector<double> errors;
+    for (size_t v = 0; v < n; ++v) {
+      result.pairs[v].epipolar_rms_px = EpipolarRms(l, r, rg, work[v].left_points, work[v].right_points);
+      result.pairs[v].rigid_rms_px =
+          RigidPairRms(l, r, rg, work[v].object_points, work[v].left_points, work[v].right_points);
+      errors.push_back(result.pairs[v].rigid_rms_px);
+    }
+    std::vector<double> sorted = errors;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double limit = std::max(o.min_gate_px, o.gate_factor * sorted[n / 2]);
+    std::vector<int> used;
+    for (size_t v = 0; v < n; ++v) {
+      auto& rep = result.pairs[v];
+      rep.used = !o.reject_inconsistent_pairs || errors[v] <= limit;
+      rep.reason.clear();
+      if (!rep.used) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf),
+                      "one board pose fits both views with RMS %.2f px, above the gate %.2f px "
+                      "(epipolar RMS %.2f px): not simultaneous",
+                      errors[v], limit, result.pairs[v].epipolar_rms_px);
+        rep.reason = buf;
+      } else {
+        used.push_back(static_cast<int>(v));
+      }
+    }
+    return used;
+  };
+
+  std::vector<int> used = gate(left, right, rig0);
+  for (int round = 0; round < 12; ++round) {
+    Require(used.size() >= 3, "only " + std::to_string(used.size()) +
+                                  " image pairs are consistent (simultaneous); stereo calibration needs at least 3");
+    SolveJoint(work, used, o, extent, &s);
+    const Camera l = Model(left, s.left, o.mono), r = Model(right, s.right, o.mono);
+    const Rigid3 rg = FromParams(s.rig);
+    const std::vector<int> again = gate(l, r, rg);
+    // Corner outliers (k sigma over both cameras' used corners).
+    int rejected = 0;
+    if (o.mono.outlier_sigmas > 0) {
+      std::vector<std::pair<int, int>> candidates;  // (pair, point*2 + camera)
+      double sum_sq = 0;
+      int count = 0;
+      std::vector<std::vector<double>> el(n), er(n);
+      for (int v : used) {
+        const Rigid3 tl = FromParams(s.poses[v]);
+        for (size_t i = 0; i < work[v].object_points.size(); ++i) {
+          Eigen::Vector3d p = work[v].object_points[i];
+          const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
+          p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
+          el[v].push_back((l.Project(tl * p) - work[v].left_points[i]).norm());
+          er[v].push_back((r.Project(rg * (tl * p)) - work[v].right_points[i]).norm());
+          if (s.active_left[v][i]) { sum_sq += el[v][i] * el[v][i]; ++count; }
+          if (s.active_right[v][i]) { sum_sq += er[v][i] * er[v][i]; ++count; }
+        }
+      }
+      const double limit = std::max(o.mono.outlier_floor_px, o.mono.outlier_sigmas * std::sqrt(sum_sq / (2.0 * count)));
+      for (int v : used)
+        for (size_t i = 0; i < el[v].size(); ++i) {
+          if (s.active_left[v][i] && el[v][i] > limit) { s.active_left[v][i] = 0; ++rejected; }
+          if (s.active_right[v][i] && er[v][i] > limit) { s.active_right[v][i] = 0; ++rejected; }
+        }
+      result.corners_rejected += rejected;
+    }
+    if (again == used && rejected == 0) break;
+    used = again;
+  }
+
+  result.left = Model(left, s.left, o.mono);
+  result.right = Model(right, s.right, o.mono);
+  result.T_right_left = FromParams(s.rig);
+  result.E = EssentialMatrix(result.T_right_left);
+  result.F = FundamentalMatrix(result.left, result.right, result.T_right_left);
+  result.board_warp = Eigen::Vector2d(s.warp[0], s.warp[1]);
+  result.board_warp_estimated = o.mono.estimate_board_warp;
+  double total = 0;
+  int count = 0;
+  for (size_t v = 0; v < n; ++v) {
+    auto& rep = result.pairs[v];
+    const Rigid3 tl = rep.used ? FromParams(s.poses[v]) : T_left[v];
+    const Rigid3 tr = rep.used ? result.T_right_left * tl : T_right[v];
+    double sl = 0, sr = 0;
+    int nl = 0, nr = 0;
+    for (size_t i = 0; i < work[v].object_points.size(); ++i) {
+      Eigen::Vector3d p = work[v].object_points[i];
+      const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
+      p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
+      const double dl = (result.left.Project(tl * p) - work[v].left_points[i]).squaredNorm();
+      const double dr = (result.right.Project(tr * p) - work[v].right_points[i]).squaredNorm();
+      if (s.active_left[v][i]) { sl += dl; ++nl; }
+      if (s.active_right[v][i]) { sr += dr; ++nr; }
+    }
+    rep.left_rms_px = std::sqrt(sl / std::max(1, nl));
+    rep.right_rms_px = std::sqrt(sr / std::max(1, nr));
+    if (rep.used) {
+      total += sl + sr;
+      count += nl + nr;
+      ++result.pairs_used;
+    }
+  }
+  result.rms_px = std::sqrt(total / std::max(1, count));
+  return result;
+}
+
+}  // namespace flexvi

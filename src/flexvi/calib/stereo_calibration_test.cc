@@ -1,0 +1,133 @@
+#include "flexvi/calib/stereo_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <random>
+
+#include "flexvi/calib/stereo_geometry.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/synth/render.h"
+
+namespace flexvi {
+namespace {
+
+const Pattern kBoard = Pattern::Parse("chessboard:9x7:20");
+
+struct RealStereoData {
+  std::vector<StereoPairObservations> pairs;  // both found, by increasing number
+  int width = 0, height = 0;
+};
+
+const RealStereoData* LoadReal() {
+  static RealStereoData* data = nullptr;
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) return nullptr;
+  if (data) return data;
+  data = new RealStereoData;
+  const auto matched = PairImagesByNumber(ExpandImageSet(dir + "/cam1_*.jpg"), ExpandImageSet(dir + "/cam2_*.jpg"), nullptr);
+  std::vector<std::string> left, right;
+  for (const auto& [l, r] : matched) { left.push_back(l); right.push_back(r); }
+  const auto dl = DetectImageSet(left, kBoard, DetectorOptions());
+  const auto dr = DetectImageSet(right, kBoard, DetectorOptions());
+  for (size_t i = 0; i < dl.size(); ++i)
+    if (dl[i].found && dr[i].found)
+      data->pairs.push_back({dl[i].file, dr[i].file, kBoard.Points(), dl[i].points, dr[i].points});
+  data->width = dl[0].width;
+  data->height = dl[0].height;
+  return data;
+}
+
+std::vector<ViewObservations> Views(const std::vector<StereoPairObservations>& pairs, bool left) {
+  std::vector<ViewObservations> v;
+  for (const auto& p : pairs) v.push_back({left ? p.left_file : p.right_file, p.object_points, left ? p.left_points : p.right_points});
+  return v;
+}
+
+// Calibrate on the first 72 pairs as captured (the inconsistent ones included), check on
+// the later pairs that are consistent: neighbouring corners must triangulate 20.0 mm
+// apart. The reference is OpenCV's pipeline on such data (../shared/notes/peer-figures.md):
+// MAE 0.067 mm with the inconsistent pairs removed by hand, bias -0.018 mm. (The issue's
+// goal, MAE 0.045 mm and bias within 0.005 mm as mrcal reaches, is not met yet: we measure
+// 0.061 and -0.014.)
+TEST(StereoRealTest, NeighbourDistancesOnHeldOutPairs) {
+  const RealStereoData* data = LoadReal();
+  if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  ASSERT_GE(data->pairs.size(), 100u);
+  const std::vector<StereoPairObservations> calib(data->pairs.begin(), data->pairs.begin() + 72);
+  const std::vector<StereoPairObservations> test(data->pairs.begin() + 72, data->pairs.end());
+  const auto left = CalibrateCamera(Views(calib, true), data->width, data->height, {});
+  const auto right = CalibrateCamera(Views(calib, false), data->width, data->height, {});
+  const auto r = CalibrateStereo(calib, left.camera, right.camera, {});
+  int rejected = 0;
+  for (const auto& p : r.pairs) rejected += !p.used;
+  std::printf("stereo: rms %.4f px, %d of %zu pairs used, %d corners rejected, baseline %.3f mm, bow %.3f %.3f\n",
+              r.rms_px, r.pairs_used, calib.size(), r.corners_rejected, r.T_right_left.translation().norm(),
+              r.board_warp.x(), r.board_warp.y());
+  const auto check = CheckNeighbourDistances({r.left, r.right, r.T_right_left}, kBoard, test);
+  std::printf("check: %d pairs (%zu skipped), %d distances, bias %.4f mm, std %.4f, MAE %.4f, max %.4f\n",
+              check.pairs_checked, check.pairs_skipped.size(), check.distances, check.mean_error,
+              check.std_error, check.mean_abs_error, check.max_abs_error);
+  EXPECT_GT(rejected, 5);  // about a third of these captures are not simultaneous
+  EXPECT_GE(check.pairs_checked, 25);
+  EXPECT_LT(check.mean_abs_error, 0.067);
+  EXPECT_LT(std::abs(check.mean_error), 0.018);
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// Exact projections through a known rig triangulate to exact distances, and the solver
+// recovers the rig; a pair whose board moved between exposures is rejected.
+TEST(StereoSyntheticTest, RecoversRigAndRejectsMovedPairs) {
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[0] = 2610;
+  right.mutable_params()[2] = 700;
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.08, 0.005), Eigen::Vector3d(-120, 2, 5));
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<StereoPairObservations> pairs;
+  PoseSamplingOptions po;
+  po.min_distance = 600;
+  const auto poses = RandomTargetPoses(left, kBoard, 30, 8, po);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
+    // Pairs 3 and 7: the board moved 4 mm along the baseline between the exposures.
+    const Rigid3 moved = (i == 3 || i == 7) ? Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(4, 0, 0)) * poses[i] : poses[i];
+    for (const auto& x : p.object_points) {
+      p.left_points.push_back(left.Project(poses[i] * x) + Eigen::Vector2d(noise(rng), noise(rng)));
+      p.right_points.push_back(right.Project(T_right_left * (moved * x)) + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+    pairs.push_back(p);
+  }
+  StereoCalibrationOptions o;
+  const auto r = CalibrateStereo(pairs, left, right, o);
+  EXPECT_FALSE(r.pairs[3].used);
+  EXPECT_FALSE(r.pairs[7].used);
+  EXPECT_EQ(r.pairs_used, 28);
+  EXPECT_LT(TranslationDistance(r.T_right_left, T_right_left), 0.5);
+  // The rig's tilt about x trades against the right camera's cy (both shift the right
+  // image vertically), so the rotation is known less well than the triangulation.
+  EXPECT_LT(RotationAngleBetween(r.T_right_left, T_right_left), 0.003);
+  // Triangulation with the true rig is exact for exact pixels.
+  const StereoRig truth{left, right, T_right_left};
+  const Eigen::Vector3d p(10, -20, 700);
+  const Eigen::Vector3d back = Triangulate(truth, left.Project(p), right.Project(T_right_left * p));
+  EXPECT_LT((back - p).norm(), 1e-6);
+  const auto check = CheckNeighbourDistances({r.left, r.right, r.T_right_left}, kBoard, pairs);
+  EXPECT_EQ(check.pairs_skipped.size(), 2u);
+  // Pixel noise alone gives the true rig some error; the calibrated rig adds little to it.
+  const auto truth_check = CheckNeighbourDistances(truth, kBoard, pairs);
+  EXPECT_LT(check.mean_abs_error, 1.1 * truth_check.mean_abs_error);
+  EXPECT_LT(std::abs(check.mean_error), 0.01);
+}
+
+}  // namespace
+}  // namespace flexvi

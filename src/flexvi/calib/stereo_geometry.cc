@@ -1,0 +1,69 @@
+#include "flexvi/calib/stereo_geometry.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/SVD>
+
+namespace flexvi {
+
+Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
+                            const Eigen::Vector2d& right_px, double* epipolar_px) {
+  const Eigen::Vector2d l = rig.left.Unproject(left_px), r = rig.right.Unproject(right_px);
+  Eigen::Matrix<double, 3, 4> p1 = Eigen::Matrix<double, 3, 4>::Zero(), p2;
+  p1.leftCols<3>().setIdentity();
+  p2.leftCols<3>() = rig.T_right_left.RotationMatrix();
+  p2.col(3) = rig.T_right_left.translation();
+  Eigen::Matrix4d a;
+  a.row(0) = l.x() * p1.row(2) - p1.row(0);
+  a.row(1) = l.y() * p1.row(2) - p1.row(1);
+  a.row(2) = r.x() * p2.row(2) - p2.row(0);
+  a.row(3) = r.y() * p2.row(2) - p2.row(1);
+  Eigen::JacobiSVD<Eigen::Matrix4d> svd(a, Eigen::ComputeFullV);
+  const Eigen::Vector4d x = svd.matrixV().col(3);
+  if (epipolar_px) {
+    const Eigen::Vector3d line = EssentialMatrix(rig.T_right_left) * Eigen::Vector3d(l.x(), l.y(), 1);
+    *epipolar_px = std::abs(Eigen::Vector3d(r.x(), r.y(), 1).dot(line)) / line.head<2>().norm() *
+                   0.5 * (rig.right.fx() + rig.right.fy());
+  }
+  return x.head<3>() / x[3];
+}
+
+DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
+                                      const std::vector<StereoPairObservations>& pairs,
+                                      double max_pair_rms_px) {
+  DistanceCheck c;
+  const auto neighbours = pattern.NeighbourPairs();
+  for (const auto& p : pairs) {
+    // Numbering may differ between the two cameras: take the order that fits the rig.
+    std::vector<Eigen::Vector2d> right = p.right_points;
+    const std::vector<Eigen::Vector2d> reversed(right.rbegin(), right.rend());
+    if (EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, reversed) <
+        EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, right))
+      right = reversed;
+    const double fit = RigidPairRms(rig.left, rig.right, rig.T_right_left, p.object_points, p.left_points, right);
+    if (fit > max_pair_rms_px) {
+      char buf[128];
+      std::snprintf(buf, sizeof(buf), ": one board pose fits both views with RMS %.2f px > %.2f px (not simultaneous)",
+                    fit, max_pair_rms_px);
+      c.pairs_skipped.push_back(p.left_file + buf);
+      continue;
+    }
+    std::vector<Eigen::Vector3d> points;
+    for (size_t i = 0; i < p.left_points.size(); ++i) points.push_back(Triangulate(rig, p.left_points[i], right[i]));
+    ++c.pairs_checked;
+    for (const auto& [a, b] : neighbours) c.errors.push_back((points[a] - points[b]).norm() - pattern.spacing);
+  }
+  c.distances = static_cast<int>(c.errors.size());
+  if (c.errors.empty()) return c;
+  for (double e : c.errors) {
+    c.mean_error += e / c.distances;
+    c.mean_abs_error += std::abs(e) / c.distances;
+    c.max_abs_error = std::max(c.max_abs_error, std::abs(e));
+  }
+  for (double e : c.errors) c.std_error += (e - c.mean_error) * (e - c.mean_error) / std::max(1, c.distances - 1);
+  c.std_error = std::sqrt(c.std_error);
+  return c;
+}
+
+}  // namespace flexvi

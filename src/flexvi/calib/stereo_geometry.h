@@ -1,0 +1,42 @@
+// Triangulation with a calibrated rig, and the rig's built-in accuracy check: the
+// distance between neighbouring target points, triangulated, against the nominal spacing.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/target/pattern.h"
+
+namespace flexvi {
+
+struct StereoRig {
+  Camera left, right;
+  Rigid3 T_right_left;
+};
+
+// The point (left camera frame) seen at pixel `left_px` and `right_px`: linear
+// triangulation of the undistorted rays (DLT on normalised coordinates). `epipolar_px`,
+// if given, receives the right point's distance to its epipolar line.
+Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
+                            const Eigen::Vector2d& right_px, double* epipolar_px = nullptr);
+
+struct DistanceCheck {
+  int pairs_checked = 0;
+  std::vector<std::string> pairs_skipped;  // "file: reason"
+  int distances = 0;
+  double mean_error = 0;        // mean of (distance - spacing): the bias
+  double std_error = 0;
+  double mean_abs_error = 0;
+  double max_abs_error = 0;
+  std::vector<double> errors;   // every neighbour distance's error, target unit
+};
+
+// Triangulates every point of every pair and compares neighbour distances (along rows
+// and columns) with the pattern's spacing. Pairs that one rigid board pose cannot explain
+// (RigidPairRms above `max_pair_rms_px`) are not simultaneous and are skipped (and listed).
+DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
+                                      const std::vector<StereoPairObservations>& pairs,
+                                      double max_pair_rms_px = 1.0);
+
+}  // namespace flexvi
