@@ -110,8 +110,59 @@ expect_error "missing pose file" "$T/h3.yaml" "$FLEXVI" calibrate handeye --pose
 expect_error "degenerate motions" "$T/h4.yaml" "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h4.yaml"
 "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h5.yaml" --allow-degenerate >/dev/null 2>&1 && grep -q "warnings" "$T/h5.yaml" && ok || bad "--allow-degenerate keeps the warning"
 
+# Stereo bad input.
+cat >"$T/small_cam.yaml" <<'YAML'
+%YAML:1.0
+---
+image_width: 800
+image_height: 600
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 1500., 0., 400., 0., 1500., 300., 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ 0., 0., 0., 0., 0. ]
+YAML
+"$FLEXVI" synth camera --out "$T/small" --camera "$T/small_cam.yaml" --views 4 --min-distance 800 --max-distance 1000 >/dev/null 2>&1 || bad "synth with a camera file"
+expect_error "stereo image sizes differ" "$T/s1.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-3].png" --right "$T/small/*.png" -o "$T/s1.yaml" --no-cache
+mkdir -p "$T/other" && cp "$T/set/img_000.png" "$T/other/view_900.png"
+expect_error "no common pairs" "$T/s2.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-3].png" --right "$T/other/*.png" -o "$T/s2.yaml" --no-cache
+printf '%s,%s\n' "$T/set/img_000.png" "$T/set/missing.png" >"$T/pairs.txt"
+expect_error "pairs list names a missing file" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pairs "$T/pairs.txt" -o "$T/s3.yaml"
+expect_error "too few pairs" "$T/s4.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[01].png" --right "$T/set/img_00[01].png" -o "$T/s4.yaml" --no-cache
+
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
-  "$FLEXVI" calibrate camera --images "$SHARED/stereo-chessboard-9x7/cam1_0*.jpg" -o "$T/real.yaml" \
+  D="$SHARED/stereo-chessboard-9x7"
+  "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo.yaml" \
+    --ros-left "$T/left_ros.yaml" --cache "$T/cache" --json >"$T/stereo.json" 2>/dev/null || bad "calibrate stereo (real)"
+  python3 - "$T/stereo.json" <<'PY' && ok || bad "stereo JSON"
+import json, sys
+r = json.load(open(sys.argv[1]))
+for k in ("rms", "M1", "D1", "M2", "D2", "R", "T", "E", "F", "pairs"):
+    assert k in r, k
+assert abs(r["F"][2][2] - 1) < 1e-12
+rejected = [p for p in r["pairs"] if not p["used"]]
+# About a third of these captures are not simultaneous; each rejection says why.
+assert 20 <= len(rejected) <= 60 and all(p["reason"] for p in rejected), len(rejected)
+assert r["rms"] < 0.3
+PY
+  "$FLEXVI" check stereo --stereo "$T/stereo.yaml" --left "$D/cam1_2*.jpg" --right "$D/cam2_2*.jpg" --cache "$T/cache" --json \
+    >"$T/check.json" 2>/dev/null || bad "check stereo"
+  python3 - "$T/check.json" <<'PY' && ok || bad "check stereo: 20.0 mm squares"
+import json, sys
+c = json.load(open(sys.argv[1]))
+assert c["pairs_checked"] >= 10 and c["nominal"] == 20
+assert c["mean_abs_error"] < 0.1 and abs(c["mean_error"]) < 0.03, c
+PY
+  "$FLEXVI" rectify --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --out-dir "$T/rect" >/dev/null \
+    && [ -s "$T/rect/cam1_014_rectified.png" ] && ok || bad "rectify"
+  "$FLEXVI" triangulate --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --cache "$T/cache" \
+    2>/dev/null | tail -n +2 | wc -l | grep -q '^63$' && ok || bad "triangulate the target's 63 corners"
+  "$FLEXVI" calibrate camera --images "$D/cam1_0*.jpg" -o "$T/real.yaml" \
     --cache "$T/cache" --json >"$T/real.json" 2>/dev/null || bad "real calibration failed"
   python3 - "$T/real.json" <<'PY' && ok || bad "real calibration result"
 import json, sys

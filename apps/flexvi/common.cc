@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <mutex>
+#include <sstream>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -27,6 +28,61 @@ DetectorOptions DetectionArgs::Options() const {
   o.cache_dir = no_cache ? "" : (cache_dir.empty() ? DefaultCacheDir() : cache_dir);
   o.threads = threads;
   return o;
+}
+
+void StereoImageArgs::Add(CLI::App* cmd) {
+  cmd->add_option("--left", left, "left camera's images: quoted glob, folder or list file");
+  cmd->add_option("--right", right, "right camera's images");
+  cmd->add_option("--pairs", pairs_file, "pairs list instead: one 'left,right' line per pair");
+  cmd->add_option("--pattern", detection.pattern, "kind:COLSxROWS:SPACING[unit]")->capture_default_str();
+  cmd->add_option("--detector", detection.detector, "classic | sector")
+      ->check(CLI::IsMember({"classic", "sector"}))->capture_default_str();
+  cmd->add_option("--cache", detection.cache_dir, "detection cache folder (default ~/.cache/flexvi)");
+  cmd->add_flag("--no-cache", detection.no_cache, "detect again");
+  cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
+}
+
+DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern) {
+  DetectedPairs out;
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!a.pairs_file.empty()) {
+    std::istringstream list(ReadFile(a.pairs_file));
+    std::string line;
+    while (std::getline(list, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      const auto comma = line.find(',');
+      Require(comma != std::string::npos, "pairs list '" + a.pairs_file + "': line '" + line + "' is not 'left,right'");
+      std::string l = line.substr(0, comma), r = line.substr(comma + 1);
+      while (!r.empty() && (r.back() == '\r' || r.back() == ' ')) r.pop_back();
+      Require(FileExists(l) && FileExists(r), "pairs list '" + a.pairs_file + "' names a missing file in '" + line + "'");
+      files.emplace_back(l, r);
+    }
+  } else {
+    Require(!a.left.empty() && !a.right.empty(), "give --left and --right image sets (or --pairs FILE)");
+    files = PairImagesByNumber(ExpandImageSet(a.left), ExpandImageSet(a.right), &out.unmatched);
+  }
+  Require(!files.empty(), "no image pairs: the left and right file names share no number (give --pairs FILE)");
+  std::vector<std::string> left, right;
+  for (const auto& [l, r] : files) {
+    left.push_back(l);
+    right.push_back(r);
+  }
+  const auto progress = [](size_t d, size_t t) { if (t >= 20) Progress("detecting", d, t); };
+  const auto dl = DetectImageSet(left, pattern, a.detection.Options(), progress);
+  const auto dr = DetectImageSet(right, pattern, a.detection.Options(), progress);
+  Require(dl[0].width == dr[0].width && dl[0].height == dr[0].height,
+          "left images are " + std::to_string(dl[0].width) + "x" + std::to_string(dl[0].height) +
+              " but right images " + std::to_string(dr[0].width) + "x" + std::to_string(dr[0].height) +
+              ": both cameras must have one image size");
+  out.width = dl[0].width;
+  out.height = dl[0].height;
+  for (size_t i = 0; i < dl.size(); ++i) {
+    if (!dl[i].found) out.not_found.emplace_back(dl[i].file, dl[i].reason);
+    if (!dr[i].found) out.not_found.emplace_back(dr[i].file, dr[i].reason);
+    if (dl[i].found && dr[i].found)
+      out.pairs.push_back({dl[i].file, dr[i].file, pattern.Points(), dl[i].points, dr[i].points});
+  }
+  return out;
 }
 
 void Info(const std::string& line) { std::fprintf(stderr, "flexvi: %s\n", line.c_str()); }

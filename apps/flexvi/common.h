@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/stereo_calibration.h"
 #include "flexvi/target/detect.h"
 
 namespace flexvi::app {
@@ -24,6 +25,24 @@ struct DetectionArgs {
   void Add(CLI::App* cmd, bool images_required = true);
   DetectorOptions Options() const;
 };
+
+// Left and right image sets of a stereo rig, paired by the number in their file names
+// or by a pairs list (one "left,right" line each).
+struct StereoImageArgs {
+  std::string left;
+  std::string right;
+  std::string pairs_file;
+  DetectionArgs detection;  // pattern, detector, cache (its --images is unused)
+  void Add(CLI::App* cmd);
+};
+
+struct DetectedPairs {
+  std::vector<StereoPairObservations> pairs;  // the target found in both images
+  std::vector<std::string> unmatched;         // images with no partner
+  std::vector<std::pair<std::string, std::string>> not_found;  // (file, reason)
+  int width = 0, height = 0;
+};
+DetectedPairs DetectStereoPairs(const StereoImageArgs& args, const Pattern& pattern);
 
 // Progress lines on stderr ("flexvi: detecting 40/120"), at most every 10%.
 void Progress(const std::string& what, size_t done, size_t total);
@@ -42,6 +61,11 @@ void AddDetect(CLI::App* app);
 void AddUndistort(CLI::App* app);
 void AddSynthCamera(CLI::App* synth);
 void AddCalibrateHandEye(CLI::App* calibrate);
+void AddCalibrateStereo(CLI::App* calibrate);
+void AddRectify(CLI::App* app);
+void AddTriangulate(CLI::App* app);
+void AddCheckStereo(CLI::App* check);
+void AddLocate(CLI::App* app);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 

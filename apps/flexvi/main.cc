@@ -12,10 +12,16 @@ int main(int argc, char** argv) {
   CLI::App app{"flexvi: calibration of cameras, stereo rigs and hand-eye setups"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "flexvi 0.1.0");
-  auto* calibrate = app.add_subcommand("calibrate", "calibrate a camera or a hand-eye setup")->require_subcommand(1);
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate a camera, a stereo rig or a hand-eye setup")->require_subcommand(1);
   auto* synth = app.add_subcommand("synth", "synthesise data with known ground truth")->require_subcommand(1);
   flexvi::app::AddCalibrateCamera(calibrate);
   flexvi::app::AddCalibrateHandEye(calibrate);
+  flexvi::app::AddCalibrateStereo(calibrate);
+  auto* check = app.add_subcommand("check", "accuracy checks of a calibration")->require_subcommand(1);
+  flexvi::app::AddCheckStereo(check);
+  flexvi::app::AddRectify(&app);
+  flexvi::app::AddTriangulate(&app);
+  flexvi::app::AddLocate(&app);
   flexvi::app::AddSynthHandEye(synth);
   flexvi::app::AddDetect(&app);
   flexvi::app::AddUndistort(&app);

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 
 namespace flexvi {
 
@@ -64,6 +66,31 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
   for (double e : c.errors) c.std_error += (e - c.mean_error) * (e - c.mean_error) / std::max(1, c.distances - 1);
   c.std_error = std::sqrt(c.std_error);
   return c;
+}
+
+}  // namespace flexvi
+
+namespace flexvi {
+
+StereoRectification Rectify(const StereoRig& rig, double alpha) {
+  cv::Mat k1, k2, r, t, r1, r2, p1, p2, q;
+  cv::eigen2cv(Eigen::Matrix3d(rig.left.CameraMatrix()), k1);
+  cv::eigen2cv(Eigen::Matrix3d(rig.right.CameraMatrix()), k2);
+  cv::eigen2cv(Eigen::Matrix3d(rig.T_right_left.RotationMatrix()), r);
+  cv::eigen2cv(Eigen::Vector3d(rig.T_right_left.translation()), t);
+  cv::Rect roi1, roi2;
+  const cv::Size size(rig.left.width(), rig.left.height());
+  cv::stereoRectify(k1, rig.left.Distortion(), k2, rig.right.Distortion(), size, r, t, r1, r2, p1, p2, q,
+                    cv::CALIB_ZERO_DISPARITY, alpha, size, &roi1, &roi2);
+  StereoRectification out;
+  cv::cv2eigen(r1, out.R1);
+  cv::cv2eigen(r2, out.R2);
+  cv::cv2eigen(p1, out.P1);
+  cv::cv2eigen(p2, out.P2);
+  cv::cv2eigen(q, out.Q);
+  out.valid_left = {roi1.x, roi1.y, roi1.width, roi1.height};
+  out.valid_right = {roi2.x, roi2.y, roi2.width, roi2.height};
+  return out;
 }
 
 }  // namespace flexvi

@@ -2,6 +2,7 @@
 // distance between neighbouring target points, triangulated, against the nominal spacing.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -38,5 +39,20 @@ struct DistanceCheck {
 DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
                                       const std::vector<StereoPairObservations>& pairs,
                                       double max_pair_rms_px = 1.0);
+
+}  // namespace flexvi
+
+namespace flexvi {
+
+// cv::stereoRectify's outputs (same conventions), as Eigen matrices.
+struct StereoRectification {
+  Eigen::Matrix3d R1, R2;
+  Eigen::Matrix<double, 3, 4> P1, P2;
+  Eigen::Matrix4d Q;
+  std::array<int, 4> valid_left{}, valid_right{};  // x, y, width, height
+};
+
+// alpha: 0 keeps only valid pixels, 1 keeps every source pixel (cv::stereoRectify).
+StereoRectification Rectify(const StereoRig& rig, double alpha = 0.0);
 
 }  // namespace flexvi

@@ -1,5 +1,5 @@
 flexvi_area(io
-  SOURCES camera_yaml.cc
+  SOURCES camera_yaml.cc stereo_yaml.cc
   DEPS flexvi_calib flexvi_camera opencv_core
   TESTS camera_yaml_test.cc)
 if(TARGET flexvi_io_test)

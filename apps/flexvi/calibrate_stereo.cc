@@ -1,0 +1,118 @@
+// flexvi calibrate stereo: both cameras and the rig's geometry from image pairs.
+#include <iostream>
+#include <memory>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/stereo_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct CalibrateStereoArgs {
+  StereoImageArgs images;
+  std::string output;
+  std::string ros_left, ros_right;
+  std::string left_camera, right_camera;  // with --fix-intrinsics
+  bool fix_intrinsics = false;
+  bool opencv_compatible = false;
+  bool rational = false;
+  bool json = false;
+};
+
+std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pairs, bool left) {
+  std::vector<ViewObservations> v;
+  for (const auto& p : pairs) v.push_back({left ? p.left_file : p.right_file, p.object_points, left ? p.left_points : p.right_points});
+  return v;
+}
+
+void Run(const CalibrateStereoArgs& a) {
+  const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
+  RequireWritableOutput(a.output);
+  for (const auto* f : {&a.ros_left, &a.ros_right})
+    if (!f->empty()) RequireWritableOutput(*f);
+  Require(!a.fix_intrinsics || (!a.left_camera.empty() && !a.right_camera.empty()),
+          "--fix-intrinsics needs --left-camera and --right-camera (OpenCV YAML files)");
+  const DetectedPairs d = DetectStereoPairs(a.images, pattern);
+  for (const auto& f : d.unmatched) Info("no partner for " + f);
+  Require(d.pairs.size() >= 3, "the target is found in both images of only " + std::to_string(d.pairs.size()) +
+                                   " pairs; stereo calibration needs at least 3");
+  StereoCalibrationOptions o = a.opencv_compatible ? StereoCalibrationOptions::OpenCVCompatible()
+                                                   : StereoCalibrationOptions();
+  o.mono.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
+  o.fix_intrinsics = a.fix_intrinsics;
+  Camera left, right;
+  if (a.fix_intrinsics) {
+    left = ReadOpenCVCamera(a.left_camera);
+    right = ReadOpenCVCamera(a.right_camera);
+  } else {
+    Info("calibrating each camera on " + std::to_string(d.pairs.size()) + " views");
+    left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, o.mono).camera;
+    right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, o.mono).camera;
+  }
+  Info("calibrating the rig on " + std::to_string(d.pairs.size()) + " pairs");
+  const StereoCalibrationResult r = CalibrateStereo(d.pairs, left, right, o);
+  const StereoRectification rect = Rectify({r.left, r.right, r.T_right_left});
+  WriteFileAtomically(a.output, StereoToOpenCVYaml(r, rect, pattern));
+  if (!a.ros_left.empty()) WriteFileAtomically(a.ros_left, CameraToRosCameraInfoYaml(r.left, "left"));
+  if (!a.ros_right.empty()) WriteFileAtomically(a.ros_right, CameraToRosCameraInfoYaml(r.right, "right"));
+  for (const auto& p : r.pairs)
+    if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
+  if (a.json) {
+    nlohmann::json pairs = nlohmann::json::array();
+    for (const auto& p : r.pairs)
+      pairs.push_back({{"left", p.left_file}, {"right", p.right_file}, {"used", p.used},
+                       {"left_rms_px", p.left_rms_px}, {"right_rms_px", p.right_rms_px},
+                       {"epipolar_rms_px", p.epipolar_rms_px}, {"rigid_rms_px", p.rigid_rms_px},
+                       {"right_renumbered", p.right_renumbered}, {"reason", p.reason}});
+    nlohmann::json not_found = nlohmann::json::array();
+    for (const auto& [f, why] : d.not_found) not_found.push_back({{"file", f}, {"reason", why}});
+    nlohmann::json j = {{"rms", r.rms_px},
+                        {"image_width", d.width},
+                        {"image_height", d.height},
+                        {"M1", MatrixJson(r.left.CameraMatrix())},
+                        {"D1", r.left.Distortion()},
+                        {"M2", MatrixJson(r.right.CameraMatrix())},
+                        {"D2", r.right.Distortion()},
+                        {"R", MatrixJson(r.T_right_left.RotationMatrix())},
+                        {"T", {r.T_right_left.translation().x(), r.T_right_left.translation().y(), r.T_right_left.translation().z()}},
+                        {"E", MatrixJson(r.E)},
+                        {"F", MatrixJson(r.F)},
+                        {"unit", pattern.unit},
+                        {"board_warp", {r.board_warp.x(), r.board_warp.y()}},
+                        {"pairs_used", r.pairs_used},
+                        {"corners_rejected", r.corners_rejected},
+                        {"pairs", pairs},
+                        {"unmatched_images", d.unmatched},
+                        {"target_not_found", not_found}};
+    std::cout << j.dump(1) << "\n";
+    return;
+  }
+  std::printf("rms %.4f px, %d of %zu pairs used, baseline %.3f %s\n", r.rms_px, r.pairs_used, r.pairs.size(),
+              r.T_right_left.translation().norm(), pattern.unit.c_str());
+  std::printf("written %s\n", a.output.c_str());
+}
+
+}  // namespace
+
+void AddCalibrateStereo(CLI::App* calibrate) {
+  auto args = std::make_shared<CalibrateStereoArgs>();
+  auto* cmd = calibrate->add_subcommand("stereo", "both cameras of a stereo rig and their relative pose");
+  args->images.Add(cmd);
+  cmd->add_option("-o,--output", args->output, "stereo YAML (OpenCV keys M1 D1 M2 D2 R T E F R1 R2 P1 P2 Q)")->required();
+  cmd->add_option("--ros-left", args->ros_left, "also write the left camera's ROS camera_info YAML");
+  cmd->add_option("--ros-right", args->ros_right, "also write the right camera's ROS camera_info YAML");
+  cmd->add_flag("--fix-intrinsics", args->fix_intrinsics, "keep the intrinsics of --left-camera/--right-camera");
+  cmd->add_option("--left-camera", args->left_camera, "left camera file (OpenCV YAML)");
+  cmd->add_option("--right-camera", args->right_camera, "right camera file (OpenCV YAML)");
+  cmd->add_flag("--opencv-compatible", args->opencv_compatible,
+                "no bow, no corner or pair rejection: cv::stereoCalibrate's problem");
+  cmd->add_flag("--rational", args->rational, "rational distortion model");
+  cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,93 @@
+// flexvi rectify: rectified image pairs side by side with horizontal guide lines (a
+// visual check that rows correspond), and optionally the rectification maps for video.
+#include <filesystem>
+#include <memory>
+
+#include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/stereo_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct RectifyArgs {
+  std::string stereo;
+  StereoImageArgs images;
+  std::string out_dir;
+  int lines = 24;
+  double alpha = 0.0;
+  bool maps = false;
+};
+
+void Run(const RectifyArgs& a) {
+  const StereoRig rig = ReadStereoRig(a.stereo);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  const StereoRectification rect = Rectify(rig, a.alpha);
+  const cv::Size size(rig.left.width(), rig.left.height());
+  cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry;
+  cv::eigen2cv(Eigen::Matrix3d(rig.left.CameraMatrix()), k1);
+  cv::eigen2cv(Eigen::Matrix3d(rig.right.CameraMatrix()), k2);
+  cv::eigen2cv(rect.R1, r1);
+  cv::eigen2cv(rect.R2, r2);
+  cv::eigen2cv(Eigen::MatrixXd(rect.P1), p1);
+  cv::eigen2cv(Eigen::MatrixXd(rect.P2), p2);
+  cv::initUndistortRectifyMap(k1, rig.left.Distortion(), r1, p1, size, CV_32FC1, lx, ly);
+  cv::initUndistortRectifyMap(k2, rig.right.Distortion(), r2, p2, size, CV_32FC1, rx, ry);
+  if (a.maps) {
+    cv::FileStorage fs(".yml.gz", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    fs << "left_map_x" << lx << "left_map_y" << ly << "right_map_x" << rx << "right_map_y" << ry;
+    WriteFileAtomically(a.out_dir + "/rectify_maps.yml.gz", fs.releaseAndGetString());
+  }
+  std::vector<std::pair<std::string, std::string>> files;
+  std::vector<std::string> unmatched;
+  if (!a.images.left.empty() || !a.images.pairs_file.empty()) {
+    files = PairImagesByNumber(ExpandImageSet(a.images.left), ExpandImageSet(a.images.right), &unmatched);
+  }
+  for (const auto& f : unmatched) Info("no partner for " + f);
+  for (size_t i = 0; i < files.size(); ++i) {
+    const cv::Mat l = cv::imread(files[i].first, cv::IMREAD_COLOR), r = cv::imread(files[i].second, cv::IMREAD_COLOR);
+    Require(!l.empty() && !r.empty(), "cannot decode '" + files[i].first + "' or '" + files[i].second + "'");
+    Require(l.size() == size && r.size() == size, "images of '" + files[i].first + "' are not the rig's size");
+    cv::Mat lr, rr, both;
+    cv::remap(l, lr, lx, ly, cv::INTER_LINEAR);
+    cv::remap(r, rr, rx, ry, cv::INTER_LINEAR);
+    cv::hconcat(lr, rr, both);
+    for (int k = 1; k <= a.lines; ++k) {
+      const int y = k * size.height / (a.lines + 1);
+      cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
+    }
+    std::vector<uchar> png;
+    cv::imencode(".png", both, png);
+    WriteFileAtomically(a.out_dir + "/" + std::filesystem::path(files[i].first).stem().string() + "_rectified.png",
+                        std::string(png.begin(), png.end()));
+    if (files.size() >= 20) Progress("rectifying", i + 1, files.size());
+  }
+  std::printf("rectified %zu pairs into %s%s\n", files.size(), a.out_dir.c_str(), a.maps ? " (with rectify_maps.yml.gz)" : "");
+}
+
+}  // namespace
+
+void AddRectify(CLI::App* app) {
+  auto args = std::make_shared<RectifyArgs>();
+  auto* cmd = app->add_subcommand("rectify", "rectified image pairs with guide lines, and rectification maps");
+  cmd->add_option("--stereo", args->stereo, "stereo YAML from 'flexvi calibrate stereo'")->required();
+  cmd->add_option("--left", args->images.left, "left images");
+  cmd->add_option("--right", args->images.right, "right images");
+  cmd->add_option("--out-dir", args->out_dir, "output folder")->required();
+  cmd->add_option("--lines", args->lines, "horizontal guide lines")->check(CLI::Range(0, 500))->capture_default_str();
+  cmd->add_option("--alpha", args->alpha, "0: valid pixels only, 1: all source pixels")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  cmd->add_flag("--maps", args->maps, "write the undistort-rectify maps (rectify_maps.yml.gz)");
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

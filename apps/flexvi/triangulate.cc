@@ -1,0 +1,67 @@
+// flexvi triangulate: 3D points (left camera frame) from pixel pairs in a CSV file
+// (xl,yl,xr,yr per line), or of the target's points in one image pair.
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/stereo_yaml.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct TriangulateArgs {
+  std::string stereo;
+  std::string points;
+  StereoImageArgs images;
+};
+
+void Run(const TriangulateArgs& a) {
+  std::string unit;
+  const StereoRig rig = ReadStereoRig(a.stereo, &unit);
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
+  if (!a.points.empty()) {
+    std::istringstream in(ReadFile(a.points));
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+      ++n;
+      if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0]))) continue;
+      double v[4];
+      char c;
+      std::istringstream ls(line);
+      Require(static_cast<bool>(ls >> v[0] >> c >> v[1] >> c >> v[2] >> c >> v[3]),
+              "'" + a.points + "' line " + std::to_string(n) + " is not xl,yl,xr,yr");
+      pairs.emplace_back(Eigen::Vector2d(v[0], v[1]), Eigen::Vector2d(v[2], v[3]));
+    }
+  } else {
+    const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
+    const DetectedPairs d = DetectStereoPairs(a.images, pattern);
+    Require(!d.pairs.empty(), "the target was found in no image pair");
+    for (const auto& p : d.pairs)
+      for (size_t i = 0; i < p.left_points.size(); ++i) pairs.emplace_back(p.left_points[i], p.right_points[i]);
+  }
+  Require(!pairs.empty(), "no point pairs to triangulate");
+  std::printf("x,y,z,epipolar_px  # left camera frame, %s\n", unit.c_str());
+  for (const auto& [l, r] : pairs) {
+    double epi = 0;
+    const Eigen::Vector3d p = Triangulate(rig, l, r, &epi);
+    std::printf("%.6f,%.6f,%.6f,%.4f\n", p.x(), p.y(), p.z(), epi);
+  }
+}
+
+}  // namespace
+
+void AddTriangulate(CLI::App* app) {
+  auto args = std::make_shared<TriangulateArgs>();
+  auto* cmd = app->add_subcommand("triangulate", "3D points from pixel pairs, with their epipolar error");
+  cmd->add_option("--stereo", args->stereo, "stereo YAML")->required();
+  cmd->add_option("--points", args->points, "CSV of xl,yl,xr,yr (pixels)");
+  args->images.Add(cmd);
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,87 @@
+#include "flexvi/io/stereo_yaml.h"
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+
+namespace flexvi {
+
+namespace {
+
+template <typename M>
+cv::Mat ToMat(const M& m) {
+  cv::Mat out;
+  cv::eigen2cv(Eigen::MatrixXd(m), out);
+  return out;
+}
+
+}  // namespace
+
+std::string StereoToOpenCVYaml(const StereoCalibrationResult& r, const StereoRectification& rect,
+                               const Pattern& pattern) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "image_width" << r.left.width() << "image_height" << r.left.height();
+  fs << "M1" << ToMat(r.left.CameraMatrix()) << "D1" << cv::Mat(r.left.Distortion(), true).reshape(1, 1);
+  fs << "M2" << ToMat(r.right.CameraMatrix()) << "D2" << cv::Mat(r.right.Distortion(), true).reshape(1, 1);
+  fs << "R" << ToMat(r.T_right_left.RotationMatrix()) << "T" << ToMat(r.T_right_left.translation());
+  fs << "E" << ToMat(r.E) << "F" << ToMat(r.F);
+  fs << "R1" << ToMat(rect.R1) << "R2" << ToMat(rect.R2) << "P1" << ToMat(rect.P1) << "P2" << ToMat(rect.P2)
+     << "Q" << ToMat(rect.Q);
+  fs << "valid_roi1" << cv::Mat(std::vector<int>(rect.valid_left.begin(), rect.valid_left.end()), true).reshape(1, 1);
+  fs << "valid_roi2" << cv::Mat(std::vector<int>(rect.valid_right.begin(), rect.valid_right.end()), true).reshape(1, 1);
+  fs << "rms" << r.rms_px;
+  fs << "unit" << pattern.unit;
+  fs << "pattern" << pattern.ToString();
+  fs << "distortion_model" << DistortionModelName(r.left.model());
+  fs << "pairs_used" << r.pairs_used;
+  fs << "board_warp" << cv::Mat(std::vector<double>{r.board_warp.x(), r.board_warp.y()}, true).reshape(1, 1);
+  return fs.releaseAndGetString();
+}
+
+StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
+  Require(FileExists(path), "stereo file '" + path + "' does not exist");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception&) {
+  }
+  Require(fs.isOpened(), "cannot parse '" + path + "' as OpenCV YAML");
+  auto matrix = [&](const char* key, int rows, int cols) {
+    cv::Mat m;
+    fs[key] >> m;
+    Require(!m.empty() && (rows < 0 || (m.rows == rows && m.cols == cols)),
+            "'" + path + "' has no " + key + " (OpenCV stereo file keys M1 D1 M2 D2 R T)");
+    m.convertTo(m, CV_64F);
+    return m;
+  };
+  int width = 0, height = 0;
+  fs["image_width"] >> width;
+  fs["image_height"] >> height;
+  Require(width > 0 && height > 0, "'" + path + "' has no image_width/image_height");
+  const cv::Mat m1 = matrix("M1", 3, 3), m2 = matrix("M2", 3, 3), d1 = matrix("D1", -1, -1),
+                d2 = matrix("D2", -1, -1), r = matrix("R", 3, 3), t = matrix("T", 3, 1);
+  Eigen::Matrix3d k1, k2, re;
+  Eigen::Vector3d te;
+  cv::cv2eigen(m1, k1);
+  cv::cv2eigen(m2, k2);
+  cv::cv2eigen(r, re);
+  cv::cv2eigen(t, te);
+  StereoRig rig;
+  rig.left = Camera::FromOpenCV(width, height, k1, std::vector<double>(d1.begin<double>(), d1.end<double>()));
+  rig.right = Camera::FromOpenCV(width, height, k2, std::vector<double>(d2.begin<double>(), d2.end<double>()));
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = re;
+  m.topRightCorner<3, 1>() = te;
+  rig.T_right_left = Rigid3::FromMatrix(m);
+  if (unit) {
+    std::string u;
+    fs["unit"] >> u;
+    *unit = u.empty() ? "mm" : u;
+  }
+  return rig;
+}
+
+}  // namespace flexvi
