@@ -1,3 +1,6 @@
 add_executable(calib_bench calib_bench.cc)
 target_link_libraries(calib_bench PRIVATE flexvi_calib flexvi_synth flexvi_core opencv_calib3d)
 set_target_properties(calib_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_executable(stereo_bench stereo_bench.cc)
+target_link_libraries(stereo_bench PRIVATE flexvi_calib flexvi_core opencv_calib3d)
+set_target_properties(stereo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -49,9 +49,13 @@ void Run(const CalibrateStereoArgs& a) {
     left = ReadOpenCVCamera(a.left_camera);
     right = ReadOpenCVCamera(a.right_camera);
   } else {
+    // Starting cameras only: the joint solve models the bow and rejects corners itself.
+    MonoCalibrationOptions start = o.mono;
+    start.estimate_board_warp = false;
+    start.outlier_sigmas = 0;
     Info("calibrating each camera on " + std::to_string(d.pairs.size()) + " views");
-    left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, o.mono).camera;
-    right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, o.mono).camera;
+    left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start).camera;
+    right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start).camera;
   }
   Info("calibrating the rig on " + std::to_string(d.pairs.size()) + " pairs");
   const StereoCalibrationResult r = CalibrateStereo(d.pairs, left, right, o);

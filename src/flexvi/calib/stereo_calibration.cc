@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <tuple>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -52,34 +53,43 @@ double EpipolarRms(const Camera& left, const Camera& right, const Rigid3& T_righ
 
 namespace {
 
-// Right camera's reprojection: p_right = T_right_left * T_left_target * P(warped).
-struct RightPointError {
-  RightPointError(const Eigen::Vector3d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& basis, double aspect)
-      : p_(p), u_(u), basis_(basis), aspect_(aspect) {}
+// The right camera's reprojection of one view, one residual block (2 per point): the
+// pose and rig rotations are built once per view rather than once per point.
+struct RightViewError {
+  RightViewError(std::vector<Eigen::Vector3d> p, std::vector<Eigen::Vector2d> u,
+                 std::vector<Eigen::Vector2d> basis, double aspect)
+      : p_(std::move(p)), u_(std::move(u)), basis_(std::move(basis)), aspect_(aspect) {}
   template <typename T>
   bool operator()(const T* intrinsics, const T* pose, const T* rig, const T* warp, T* residual) const {
-    const T p[3] = {T(p_.x()), T(p_.y()), T(p_.z()) + warp[0] * basis_.x() + warp[1] * basis_.y()};
-    T pl[3], pr[3];
-    ceres::AngleAxisRotatePoint(pose, p, pl);
-    for (int k = 0; k < 3; ++k) pl[k] += pose[3 + k];
-    ceres::AngleAxisRotatePoint(rig, pl, pr);
-    for (int k = 0; k < 3; ++k) pr[k] += rig[3 + k];
+    T rp[9], rr[9];
+    ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(rp));
+    ceres::AngleAxisToRotationMatrix(rig, ceres::ColumnMajorAdapter3x3(rr));
+    const Eigen::Map<const Eigen::Matrix<T, 3, 3>> Rp(rp), Rr(rr);
+    const Eigen::Matrix<T, 3, 3> R = Rr * Rp;
+    const Eigen::Matrix<T, 3, 1> t = Rr * Eigen::Matrix<T, 3, 1>(pose[3], pose[4], pose[5]) +
+                                     Eigen::Matrix<T, 3, 1>(rig[3], rig[4], rig[5]);
     T in[kNumIntrinsics];
     for (int k = 0; k < kNumIntrinsics; ++k) in[k] = intrinsics[k];
     if (aspect_ > 0) in[0] = T(aspect_) * intrinsics[1];
-    T px[2];
-    ProjectToPixel(in, pr, px);
-    residual[0] = px[0] - u_.x();
-    residual[1] = px[1] - u_.y();
+    for (size_t i = 0; i < p_.size(); ++i) {
+      const Eigen::Matrix<T, 3, 1> pt(T(p_[i].x()), T(p_[i].y()),
+                                      T(p_[i].z()) + warp[0] * basis_[i].x() + warp[1] * basis_[i].y());
+      const Eigen::Matrix<T, 3, 1> pc = R * pt + t;
+      T px[2];
+      ProjectToPixel(in, pc.data(), px);
+      residual[2 * i] = px[0] - u_[i].x();
+      residual[2 * i + 1] = px[1] - u_[i].y();
+    }
     return true;
   }
-  static ceres::CostFunction* Create(const Eigen::Vector3d& p, const Eigen::Vector2d& u,
-                                     const Eigen::Vector2d& basis, double aspect) {
-    return new ceres::AutoDiffCostFunction<RightPointError, 2, kNumIntrinsics, 6, 6, 2>(
-        new RightPointError(p, u, basis, aspect));
+  static ceres::CostFunction* Create(std::vector<Eigen::Vector3d> p, std::vector<Eigen::Vector2d> u,
+                                     std::vector<Eigen::Vector2d> basis, double aspect) {
+    const int residuals = 2 * static_cast<int>(p.size());
+    return new ceres::AutoDiffCostFunction<RightViewError, ceres::DYNAMIC, kNumIntrinsics, 6, 6, 2>(
+        new RightViewError(std::move(p), std::move(u), std::move(basis), aspect), residuals);
   }
-  Eigen::Vector3d p_;
-  Eigen::Vector2d u_, basis_;
+  std::vector<Eigen::Vector3d> p_;
+  std::vector<Eigen::Vector2d> u_, basis_;
   double aspect_;
 };
 
@@ -108,28 +118,6 @@ Rigid3 SolvePose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
   return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
 }
 
-struct LeftPointError {
-  LeftPointError(const Camera& c, const Eigen::Vector3d& p, const Eigen::Vector2d& u)
-      : in_(c.params()), p_(p), u_(u) {}
-  template <typename T>
-  bool operator()(const T* pose, T* residual) const {
-    const T p[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
-    T pc[3];
-    ceres::AngleAxisRotatePoint(pose, p, pc);
-    for (int k = 0; k < 3; ++k) pc[k] += pose[3 + k];
-    T in[kNumIntrinsics];
-    for (int k = 0; k < kNumIntrinsics; ++k) in[k] = T(in_[k]);
-    T px[2];
-    ProjectToPixel(in, pc, px);
-    residual[0] = px[0] - u_.x();
-    residual[1] = px[1] - u_.y();
-    return true;
-  }
-  std::array<double, kNumIntrinsics> in_;
-  Eigen::Vector3d p_;
-  Eigen::Vector2d u_;
-};
-
 struct JointState {
   std::array<double, kNumIntrinsics> left{}, right{};
   std::array<double, 6> rig{};
@@ -138,8 +126,11 @@ struct JointState {
   std::vector<std::vector<char>> active_left, active_right;
 };
 
+// `final_solve` converges tightly; the solves that only decide which pairs and corners to
+// keep stop earlier (each next one starts where it ended).
 void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
-                const StereoCalibrationOptions& o, const BoardExtent& extent, JointState* s) {
+                const StereoCalibrationOptions& o, const BoardExtent& extent, JointState* s,
+                bool final_solve) {
   ceres::Problem problem;
   const double aspect = o.mono.fix_aspect_ratio ? o.mono.aspect_ratio : 0.0;
   const bool warp = o.mono.estimate_board_warp;
@@ -155,13 +146,17 @@ void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vec
     std::vector<double*> blocks = {s->left.data(), s->poses[v].data()};
     if (warp) blocks.push_back(s->warp.data());
     problem.AddResidualBlock(ViewReprojectionCost::Create(obj, img, warp, extent, aspect), nullptr, blocks);
+    std::vector<Eigen::Vector3d> robj;
+    std::vector<Eigen::Vector2d> rimg, basis;
     for (size_t i = 0; i < p.object_points.size(); ++i) {
       if (!s->active_right[v][i]) continue;
       const double xn = extent.Xn(p.object_points[i].x()), yn = extent.Yn(p.object_points[i].y());
-      problem.AddResidualBlock(
-          RightPointError::Create(p.object_points[i], p.right_points[i], Eigen::Vector2d(1 - xn * xn, 1 - yn * yn), aspect),
-          nullptr, s->right.data(), s->poses[v].data(), s->rig.data(), s->warp.data());
+      robj.push_back(p.object_points[i]);
+      rimg.push_back(p.right_points[i]);
+      basis.emplace_back(1 - xn * xn, 1 - yn * yn);
     }
+    problem.AddResidualBlock(RightViewError::Create(robj, rimg, basis, aspect), nullptr, s->right.data(),
+                             s->poses[v].data(), s->rig.data(), s->warp.data());
   }
   if (!warp) problem.SetParameterBlockConstant(s->warp.data());
   const std::vector<int> constant = ConstantIntrinsicIndices(o.mono);
@@ -176,9 +171,9 @@ void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vec
   so.linear_solver_type = ceres::DENSE_SCHUR;
   so.num_threads = o.mono.threads > 0 ? o.mono.threads : 1;
   so.max_num_iterations = o.mono.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-12;
+  so.function_tolerance = final_solve ? 1e-12 : 1e-7;
+  so.gradient_tolerance = final_solve ? 1e-14 : 1e-10;
+  so.parameter_tolerance = final_solve ? 1e-12 : 1e-8;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -200,13 +195,14 @@ double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_rig
   std::array<double, 6> rig = Params(T_right_left);
   std::array<double, kNumIntrinsics> rin = right.params();
   std::array<double, 2> warp{0, 0};
+  std::array<double, kNumIntrinsics> lin = left.params();
   ceres::Problem problem;
-  for (size_t i = 0; i < obj.size(); ++i) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LeftPointError, 2, 6>(new LeftPointError(left, obj[i], lp[i])),
-                             nullptr, pose.data());
-    problem.AddResidualBlock(RightPointError::Create(obj[i], rp[i], Eigen::Vector2d::Zero(), 0.0), nullptr,
-                             rin.data(), pose.data(), rig.data(), warp.data());
-  }
+  problem.AddResidualBlock(ViewReprojectionCost::Create(obj, lp, false, BoardExtent(), 0.0), nullptr, lin.data(),
+                           pose.data());
+  problem.AddResidualBlock(
+      RightViewError::Create(obj, rp, std::vector<Eigen::Vector2d>(obj.size(), Eigen::Vector2d::Zero()), 0.0),
+      nullptr, rin.data(), pose.data(), rig.data(), warp.data());
+  problem.SetParameterBlockConstant(lin.data());
   problem.SetParameterBlockConstant(rin.data());
   problem.SetParameterBlockConstant(rig.data());
   problem.SetParameterBlockConstant(warp.data());
@@ -291,13 +287,35 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     extent.y_max = std::max(extent.y_max, p.y());
   }
 
-  auto gate = [&](const Camera& l, const Camera& r, const Rigid3& rg) {
+  // Residual norms of every corner of pair v under the current joint state.
+  auto corner_errors = [&](const Camera& l, const Camera& r, const Rigid3& rg, int v,
+                           std::vector<double>* el, std::vector<double>* er) {
+    const Rigid3 tl = FromParams(s.poses[v]);
+    for (size_t i = 0; i < work[v].object_points.size(); ++i) {
+      Eigen::Vector3d p = work[v].object_points[i];
+      const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
+      p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
+      el->push_back((l.Project(tl * p) - work[v].left_points[i]).norm());
+      er->push_back((r.Project(rg * (tl * p)) - work[v].right_points[i]).norm());
+    }
+  };
+  // The gate: how well one board pose explains both views of each pair. Pairs in the
+  // solve already have their best pose; the others get one fitted (RigidPairRms).
+  auto gate = [&](const Camera& l, const Camera& r, const Rigid3& rg, bool solved) {
     std::vector<double> errors;
     for (size_t v = 0; v < n; ++v) {
-      result.pairs[v].epipolar_rms_px = EpipolarRms(l, r, rg, work[v].left_points, work[v].right_points);
-      result.pairs[v].rigid_rms_px =
-          RigidPairRms(l, r, rg, work[v].object_points, work[v].left_points, work[v].right_points);
-      errors.push_back(result.pairs[v].rigid_rms_px);
+      auto& rep = result.pairs[v];
+      rep.epipolar_rms_px = EpipolarRms(l, r, rg, work[v].left_points, work[v].right_points);
+      if (solved && rep.used) {
+        std::vector<double> el, er;
+        corner_errors(l, r, rg, static_cast<int>(v), &el, &er);
+        double sq = 0;
+        for (size_t i = 0; i < el.size(); ++i) sq += el[i] * el[i] + er[i] * er[i];
+        rep.rigid_rms_px = std::sqrt(sq / (2.0 * el.size()));
+      } else {
+        rep.rigid_rms_px = RigidPairRms(l, r, rg, work[v].object_points, work[v].left_points, work[v].right_points);
+      }
+      errors.push_back(rep.rigid_rms_px);
     }
     std::vector<double> sorted = errors;
     std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
@@ -308,11 +326,11 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       rep.used = !o.reject_inconsistent_pairs || errors[v] <= limit;
       rep.reason.clear();
       if (!rep.used) {
-        char buf[160];
+        char buf[200];
         std::snprintf(buf, sizeof(buf),
                       "one board pose fits both views with RMS %.2f px, above the gate %.2f px "
                       "(epipolar RMS %.2f px): not simultaneous",
-                      errors[v], limit, result.pairs[v].epipolar_rms_px);
+                      errors[v], limit, rep.epipolar_rms_px);
         rep.reason = buf;
       } else {
         used.push_back(static_cast<int>(v));
@@ -320,44 +338,54 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     }
     return used;
   };
+  auto solve = [&](const std::vector<int>& set, bool final_solve = false) {
+    Require(set.size() >= 3, "only " + std::to_string(set.size()) +
+                                 " image pairs are consistent (simultaneous); stereo calibration needs at least 3");
+    SolveJoint(work, set, o, extent, &s, final_solve);
+  };
+  auto current = [&]() {
+    return std::make_tuple(Model(left, s.left, o.mono), Model(right, s.right, o.mono), FromParams(s.rig));
+  };
 
-  std::vector<int> used = gate(left, right, rig0);
-  for (int round = 0; round < 12; ++round) {
-    Require(used.size() >= 3, "only " + std::to_string(used.size()) +
-                                  " image pairs are consistent (simultaneous); stereo calibration needs at least 3");
-    SolveJoint(work, used, o, extent, &s);
-    const Camera l = Model(left, s.left, o.mono), r = Model(right, s.right, o.mono);
-    const Rigid3 rg = FromParams(s.rig);
-    const std::vector<int> again = gate(l, r, rg);
-    // Corner outliers (k sigma over both cameras' used corners).
-    int rejected = 0;
-    if (o.mono.outlier_sigmas > 0) {
-      std::vector<std::pair<int, int>> candidates;  // (pair, point*2 + camera)
-      double sum_sq = 0;
-      int count = 0;
-      std::vector<std::vector<double>> el(n), er(n);
-      for (int v : used) {
-        const Rigid3 tl = FromParams(s.poses[v]);
-        for (size_t i = 0; i < work[v].object_points.size(); ++i) {
-          Eigen::Vector3d p = work[v].object_points[i];
-          const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
-          p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
-          el[v].push_back((l.Project(tl * p) - work[v].left_points[i]).norm());
-          er[v].push_back((r.Project(rg * (tl * p)) - work[v].right_points[i]).norm());
-          if (s.active_left[v][i]) { sum_sq += el[v][i] * el[v][i]; ++count; }
-          if (s.active_right[v][i]) { sum_sq += er[v][i] * er[v][i]; ++count; }
-        }
-      }
-      const double limit = std::max(o.mono.outlier_floor_px, o.mono.outlier_sigmas * std::sqrt(sum_sq / (2.0 * count)));
-      for (int v : used)
-        for (size_t i = 0; i < el[v].size(); ++i) {
-          if (s.active_left[v][i] && el[v][i] > limit) { s.active_left[v][i] = 0; ++rejected; }
-          if (s.active_right[v][i] && er[v][i] > limit) { s.active_right[v][i] = 0; ++rejected; }
-        }
-      result.corners_rejected += rejected;
-    }
-    if (again == used && rejected == 0) break;
+  // 1. Which pairs: solve, re-gate with the solved rig, until the set is stable.
+  std::vector<int> used = gate(left, right, rig0, false);
+  for (int round = 0; round < 5; ++round) {
+    solve(used);
+    const auto [l, r, rg] = current();
+    const std::vector<int> again = gate(l, r, rg, true);
+    if (again == used) break;
     used = again;
+    if (round == 4) solve(used);
+  }
+  // 2. Corner outliers (k sigma over both cameras' corners in the used pairs).
+  for (int round = 0; o.mono.outlier_sigmas > 0 && round < o.mono.max_outlier_rounds; ++round) {
+    const auto [l, r, rg] = current();
+    std::vector<std::vector<double>> el(n), er(n);
+    double sum_sq = 0;
+    int count = 0;
+    for (int v : used) {
+      corner_errors(l, r, rg, v, &el[v], &er[v]);
+      for (size_t i = 0; i < el[v].size(); ++i) {
+        if (s.active_left[v][i]) { sum_sq += el[v][i] * el[v][i]; ++count; }
+        if (s.active_right[v][i]) { sum_sq += er[v][i] * er[v][i]; ++count; }
+      }
+    }
+    const double limit = std::max(o.mono.outlier_floor_px, o.mono.outlier_sigmas * std::sqrt(sum_sq / (2.0 * count)));
+    int rejected = 0;
+    for (int v : used)
+      for (size_t i = 0; i < el[v].size(); ++i) {
+        if (s.active_left[v][i] && el[v][i] > limit) { s.active_left[v][i] = 0; ++rejected; }
+        if (s.active_right[v][i] && er[v][i] > limit) { s.active_right[v][i] = 0; ++rejected; }
+      }
+    result.corners_rejected += rejected;
+    if (rejected == 0) break;
+    solve(used);
+  }
+  {
+    // Final report of every pair under the final rig (the set is kept).
+    const auto [l, r, rg] = current();
+    used = gate(l, r, rg, true);  // also the pairs' reports
+    solve(used, true);
   }
 
   result.left = Model(left, s.left, o.mono);
