@@ -15,6 +15,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "flexvi/calib/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/files.h"
 
@@ -32,42 +33,8 @@ std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pa
   return v;
 }
 
-struct OpenCVRig {
-  StereoRig rig;
-  double rms;
-};
-
-OpenCVRig OpenCVPipeline(const std::vector<StereoPairObservations>& pairs, int w, int h, bool refine) {
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> il, ir;
-  for (const auto& p : pairs) {
-    obj.emplace_back();
-    il.emplace_back();
-    ir.emplace_back();
-    for (size_t i = 0; i < p.object_points.size(); ++i) {
-      obj.back().emplace_back(p.object_points[i].x(), p.object_points[i].y(), 0.f);
-      il.back().emplace_back(p.left_points[i].x(), p.left_points[i].y());
-      ir.back().emplace_back(p.right_points[i].x(), p.right_points[i].y());
-    }
-  }
-  cv::Mat k1, d1, k2, d2, r, t, e, f;
-  std::vector<cv::Mat> rv, tv;
-  const cv::Size size(w, h);
-  cv::calibrateCamera(obj, il, size, k1, d1, rv, tv);
-  cv::calibrateCamera(obj, ir, size, k2, d2, rv, tv);
-  OpenCVRig out;
-  out.rms = cv::stereoCalibrate(obj, il, ir, k1, d1, k2, d2, size, r, t, e, f,
-                                refine ? cv::CALIB_USE_INTRINSIC_GUESS : cv::CALIB_FIX_INTRINSIC);
-  Eigen::Matrix3d e1, e2, re;
-  Eigen::Vector3d te;
-  cv::cv2eigen(k1, e1);
-  cv::cv2eigen(k2, e2);
-  cv::cv2eigen(r, re);
-  cv::cv2eigen(t, te);
-  out.rig.left = Camera::FromOpenCV(w, h, e1, std::vector<double>(d1.begin<double>(), d1.end<double>()));
-  out.rig.right = Camera::FromOpenCV(w, h, e2, std::vector<double>(d2.begin<double>(), d2.end<double>()));
-  out.rig.T_right_left = Rigid3(re, te);
-  return out;
+OpenCVStereoCalibration OpenCVPipeline(const std::vector<StereoPairObservations>& pairs, int w, int h, bool refine) {
+  return StereoCalibrateWithOpenCV(pairs, w, h, refine);
 }
 
 StereoCalibrationResult Ours(const std::vector<StereoPairObservations>& pairs, int w, int h,

@@ -41,4 +41,41 @@ OpenCVCalibration CalibrateWithOpenCV(const std::vector<ViewObservations>& views
   return r;
 }
 
+OpenCVStereoCalibration StereoCalibrateWithOpenCV(const std::vector<StereoPairObservations>& pairs,
+                                                  int w, int h, bool refine) {
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> il, ir;
+  for (const auto& p : pairs) {
+    obj.emplace_back();
+    il.emplace_back();
+    ir.emplace_back();
+    for (size_t i = 0; i < p.object_points.size(); ++i) {
+      obj.back().emplace_back(p.object_points[i].x(), p.object_points[i].y(), p.object_points[i].z());
+      il.back().emplace_back(p.left_points[i].x(), p.left_points[i].y());
+      ir.back().emplace_back(p.right_points[i].x(), p.right_points[i].y());
+    }
+  }
+  const cv::Size size(w, h);
+  cv::Mat k1, d1, k2, d2, r, t, e, f;
+  std::vector<cv::Mat> rv, tv;
+  cv::calibrateCamera(obj, il, size, k1, d1, rv, tv);
+  cv::calibrateCamera(obj, ir, size, k2, d2, rv, tv);
+  auto camera = [&](const cv::Mat& k, const cv::Mat& d) {
+    Eigen::Matrix3d ke;
+    cv::cv2eigen(k, ke);
+    return Camera::FromOpenCV(w, h, ke, std::vector<double>(d.begin<double>(), d.end<double>()));
+  };
+  OpenCVStereoCalibration out;
+  out.left_start = camera(k1, d1);
+  out.right_start = camera(k2, d2);
+  out.rms = cv::stereoCalibrate(obj, il, ir, k1, d1, k2, d2, size, r, t, e, f,
+                                refine ? cv::CALIB_USE_INTRINSIC_GUESS : cv::CALIB_FIX_INTRINSIC);
+  Eigen::Matrix3d re;
+  Eigen::Vector3d te;
+  cv::cv2eigen(r, re);
+  cv::cv2eigen(t, te);
+  out.rig = {camera(k1, d1), camera(k2, d2), Rigid3(re, te)};
+  return out;
+}
+
 }  // namespace flexvi

@@ -1,9 +1,10 @@
-// cv::calibrateCamera on our views: the reference that tests and benchmarks compare with.
+// cv::calibrateCamera and cv::stereoCalibrate on our views: the reference that tests and benchmarks compare with.
 #pragma once
 
 #include <vector>
 
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/stereo_geometry.h"
 
 namespace flexvi {
 
@@ -19,5 +20,15 @@ struct OpenCVCalibration {
 int OpenCVCalibrationFlags(const MonoCalibrationOptions& options);
 OpenCVCalibration CalibrateWithOpenCV(const std::vector<ViewObservations>& views, int width,
                                       int height, int flags);
+
+// OpenCV's stereo pipeline: cv::calibrateCamera on each camera, then cv::stereoCalibrate
+// with those intrinsics fixed (CALIB_FIX_INTRINSIC) or refined (CALIB_USE_INTRINSIC_GUESS).
+struct OpenCVStereoCalibration {
+  Camera left_start, right_start;  // each camera's own calibration
+  StereoRig rig;
+  double rms = 0;
+};
+OpenCVStereoCalibration StereoCalibrateWithOpenCV(const std::vector<StereoPairObservations>& pairs,
+                                                  int width, int height, bool refine_intrinsics);
 
 }  // namespace flexvi

@@ -93,15 +93,6 @@ struct RightViewError {
   double aspect_;
 };
 
-std::array<double, 6> Params(const Rigid3& t) {
-  const Eigen::Vector3d w = t.AxisAngle();
-  return {w.x(), w.y(), w.z(), t.translation().x(), t.translation().y(), t.translation().z()};
-}
-
-Rigid3 FromParams(const std::array<double, 6>& p) {
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5]));
-}
-
 Rigid3 SolvePose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
                  const std::vector<Eigen::Vector2d>& img) {
   std::vector<cv::Point3d> o;
@@ -191,8 +182,8 @@ Camera Model(const Camera& like, const std::array<double, kNumIntrinsics>& p, co
 double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
                     const std::vector<Eigen::Vector3d>& obj, const std::vector<Eigen::Vector2d>& lp,
                     const std::vector<Eigen::Vector2d>& rp, Rigid3* T_left_target) {
-  std::array<double, 6> pose = Params(SolvePose(left, obj, lp));
-  std::array<double, 6> rig = Params(T_right_left);
+  std::array<double, 6> pose = ToRotationVectorTranslation(SolvePose(left, obj, lp));
+  std::array<double, 6> rig = ToRotationVectorTranslation(T_right_left);
   std::array<double, kNumIntrinsics> rin = right.params();
   std::array<double, 2> warp{0, 0};
   std::array<double, kNumIntrinsics> lin = left.params();
@@ -212,7 +203,7 @@ double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_rig
   so.max_num_iterations = 50;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  if (T_left_target) *T_left_target = FromParams(pose);
+  if (T_left_target) *T_left_target = FromRotationVectorTranslation(pose);
   return std::sqrt(2 * summary.final_cost / (2.0 * obj.size()));
 }
 
@@ -271,8 +262,8 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   JointState s;
   s.left = left.params();
   s.right = right.params();
-  s.rig = Params(rig0);
-  for (size_t v = 0; v < n; ++v) s.poses.push_back(Params(T_left[v]));
+  s.rig = ToRotationVectorTranslation(rig0);
+  for (size_t v = 0; v < n; ++v) s.poses.push_back(ToRotationVectorTranslation(T_left[v]));
   s.active_left.assign(n, {});
   s.active_right.assign(n, {});
   for (size_t v = 0; v < n; ++v) {
@@ -290,7 +281,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   // Residual norms of every corner of pair v under the current joint state.
   auto corner_errors = [&](const Camera& l, const Camera& r, const Rigid3& rg, int v,
                            std::vector<double>* el, std::vector<double>* er) {
-    const Rigid3 tl = FromParams(s.poses[v]);
+    const Rigid3 tl = FromRotationVectorTranslation(s.poses[v]);
     for (size_t i = 0; i < work[v].object_points.size(); ++i) {
       Eigen::Vector3d p = work[v].object_points[i];
       const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
@@ -344,7 +335,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     SolveJoint(work, set, o, extent, &s, final_solve);
   };
   auto current = [&]() {
-    return std::make_tuple(Model(left, s.left, o.mono), Model(right, s.right, o.mono), FromParams(s.rig));
+    return std::make_tuple(Model(left, s.left, o.mono), Model(right, s.right, o.mono), FromRotationVectorTranslation(s.rig));
   };
 
   // 1. Which pairs: solve, re-gate with the solved rig, until the set is stable.
@@ -390,7 +381,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
 
   result.left = Model(left, s.left, o.mono);
   result.right = Model(right, s.right, o.mono);
-  result.T_right_left = FromParams(s.rig);
+  result.T_right_left = FromRotationVectorTranslation(s.rig);
   result.E = EssentialMatrix(result.T_right_left);
   result.F = FundamentalMatrix(result.left, result.right, result.T_right_left);
   result.board_warp = Eigen::Vector2d(s.warp[0], s.warp[1]);
@@ -399,7 +390,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   int count = 0;
   for (size_t v = 0; v < n; ++v) {
     auto& rep = result.pairs[v];
-    const Rigid3 tl = rep.used ? FromParams(s.poses[v]) : T_left[v];
+    const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : T_left[v];
     const Rigid3 tr = rep.used ? result.T_right_left * tl : T_right[v];
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;

@@ -7,6 +7,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <random>
 
+#include "flexvi/calib/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -141,41 +142,17 @@ TEST(StereoRealTest, AtLeastAsGoodAsOpenCVStereoCalibrate) {
   const RealStereoData* data = LoadReal();
   if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
   const std::vector<StereoPairObservations> pairs(data->pairs.begin(), data->pairs.begin() + 30);
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> il, ir;
-  for (const auto& p : pairs) {
-    obj.emplace_back();
-    il.emplace_back();
-    ir.emplace_back();
-    for (size_t i = 0; i < p.object_points.size(); ++i) {
-      obj.back().emplace_back(p.object_points[i].x(), p.object_points[i].y(), 0.f);
-      il.back().emplace_back(p.left_points[i].x(), p.left_points[i].y());
-      ir.back().emplace_back(p.right_points[i].x(), p.right_points[i].y());
-    }
-  }
-  const cv::Size size(data->width, data->height);
   for (bool fixed : {false, true}) {
-    cv::Mat k1, d1, k2, d2, r, t, e, f;
-    std::vector<cv::Mat> rv, tv;
-    cv::calibrateCamera(obj, il, size, k1, d1, rv, tv);
-    cv::calibrateCamera(obj, ir, size, k2, d2, rv, tv);
-    Eigen::Matrix3d e1, e2;
-    cv::cv2eigen(k1, e1);
-    cv::cv2eigen(k2, e2);
-    const Camera left = Camera::FromOpenCV(data->width, data->height, e1, std::vector<double>(d1.begin<double>(), d1.end<double>()));
-    const Camera right = Camera::FromOpenCV(data->width, data->height, e2, std::vector<double>(d2.begin<double>(), d2.end<double>()));
-    const double cv_rms = cv::stereoCalibrate(obj, il, ir, k1, d1, k2, d2, size, r, t, e, f,
-                                              fixed ? cv::CALIB_FIX_INTRINSIC : cv::CALIB_USE_INTRINSIC_GUESS);
+    const OpenCVStereoCalibration cv_result = StereoCalibrateWithOpenCV(pairs, data->width, data->height, !fixed);
+    const double cv_rms = cv_result.rms;
     StereoCalibrationOptions o = StereoCalibrationOptions::OpenCVCompatible();
     o.fix_intrinsics = fixed;
-    const auto ours = CalibrateStereo(pairs, left, right, o);
+    const auto ours = CalibrateStereo(pairs, cv_result.left_start, cv_result.right_start, o);
     EXPECT_EQ(ours.pairs_used, 30);
     EXPECT_LE(ours.rms_px, cv_rms * (1 + 1e-6)) << (fixed ? "fixed" : "refined");
     std::printf("stereo %s: ours rms %.6f, cv::stereoCalibrate %.6f\n", fixed ? "fixed" : "refined", ours.rms_px, cv_rms);
     if (fixed) {
-      Eigen::Vector3d te;
-      cv::cv2eigen(t, te);
-      EXPECT_LT((ours.T_right_left.translation() - te).norm(), 0.05);  // mm: the same optimum
+      EXPECT_LT((ours.T_right_left.translation() - cv_result.rig.T_right_left.translation()).norm(), 0.05);  // mm
     }
   }
 }

@@ -123,6 +123,15 @@ Eigen::Vector3d Rigid3::RollPitchYaw() const {
   return Eigen::Vector3d(roll, pitch, yaw);
 }
 
+std::array<double, 6> ToRotationVectorTranslation(const Rigid3& t) {
+  const Eigen::Vector3d w = t.AxisAngle();
+  return {w.x(), w.y(), w.z(), t.translation().x(), t.translation().y(), t.translation().z()};
+}
+
+Rigid3 FromRotationVectorTranslation(const std::array<double, 6>& p) {
+  return Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5]));
+}
+
 double RotationAngleBetween(const Rigid3& a, const Rigid3& b) {
   return a.rotation().angularDistance(b.rotation());
 }

@@ -4,6 +4,8 @@
 // as four numbers the order is named in the function (Xyzw / Wxyz).
 #pragma once
 
+#include <array>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -59,6 +61,11 @@ class Rigid3 {
   Eigen::Quaterniond rotation_;
   Eigen::Vector3d translation_;
 };
+
+// The 6-vector (rotation vector, translation) in which solvers hold a pose as parameters
+// (Ceres' angle-axis convention), and back.
+std::array<double, 6> ToRotationVectorTranslation(const Rigid3& t);
+Rigid3 FromRotationVectorTranslation(const std::array<double, 6>& p);
 
 // Angle in radians of the rotation that takes a to b.
 double RotationAngleBetween(const Rigid3& a, const Rigid3& b);

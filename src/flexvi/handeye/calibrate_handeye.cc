@@ -112,15 +112,6 @@ struct PoseConsistencyError {
   double w_rot_, w_trans_;
 };
 
-std::array<double, 6> ToParams(const Rigid3& t) {
-  const Eigen::Vector3d w = t.AxisAngle();
-  return {w.x(), w.y(), w.z(), t.translation().x(), t.translation().y(), t.translation().z()};
-}
-
-Rigid3 FromParams(const std::array<double, 6>& p) {
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5]));
-}
-
 Rigid3 MeanOfFixed(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, const Rigid3& X) {
   std::vector<Rigid3> fixed;
   for (size_t i = 0; i < G.size(); ++i) fixed.push_back(G[i] * X * V[i]);
@@ -133,7 +124,7 @@ struct Refinement {
 };
 
 Refinement Refine(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, const Rigid3& X0) {
-  std::array<double, 6> x = ToParams(X0), c = ToParams(MeanOfFixed(G, V, X0));
+  std::array<double, 6> x = ToRotationVectorTranslation(X0), c = ToRotationVectorTranslation(MeanOfFixed(G, V, X0));
   double sigma_r = 0.1 * kDeg, sigma_t = 0.5;  // rad, pose unit; re-estimated below
   Refinement out;
   for (int round = 0; round < 3; ++round) {
@@ -151,7 +142,7 @@ Refinement Refine(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, co
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     // Re-weight rotation against translation by their residual RMS (noise levels).
-    const Rigid3 X = FromParams(x), C = FromParams(c);
+    const Rigid3 X = FromRotationVectorTranslation(x), C = FromRotationVectorTranslation(c);
     double sr = 0, st = 0;
     for (size_t i = 0; i < G.size(); ++i) {
       const Rigid3 e = (G[i] * X).Inverse() * C * V[i].Inverse();

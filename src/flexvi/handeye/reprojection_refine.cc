@@ -47,22 +47,13 @@ struct HandEyeCornerError {
   Eigen::Vector2d observed_;
 };
 
-std::array<double, 6> Params(const Rigid3& t) {
-  const Eigen::Vector3d w = t.AxisAngle();
-  return {w.x(), w.y(), w.z(), t.translation().x(), t.translation().y(), t.translation().z()};
-}
-
-Rigid3 FromParams(const std::array<double, 6>& p) {
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5]));
-}
-
 }  // namespace
 
 ReprojectionRefinement RefineHandEyeByReprojection(const Camera& camera, const std::vector<Rigid3>& G,
                                                    const std::vector<CornerObservations>& views,
                                                    const Rigid3& X0, const Rigid3& C0) {
   Require(G.size() == views.size() && G.size() >= 3, "reprojection refinement needs 3 or more views");
-  std::array<double, 6> x = Params(X0), c = Params(C0);
+  std::array<double, 6> x = ToRotationVectorTranslation(X0), c = ToRotationVectorTranslation(C0);
   ceres::Problem problem;
   int count = 0;
   for (size_t i = 0; i < G.size(); ++i)
@@ -78,8 +69,8 @@ ReprojectionRefinement RefineHandEyeByReprojection(const Camera& camera, const s
   ceres::Solve(so, &problem, &summary);
   Require(summary.IsSolutionUsable(), "hand-eye reprojection refinement failed: " + summary.message);
   ReprojectionRefinement out;
-  out.X = FromParams(x);
-  out.C = FromParams(c);
+  out.X = FromRotationVectorTranslation(x);
+  out.C = FromRotationVectorTranslation(c);
   double sq = 0;
   for (size_t i = 0; i < G.size(); ++i) {
     const Rigid3 T_camera_target = (G[i] * out.X).Inverse() * out.C;
