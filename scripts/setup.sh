@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PACKAGES="build-essential cmake ninja-build pkg-config libopencv-dev libeigen3-dev libceres-dev
-  libcli11-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3"
+  libcli11-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3 gnuplot-nox"
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 missing=""

@@ -110,6 +110,21 @@ expect_error "missing pose file" "$T/h3.yaml" "$FLEXVI" calibrate handeye --pose
 expect_error "degenerate motions" "$T/h4.yaml" "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h4.yaml"
 "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h5.yaml" --allow-degenerate >/dev/null 2>&1 && grep -q "warnings" "$T/h5.yaml" && ok || bad "--allow-degenerate keeps the warning"
 
+# True intrinsics on the synthetic set: the files and their columns.
+"$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti" --runs 12 --size 6 \
+  --sizes 4,8 >/dev/null 2>&1 || bad "experiment true-intrinsics"
+head -1 "$T/ti/runs.csv" | grep -q '^rms,fx,fy,cx,cy,k1,k2,p1,p2,k3' && [ "$(wc -l <"$T/ti/runs.csv")" -eq 13 ] && ok || bad "runs.csv"
+python3 - "$T/ti/summary.json" <<'PY' && ok || bad "true-intrinsics summary.json"
+import json, sys
+s = json.load(open(sys.argv[1]))
+p = s["parameters"]
+for k in ("rms", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"):
+    assert {"mean", "std", "runs_kept", "runs_dropped"} <= set(p[k]), k
+assert abs(p["fx"]["mean"] - 2600) < 10 and len(s["spread_vs_size"]) == 2 and "all_images" in s
+PY
+if command -v gnuplot >/dev/null; then [ -s "$T/ti/hist_fx.png" ] && [ -s "$T/ti/spread_vs_size.png" ] && ok || bad "figures"; fi
+expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
+
 # Stereo bad input.
 cat >"$T/small_cam.yaml" <<'YAML'
 %YAML:1.0

@@ -66,6 +66,7 @@ void AddRectify(CLI::App* app);
 void AddTriangulate(CLI::App* app);
 void AddCheckStereo(CLI::App* check);
 void AddLocate(CLI::App* app);
+void AddExperimentTrueIntrinsics(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 

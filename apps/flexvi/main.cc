@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   flexvi::app::AddRectify(&app);
   flexvi::app::AddTriangulate(&app);
   flexvi::app::AddLocate(&app);
+  auto* experiment = app.add_subcommand("experiment", "statistical methods over many calibrations")->require_subcommand(1);
+  flexvi::app::AddExperimentTrueIntrinsics(experiment);
   flexvi::app::AddSynthHandEye(synth);
   flexvi::app::AddDetect(&app);
   flexvi::app::AddUndistort(&app);

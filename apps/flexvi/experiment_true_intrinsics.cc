@@ -1,0 +1,171 @@
+// flexvi experiment true-intrinsics: the distribution of every intrinsic parameter over
+// many distinct random image subsets, its normal fit with iterated 3-sigma rejection, and
+// the fitted means as the camera ("true intrinsics"), beside the calibration on all images.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/experiments/true_intrinsics.h"
+#include "flexvi/io/camera_yaml.h"
+#include "flexvi/report/figures.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct TrueIntrinsicsArgs {
+  DetectionArgs detection;
+  std::string out_dir;
+  int runs = 100;
+  int size = 12;
+  std::string sizes;  // "8,12,20"
+  uint64_t seed = 1;
+  bool full_model = false;
+};
+
+std::string RunsCsv(const TrueIntrinsicsResult& r) {
+  std::ostringstream s;
+  s.precision(12);
+  const auto& names = TrueIntrinsicsColumnNames();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) s << (c ? "," : "") << names[c];
+  s << ",kept\n";
+  for (size_t i = 0; i < r.runs.size(); ++i) {
+    for (int c = 0; c < kTrueIntrinsicsColumns; ++c) s << (c ? "," : "") << r.runs[i][c];
+    s << "," << static_cast<int>(r.kept[i]) << "\n";
+  }
+  return s.str();
+}
+
+void Run(const TrueIntrinsicsArgs& a) {
+  const Pattern pattern = Pattern::Parse(a.detection.pattern);
+  std::vector<int> sizes;
+  if (!a.sizes.empty()) {
+    std::stringstream ss(a.sizes);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      try {
+        sizes.push_back(std::stoi(item));
+      } catch (const std::exception&) {
+        throw Error("--sizes '" + a.sizes + "' is not a comma-separated list of numbers (e.g. 8,12,20)");
+      }
+    }
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  const auto detections = DetectAll(a.detection, pattern);
+  std::vector<std::pair<std::string, std::string>> skipped;
+  const auto views = ViewsFromDetections(pattern, detections, &skipped);
+  const int w = detections.front().width, h = detections.front().height;
+  TrueIntrinsicsOptions o;
+  o.subset_size = a.size;
+  o.num_subsets = a.runs;
+  o.seed = a.seed;
+  o.threads = a.detection.threads;
+  if (a.full_model) o.calibration = MonoCalibrationOptions();
+  Info("calibrating " + std::to_string(a.runs) + " subsets of " + std::to_string(a.size) + " of " +
+       std::to_string(views.size()) + " views");
+  const auto progress = [](size_t d, size_t t) { Progress("subset calibrations", d, t); };
+  const TrueIntrinsicsResult r = EstimateTrueIntrinsics(views, w, h, o, progress);
+  for (const auto& f : r.failures) Info("failed " + f);
+  // The single calibration on all images, with its analytic uncertainty, for comparison.
+  const MonoCalibrationResult all = CalibrateCamera(views, w, h, o.calibration);
+
+  using nlohmann::json;
+  const auto& names = TrueIntrinsicsColumnNames();
+  json params = json::object(), all_json = json::object();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+    params[names[c]] = {{"mean", r.fits[c].mean}, {"std", r.fits[c].std}, {"runs_kept", r.runs_kept},
+                        {"runs_dropped", r.runs_dropped}, {"times_outside_band", r.fits[c].outside}};
+    if (c == 0) continue;
+    all_json[names[c]] = {{"value", all.camera.params()[c - 1]}, {"std_dev", all.std_dev[c - 1]}};
+  }
+  all_json["rms"] = all.rms_px;
+  json summary = {{"subset_size", a.size},
+                  {"runs", r.runs.size()},
+                  {"seed", a.seed},
+                  {"model", a.full_model ? "board bow + corner rejection" : "OpenCV (flat board, no rejection)"},
+                  {"views", views.size()},
+                  {"runs_kept", r.runs_kept},
+                  {"runs_dropped", r.runs_dropped},
+                  {"runs_failed", r.failures.size()},
+                  {"rejection_rounds", r.rounds},
+                  {"parameters", params},
+                  {"all_images", all_json}};
+
+  // Spread against the subset size, when asked.
+  if (!sizes.empty()) {
+    LineFigure spread{"Spread of the subset calibrations against the subset size", "images per subset",
+                      "standard deviation (px)", {}, {{"fx", {}}, {"fy", {}}, {"cx", {}}, {"cy", {}}}, true};
+    json rows = json::array();
+    std::ostringstream csv;
+    csv << "size,runs_kept";
+    for (int c = 0; c < kTrueIntrinsicsColumns; ++c) csv << "," << names[c] << "_std";
+    csv << "\n";
+    for (int n : sizes) {
+      TrueIntrinsicsOptions on = o;
+      on.subset_size = n;
+      Info("subset size " + std::to_string(n));
+      const auto rn = EstimateTrueIntrinsics(views, w, h, on);
+      spread.x.push_back(n);
+      for (int c = 1; c <= 4; ++c) spread.series[c - 1].second.push_back(rn.fits[c].std);
+      json row = {{"size", n}, {"runs_kept", rn.runs_kept}};
+      csv << n << "," << rn.runs_kept;
+      for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+        row[std::string(names[c]) + "_std"] = rn.fits[c].std;
+        csv << "," << rn.fits[c].std;
+      }
+      csv << "\n";
+      rows.push_back(row);
+    }
+    summary["spread_vs_size"] = rows;
+    WriteFileAtomically(a.out_dir + "/spread_vs_size.csv", csv.str());
+    std::string error;
+    if (!WriteLineFigure(a.out_dir + "/spread_vs_size", spread, &error)) Info("figure skipped: " + error);
+  }
+
+  WriteFileAtomically(a.out_dir + "/runs.csv", RunsCsv(r));
+  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  WriteFileAtomically(a.out_dir + "/camera.yaml", CameraToOpenCVYaml(r.camera));
+  std::string error;
+  bool figures = true;
+  for (int c = 0; c < kTrueIntrinsicsColumns && figures; ++c) {
+    HistogramFigure f;
+    f.title = std::string(names[c]) + ": " + std::to_string(r.runs_kept) + " subsets of " + std::to_string(a.size) +
+              " images (normal fit after iterated 3-sigma rejection)";
+    f.x_label = c == 0 ? "RMS (px)" : (c <= 4 ? std::string(names[c]) + " (px)" : names[c]);
+    for (size_t i = 0; i < r.runs.size(); ++i)
+      if (r.kept[i]) f.values.push_back(r.runs[i][c]);
+    f.mean = r.fits[c].mean;
+    f.std = r.fits[c].std;
+    figures = WriteHistogramFigure(a.out_dir + "/hist_" + names[c], f, &error);
+  }
+  if (!figures) Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
+  std::printf("%-4s %16s %12s   %16s %12s\n", "", "true (mean)", "subset std", "all images", "its std dev");
+  for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
+    std::printf("%-4s %16.6f %12.6f   %16.6f %12.6f\n", names[c], r.fits[c].mean, r.fits[c].std,
+                all.camera.params()[c - 1], all.std_dev[c - 1]);
+  std::printf("%d runs kept, %d dropped, %zu failed; written %s (runs.csv, summary.json, camera.yaml, figures)\n",
+              r.runs_kept, r.runs_dropped, r.failures.size(), a.out_dir.c_str());
+}
+
+}  // namespace
+
+void AddExperimentTrueIntrinsics(CLI::App* experiment) {
+  auto args = std::make_shared<TrueIntrinsicsArgs>();
+  auto* cmd = experiment->add_subcommand("true-intrinsics", "intrinsics by distribution fitting over random image subsets");
+  args->detection.Add(cmd);
+  cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--runs", args->runs, "number of distinct subsets (m)")->check(CLI::Range(2, 1000000))->capture_default_str();
+  cmd->add_option("--size", args->size, "images per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
+  cmd->add_option("--sizes", args->sizes, "also the spread for these sizes, e.g. 8,12,20");
+  cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->add_flag("--full-model", args->full_model, "each subset with board bow and corner rejection (slower)");
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,3 @@
+flexvi_area(report
+  SOURCES figures.cc
+  DEPS flexvi_core)
