@@ -11,6 +11,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/reprojection_refine.h"
 #include "flexvi/io/camera_yaml.h"
@@ -30,6 +31,7 @@ struct HandEyeArgs {
   std::string output;
   bool json = false;
   bool allow_degenerate = false;
+  std::string outliers = "none";  // none | precision
 };
 
 // Camera poses from images: PnP with the camera's intrinsics, paired with robot poses in
@@ -151,6 +153,18 @@ void Run(const HandEyeArgs& a) {
   if (a.poses.empty()) from_images = PosesFromImages(a);
   const PoseSet poses = a.poses.empty() ? from_images.poses : LoadPoseSet(a.poses);
   HandEyeResult r = CalibrateHandEye(poses, o);
+  if (a.outliers == "precision") {
+    // Outlier elimination by precision assessment: X from the movements it keeps.
+    HandEyeOutlierOptions eo;
+    eo.handeye = o;
+    const auto e = EliminateHandEyeOutliers(poses, eo);
+    r.X = e.X_after;
+    EvaluateHandEye(poses, o, &r);
+    char buf[200];
+    std::snprintf(buf, sizeof(buf), "outlier elimination: threshold %.4g %s, Var_sum %.4f -> %.4f, %zu poses rejected",
+                  e.optimal_threshold, poses.unit.c_str(), e.var_sum_before, e.var_sum_after, e.rejected_poses.size());
+    r.warnings.push_back(buf);
+  }
   double reprojection_rms = -1;
   if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined) {
     // With images, the refinement minimises the corners' reprojection error instead.
@@ -200,6 +214,8 @@ void AddCalibrateHandEye(CLI::App* calibrate) {
       ->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
   cmd->add_option("-o,--output", args->output, "YAML file to write")->required();
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_option("--outliers", args->outliers, "none | precision (outlier elimination by precision assessment)")
+      ->check(CLI::IsMember({"none", "precision"}))->capture_default_str();
   cmd->add_flag("--allow-degenerate", args->allow_degenerate, "solve degenerate motions anyway (the warning stays in the output)");
   cmd->callback([args]() { Run(*args); });
 }

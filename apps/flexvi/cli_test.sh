@@ -125,6 +125,21 @@ PY
 if command -v gnuplot >/dev/null; then [ -s "$T/ti/hist_fx.png" ] && [ -s "$T/ti/spread_vs_size.png" ] && ok || bad "figures"; fi
 expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
 
+# Hand-eye outliers on a synthetic set with planted outlier poses.
+"$FLEXVI" synth handeye -o "$T/heo.json" --outliers 3 --seed 5 >/dev/null
+"$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --evaluate "$T/he.json" --out "$T/heo" >/dev/null 2>&1 || bad "experiment handeye-outliers"
+python3 - "$T/heo/summary.json" "$T/heo.json" <<'PY' && ok || bad "handeye-outliers summary against the planted outliers"
+import json, sys
+s = json.load(open(sys.argv[1]))
+planted = json.load(open(sys.argv[2]))["truth"]["outlier_poses"]
+for k in ("optimal_threshold", "var_sum_before", "var_sum_after", "T_flange_camera", "comparison"):
+    assert k in s, k
+assert s["var_sum_after"] < s["var_sum_before"]
+assert set(planted) <= set(s["rejected_poses"]), (planted, s["rejected_poses"])
+assert len(s["comparison"]) == 5 and len(s["comparison"][0]["var_sum_out_of_sample"]) == 1
+PY
+"$FLEXVI" calibrate handeye --poses "$T/heo.json" --outliers precision -o "$T/heo.yaml" >/dev/null 2>&1 && grep -q "outlier elimination" "$T/heo.yaml" && ok || bad "calibrate handeye --outliers precision"
+
 # Stereo bad input.
 cat >"$T/small_cam.yaml" <<'YAML'
 %YAML:1.0

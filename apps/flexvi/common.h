@@ -67,6 +67,7 @@ void AddTriangulate(CLI::App* app);
 void AddCheckStereo(CLI::App* check);
 void AddLocate(CLI::App* app);
 void AddExperimentTrueIntrinsics(CLI::App* experiment);
+void AddExperimentHandEyeOutliers(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 

@@ -67,13 +67,16 @@ void Run(const TrueIntrinsicsArgs& a) {
   o.seed = a.seed;
   o.threads = a.detection.threads;
   if (a.full_model) o.calibration = MonoCalibrationOptions();
+  o.calibration.compute_std_dev = false;  // the runs' spread is the measure here
   Info("calibrating " + std::to_string(a.runs) + " subsets of " + std::to_string(a.size) + " of " +
        std::to_string(views.size()) + " views");
   const auto progress = [](size_t d, size_t t) { Progress("subset calibrations", d, t); };
   const TrueIntrinsicsResult r = EstimateTrueIntrinsics(views, w, h, o, progress);
   for (const auto& f : r.failures) Info("failed " + f);
   // The single calibration on all images, with its analytic uncertainty, for comparison.
-  const MonoCalibrationResult all = CalibrateCamera(views, w, h, o.calibration);
+  MonoCalibrationOptions all_options = o.calibration;
+  all_options.compute_std_dev = true;
+  const MonoCalibrationResult all = CalibrateCamera(views, w, h, all_options);
 
   using nlohmann::json;
   const auto& names = TrueIntrinsicsColumnNames();

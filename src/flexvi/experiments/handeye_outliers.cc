@@ -14,6 +14,7 @@ void HandEyeOutlierOptions::Check() const {
               solver != HandEyeMethod::kShah && solver != HandEyeMethod::kLi,
           "outlier elimination selects movements: use a movement-pair solver (park, tsai, horaud, andreff)");
   Require(ransac_iterations >= 1, "RANSAC needs at least one iteration");
+  Require(max_rejected_poses >= 0 && max_rejected_poses < 1, "the rejected pose fraction must be in [0, 1)");
 }
 
 double VarSum(const PoseSet& poses, const HandEyeOptions& options, const Rigid3& X, Eigen::Vector3d* variance) {
@@ -110,10 +111,11 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     for (const auto& m : kept) used[m.i] = used[m.j] = 1;
     const PoseSet subset = Subset(poses, used);
     row.poses_kept = static_cast<int>(subset.T_base_flange.size());
-    if (2 * row.poses_kept < static_cast<int>(G.size())) {
+    if (G.size() - row.poses_kept > o.max_rejected_poses * G.size()) {
       row.skipped = true;
       char buf[128];
-      std::snprintf(buf, sizeof(buf), "threshold %.4g keeps %d of %zu poses (< half): skipped", t, row.poses_kept, G.size());
+      std::snprintf(buf, sizeof(buf), "threshold %.4g rejects %zu of %zu poses: skipped", t,
+                    G.size() - row.poses_kept, G.size());
       r.notes.push_back(buf);
       r.sweep.push_back(row);
       continue;
@@ -131,8 +133,8 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     }
     r.sweep.push_back(row);
   }
-  r.comparison.push_back({"precision (dist_i threshold, Var_sum minimum)", best_kept, r.X_after, r.var_sum_after, other(r.X_after)});
-  r.comparison.push_back({"none (all movements)", static_cast<int>(movements.size()), r.X_before, r.var_sum_before, other(r.X_before)});
+  r.comparison.push_back({"precision (dist_i threshold, Var_sum minimum)", best_kept, r.X_after, r.var_sum_after, 0, other(r.X_after)});
+  r.comparison.push_back({"none (all movements)", static_cast<int>(movements.size()), r.X_before, r.var_sum_before, 0, other(r.X_before)});
 
   // Schmidt et al.: drop movements with large robot translations (the same sweep, over
   // the robot's translation instead of the misfit).
@@ -141,7 +143,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     for (const auto& m : movements) ta.push_back(m.A.translation().norm());
     std::vector<double> sorted = ta;
     std::sort(sorted.begin(), sorted.end());
-    AlternativeResult best{"robot translation threshold", 0, r.X_before, 1e300, {}};
+    AlternativeResult best{"robot translation threshold", 0, r.X_before, 1e300, 0, {}};
     for (int k = 0; k < 40; ++k) {
       const double t = sorted[std::min(sorted.size() - 1, static_cast<size_t>((0.1 + 0.9 * k / 39.0) * (sorted.size() - 1)))];
       std::vector<Movement> kept;
@@ -150,7 +152,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
       if (kept.size() < 3) continue;
       const Rigid3 X = solve(kept);
       const double v = VarSum(poses, he, X);
-      if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, {}};
+      if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, 0, {}};
     }
     best.var_sum_other = other(best.X);
     r.comparison.push_back(best);
@@ -172,7 +174,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
       X = Xt;
       v = vt;
     }
-    r.comparison.push_back({"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, other(X)});
+    r.comparison.push_back({"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, 0, other(X)});
   }
   // RANSAC over movements, inliers by the same misfit (below the median of dist_i).
   {
@@ -198,8 +200,9 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     }
     if (best_inliers.size() < 3) best_inliers = movements;
     const Rigid3 X = solve(best_inliers);
-    r.comparison.push_back({"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X), other(X)});
+    r.comparison.push_back({"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X), 0, other(X)});
   }
+  for (auto& c : r.comparison) c.var_sum_all = VarSum(poses, he, c.X);
   return r;
 }
 

@@ -5,7 +5,8 @@
 // variances, Var_sum). The optimal threshold minimises Var_sum. A pose that no kept
 // movement involves any more is rejected with its movements and left out of Var_sum (a
 // single bad camera pose spoils all of its n - 1 movements; counted in, it would dominate
-// Var_sum whatever X is); thresholds that keep fewer than half of the poses are skipped. Beside it, the classic
+// Var_sum whatever X is); thresholds that would reject more than max_rejected_poses of the
+// poses are skipped, since a Var_sum over few poses is small by chance. Beside it, the classic
 // alternatives (Schmidt, Vogt and Niemann 2003, "Robust hand-eye calibration of an
 // endoscopic surgery robot using dual quaternions"): dropping movements with large robot
 // translations, iterative removal of the worst movement, and RANSAC over movements.
@@ -24,6 +25,7 @@ struct HandEyeOutlierOptions {
   // Threshold sweep: empty = automatic, 40 steps between the 5% and the 100% quantile of
   // dist_i; otherwise from:to:step in the pose unit.
   std::vector<double> thresholds;
+  double max_rejected_poses = 0.2;  // fraction of the poses a threshold may reject
   int ransac_iterations = 500;
   uint64_t seed = 1;
   void Check() const;
@@ -42,7 +44,8 @@ struct AlternativeResult {
   std::string name;
   int movements_kept = 0;
   Rigid3 X;
-  double var_sum = 0;            // on the calibration poses
+  double var_sum = 0;            // on the calibration poses it keeps
+  double var_sum_all = 0;        // on all calibration poses
   std::vector<double> var_sum_other;  // on each evaluation pose set
 };
 

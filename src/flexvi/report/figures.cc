@@ -46,7 +46,7 @@ bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& f, std
   WriteFileAtomically(stem + ".dat", data.str());
   std::ostringstream gp;
   gp.precision(12);
-  gp << "set terminal pngcairo size 800,560 font 'DejaVu Sans,11'\n"
+  gp << "set terminal pngcairo noenhanced size 800,560 font 'DejaVu Sans,11'\n"
      << "set output " << Quoted(stem + ".png") << "\n"
      << "set title " << Quoted(f.title) << "\nset xlabel " << Quoted(f.x_label) << "\nset ylabel 'runs'\n"
      << "set style fill solid 0.5 border -1\nset boxwidth " << width << "\nset grid ytics\n"
@@ -69,7 +69,7 @@ bool WriteLineFigure(const std::string& stem, const LineFigure& f, std::string* 
   }
   WriteFileAtomically(stem + ".dat", data.str());
   std::ostringstream gp;
-  gp << "set terminal pngcairo size 800,560 font 'DejaVu Sans,11'\n"
+  gp << "set terminal pngcairo noenhanced size 800,560 font 'DejaVu Sans,11'\n"
      << "set output " << Quoted(stem + ".png") << "\n"
      << "set title " << Quoted(f.title) << "\nset xlabel " << Quoted(f.x_label) << "\nset ylabel "
      << Quoted(f.y_label) << "\nset grid\nset key top right\n";

@@ -1,0 +1,129 @@
+// flexvi experiment handeye-outliers: hand-eye outlier elimination by precision
+// assessment, its threshold sweep, and the classic alternatives on the same poses.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/experiments/handeye_outliers.h"
+#include "flexvi/report/figures.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct HandEyeOutliersArgs {
+  std::string poses;
+  std::vector<std::string> evaluate;
+  std::string out_dir;
+  std::string thresholds;  // a:b:step
+  std::string setup = "eye-in-hand";
+  std::string method = "park";
+  uint64_t seed = 1;
+};
+
+std::vector<double> ParseRange(const std::string& text) {
+  double a = 0, b = 0, step = 0;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  Require(static_cast<bool>(in >> a >> c1 >> b >> c2 >> step) && c1 == ':' && c2 == ':' && step > 0 && b >= a,
+          "--thresholds '" + text + "' is not from:to:step with step > 0 (e.g. 0.2:3:0.1)");
+  std::vector<double> out;
+  for (double t = a; t <= b + 1e-12; t += step) out.push_back(t);
+  Require(out.size() <= 100000, "--thresholds gives too many steps");
+  return out;
+}
+
+void Run(const HandEyeOutliersArgs& a) {
+  HandEyeOutlierOptions o;
+  o.handeye.setup = a.setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
+  o.solver = ParseHandEyeMethod(a.method);
+  o.seed = a.seed;
+  if (!a.thresholds.empty()) o.thresholds = ParseRange(a.thresholds);
+  const PoseSet poses = LoadPoseSet(a.poses);
+  std::vector<PoseSet> others;
+  for (const auto& f : a.evaluate) others.push_back(LoadPoseSet(f));
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  const HandEyeOutlierResult r = EliminateHandEyeOutliers(poses, o, others);
+  for (const auto& n : r.notes) Info(n);
+
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "threshold,movements_kept,poses_kept,skipped,var_x,var_y,var_z,var_sum\n";
+  LineFigure sum{"Precision of T_base_target against the threshold", "threshold d_max (" + poses.unit + ")",
+                 "Var_sum (" + poses.unit + "^2)", {}, {{"after elimination", {}}, {"before (all movements)", {}}}, false};
+  LineFigure parts{"Translation variance of T_base_target per axis", "threshold d_max (" + poses.unit + ")",
+                   "variance (" + poses.unit + "^2)", {}, {{"x", {}}, {"y", {}}, {"z", {}}}, false};
+  for (const auto& row : r.sweep) {
+    csv << row.threshold << "," << row.movements_kept << "," << row.poses_kept << "," << row.skipped << ","
+        << row.variance.x() << "," << row.variance.y() << "," << row.variance.z() << "," << row.var_sum << "\n";
+    if (row.skipped) continue;
+    sum.x.push_back(row.threshold);
+    sum.series[0].second.push_back(row.var_sum);
+    sum.series[1].second.push_back(r.var_sum_before);
+    parts.x.push_back(row.threshold);
+    for (int k = 0; k < 3; ++k) parts.series[k].second.push_back(row.variance[k]);
+  }
+  using nlohmann::json;
+  json comparison = json::array();
+  std::ostringstream table;
+  table << "| method | movements kept | Var_sum, poses kept (" << poses.unit << "^2) | Var_sum, all poses";
+  for (const auto& f : a.evaluate) table << " | on " << std::filesystem::path(f).filename().string();
+  table << " |\n|---|---|---|---|";
+  for (size_t k = 0; k < a.evaluate.size(); ++k) table << "---|";
+  table << "\n";
+  for (const auto& c : r.comparison) {
+    comparison.push_back({{"method", c.name}, {"movements_kept", c.movements_kept}, {"var_sum", c.var_sum}, {"var_sum_all_poses", c.var_sum_all},
+                          {"var_sum_out_of_sample", c.var_sum_other}, {"T_flange_camera", MatrixJson(c.X.Matrix())}});
+    table << "| " << c.name << " | " << c.movements_kept << " | " << c.var_sum << " | " << c.var_sum_all;
+    for (double v : c.var_sum_other) table << " | " << v;
+    table << " |\n";
+  }
+  json movements = json::array();
+  for (size_t i = 0; i < r.movement_translation.size(); ++i)
+    movements.push_back({{"translation", r.movement_translation[i]}, {"rotation_deg", r.movement_rotation_deg[i]}});
+  json summary = {{"optimal_threshold", r.optimal_threshold},
+                  {"var_sum_before", r.var_sum_before},
+                  {"var_sum_after", r.var_sum_after},
+                  {"T_flange_camera", MatrixJson(r.X_after.Matrix())},
+                  {"T_flange_camera_before", MatrixJson(r.X_before.Matrix())},
+                  {"rejected_poses", r.rejected_poses},
+                  {"unit", poses.unit},
+                  {"solver", a.method},
+                  {"comparison", comparison},
+                  {"movement_misfit", movements},
+                  {"notes", r.notes}};
+  WriteFileAtomically(a.out_dir + "/sweep.csv", csv.str());
+  WriteFileAtomically(a.out_dir + "/comparison.md", table.str());
+  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  std::string error;
+  if (!WriteLineFigure(a.out_dir + "/var_sum_vs_threshold", sum, &error) ||
+      !WriteLineFigure(a.out_dir + "/variance_components_vs_threshold", parts, &error))
+    Info("figures skipped: " + error);
+  std::printf("Var_sum %.4f -> %.4f %s^2 at threshold %.4g %s (%zu poses rejected)\n%s", r.var_sum_before,
+              r.var_sum_after, poses.unit.c_str(), r.optimal_threshold, poses.unit.c_str(), r.rejected_poses.size(),
+              table.str().c_str());
+}
+
+}  // namespace
+
+void AddExperimentHandEyeOutliers(CLI::App* experiment) {
+  auto args = std::make_shared<HandEyeOutliersArgs>();
+  auto* cmd = experiment->add_subcommand("handeye-outliers", "hand-eye outlier elimination by precision assessment");
+  cmd->add_option("--poses", args->poses, "pose file (as for calibrate handeye)")->required();
+  cmd->add_option("--evaluate", args->evaluate, "further pose files of the same rig: Var_sum out of sample");
+  cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--thresholds", args->thresholds, "sweep from:to:step (pose unit); default: automatic");
+  cmd->add_option("--setup", args->setup, "eye-in-hand | eye-to-hand")->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
+  cmd->add_option("--method", args->method, "movement solver: park | tsai | horaud | andreff")
+      ->check(CLI::IsMember({"park", "tsai", "horaud", "andreff"}))->capture_default_str();
+  cmd->add_option("--seed", args->seed, "RANSAC seed")->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app
