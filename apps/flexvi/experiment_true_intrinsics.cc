@@ -68,6 +68,8 @@ void Run(const TrueIntrinsicsArgs& a) {
   o.threads = a.detection.threads;
   if (a.full_model) o.calibration = MonoCalibrationOptions();
   o.calibration.compute_std_dev = false;  // the runs' spread is the measure here
+  // Each run's parameters to about 1e-5 of their spread: looser than a single calibration.
+  o.calibration.function_tolerance = 1e-9;
   Info("calibrating " + std::to_string(a.runs) + " subsets of " + std::to_string(a.size) + " of " +
        std::to_string(views.size()) + " views");
   const auto progress = [](size_t d, size_t t) { Progress("subset calibrations", d, t); };
@@ -76,6 +78,7 @@ void Run(const TrueIntrinsicsArgs& a) {
   // The single calibration on all images, with its analytic uncertainty, for comparison.
   MonoCalibrationOptions all_options = o.calibration;
   all_options.compute_std_dev = true;
+  all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
   const MonoCalibrationResult all = CalibrateCamera(views, w, h, all_options);
 
   using nlohmann::json;
@@ -135,8 +138,8 @@ void Run(const TrueIntrinsicsArgs& a) {
   WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
   WriteFileAtomically(a.out_dir + "/camera.yaml", CameraToOpenCVYaml(r.camera));
   std::string error;
-  bool figures = true;
-  for (int c = 0; c < kTrueIntrinsicsColumns && figures; ++c) {
+  std::vector<std::string> stems;
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
     HistogramFigure f;
     f.title = std::string(names[c]) + ": " + std::to_string(r.runs_kept) + " subsets of " + std::to_string(a.size) +
               " images (normal fit after iterated 3-sigma rejection)";
@@ -145,9 +148,10 @@ void Run(const TrueIntrinsicsArgs& a) {
       if (r.kept[i]) f.values.push_back(r.runs[i][c]);
     f.mean = r.fits[c].mean;
     f.std = r.fits[c].std;
-    figures = WriteHistogramFigure(a.out_dir + "/hist_" + names[c], f, &error);
+    stems.push_back(a.out_dir + "/hist_" + names[c]);
+    WriteHistogramFigure(stems.back(), f, &error, false);
   }
-  if (!figures) Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
+  if (!RenderFigures(stems, &error)) Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
   std::printf("%-4s %16s %12s   %16s %12s\n", "", "true (mean)", "subset std", "all images", "its std dev");
   for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
     std::printf("%-4s %16.6f %12.6f   %16.6f %12.6f\n", names[c], r.fits[c].mean, r.fits[c].std,

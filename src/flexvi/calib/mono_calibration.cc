@@ -34,6 +34,7 @@ void MonoCalibrationOptions::Check() const {
   Require(outlier_sigmas == 0 || outlier_sigmas >= 2,
           "outlier threshold must be 0 (off) or at least 2 sigmas");
   Require(max_iterations > 0 && max_outlier_rounds >= 0, "iteration limits must be positive");
+  Require(function_tolerance > 0 && function_tolerance < 1e-3, "function tolerance must be in (0, 1e-3)");
   Require(flag_view_factor > 1, "view flag factor must be above 1");
 }
 
@@ -110,9 +111,9 @@ int Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptio
   so.linear_solver_ordering.reset(ordering);
   so.num_threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-12;
+  so.function_tolerance = o.function_tolerance;
+  so.gradient_tolerance = 1e-2 * o.function_tolerance;
+  so.parameter_tolerance = o.function_tolerance;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -229,7 +230,8 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
   s.active.resize(views.size());
   for (size_t v = 0; v < views.size(); ++v) {
     cv::Vec3d rvec, tvec;
-    cv::solvePnP(obj[v], img[v], k0, cv::noArray(), rvec, tvec);
+    // IPPE: the closed-form planar pose, much cheaper than the iterative default.
+    cv::solvePnP(obj[v], img[v], k0, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
     s.poses[v] = {rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]};
     s.active[v].assign(views[v].object_points.size(), 1);
   }

@@ -36,6 +36,7 @@ struct MonoCalibrationOptions {
   // Diagnostics: a view is flagged when its RMS exceeds this multiple of the median's.
   double flag_view_factor = 3.0;
   int max_iterations = 100;          // Levenberg-Marquardt iterations a solve
+  double function_tolerance = 1e-12; // stop when the cost changes by less (relative)
   // Solver threads. 1 is fastest here: each view is small, and thread hand-offs cost
   // more than they save (docs/benchmarks.md); 0: all cores.
   int threads = 1;

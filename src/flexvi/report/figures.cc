@@ -12,16 +12,20 @@ namespace flexvi {
 
 namespace {
 
-bool Render(const std::string& stem, std::string* error) {
-  const std::string command = "gnuplot '" + stem + ".gp' 2>'" + stem + ".log'";
+bool Render(const std::vector<std::string>& stems, std::string* error) {
+  if (stems.empty()) return true;
+  std::string command = "gnuplot";
+  for (const auto& s : stems) command += " '" + s + ".gp'";
+  const std::string log = stems.front() + ".log";
+  command += " 2>'" + log + "'";
   const int rc = std::system(command.c_str());
   if (rc == 0) {
-    std::remove((stem + ".log").c_str());
+    std::remove(log.c_str());
     return true;
   }
   if (error)
     *error = (rc == 127 * 256 || rc == 127) ? "gnuplot is not installed (apt-get install gnuplot-nox)"
-                                            : "gnuplot failed, see " + stem + ".log";
+                                            : "gnuplot failed, see " + log;
   return false;
 }
 
@@ -33,7 +37,9 @@ std::string Quoted(const std::string& s) {
 
 }  // namespace
 
-bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& f, std::string* error) {
+bool RenderFigures(const std::vector<std::string>& stems, std::string* error) { return Render(stems, error); }
+
+bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& f, std::string* error, bool render) {
   const auto [lo_it, hi_it] = std::minmax_element(f.values.begin(), f.values.end());
   double lo = f.values.empty() ? 0 : *lo_it, hi = f.values.empty() ? 1 : *hi_it;
   if (hi <= lo) hi = lo + 1e-12 + std::abs(lo) * 1e-9;
@@ -56,10 +62,10 @@ bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& f, std
      << "plot " << Quoted(stem + ".dat") << " using 1:2 with boxes lc rgb '#4c72b0' title 'runs', "
      << "normal(x) with lines lw 2 lc rgb '#c44e52' title sprintf('normal fit: mean %.6g, std %.3g', m, s)\n";
   WriteFileAtomically(stem + ".gp", gp.str());
-  return Render(stem, error);
+  return !render || Render({stem}, error);
 }
 
-bool WriteLineFigure(const std::string& stem, const LineFigure& f, std::string* error) {
+bool WriteLineFigure(const std::string& stem, const LineFigure& f, std::string* error, bool render) {
   std::ostringstream data;
   data.precision(12);
   for (size_t i = 0; i < f.x.size(); ++i) {
@@ -80,7 +86,7 @@ bool WriteLineFigure(const std::string& stem, const LineFigure& f, std::string* 
        << Quoted(f.series[s].first);
   gp << "\n";
   WriteFileAtomically(stem + ".gp", gp.str());
-  return Render(stem, error);
+  return !render || Render({stem}, error);
 }
 
 }  // namespace flexvi

@@ -26,9 +26,13 @@ struct LineFigure {
   bool log_y = false;
 };
 
-// Writes `stem`.dat and `stem`.gp, renders `stem`.png; returns false (and the reason) when
-// gnuplot could not render it.
-bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& figure, std::string* error);
-bool WriteLineFigure(const std::string& stem, const LineFigure& figure, std::string* error);
+// Writes `stem`.dat and `stem`.gp and, unless `render` is false, renders `stem`.png;
+// returns false (and the reason) when gnuplot could not render it.
+bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& figure, std::string* error,
+                          bool render = true);
+bool WriteLineFigure(const std::string& stem, const LineFigure& figure, std::string* error, bool render = true);
+// Renders figures written with render = false, in one gnuplot run (gnuplot's start-up
+// costs more than a figure).
+bool RenderFigures(const std::vector<std::string>& stems, std::string* error);
 
 }  // namespace flexvi
