@@ -20,7 +20,7 @@
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/opencv_reference.h"
 #include "flexvi/core/files.h"
-#include "flexvi/synth/render.h"
+#include "flexvi/synth/projected_views.h"
 
 using namespace flexvi;
 
@@ -110,16 +110,7 @@ int main(int argc, char** argv) {
   if (real_only) return 0;
   // 264 synthetic views: exact projections plus 0.2 px noise.
   const Camera truth = ExampleCamera();
-  std::mt19937 rng(1);
-  std::normal_distribution<double> noise(0, 0.2);
-  std::vector<ViewObservations> synth;
-  for (const Rigid3& pose : RandomTargetPoses(truth, pattern, 264, 1)) {
-    ViewObservations v;
-    v.object_points = pattern.Points();
-    for (const auto& p : v.object_points)
-      v.image_points.push_back(truth.Project(pose * p) + Eigen::Vector2d(noise(rng), noise(rng)));
-    synth.push_back(v);
-  }
+  const auto synth = ProjectedViews(truth, pattern, 264, 0.2, 1);
   Row("synthetic", synth, truth.width(), truth.height(), threads);
   return 0;
 }

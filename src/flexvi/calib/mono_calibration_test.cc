@@ -11,27 +11,15 @@
 #include "flexvi/calib/reprojection_cost.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
-#include "flexvi/synth/render.h"
+#include "flexvi/synth/projected_views.h"
 
 namespace flexvi {
 namespace {
 
 const Pattern kBoard = Pattern::Parse("chessboard:9x7:20");
 
-// Exact projections of random poses, with Gaussian pixel noise.
-std::vector<ViewObservations> SyntheticViews(const Camera& camera, int count, double noise_px,
-                                             uint64_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0, noise_px);
-  std::vector<ViewObservations> views;
-  for (const Rigid3& pose : RandomTargetPoses(camera, kBoard, count, seed)) {
-    ViewObservations v;
-    v.object_points = kBoard.Points();
-    for (const auto& p : v.object_points)
-      v.image_points.push_back(camera.Project(pose * p) + Eigen::Vector2d(noise(rng), noise(rng)));
-    views.push_back(v);
-  }
-  return views;
+std::vector<ViewObservations> SyntheticViews(const Camera& camera, int count, double noise_px, uint64_t seed) {
+  return ProjectedViews(camera, kBoard, count, noise_px, seed);
 }
 
 // Same objective and optimum as OpenCV, and the same covariance, under each flag set.

@@ -5,7 +5,7 @@
 #include <random>
 #include <set>
 
-#include "flexvi/synth/render.h"
+#include "flexvi/synth/projected_views.h"
 
 namespace flexvi {
 namespace {
@@ -27,16 +27,7 @@ TEST(DistinctSubsetsTest, NeverRepeatsAndEnumeratesWhenFew) {
 TEST(TrueIntrinsicsTest, MeansBeatASingleSubsetCalibration) {
   const Camera truth = ExampleCamera();
   const Pattern board = Pattern::Parse("chessboard:9x7:20");
-  std::mt19937 rng(3);
-  std::normal_distribution<double> noise(0, 0.3);
-  std::vector<ViewObservations> views;
-  for (const Rigid3& pose : RandomTargetPoses(truth, board, 60, 11)) {
-    ViewObservations v;
-    v.object_points = board.Points();
-    for (const auto& p : v.object_points)
-      v.image_points.push_back(truth.Project(pose * p) + Eigen::Vector2d(noise(rng), noise(rng)));
-    views.push_back(v);
-  }
+  const auto views = ProjectedViews(truth, board, 60, 0.3, 11);
   TrueIntrinsicsOptions o;
   o.num_subsets = 120;
   o.subset_size = 10;

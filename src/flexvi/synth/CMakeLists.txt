@@ -1,4 +1,4 @@
 flexvi_area(synth
-  SOURCES render.cc handeye_poses.cc
-  DEPS flexvi_handeye flexvi_camera flexvi_geometry flexvi_target opencv_core opencv_imgproc opencv_imgcodecs
+  SOURCES render.cc handeye_poses.cc projected_views.cc
+  DEPS flexvi_calib flexvi_handeye flexvi_camera flexvi_geometry flexvi_target opencv_core opencv_imgproc opencv_imgcodecs
        opencv_calib3d nlohmann_json::nlohmann_json)
