@@ -43,7 +43,10 @@ TEST(HandEyeOutliersRealTest, ImprovesPrecisionOnRealPoses) {
   const std::string path = std::string(FLEXVI_SHARED_DATA) + "/handeye/srm-2013-11-14-1210.json";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
   const auto r = EliminateHandEyeOutliers(LoadPoseSet(path), {});
-  EXPECT_LE(r.var_sum_after, r.var_sum_before);
+  // Below OpenCV's best method on this file (Park, 0.80 mm^2: ../shared/notes/peer-figures.md),
+  // with at most a fifth of the 17 poses rejected.
+  EXPECT_LT(r.var_sum_after, 0.78);
+  EXPECT_LE(r.rejected_poses.size(), 3u);
   std::printf("real: Var_sum before %.4f after %.4f at threshold %.4f mm\n", r.var_sum_before, r.var_sum_after,
               r.optimal_threshold);
 }
