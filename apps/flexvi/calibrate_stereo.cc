@@ -4,6 +4,7 @@
 
 #include "common.h"
 #include "flexvi/core/error.h"
+#include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/core/files.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/stereo_yaml.h"
@@ -21,6 +22,8 @@ struct CalibrateStereoArgs {
   bool opencv_compatible = false;
   bool rational = false;
   bool json = false;
+  bool repeatable = false;
+  RepeatableStereoOptions repeat;
 };
 
 std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pairs, bool left) {
@@ -45,7 +48,9 @@ void Run(const CalibrateStereoArgs& a) {
   o.mono.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
   o.fix_intrinsics = a.fix_intrinsics;
   Camera left, right;
-  if (a.fix_intrinsics) {
+  if (a.repeatable) {
+    Require(!a.fix_intrinsics, "--repeatable chooses the intrinsics itself: drop --fix-intrinsics");
+  } else if (a.fix_intrinsics) {
     left = ReadOpenCVCamera(a.left_camera);
     right = ReadOpenCVCamera(a.right_camera);
   } else {
@@ -57,8 +62,17 @@ void Run(const CalibrateStereoArgs& a) {
     left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start).camera;
     right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start).camera;
   }
-  Info("calibrating the rig on " + std::to_string(d.pairs.size()) + " pairs");
-  const StereoCalibrationResult r = CalibrateStereo(d.pairs, left, right, o);
+  StereoCalibrationResult r;
+  if (a.repeatable) {
+    RepeatableStereoOptions ro = a.repeat;
+    ro.stereo = o;
+    Info("repeatability-oriented: the best of " + std::to_string(ro.num_subsets) + " subsets of " +
+         std::to_string(ro.subset_size) + " pairs");
+    r = CalibrateStereoRepeatable(d.pairs, d.width, d.height, ro).stereo;
+  } else {
+    Info("calibrating the rig on " + std::to_string(d.pairs.size()) + " pairs");
+    r = CalibrateStereo(d.pairs, left, right, o);
+  }
   const StereoRectification rect = Rectify({r.left, r.right, r.T_right_left});
   WriteFileAtomically(a.output, StereoToOpenCVYaml(r, rect, pattern));
   if (!a.ros_left.empty()) WriteFileAtomically(a.ros_left, CameraToRosCameraInfoYaml(r.left, "left"));
@@ -116,6 +130,11 @@ void AddCalibrateStereo(CLI::App* calibrate) {
                 "no bow, no corner or pair rejection: cv::stereoCalibrate's problem");
   cmd->add_flag("--rational", args->rational, "rational distortion model");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_flag("--repeatable", args->repeatable,
+                "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");
+  cmd->add_option("--subsets", args->repeat.num_subsets, "with --repeatable: subsets drawn (m)")->capture_default_str();
+  cmd->add_option("--subset-size", args->repeat.subset_size, "with --repeatable: pairs per subset (n)")->capture_default_str();
+  cmd->add_option("--seed", args->repeat.seed, "with --repeatable: random seed")->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -188,6 +188,15 @@ c = json.load(open(sys.argv[1]))
 assert c["pairs_checked"] >= 10 and c["nominal"] == 20
 assert c["mean_abs_error"] < 0.1 and abs(c["mean_error"]) < 0.03, c
 PY
+  "$FLEXVI" experiment stereo-repeatability --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --cache "$T/cache" \
+    --out "$T/srep" --runs 2 --subsets 5 --subset-size 15 >/dev/null 2>&1 || bad "experiment stereo-repeatability"
+  python3 - "$T/srep/summary.json" <<'PY' && ok || bad "stereo-repeatability summary.json"
+import json, sys
+s = json.load(open(sys.argv[1]))
+for kind in ("repeatable", "plain"):
+    v = s["F_variance"][kind]
+    assert len(v) == 9 and v[8] == 0 and all(x >= 0 for x in v), v
+PY
   "$FLEXVI" rectify --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --out-dir "$T/rect" >/dev/null \
     && [ -s "$T/rect/cam1_014_rectified.png" ] && ok || bad "rectify"
   "$FLEXVI" triangulate --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --cache "$T/cache" \

@@ -68,6 +68,7 @@ void AddCheckStereo(CLI::App* check);
 void AddLocate(CLI::App* app);
 void AddExperimentTrueIntrinsics(CLI::App* experiment);
 void AddExperimentHandEyeOutliers(CLI::App* experiment);
+void AddExperimentStereoRepeatability(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 

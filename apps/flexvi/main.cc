@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   auto* experiment = app.add_subcommand("experiment", "statistical methods over many calibrations")->require_subcommand(1);
   flexvi::app::AddExperimentTrueIntrinsics(experiment);
   flexvi::app::AddExperimentHandEyeOutliers(experiment);
+  flexvi::app::AddExperimentStereoRepeatability(experiment);
   flexvi::app::AddSynthHandEye(synth);
   flexvi::app::AddDetect(&app);
   flexvi::app::AddUndistort(&app);

@@ -1,0 +1,98 @@
+// flexvi experiment stereo-repeatability: the spread of F, R and T over repeated
+// repeatability-oriented stereo calibrations, beside plain ones on random subsets.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/experiments/stereo_repeatability.h"
+#include "flexvi/report/figures.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct StereoRepeatabilityArgs {
+  StereoImageArgs images;
+  std::string out_dir;
+  int runs = 10;
+  RepeatableStereoOptions options;
+};
+
+template <size_t N>
+nlohmann::json Array(const std::array<double, N>& a) {
+  return nlohmann::json(std::vector<double>(a.begin(), a.end()));
+}
+
+void Run(const StereoRepeatabilityArgs& a) {
+  const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  const DetectedPairs d = DetectStereoPairs(a.images, pattern);
+  RepeatableStereoOptions o = a.options;
+  o.threads = a.images.detection.threads;
+  Info("running " + std::to_string(a.runs) + " repeatable and " + std::to_string(a.runs) + " plain calibrations");
+  const auto r = StereoRepeatabilityExperiment(d.pairs, d.width, d.height, a.runs, o);
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "kind,run";
+  for (int i = 0; i < 9; ++i) csv << ",F" << i / 3 + 1 << i % 3 + 1;
+  for (int i = 0; i < 9; ++i) csv << ",R" << i / 3 + 1 << i % 3 + 1;
+  csv << ",T1,T2,T3\n";
+  for (const auto* set : {&r.repeatable, &r.plain})
+    for (size_t k = 0; k < set->size(); ++k) {
+      csv << (set == &r.repeatable ? "repeatable" : "plain") << "," << k;
+      for (double v : (*set)[k].F) csv << "," << v;
+      for (double v : (*set)[k].R) csv << "," << v;
+      for (double v : (*set)[k].T) csv << "," << v;
+      csv << "\n";
+    }
+  const nlohmann::json summary = {
+      {"runs", a.runs},
+      {"subsets", o.num_subsets},
+      {"subset_size", o.subset_size},
+      {"seed", o.seed},
+      {"pairs_available", d.pairs.size()},
+      {"F_variance", {{"repeatable", Array(r.F_variance_repeatable)}, {"plain", Array(r.F_variance_plain)}}},
+      {"R_variance", {{"repeatable", Array(r.R_variance_repeatable)}, {"plain", Array(r.R_variance_plain)}}},
+      {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
+      {"F_normalisation", "F33 = 1; elements row-major"},
+      {"unit", pattern.unit}};
+  WriteFileAtomically(a.out_dir + "/runs.csv", csv.str());
+  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
+               "element of F (row-major, 1..8)", "variance", {}, {{"repeatable", {}}, {"plain", {}}}, true};
+  for (int i = 0; i < 8; ++i) {
+    f.x.push_back(i + 1);
+    f.series[0].second.push_back(std::max(1e-300, r.F_variance_repeatable[i]));
+    f.series[1].second.push_back(std::max(1e-300, r.F_variance_plain[i]));
+  }
+  std::string error;
+  if (!WriteLineFigure(a.out_dir + "/F_variance", f, &error)) Info("figure skipped: " + error);
+  std::printf("%-4s %14s %14s\n", "F", "repeatable", "plain");
+  for (int i = 0; i < 8; ++i)
+    std::printf("F%d%d  %14.4e %14.4e\n", i / 3 + 1, i % 3 + 1, r.F_variance_repeatable[i], r.F_variance_plain[i]);
+  for (int i = 0; i < 3; ++i)
+    std::printf("T%d   %14.4e %14.4e  (%s^2)\n", i + 1, r.T_variance_repeatable[i], r.T_variance_plain[i], pattern.unit.c_str());
+  std::printf("written %s (runs.csv, summary.json, F_variance.png)\n", a.out_dir.c_str());
+}
+
+}  // namespace
+
+void AddExperimentStereoRepeatability(CLI::App* experiment) {
+  auto args = std::make_shared<StereoRepeatabilityArgs>();
+  auto* cmd = experiment->add_subcommand("stereo-repeatability", "spread of repeatable vs plain stereo calibrations");
+  args->images.Add(cmd);
+  cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--runs", args->runs, "repetitions (different seeds)")->check(CLI::Range(2, 100000))->capture_default_str();
+  cmd->add_option("--subsets", args->options.num_subsets, "subsets drawn per run (m)")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--subset-size", args->options.subset_size, "pairs per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "first seed")->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app
