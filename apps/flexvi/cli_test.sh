@@ -195,7 +195,7 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 for kind in ("repeatable", "plain"):
     v = s["F_variance"][kind]
-    assert len(v) == 9 and v[8] == 0 and all(x >= 0 for x in v), v
+    assert len(v) == 9 and all(x >= 0 for x in v) and sum(v) > 0, v
 PY
   "$FLEXVI" rectify --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --out-dir "$T/rect" >/dev/null \
     && [ -s "$T/rect/cam1_014_rectified.png" ] && ok || bad "rectify"

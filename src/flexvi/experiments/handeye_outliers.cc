@@ -59,10 +59,10 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
   o.Check();
   HandEyeOptions he = o.handeye;
   he.pairs = PairMode::kAll;
-  // The checks of a normal calibration (pose counts, degenerate motions).
-  HandEyeOptions check = he;
-  check.method = o.solver;
-  CalibrateHandEye(poses, check);
+  // A normal all-pairs calibration: its checks (pose counts, degenerate motions) and its X.
+  HandEyeOptions all_pairs = he;
+  all_pairs.method = o.solver;
+  const Rigid3 X_all = CalibrateHandEye(poses, all_pairs).X;
   const auto G = Robot(poses, he.setup);
   const auto& V = poses.T_camera_target;
   const auto movements = BuildMovements(G, V, PairMode::kAll);
@@ -74,7 +74,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
   };
 
   HandEyeOutlierResult r;
-  r.X_before = solve(movements);
+  r.X_before = X_all;
   r.var_sum_before = VarSum(poses, he, r.X_before);
   r.movement_translation = Misfit(movements, r.X_before);
   for (const auto& m : movements)

@@ -61,9 +61,12 @@ RepeatableStereoResult CalibrateStereoRepeatable(const std::vector<StereoPairObs
   MonoCalibrationOptions mono = o.stereo.mono;
   mono.threads = 1;
   std::vector<double> rms(subsets.size(), std::numeric_limits<double>::infinity());
+  std::vector<Camera> lefts(subsets.size());  // kept, so the chosen one is not solved again
   ParallelFor(subsets.size(), o.threads > 0 ? o.threads : DefaultThreadCount(), [&](size_t i) {
     try {
-      rms[i] = CalibrateCamera(Side(pairs, subsets[i], true), w, h, mono).rms_px;
+      const MonoCalibrationResult c = CalibrateCamera(Side(pairs, subsets[i], true), w, h, mono);
+      rms[i] = c.rms_px;
+      lefts[i] = c.camera;
     } catch (const Error&) {
       // A degenerate subset: never the best.
     }
@@ -73,13 +76,12 @@ RepeatableStereoResult CalibrateStereoRepeatable(const std::vector<StereoPairObs
   RepeatableStereoResult r;
   r.subset = subsets[best];
   r.left_rms_px = rms[best];
-  const Camera left = CalibrateCamera(Side(pairs, r.subset, true), w, h, mono).camera;
   const Camera right = CalibrateCamera(Side(pairs, r.subset, false), w, h, mono).camera;
   std::vector<StereoPairObservations> chosen;
   for (int i : r.subset) chosen.push_back(pairs[i]);
   StereoCalibrationOptions so = o.stereo;
   so.fix_intrinsics = true;
-  r.stereo = CalibrateStereo(chosen, left, right, so);
+  r.stereo = CalibrateStereo(chosen, lefts[best], right, so);
   return r;
 }
 

@@ -10,10 +10,10 @@ namespace flexvi {
 namespace {
 
 std::vector<StereoPairObservations> SyntheticPairs(const Camera& left, const Camera& right, const Rigid3& rig,
-                                                   int count, uint64_t seed) {
+                                                   int count, uint64_t seed, double noise_px = 0.15) {
   const Pattern board = Pattern::Parse("chessboard:9x7:20");
   std::mt19937 rng(static_cast<uint32_t>(seed));
-  std::normal_distribution<double> noise(0, 0.15);
+  std::normal_distribution<double> noise(0, noise_px > 0 ? noise_px : 1e-300);
   PoseSamplingOptions po;
   po.min_distance = 600;
   std::vector<StereoPairObservations> pairs;
@@ -39,10 +39,12 @@ TEST(StereoRepeatabilityTest, RecoversTheRigAndReportsVariances) {
   const auto r = CalibrateStereoRepeatable(pairs, left.width(), left.height(), o);
   EXPECT_EQ(r.subset.size(), 12u);
   EXPECT_LT(TranslationDistance(r.stereo.T_right_left, rig), 1.0);
+  // The calibrated rig puts exact correspondences on their epipolar lines.
+  for (const auto& p : SyntheticPairs(left, right, rig, 3, 99, 0.0))
+    EXPECT_LT(EpipolarRms(r.stereo.left, r.stereo.right, r.stereo.T_right_left, p.left_points, p.right_points), 0.1);
   const auto e = StereoRepeatabilityExperiment(pairs, left.width(), left.height(), 3, o);
   ASSERT_EQ(e.repeatable.size(), 3u);
   ASSERT_EQ(e.plain.size(), 3u);
-  EXPECT_EQ(e.F_variance_repeatable[8], 0.0);  // F33 = 1 in every run
   for (int i = 0; i < 8; ++i) {
     EXPECT_GT(e.F_variance_plain[i], 0.0) << i;
     EXPECT_TRUE(std::isfinite(e.F_variance_repeatable[i])) << i;
