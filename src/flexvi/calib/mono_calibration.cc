@@ -55,11 +55,14 @@ std::vector<ViewObservations> ViewsFromDetections(
 
 std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& o) {
   std::vector<int> c;
-  if (o.fix_aspect_ratio) c.push_back(0);
+  if (o.fix_aspect_ratio || o.fix_focal_length) c.push_back(0);
+  if (o.fix_focal_length) c.push_back(1);
   if (o.fix_principal_point) { c.push_back(2); c.push_back(3); }
   if (o.zero_tangential) { c.push_back(6); c.push_back(7); }
   if (o.fix_k3) c.push_back(8);
   if (o.model == DistortionModel::kOpenCV5) { c.push_back(9); c.push_back(10); c.push_back(11); }
+  std::sort(c.begin(), c.end());
+  c.erase(std::unique(c.begin(), c.end()), c.end());
   return c;
 }
 

@@ -28,6 +28,7 @@ struct MonoCalibrationOptions {
   double aspect_ratio = 1.0;         // fx / fy when fix_aspect_ratio
   bool zero_tangential = false;      // p1 = p2 = 0
   bool fix_k3 = false;               // k3 = 0
+  bool fix_focal_length = false;     // keep fx, fy at the initial camera's (CALIB_FIX_FOCAL_LENGTH)
   // Beyond OpenCV (both off with OpenCVCompatible()):
   bool estimate_board_warp = true;   // two-parameter bow of the target, refined jointly
   double outlier_sigmas = 4.0;       // reject corners beyond this many sigmas; 0: never

@@ -18,12 +18,15 @@ namespace flexvi {
 void StereoCalibrationOptions::Check() const {
   mono.Check();
   Require(min_gate_px > 0 && gate_factor > 1, "epipolar gate must be positive");
+  Require(metric_scale_step > 0 && metric_tolerance > 0 && metric_max_scale > 0 && metric_max_scale < 0.5,
+          "metric focal scale settings must be positive (and the maximum below 0.5)");
 }
 
 StereoCalibrationOptions StereoCalibrationOptions::OpenCVCompatible() {
   StereoCalibrationOptions o;
   o.mono = MonoCalibrationOptions::OpenCVCompatible();
   o.reject_inconsistent_pairs = false;
+  o.metric_focal_scale = false;
   return o;
 }
 
@@ -165,6 +168,8 @@ void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vec
   so.function_tolerance = final_solve ? 1e-12 : 1e-7;
   so.gradient_tolerance = final_solve ? 1e-14 : 1e-10;
   so.parameter_tolerance = final_solve ? 1e-12 : 1e-8;
+  // Each solve starts near the optimum of the last: a wide trust region saves iterations.
+  so.initial_trust_region_radius = 1e8;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -175,6 +180,32 @@ Camera Model(const Camera& like, const std::array<double, kNumIntrinsics>& p, co
   Camera c(like.width(), like.height(), like.model(), p);
   if (o.fix_aspect_ratio) c.mutable_params()[0] = o.aspect_ratio * p[1];
   return c;
+}
+
+// Pairs of target points at the smallest spacing (grid neighbours), by index.
+std::vector<std::pair<int, int>> NearestNeighbourPairs(const std::vector<Eigen::Vector3d>& points) {
+  double spacing = 1e300;
+  for (size_t a = 0; a < points.size(); ++a)
+    for (size_t b = a + 1; b < points.size(); ++b) spacing = std::min(spacing, (points[a] - points[b]).norm());
+  std::vector<std::pair<int, int>> out;
+  for (size_t a = 0; a < points.size(); ++a)
+    for (size_t b = a + 1; b < points.size(); ++b)
+      if ((points[a] - points[b]).norm() < spacing * (1 + 1e-6)) out.emplace_back(static_cast<int>(a), static_cast<int>(b));
+  return out;
+}
+
+// Midpoint of the two undistorted rays (left camera frame).
+Eigen::Vector3d TriangulateRays(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                                const Eigen::Vector2d& left_px, const Eigen::Vector2d& right_px) {
+  const Eigen::Vector2d l = left.Unproject(left_px), r = right.Unproject(right_px);
+  const Rigid3 T_left_right = T_right_left.Inverse();
+  const Eigen::Vector3d d1(l.x(), l.y(), 1), o2 = T_left_right.translation();
+  const Eigen::Vector3d d2 = T_left_right.RotationMatrix() * Eigen::Vector3d(r.x(), r.y(), 1);
+  // Closest points o1 + s d1 and o2 + t d2 (o1 = 0).
+  const double a = d1.dot(d1), b = d1.dot(d2), c = d2.dot(d2), d = d1.dot(o2), e = d2.dot(o2);
+  const double den = a * c - b * b;
+  const double s1 = (d * c - b * e) / den, t2 = (b * d - a * e) / den;
+  return 0.5 * (s1 * d1 + o2 + t2 * d2);
 }
 
 }  // namespace
@@ -338,6 +369,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     return std::make_tuple(Model(left, s.left, o.mono), Model(right, s.right, o.mono), FromRotationVectorTranslation(s.rig));
   };
 
+  const bool metric = o.metric_focal_scale && !o.fix_intrinsics;
   // 1. Which pairs: solve, re-gate with the solved rig, until the set is stable.
   std::vector<int> used = gate(left, right, rig0, false);
   for (int round = 0; round < 5; ++round) {
@@ -376,7 +408,54 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     // Final report of every pair under the final rig (the set is kept).
     const auto [l, r, rg] = current();
     used = gate(l, r, rg, true);  // also the pairs' reports
-    solve(used, true);
+    solve(used, !metric);  // the metric step re-solves tightly
+  }
+  // 3. Metric depth: the reprojection error hardly constrains a common scale of the focal
+  // lengths (the rig's depth against its width), which the triangulated neighbour distances
+  // of the calibration pairs do. Scale both cameras' fx, fy until those distances match the
+  // target's on average (secant steps; the mean error is nearly linear in the scale), the
+  // other parameters re-solved with the focal lengths held.
+  if (metric) {
+    const auto neighbours = NearestNeighbourPairs(work.front().object_points);
+    auto mean_distance_error = [&]() {
+      const auto [l, r, rg] = current();
+      double sum = 0;
+      int count = 0;
+      for (int v : used)
+        for (const auto& [a, b] : neighbours) {
+          if (!s.active_left[v][a] || !s.active_left[v][b] || !s.active_right[v][a] || !s.active_right[v][b])
+            continue;
+          const Eigen::Vector3d pa = TriangulateRays(l, r, rg, work[v].left_points[a], work[v].right_points[a]);
+          const Eigen::Vector3d pb = TriangulateRays(l, r, rg, work[v].left_points[b], work[v].right_points[b]);
+          sum += (pa - pb).norm() - (work[v].object_points[a] - work[v].object_points[b]).norm();
+          ++count;
+        }
+      return count > 0 ? sum / count : 0.0;
+    };
+    const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;
+    StereoCalibrationOptions held = o;
+    held.mono.fix_focal_length = true;
+    auto solve_at = [&](double scale, bool final_solve) {
+      for (int k = 0; k < 2; ++k) {
+        s.left[k] = base_left[k] * scale;
+        s.right[k] = base_right[k] * scale;
+      }
+      SolveJoint(work, used, held, extent, &s, final_solve);
+      return mean_distance_error();
+    };
+    result.metric_bias_before = mean_distance_error();
+    // Probes stop early; the solve at the chosen scale converges tightly.
+    double k0 = 1.0, e0 = result.metric_bias_before, k1 = 1.0 + o.metric_scale_step, e1 = solve_at(k1, false);
+    for (int it = 0; it < 4 && e1 != e0; ++it) {
+      const double k2 = std::clamp(k1 - e1 * (k1 - k0) / (e1 - e0), 1 - o.metric_max_scale, 1 + o.metric_max_scale);
+      k0 = k1;
+      e0 = e1;
+      k1 = k2;
+      e1 = solve_at(k1, true);
+      if (std::abs(e1) <= o.metric_tolerance) break;
+    }
+    result.focal_scale = k1;
+    result.metric_bias_after = e1;
   }
 
   result.left = Model(left, s.left, o.mono);

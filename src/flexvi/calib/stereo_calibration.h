@@ -35,6 +35,14 @@ struct StereoCalibrationOptions {
   // max(min_gate_px, gate_factor * the median pair's).
   double min_gate_px = 0.8;
   double gate_factor = 3.0;
+  // Metric depth (not in OpenCVCompatible()): after the joint solve, scale both cameras'
+  // focal lengths (the direction the reprojection error hardly constrains) until the used
+  // pairs' triangulated neighbour distances match the target's spacing on average; the
+  // other parameters are re-solved. Not with fix_intrinsics.
+  bool metric_focal_scale = true;
+  double metric_scale_step = 0.005;   // first secant step (relative scale)
+  double metric_tolerance = 1e-4;     // stop when the mean distance error is below (target unit)
+  double metric_max_scale = 0.05;     // never scale by more than this (relative)
   void Check() const;
   static StereoCalibrationOptions OpenCVCompatible();
 };
@@ -60,6 +68,10 @@ struct StereoCalibrationResult {
   std::vector<StereoPairReport> pairs;
   int pairs_used = 0;
   int corners_rejected = 0;
+  // Metric depth step: the focal-length scale applied (1: none), and the used pairs' mean
+  // triangulated neighbour-distance error before and after it (target unit).
+  double focal_scale = 1.0;
+  double metric_bias_before = 0, metric_bias_after = 0;
 };
 
 // `left` and `right` are the cameras' initial (or, with fix_intrinsics, final) models;

@@ -1,5 +1,5 @@
 flexvi_area(target
-  SOURCES pattern.cc detect.cc
+  SOURCES pattern.cc detect.cc symmetric_corner.cc
   DEPS flexvi_core Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
        nlohmann_json::nlohmann_json
   TESTS detect_test.cc)

@@ -1,4 +1,5 @@
 #include "flexvi/target/detect.h"
+#include "flexvi/target/symmetric_corner.h"
 
 #include <algorithm>
 #include <atomic>
@@ -25,6 +26,8 @@ void DetectorOptions::Check() const {
           "sub-pixel window half-size must be 1..50 pixels");
   Require(max_search_side_px == 0 || max_search_side_px >= 200,
           "maximum search size must be 0 (off) or at least 200 pixels");
+  Require(subpix_epsilon_px > 0 && subpix_max_iterations >= 1,
+          "sub-pixel refinement needs a positive epsilon and at least one iteration");
   Require(threads >= 0, "thread count must not be negative");
 }
 
@@ -32,7 +35,10 @@ std::string DetectorOptions::Key(const Pattern& pattern) const {
   // Bump the version when detection code changes what it returns.
   return "v3;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
          std::to_string(pattern.rows) + ";sb=" + std::to_string(sector_based) +
-         ";win=" + std::to_string(subpix_half_window) +
+         ";win=" + std::to_string(subpix_half_window) + ";eps=" + std::to_string(subpix_epsilon_px) +
+         ";it=" + std::to_string(subpix_max_iterations) + ";blur=" + std::to_string(subpix_blur_sigma_px) +
+         ";sym=" + std::to_string(symmetric_refinement) + "," +
+         std::to_string(symmetric_window_fraction) + "," + std::to_string(symmetric_max_half_window) +
          ";side=" + std::to_string(max_search_side_px);
 }
 
@@ -99,8 +105,31 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
         }
         if (found) {
           const int w = options.subpix_half_window;
-          cv::cornerSubPix(grey, corners, cv::Size(w, w), cv::Size(-1, -1),
-                           cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+          cv::Mat refine_on = grey;
+          if (options.subpix_blur_sigma_px > 0)
+            cv::GaussianBlur(grey, refine_on, cv::Size(), options.subpix_blur_sigma_px);
+          const cv::TermCriteria stop(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                      options.subpix_max_iterations, options.subpix_epsilon_px);
+          cv::cornerSubPix(refine_on, corners, cv::Size(w, w), cv::Size(-1, -1), stop);
+          if (options.symmetric_refinement) {
+            // Each corner's window from its nearest grid neighbour, so that it stays near
+            // the four squares around the corner on small, far or slanted boards.
+            const SymmetricCornerRefiner refiner(refine_on, {});
+            const std::vector<cv::Point2f> start = corners;
+            for (int r = 0; r < size.height; ++r)
+              for (int c = 0; c < size.width; ++c) {
+                const int i = r * size.width + c;
+                double nearest = 1e9;
+                for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+                  const int cc = c + dc, rr = r + dr;
+                  if (cc < 0 || rr < 0 || cc >= size.width || rr >= size.height) continue;
+                  nearest = std::min(nearest, cv::norm(start[i] - start[rr * size.width + cc]));
+                }
+                const int half = std::min(options.symmetric_max_half_window,
+                                          static_cast<int>(options.symmetric_window_fraction * nearest));
+                refiner.Refine(&corners[i], half);
+              }
+          }
         }
       }
       break;

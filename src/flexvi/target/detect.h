@@ -35,6 +35,19 @@ struct DetectorOptions {
   // sample's Size(11, 11), a 23 x 23 window. On the real 1360 x 1024 captures it matters:
   // half-size 5 triangulates neighbour distances with twice the error (docs/benchmarks.md).
   int subpix_half_window = 11;
+  // cornerSubPix stops when a step moves the corner less than this (pixels) or after
+  // `subpix_max_iterations` steps.
+  double subpix_epsilon_px = 0.01;
+  int subpix_max_iterations = 30;
+  // Chessboards: after cornerSubPix, refine each corner by point symmetry
+  // (symmetric_corner.h), in a window whose half size is `symmetric_window_fraction` of
+  // the distance to the corner's nearest grid neighbour, at most
+  // `symmetric_max_half_window` pixels.
+  bool symmetric_refinement = true;
+  double symmetric_window_fraction = 0.5;
+  int symmetric_max_half_window = 30;
+  // Gaussian smoothing (sigma, pixels) of the image cornerSubPix refines on; 0: none.
+  double subpix_blur_sigma_px = 1.0;
   // Folder of the detection cache; empty disables caching. Default: $XDG_CACHE_HOME/flexvi
   // or ~/.cache/flexvi (see DefaultCacheDir()).
   std::string cache_dir;

@@ -54,10 +54,39 @@ TEST(DetectTest, ChessboardCornersMatchTruthInCanonicalOrder) {
       std::vector<Eigen::Vector2d> truth = renderer.TruePoints(pose);
       // Canonical order is fixed by the image: the turned board's point 0 is its last.
       if (turned) std::reverse(truth.begin(), truth.end());
-      EXPECT_LT(MeanError(d.points, truth), 0.1) << "turned=" << turned << " sector=" << sector;
+      // Measured: classic (with symmetry refinement) 0.010 px; the sector detector 0.08 to
+      // 0.12 px, moving by 0.03 px with sub-grey-level changes of the rendered image.
+      EXPECT_LT(MeanError(d.points, truth), sector ? 0.15 : 0.03) << "turned=" << turned << " sector=" << sector;
       EXPECT_LT(d.points.front().x(), d.points.back().x());
     }
   }
+}
+
+// Point-symmetry refinement (the default) against cornerSubPix alone, on rendered boards
+// with blur, noise and tilts up to 50 degrees: the truth is where the board projects.
+TEST(DetectTest, SymmetricRefinementBeatsCornerSubPixOnRenderedBoards) {
+  const Camera camera = ExampleCamera();
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const TargetRenderer renderer(camera, pattern);
+  PoseSamplingOptions po;
+  po.max_tilt_deg = 50;
+  double symmetric = 0, subpix = 0;
+  const auto poses = RandomTargetPoses(camera, pattern, 6, 17, po);
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const cv::Mat image = renderer.Render(poses[k], 1.0, 2.0, 100 + k);
+    const auto truth = renderer.TruePoints(poses[k]);
+    DetectorOptions with, without;
+    without.symmetric_refinement = false;
+    const Detection a = DetectInImage(image, pattern, with), b = DetectInImage(image, pattern, without);
+    ASSERT_TRUE(a.found && b.found) << "pose " << k;
+    symmetric += MeanError(a.points, truth) / poses.size();
+    subpix += MeanError(b.points, truth) / poses.size();
+  }
+  RecordProperty("symmetric_px", std::to_string(symmetric));
+  RecordProperty("subpix_px", std::to_string(subpix));
+  // Measured: 0.016 px against 0.039 px.
+  EXPECT_LT(symmetric, 0.6 * subpix) << "symmetric " << symmetric << " px, cornerSubPix " << subpix << " px";
+  EXPECT_LT(symmetric, 0.03);
 }
 
 TEST(DetectTest, CircleGridsMatchTruth) {

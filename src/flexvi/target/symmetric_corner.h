@@ -1,0 +1,40 @@
+// Sub-pixel chessboard corners by point symmetry: around an X-corner the image is
+// symmetric under a half turn, I(q + d) = I(q - d), and stays so under blur (a symmetric
+// point-spread function), local affine foreshortening and printer ink spread (black
+// squares printed slightly larger), which break the straight-edges-through-the-corner
+// assumption of cv::cornerSubPix. The corner q minimises
+//   sum_d w(d) (I(q + d) - I(q - d) - 2 g.d)^2
+// over the window (g absorbs a linear lighting gradient), by Gauss-Newton.
+// The idea: L. Lucchese, S. K. Mitra, "Using saddle points for subpixel feature detection
+// in camera calibration targets", APCCAS 2002 (a saddle model), and the point-symmetry
+// criterion of A. Duda, U. Frese, "Accurate detection and localization of checkerboard
+// corners for calibration", BMVC 2018.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace flexvi {
+
+struct SymmetricCornerOptions {
+  double max_shift_px = 3.0;    // a corner that moves farther keeps its start (failed)
+  int max_iterations = 20;
+  double stop_step_px = 1e-4;   // stop when a step is shorter
+  void Check() const;
+};
+
+class SymmetricCornerRefiner {
+ public:
+  // `grey`: 8-bit or float, one channel (smooth it first if it is noisy).
+  SymmetricCornerRefiner(const cv::Mat& grey, const SymmetricCornerOptions& options);
+  // Refines `corner` with a (2 h + 1)^2 window (Gaussian weights, sigma h / 2). False, and
+  // `corner` unchanged, when it does not converge or the window leaves the image.
+  bool Refine(cv::Point2f* corner, int half_window_px) const;
+
+ private:
+  cv::Mat image_, gx_, gy_;
+  SymmetricCornerOptions options_;
+};
+
+}  // namespace flexvi
