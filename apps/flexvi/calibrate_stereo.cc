@@ -21,6 +21,7 @@ struct CalibrateStereoArgs {
   bool fix_intrinsics = false;
   bool opencv_compatible = false;
   bool rational = false;
+  bool no_metric_scale = false;
   bool json = false;
   bool repeatable = false;
   RepeatableStereoOptions repeat;
@@ -47,6 +48,7 @@ void Run(const CalibrateStereoArgs& a) {
                                                    : StereoCalibrationOptions();
   o.mono.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
   o.fix_intrinsics = a.fix_intrinsics;
+  if (a.no_metric_scale) o.metric_focal_scale = false;
   Camera left, right;
   if (a.repeatable) {
     Require(!a.fix_intrinsics, "--repeatable chooses the intrinsics itself: drop --fix-intrinsics");
@@ -103,6 +105,9 @@ void Run(const CalibrateStereoArgs& a) {
                         {"board_warp", {r.board_warp.x(), r.board_warp.y()}},
                         {"pairs_used", r.pairs_used},
                         {"corners_rejected", r.corners_rejected},
+                        {"focal_scale", r.focal_scale},
+                        {"metric_bias_before", r.metric_bias_before},
+                        {"metric_bias_after", r.metric_bias_after},
                         {"pairs", pairs},
                         {"unmatched_images", d.unmatched},
                         {"target_not_found", not_found}};
@@ -111,6 +116,10 @@ void Run(const CalibrateStereoArgs& a) {
   }
   std::printf("rms %.4f px, %d of %zu pairs used, baseline %.3f %s\n", r.rms_px, r.pairs_used, r.pairs.size(),
               r.T_right_left.translation().norm(), pattern.unit.c_str());
+  if (r.focal_scale != 1.0)
+    std::printf("metric depth: focal lengths scaled by %.5f; calibration pairs' mean neighbour-distance error "
+                "%+.4f -> %+.4f %s\n",
+                r.focal_scale, r.metric_bias_before, r.metric_bias_after, pattern.unit.c_str());
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -129,6 +138,8 @@ void AddCalibrateStereo(CLI::App* calibrate) {
   cmd->add_flag("--opencv-compatible", args->opencv_compatible,
                 "no bow, no corner or pair rejection: cv::stereoCalibrate's problem");
   cmd->add_flag("--rational", args->rational, "rational distortion model");
+  cmd->add_flag("--no-metric-scale", args->no_metric_scale,
+                "keep the reprojection optimum's focal lengths (no metric depth step)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
   cmd->add_flag("--repeatable", args->repeatable,
                 "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");

@@ -417,19 +417,25 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   // other parameters re-solved with the focal lengths held.
   if (metric) {
     const auto neighbours = NearestNeighbourPairs(work.front().object_points);
+    // Each triangulated neighbour vector measured along the board's own direction for it
+    // (the solved board pose's rotation): unlike its length, this is not lengthened by the
+    // noise across the direction, which would bias the scale.
     auto mean_distance_error = [&]() {
       const auto [l, r, rg] = current();
       double sum = 0;
       int count = 0;
-      for (int v : used)
+      for (int v : used) {
+        const Eigen::Matrix3d R = FromRotationVectorTranslation(s.poses[v]).RotationMatrix();
         for (const auto& [a, b] : neighbours) {
           if (!s.active_left[v][a] || !s.active_left[v][b] || !s.active_right[v][a] || !s.active_right[v][b])
             continue;
           const Eigen::Vector3d pa = TriangulateRays(l, r, rg, work[v].left_points[a], work[v].right_points[a]);
           const Eigen::Vector3d pb = TriangulateRays(l, r, rg, work[v].left_points[b], work[v].right_points[b]);
-          sum += (pa - pb).norm() - (work[v].object_points[a] - work[v].object_points[b]).norm();
+          const Eigen::Vector3d nominal = work[v].object_points[b] - work[v].object_points[a];
+          sum += (pb - pa).dot(R * nominal.normalized()) - nominal.norm();
           ++count;
         }
+      }
       return count > 0 ? sum / count : 0.0;
     };
     const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;

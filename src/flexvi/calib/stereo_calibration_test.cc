@@ -50,10 +50,9 @@ std::vector<ViewObservations> Views(const std::vector<StereoPairObservations>& p
 
 // Calibrate on the first 72 pairs as captured (the inconsistent ones included), check on
 // the later pairs that are consistent: neighbouring corners must triangulate 20.0 mm
-// apart. The reference is OpenCV's pipeline on such data (../shared/notes/peer-figures.md):
-// MAE 0.067 mm with the inconsistent pairs removed by hand, bias -0.018 mm. (The issue's
-// goal, MAE 0.045 mm and bias within 0.005 mm as mrcal reaches, is not met yet: we measure
-// 0.061 and -0.014.)
+// apart. The goal: MAE at most 0.045 mm and a bias within 0.005 mm (OpenCV's
+// pipeline on such data: 0.067 to 0.072 mm, bias about -0.015 mm;
+// ../shared/notes/peer-figures.md). Measured: MAE 0.0404, bias -0.0023 mm.
 TEST(StereoRealTest, NeighbourDistancesOnHeldOutPairs) {
   const RealStereoData* data = LoadReal();
   if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
@@ -74,8 +73,8 @@ TEST(StereoRealTest, NeighbourDistancesOnHeldOutPairs) {
               check.std_error, check.mean_abs_error, check.max_abs_error);
   EXPECT_GT(rejected, 5);  // about a third of these captures are not simultaneous
   EXPECT_GE(check.pairs_checked, 25);
-  EXPECT_LT(check.mean_abs_error, 0.067);
-  EXPECT_LT(std::abs(check.mean_error), 0.018);
+  EXPECT_LE(check.mean_abs_error, 0.045);
+  EXPECT_LE(std::abs(check.mean_error), 0.005);
 }
 
 }  // namespace
@@ -128,6 +127,63 @@ TEST(StereoSyntheticTest, RecoversRigAndRejectsMovedPairs) {
   const auto truth_check = CheckNeighbourDistances(truth, kBoard, pairs);
   EXPECT_LT(check.mean_abs_error, 1.1 * truth_check.mean_abs_error);
   EXPECT_LT(std::abs(check.mean_error), 0.01);
+}
+
+// The metric focal scale: a board deformation outside the model (a twist, z = c x y)
+// biases a reprojection-only solve's depth against its width, which the triangulated
+// neighbour distances reveal; scaling the focal lengths until the calibration pairs
+// triangulate to the spacing brings held-out pairs' distances back. Without a deformation
+// the model misses, the scale stays at 1 within the noise.
+TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[2] = 700;
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.002, 0.03, 0.001), Eigen::Vector3d(-53, 0.1, 2));
+  PoseSamplingOptions po;
+  po.min_distance = 550;
+  po.max_distance = 900;
+  po.max_tilt_deg = 45;
+  const auto poses = RandomTargetPoses(left, kBoard, 60, 21, po);
+  for (const double twist : {0.0, 1.0}) {  // mm at the board's corners
+    std::mt19937 rng(4);
+    std::normal_distribution<double> noise(0, 0.03);
+    std::vector<StereoPairObservations> calib, test;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
+      for (const auto& x : p.object_points) {
+        const double xn = x.x() / 80 - 1, yn = x.y() / 60 - 1;  // -1..1 over the 160 x 120 mm grid
+        const Eigen::Vector3d warped(x.x(), x.y(), twist * xn * yn);
+        p.left_points.push_back(left.Project(poses[i] * warped) + Eigen::Vector2d(noise(rng), noise(rng)));
+        p.right_points.push_back(right.Project(T_right_left * (poses[i] * warped)) + Eigen::Vector2d(noise(rng), noise(rng)));
+      }
+      (i < 40 ? calib : test).push_back(p);
+    }
+    StereoCalibrationOptions with, without;
+    without.metric_focal_scale = false;
+    const auto a = CalibrateStereo(calib, left, right, with);
+    const auto b = CalibrateStereo(calib, left, right, without);
+    const auto ca = CheckNeighbourDistances({a.left, a.right, a.T_right_left}, kBoard, test);
+    const auto cb = CheckNeighbourDistances({b.left, b.right, b.T_right_left}, kBoard, test);
+    // The true rig on the same noisy corners (noise alone lengthens distances a little).
+    const auto ct = CheckNeighbourDistances({left, right, T_right_left}, kBoard, test);
+    std::printf("twist %.1f mm: scale %.5f (fx %.2f, without %.2f, truth %.2f); held-out bias %+.4f / MAE %.4f with, "
+                "%+.4f / %.4f without, true rig %+.4f / %.4f\n",
+                twist, a.focal_scale, a.left.fx(), b.left.fx(), left.fx(), ca.mean_error, ca.mean_abs_error,
+                cb.mean_error, cb.mean_abs_error, ct.mean_error, ct.mean_abs_error);
+    EXPECT_LT(std::abs(a.metric_bias_after), 1e-3);
+    if (twist == 0) {
+      // Measured: scale 0.99982, fx 2599.25 (truth 2600), the same held-out MAE.
+      EXPECT_NEAR(a.focal_scale, 1.0, 1e-3);
+      EXPECT_NEAR(a.left.fx(), left.fx(), 2.0);
+      EXPECT_LT(ca.mean_abs_error, 1.01 * cb.mean_abs_error);
+    } else {
+      // Held-out bias against the true rig's: measured -0.0116 mm without, -0.0001 mm with.
+      // The focal lengths themselves do not land on the truth (2592.7 without, 2606.3
+      // with): the twist misleads other parameters too; the scale restores metric depth.
+      EXPECT_GT(std::abs(cb.mean_error - ct.mean_error), 0.005);
+      EXPECT_LT(std::abs(ca.mean_error - ct.mean_error), 0.3 * std::abs(cb.mean_error - ct.mean_error));
+    }
+  }
 }
 
 }  // namespace

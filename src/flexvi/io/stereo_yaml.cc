@@ -38,6 +38,10 @@ std::string StereoToOpenCVYaml(const StereoCalibrationResult& r, const StereoRec
   fs << "distortion_model" << DistortionModelName(r.left.model());
   fs << "pairs_used" << r.pairs_used;
   fs << "board_warp" << cv::Mat(std::vector<double>{r.board_warp.x(), r.board_warp.y()}, true).reshape(1, 1);
+  // The metric depth step (1: not applied) and the calibration pairs' mean triangulated
+  // neighbour-distance error before and after it.
+  fs << "focal_scale" << r.focal_scale;
+  fs << "metric_bias_before" << r.metric_bias_before << "metric_bias_after" << r.metric_bias_after;
   return fs.releaseAndGetString();
 }
 
