@@ -8,6 +8,7 @@
 set -euo pipefail
 BENCH=$1
 SHARED=$2
+HERE=$(cd "$(dirname "$0")" && pwd)
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 "$BENCH" --shared "$SHARED" --mrcal-corners "$T/corners.vnl" --real-only 1 >/dev/null
@@ -22,7 +23,7 @@ for n in 12 24 48 96; do
   for extra in "" "--skip-calobject-warp-solve --skip-outlier-rejection"; do
     start=$(date +%s.%N)
     # shellcheck disable=SC2086
-    (cd "$SHARED/stereo-chessboard-9x7" && mrcal-calibrate-cameras --corners-cache "$T/corners_$n.vnl" \
+    (cd "$SHARED/stereo-chessboard-9x7" && /usr/bin/python3 "$HERE/mrcal_calibrate.py" --corners-cache "$T/corners_$n.vnl" \
       --lensmodel LENSMODEL_OPENCV5 --focal 2600 --object-spacing 20 --object-width-n 9 \
       --object-height-n 7 --outdir "$T" $extra 'cam1_*.jpg') >"$T/log" 2>&1
     end=$(date +%s.%N)

@@ -6,11 +6,12 @@
 set -euo pipefail
 BENCH=$1
 SHARED=$2
+HERE=$(cd "$(dirname "$0")" && pwd)
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 "$BENCH" --shared "$SHARED" --mrcal-corners "$T/corners.vnl" >/dev/null
 start=$(date +%s.%N)
-(cd "$SHARED/stereo-chessboard-9x7" && mrcal-calibrate-cameras --corners-cache "$T/corners.vnl" \
+(cd "$SHARED/stereo-chessboard-9x7" && /usr/bin/python3 "$HERE/mrcal_calibrate.py" --corners-cache "$T/corners.vnl" \
   --lensmodel LENSMODEL_OPENCV5 --focal 2600 --object-spacing 20 --object-width-n 9 --object-height-n 7 \
   --outdir "$T" 'cam1_*.jpg' 'cam2_*.jpg') >"$T/log" 2>&1
 end=$(date +%s.%N)

@@ -3,8 +3,13 @@
 //     cv::calibrateCamera x 2 + cv::stereoCalibrate on the same detections;
 //  2. accuracy: calibrate on the first 72 pairs as captured, check neighbour distances on
 //     the later pairs consistent with the rig, for ours and OpenCV's pipelines.
-// Prints Markdown tables for docs/benchmarks.md. --mrcal-corners FILE writes the first
-// 100 pairs' corners as an mrcal corners cache (bench/mrcal_stereo.sh times mrcal on it).
+// Prints Markdown tables for docs/benchmarks.md.
+//   --accuracy-only        skip the speed table and OpenCV's accuracy rows
+//   --per-pair             every later pair's consistency and errors, and a focal-scale scan
+//   --mrcal-corners FILE   write the first --mrcal-pairs N (100) pairs' corners as an mrcal
+//                          corners cache (bench/mrcal_stereo.sh, mrcal_stereo_accuracy.sh)
+//   detection: --no-symmetric, --symmetric H, --symmetric-fraction F, --subpix H,
+//              --subpix-blur SIGMA, --subpix-eps E, --subpix-iterations N, --sector
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -45,14 +50,25 @@ OpenCVStereoCalibration OpenCVPipeline(const std::vector<StereoPairObservations>
 }
 
 StereoCalibrationResult Ours(const std::vector<StereoPairObservations>& pairs, int w, int h,
-                             double* mono_seconds = nullptr) {
+                             double* mono_seconds = nullptr, const StereoCalibrationOptions& options = {}) {
   // Starting cameras only: the joint solve models the bow and rejects corners itself.
   const MonoCalibrationOptions mono = MonoCalibrationOptions::OpenCVCompatible();
   const auto t0 = std::chrono::steady_clock::now();
   const Camera l = CalibrateCamera(Side(pairs, true), w, h, mono).camera;
   const Camera r = CalibrateCamera(Side(pairs, false), w, h, mono).camera;
   if (mono_seconds) *mono_seconds = Seconds(t0);
-  return CalibrateStereo(pairs, l, r, {});
+  return CalibrateStereo(pairs, l, r, options);
+}
+
+// The target's points with the calibrated bow (z offset, the solver's parabolic model).
+std::vector<Eigen::Vector3d> BowedPoints(std::vector<Eigen::Vector3d> points, const Eigen::Vector2d& warp) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& q : points) { x0 = std::min(x0, q.x()); x1 = std::max(x1, q.x()); y0 = std::min(y0, q.y()); y1 = std::max(y1, q.y()); }
+  for (auto& q : points) {
+    const double xn = 2 * (q.x() - x0) / (x1 - x0) - 1, yn = 2 * (q.y() - y0) / (y1 - y0) - 1;
+    q.z() += warp.x() * (1 - xn * xn) + warp.y() * (1 - yn * yn);
+  }
+  return points;
 }
 
 Rigid3 PnP(const Camera& camera, const std::vector<Eigen::Vector3d>& obj, const std::vector<Eigen::Vector2d>& img) {
@@ -131,6 +147,7 @@ int main(int argc, char** argv) {
     // The first --mrcal-pairs pairs' corners as an mrcal corners cache, the right views in
     // the left's numbering (mrcal shares each pair's board pose between the cameras).
     std::ofstream out(mrcal_corners);
+    out.precision(10);
     out << "# filename x y level\n";
     for (size_t k = 0; k < std::min(mrcal_pairs, pairs.size()); ++k) {
       const auto& p = pairs[k];
@@ -165,154 +182,59 @@ int main(int argc, char** argv) {
                 c.std_error, c.mean_abs_error, c.max_abs_error);
   };
   const StereoRig ours_rig{ours72.left, ours72.right, ours72.T_right_left};
-  row("ours (default)", ours_rig);
+  row("ours (default: symmetric corners, metric depth)", ours_rig);
+  {
+    StereoCalibrationOptions no_metric;
+    no_metric.metric_focal_scale = false;
+    const auto r = Ours(calib, w, h, nullptr, no_metric);
+    row("ours without the metric depth step (--no-metric-scale)", {r.left, r.right, r.T_right_left});
+  }
   if (per_pair) {
-    // Every later pair under our rig: how consistent it is, and its own distance errors.
-    std::printf("\n| test pair | rigid RMS px | epipolar RMS px | depth mm | tilt deg | bias mm | MAE mm | MAE from noise mm |\n|---|---|---|---|---|---|---|---|\n");
+    // Every later pair under our rig: how consistent it is, its own distance errors, and
+    // the bias its two views predict: where each camera alone (PnP on the bowed board) puts
+    // the board, compared through the rig; a difference d along the baseline b makes the
+    // triangulated board d / b too small (or large).
+    std::printf("\n| test pair | rigid RMS px | epipolar RMS px | depth mm | tilt deg | cameras disagree along the baseline mm | predicted bias mm | bias mm | MAE mm |\n"
+                "|---|---|---|---|---|---|---|---|---|\n");
+    const auto bowed = BowedPoints(pattern.Points(), ours72.board_warp);
+    const Eigen::Vector3d baseline = ours_rig.T_right_left.translation();
+    double within = 0, count = 0;
     for (const auto& p : test) {
       const auto c = CheckNeighbourDistances(ours_rig, pattern, {p}, 1e9);
       Rigid3 pose;
+      const auto right = RightInLeftOrder(p);
       const double fit = RigidPairRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.object_points,
-                                      p.left_points, p.right_points, &pose);
-      const double epi = EpipolarRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.left_points, p.right_points);
-      // The MAE that corner noise alone would give: the fitted board re-projected, with
-      // Gaussian noise of the pair's own rigid-fit level, triangulated.
-      std::mt19937 rng(7);
-      std::normal_distribution<double> noise(0, fit / std::sqrt(2.0));
-      StereoPairObservations sim = p;
-      double sim_mae = 0;
-      for (int trial = 0; trial < 20; ++trial) {
-        for (size_t i = 0; i < p.object_points.size(); ++i) {
-          const Eigen::Vector3d x = pose * p.object_points[i];
-          sim.left_points[i] = ours_rig.left.Project(x) + Eigen::Vector2d(noise(rng), noise(rng));
-          sim.right_points[i] = ours_rig.right.Project(ours_rig.T_right_left * x) + Eigen::Vector2d(noise(rng), noise(rng));
-        }
-        sim_mae += CheckNeighbourDistances(ours_rig, pattern, {sim}, 1e9).mean_abs_error / 20;
-      }
+                                      p.left_points, right, &pose);
+      const double epi = EpipolarRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.left_points, right);
+      const Rigid3 tl = PnP(ours_rig.left, bowed, p.left_points), tr = PnP(ours_rig.right, bowed, right);
+      const double along = ((ours_rig.T_right_left * tl).translation() - tr.translation()).dot(baseline.normalized());
       const Eigen::Vector3d normal = pose.RotationMatrix().col(2);
-      std::printf("| %s | %.3f | %.3f | %.0f | %.0f | %+.4f | %.4f | %.4f |\n", std::filesystem::path(p.left_file).filename().c_str(),
-                  fit, epi, pose.translation().z(), std::acos(std::abs(normal.z())) * 180 / M_PI, c.mean_error, c.mean_abs_error, sim_mae);
+      std::printf("| %s | %.3f | %.3f | %.0f | %.0f | %+.3f | %+.4f | %+.4f | %.4f |\n",
+                  std::filesystem::path(p.left_file).filename().c_str(), fit, epi, pose.translation().z(),
+                  std::acos(std::abs(normal.z())) * 180 / M_PI, along, pattern.spacing * along / baseline.norm(),
+                  c.mean_error, c.mean_abs_error);
+      if (fit <= 1.0)
+        for (double e : c.errors) { within += std::abs(e - c.mean_error); ++count; }
     }
-    // Each camera's own board pose (bowed board), compared through the rig.
-    std::printf("\n| pair | delta x | delta y | delta z mm | predicted bias | measured bias |\n");
-    double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
-    for (const auto& q : pattern.Points()) { xmin = std::min(xmin, q.x()); xmax = std::max(xmax, q.x()); ymin = std::min(ymin, q.y()); ymax = std::max(ymax, q.y()); }
-    auto bowed = [&](std::vector<Eigen::Vector3d> pts) {
-      for (auto& q : pts) {
-        const double xn = 2 * (q.x() - xmin) / (xmax - xmin) - 1, yn = 2 * (q.y() - ymin) / (ymax - ymin) - 1;
-        q.z() += ours72.board_warp[0] * (1 - xn * xn) + ours72.board_warp[1] * (1 - yn * yn);
-      }
-      return pts;
-    };
-    std::vector<StereoPairObservations> all_pairs = calib;
-    all_pairs.insert(all_pairs.end(), test.begin(), test.end());
-    for (const auto& p : all_pairs) {
-      const auto c = CheckNeighbourDistances(ours_rig, pattern, {p}, 1.0);
-      if (c.pairs_checked == 0) continue;
-      std::vector<Eigen::Vector2d> right = p.right_points;
-      const std::vector<Eigen::Vector2d> reversed(right.rbegin(), right.rend());
-      if (EpipolarRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.left_points, reversed) <
-          EpipolarRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.left_points, right)) right = reversed;
-      const auto obj = bowed(p.object_points);
-      const Rigid3 tl = PnP(ours_rig.left, obj, p.left_points), tr = PnP(ours_rig.right, obj, right);
-      const Eigen::Vector3d delta = (ours_rig.T_right_left * tl).translation() - tr.translation();
-      const Eigen::Vector3d b = ours_rig.T_right_left.translation();
-      std::printf("| %s | %+.3f | %+.3f | %+.3f | %+.4f | %+.4f |\n", std::filesystem::path(p.left_file).filename().c_str(),
-                  delta.x(), delta.y(), delta.z(), 20 * delta.dot(b.normalized()) / b.norm(), c.mean_error);
-    }
-    {
-      // The error budget of the test pairs: per-pair bias against the rest.
-      double within = 0, n = 0, rows_bias = 0, cols_bias = 0, nr = 0, nc = 0;
-      const auto nb = pattern.NeighbourPairs();
-      for (const auto& p : all_pairs) {
-        const auto c = CheckNeighbourDistances(ours_rig, pattern, {p}, 1.0);
-        if (c.pairs_checked == 0) continue;
-        {
-          double rb = 0, cb = 0, rn = 0, cn = 0;
-          for (size_t k = 0; k < c.errors.size(); ++k) {
-            const bool along_row = nb[k].second - nb[k].first == 1;
-            (along_row ? rb : cb) += c.errors[k];
-            (along_row ? rn : cn) += 1;
-          }
-          Rigid3 pose;
-          RigidPairRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.object_points, p.left_points, p.right_points, &pose);
-          const Eigen::Matrix3d R = pose.RotationMatrix();
-          // Depth slope of the board's x and y axes (z component of each axis direction).
-          std::printf("AXES %s %s rows %+.4f cols %+.4f xz %+.3f yz %+.3f\n", std::filesystem::path(p.left_file).filename().c_str(),
-                      &p >= &all_pairs[calib.size()] ? "test" : "calib", rb / rn, cb / cn, R(2, 0), R(2, 1));
-        }
-        if (&p < &all_pairs[calib.size()]) continue;
-        for (size_t k = 0; k < c.errors.size(); ++k) {
-          const Eigen::Vector2d mid = 0.5 * (p.left_points[nb[k].first] + p.left_points[nb[k].second]);
-          std::printf("ERR %s %d %d %.1f %.1f %+.5f\n", std::filesystem::path(p.left_file).filename().c_str(), nb[k].first, nb[k].second, mid.x(), mid.y(), c.errors[k]);
-          within += std::abs(c.errors[k] - c.mean_error); ++n;
-          const bool along_row = nb[k].second - nb[k].first == 1;
-          (along_row ? rows_bias : cols_bias) += c.errors[k];
-          (along_row ? nr : nc) += 1;
-        }
-      }
-      std::printf("\nMAE with each pair's bias removed: %.4f; bias along rows %+.4f (%g), along columns %+.4f (%g)\n", within / n, rows_bias / nr, nr, cols_bias / nc, nc);
-    }
-    for (const Camera* cam : {&ours_rig.left, &ours_rig.right})
-      std::printf("camera fx %.3f fy %.3f fy/fx %.6f cx %.2f cy %.2f\n", cam->fx(), cam->fy(), cam->fy() / cam->fx(), cam->params()[2], cam->params()[3]);
-    std::printf("board warp %.4f %.4f\n", ours72.board_warp[0], ours72.board_warp[1]);
-    {
-      // Time-offset hypothesis: each pair's disagreement against the board's velocity
-      // (left-camera poses of the neighbouring frame numbers).
-      std::map<int, Rigid3> left_pose;
-      std::map<int, Eigen::Vector3d> disagreement;
-      for (const auto& p : pairs) {
-        const int n = std::atoi(std::filesystem::path(p.left_file).stem().string().substr(5).c_str());
-        const auto obj = bowed(p.object_points);
-        const Rigid3 tl = PnP(ours_rig.left, obj, p.left_points);
-        left_pose[n] = tl;
-        const Rigid3 tr = PnP(ours_rig.right, obj, RightInLeftOrder(p));
-        disagreement[n] = (ours_rig.T_right_left * tl).translation() - tr.translation();
-      }
-      for (const auto& [n, d] : disagreement) {
-        const bool prev = left_pose.count(n - 1), next = left_pose.count(n + 1);
-        if (!prev && !next) continue;
-        const Eigen::Vector3d v = (next ? left_pose[n + 1].translation() : left_pose[n].translation()) -
-                                  (prev ? left_pose[n - 1].translation() : left_pose[n].translation());
-        const Eigen::Vector3d vel = ours_rig.T_right_left.RotationMatrix() * v / ((prev ? 1 : 0) + (next ? 1 : 0));
-        std::printf("VEL %d %+.4f %+.4f %+.4f %+.3f %+.3f %+.3f\n", n, d.x(), d.y(), d.z(), vel.x(), vel.y(), vel.z());
-      }
-    }
-    std::printf("\nbaseline T = %.3f %.3f %.3f\n", ours_rig.T_right_left.translation().x(), ours_rig.T_right_left.translation().y(), ours_rig.T_right_left.translation().z());
-    // Cross pairs: does a left view fit a neighbouring number's right view better?
-    for (size_t i = 0; i < pairs.size(); ++i)
-      for (size_t j = i >= 2 ? i - 2 : 0; j < std::min(pairs.size(), i + 3); ++j) {
-        if (i == j) continue;
-        const int ni = std::atoi(std::filesystem::path(pairs[i].left_file).stem().string().substr(5).c_str());
-        const int nj = std::atoi(std::filesystem::path(pairs[j].left_file).stem().string().substr(5).c_str());
-        if (std::abs(ni - nj) > 2) continue;
-        auto try_fit = [&](const std::vector<Eigen::Vector2d>& r) {
-          return RigidPairRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, pairs[i].object_points, pairs[i].left_points, r);
-        };
-        const std::vector<Eigen::Vector2d> rev(pairs[j].right_points.rbegin(), pairs[j].right_points.rend());
-        const double same = std::min(try_fit(pairs[i].right_points), try_fit(std::vector<Eigen::Vector2d>(pairs[i].right_points.rbegin(), pairs[i].right_points.rend())));
-        std::printf("left %d right %d: %.3f px (own pair %.3f)\n", ni, nj, std::min(try_fit(pairs[j].right_points), try_fit(rev)), same);
-      }
-    std::printf("\n| calibration pair | used | rigid RMS px | epipolar RMS px |\n|---|---|---|---|\n");
-    for (const auto& r : ours72.pairs)
-      std::printf("| %s | %d | %.3f | %.3f |\n", std::filesystem::path(r.left_file).filename().c_str(), r.used,
-                  r.rigid_rms_px, r.epipolar_rms_px);
-  }
-  if (per_pair) {
-    // Depth-scale experiment: both cameras' focal lengths scaled, the rest re-solved.
+    std::printf("\nconsistent test pairs' MAE with each pair's own bias removed: %.4f mm\n", within / count);
+    // The focal-length scale against the reprojection RMS and the held-out check: the RMS
+    // hardly changes while the triangulated depth does.
+    std::printf("\n| focal scale | RMS px | calibration pairs bias mm | test bias mm | test MAE mm |\n|---|---|---|---|---|\n");
     for (double kappa : {-0.005, 0.0, 0.0025, 0.005, 0.0075, 0.01}) {
-      Camera l = ours72.left, r = ours72.right;
-      for (Camera* c : {&l, &r}) { c->mutable_params()[0] *= 1 + kappa; c->mutable_params()[1] *= 1 + kappa; }
       StereoCalibrationOptions so;
       so.mono.fix_focal_length = true;
+      so.metric_focal_scale = false;
+      StereoCalibrationOptions base = so;
+      base.mono.fix_focal_length = false;
+      const auto plain = Ours(calib, w, h, nullptr, base);
+      Camera l = plain.left, r = plain.right;
+      for (Camera* cam : {&l, &r}) { cam->mutable_params()[0] *= 1 + kappa; cam->mutable_params()[1] *= 1 + kappa; }
       const auto res = CalibrateStereo(calib, l, r, so);
       const StereoRig rg{res.left, res.right, res.T_right_left};
-      const auto c = CheckNeighbourDistances(rg, pattern, test);
       std::vector<StereoPairObservations> used;
       for (size_t i = 0; i < calib.size(); ++i) if (res.pairs[i].used) used.push_back(calib[i]);
-      const auto self = CheckNeighbourDistances(rg, pattern, used);
-      std::printf("kappa %+.4f: rms %.4f, test bias %+.4f MAE %.4f; calibration pairs bias %+.4f MAE %.4f; baseline %.3f\n",
-                  kappa, res.rms_px, c.mean_error, c.mean_abs_error, self.mean_error, self.mean_abs_error, res.T_right_left.translation().norm());
+      const auto self = CheckNeighbourDistances(rg, pattern, used), c = CheckNeighbourDistances(rg, pattern, test);
+      std::printf("| %.4f | %.4f | %+.4f | %+.4f | %.4f |\n", 1 + kappa, res.rms_px, self.mean_error, c.mean_error, c.mean_abs_error);
     }
   }
   if (accuracy_only) return 0;
