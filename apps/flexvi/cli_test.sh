@@ -179,6 +179,18 @@ rejected = [p for p in r["pairs"] if not p["used"]]
 # About a third of these captures are not simultaneous; each rejection says why.
 assert 20 <= len(rejected) <= 60 and all(p["reason"] for p in rejected), len(rejected)
 assert r["rms"] < 0.3
+# The metric depth step: a small focal scale that zeroes the kept pairs' mean distance error.
+assert 0.98 < r["focal_scale"] < 1.02 and r["focal_scale"] != 1, r["focal_scale"]
+assert abs(r["metric_bias_after"]) < 1e-3 and abs(r["metric_bias_before"]) > abs(r["metric_bias_after"])
+PY
+  "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo_plain.yaml" \
+    --no-metric-scale --opencv-corners --cache "$T/cache" --json >"$T/stereo_plain.json" 2>/dev/null || bad "calibrate stereo --no-metric-scale --opencv-corners"
+  python3 - "$T/stereo_plain.json" "$T/stereo.json" <<'PY' && ok || bad "stereo without the metric step, on OpenCV's corners"
+import json, sys
+plain, default = (json.load(open(f)) for f in sys.argv[1:3])
+assert plain["focal_scale"] == 1 and plain["metric_bias_after"] == 0, plain["focal_scale"]
+# cornerSubPix's corners fit the model less well than the symmetry-refined ones.
+assert plain["rms"] > default["rms"], (plain["rms"], default["rms"])
 PY
   "$FLEXVI" check stereo --stereo "$T/stereo.yaml" --left "$D/cam1_2*.jpg" --right "$D/cam2_2*.jpg" --cache "$T/cache" --json \
     >"$T/check.json" 2>/dev/null || bad "check stereo"

@@ -19,6 +19,8 @@ void DetectionArgs::Add(CLI::App* cmd, bool images_required) {
       ->capture_default_str();
   cmd->add_option("--cache", cache_dir, "detection cache folder (default ~/.cache/flexvi)");
   cmd->add_flag("--no-cache", no_cache, "detect again, ignore and do not write the cache");
+  cmd->add_flag("--opencv-corners", opencv_corners,
+                "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
   cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
 }
 
@@ -27,6 +29,10 @@ DetectorOptions DetectionArgs::Options() const {
   o.sector_based = detector == "sector";
   o.cache_dir = no_cache ? "" : (cache_dir.empty() ? DefaultCacheDir() : cache_dir);
   o.threads = threads;
+  if (opencv_corners) {
+    o.symmetric_refinement = false;
+    o.subpix_blur_sigma_px = 0;
+  }
   return o;
 }
 
@@ -39,6 +45,8 @@ void StereoImageArgs::Add(CLI::App* cmd) {
       ->check(CLI::IsMember({"classic", "sector"}))->capture_default_str();
   cmd->add_option("--cache", detection.cache_dir, "detection cache folder (default ~/.cache/flexvi)");
   cmd->add_flag("--no-cache", detection.no_cache, "detect again");
+  cmd->add_flag("--opencv-corners", detection.opencv_corners,
+                "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
   cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
 }
 

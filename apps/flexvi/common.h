@@ -21,6 +21,7 @@ struct DetectionArgs {
   std::string detector = "classic";  // classic | sector
   std::string cache_dir;             // empty: the default cache folder
   bool no_cache = false;
+  bool opencv_corners = false;       // cornerSubPix alone, on the raw image (OpenCV's sample)
   int threads = 0;
   void Add(CLI::App* cmd, bool images_required = true);
   DetectorOptions Options() const;
