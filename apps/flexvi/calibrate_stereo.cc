@@ -81,6 +81,7 @@ void Run(const CalibrateStereoArgs& a) {
   if (!a.ros_right.empty()) WriteFileAtomically(a.ros_right, CameraToRosCameraInfoYaml(r.right, "right"));
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
+  if (!r.metric_note.empty()) Info(r.metric_note);
   if (a.json) {
     nlohmann::json pairs = nlohmann::json::array();
     for (const auto& p : r.pairs)
@@ -108,6 +109,7 @@ void Run(const CalibrateStereoArgs& a) {
                         {"focal_scale", r.focal_scale},
                         {"metric_bias_before", r.metric_bias_before},
                         {"metric_bias_after", r.metric_bias_after},
+                        {"metric_note", r.metric_note},
                         {"pairs", pairs},
                         {"unmatched_images", d.unmatched},
                         {"target_not_found", not_found}};

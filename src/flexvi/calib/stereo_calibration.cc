@@ -460,6 +460,24 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       e1 = solve_at(k1, true);
       if (std::abs(e1) <= o.metric_tolerance) break;
     }
+    const bool at_limit = std::abs(k1 - 1) >= o.metric_max_scale * (1 - 1e-9);
+    if (std::abs(e1) > 10 * o.metric_tolerance || at_limit) {
+      // No scale matches the spacing (too little depth in the pairs, or a wrong target
+      // size): keep the reprojection optimum and say so.
+      char buf[200];
+      std::snprintf(buf, sizeof(buf),
+                    "metric depth step not applied: no focal scale within %.0f%% brings the mean "
+                    "neighbour-distance error (%+.4f) to zero",
+                    100 * o.metric_max_scale, result.metric_bias_before);
+      result.metric_note = buf;
+      for (int k = 0; k < 2; ++k) {
+        s.left[k] = base_left[k];
+        s.right[k] = base_right[k];
+      }
+      SolveJoint(work, used, o, extent, &s, true);  // the focal lengths free again
+      e1 = mean_distance_error();
+      k1 = 1.0;
+    }
     result.focal_scale = k1;
     result.metric_bias_after = e1;
   }

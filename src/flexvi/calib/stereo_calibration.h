@@ -72,6 +72,7 @@ struct StereoCalibrationResult {
   // triangulated neighbour-distance error before and after it (target unit).
   double focal_scale = 1.0;
   double metric_bias_before = 0, metric_bias_after = 0;
+  std::string metric_note;  // why the step was not applied, if it was not
 };
 
 // `left` and `right` are the cameras' initial (or, with fix_intrinsics, final) models;

@@ -182,6 +182,14 @@ TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
       // with): the twist misleads other parameters too; the scale restores metric depth.
       EXPECT_GT(std::abs(cb.mean_error - ct.mean_error), 0.005);
       EXPECT_LT(std::abs(ca.mean_error - ct.mean_error), 0.3 * std::abs(cb.mean_error - ct.mean_error));
+      // When no scale within the allowed range fits, the step is not applied and says why.
+      StereoCalibrationOptions narrow = with;
+      narrow.metric_max_scale = 1e-3;  // the twist needs about 5e-3
+      const auto n = CalibrateStereo(calib, left, right, narrow);
+      EXPECT_EQ(n.focal_scale, 1.0);
+      EXPECT_FALSE(n.metric_note.empty());
+      EXPECT_NEAR(n.left.fx(), b.left.fx(), 1e-3);
+      EXPECT_TRUE(a.metric_note.empty()) << a.metric_note;
     }
   }
 }
