@@ -36,42 +36,57 @@ bool Sample(const cv::Mat& img, const cv::Mat& gx, const cv::Mat& gy, double x, 
 }  // namespace
 
 SymmetricCornerRefiner::SymmetricCornerRefiner(const cv::Mat& grey, const SymmetricCornerOptions& options)
-    : options_(options) {
+    : image_(grey), options_(options) {
   options_.Check();
-  grey.convertTo(image_, CV_32F);
-  // Central differences, the gradient that matches bilinear sampling.
-  cv::Sobel(image_, gx_, CV_32F, 1, 0, 1, 0.5);
-  cv::Sobel(image_, gy_, CV_32F, 0, 1, 1, 0.5);
+  Require(grey.channels() == 1 && (grey.depth() == CV_8U || grey.depth() == CV_32F),
+          "symmetric corner refinement needs a one-channel 8-bit or float image");
 }
 
 bool SymmetricCornerRefiner::Refine(cv::Point2f* corner, int h) const {
   if (h < 2) return false;
+  // Work on a float patch around the start, large enough for every step allowed: the
+  // whole image in float with its gradients would cost more than the refinement.
+  const int margin = h + static_cast<int>(std::ceil(options_.max_shift_px)) + 2;
+  const int x0 = static_cast<int>(std::floor(corner->x)) - margin, y0 = static_cast<int>(std::floor(corner->y)) - margin;
+  const cv::Rect box(x0, y0, 2 * margin + 2, 2 * margin + 2);
+  if (box.x < 0 || box.y < 0 || box.br().x > image_.cols || box.br().y > image_.rows) return false;
+  cv::Mat patch, gx, gy;
+  image_(box).convertTo(patch, CV_32F);
+  // Central differences, the gradient that matches bilinear sampling.
+  cv::Sobel(patch, gx, CV_32F, 1, 0, 1, 0.5);
+  cv::Sobel(patch, gy, CV_32F, 0, 1, 1, 0.5);
+  // Gaussian weights (sigma h / 2) of each pair of opposite offsets +-d, listed once.
+  std::vector<Eigen::Vector3d> offsets;  // dx, dy, weight
   const double sigma = 0.5 * h;
-  Eigen::Vector2d q(corner->x, corner->y);
+  for (int dyi = -h; dyi <= h; ++dyi)
+    for (int dxi = 0; dxi <= h; ++dxi)
+      if (dxi > 0 || dyi > 0)
+        offsets.emplace_back(dxi, dyi, std::exp(-(dxi * dxi + dyi * dyi) / (2 * sigma * sigma)));
+  const Eigen::Vector2d origin(x0, y0);
+  Eigen::Vector2d q = Eigen::Vector2d(corner->x, corner->y) - origin;  // patch coordinates
   const Eigen::Vector2d start = q;
   for (int it = 0; it < options_.max_iterations; ++it) {
     // Unknowns: the corner's step (2) and the lighting gradient g (2, linear: solved anew).
     Eigen::Matrix4d jtj = Eigen::Matrix4d::Zero();
     Eigen::Vector4d jtr = Eigen::Vector4d::Zero();
-    for (int dyi = -h; dyi <= h; ++dyi)
-      for (int dxi = 0; dxi <= h; ++dxi) {
-        if (dxi == 0 && dyi <= 0) continue;  // each pair +-d once
-        const double w = std::exp(-(dxi * dxi + dyi * dyi) / (2 * sigma * sigma));
-        double a, ax, ay, b, bx, by;
-        if (!Sample(image_, gx_, gy_, q.x() + dxi, q.y() + dyi, &a, &ax, &ay) ||
-            !Sample(image_, gx_, gy_, q.x() - dxi, q.y() - dyi, &b, &bx, &by))
-          return false;
-        const Eigen::Vector4d j(ax - bx, ay - by, -2.0 * dxi, -2.0 * dyi);
-        jtj += w * j * j.transpose();
-        jtr += w * j * (a - b);
-      }
+    for (const auto& o : offsets) {
+      double a, ax, ay, b, bx, by;
+      if (!Sample(patch, gx, gy, q.x() + o.x(), q.y() + o.y(), &a, &ax, &ay) ||
+          !Sample(patch, gx, gy, q.x() - o.x(), q.y() - o.y(), &b, &bx, &by))
+        return false;
+      const Eigen::Vector4d j(ax - bx, ay - by, -2.0 * o.x(), -2.0 * o.y());
+      jtj.selfadjointView<Eigen::Lower>().rankUpdate(j, o.z());
+      jtr += o.z() * (a - b) * j;
+    }
+    jtj = jtj.selfadjointView<Eigen::Lower>();
     const Eigen::Vector4d delta = jtj.ldlt().solve(-jtr);
     if (!delta.allFinite()) return false;
     q += delta.head<2>();
     if ((q - start).norm() > options_.max_shift_px) return false;
     if (delta.head<2>().norm() < options_.stop_step_px) break;
   }
-  *corner = cv::Point2f(static_cast<float>(q.x()), static_cast<float>(q.y()));
+  const Eigen::Vector2d refined = q + origin;
+  *corner = cv::Point2f(static_cast<float>(refined.x()), static_cast<float>(refined.y()));
   return true;
 }
 

@@ -26,14 +26,15 @@ struct SymmetricCornerOptions {
 
 class SymmetricCornerRefiner {
  public:
-  // `grey`: 8-bit or float, one channel (smooth it first if it is noisy).
+  // `grey`: 8-bit or float, one channel (smooth it first if it is noisy); it must outlive
+  // the refiner (it is not copied).
   SymmetricCornerRefiner(const cv::Mat& grey, const SymmetricCornerOptions& options);
   // Refines `corner` with a (2 h + 1)^2 window (Gaussian weights, sigma h / 2). False, and
   // `corner` unchanged, when it does not converge or the window leaves the image.
   bool Refine(cv::Point2f* corner, int half_window_px) const;
 
  private:
-  cv::Mat image_, gx_, gy_;
+  cv::Mat image_;
   SymmetricCornerOptions options_;
 };
 
