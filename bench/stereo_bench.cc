@@ -60,33 +60,7 @@ StereoCalibrationResult Ours(const std::vector<StereoPairObservations>& pairs, i
   return CalibrateStereo(pairs, l, r, options);
 }
 
-// The target's points with the calibrated bow (z offset, the solver's parabolic model).
-std::vector<Eigen::Vector3d> BowedPoints(std::vector<Eigen::Vector3d> points, const Eigen::Vector2d& warp) {
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  for (const auto& q : points) { x0 = std::min(x0, q.x()); x1 = std::max(x1, q.x()); y0 = std::min(y0, q.y()); y1 = std::max(y1, q.y()); }
-  for (auto& q : points) {
-    const double xn = 2 * (q.x() - x0) / (x1 - x0) - 1, yn = 2 * (q.y() - y0) / (y1 - y0) - 1;
-    q.z() += warp.x() * (1 - xn * xn) + warp.y() * (1 - yn * yn);
-  }
-  return points;
-}
 
-Rigid3 PnP(const Camera& camera, const std::vector<Eigen::Vector3d>& obj, const std::vector<Eigen::Vector2d>& img) {
-  std::vector<cv::Point3d> o;
-  std::vector<cv::Point2d> u;
-  for (size_t i = 0; i < obj.size(); ++i) {
-    o.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
-    u.emplace_back(img[i].x(), img[i].y());
-  }
-  cv::Mat k;
-  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  cv::Vec3d rvec, tvec;
-  std::vector<cv::Point3d> flat = o;
-  for (auto& q : flat) q.z = 0;
-  cv::solvePnP(flat, u, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
-}
 
 // The right corners in the left's numbering: the order with the steadier left-right offset
 // (a board numbered from the other end in the right view gives wildly varying offsets).
@@ -191,13 +165,9 @@ int main(int argc, char** argv) {
   }
   if (per_pair) {
     // Every later pair under our rig: how consistent it is, its own distance errors, and
-    // the bias its two views predict: where each camera alone (PnP on the bowed board) puts
-    // the board, compared through the rig; a difference d along the baseline b makes the
-    // triangulated board d / b too small (or large).
+    // the bias its two views predict (PairDistanceCheck).
     std::printf("\n| test pair | rigid RMS px | epipolar RMS px | depth mm | tilt deg | cameras disagree along the baseline mm | predicted bias mm | bias mm | MAE mm |\n"
                 "|---|---|---|---|---|---|---|---|---|\n");
-    const auto bowed = BowedPoints(pattern.Points(), ours72.board_warp);
-    const Eigen::Vector3d baseline = ours_rig.T_right_left.translation();
     double within = 0, count = 0;
     for (const auto& p : test) {
       const auto c = CheckNeighbourDistances(ours_rig, pattern, {p}, 1e9);
@@ -206,12 +176,11 @@ int main(int argc, char** argv) {
       const double fit = RigidPairRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.object_points,
                                       p.left_points, right, &pose);
       const double epi = EpipolarRms(ours_rig.left, ours_rig.right, ours_rig.T_right_left, p.left_points, right);
-      const Rigid3 tl = PnP(ours_rig.left, bowed, p.left_points), tr = PnP(ours_rig.right, bowed, right);
-      const double along = ((ours_rig.T_right_left * tl).translation() - tr.translation()).dot(baseline.normalized());
+      const PairDistanceCheck& pc = c.pairs.front();
       const Eigen::Vector3d normal = pose.RotationMatrix().col(2);
       std::printf("| %s | %.3f | %.3f | %.0f | %.0f | %+.3f | %+.4f | %+.4f | %.4f |\n",
                   std::filesystem::path(p.left_file).filename().c_str(), fit, epi, pose.translation().z(),
-                  std::acos(std::abs(normal.z())) * 180 / M_PI, along, pattern.spacing * along / baseline.norm(),
+                  std::acos(std::abs(normal.z())) * 180 / M_PI, pc.cameras_disagree_along_baseline, pc.predicted_bias,
                   c.mean_error, c.mean_abs_error);
       if (fit <= 1.0)
         for (double e : c.errors) { within += std::abs(e - c.mean_error); ++count; }

@@ -1,5 +1,6 @@
 // flexvi check stereo: the rig's accuracy from the target's own geometry: every
 // triangulated neighbour distance against the nominal spacing.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -28,7 +29,15 @@ void Run(const CheckStereoArgs& a) {
   for (const auto& s : c.pairs_skipped) Info("skipped " + s);
   Require(c.pairs_checked > 0, "no pair is consistent with the rig (all skipped): check the stereo file and the pairing");
   if (a.json) {
+    nlohmann::json pairs = nlohmann::json::array();
+    for (const auto& p : c.pairs)
+      pairs.push_back({{"left", p.left_file}, {"right", p.right_file}, {"mean_error", p.mean_error},
+                       {"mean_abs_error", p.mean_abs_error}, {"max_abs_error", p.max_abs_error},
+                       {"rigid_rms_px", p.rigid_rms_px},
+                       {"cameras_disagree_along_baseline", p.cameras_disagree_along_baseline},
+                       {"predicted_bias", p.predicted_bias}});
     std::cout << nlohmann::json({{"pairs_checked", c.pairs_checked},
+                                 {"pairs", pairs},
                                  {"pairs_skipped", c.pairs_skipped},
                                  {"distances", c.distances},
                                  {"nominal", pattern.spacing},
@@ -44,6 +53,14 @@ void Run(const CheckStereoArgs& a) {
   std::printf("%d pairs, %d neighbour distances against %.4g %s: mean error %+.4f, std %.4f, MAE %.4f, max %.4f %s\n",
               c.pairs_checked, c.distances, pattern.spacing, unit.c_str(), c.mean_error, c.std_error,
               c.mean_abs_error, c.max_abs_error, unit.c_str());
+  // The pair farthest off on average, and whether its two views explain it.
+  const auto worst = std::max_element(c.pairs.begin(), c.pairs.end(), [](const auto& x, const auto& y) {
+    return std::abs(x.mean_error) < std::abs(y.mean_error);
+  });
+  std::printf("largest pair bias %+.4f %s (%s): its cameras disagree by %+.4f %s along the baseline, which "
+              "predicts %+.4f\n",
+              worst->mean_error, unit.c_str(), worst->left_file.c_str(), worst->cameras_disagree_along_baseline,
+              unit.c_str(), worst->predicted_bias);
 }
 
 }  // namespace

@@ -199,6 +199,12 @@ import json, sys
 c = json.load(open(sys.argv[1]))
 assert c["pairs_checked"] >= 10 and c["nominal"] == 20
 assert c["mean_abs_error"] < 0.1 and abs(c["mean_error"]) < 0.03, c
+# Per pair: the two cameras' own target poses predict the pair's bias (measured r = 0.75).
+p = c["pairs"]
+assert len(p) == c["pairs_checked"]
+import statistics
+m = [x["mean_error"] for x in p]; q = [x["predicted_bias"] for x in p]
+assert statistics.correlation(m, q) > 0.5, statistics.correlation(m, q)
 PY
   "$FLEXVI" experiment stereo-repeatability --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --cache "$T/cache" \
     --out "$T/srep" --runs 2 --subsets 5 --subset-size 15 >/dev/null 2>&1 || bad "experiment stereo-repeatability"

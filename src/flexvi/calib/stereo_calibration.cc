@@ -40,6 +40,22 @@ Eigen::Matrix3d FundamentalMatrix(const Camera& left, const Camera& right, const
   return f / f(2, 2);
 }
 
+Rigid3 SolveTargetPose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
+                       const std::vector<Eigen::Vector2d>& img) {
+  std::vector<cv::Point3d> o;
+  std::vector<cv::Point2d> u;
+  for (size_t i = 0; i < obj.size(); ++i) {
+    o.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
+    u.emplace_back(img[i].x(), img[i].y());
+  }
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  cv::Vec3d rvec, tvec;
+  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
+  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
+}
+
 double EpipolarRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
                    const std::vector<Eigen::Vector2d>& lp, const std::vector<Eigen::Vector2d>& rp) {
   const Eigen::Matrix3d e = EssentialMatrix(T_right_left);
@@ -96,21 +112,6 @@ struct RightViewError {
   double aspect_;
 };
 
-Rigid3 SolvePose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
-                 const std::vector<Eigen::Vector2d>& img) {
-  std::vector<cv::Point3d> o;
-  std::vector<cv::Point2d> u;
-  for (size_t i = 0; i < obj.size(); ++i) {
-    o.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
-    u.emplace_back(img[i].x(), img[i].y());
-  }
-  cv::Mat k;
-  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  cv::Vec3d rvec, tvec;
-  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
-}
 
 struct JointState {
   std::array<double, kNumIntrinsics> left{}, right{};
@@ -213,7 +214,7 @@ Eigen::Vector3d TriangulateRays(const Camera& left, const Camera& right, const R
 double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
                     const std::vector<Eigen::Vector3d>& obj, const std::vector<Eigen::Vector2d>& lp,
                     const std::vector<Eigen::Vector2d>& rp, Rigid3* T_left_target) {
-  std::array<double, 6> pose = ToRotationVectorTranslation(SolvePose(left, obj, lp));
+  std::array<double, 6> pose = ToRotationVectorTranslation(SolveTargetPose(left, obj, lp));
   std::array<double, 6> rig = ToRotationVectorTranslation(T_right_left);
   std::array<double, kNumIntrinsics> rin = right.params();
   std::array<double, 2> warp{0, 0};
@@ -256,8 +257,8 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     Require(work[v].left_points.size() == work[v].object_points.size() &&
                 work[v].right_points.size() == work[v].object_points.size(),
             "pair '" + work[v].left_file + "' has mismatched point lists");
-    T_left[v] = SolvePose(left, work[v].object_points, work[v].left_points);
-    T_right[v] = SolvePose(right, work[v].object_points, work[v].right_points);
+    T_left[v] = SolveTargetPose(left, work[v].object_points, work[v].left_points);
+    T_right[v] = SolveTargetPose(right, work[v].object_points, work[v].right_points);
     rig[v] = T_right[v] * T_left[v].Inverse();
   }
   // The rig that agrees best with all others (a medoid): a wrong pair cannot move it.
@@ -283,7 +284,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
     for (size_t v = 0; v < n; ++v) {
       if (RotationAngleBetween(rig[v], rig0) < M_PI / 2) continue;
       std::reverse(work[v].right_points.begin(), work[v].right_points.end());
-      T_right[v] = SolvePose(right, work[v].object_points, work[v].right_points);
+      T_right[v] = SolveTargetPose(right, work[v].object_points, work[v].right_points);
       rig[v] = T_right[v] * T_left[v].Inverse();
       result.pairs[v].right_renumbered = true;
       changed = true;

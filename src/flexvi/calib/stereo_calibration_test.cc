@@ -129,6 +129,41 @@ TEST(StereoSyntheticTest, RecoversRigAndRejectsMovedPairs) {
   EXPECT_LT(std::abs(check.mean_error), 0.01);
 }
 
+// A board that moved slightly along the baseline between the two exposures passes the
+// consistency gate but triangulates too large or small; the check's per-pair diagnostics
+// predict that from the two cameras' own target poses.
+TEST(StereoSyntheticTest, CheckPredictsTheBiasOfABoardMovedAlongTheBaseline) {
+  const Camera left = ExampleCamera(), right = ExampleCamera();
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.002, 0.03, 0.001), Eigen::Vector3d(-53, 0.1, 2));
+  PoseSamplingOptions po;
+  po.min_distance = 600;
+  po.max_distance = 800;
+  const auto poses = RandomTargetPoses(left, kBoard, 3, 12, po);
+  const double shifts[] = {0.0, 0.15, -0.1};  // mm along the left camera's x (about the baseline)
+  std::vector<StereoPairObservations> pairs;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
+    const Rigid3 moved = Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(shifts[i], 0, 0)) * poses[i];
+    for (const auto& x : p.object_points) {
+      p.left_points.push_back(left.Project(poses[i] * x));
+      p.right_points.push_back(right.Project(T_right_left * (moved * x)));
+    }
+    pairs.push_back(p);
+  }
+  const auto c = CheckNeighbourDistances({left, right, T_right_left}, kBoard, pairs);
+  ASSERT_EQ(c.pairs.size(), 3u);  // all pass the 1 px gate
+  EXPECT_LT(std::abs(c.pairs[0].cameras_disagree_along_baseline), 1e-6);
+  EXPECT_LT(std::abs(c.pairs[0].mean_error), 1e-6);
+  for (int i : {1, 2}) {
+    // The right view saw the board shifted: the cameras disagree by the shift (the left
+    // view's target position minus the right view's, along the baseline, which is -x) ...
+    EXPECT_NEAR(c.pairs[i].cameras_disagree_along_baseline, shifts[i], 0.1 * std::abs(shifts[i])) << i;
+    // ... and the triangulated board is off by what that predicts (0.15 / 53 of 20 mm).
+    EXPECT_GT(std::abs(c.pairs[i].mean_error), 0.02) << i;
+    EXPECT_NEAR(c.pairs[i].mean_error, c.pairs[i].predicted_bias, 0.15 * std::abs(c.pairs[i].predicted_bias)) << i;
+  }
+}
+
 // The metric focal scale: a board deformation outside the model (a twist, z = c x y)
 // biases a reprojection-only solve's depth against its width, which the triangulated
 // neighbour distances reveal; scaling the focal lengths until the calibration pairs

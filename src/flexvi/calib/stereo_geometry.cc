@@ -54,7 +54,24 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
     std::vector<Eigen::Vector3d> points;
     for (size_t i = 0; i < p.left_points.size(); ++i) points.push_back(Triangulate(rig, p.left_points[i], right[i]));
     ++c.pairs_checked;
-    for (const auto& [a, b] : neighbours) c.errors.push_back((points[a] - points[b]).norm() - pattern.spacing);
+    PairDistanceCheck pc;
+    pc.left_file = p.left_file;
+    pc.right_file = p.right_file;
+    pc.rigid_rms_px = fit;
+    for (const auto& [a, b] : neighbours) {
+      const double e = (points[a] - points[b]).norm() - pattern.spacing;
+      c.errors.push_back(e);
+      pc.mean_error += e / neighbours.size();
+      pc.mean_abs_error += std::abs(e) / neighbours.size();
+      pc.max_abs_error = std::max(pc.max_abs_error, std::abs(e));
+    }
+    const Rigid3 T_left_target = SolveTargetPose(rig.left, p.object_points, p.left_points);
+    const Rigid3 T_right_target = SolveTargetPose(rig.right, p.object_points, right);
+    const Eigen::Vector3d baseline = rig.T_right_left.translation();
+    pc.cameras_disagree_along_baseline =
+        ((rig.T_right_left * T_left_target).translation() - T_right_target.translation()).dot(baseline.normalized());
+    pc.predicted_bias = pattern.spacing * pc.cameras_disagree_along_baseline / baseline.norm();
+    c.pairs.push_back(pc);
   }
   c.distances = static_cast<int>(c.errors.size());
   if (c.errors.empty()) return c;

@@ -22,6 +22,18 @@ struct StereoRig {
 Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
                             const Eigen::Vector2d& right_px, double* epipolar_px = nullptr);
 
+// One checked pair's errors, and what its two views say about simultaneity: where each
+// camera alone puts the target (PnP), compared through the rig. A difference d along the
+// baseline b (the target moved between the exposures, or the rig is off there) makes the
+// triangulated target about d / b too large or small: `predicted_bias`.
+struct PairDistanceCheck {
+  std::string left_file, right_file;
+  double mean_error = 0, mean_abs_error = 0, max_abs_error = 0;  // target unit
+  double rigid_rms_px = 0;
+  double cameras_disagree_along_baseline = 0;  // target unit
+  double predicted_bias = 0;                   // target unit
+};
+
 struct DistanceCheck {
   int pairs_checked = 0;
   std::vector<std::string> pairs_skipped;  // "file: reason"
@@ -31,6 +43,7 @@ struct DistanceCheck {
   double mean_abs_error = 0;
   double max_abs_error = 0;
   std::vector<double> errors;   // every neighbour distance's error, target unit
+  std::vector<PairDistanceCheck> pairs;  // the checked pairs, in order
 };
 
 // Triangulates every point of every pair and compares neighbour distances (along rows
