@@ -451,6 +451,9 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       return mean_distance_error();
     };
     result.metric_bias_before = mean_distance_error();
+    const double spacing = (work.front().object_points[neighbours.front().second] -
+                            work.front().object_points[neighbours.front().first]).norm();
+    const double tolerance = o.metric_tolerance * spacing;  // target unit
     // Probes stop early; the solve at the chosen scale converges tightly.
     double k0 = 1.0, e0 = result.metric_bias_before, k1 = 1.0 + o.metric_scale_step, e1 = solve_at(k1, false);
     for (int it = 0; it < 4 && e1 != e0; ++it) {
@@ -459,10 +462,10 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       e0 = e1;
       k1 = k2;
       e1 = solve_at(k1, true);
-      if (std::abs(e1) <= o.metric_tolerance) break;
+      if (std::abs(e1) <= tolerance) break;
     }
     const bool at_limit = std::abs(k1 - 1) >= o.metric_max_scale * (1 - 1e-9);
-    if (std::abs(e1) > 10 * o.metric_tolerance || at_limit) {
+    if (std::abs(e1) > 10 * tolerance || at_limit) {
       // No scale matches the spacing (too little depth in the pairs, or a wrong target
       // size): keep the reprojection optimum and say so.
       char buf[200];

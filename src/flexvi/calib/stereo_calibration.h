@@ -41,7 +41,8 @@ struct StereoCalibrationOptions {
   // other parameters are re-solved. Not with fix_intrinsics.
   bool metric_focal_scale = true;
   double metric_scale_step = 0.005;   // first secant step (relative scale)
-  double metric_tolerance = 1e-4;     // stop when the mean distance error is below (target unit)
+  double metric_tolerance = 5e-6;     // stop when the mean distance error is below this
+                                      // fraction of the spacing (0.0001 mm on 20 mm)
   double metric_max_scale = 0.05;     // never scale by more than this (relative)
   void Check() const;
   static StereoCalibrationOptions OpenCVCompatible();

@@ -225,6 +225,13 @@ TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
       EXPECT_FALSE(n.metric_note.empty());
       EXPECT_NEAR(n.left.fx(), b.left.fx(), 1e-3);
       EXPECT_TRUE(a.metric_note.empty()) << a.metric_note;
+      // The same board in metres (the same pixels): the same scale, the rig in metres.
+      std::vector<StereoPairObservations> metres = calib;
+      for (auto& p : metres)
+        for (auto& x : p.object_points) x *= 1e-3;
+      const auto m = CalibrateStereo(metres, left, right, with);
+      EXPECT_NEAR(m.focal_scale, a.focal_scale, 1e-5);
+      EXPECT_NEAR(m.T_right_left.translation().norm() * 1e3, a.T_right_left.translation().norm(), 1e-3);
     }
   }
 }
