@@ -11,6 +11,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "flexvi/calib/reprojection_cost.h"
+#include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 
 namespace flexvi {
@@ -195,19 +196,6 @@ std::vector<std::pair<int, int>> NearestNeighbourPairs(const std::vector<Eigen::
   return out;
 }
 
-// Midpoint of the two undistorted rays (left camera frame).
-Eigen::Vector3d TriangulateRays(const Camera& left, const Camera& right, const Rigid3& T_right_left,
-                                const Eigen::Vector2d& left_px, const Eigen::Vector2d& right_px) {
-  const Eigen::Vector2d l = left.Unproject(left_px), r = right.Unproject(right_px);
-  const Rigid3 T_left_right = T_right_left.Inverse();
-  const Eigen::Vector3d d1(l.x(), l.y(), 1), o2 = T_left_right.translation();
-  const Eigen::Vector3d d2 = T_left_right.RotationMatrix() * Eigen::Vector3d(r.x(), r.y(), 1);
-  // Closest points o1 + s d1 and o2 + t d2 (o1 = 0).
-  const double a = d1.dot(d1), b = d1.dot(d2), c = d2.dot(d2), d = d1.dot(o2), e = d2.dot(o2);
-  const double den = a * c - b * b;
-  const double s1 = (d * c - b * e) / den, t2 = (b * d - a * e) / den;
-  return 0.5 * (s1 * d1 + o2 + t2 * d2);
-}
 
 }  // namespace
 
@@ -430,8 +418,8 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
         for (const auto& [a, b] : neighbours) {
           if (!s.active_left[v][a] || !s.active_left[v][b] || !s.active_right[v][a] || !s.active_right[v][b])
             continue;
-          const Eigen::Vector3d pa = TriangulateRays(l, r, rg, work[v].left_points[a], work[v].right_points[a]);
-          const Eigen::Vector3d pb = TriangulateRays(l, r, rg, work[v].left_points[b], work[v].right_points[b]);
+          const Eigen::Vector3d pa = Triangulate({l, r, rg}, work[v].left_points[a], work[v].right_points[a]);
+          const Eigen::Vector3d pb = Triangulate({l, r, rg}, work[v].left_points[b], work[v].right_points[b]);
           const Eigen::Vector3d nominal = work[v].object_points[b] - work[v].object_points[a];
           sum += (pb - pa).dot(R * nominal.normalized()) - nominal.norm();
           ++count;
