@@ -16,8 +16,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <random>
 
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
@@ -26,10 +24,6 @@
 #include "flexvi/calib/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/files.h"
-#include "flexvi/core/parallel.h"
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 using namespace flexvi;
 
@@ -59,8 +53,6 @@ StereoCalibrationResult Ours(const std::vector<StereoPairObservations>& pairs, i
   if (mono_seconds) *mono_seconds = Seconds(t0);
   return CalibrateStereo(pairs, l, r, options);
 }
-
-
 
 // The right corners in the left's numbering: the order with the steadier left-right offset
 // (a board numbered from the other end in the right view gives wildly varying offsets).
@@ -157,12 +149,10 @@ int main(int argc, char** argv) {
   };
   const StereoRig ours_rig{ours72.left, ours72.right, ours72.T_right_left};
   row("ours (default: symmetric corners, metric depth)", ours_rig);
-  {
-    StereoCalibrationOptions no_metric;
-    no_metric.metric_focal_scale = false;
-    const auto r = Ours(calib, w, h, nullptr, no_metric);
-    row("ours without the metric depth step (--no-metric-scale)", {r.left, r.right, r.T_right_left});
-  }
+  StereoCalibrationOptions no_metric;
+  no_metric.metric_focal_scale = false;
+  const auto plain = Ours(calib, w, h, nullptr, no_metric);
+  row("ours without the metric depth step (--no-metric-scale)", {plain.left, plain.right, plain.T_right_left});
   if (per_pair) {
     // Every later pair under our rig: how consistent it is, its own distance errors, and
     // the bias its two views predict (PairDistanceCheck).
@@ -189,13 +179,10 @@ int main(int argc, char** argv) {
     // The focal-length scale against the reprojection RMS and the held-out check: the RMS
     // hardly changes while the triangulated depth does.
     std::printf("\n| focal scale | RMS px | calibration pairs bias mm | test bias mm | test MAE mm |\n|---|---|---|---|---|\n");
+    // Scaled from the solution without the metric step, the rest re-solved.
+    StereoCalibrationOptions so = no_metric;
+    so.mono.fix_focal_length = true;
     for (double kappa : {-0.005, 0.0, 0.0025, 0.005, 0.0075, 0.01}) {
-      StereoCalibrationOptions so;
-      so.mono.fix_focal_length = true;
-      so.metric_focal_scale = false;
-      StereoCalibrationOptions base = so;
-      base.mono.fix_focal_length = false;
-      const auto plain = Ours(calib, w, h, nullptr, base);
       Camera l = plain.left, r = plain.right;
       for (Camera* cam : {&l, &r}) { cam->mutable_params()[0] *= 1 + kappa; cam->mutable_params()[1] *= 1 + kappa; }
       const auto res = CalibrateStereo(calib, l, r, so);
