@@ -2,6 +2,7 @@
 // of a target and the robot's poses), with the diagnostics of how well it fits.
 #include <iostream>
 #include <memory>
+#include <set>
 
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
@@ -32,6 +33,8 @@ struct HandEyeArgs {
   bool json = false;
   bool allow_degenerate = false;
   std::string outliers = "none";  // none | precision
+  int bootstrap = 200;
+  uint64_t seed = 1;
 };
 
 // Camera poses from images: PnP with the camera's intrinsics, paired with robot poses in
@@ -83,7 +86,28 @@ ImagePoses PosesFromImages(const HandEyeArgs& a) {
   return result;
 }
 
-nlohmann::json ResultJson(const HandEyeResult& r, const HandEyeOptions& o) {
+nlohmann::json StdDevJson(const HandEyeStdDev& s) {
+  if (!s.available) return nullptr;
+  return {{"translation", {s.translation.x(), s.translation.y(), s.translation.z()}},
+          {"rotation_deg", {s.rotation_deg.x(), s.rotation_deg.y(), s.rotation_deg.z()}}};
+}
+
+std::string StdDevFrame(const HandEyeResult& r) {
+  return "rotation: X = Exp(d) X_hat, d about the " + r.x_parent + " frame's axes, degrees; translation along the " +
+         r.x_parent + " frame's axes, " + r.unit;
+}
+
+// What outlier elimination kept, for the output.
+struct Elimination {
+  bool done = false;
+  std::string solver;
+  double threshold = 0;
+  std::vector<std::pair<int, int>> movements;
+  std::vector<int> poses, poses_without_movements;
+  double var_sum_before = 0;
+};
+
+nlohmann::json ResultJson(const HandEyeResult& r, const HandEyeOptions& o, const Elimination& e) {
   using nlohmann::json;
   const double deg = 180.0 / M_PI;
   json movements = json::array();
@@ -94,29 +118,65 @@ nlohmann::json ResultJson(const HandEyeResult& r, const HandEyeOptions& o) {
     per_pose.push_back({{"translation", {c.translation().x(), c.translation().y(), c.translation().z()}}});
   const Eigen::Vector4d q = r.X.QuaternionXyzw();
   const Eigen::Vector3d rpy = r.X.RollPitchYaw() * deg;
-  return {{r.x_name, MatrixJson(r.X.Matrix())},
-          {"matrix_layout", "4x4 row-major, " + r.x_name + " maps " +
-                                (o.setup == HandEyeSetup::kEyeInHand ? "camera to flange" : "camera to base") +
-                                " coordinates"},
-          {"translation", {r.X.translation().x(), r.X.translation().y(), r.X.translation().z()}},
-          {"quaternion_xyzw", {q[0], q[1], q[2], q[3]}},
-          {"roll_pitch_yaw_deg", {rpy[0], rpy[1], rpy[2]}},
-          {"unit", r.unit},
-          {"method", HandEyeMethodName(o.method)},
-          {"pairs", o.pairs == PairMode::kAll ? "all" : "consecutive"},
-          {"setup", o.setup == HandEyeSetup::kEyeInHand ? "eye-in-hand" : "eye-to-hand"},
-          {"translation_std", {r.translation_std.x(), r.translation_std.y(), r.translation_std.z()}},
-          {"rotation_std_deg", {r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z()}},
-          {"precision_of", r.fixed_name},
-          {"translation_variance", {r.translation_variance.x(), r.translation_variance.y(), r.translation_variance.z()}},
-          {"translation_variance_sum", r.translation_variance_sum},
-          {"rotation_spread_deg", r.rotation_spread_deg},
-          {"movements", movements},
-          {"per_pose_" + r.fixed_name, per_pose},
-          {"warnings", r.warnings}};
+  json j = {{r.x_name, MatrixJson(r.X.Matrix())},
+            {"matrix_layout", "4x4 row-major, " + r.x_name + " maps " +
+                                  (o.setup == HandEyeSetup::kEyeInHand ? "camera to flange" : "camera to base") +
+                                  " coordinates"},
+            {"translation", {r.X.translation().x(), r.X.translation().y(), r.X.translation().z()}},
+            {"quaternion_xyzw", {q[0], q[1], q[2], q[3]}},
+            {"roll_pitch_yaw_deg", {rpy[0], rpy[1], rpy[2]}},
+            {"unit", r.unit},
+            {"method", e.done ? e.solver : HandEyeMethodName(o.method)},
+            {"pairs", o.pairs == PairMode::kAll ? "all" : "consecutive"},
+            {"setup", o.setup == HandEyeSetup::kEyeInHand ? "eye-in-hand" : "eye-to-hand"},
+            {"std_dev", StdDevJson(r.std_dev)},
+            {"std_dev_method", r.std_dev.available ? json(r.std_dev.method) : json(nullptr)},
+            {"std_dev_covariance", StdDevJson(r.std_dev_covariance)},
+            {"std_dev_covariance_method",
+             r.std_dev_covariance.available ? json(r.std_dev_covariance.method) : json(nullptr)},
+            {"std_dev_frame", StdDevFrame(r)},
+            {"precision_of", r.fixed_name},
+            {"translation_variance", {r.translation_variance.x(), r.translation_variance.y(), r.translation_variance.z()}},
+            {"translation_variance_sum", r.translation_variance_sum},
+            {"rotation_spread_deg", r.rotation_spread_deg},
+            {"near_half_turn_movements", r.near_half_turn_movements},
+            {"movements", movements},
+            {"per_pose_" + r.fixed_name, per_pose},
+            {"warnings", r.warnings},
+            {"notes", r.notes}};
+  if (!r.std_dev.available) j["std_dev_reason"] = r.std_dev.reason;
+  if (!r.std_dev_covariance.available) j["std_dev_covariance_reason"] = r.std_dev_covariance.reason;
+  if (r.has_solver)
+    j["solver"] = {{"converged", r.converged}, {"iterations", r.solver_iterations}, {"termination", r.solver_termination}};
+  else
+    j["solver"] = nullptr, j["solver_reason"] = "closed form: no iterative solver";
+  if (e.done) {
+    json kept = json::array();
+    for (const auto& [i, jj] : e.movements) kept.push_back({i, jj});
+    j["outlier_elimination"] = {{"method", "precision: dist_i threshold minimising Var_sum over every pose"},
+                                {"threshold", e.threshold},
+                                {"movements_kept", kept},
+                                {"poses_kept", e.poses},
+                                {"poses_without_kept_movements", e.poses_without_movements},
+                                {"var_sum_before", e.var_sum_before},
+                                {"var_sum_after", r.translation_variance_sum}};
+  }
+  return j;
 }
 
-std::string ResultYaml(const HandEyeResult& r, const HandEyeOptions& o) {
+void WriteStdDevYaml(cv::FileStorage& fs, const std::string& key, const HandEyeStdDev& s) {
+  if (!s.available) {
+    fs << key + "_reason" << s.reason;
+    return;
+  }
+  fs << key << "{";
+  fs << "translation" << cv::Mat(std::vector<double>{s.translation.x(), s.translation.y(), s.translation.z()}, true);
+  fs << "rotation_deg" << cv::Mat(std::vector<double>{s.rotation_deg.x(), s.rotation_deg.y(), s.rotation_deg.z()}, true);
+  fs << "}";
+  fs << key + "_method" << s.method;
+}
+
+std::string ResultYaml(const HandEyeResult& r, const HandEyeOptions& o, const Elimination& e) {
   cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   cv::Mat m;
   cv::eigen2cv(Eigen::Matrix4d(r.X.Matrix()), m);
@@ -127,17 +187,33 @@ std::string ResultYaml(const HandEyeResult& r, const HandEyeOptions& o) {
   fs << "quaternion_xyzw" << cv::Mat(std::vector<double>{q[0], q[1], q[2], q[3]}, true);
   fs << "roll_pitch_yaw_deg" << cv::Mat(std::vector<double>{rpy[0], rpy[1], rpy[2]}, true);
   fs << "unit" << r.unit;
-  fs << "method" << HandEyeMethodName(o.method);
+  fs << "method" << (e.done ? e.solver : HandEyeMethodName(o.method));
   fs << "setup" << (o.setup == HandEyeSetup::kEyeInHand ? "eye-in-hand" : "eye-to-hand");
-  fs << "translation_std" << cv::Mat(std::vector<double>{r.translation_std.x(), r.translation_std.y(), r.translation_std.z()}, true);
-  fs << "rotation_std_deg" << cv::Mat(std::vector<double>{r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z()}, true);
+  WriteStdDevYaml(fs, "std_dev", r.std_dev);
+  WriteStdDevYaml(fs, "std_dev_covariance", r.std_dev_covariance);
+  fs << "std_dev_frame" << StdDevFrame(r);
+  if (r.has_solver) fs << "solver_converged" << static_cast<int>(r.converged);
   fs << "translation_variance" << cv::Mat(std::vector<double>{r.translation_variance.x(), r.translation_variance.y(), r.translation_variance.z()}, true);
   fs << "translation_variance_sum" << r.translation_variance_sum;
   fs << "rotation_spread_deg" << r.rotation_spread_deg;
+  if (e.done) {
+    fs << "outlier_elimination_threshold" << e.threshold;
+    fs << "outlier_elimination_poses_kept" << cv::Mat(e.poses, true);
+    fs << "outlier_elimination_movements_kept" << static_cast<int>(e.movements.size());
+    fs << "outlier_elimination_var_sum_before" << e.var_sum_before;
+  }
   fs << "warnings" << "[";
   for (const auto& w : r.warnings) fs << w;
   fs << "]";
   return fs.releaseAndGetString();
+}
+
+std::string StdDevText(const HandEyeStdDev& s) {
+  if (!s.available) return "absent: " + s.reason;
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "translation %.4g %.4g %.4g, rotation %.4g %.4g %.4g deg", s.translation.x(),
+                s.translation.y(), s.translation.z(), s.rotation_deg.x(), s.rotation_deg.y(), s.rotation_deg.z());
+  return buf;
 }
 
 void Run(const HandEyeArgs& a) {
@@ -147,23 +223,64 @@ void Run(const HandEyeArgs& a) {
   o.pairs = a.pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
   o.setup = a.setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
   o.allow_degenerate = a.allow_degenerate;
+  o.bootstrap_samples = a.bootstrap;
+  o.seed = a.seed;
   Require(a.poses.empty() != a.detection.images.empty(),
           "give either --poses FILE or --images GLOB with --camera and --robot-poses");
   ImagePoses from_images;
   if (a.poses.empty()) from_images = PosesFromImages(a);
   const PoseSet poses = a.poses.empty() ? from_images.poses : LoadPoseSet(a.poses);
   HandEyeResult r = CalibrateHandEye(poses, o);
+  Elimination elim;
   if (a.outliers == "precision") {
-    // Outlier elimination by precision assessment: X from the movements it keeps.
+    // Outlier elimination by precision assessment: X from the movements it keeps, with a
+    // movement solver (the chosen method when it is one, else Park-Martin).
     HandEyeOutlierOptions eo;
     eo.handeye = o;
+    eo.solver = IsMovementMethod(o.method) ? o.method : HandEyeMethod::kParkMartin;
     const auto e = EliminateHandEyeOutliers(poses, eo);
-    r.X = e.X_after;
-    EvaluateHandEye(poses, o, &r);
-    char buf[200];
-    std::snprintf(buf, sizeof(buf), "outlier elimination: threshold %.4g %s, Var_sum %.4f -> %.4f, %zu poses rejected",
-                  e.optimal_threshold, poses.unit.c_str(), e.var_sum_before, e.var_sum_after, e.rejected_poses.size());
-    r.warnings.push_back(buf);
+    elim.done = true;
+    elim.solver = HandEyeMethodName(eo.solver) + " on the movements kept by outlier elimination (precision)";
+    elim.threshold = e.optimal_threshold;
+    elim.var_sum_before = e.var_sum_before;
+    elim.poses_without_movements = e.poses_without_movements;
+    std::set<std::pair<int, int>> kept;
+    std::vector<char> involved(poses.T_base_flange.size(), 0);
+    for (int k : e.kept_movements) {
+      kept.insert(e.movement_pairs[k]);
+      involved[e.movement_pairs[k].first] = involved[e.movement_pairs[k].second] = 1;
+    }
+    elim.movements.assign(kept.begin(), kept.end());
+    for (size_t i = 0; i < involved.size(); ++i)
+      if (involved[i]) elim.poses.push_back(static_cast<int>(i));
+    // The result after elimination: its own diagnostics and std devs, no figure of the run before.
+    HandEyeResult after;
+    after.X = e.X_after;
+    EvaluateHandEye(poses, o, &after);
+    after.warnings = r.warnings;
+    after.notes = r.notes;
+    after.near_half_turn_movements = r.near_half_turn_movements;
+    after.std_dev_covariance.reason = "not computed: outlier elimination solves in closed form (" +
+                                      HandEyeMethodName(eo.solver) + "); std_dev (bootstrap) is its uncertainty";
+    const auto G = RobotPoses(poses, o.setup);
+    const auto& V = poses.T_camera_target;
+    // Bootstrap over the poses, keeping the pairs elimination kept (resampled duplicates of a
+    // pose give no movement); the threshold is held fixed, so the selection's own
+    // variability is not in it.
+    after.std_dev = BootstrapHandEye(G.size(), e.X_after, o, [&](const std::vector<size_t>& idx) {
+      std::vector<Movement> mv;
+      for (size_t a1 = 0; a1 < idx.size(); ++a1)
+        for (size_t b1 = a1 + 1; b1 < idx.size(); ++b1)
+          if (idx[a1] != idx[b1] && kept.count({static_cast<int>(idx[a1]), static_cast<int>(idx[b1])}))
+            mv.push_back({static_cast<int>(idx[a1]), static_cast<int>(idx[b1]), G[idx[b1]].Inverse() * G[idx[a1]],
+                          V[idx[b1]] * V[idx[a1]].Inverse()});
+      const std::string degenerate = MotionDegeneracy(mv, o);
+      Require(degenerate.empty(), degenerate);
+      return SolveHandEye(G, V, mv, eo.solver, o.solver);
+    });
+    if (after.std_dev.available)
+      after.std_dev.method += ", the kept movement pairs only, threshold held fixed";
+    r = after;
   }
   double reprojection_rms = -1;
   if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined) {
@@ -176,23 +293,47 @@ void Run(const HandEyeArgs& a) {
     r.X = refined.X;
     reprojection_rms = refined.rms_px;
     EvaluateHandEye(poses, o, &r);
+    // The uncertainty figures belong to the pose-consistency solution it started from.
+    if (r.std_dev.available)
+      r.std_dev.method += ", of the pose-consistency solution the corner refinement starts from (not re-run per resample)";
+    r.std_dev_covariance = HandEyeStdDev();
+    r.std_dev_covariance.reason = "not computed for the corner (reprojection) refinement";
     Info("refined on the corners' reprojection error: RMS " + std::to_string(refined.rms_px) + " px");
   }
   for (const auto& w : r.warnings) Info("warning: " + w);
-  WriteFileAtomically(a.output, ResultYaml(r, o));
+  WriteFileAtomically(a.output, ResultYaml(r, o, elim));
   if (a.json) {
-    auto j = ResultJson(r, o);
+    auto j = ResultJson(r, o, elim);
     if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
     std::cout << j.dump(1) << "\n";
     return;
   }
   const Eigen::Matrix4d m = r.X.Matrix();
-  std::printf("%s (%s, %zu poses, %zu movements, method %s):\n", r.x_name.c_str(), r.unit.c_str(),
-              poses.T_base_flange.size(), r.movements.size(), HandEyeMethodName(o.method).c_str());
+  if (elim.done) {
+    std::string list;
+    for (int i : elim.poses) list += (list.empty() ? "" : " ") + std::to_string(i);
+    std::printf("%s (%s, outlier elimination at threshold %.4g %s: %zu of %zu movements kept, over %zu of %zu poses: %s; "
+                "method %s):\n",
+                r.x_name.c_str(), r.unit.c_str(), elim.threshold, r.unit.c_str(), elim.movements.size(),
+                r.movements.size(), elim.poses.size(), poses.T_base_flange.size(), list.c_str(), elim.solver.c_str());
+    std::string pairs;
+    for (const auto& [i, j] : elim.movements) pairs += " " + std::to_string(i) + "-" + std::to_string(j);
+    std::printf("movements kept:%s\n", pairs.c_str());
+  } else {
+    std::printf("%s (%s, %zu poses, %zu movements, method %s):\n", r.x_name.c_str(), r.unit.c_str(),
+                poses.T_base_flange.size(), r.movements.size(), HandEyeMethodName(o.method).c_str());
+  }
   for (int i = 0; i < 4; ++i) std::printf("  %12.6f %12.6f %12.6f %12.4f\n", m(i, 0), m(i, 1), m(i, 2), m(i, 3));
   std::printf("%s translation variance %.4f %.4f %.4f, sum %.4f %s^2; rotation spread %.4f deg\n",
               r.fixed_name.c_str(), r.translation_variance.x(), r.translation_variance.y(),
               r.translation_variance.z(), r.translation_variance_sum, r.unit.c_str(), r.rotation_spread_deg);
+  if (elim.done)
+    std::printf("Var_sum over all %zu poses: %.4f %s^2 before elimination, %.4f after\n", poses.T_base_flange.size(),
+                elim.var_sum_before, r.unit.c_str(), r.translation_variance_sum);
+  std::printf("std dev (%s): %s\n", r.std_dev.available ? r.std_dev.method.c_str() : "bootstrap",
+              StdDevText(r.std_dev).c_str());
+  std::printf("std dev (covariance): %s\n", StdDevText(r.std_dev_covariance).c_str());
+  std::printf("  (%s)\n", StdDevFrame(r).c_str());
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -216,6 +357,9 @@ void AddCalibrateHandEye(CLI::App* calibrate) {
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
   cmd->add_option("--outliers", args->outliers, "none | precision (outlier elimination by precision assessment)")
       ->check(CLI::IsMember({"none", "precision"}))->capture_default_str();
+  cmd->add_option("--bootstrap", args->bootstrap, "resamples of the poses for std_dev (0: none)")
+      ->check(CLI::Range(0, 100000))->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of the bootstrap's resampling")->capture_default_str();
   cmd->add_flag("--allow-degenerate", args->allow_degenerate, "solve degenerate motions anyway (the warning stays in the output)");
   cmd->callback([args]() { Run(*args); });
 }

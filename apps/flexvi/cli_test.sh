@@ -76,6 +76,9 @@ x = r["T_flange_camera"]
 assert max(abs(x[i][3] - truth[i][3]) for i in range(3)) < 2.0, (x, truth)
 assert max(abs(x[i][j] - truth[i][j]) for i in range(3) for j in range(3)) < 0.005
 assert r["translation_variance_sum"] > 0 and r["unit"] == "mm" and len(r["quaternion_xyzw"]) == 4
+assert r["std_dev_method"].startswith("bootstrap over poses") and len(r["std_dev"]["translation"]) == 3
+assert max(abs(x[i][3] - truth[i][3]) / r["std_dev"]["translation"][i] for i in range(3)) < 5
+assert r["std_dev_covariance"] is not None and r["solver"]["converged"]
 PY
 # Hand-eye from images: robot poses made for a known X from the synthetic set's truth.
 python3 - "$T/set/ground_truth.json" "$T/robot.json" <<'PY' || bad "robot pose file"
@@ -127,18 +130,19 @@ expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" expe
 
 # Hand-eye outliers on a synthetic set with planted outlier poses.
 "$FLEXVI" synth handeye -o "$T/heo.json" --outliers 3 --seed 5 >/dev/null
-"$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --evaluate "$T/he.json" --out "$T/heo" >/dev/null 2>&1 || bad "experiment handeye-outliers"
+"$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --evaluate "$T/he.json" --reject-poses --out "$T/heo" >/dev/null 2>&1 || bad "experiment handeye-outliers"
 python3 - "$T/heo/summary.json" "$T/heo.json" <<'PY' && ok || bad "handeye-outliers summary against the planted outliers"
 import json, sys
 s = json.load(open(sys.argv[1]))
 planted = json.load(open(sys.argv[2]))["truth"]["outlier_poses"]
 for k in ("optimal_threshold", "var_sum_before", "var_sum_after", "T_flange_camera", "comparison"):
     assert k in s, k
-assert s["var_sum_after"] < s["var_sum_before"]
-assert set(planted) <= set(s["rejected_poses"]), (planted, s["rejected_poses"])
+assert set(planted) <= set(s["pose_rejection"]["rejected_poses"]), (planted, s["pose_rejection"])
+assert len(s["pose_rejection"]["var_sum_out_of_sample"]) == 1
 assert len(s["comparison"]) == 5 and len(s["comparison"][0]["var_sum_out_of_sample"]) == 1
+assert s["cross_validation"]["held_out_poses"] == 20
 PY
-"$FLEXVI" calibrate handeye --poses "$T/heo.json" --outliers precision -o "$T/heo.yaml" >/dev/null 2>&1 && grep -q "outlier elimination" "$T/heo.yaml" && ok || bad "calibrate handeye --outliers precision"
+"$FLEXVI" calibrate handeye --poses "$T/heo.json" --outliers precision -o "$T/heo.yaml" >"$T/heo_out.txt" 2>&1 && grep -q "outlier_elimination_threshold" "$T/heo.yaml" && grep -q "^movements kept:" "$T/heo_out.txt" && grep -q "Var_sum over all 20 poses" "$T/heo_out.txt" && ok || bad "calibrate handeye --outliers precision"
 
 # Stereo bad input.
 cat >"$T/small_cam.yaml" <<'YAML'

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "flexvi/core/error.h"
@@ -10,11 +11,11 @@ namespace flexvi {
 
 void HandEyeOutlierOptions::Check() const {
   handeye.Check();
-  Require(solver != HandEyeMethod::kRefined && solver != HandEyeMethod::kDaniilidis &&
-              solver != HandEyeMethod::kShah && solver != HandEyeMethod::kLi,
-          "outlier elimination selects movements: use a movement-pair solver (park, tsai, horaud, andreff)");
+  Require(IsMovementMethod(solver),
+          "outlier elimination selects movements: use a movement-pair solver (park, tsai, horaud, andreff, daniilidis)");
   Require(ransac_iterations >= 1, "RANSAC needs at least one iteration");
   Require(max_rejected_poses >= 0 && max_rejected_poses < 1, "the rejected pose fraction must be in [0, 1)");
+  Require(folds >= 2, "cross-validation needs at least 2 folds");
 }
 
 double VarSum(const PoseSet& poses, const HandEyeOptions& options, const Rigid3& X, Eigen::Vector3d* variance) {
@@ -26,13 +27,6 @@ double VarSum(const PoseSet& poses, const HandEyeOptions& options, const Rigid3&
 }
 
 namespace {
-
-std::vector<Rigid3> Robot(const PoseSet& p, HandEyeSetup setup) {
-  std::vector<Rigid3> g = p.T_base_flange;
-  if (setup == HandEyeSetup::kEyeToHand)
-    for (auto& t : g) t = t.Inverse();
-  return g;
-}
 
 PoseSet Subset(const PoseSet& p, const std::vector<char>& keep) {
   PoseSet out;
@@ -52,6 +46,161 @@ std::vector<double> Misfit(const std::vector<Movement>& mv, const Rigid3& X) {
   return d;
 }
 
+std::string Printf(const char* fmt, double a, double b = 0, double c = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), fmt, a, b, c);
+  return buf;
+}
+
+// The sweep on one pose set: both optima (thesis, and pose rejection when asked).
+struct Sweep {
+  Rigid3 X_all;
+  std::vector<Movement> movements;
+  std::vector<double> misfit;
+  std::vector<ThresholdRow> rows;
+  std::vector<std::string> notes;
+  double var_sum_all = 0;
+  double threshold = 0, var_sum = 0;
+  Rigid3 X;
+  std::vector<int> kept;
+  PoseRejectionResult rejection;
+};
+
+Sweep RunSweep(const PoseSet& poses, const HandEyeOutlierOptions& o, const HandEyeOptions& he) {
+  Sweep s;
+  const auto G = RobotPoses(poses, he.setup);
+  const auto& V = poses.T_camera_target;
+  s.movements = BuildMovements(G, V, PairMode::kAll);
+  const std::string degenerate = MotionDegeneracy(s.movements, he);
+  Require(degenerate.empty() || he.allow_degenerate, "degenerate motions: " + degenerate);
+  s.X_all = SolveHandEye(G, V, s.movements, o.solver, he.solver);
+  s.var_sum_all = VarSum(poses, he, s.X_all);
+  s.misfit = Misfit(s.movements, s.X_all);
+  std::vector<double> thresholds = o.thresholds;
+  if (thresholds.empty()) {
+    std::vector<double> sorted = s.misfit;
+    std::sort(sorted.begin(), sorted.end());
+    const double lo = sorted[static_cast<size_t>(0.05 * (sorted.size() - 1))];
+    const double hi = sorted.back() * 1.0001 + 1e-300;
+    for (int k = 0; k < 40; ++k) thresholds.push_back(lo + (hi - lo) * k / 39.0);
+  }
+  s.X = s.X_all;
+  s.var_sum = s.var_sum_all;
+  s.threshold = thresholds.back();
+  for (size_t i = 0; i < s.movements.size(); ++i) s.kept.push_back(static_cast<int>(i));
+  s.rejection.computed = o.reject_poses;
+  s.rejection.X = s.X_all;
+  s.rejection.var_sum_kept = s.var_sum_all;
+  s.rejection.threshold = thresholds.back();
+  s.rejection.movements_kept = static_cast<int>(s.movements.size());
+  for (double t : thresholds) {
+    ThresholdRow row;
+    row.threshold = t;
+    std::vector<Movement> kept;
+    std::vector<int> kept_idx;
+    for (size_t i = 0; i < s.movements.size(); ++i)
+      if (s.misfit[i] < t) {
+        kept.push_back(s.movements[i]);
+        kept_idx.push_back(static_cast<int>(i));
+      }
+    row.movements_kept = static_cast<int>(kept.size());
+    std::vector<char> used(G.size(), 0);
+    for (const auto& m : kept) used[m.i] = used[m.j] = 1;
+    row.poses_kept = static_cast<int>(std::count(used.begin(), used.end(), 1));
+    row.skip_reason = MotionDegeneracy(kept, he);
+    Rigid3 X;
+    if (row.skip_reason.empty()) {
+      try {
+        X = SolveHandEye(G, V, kept, o.solver, he.solver);
+        if (!X.Matrix().allFinite()) row.skip_reason = "no finite solution";
+      } catch (const Error& e) {
+        row.skip_reason = e.what();
+      }
+    }
+    if (!row.skip_reason.empty()) {
+      row.skipped = true;
+      s.notes.push_back(Printf("threshold %.4g: skipped, ", t) + std::to_string(kept.size()) +
+                        " movements kept: " + row.skip_reason);
+      s.rows.push_back(row);
+      continue;
+    }
+    row.var_sum = VarSum(poses, he, X, &row.variance);
+    row.var_sum_kept = row.poses_kept >= 2 ? VarSum(Subset(poses, used), he, X) : 0;
+    if (row.var_sum < s.var_sum) {
+      s.var_sum = row.var_sum;
+      s.X = X;
+      s.threshold = t;
+      s.kept = kept_idx;
+    }
+    const bool rejection_allowed = G.size() - row.poses_kept <= o.max_rejected_poses * G.size() && row.poses_kept >= 3;
+    if (o.reject_poses && rejection_allowed && row.var_sum_kept < s.rejection.var_sum_kept) {
+      s.rejection.var_sum_kept = row.var_sum_kept;
+      s.rejection.X = X;
+      s.rejection.threshold = t;
+      s.rejection.movements_kept = row.movements_kept;
+      s.rejection.rejected_poses.clear();
+      for (size_t i = 0; i < used.size(); ++i)
+        if (!used[i]) s.rejection.rejected_poses.push_back(static_cast<int>(i));
+    }
+    s.rows.push_back(row);
+  }
+  s.rejection.var_sum_all = VarSum(poses, he, s.rejection.X);
+  return s;
+}
+
+// Held-out poses' T_base_target against the training poses' mean: squared distances.
+std::vector<double> HeldOutSquares(const PoseSet& train, const std::vector<int>& train_rejected, const PoseSet& held,
+                      const HandEyeOptions& he, const Rigid3& X) {
+  const auto G = RobotPoses(train, he.setup), Gh = RobotPoses(held, he.setup);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (size_t i = 0; i < G.size(); ++i) {
+    if (std::count(train_rejected.begin(), train_rejected.end(), static_cast<int>(i))) continue;
+    mean += (G[i] * X * train.T_camera_target[i]).translation();
+    ++n;
+  }
+  mean /= std::max(1, n);
+  std::vector<double> sq;
+  for (size_t h = 0; h < Gh.size(); ++h) sq.push_back(((Gh[h] * X * held.T_camera_target[h]).translation() - mean).squaredNorm());
+  return sq;
+}
+
+CrossValidationResult CrossValidate(const PoseSet& poses, const HandEyeOutlierOptions& o, const HandEyeOptions& he) {
+  CrossValidationResult cv;
+  const int n = static_cast<int>(poses.T_base_flange.size());
+  cv.folds = std::min(o.folds, n);
+  std::vector<double> none, precision, rejection;
+  auto append = [](std::vector<double>* to, const std::vector<double>& from) { to->insert(to->end(), from.begin(), from.end()); };
+  for (int f = 0; f < cv.folds; ++f) {
+    std::vector<char> train(n), held(n);
+    for (int i = 0; i < n; ++i) (i % cv.folds == f ? held : train)[i] = 1;
+    const PoseSet tr = Subset(poses, train), ho = Subset(poses, held);
+    try {
+      Require(tr.T_base_flange.size() >= 3, "fewer than 3 training poses");
+      const Sweep s = RunSweep(tr, o, he);
+      append(&none, HeldOutSquares(tr, {}, ho, he, s.X_all));
+      append(&precision, HeldOutSquares(tr, {}, ho, he, s.X));
+      append(&rejection, HeldOutSquares(tr, s.rejection.rejected_poses, ho, he, s.rejection.X));
+      cv.held_out_poses += static_cast<int>(ho.T_base_flange.size());
+    } catch (const Error& e) {
+      cv.notes.push_back("fold " + std::to_string(f + 1) + " of " + std::to_string(cv.folds) + " skipped: " + e.what());
+    }
+  }
+  if (cv.held_out_poses == 0) return cv;
+  auto add = [&](const std::string& name, std::vector<double> sq) {
+    double sum = 0;
+    for (double v : sq) sum += v;
+    cv.held_out_msd.push_back({name, sum / sq.size()});
+    std::sort(sq.begin(), sq.end());
+    const size_t m = sq.size() / 2;
+    cv.held_out_median.push_back({name, sq.size() % 2 ? sq[m] : 0.5 * (sq[m - 1] + sq[m])});
+  };
+  add("none (all movements)", none);
+  add("precision (thesis: Var_sum over every pose)", precision);
+  if (o.reject_poses) add("pose rejection (Var_sum over kept poses)", rejection);
+  return cv;
+}
+
 }  // namespace
 
 HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEyeOutlierOptions& o,
@@ -59,82 +208,60 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
   o.Check();
   HandEyeOptions he = o.handeye;
   he.pairs = PairMode::kAll;
-  // A normal all-pairs calibration: its checks (pose counts, degenerate motions) and its X.
-  HandEyeOptions all_pairs = he;
-  all_pairs.method = o.solver;
-  const Rigid3 X_all = CalibrateHandEye(poses, all_pairs).X;
-  const auto G = Robot(poses, he.setup);
+  he.bootstrap_samples = 0;
+  he.check_other_setup = false;
+  // A normal all-pairs calibration's checks (pose counts, degenerate motions).
+  HandEyeOptions check = he;
+  check.method = o.solver;
+  CalibrateHandEye(poses, check);
+  const auto G = RobotPoses(poses, he.setup);
   const auto& V = poses.T_camera_target;
-  const auto movements = BuildMovements(G, V, PairMode::kAll);
-  auto solve = [&](const std::vector<Movement>& kept) { return SolveHandEye(G, V, kept, o.solver); };
   auto other = [&](const Rigid3& X) {
     std::vector<double> v;
     for (const auto& e : evaluation) v.push_back(VarSum(e, he, X));
     return v;
   };
+  // A solve that may fail on a degenerate subset of movements.
+  auto solve = [&](const std::vector<Movement>& kept, Rigid3* X) {
+    if (!MotionDegeneracy(kept, he).empty()) return false;
+    try {
+      *X = SolveHandEye(G, V, kept, o.solver, he.solver);
+    } catch (const Error&) {
+      return false;
+    }
+    return X->Matrix().allFinite();
+  };
 
+  const Sweep s = RunSweep(poses, o, he);
+  const auto& movements = s.movements;
   HandEyeOutlierResult r;
-  r.X_before = X_all;
-  r.var_sum_before = VarSum(poses, he, r.X_before);
-  r.movement_translation = Misfit(movements, r.X_before);
-  for (const auto& m : movements)
+  r.X_before = s.X_all;
+  r.var_sum_before = s.var_sum_all;
+  r.movement_translation = s.misfit;
+  for (const auto& m : movements) {
     r.movement_rotation_deg.push_back(RotationAngleBetween(m.A * r.X_before, r.X_before * m.B) * 180.0 / M_PI);
+    r.movement_pairs.push_back({m.i, m.j});
+  }
+  r.sweep = s.rows;
+  r.notes = s.notes;
+  r.optimal_threshold = s.threshold;
+  r.X_after = s.X;
+  r.var_sum_after = s.var_sum;
+  r.kept_movements = s.kept;
+  std::vector<char> used(G.size(), 0);
+  for (int k : s.kept) used[movements[k].i] = used[movements[k].j] = 1;
+  for (size_t i = 0; i < used.size(); ++i)
+    if (!used[i]) r.poses_without_movements.push_back(static_cast<int>(i));
+  if (o.reject_poses) {
+    r.pose_rejection = s.rejection;
+    r.pose_rejection.var_sum_other = other(s.rejection.X);
+  }
+  r.cross_validation = CrossValidate(poses, o, he);
 
-  std::vector<double> thresholds = o.thresholds;
-  if (thresholds.empty()) {
-    std::vector<double> sorted = r.movement_translation;
-    std::sort(sorted.begin(), sorted.end());
-    const double lo = sorted[static_cast<size_t>(0.05 * (sorted.size() - 1))];
-    const double hi = sorted.back() * 1.0001;
-    for (int k = 0; k < 40; ++k) thresholds.push_back(lo + (hi - lo) * k / 39.0);
-  }
-  r.var_sum_after = r.var_sum_before;
-  r.X_after = r.X_before;
-  r.optimal_threshold = thresholds.back();
-  int best_kept = static_cast<int>(movements.size());
-  for (double t : thresholds) {
-    ThresholdRow row;
-    row.threshold = t;
-    std::vector<Movement> kept;
-    for (size_t i = 0; i < movements.size(); ++i)
-      if (r.movement_translation[i] < t) kept.push_back(movements[i]);
-    row.movements_kept = static_cast<int>(kept.size());
-    if (kept.size() < 3) {
-      row.skipped = true;
-      char buf[128];
-      std::snprintf(buf, sizeof(buf), "threshold %.4g leaves %zu movements (< 3): skipped", t, kept.size());
-      r.notes.push_back(buf);
-      r.sweep.push_back(row);
-      continue;
-    }
-    std::vector<char> used(G.size(), 0);
-    for (const auto& m : kept) used[m.i] = used[m.j] = 1;
-    const PoseSet subset = Subset(poses, used);
-    row.poses_kept = static_cast<int>(subset.T_base_flange.size());
-    if (G.size() - row.poses_kept > o.max_rejected_poses * G.size()) {
-      row.skipped = true;
-      char buf[128];
-      std::snprintf(buf, sizeof(buf), "threshold %.4g rejects %zu of %zu poses: skipped", t,
-                    G.size() - row.poses_kept, G.size());
-      r.notes.push_back(buf);
-      r.sweep.push_back(row);
-      continue;
-    }
-    const Rigid3 X = solve(kept);
-    row.var_sum = VarSum(subset, he, X, &row.variance);
-    if (row.var_sum < r.var_sum_after) {
-      r.var_sum_after = row.var_sum;
-      r.X_after = X;
-      r.optimal_threshold = t;
-      best_kept = row.movements_kept;
-      r.rejected_poses.clear();
-      for (size_t i = 0; i < used.size(); ++i)
-        if (!used[i]) r.rejected_poses.push_back(static_cast<int>(i));
-    }
-    r.sweep.push_back(row);
-  }
-  r.comparison.push_back({"precision (dist_i threshold, Var_sum minimum)", best_kept, r.X_after, r.var_sum_after, 0, other(r.X_after)});
-  r.comparison.push_back({"none (all movements)", static_cast<int>(movements.size()), r.X_before, r.var_sum_before, 0, other(r.X_before)});
+  r.comparison.push_back({"precision (dist_i threshold, Var_sum over every pose)", static_cast<int>(s.kept.size()),
+                          r.X_after, r.var_sum_after, other(r.X_after)});
+  r.comparison.push_back({"none (all movements)", static_cast<int>(movements.size()), r.X_before, r.var_sum_before,
+                          other(r.X_before)});
 
   // Schmidt et al.: drop movements with large robot translations (the same sweep, over
   // the robot's translation instead of the misfit).
@@ -143,16 +270,17 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     for (const auto& m : movements) ta.push_back(m.A.translation().norm());
     std::vector<double> sorted = ta;
     std::sort(sorted.begin(), sorted.end());
-    AlternativeResult best{"robot translation threshold", 0, r.X_before, 1e300, 0, {}};
+    AlternativeResult best{"robot translation threshold", static_cast<int>(movements.size()), r.X_before,
+                           r.var_sum_before, {}};
     for (int k = 0; k < 40; ++k) {
       const double t = sorted[std::min(sorted.size() - 1, static_cast<size_t>((0.1 + 0.9 * k / 39.0) * (sorted.size() - 1)))];
       std::vector<Movement> kept;
       for (size_t i = 0; i < movements.size(); ++i)
         if (ta[i] <= t) kept.push_back(movements[i]);
-      if (kept.size() < 3) continue;
-      const Rigid3 X = solve(kept);
+      Rigid3 X;
+      if (!solve(kept, &X)) continue;
       const double v = VarSum(poses, he, X);
-      if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, 0, {}};
+      if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, {}};
     }
     best.var_sum_other = other(best.X);
     r.comparison.push_back(best);
@@ -167,14 +295,15 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
       const size_t worst = std::max_element(d.begin(), d.end()) - d.begin();
       std::vector<Movement> trial = kept;
       trial.erase(trial.begin() + worst);
-      const Rigid3 Xt = solve(trial);
+      Rigid3 Xt;
+      if (!solve(trial, &Xt)) break;
       const double vt = VarSum(poses, he, Xt);
       if (vt >= v) break;
       kept = trial;
       X = Xt;
       v = vt;
     }
-    r.comparison.push_back({"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, 0, other(X)});
+    r.comparison.push_back({"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, other(X)});
   }
   // RANSAC over movements, inliers by the same misfit (below the median of dist_i).
   {
@@ -187,22 +316,21 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
       std::vector<Movement> sample;
       for (int k = 0; k < 3; ++k) sample.push_back(movements[rng() % movements.size()]);
       Rigid3 X;
-      try {
-        X = solve(sample);
-      } catch (const Error&) {
-        continue;  // a degenerate sample
-      }
+      if (!solve(sample, &X)) continue;  // a degenerate sample
       std::vector<Movement> in;
       const auto d = Misfit(movements, X);
       for (size_t i = 0; i < movements.size(); ++i)
         if (d[i] < inlier) in.push_back(movements[i]);
       if (in.size() > best_inliers.size()) best_inliers = in;
     }
-    if (best_inliers.size() < 3) best_inliers = movements;
-    const Rigid3 X = solve(best_inliers);
-    r.comparison.push_back({"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X), 0, other(X)});
+    Rigid3 X = r.X_before;
+    if (!solve(best_inliers, &X)) {
+      best_inliers = movements;
+      X = r.X_before;
+    }
+    r.comparison.push_back({"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X),
+                            other(X)});
   }
-  for (auto& c : r.comparison) c.var_sum_all = VarSum(poses, he, c.X);
   return r;
 }
 

@@ -1,15 +1,22 @@
 // Hand-eye outlier elimination by precision assessment (the 2014 method): calibrate with
 // all movement pairs, measure each movement's misfit dist_i = |t(AX) - t(XB)|, and for each
 // threshold d_max of a sweep keep the movements with dist_i < d_max, recalibrate, and
-// measure the precision of T_base_target over all poses (the sum of its translation
-// variances, Var_sum). The optimal threshold minimises Var_sum. A pose that no kept
-// movement involves any more is rejected with its movements and left out of Var_sum (a
-// single bad camera pose spoils all of its n - 1 movements; counted in, it would dominate
-// Var_sum whatever X is); thresholds that would reject more than max_rejected_poses of the
-// poses are skipped, since a Var_sum over few poses is small by chance. Beside it, the classic
-// alternatives (Schmidt, Vogt and Niemann 2003, "Robust hand-eye calibration of an
-// endoscopic surgery robot using dual quaternions"): dropping movements with large robot
-// translations, iterative removal of the worst movement, and RANSAC over movements.
+// measure the precision of T_base_target = G_i X V_i over every pose (the sum of its
+// translation variances, Var_sum, as the thesis defines it). The optimal threshold
+// minimises that Var_sum; it is the headline. A threshold whose kept movements are
+// degenerate (too few, parallel rotation axes) is skipped and listed, never fatal.
+//
+// Pose rejection (an option, reported apart): a pose that no kept movement involves any
+// more is dropped and left out of Var_sum, which is then over fewer poses and smaller by
+// chance; so it comes with out-of-sample evidence: k-fold cross-validation over the poses,
+// each fold's held-out poses scored by how far their T_base_target = G X V lies from the
+// mean of the training poses' (mean squared distance), for no elimination, the thesis's
+// elimination and pose rejection alike.
+//
+// Beside it, the classic alternatives (Schmidt, Vogt and Niemann 2003, "Robust hand-eye
+// calibration of an endoscopic surgery robot using dual quaternions"): dropping movements
+// with large robot translations, iterative removal of the worst movement, and RANSAC over
+// movements; all scored by Var_sum over every pose.
 #pragma once
 
 #include <string>
@@ -20,12 +27,14 @@
 namespace flexvi {
 
 struct HandEyeOutlierOptions {
-  HandEyeOptions handeye;        // setup; movements are all pairs; solver: park (default)
-  HandEyeMethod solver = HandEyeMethod::kParkMartin;
+  HandEyeOptions handeye;        // setup; movements are all pairs
+  HandEyeMethod solver = HandEyeMethod::kParkMartin;  // a movement solver
   // Threshold sweep: empty = automatic, 40 steps between the 5% and the 100% quantile of
   // dist_i; otherwise from:to:step in the pose unit.
   std::vector<double> thresholds;
-  double max_rejected_poses = 0.2;  // fraction of the poses a threshold may reject
+  bool reject_poses = false;        // also run pose rejection, with its cross-validation
+  double max_rejected_poses = 0.2;  // fraction of the poses pose rejection may drop
+  int folds = 5;                    // of the cross-validation (at most the number of poses)
   int ransac_iterations = 500;
   uint64_t seed = 1;
   void Check() const;
@@ -34,29 +43,57 @@ struct HandEyeOutlierOptions {
 struct ThresholdRow {
   double threshold = 0;
   int movements_kept = 0;
-  int poses_kept = 0;
-  bool skipped = false;          // fewer than 3 movements or half the poses left
-  Eigen::Vector3d variance = Eigen::Vector3d::Zero();
-  double var_sum = 0;
+  int poses_kept = 0;            // poses that some kept movement involves
+  bool skipped = false;
+  std::string skip_reason;       // why skipped (degenerate kept movements, ...)
+  Eigen::Vector3d variance = Eigen::Vector3d::Zero();  // over every pose
+  double var_sum = 0;            // over every pose (the thesis's Var_sum)
+  double var_sum_kept = 0;       // over the poses kept (pose rejection's measure)
 };
 
 struct AlternativeResult {
   std::string name;
   int movements_kept = 0;
   Rigid3 X;
-  double var_sum = 0;            // on the calibration poses it keeps
-  double var_sum_all = 0;        // on all calibration poses
-  std::vector<double> var_sum_other;  // on each evaluation pose set
+  double var_sum = 0;                 // over every calibration pose
+  std::vector<double> var_sum_other;  // over each evaluation pose set
+};
+
+struct PoseRejectionResult {
+  bool computed = false;
+  double threshold = 0;
+  int movements_kept = 0;
+  Rigid3 X;
+  std::vector<int> rejected_poses;
+  double var_sum_kept = 0;   // over the poses kept
+  double var_sum_all = 0;    // over every pose
+  std::vector<double> var_sum_other;
+};
+
+struct CrossValidationResult {
+  int folds = 0;
+  int held_out_poses = 0;
+  // Mean squared distance (pose unit^2) of held-out poses' T_base_target from the training
+  // poses' mean, per method; "none", "precision" and (with pose rejection) "pose rejection".
+  std::vector<std::pair<std::string, double>> held_out_msd;
+  // The median of those squared distances: what a typical held-out pose shows, which a few
+  // outlier poses (far off whatever X is) do not dominate.
+  std::vector<std::pair<std::string, double>> held_out_median;
+  std::vector<std::string> notes;  // folds that could not be solved
 };
 
 struct HandEyeOutlierResult {
   std::vector<double> movement_translation;  // dist_i under the all-pairs X
   std::vector<double> movement_rotation_deg;
+  std::vector<std::pair<int, int>> movement_pairs;  // (i, j) of each movement
   std::vector<ThresholdRow> sweep;
   double optimal_threshold = 0;
-  double var_sum_before = 0, var_sum_after = 0;
+  double var_sum_before = 0, var_sum_after = 0;  // over every pose
   Rigid3 X_before, X_after;
-  std::vector<int> rejected_poses;            // at the optimal threshold
+  std::vector<int> kept_movements;             // indices into movement_pairs, at the optimum
+  std::vector<int> poses_without_movements;    // at the optimum (still counted in Var_sum)
+  PoseRejectionResult pose_rejection;
+  CrossValidationResult cross_validation;
   std::vector<AlternativeResult> comparison;  // precision (this method) first
   std::vector<std::string> notes;             // skipped thresholds and the like
 };

@@ -9,8 +9,10 @@
 namespace flexvi {
 namespace {
 
-// Planted outlier poses: the optimal threshold drops the movements they spoil, the
-// precision improves, and X comes closer to the truth.
+// Planted outlier poses. Var_sum over every pose (the thesis's headline) counts the outlier
+// poses whatever X is, so its minimum need not move X towards the truth (measured here: it
+// moves it away); pose rejection (the option) drops the movements they spoil, names the
+// planted poses, brings X closer to the truth, and places held-out poses better.
 TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
   SynthHandEyeOptions so;
   so.num_outliers = 3;
@@ -18,9 +20,16 @@ TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
   so.outlier_translation = 8.0;
   so.seed = 5;
   const auto s = MakeSyntheticHandEye(so);
-  const auto r = EliminateHandEyeOutliers(s.poses, {});
-  EXPECT_LT(r.var_sum_after, r.var_sum_before);
-  EXPECT_LT(TranslationDistance(r.X_after, s.T_flange_camera), TranslationDistance(r.X_before, s.T_flange_camera));
+  HandEyeOutlierOptions o;
+  o.reject_poses = true;
+  const auto r = EliminateHandEyeOutliers(s.poses, o);
+  std::printf("X error: all movements %.3f mm, precision %.3f mm, pose rejection %.3f mm\n",
+              TranslationDistance(r.X_before, s.T_flange_camera), TranslationDistance(r.X_after, s.T_flange_camera),
+              TranslationDistance(r.pose_rejection.X, s.T_flange_camera));
+  EXPECT_LT(TranslationDistance(r.pose_rejection.X, s.T_flange_camera),
+            0.5 * TranslationDistance(r.X_before, s.T_flange_camera));
+  // The headline is Var_sum over every pose with X_after.
+  EXPECT_NEAR(r.var_sum_after, VarSum(s.poses, {}, r.X_after), 1e-12 * r.var_sum_after);
   // Movements touching an outlier pose are mostly above the optimal threshold.
   const auto movements = BuildMovements(s.poses.T_base_flange, s.poses.T_camera_target, PairMode::kAll);
   int touching = 0, dropped = 0;
@@ -29,26 +38,80 @@ TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
                      std::count(s.outliers.begin(), s.outliers.end(), movements[k].j);
     if (!bad) continue;
     ++touching;
-    dropped += r.movement_translation[k] >= r.optimal_threshold;
+    dropped += r.movement_translation[k] >= r.pose_rejection.threshold;
   }
   EXPECT_GT(dropped, 0.8 * touching);
+  ASSERT_TRUE(r.pose_rejection.computed);
+  for (size_t k = 0; k < r.cross_validation.held_out_msd.size(); ++k)
+    std::printf("held-out squared distance, %s: mean %.4f median %.4f mm^2\n",
+                r.cross_validation.held_out_msd[k].first.c_str(), r.cross_validation.held_out_msd[k].second,
+                r.cross_validation.held_out_median[k].second);
   for (int bad : s.outliers)
-    EXPECT_TRUE(std::count(r.rejected_poses.begin(), r.rejected_poses.end(), bad)) << "pose " << bad;
-  // Var_sum over fewer poses is smaller by chance too: a good pose or two may go with them.
-  EXPECT_LE(r.rejected_poses.size(), s.outliers.size() + 2);
+    EXPECT_TRUE(std::count(r.pose_rejection.rejected_poses.begin(), r.pose_rejection.rejected_poses.end(), bad))
+        << "pose " << bad;
+  EXPECT_LE(r.pose_rejection.rejected_poses.size(), s.outliers.size() + 2);
+  ASSERT_EQ(r.cross_validation.held_out_msd.size(), 3u);
+  EXPECT_EQ(r.cross_validation.held_out_poses, 20);
+  // The outlier poses dominate the held-out mean whatever X is; the median shows the rest.
+  EXPECT_LT(r.cross_validation.held_out_median[2].second, r.cross_validation.held_out_median[0].second);
   ASSERT_EQ(r.comparison.size(), 5u);
 }
 
-TEST(HandEyeOutliersRealTest, ImprovesPrecisionOnRealPoses) {
+PoseSet RealPoses() {
   const std::string path = std::string(FLEXVI_SHARED_DATA) + "/handeye/srm-2013-11-14-1210.json";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
-  const auto r = EliminateHandEyeOutliers(LoadPoseSet(path), {});
-  // Below OpenCV's best method on this file (Park, 0.80 mm^2: ../shared/notes/peer-figures.md),
-  // with at most a fifth of the 17 poses rejected.
-  EXPECT_LT(r.var_sum_after, 0.78);
-  EXPECT_LE(r.rejected_poses.size(), 3u);
-  std::printf("real: Var_sum before %.4f after %.4f at threshold %.4f mm\n", r.var_sum_before, r.var_sum_after,
-              r.optimal_threshold);
+  if (!std::filesystem::exists(path)) return {};
+  return LoadPoseSet(path);
+}
+
+// Inputs that calibrate handeye accepts never abort the sweep: the first 4 real poses, and
+// every pose twice (whose duplicate pairs are identity movements: thresholds that keep
+// only those are degenerate, skipped and listed).
+TEST(HandEyeOutliersRealTest, DegenerateThresholdsAreSkippedNotFatal) {
+  const PoseSet all = RealPoses();
+  if (all.T_base_flange.empty()) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
+  PoseSet first4 = all, twice = all;
+  first4.T_base_flange.resize(4);
+  first4.T_camera_target.resize(4);
+  twice.T_base_flange.insert(twice.T_base_flange.end(), all.T_base_flange.begin(), all.T_base_flange.end());
+  twice.T_camera_target.insert(twice.T_camera_target.end(), all.T_camera_target.begin(), all.T_camera_target.end());
+  HandEyeOptions calibrate;
+  calibrate.bootstrap_samples = 0;
+  for (const PoseSet* p : {&first4, &twice}) {
+    ASSERT_NO_THROW(CalibrateHandEye(*p, calibrate));
+    HandEyeOutlierOptions o;
+    o.reject_poses = true;
+    HandEyeOutlierResult r;
+    ASSERT_NO_THROW(r = EliminateHandEyeOutliers(*p, o)) << p->T_base_flange.size() << " poses";
+    EXPECT_LE(r.var_sum_after, r.var_sum_before);
+    int skipped = 0;
+    for (const auto& row : r.sweep) {
+      if (!row.skipped) continue;
+      ++skipped;
+      EXPECT_FALSE(row.skip_reason.empty());
+    }
+    EXPECT_EQ(static_cast<size_t>(skipped), r.notes.size());
+    if (p == &twice) EXPECT_GT(skipped, 0);
+  }
+}
+
+TEST(HandEyeOutliersRealTest, PrecisionOnRealPoses) {
+  const PoseSet poses = RealPoses();
+  if (poses.T_base_flange.empty()) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
+  HandEyeOutlierOptions o;
+  o.reject_poses = true;
+  const auto r = EliminateHandEyeOutliers(poses, o);
+  std::printf("real: Var_sum over all 17 poses %.4f -> %.4f at threshold %.4f mm (%zu movements kept)\n",
+              r.var_sum_before, r.var_sum_after, r.optimal_threshold, r.kept_movements.size());
+  std::printf("pose rejection: %.4f over %zu kept poses, %.4f over all, threshold %.4f\n", r.pose_rejection.var_sum_kept,
+              17 - r.pose_rejection.rejected_poses.size(), r.pose_rejection.var_sum_all, r.pose_rejection.threshold);
+  for (size_t k = 0; k < r.cross_validation.held_out_msd.size(); ++k)
+    std::printf("held-out squared distance, %s: mean %.4f median %.4f mm^2\n",
+                r.cross_validation.held_out_msd[k].first.c_str(), r.cross_validation.held_out_msd[k].second,
+                r.cross_validation.held_out_median[k].second);
+  EXPECT_NEAR(r.var_sum_after, VarSum(poses, {}, r.X_after), 1e-12);
+  // The peers' Park figure on this file is 0.80 mm^2 (../shared/notes/peer-figures.md).
+  EXPECT_LT(r.var_sum_after, 0.80);
+  EXPECT_EQ(r.cross_validation.held_out_poses, 17);
 }
 
 }  // namespace

@@ -54,10 +54,9 @@ TEST(HandEyeTest, NoiseFreeEveryMethodRecoversX) {
   const auto s = MakeSyntheticHandEye(so);
   for (PairMode pairs : {PairMode::kAll, PairMode::kConsecutive}) {
     for (HandEyeMethod m : kAllMethods) {
-      if ((m == HandEyeMethod::kDaniilidis || m == HandEyeMethod::kShah || m == HandEyeMethod::kLi) &&
-          pairs != PairMode::kAll)
-        continue;
+      if ((m == HandEyeMethod::kShah || m == HandEyeMethod::kLi) && pairs != PairMode::kAll) continue;
       HandEyeOptions o;
+      o.bootstrap_samples = 0;
       o.method = m;
       o.pairs = pairs;
       const auto r = CalibrateHandEye(s.poses, o);
@@ -80,27 +79,38 @@ TEST(HandEyeTest, EyeToHandRecoversBaseCamera) {
   for (const auto& g : p.T_base_flange) p.T_camera_target.push_back(T_base_camera.Inverse() * g * T_flange_target);
   HandEyeOptions o;
   o.setup = HandEyeSetup::kEyeToHand;
+  o.bootstrap_samples = 0;
   for (HandEyeMethod m : kAllMethods) {
     o.method = m;
     const auto r = CalibrateHandEye(p, o);
     EXPECT_EQ(r.x_name, "T_base_camera");
     EXPECT_LT(RotationAngleBetween(r.X, T_base_camera), 1e-9) << HandEyeMethodName(m);
     EXPECT_LT(TranslationDistance(r.X, T_base_camera), 1e-6) << HandEyeMethodName(m);
+    for (const auto& w : r.warnings) EXPECT_EQ(w.find("setup far better"), std::string::npos) << w;
   }
+  // The same poses calibrated as eye-in-hand fit far worse: warned.
+  o.setup = HandEyeSetup::kEyeInHand;
+  o.method = HandEyeMethod::kParkMartin;
+  const auto wrong = CalibrateHandEye(p, o);
+  bool warned = false;
+  for (const auto& w : wrong.warnings) warned |= w.find("eye-to-hand setup far better") != std::string::npos;
+  EXPECT_TRUE(warned);
 }
 
 // 20 poses, camera 500 mm from the target, flange rotations up to 30 degrees, 0.05 degrees
 // and 0.2 mm noise on every robot and camera pose: the default method beats the best of
 // OpenCV's five methods in rotation and translation error, averaged over seeds.
 TEST(HandEyeTest, DefaultBeatsOpenCVOnNoisySynthetic) {
-  const int seeds = 10;
+  const int seeds = 20;
   double ours_r = 0, ours_t = 0;
   std::map<std::string, std::pair<double, double>> cv_err;
   for (int seed = 1; seed <= seeds; ++seed) {
     SynthHandEyeOptions so;
     so.seed = seed;
     const auto s = MakeSyntheticHandEye(so);
-    const auto r = CalibrateHandEye(s.poses, HandEyeOptions());
+    HandEyeOptions o;
+    o.bootstrap_samples = 0;
+    const auto r = CalibrateHandEye(s.poses, o);
     ours_r += RotationAngleBetween(r.X, s.T_flange_camera) / kDeg / seeds;
     ours_t += TranslationDistance(r.X, s.T_flange_camera) / seeds;
     for (const auto& [name, method] : kOpenCVMethods) {
@@ -120,16 +130,56 @@ TEST(HandEyeTest, DefaultBeatsOpenCVOnNoisySynthetic) {
   EXPECT_LT(ours_t, best_t);
 }
 
-TEST(HandEyeTest, ReportsStdDevThatMatchesTheError) {
+// Every method states a bootstrap std_dev; only the refinement has a covariance, and the
+// closed forms say why theirs is absent.
+TEST(HandEyeTest, EveryMethodStatesItsStdDevOrWhyNot) {
   SynthHandEyeOptions so;
   so.seed = 3;
+  so.num_poses = 12;
   const auto s = MakeSyntheticHandEye(so);
-  const auto r = CalibrateHandEye(s.poses, HandEyeOptions());
-  const Eigen::Vector3d err = r.X.translation() - s.T_flange_camera.translation();
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_GT(r.translation_std[k], 0);
-    EXPECT_LT(std::abs(err[k]), 4 * r.translation_std[k]) << k;
+  for (HandEyeMethod m : kAllMethods) {
+    HandEyeOptions o;
+    o.method = m;
+    o.bootstrap_samples = 60;
+    const auto r = CalibrateHandEye(s.poses, o);
+    ASSERT_TRUE(r.std_dev.available) << HandEyeMethodName(m) << ": " << r.std_dev.reason;
+    EXPECT_NE(r.std_dev.method.find("bootstrap over poses"), std::string::npos);
+    const Eigen::Vector3d err = r.X.translation() - s.T_flange_camera.translation();
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(err[k]), 5 * r.std_dev.translation[k]) << HandEyeMethodName(m) << k;
+    if (m == HandEyeMethod::kRefined) {
+      EXPECT_TRUE(r.std_dev_covariance.available) << r.std_dev_covariance.reason;
+      EXPECT_TRUE(r.has_solver && r.converged);
+    } else {
+      EXPECT_FALSE(r.std_dev_covariance.available);
+      EXPECT_NE(r.std_dev_covariance.reason.find("closed form"), std::string::npos) << HandEyeMethodName(m);
+    }
   }
+  HandEyeOptions none;
+  none.bootstrap_samples = 0;
+  const auto r = CalibrateHandEye(s.poses, none);
+  EXPECT_FALSE(r.std_dev.available);
+  EXPECT_FALSE(r.std_dev.reason.empty());
+}
+
+// The refinement's tolerances are options, and a refinement stopped early says so.
+TEST(HandEyeTest, NonConvergenceIsRecordedAndWarned) {
+  SynthHandEyeOptions so;
+  const auto s = MakeSyntheticHandEye(so);
+  HandEyeOptions o;
+  o.bootstrap_samples = 0;
+  o.solver.max_iterations = 1;
+  o.solver.function_tolerance = o.solver.parameter_tolerance = o.solver.gradient_tolerance = 0;
+  const auto r = CalibrateHandEye(s.poses, o);
+  EXPECT_TRUE(r.has_solver);
+  EXPECT_FALSE(r.converged);
+  bool warned = false;
+  for (const auto& w : r.warnings) warned |= w.find("did not converge") != std::string::npos;
+  EXPECT_TRUE(warned);
+  o.solver.max_iterations = 100;
+  o.solver.function_tolerance = 1e-14;
+  o.solver.parameter_tolerance = 1e-14;
+  o.solver.gradient_tolerance = 1e-16;
+  EXPECT_TRUE(CalibrateHandEye(s.poses, o).converged);
 }
 
 TEST(PoseSetTest, DirectionsAndFormatsGiveTheSameX) {
@@ -153,9 +203,11 @@ TEST(PoseSetTest, DirectionsAndFormatsGiveTheSameX) {
     csv += buf;
   }
   const PoseSet from_csv = ParsePoseSetCsv(csv, "test.csv");
-  const Rigid3 x0 = CalibrateHandEye(s.poses, {}).X;
-  EXPECT_LT((CalibrateHandEye(from_2014, {}).X.Matrix() - x0.Matrix()).norm(), 1e-6);  // mm entries: 1e-9 relative
-  EXPECT_LT((CalibrateHandEye(from_csv, {}).X.Matrix() - x0.Matrix()).norm(), 1e-6);  // mm entries: 1e-9 relative
+  HandEyeOptions o;
+  o.bootstrap_samples = 0;
+  const Rigid3 x0 = CalibrateHandEye(s.poses, o).X;
+  EXPECT_LT((CalibrateHandEye(from_2014, o).X.Matrix() - x0.Matrix()).norm(), 1e-6);  // mm entries: 1e-9 relative
+  EXPECT_LT((CalibrateHandEye(from_csv, o).X.Matrix() - x0.Matrix()).norm(), 1e-6);  // mm entries: 1e-9 relative
 }
 
 TEST(PoseSetTest, BadInputIsAnError) {
@@ -205,7 +257,18 @@ TEST(HandEyeRealTest, DefaultBeatsOpenCVOnRealPoses) {
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
   const PoseSet poses = LoadPoseSet(path);
   ASSERT_EQ(poses.T_base_flange.size(), 17u);
-  const auto ours = CalibrateHandEye(poses, {});
+  HandEyeOptions fast;
+  fast.bootstrap_samples = 0;
+  const auto ours = CalibrateHandEye(poses, fast);
+  for (const auto& w : ours.warnings) EXPECT_EQ(w.find("setup far better"), std::string::npos) << w;
+  // The file's camera frame looks along -z (every camera looks away from where the optical
+  // axes meet): stated, and no pose singled out.
+  bool minus_z = false;
+  for (const auto& w : ours.warnings) {
+    EXPECT_EQ(w.find("behind the camera"), std::string::npos) << w;
+    minus_z |= w.find("looks along -z") != std::string::npos;
+  }
+  EXPECT_TRUE(minus_z);
   for (const auto& [name, method] : kOpenCVMethods) {
     HandEyeResult theirs;
     theirs.X = OpenCVHandEye(poses, method);
@@ -216,14 +279,179 @@ TEST(HandEyeRealTest, DefaultBeatsOpenCVOnRealPoses) {
   std::printf("ours (refined)    variance sum %.4f mm^2\n", ours.translation_variance_sum);
   // X turns by about 180 degrees here, where Tsai-Lenz's parametrisation degenerates:
   // OpenCV's Tsai gives 28 mm^2; ours, re-solved relative to a first estimate, matches Park.
-  HandEyeOptions tsai;
+  HandEyeOptions tsai = fast;
   tsai.method = HandEyeMethod::kTsaiLenz;
-  HandEyeOptions park;
+  HandEyeOptions park = fast;
   park.method = HandEyeMethod::kParkMartin;
   EXPECT_LT(CalibrateHandEye(poses, tsai).translation_variance_sum,
             1.05 * CalibrateHandEye(poses, park).translation_variance_sum);
   // The peers' figure for OpenCV's Park on this file (../shared/notes/peer-figures.md).
   EXPECT_LT(ours.translation_variance_sum, 0.80);
+}
+
+Eigen::Vector3d RotationError(const Rigid3& estimate, const Rigid3& truth) {
+  return LogSO3(estimate.RotationMatrix() * truth.RotationMatrix().transpose());  // parent-frame axes
+}
+
+SynthHandEyeOptions NearHalfTurnX() {
+  SynthHandEyeOptions so;
+  so.x_rotation_vector = Eigen::Vector3d(0.3, -0.9, 0.3).normalized() * (179.9 * kDeg);
+  return so;
+}
+
+// X near 180 degrees (as on the real rig) and movements within noise of 180 degrees, where
+// the log map's sign is a coin toss: every method stays as accurate as without them.
+TEST(HandEyeNumericsTest, HalfTurnsInXAndInMovements) {
+  for (int seed = 1; seed <= 4; ++seed) {
+    SynthHandEyeOptions so = NearHalfTurnX();
+    so.seed = seed;
+    so.num_half_turns = 2;  // two movements of 179.95 degrees (and others near 180)
+    const auto s = MakeSyntheticHandEye(so);
+    so.num_half_turns = 0;
+    const auto plain = MakeSyntheticHandEye(so);  // the same first 20 poses
+    for (HandEyeMethod m : kAllMethods) {
+      HandEyeOptions o;
+      o.method = m;
+      o.bootstrap_samples = 0;
+      const auto r = CalibrateHandEye(s.poses, o);
+      const double err = RotationAngleBetween(r.X, s.T_flange_camera) / kDeg;
+      const double err_plain = RotationAngleBetween(CalibrateHandEye(plain.poses, o).X, s.T_flange_camera) / kDeg;
+      EXPECT_GT(r.near_half_turn_movements, 2);
+      EXPECT_LT(err, std::max(0.1, 3 * err_plain)) << HandEyeMethodName(m) << " seed " << seed;
+      EXPECT_LT(TranslationDistance(r.X, s.T_flange_camera), 2.0) << HandEyeMethodName(m) << " seed " << seed;
+    }
+  }
+}
+
+// The same poses in mm and in m give the same X, to 1e-9 relative, for every method (X
+// and movements near 180 degrees included, so that every path is taken).
+TEST(HandEyeNumericsTest, MillimetresAndMetresGiveTheSameX) {
+  SynthHandEyeOptions so = NearHalfTurnX();
+  so.num_half_turns = 2;
+  const auto s = MakeSyntheticHandEye(so);
+  PoseSet metres = s.poses;
+  metres.unit = "m";
+  for (auto* set : {&metres.T_base_flange, &metres.T_camera_target})
+    for (auto& t : *set) t = Rigid3(t.rotation(), t.translation() / 1000.0);
+  for (PairMode pairs : {PairMode::kAll, PairMode::kConsecutive})
+    for (HandEyeMethod m : kAllMethods) {
+      HandEyeOptions o;
+      o.method = m;
+      o.pairs = pairs;
+      o.bootstrap_samples = 0;
+      const auto mm = CalibrateHandEye(s.poses, o), m1 = CalibrateHandEye(metres, o);
+      std::printf("%-10s mm vs m: rotation %.2g rad, translation %.2g relative\n", HandEyeMethodName(m).c_str(),
+                  RotationAngleBetween(mm.X, m1.X),
+                  (m1.X.translation() * 1000.0 - mm.X.translation()).norm() / mm.X.translation().norm());
+      EXPECT_LT(RotationAngleBetween(mm.X, m1.X), 1e-9) << HandEyeMethodName(m);
+      EXPECT_LT((m1.X.translation() * 1000.0 - mm.X.translation()).norm(), 1e-9 * mm.X.translation().norm())
+          << HandEyeMethodName(m);
+    }
+}
+
+// The refinement's rotation covariance, on the rotation manifold, against the Monte-Carlo
+// spread of the error over independent noisy sets, with X near 180 degrees (where the
+// spread of angle-axis parameters overstates it by a third).
+TEST(HandEyeNumericsTest, CovarianceMatchesMonteCarloNearHalfTurn) {
+  const int trials = 300;
+  Eigen::Vector3d err_rot = Eigen::Vector3d::Zero(), err_trans = Eigen::Vector3d::Zero();
+  Eigen::Vector3d var_rot = Eigen::Vector3d::Zero(), var_trans = Eigen::Vector3d::Zero();
+  for (int seed = 1; seed <= trials; ++seed) {
+    SynthHandEyeOptions so = NearHalfTurnX();
+    so.seed = 1000 + seed;
+    const auto s = MakeSyntheticHandEye(so);
+    HandEyeOptions o;
+    o.bootstrap_samples = 0;
+    o.check_other_setup = false;
+    const auto r = CalibrateHandEye(s.poses, o);
+    ASSERT_TRUE(r.std_dev_covariance.available);
+    err_rot += (RotationError(r.X, s.T_flange_camera) / kDeg).cwiseAbs2() / trials;
+    err_trans += (r.X.translation() - s.T_flange_camera.translation()).cwiseAbs2() / trials;
+    var_rot += r.std_dev_covariance.rotation_deg.cwiseAbs2() / trials;
+    var_trans += r.std_dev_covariance.translation.cwiseAbs2() / trials;
+  }
+  for (int k = 0; k < 3; ++k) {
+    const double ratio_rot = std::sqrt(err_rot[k] / var_rot[k]), ratio_trans = std::sqrt(err_trans[k] / var_trans[k]);
+    std::printf("axis %d: Monte-Carlo / covariance std: rotation %.3f translation %.3f\n", k, ratio_rot, ratio_trans);
+    EXPECT_NEAR(ratio_rot, 1.0, 0.15) << k;  // 300 trials: about 4% sampling error
+    EXPECT_NEAR(ratio_trans, 1.0, 0.15) << k;
+  }
+}
+
+// std_dev (the bootstrap over poses) against the Monte-Carlo spread of the error, for every
+// method: within a factor 1.5 either way, per axis of rotation and translation.
+TEST(HandEyeUncertaintyTest, BootstrapMatchesMonteCarloForEveryMethod) {
+  const int trials = 40;
+  for (HandEyeMethod m : kAllMethods) {
+    Vector6d err = Vector6d::Zero(), var = Vector6d::Zero();
+    for (int seed = 1; seed <= trials; ++seed) {
+      SynthHandEyeOptions so = NearHalfTurnX();
+      so.seed = 2000 + seed;
+      so.num_poses = 12;
+      const auto s = MakeSyntheticHandEye(so);
+      HandEyeOptions o;
+      o.method = m;
+      o.bootstrap_samples = 50;
+      o.seed = seed;
+      o.check_other_setup = false;
+      const auto r = CalibrateHandEye(s.poses, o);
+      ASSERT_TRUE(r.std_dev.available) << r.std_dev.reason;
+      Vector6d e;
+      e << RotationError(r.X, s.T_flange_camera) / kDeg, r.X.translation() - s.T_flange_camera.translation();
+      err += e.cwiseAbs2() / trials;
+      Vector6d sd;
+      sd << r.std_dev.rotation_deg, r.std_dev.translation;
+      var += sd.cwiseAbs2() / trials;
+    }
+    const double rot = std::sqrt(err.head<3>().sum() / var.head<3>().sum());
+    const double trans = std::sqrt(err.tail<3>().sum() / var.tail<3>().sum());
+    std::printf("%-10s Monte-Carlo / bootstrap std: rotation %.3f translation %.3f\n", HandEyeMethodName(m).c_str(),
+                rot, trans);
+    EXPECT_GT(rot, 1 / 1.5) << HandEyeMethodName(m);
+    EXPECT_LT(rot, 1.5) << HandEyeMethodName(m);
+    EXPECT_GT(trans, 1 / 1.5) << HandEyeMethodName(m);
+    EXPECT_LT(trans, 1.5) << HandEyeMethodName(m);
+  }
+}
+
+// Our Daniilidis (with the sign guard) equals OpenCV's on ordinary movements, given poses
+// whose characteristic length is 1 (so that our unit normalisation changes nothing).
+TEST(HandEyeNumericsTest, DaniilidisMatchesOpenCV) {
+  SynthHandEyeOptions so;
+  so.seed = 7;
+  PoseSet p = MakeSyntheticHandEye(so).poses;
+  const double L = CharacteristicLength(p.T_base_flange, p.T_camera_target);
+  for (auto* set : {&p.T_base_flange, &p.T_camera_target})
+    for (auto& t : *set) t = Rigid3(t.rotation(), t.translation() / L);
+  HandEyeOptions o;
+  o.method = HandEyeMethod::kDaniilidis;
+  o.bootstrap_samples = 0;
+  const Rigid3 ours = CalibrateHandEye(p, o).X, theirs = OpenCVHandEye(p, cv::CALIB_HAND_EYE_DANIILIDIS);
+  EXPECT_LT(RotationAngleBetween(ours, theirs), 1e-8);
+  EXPECT_LT(TranslationDistance(ours, theirs), 1e-8);
+}
+
+// Camera poses that put the target behind the camera (here turned half a turn about the
+// camera's x axis, so that it looks away) are named.
+TEST(HandEyeTest, WarnsWhenTheTargetIsBehindTheCamera) {
+  const auto s = MakeSyntheticHandEye({});
+  PoseSet p = s.poses;
+  HandEyeOptions o;
+  o.bootstrap_samples = 0;
+  auto behind = [&](const HandEyeResult& r) {
+    for (const auto& w : r.warnings)
+      if (w.find("behind the camera") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(behind(CalibrateHandEye(p, o)));
+  for (int i : {3, 8, 15})
+    p.T_camera_target[i] = Rigid3::FromAxisAngle(Eigen::Vector3d(M_PI, 0, 0), Eigen::Vector3d::Zero()) * p.T_camera_target[i];
+  o.allow_degenerate = true;
+  const auto r = CalibrateHandEye(p, o);
+  ASSERT_TRUE(behind(r));
+  bool named = false;
+  for (const auto& w : r.warnings) named |= w.find("in 3 of 20 poses (3, 8, 15;") != std::string::npos;
+  EXPECT_TRUE(named);
 }
 
 }  // namespace

@@ -28,11 +28,15 @@ Eigen::Matrix4d Right(const Eigen::Quaterniond& q) {
 
 Rigid3 SolveHoraud(const std::vector<Movement>& movements) {
   Require(movements.size() >= 2, "Horaud-Dornaika needs at least 2 movements");
+  // q_A q_X = q_X q_B holds for one sign of q_B only. The hemisphere w >= 0 picks it for
+  // small rotations, not near 180 degrees (w near 0, its sign decided by noise): there the
+  // sign-free estimate of R_X picks it, as q_B must be close to q_ref^-1 q_A q_ref.
+  const Eigen::Quaterniond q_ref(SignFreeRotation(movements));
   Eigen::Matrix4d s = Eigen::Matrix4d::Zero();
   for (const auto& mv : movements) {
-    Eigen::Quaterniond qa = mv.A.rotation(), qb = mv.B.rotation();
-    if (qa.w() < 0) qa.coeffs() = -qa.coeffs();  // same hemisphere for A and B
-    if (qb.w() < 0) qb.coeffs() = -qb.coeffs();
+    const Eigen::Quaterniond qa = mv.A.rotation();
+    Eigen::Quaterniond qb = mv.B.rotation();
+    if (qb.coeffs().dot((q_ref.conjugate() * qa * q_ref).coeffs()) < 0) qb.coeffs() = -qb.coeffs();
     const Eigen::Matrix4d d = Left(qa) - Right(qb);
     s += d.transpose() * d;
   }

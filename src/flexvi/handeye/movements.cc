@@ -1,6 +1,9 @@
 #include "flexvi/handeye/movements.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+
+#include "flexvi/core/error.h"
 
 namespace flexvi {
 
@@ -40,5 +43,59 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
   d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
   return svd.matrixU() * d * svd.matrixV().transpose();
 }
+
+Eigen::Matrix3d SignFreeRotation(const std::vector<Movement>& movements) {
+  Require(movements.size() >= 2, "hand-eye needs at least 2 movements");
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  Eigen::Matrix<double, 9, 9> normal = Eigen::Matrix<double, 9, 9>::Zero();
+  for (const auto& mv : movements) {
+    const Eigen::Matrix<double, 9, 9> k =
+        Kron3(I, mv.A.RotationMatrix()) - Kron3(mv.B.RotationMatrix().transpose(), I);
+    normal += k.transpose() * k;
+  }
+  // Null vector of the stacked system = eigenvector of the normal matrix's smallest
+  // eigenvalue; the second smallest must stand clear of it, or R_X is undetermined.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(normal);
+  Require(eig.eigenvalues()(1) > 1e-12 * std::max(1e-300, eig.eigenvalues()(8)),
+          "the movements' rotation axes are all parallel: X's rotation is undetermined");
+  Eigen::Matrix3d r;
+  const Eigen::Matrix<double, 9, 1> v = eig.eigenvectors().col(0);
+  for (int c = 0; c < 3; ++c) r.col(c) = v.segment<3>(3 * c);
+  const double det = r.determinant();
+  Require(std::abs(det) > 1e-12, "the movements do not determine X's rotation");
+  return NearestRotation(r / std::cbrt(det));
+}
+
+Eigen::Vector3d OtherRotationVector(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-12) return w;
+  return w * ((angle - 2 * M_PI) / angle);
+}
+
+Eigen::Vector3d ConsistentSign(const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta,
+                               const Eigen::Vector3d& other, const Eigen::Matrix3d& R_ref, bool* flipped) {
+  const Eigen::Vector3d expected = R_ref.transpose() * alpha;
+  const bool flip = (other - expected).squaredNorm() < (beta - expected).squaredNorm();
+  if (flipped) *flipped = flip;
+  return flip ? other : beta;
+}
+
+int CountNearHalfTurns(const std::vector<Movement>& movements) {
+  int n = 0;
+  for (const auto& mv : movements)
+    n += LogSO3(mv.A.RotationMatrix()).norm() > (180.0 - kHalfTurnMarginDeg) * M_PI / 180.0;
+  return n;
+}
+
+double CharacteristicLength(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V) {
+  for (const auto* set : {&V, &G}) {
+    double sq = 0;
+    for (const auto& p : *set) sq += p.translation().squaredNorm();
+    if (!set->empty() && sq > 0 && std::isfinite(sq)) return std::sqrt(sq / set->size());
+  }
+  return 1.0;
+}
+
+Rigid3 ScaledTranslation(const Rigid3& t, double factor) { return Rigid3(t.rotation(), t.translation() * factor); }
 
 }  // namespace flexvi

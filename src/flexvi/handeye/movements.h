@@ -9,6 +9,7 @@
 // T_flange_base and X = T_base_camera.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include "flexvi/geometry/rigid3.h"
@@ -39,5 +40,38 @@ Eigen::Matrix<double, 9, 9> Kron3(const Eigen::Matrix3d& a, const Eigen::Matrix3
 
 // Nearest rotation matrix (in the Frobenius sense) to m, by SVD.
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m);
+
+// R_X from the rotation parts alone: R_A R_X = R_X R_B as the null vector of
+// (I kron R_A - R_B^T kron I) vec(R_X) (Andreff's rotation rows, smallest right singular
+// vector), scaled to det +1 and projected onto SO(3). It takes no logarithm, so a movement
+// near 180 degrees, whose rotation vector's sign the log map picks at random, cannot
+// mislead it; the log-based solvers use it to choose those signs (ConsistentSign below).
+// Throws flexvi::Error when the rotations do not determine R_X.
+Eigen::Matrix3d SignFreeRotation(const std::vector<Movement>& movements);
+
+// The other rotation vector of the same rotation: a turn by theta about n is one by
+// 2 pi - theta about -n. Near theta = pi both are about pi long and point opposite ways;
+// the log map returns one of them, decided by noise.
+Eigen::Vector3d OtherRotationVector(const Eigen::Vector3d& w);
+
+// beta (a rotation vector of R_B, or a vector that flips with it, such as Tsai's modified
+// Rodrigues vector when other = -beta) made consistent with alpha under the reference
+// rotation: A X = X B means beta = R_X^T alpha, so the representation that points along
+// R_ref^T alpha is the one that belongs to alpha. Sets *flipped when it changed.
+Eigen::Vector3d ConsistentSign(const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta,
+                               const Eigen::Vector3d& other, const Eigen::Matrix3d& R_ref,
+                               bool* flipped = nullptr);
+
+// Movements whose rotation is within this of 180 degrees: the log map's sign is ambiguous
+// there (reported; the solvers resolve it with ConsistentSign).
+constexpr double kHalfTurnMarginDeg = 10.0;
+int CountNearHalfTurns(const std::vector<Movement>& movements);
+
+// A length that scales with the pose unit: the RMS distance from camera to target (the
+// translations of V), or of G when those are all zero. Solvers work on translations
+// divided by it, which weights translation equations against rotation ones the same way
+// whether the poses are in mm or in m.
+double CharacteristicLength(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V);
+Rigid3 ScaledTranslation(const Rigid3& t, double factor);
 
 }  // namespace flexvi

@@ -8,9 +8,14 @@ namespace flexvi {
 
 Rigid3 SolveParkMartin(const std::vector<Movement>& movements) {
   Require(movements.size() >= 2, "Park-Martin needs at least 2 movements");
+  // Near 180 degrees the log map's sign is noise: choose beta's representation with the
+  // sign-free estimate of R_X (a flipped beta alone costs tens of degrees of error).
+  const Eigen::Matrix3d ref = SignFreeRotation(movements);
   Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-  for (const auto& mv : movements)
-    m += LogSO3(mv.B.RotationMatrix()) * LogSO3(mv.A.RotationMatrix()).transpose();
+  for (const auto& mv : movements) {
+    const Eigen::Vector3d alpha = LogSO3(mv.A.RotationMatrix()), beta = LogSO3(mv.B.RotationMatrix());
+    m += ConsistentSign(alpha, beta, OtherRotationVector(beta), ref) * alpha.transpose();
+  }
   // (M^T M)^(-1/2) through its eigen-decomposition (symmetric positive definite when the
   // rotation axes are not all parallel).
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m.transpose() * m);

@@ -18,41 +18,29 @@ Eigen::Vector3d ModifiedRodrigues(const Eigen::Matrix3d& r) {
 
 }  // namespace
 
-namespace {
-
-// One pass of Tsai-Lenz's rotation: skew(P_A + P_B) P'_X = P_B - P_A, with B's rotations
-// conjugated by q (solving for R_X q^T).
-Eigen::Matrix3d TsaiRotation(const std::vector<Movement>& used, const Eigen::Matrix3d& q) {
-  Eigen::MatrixXd a(3 * used.size(), 3);
-  Eigen::VectorXd b(3 * used.size());
-  for (size_t k = 0; k < used.size(); ++k) {
-    const Eigen::Vector3d pa = ModifiedRodrigues(used[k].A.RotationMatrix());
-    const Eigen::Vector3d pb = ModifiedRodrigues(q * used[k].B.RotationMatrix() * q.transpose());
+Rigid3 SolveTsaiLenz(const std::vector<Movement>& movements) {
+  Require(movements.size() >= 2, "Tsai-Lenz needs at least 2 movements");
+  // Solve for R' = R_X q^T with B' = q R_B q^T (A R' = R' B'), q the sign-free estimate:
+  // R' is near the identity, where P'_X = tan(theta / 2) n is well conditioned.
+  const Eigen::Matrix3d q = SignFreeRotation(movements);
+  Eigen::MatrixXd a(3 * movements.size(), 3);
+  Eigen::VectorXd b(3 * movements.size());
+  for (size_t k = 0; k < movements.size(); ++k) {
+    const Eigen::Vector3d pa = ModifiedRodrigues(movements[k].A.RotationMatrix());
+    const Eigen::Vector3d pb0 = ModifiedRodrigues(q * movements[k].B.RotationMatrix() * q.transpose());
+    // The other representation of a rotation flips P; R' is about the identity.
+    const Eigen::Vector3d pb = ConsistentSign(pa, pb0, -pb0, Eigen::Matrix3d::Identity());
     a.block<3, 3>(3 * k, 0) = Skew(pa + pb);
     b.segment<3>(3 * k) = pb - pa;
   }
   const Eigen::Vector3d p_prime = a.colPivHouseholderQr().solve(b);
   const Eigen::Vector3d p = 2 * p_prime / std::sqrt(1 + p_prime.squaredNorm());
   const double p2 = p.squaredNorm();
-  return NearestRotation((1 - p2 / 2) * Eigen::Matrix3d::Identity() +
-                         0.5 * (p * p.transpose() + std::sqrt(std::max(0.0, 4 - p2)) * Skew(p)));
-}
-
-}  // namespace
-
-Rigid3 SolveTsaiLenz(const std::vector<Movement>& movements, double max_angle_rad) {
-  std::vector<Movement> used;
-  for (const auto& mv : movements)
-    if (LogSO3(mv.A.RotationMatrix()).norm() <= max_angle_rad) used.push_back(mv);
-  Require(used.size() >= 2, "Tsai-Lenz needs at least 2 movements rotating less than 170 degrees");
-  // P'_X = tan(theta_X / 2) n grows without bound as X's own rotation nears 180 degrees,
-  // which ruins the least squares (OpenCV 4.6 has no guard: on the real eye-in-hand set,
-  // whose X turns by about 180 degrees, its Tsai is 35x worse than Park). Solve once, then
-  // again for X q^T with q the first estimate, which is near the identity.
-  const Eigen::Matrix3d first = TsaiRotation(used, Eigen::Matrix3d::Identity());
-  Eigen::Matrix3d r = first;
-  if (LogSO3(first).norm() > M_PI / 4) r = TsaiRotation(used, first) * first;
-  return Rigid3(r, SolveHandEyeTranslation(used, r));
+  const Eigen::Matrix3d r_prime =
+      NearestRotation((1 - p2 / 2) * Eigen::Matrix3d::Identity() +
+                      0.5 * (p * p.transpose() + std::sqrt(std::max(0.0, 4 - p2)) * Skew(p)));
+  const Eigen::Matrix3d r = r_prime * q;
+  return Rigid3(r, SolveHandEyeTranslation(movements, r));
 }
 
 }  // namespace flexvi

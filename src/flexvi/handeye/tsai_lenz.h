@@ -2,10 +2,10 @@
 //   R. Y. Tsai and R. K. Lenz, "A new technique for fully autonomous and efficient 3D
 //   robotics hand/eye calibration", IEEE Trans. Robotics and Automation 5(3), 345-358, 1989.
 // With P = 2 sin(theta / 2) n: skew(P_A + P_B) P'_X = P_B - P_A, P_X = 2 P'_X / sqrt(1 +
-// |P'_X|^2). Movements rotating by more than max_angle (default 170 degrees) are left out,
-// and when X itself turns by more than 45 degrees the problem is solved again relative to
-// the first estimate, since P'_X = tan(theta_X / 2) n degenerates as theta_X nears 180
-// degrees (OpenCV 4.6 has neither guard).
+// |P'_X|^2). Two guards OpenCV 4.6 lacks: P'_X = tan(theta_X / 2) n degenerates as theta_X
+// nears 180 degrees, so the problem is solved for X q^T with q the sign-free estimate of
+// R_X (movements.h), near the identity; and P_B of a movement near 180 degrees has a sign
+// decided by noise, so it is chosen consistent with P_A under q.
 #pragma once
 
 #include <vector>
@@ -14,6 +14,6 @@
 
 namespace flexvi {
 
-Rigid3 SolveTsaiLenz(const std::vector<Movement>& movements, double max_angle_rad = 170.0 * M_PI / 180.0);
+Rigid3 SolveTsaiLenz(const std::vector<Movement>& movements);
 
 }  // namespace flexvi

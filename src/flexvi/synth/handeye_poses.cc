@@ -13,6 +13,7 @@ void SynthHandEyeOptions::Check() const {
   Require(num_poses >= 3, "synthetic hand-eye sets need at least 3 poses");
   Require(num_outliers >= 0 && num_outliers < num_poses, "outliers must be fewer than poses");
   Require(rotation_noise_deg >= 0 && translation_noise >= 0, "noise must not be negative");
+  Require(num_half_turns >= 0, "the number of half turns must not be negative");
 }
 
 SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {
@@ -27,11 +28,12 @@ SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {
   };
   SynthHandEyeSet s;
   // A camera mounted 100 mm off the flange, looking along the flange's z, turned a bit.
-  s.T_flange_camera = Rigid3::FromAxisAngle(Eigen::Vector3d(0.1, -0.2, 1.3), Eigen::Vector3d(40, -90, 120));
+  s.T_flange_camera = Rigid3::FromAxisAngle(o.x_rotation_vector, Eigen::Vector3d(40, -90, 120));
   s.T_base_target = Rigid3::FromAxisAngle(Eigen::Vector3d(0.05, 0.02, 0.6), Eigen::Vector3d(900, 300, 50));
-  // Nominal camera pose: looking down at the target centre from camera_distance.
+  // Nominal camera pose: camera_distance above the target centre (target z up), its
+  // optical axis (z) pointing down at it.
   const Rigid3 T_target_camera0 =
-      Rigid3::FromAxisAngle(Eigen::Vector3d(M_PI, 0, 0), Eigen::Vector3d(60, 40, -o.camera_distance));
+      Rigid3::FromAxisAngle(Eigen::Vector3d(M_PI, 0, 0), Eigen::Vector3d(60, 40, o.camera_distance));
   const Eigen::Vector3d centre(60, 40, 0);
   auto noise = [&]() {
     const Eigen::Vector3d dr(n01(rng), n01(rng), n01(rng)), dt(n01(rng), n01(rng), n01(rng));
@@ -39,7 +41,18 @@ SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {
   };
   s.poses.unit = "mm";
   s.poses.source = "synthetic";
-  for (int i = 0; i < o.num_poses; ++i) {
+  std::vector<Rigid3> T_target_cameras;
+  for (int i = 0; i < o.num_poses + o.num_half_turns; ++i) {
+    if (i >= o.num_poses) {
+      // A half turn about the optical axis of an earlier pose's camera.
+      const Rigid3 T_target_camera =
+          T_target_cameras[(i - o.num_poses) % o.num_poses] *
+          Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0, o.half_turn_deg * deg), Eigen::Vector3d::Zero());
+      const Rigid3 T_base_flange = s.T_base_target * T_target_camera * s.T_flange_camera.Inverse();
+      s.poses.T_base_flange.push_back(T_base_flange * noise());
+      s.poses.T_camera_target.push_back(noise() * T_target_camera.Inverse());
+      continue;
+    }
     // Turn the camera about the target centre, about a random axis, then shift it.
     const Rigid3 turn = Rigid3(Eigen::Matrix3d::Identity(), centre) *
                         Rigid3::FromAxisAngle(random_unit() * (0.3 + 0.7 * std::abs(u(rng))) * o.max_rotation_deg * deg,
@@ -48,12 +61,13 @@ SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {
     const Rigid3 shift(Eigen::Matrix3d::Identity(),
                        Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng)) * o.max_translation);
     const Rigid3 T_target_camera = shift * turn * T_target_camera0;
+    T_target_cameras.push_back(T_target_camera);
     const Rigid3 T_base_flange = s.T_base_target * T_target_camera * s.T_flange_camera.Inverse();
     // Robot error at the flange (its frame), camera error in the camera frame.
     s.poses.T_base_flange.push_back(T_base_flange * noise());
     s.poses.T_camera_target.push_back(noise() * T_target_camera.Inverse());
   }
-  std::vector<int> idx(o.num_poses);
+  std::vector<int> idx(o.num_poses);  // outliers among the ordinary poses
   std::iota(idx.begin(), idx.end(), 0);
   std::shuffle(idx.begin(), idx.end(), rng);
   for (int k = 0; k < o.num_outliers; ++k) {

@@ -17,6 +17,14 @@ struct SynthHandEyeOptions {
   // Gaussian per axis.
   double rotation_noise_deg = 0.05;
   double translation_noise = 0.2;      // pose unit (per axis, Gaussian)
+  // The true T_flange_camera's rotation vector (radians); e.g. length near pi for an X near
+  // 180 degrees, as on the real rig.
+  Eigen::Vector3d x_rotation_vector = Eigen::Vector3d(0.1, -0.2, 1.3);
+  // Extra poses, each a copy of an earlier pose with the camera turned by half_turn_deg
+  // about its optical axis: movements of about that angle (near 180 degrees the log map's
+  // sign is ambiguous).
+  int num_half_turns = 0;
+  double half_turn_deg = 179.95;
   int num_outliers = 0;                // camera poses given a large extra error
   double outlier_rotation_deg = 2.0;
   double outlier_translation = 10.0;
