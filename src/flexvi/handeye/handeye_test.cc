@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <numeric>
+#include <random>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -452,6 +454,56 @@ TEST(HandEyeTest, WarnsWhenTheTargetIsBehindTheCamera) {
   bool named = false;
   for (const auto& w : r.warnings) named |= w.find("in 3 of 20 poses (3, 8, 15;") != std::string::npos;
   EXPECT_TRUE(named);
+}
+
+// Held-out check on the real poses: X from disjoint halves (8 and 9 of the 17 poses)
+// differs by what std_dev predicts for halves (its variance times 17/8 + 17/9, variance
+// falling as 1/n), within a factor 1.5 either way, over 100 random splits.
+TEST(HandEyeRealTest, StdDevPredictsDisjointHalves) {
+  const std::string path = std::string(FLEXVI_SHARED_DATA) + "/handeye/srm-2013-11-14-1210.json";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no ../shared/data (hand-eye poses); skipped";
+  const PoseSet poses = LoadPoseSet(path);
+  const size_t n = poses.T_base_flange.size();
+  for (HandEyeMethod m : {HandEyeMethod::kRefined, HandEyeMethod::kParkMartin, HandEyeMethod::kLi}) {
+    HandEyeOptions o;
+    o.method = m;
+    o.check_other_setup = false;
+    const auto full = CalibrateHandEye(poses, o);
+    ASSERT_TRUE(full.std_dev.available);
+    std::mt19937 rng(11);
+    std::vector<size_t> idx(n);
+    std::iota(idx.begin(), idx.end(), 0);
+    Vector6d sq = Vector6d::Zero();
+    const int splits = 100;
+    for (int k = 0; k < splits; ++k) {
+      std::shuffle(idx.begin(), idx.end(), rng);
+      std::vector<size_t> a(idx.begin(), idx.begin() + n / 2), b(idx.begin() + n / 2, idx.end());
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      const Rigid3 xa = SolveHandEyeSubset(poses.T_base_flange, poses.T_camera_target, a, o);
+      const Rigid3 xb = SolveHandEyeSubset(poses.T_base_flange, poses.T_camera_target, b, o);
+      Vector6d d;
+      d << RotationError(xa, xb) / kDeg, xa.translation() - xb.translation();
+      sq += d.cwiseAbs2() / splits;
+    }
+    const double factor = double(n) / (n / 2) + double(n) / (n - n / 2);
+    Vector6d boot, cov = Vector6d::Zero();
+    boot << full.std_dev.rotation_deg, full.std_dev.translation;
+    if (full.std_dev_covariance.available) cov << full.std_dev_covariance.rotation_deg, full.std_dev_covariance.translation;
+    const double rot = std::sqrt(sq.head<3>().sum() / (factor * boot.head<3>().squaredNorm()));
+    const double trans = std::sqrt(sq.tail<3>().sum() / (factor * boot.tail<3>().squaredNorm()));
+    std::printf("%-8s halves' difference / std_dev prediction: rotation %.2f translation %.2f", HandEyeMethodName(m).c_str(),
+                rot, trans);
+    if (full.std_dev_covariance.available)
+      std::printf("; / covariance prediction: rotation %.2f translation %.2f",
+                  std::sqrt(sq.head<3>().sum() / (factor * cov.head<3>().squaredNorm())),
+                  std::sqrt(sq.tail<3>().sum() / (factor * cov.tail<3>().squaredNorm())));
+    std::printf("\n");
+    EXPECT_GT(rot, 1 / 1.5) << HandEyeMethodName(m);
+    EXPECT_LT(rot, 1.5) << HandEyeMethodName(m);
+    EXPECT_GT(trans, 1 / 1.5) << HandEyeMethodName(m);
+    EXPECT_LT(trans, 1.5) << HandEyeMethodName(m);
+  }
 }
 
 }  // namespace

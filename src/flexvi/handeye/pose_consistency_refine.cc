@@ -82,6 +82,13 @@ Rigid3 Perturbed(const Rigid3& t, const std::array<double, 6>& d) {
                 Eigen::Vector3d(t.translation() + Eigen::Vector3d(d[3], d[4], d[5])));
 }
 
+// Residuals of every pose in the perturbations dx, dc of X and C.
+void AddPoses(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, const Rigid3& X, const Rigid3& C,
+              double sigma_r, double sigma_t, double* dx, double* dc, ceres::Problem* problem) {
+  for (size_t i = 0; i < G.size(); ++i)
+    problem->AddResidualBlock(PoseConsistencyError::Create(G[i], V[i], X, C, sigma_r, sigma_t), nullptr, dx, dc);
+}
+
 // RMS rotation (rad) and translation residual over the degrees of freedom.
 std::pair<double, double> ResidualLevels(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V, const Rigid3& X,
                                          const Rigid3& C) {
@@ -116,9 +123,7 @@ PoseConsistencyRefinement RefinePoseConsistency(const std::vector<Rigid3>& G, co
   for (int round = 0; round < o.rounds; ++round) {
     std::array<double, 6> dx{}, dc{};
     ceres::Problem problem;
-    for (size_t i = 0; i < G.size(); ++i)
-      problem.AddResidualBlock(PoseConsistencyError::Create(G[i], V[i], out.X, out.C, sigma_r, sigma_t), nullptr,
-                               dx.data(), dc.data());
+    AddPoses(G, V, out.X, out.C, sigma_r, sigma_t, dx.data(), dc.data(), &problem);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.logging_type = ceres::SILENT;
@@ -142,9 +147,7 @@ PoseConsistencyRefinement RefinePoseConsistency(const std::vector<Rigid3>& G, co
       // Re-linearise at the optimum (perturbations zero) with the noise levels just used.
       std::array<double, 6> zx{}, zc{};
       ceres::Problem at;
-      for (size_t i = 0; i < G.size(); ++i)
-        at.AddResidualBlock(PoseConsistencyError::Create(G[i], V[i], out.X, out.C, sigma_r, sigma_t), nullptr,
-                            zx.data(), zc.data());
+      AddPoses(G, V, out.X, out.C, sigma_r, sigma_t, zx.data(), zc.data(), &at);
       ceres::Covariance::Options co;
       co.algorithm_type = ceres::DENSE_SVD;
       ceres::Covariance cov(co);
