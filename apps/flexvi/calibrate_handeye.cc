@@ -293,9 +293,21 @@ void Run(const HandEyeArgs& a) {
     r.X = refined.X;
     reprojection_rms = refined.rms_px;
     EvaluateHandEye(poses, o, &r);
-    // The uncertainty figures belong to the pose-consistency solution it started from.
-    if (r.std_dev.available)
-      r.std_dev.method += ", of the pose-consistency solution the corner refinement starts from (not re-run per resample)";
+    // std_dev: the same bootstrap over poses, each resample refined on its views' corners.
+    const auto& V = poses.T_camera_target;
+    r.std_dev = BootstrapHandEye(g.size(), refined.X, o, [&](const std::vector<size_t>& idx) {
+      std::vector<Rigid3> gb, vb;
+      std::vector<CornerObservations> views;
+      for (size_t i : idx) {
+        gb.push_back(g[i]);
+        vb.push_back(V[i]);
+        views.push_back(from_images.corners[i]);
+      }
+      const std::string degenerate = MotionDegeneracy(BuildMovements(gb, vb, o.pairs), o);
+      Require(degenerate.empty(), degenerate);
+      return RefineHandEyeByReprojection(from_images.camera, gb, views, refined.X, refined.C).X;
+    });
+    if (r.std_dev.available) r.std_dev.method += ", each resample refined on its corners";
     r.std_dev_covariance = HandEyeStdDev();
     r.std_dev_covariance.reason = "not computed for the corner (reprojection) refinement";
     Info("refined on the corners' reprojection error: RMS " + std::to_string(refined.rms_px) + " px");

@@ -102,6 +102,8 @@ import json, sys
 truth = json.load(open(sys.argv[1]))["truth_T_flange_camera"]
 x = json.load(open(sys.argv[2]))["T_flange_camera"]
 assert max(abs(x[i][3] - truth[i][3]) for i in range(3)) < 1.0, (x, truth)
+r = json.load(open(sys.argv[2]))
+assert "refined on its corners" in r["std_dev_method"] and r["std_dev_covariance"] is None, r["std_dev_method"]
 assert max(abs(x[i][j] - truth[i][j]) for i in range(3) for j in range(3)) < 0.002
 PY
 printf '{"units": "mm", "poses": [{"T_base_flange": [[1.3,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}' >"$T/bad_rot.json"

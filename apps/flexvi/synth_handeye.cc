@@ -12,18 +12,21 @@ namespace {
 struct SynthHandEyeArgs {
   std::string output;
   SynthHandEyeOptions options;
+  double x_rotation_deg = -1;  // < 0: the default X
 };
 
 void Run(const SynthHandEyeArgs& a) {
   RequireWritableOutput(a.output);
-  const SynthHandEyeSet s = MakeSyntheticHandEye(a.options);
+  SynthHandEyeOptions o = a.options;
+  if (a.x_rotation_deg >= 0) o.x_rotation_vector = o.x_rotation_vector.normalized() * (a.x_rotation_deg * M_PI / 180.0);
+  const SynthHandEyeSet s = MakeSyntheticHandEye(o);
   nlohmann::json doc = nlohmann::json::parse(PoseSetToJson(s.poses));
   doc["truth"] = {{"T_flange_camera", MatrixJson(s.T_flange_camera.Matrix())},
                   {"T_base_target", MatrixJson(s.T_base_target.Matrix())},
                   {"outlier_poses", s.outliers}};
   WriteFileAtomically(a.output, doc.dump(1));
-  std::printf("wrote %d poses (%zu outliers) to %s; the truth is in its \"truth\" entry\n",
-              a.options.num_poses, s.outliers.size(), a.output.c_str());
+  std::printf("wrote %zu poses (%zu outliers) to %s; the truth is in its \"truth\" entry\n",
+              s.poses.T_base_flange.size(), s.outliers.size(), a.output.c_str());
 }
 
 }  // namespace
@@ -38,6 +41,12 @@ void AddSynthHandEye(CLI::App* synth) {
   cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->capture_default_str();
   cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->capture_default_str();
   cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->capture_default_str();
+  cmd->add_option("--half-turns", o.num_half_turns,
+                  "extra poses: earlier ones with the camera turned by --half-turn-deg about its optical axis")
+      ->check(CLI::Range(0, 100000))->capture_default_str();
+  cmd->add_option("--half-turn-deg", o.half_turn_deg, "degrees, for --half-turns")->capture_default_str();
+  cmd->add_option("--x-rotation-deg", args->x_rotation_deg,
+                  "turn the true T_flange_camera by this angle about its default axis (default: its own, 75.6 degrees)");
   cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->callback([args]() { Run(*args); });

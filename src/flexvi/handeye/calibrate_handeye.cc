@@ -250,7 +250,8 @@ void CheckOtherSetup(const PoseSet& poses, const HandEyeOptions& o, HandEyeResul
   if (misfit[0] > 3 * misfit[1] && misfit[0] - misfit[1] > 0.05)
     r->warnings.push_back("the poses fit the " + std::string(name) + " setup far better: movement rotation misfit " +
                           Format("%.3g deg against %.3g deg in this setup", misfit[1], misfit[0]) +
-                          " (Park-Martin in both); check --setup");
+                          " (Park-Martin in both); check --setup, and whether the camera poses are inverted "
+                          "(which looks the same to the rotations)");
 }
 
 // Where the target is, without its geometry (a pose file's target frame need not have its

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <numeric>
+#include <Eigen/Eigenvalues>
 #include <random>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -301,28 +302,58 @@ SynthHandEyeOptions NearHalfTurnX() {
   return so;
 }
 
+// Park-Martin as the paper states it, with the log map's own signs (the control: it shows
+// that the sets below do flip signs).
+Eigen::Matrix3d NaiveParkRotation(const PoseSet& p, PairMode pairs) {
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  for (const auto& mv : BuildMovements(p.T_base_flange, p.T_camera_target, pairs))
+    m += LogSO3(mv.B.RotationMatrix()) * LogSO3(mv.A.RotationMatrix()).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m.transpose() * m);
+  return NearestRotation(eig.operatorInverseSqrt() * m.transpose());
+}
+
 // X near 180 degrees (as on the real rig) and movements within noise of 180 degrees, where
-// the log map's sign is a coin toss: every method stays as accurate as without them.
+// the log map's sign is a coin toss: 20 poses in a row plus 2 half turns of 179.95 degrees,
+// each right after its original, as consecutive pairs and as all pairs. Every method stays
+// as accurate as on the 20 poses alone.
 TEST(HandEyeNumericsTest, HalfTurnsInXAndInMovements) {
-  for (int seed = 1; seed <= 4; ++seed) {
+  double naive_worst = 0;
+  for (int seed = 1; seed <= 10; ++seed) {
     SynthHandEyeOptions so = NearHalfTurnX();
     so.seed = seed;
-    so.num_half_turns = 2;  // two movements of 179.95 degrees (and others near 180)
+    so.max_rotation_deg = 45;  // movements of about 20 to 90 degrees
+    so.num_half_turns = 2;
     const auto s = MakeSyntheticHandEye(so);
+    PoseSet p = s.poses;  // poses 20.. are half turns of poses 0..: put each after its original
+    p.T_base_flange.clear();
+    p.T_camera_target.clear();
+    for (int i = 0; i < so.num_poses; ++i)
+      for (int k : {i, i < so.num_half_turns ? so.num_poses + i : -1})
+        if (k >= 0) {
+          p.T_base_flange.push_back(s.poses.T_base_flange[k]);
+          p.T_camera_target.push_back(s.poses.T_camera_target[k]);
+        }
     so.num_half_turns = 0;
     const auto plain = MakeSyntheticHandEye(so);  // the same first 20 poses
-    for (HandEyeMethod m : kAllMethods) {
-      HandEyeOptions o;
-      o.method = m;
-      o.bootstrap_samples = 0;
-      const auto r = CalibrateHandEye(s.poses, o);
-      const double err = RotationAngleBetween(r.X, s.T_flange_camera) / kDeg;
-      const double err_plain = RotationAngleBetween(CalibrateHandEye(plain.poses, o).X, s.T_flange_camera) / kDeg;
-      EXPECT_GT(r.near_half_turn_movements, 2);
-      EXPECT_LT(err, std::max(0.1, 3 * err_plain)) << HandEyeMethodName(m) << " seed " << seed;
-      EXPECT_LT(TranslationDistance(r.X, s.T_flange_camera), 2.0) << HandEyeMethodName(m) << " seed " << seed;
+    for (PairMode pairs : {PairMode::kConsecutive, PairMode::kAll}) {
+      naive_worst = std::max(naive_worst, RotationAngleBetween(Rigid3(NaiveParkRotation(p, pairs), Eigen::Vector3d::Zero()),
+                                                               Rigid3(s.T_flange_camera.rotation(), Eigen::Vector3d::Zero())) / kDeg);
+      for (HandEyeMethod m : kAllMethods) {
+        HandEyeOptions o;
+        o.method = m;
+        o.pairs = pairs;
+        o.bootstrap_samples = 0;
+        const auto r = CalibrateHandEye(p, o);
+        const double err = RotationAngleBetween(r.X, s.T_flange_camera) / kDeg;
+        const double err_plain = RotationAngleBetween(CalibrateHandEye(plain.poses, o).X, s.T_flange_camera) / kDeg;
+        EXPECT_GE(r.near_half_turn_movements, 2);
+        EXPECT_LT(err, std::max(0.1, 3 * err_plain)) << HandEyeMethodName(m) << " seed " << seed;
+        EXPECT_LT(TranslationDistance(r.X, s.T_flange_camera), 2.0) << HandEyeMethodName(m) << " seed " << seed;
+      }
     }
   }
+  std::printf("Park-Martin with the log map's own signs: worst rotation error %.2f deg\n", naive_worst);
+  EXPECT_GT(naive_worst, 1.0);  // the sets do reach the sign flip
 }
 
 // The same poses in mm and in m give the same X, to 1e-9 relative, for every method (X
