@@ -283,13 +283,24 @@ void Run(const HandEyeArgs& a) {
     r = after;
   }
   double reprojection_rms = -1;
-  if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined) {
+  if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined && elim.done)
+    Info("the corner refinement is not run after outlier elimination: X is the elimination's");
+  if (!from_images.corners.empty() && o.method == HandEyeMethod::kRefined && !elim.done) {
     // With images, the refinement minimises the corners' reprojection error instead.
     std::vector<Rigid3> g = poses.T_base_flange;
     if (o.setup == HandEyeSetup::kEyeToHand)
       for (auto& t : g) t = t.Inverse();
+    ReprojectionRefineOptions ro;
+    ro.solver = o.solver;
     const auto refined = RefineHandEyeByReprojection(from_images.camera, g, from_images.corners, r.X,
-                                                     MeanPose(r.fixed_per_pose));
+                                                     MeanPose(r.fixed_per_pose), ro);
+    r.has_solver = true;
+    r.converged = refined.converged;
+    r.solver_termination = "corner refinement: " + refined.termination;
+    r.solver_iterations = refined.iterations;
+    if (!refined.converged)
+      r.warnings.push_back("the corner refinement did not converge within " + std::to_string(o.solver.max_iterations) +
+                           " iterations (" + refined.termination + ")");
     r.X = refined.X;
     reprojection_rms = refined.rms_px;
     EvaluateHandEye(poses, o, &r);
@@ -305,7 +316,7 @@ void Run(const HandEyeArgs& a) {
       }
       const std::string degenerate = MotionDegeneracy(BuildMovements(gb, vb, o.pairs), o);
       Require(degenerate.empty(), degenerate);
-      return RefineHandEyeByReprojection(from_images.camera, gb, views, refined.X, refined.C).X;
+      return RefineHandEyeByReprojection(from_images.camera, gb, views, refined.X, refined.C, ro).X;
     });
     if (r.std_dev.available) r.std_dev.method += ", each resample refined on its corners";
     r.std_dev_covariance = HandEyeStdDev();

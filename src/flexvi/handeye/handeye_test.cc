@@ -570,6 +570,12 @@ TEST(HandEyeReprojectionTest, RecoversXFromCorners) {
   EXPECT_LT(RotationAngleBetween(r.X, s.T_flange_camera) / kDeg, 0.01);
   EXPECT_LT(TranslationDistance(r.X, s.T_flange_camera), 0.2);
   EXPECT_NEAR(r.rms_px, 0.2 * std::sqrt(2.0), 0.03);
+  EXPECT_TRUE(r.converged);
+  // Its tolerances are options; stopped after one iteration it says so.
+  ReprojectionRefineOptions stop;
+  stop.solver.max_iterations = 1;
+  stop.solver.function_tolerance = stop.solver.parameter_tolerance = stop.solver.gradient_tolerance = 0;
+  EXPECT_FALSE(RefineHandEyeByReprojection(camera, s.poses.T_base_flange, views, x0, s.T_base_target, stop).converged);
 }
 
 }  // namespace

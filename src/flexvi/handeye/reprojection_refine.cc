@@ -49,9 +49,16 @@ struct HandEyeCornerError {
 
 }  // namespace
 
+void ReprojectionRefineOptions::Check() const {
+  solver.Check();
+  Require(huber_px > 0, "the Huber loss scale must be positive (pixels)");
+}
+
 ReprojectionRefinement RefineHandEyeByReprojection(const Camera& camera, const std::vector<Rigid3>& G,
                                                    const std::vector<CornerObservations>& views,
-                                                   const Rigid3& X0, const Rigid3& C0) {
+                                                   const Rigid3& X0, const Rigid3& C0,
+                                                   const ReprojectionRefineOptions& o) {
+  o.Check();
   Require(G.size() == views.size() && G.size() >= 3, "reprojection refinement needs 3 or more views");
   std::array<double, 6> x = ToRotationVectorTranslation(X0), c = ToRotationVectorTranslation(C0);
   ceres::Problem problem;
@@ -60,15 +67,21 @@ ReprojectionRefinement RefineHandEyeByReprojection(const Camera& camera, const s
     for (size_t k = 0; k < views[i].object_points.size(); ++k, ++count)
       problem.AddResidualBlock(
           HandEyeCornerError::Create(camera, G[i], views[i].object_points[k], views[i].image_points[k]),
-          new ceres::HuberLoss(2.0), x.data(), c.data());
+          new ceres::HuberLoss(o.huber_px), x.data(), c.data());
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.logging_type = ceres::SILENT;
-  so.max_num_iterations = 100;
+  so.max_num_iterations = o.solver.max_iterations;
+  so.function_tolerance = o.solver.function_tolerance;
+  so.parameter_tolerance = o.solver.parameter_tolerance;
+  so.gradient_tolerance = o.solver.gradient_tolerance;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   Require(summary.IsSolutionUsable(), "hand-eye reprojection refinement failed: " + summary.message);
   ReprojectionRefinement out;
+  out.converged = summary.termination_type != ceres::NO_CONVERGENCE;
+  out.termination = summary.message;
+  out.iterations = static_cast<int>(summary.iterations.size());
   out.X = FromRotationVectorTranslation(x);
   out.C = FromRotationVectorTranslation(c);
   double sq = 0;

@@ -10,6 +10,7 @@
 
 #include "flexvi/camera/camera.h"
 #include "flexvi/geometry/rigid3.h"
+#include "flexvi/handeye/pose_consistency_refine.h"
 
 namespace flexvi {
 
@@ -22,10 +23,20 @@ struct ReprojectionRefinement {
   Rigid3 X;
   Rigid3 C;
   double rms_px = 0;
+  bool converged = true;     // Ceres met a tolerance within max_iterations
+  std::string termination;   // Ceres' message
+  int iterations = 0;
+};
+
+struct ReprojectionRefineOptions {
+  HandEyeSolverOptions solver;  // iterations and tolerances (its rounds are not used)
+  double huber_px = 2.0;        // robust loss scale: corners off by more count linearly
+  void Check() const;
 };
 
 ReprojectionRefinement RefineHandEyeByReprojection(const Camera& camera, const std::vector<Rigid3>& G,
                                                    const std::vector<CornerObservations>& views,
-                                                   const Rigid3& X0, const Rigid3& C0);
+                                                   const Rigid3& X0, const Rigid3& C0,
+                                                   const ReprojectionRefineOptions& options = {});
 
 }  // namespace flexvi
