@@ -230,7 +230,14 @@ void Run(const HandEyeArgs& a) {
   ImagePoses from_images;
   if (a.poses.empty()) from_images = PosesFromImages(a);
   const PoseSet poses = a.poses.empty() ? from_images.poses : LoadPoseSet(a.poses);
-  HandEyeResult r = CalibrateHandEye(poses, o);
+  // With outlier elimination this run only checks the poses and collects their warnings;
+  // the result and its std devs come from the elimination below.
+  HandEyeOptions first = o;
+  if (a.outliers == "precision") {
+    first.bootstrap_samples = 0;
+    if (!IsMovementMethod(first.method)) first.method = HandEyeMethod::kParkMartin;
+  }
+  HandEyeResult r = CalibrateHandEye(poses, first);
   Elimination elim;
   if (a.outliers == "precision") {
     // Outlier elimination by precision assessment: X from the movements it keeps, with a
