@@ -31,5 +31,5 @@ w, h = m[0].imagersize(); fs.write("image_width", int(w)); fs.write("image_heigh
 fs.release()
 PY
 # The later pairs, by file number (the bench lists them beside the corners).
-check=$("$BUILD/bin/flexvi" check stereo --stereo "$T/stereo.yaml" --pairs "$T/corners.vnl.later-pairs" 2>/dev/null)
+check=$("$BUILD/bin/flexvi" check stereo --stereo "$T/stereo.yaml" --pairs "$T/corners.vnl.later-pairs" --pattern chessboard:9x7:20 2>/dev/null)
 echo "| mrcal 2.2 joint solve on our corners, first 72 pairs ($(echo "$end - $start" | bc) s) | $check |"

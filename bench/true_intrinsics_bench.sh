@@ -9,9 +9,9 @@ SHARED=$2
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 IMAGES="$SHARED/data/stereo-chessboard-9x7/cam1_*.jpg"
-"$FLEXVI" detect --images "$IMAGES" -o "$T/warm.json" 2>/dev/null  # fill the cache
+"$FLEXVI" detect --images "$IMAGES" --pattern chessboard:9x7:20 -o "$T/warm.json" 2>/dev/null  # fill the cache
 start=$(date +%s.%N)
-"$FLEXVI" experiment true-intrinsics --images "$IMAGES" --out "$T/ours" --runs 1000 --size 12 --seed 1 >/dev/null 2>&1
+"$FLEXVI" experiment true-intrinsics --images "$IMAGES" --pattern chessboard:9x7:20 --out "$T/ours" --runs 1000 --size 12 --seed 1 >/dev/null 2>&1
 ours=$(echo "$(date +%s.%N) - $start" | bc)
 start=$(date +%s.%N)
 /usr/bin/python3 "$SHARED/peers/opencv_pipeline.py" bootstrap --images "$IMAGES" --pattern 9x7 --square 20 \

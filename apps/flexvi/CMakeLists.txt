@@ -9,4 +9,5 @@ set_target_properties(flexvi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINAR
 if(FLEXVI_BUILD_TESTS)
   add_test(NAME flexvi_cli_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(flexvi_cli_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
 endif()

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/calib/image_set_checks.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/io/camera_yaml.h"
@@ -53,8 +54,20 @@ void Run(const CalibrateCameraArgs& a) {
   if (!a.ros_output.empty()) WriteFileAtomically(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
   for (const auto& v : r.views)
     if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
+  const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());
+  const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
+  for (const auto& w : coverage.warnings) Info("warning: " + w);
+  if (mixed.looks_mixed) Info("warning: " + mixed.warning);
   if (a.json) {
-    std::cout << CalibrationJson(r, pattern, skipped).dump(1) << "\n";
+    nlohmann::json j = CalibrationJson(r, pattern, skipped);
+    j["coverage"] = CoverageJson(coverage);
+    j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
+                          {"warning", mixed.warning}};
+    if (mixed.checked) {
+      j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
+      j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;
+    }
+    std::cout << j.dump(1) << "\n";
     return;
   }
   const auto& p = r.camera.params();
@@ -65,6 +78,7 @@ void Run(const CalibrateCameraArgs& a) {
     std::printf("%-3s %14.6f +- %.6f\n", IntrinsicNames()[i], p[i], r.std_dev[i]);
   if (r.board_warp_estimated)
     std::printf("board bow %.4f %.4f %s\n", r.board_warp.x(), r.board_warp.y(), pattern.unit.c_str());
+  PrintCoverage(coverage);
   std::printf("written %s\n", a.output.c_str());
 }
 

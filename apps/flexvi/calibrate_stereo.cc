@@ -37,7 +37,10 @@ void Run(const CalibrateStereoArgs& a) {
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   RequireWritableOutput(a.output);
   for (const auto* f : {&a.ros_left, &a.ros_right})
-    if (!f->empty()) RequireWritableOutput(*f);
+    if (!f->empty()) {
+      RequireWritableOutput(*f);
+      MetresPerUnit(pattern.unit);  // ROS files are in metres: a unit we cannot convert fails now
+    }
   Require(!a.fix_intrinsics || (!a.left_camera.empty() && !a.right_camera.empty()),
           "--fix-intrinsics needs --left-camera and --right-camera (OpenCV YAML files)");
   const DetectedPairs d = DetectStereoPairs(a.images, pattern);
@@ -77,10 +80,17 @@ void Run(const CalibrateStereoArgs& a) {
   }
   const StereoRectification rect = Rectify({r.left, r.right, r.T_right_left});
   WriteFileAtomically(a.output, StereoToOpenCVYaml(r, rect, pattern));
-  if (!a.ros_left.empty()) WriteFileAtomically(a.ros_left, CameraToRosCameraInfoYaml(r.left, "left"));
-  if (!a.ros_right.empty()) WriteFileAtomically(a.ros_right, CameraToRosCameraInfoYaml(r.right, "right"));
+  const StereoRig rig{r.left, r.right, r.T_right_left};
+  if (!a.ros_left.empty())
+    WriteFileAtomically(a.ros_left, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, true, "left"));
+  if (!a.ros_right.empty())
+    WriteFileAtomically(a.ros_right, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, false, "right"));
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
+  const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);
+  const ImageCoverage right_coverage = MeasureCoverage(Side(d.pairs, false), d.width, d.height);
+  for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
+  for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
   if (!r.metric_note.empty()) Info(r.metric_note);
   if (a.json) {
     nlohmann::json pairs = nlohmann::json::array();
@@ -107,10 +117,12 @@ void Run(const CalibrateStereoArgs& a) {
                         {"pairs_used", r.pairs_used},
                         {"corners_rejected", r.corners_rejected},
                         {"focal_scale", r.focal_scale},
-                        {"metric_bias_before", r.metric_bias_before},
-                        {"metric_bias_after", r.metric_bias_after},
+                        {"metric_bias_before", r.metric_computed ? nlohmann::json(r.metric_bias_before) : nlohmann::json()},
+                        {"metric_bias_after", r.metric_computed ? nlohmann::json(r.metric_bias_after) : nlohmann::json()},
                         {"metric_note", r.metric_note},
+                        {"metric_cross_validation", MetricCrossValidationJson(r.metric_cv)},
                         {"pairs", pairs},
+                        {"coverage", {{"left", CoverageJson(left_coverage)}, {"right", CoverageJson(right_coverage)}}},
                         {"unmatched_images", d.unmatched},
                         {"target_not_found", not_found}};
     std::cout << j.dump(1) << "\n";
@@ -122,6 +134,9 @@ void Run(const CalibrateStereoArgs& a) {
     std::printf("metric depth: focal lengths scaled by %.5f; calibration pairs' mean neighbour-distance error "
                 "%+.4f -> %+.4f %s\n",
                 r.focal_scale, r.metric_bias_before, r.metric_bias_after, pattern.unit.c_str());
+  PrintMetricCrossValidation(r.metric_cv, pattern.unit);
+  PrintCoverage(left_coverage, "left");
+  PrintCoverage(right_coverage, "right");
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -132,8 +147,8 @@ void AddCalibrateStereo(CLI::App* calibrate) {
   auto* cmd = calibrate->add_subcommand("stereo", "both cameras of a stereo rig and their relative pose");
   args->images.Add(cmd);
   cmd->add_option("-o,--output", args->output, "stereo YAML (OpenCV keys M1 D1 M2 D2 R T E F R1 R2 P1 P2 Q)")->required();
-  cmd->add_option("--ros-left", args->ros_left, "also write the left camera's ROS camera_info YAML");
-  cmd->add_option("--ros-right", args->ros_right, "also write the right camera's ROS camera_info YAML");
+  cmd->add_option("--ros-left", args->ros_left, "also write the left camera's ROS camera_info YAML (rectification R1, rectified P1, metres)");
+  cmd->add_option("--ros-right", args->ros_right, "also write the right camera's ROS camera_info YAML (R2, P2 with Tx = -fx' baseline in metres)");
   cmd->add_flag("--fix-intrinsics", args->fix_intrinsics, "keep the intrinsics of --left-camera/--right-camera");
   cmd->add_option("--left-camera", args->left_camera, "left camera file (OpenCV YAML)");
   cmd->add_option("--right-camera", args->right_camera, "right camera file (OpenCV YAML)");

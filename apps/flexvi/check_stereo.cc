@@ -1,5 +1,6 @@
 // flexvi check stereo: the rig's accuracy from the target's own geometry: every
-// triangulated neighbour distance against the nominal spacing.
+// triangulated neighbour distance against the nominal spacing, by the one definition the
+// metric depth step uses too (NeighbourDistanceErrors, docs/conventions.md).
 #include <algorithm>
 #include <iostream>
 #include <memory>
@@ -42,6 +43,9 @@ void Run(const CheckStereoArgs& a) {
                                  {"distances", c.distances},
                                  {"nominal", pattern.spacing},
                                  {"unit", pattern.unit},
+                                 {"error_definition",
+                                  "(p_b - p_a) . R n / |n| - |n|: triangulated neighbour vector along the board's "
+                                  "direction n (rotation R of the pair's rigid board pose) minus the nominal length"},
                                  {"mean_error", c.mean_error},
                                  {"std_error", c.std_error},
                                  {"mean_abs_error", c.mean_abs_error},
@@ -50,7 +54,8 @@ void Run(const CheckStereoArgs& a) {
               << "\n";
     return;
   }
-  std::printf("%d pairs, %d neighbour distances against %.4g %s: mean error %+.4f, std %.4f, MAE %.4f, max %.4f %s\n",
+  std::printf("%d pairs, %d neighbour distances (along the board's axes) against %.4g %s: mean error %+.4f, std "
+              "%.4f, MAE %.4f, max %.4f %s\n",
               c.pairs_checked, c.distances, pattern.spacing, unit.c_str(), c.mean_error, c.std_error,
               c.mean_abs_error, c.max_abs_error, unit.c_str());
   // The pair farthest off on average, and whether its two views explain it.

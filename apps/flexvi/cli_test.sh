@@ -50,20 +50,37 @@ grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "
 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/undist" >/dev/null \
   && [ -s "$T/undist/img_000.png" ] && ok || bad "undistort"
 # A second run uses the cache.
-"$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/c1.yaml" --cache "$T/cache" >/dev/null 2>&1
-"$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/c2.yaml" --cache "$T/cache" >/dev/null 2>&1
+"$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/c1.yaml" --cache "$T/cache" >/dev/null 2>&1
+"$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/c2.yaml" --cache "$T/cache" >/dev/null 2>&1
 [ "$(ls "$T/cache" | wc -l)" -eq 14 ] && ok || bad "cache holds one entry per image"
 
-expect_error "glob matches nothing" "$T/o1.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.bmp" -o "$T/o1.yaml"
-expect_error "missing folder" "$T/o2.yaml" "$FLEXVI" calibrate camera --images "$T/nope/*.png" -o "$T/o2.yaml"
+expect_error "glob matches nothing" "$T/o1.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.bmp" -o "$T/o1.yaml"
+expect_error "missing folder" "$T/o2.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/nope/*.png" -o "$T/o2.yaml"
 expect_error "wrong pattern" "$T/o3.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[0-2].png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
 expect_error "malformed pattern" "$T/o4.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern 9x7 -o "$T/o4.yaml"
-expect_error "too few views" "$T/o5.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
-expect_error "unknown option" "$T/o6.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"
+expect_error "no --pattern" "$T/o9.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/o9.yaml" --no-cache
+expect_error "too few views" "$T/o5.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
+expect_error "unknown option" "$T/o6.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"
 mkdir -p "$T/corrupt" && cp "$T/set/img_000.png" "$T/set/img_001.png" "$T/set/img_002.png" "$T/corrupt/" && echo junk >"$T/corrupt/img_003.png"
-expect_error "corrupt image" "$T/o7.yaml" "$FLEXVI" calibrate camera --images "$T/corrupt/*.png" -o "$T/o7.yaml" --no-cache
-expect_error "output folder missing" "$T/no/o8.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
+expect_error "corrupt image" "$T/o7.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/corrupt/*.png" -o "$T/o7.yaml" --no-cache
+expect_error "output folder missing" "$T/no/o8.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
 expect_error "missing camera file" "$T/u" "$FLEXVI" undistort --camera "$T/none.yaml" --images "$T/set/img_000.png" --out-dir "$T/u"
+
+# The demo: recovered values against the truth in std devs, and what that means.
+"$FLEXVI" demo --out "$T/demo" --views 16 --seed 2 >"$T/demo.txt" 2>/dev/null || bad "demo"
+python3 - "$T/demo.txt" <<'PY' && ok || bad "demo compares with the truth in std devs"
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+rows = {l.split()[0]: l.split() for l in lines if l.split() and l.split()[0] in ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")}
+assert len(rows) == 9, lines
+for name, r in rows.items():
+    true, est, err, sd, z, z_ideal = map(float, r[1:7])
+    assert abs(err - (est - true)) < 1e-5 and abs(z - err / sd) < 0.01 + 1e-3 * abs(z), r
+    # On the true corners plus independent noise the std devs hold.
+    assert abs(z_ideal) < 4.5, r
+assert any(l.startswith("meaning: ") for l in lines)
+assert any("corners rejected" in l or "no corner rejected" in l for l in lines)
+PY
 
 # Hand-eye from a synthetic pose set: the truth is in the file.
 "$FLEXVI" synth handeye -o "$T/he.json" --seed 2 >/dev/null || bad "synth handeye"
@@ -116,7 +133,7 @@ expect_error "degenerate motions" "$T/h4.yaml" "$FLEXVI" calibrate handeye --pos
 "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h5.yaml" --allow-degenerate >/dev/null 2>&1 && grep -q "warnings" "$T/h5.yaml" && ok || bad "--allow-degenerate keeps the warning"
 
 # True intrinsics on the synthetic set: the files and their columns.
-"$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti" --runs 12 --size 6 \
+"$FLEXVI" experiment true-intrinsics --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti" --runs 12 --size 6 \
   --sizes 4,8 >/dev/null 2>&1 || bad "experiment true-intrinsics"
 head -1 "$T/ti/runs.csv" | grep -q '^rms,fx,fy,cx,cy,k1,k2,p1,p2,k3' && [ "$(wc -l <"$T/ti/runs.csv")" -eq 13 ] && ok || bad "runs.csv"
 python3 - "$T/ti/summary.json" <<'PY' && ok || bad "true-intrinsics summary.json"
@@ -126,9 +143,14 @@ p = s["parameters"]
 for k in ("rms", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"):
     assert {"mean", "std", "runs_kept", "runs_dropped"} <= set(p[k]), k
 assert abs(p["fx"]["mean"] - 2600) < 10 and len(s["spread_vs_size"]) == 2 and "all_images" in s
+# Which model the runs used, and the default model's calibration beside it.
+assert s["model"].startswith("OpenCV") and abs(s["all_images_default_model"]["fx"]["value"] - 2600) < 10, s["model"]
 PY
+grep -q '^unit: mm' "$T/ti/camera.yaml" && grep -q '^pattern: "chessboard:9x7:20mm"' "$T/ti/camera.yaml" \
+  && grep -q '^intrinsics_std_dev:' "$T/ti/camera.yaml" && grep -q '^std_dev_method:' "$T/ti/camera.yaml" \
+  && grep -q '^method: "true intrinsics: means of .* model OpenCV' "$T/ti/camera.yaml" && ok || bad "true-intrinsics camera.yaml"
 if command -v gnuplot >/dev/null; then [ -s "$T/ti/hist_fx.png" ] && [ -s "$T/ti/spread_vs_size.png" ] && ok || bad "figures"; fi
-expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
+expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" experiment true-intrinsics --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
 
 # Hand-eye outliers on a synthetic set with planted outlier poses.
 "$FLEXVI" synth handeye -o "$T/heo.json" --outliers 3 --seed 5 >/dev/null
@@ -164,41 +186,78 @@ distortion_coefficients: !!opencv-matrix
    data: [ 0., 0., 0., 0., 0. ]
 YAML
 "$FLEXVI" synth camera --out "$T/small" --camera "$T/small_cam.yaml" --views 4 --min-distance 800 --max-distance 1000 >/dev/null 2>&1 || bad "synth with a camera file"
-expect_error "stereo image sizes differ" "$T/s1.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-3].png" --right "$T/small/*.png" -o "$T/s1.yaml" --no-cache
+expect_error "stereo image sizes differ" "$T/s1.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/small/*.png" -o "$T/s1.yaml" --no-cache
 mkdir -p "$T/other" && cp "$T/set/img_000.png" "$T/other/view_900.png"
-expect_error "no common pairs" "$T/s2.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-3].png" --right "$T/other/*.png" -o "$T/s2.yaml" --no-cache
+expect_error "no common pairs" "$T/s2.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/other/*.png" -o "$T/s2.yaml" --no-cache
 printf '%s,%s\n' "$T/set/img_000.png" "$T/set/missing.png" >"$T/pairs.txt"
-expect_error "pairs list names a missing file" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pairs "$T/pairs.txt" -o "$T/s3.yaml"
-expect_error "too few pairs" "$T/s4.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[01].png" --right "$T/set/img_00[01].png" -o "$T/s4.yaml" --no-cache
+expect_error "pairs list names a missing file" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/pairs.txt" -o "$T/s3.yaml"
+expect_error "too few pairs" "$T/s4.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[01].png" --right "$T/set/img_00[01].png" -o "$T/s4.yaml" --no-cache
 
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   D="$SHARED/stereo-chessboard-9x7"
-  "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo.yaml" \
-    --ros-left "$T/left_ros.yaml" --cache "$T/cache" --json >"$T/stereo.json" 2>/dev/null || bad "calibrate stereo (real)"
+  "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo.yaml" \
+    --ros-left "$T/left_ros.yaml" --ros-right "$T/right_ros.yaml" --cache "$T/cache" --json >"$T/stereo.json" 2>/dev/null || bad "calibrate stereo (real)"
   python3 - "$T/stereo.json" <<'PY' && ok || bad "stereo JSON"
 import json, sys
 r = json.load(open(sys.argv[1]))
 for k in ("rms", "M1", "D1", "M2", "D2", "R", "T", "E", "F", "pairs"):
     assert k in r, k
-assert abs(r["F"][2][2] - 1) < 1e-12
+# F against the file's own M1, M2, R, T: F ~ M2^-T [T]x R M1^-1 (up to scale).
+def mul(a, b): return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+def tr(a): return [list(x) for x in zip(*a)]
+def inv_k(k):  # inverse of an upper-triangular camera matrix with skew 0
+    fx, cx, fy, cy = k[0][0], k[0][2], k[1][1], k[1][2]
+    return [[1 / fx, 0, -cx / fx], [0, 1 / fy, -cy / fy], [0, 0, 1]]
+t = r["T"]
+tx = [[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]]
+f = mul(mul(tr(inv_k(r["M2"])), mul(tx, r["R"])), inv_k(r["M1"]))
+scale = f[2][2]
+assert max(abs(f[i][j] / scale - r["F"][i][j]) / max(1e-12, abs(r["F"][i][j])) for i in range(3) for j in range(3)
+           if abs(r["F"][i][j]) > 1e-9) < 1e-6, (f, r["F"])
 rejected = [p for p in r["pairs"] if not p["used"]]
 # About a third of these captures are not simultaneous; each rejection says why.
 assert 20 <= len(rejected) <= 60 and all(p["reason"] for p in rejected), len(rejected)
 assert r["rms"] < 0.3
-# The metric depth step: a small focal scale that zeroes the kept pairs' mean distance error.
+# The metric depth step, kept by its 5-fold cross-validation on these pairs (measured:
+# held-out bias -0.0055 mm without, -0.0004 with; MAE 0.0352, 0.0346), a small focal scale.
+cv = r["metric_cross_validation"]
+assert len(cv["folds"]) == 5 and cv["applied"] == (r["focal_scale"] != 1), cv
 assert 0.98 < r["focal_scale"] < 1.02 and r["focal_scale"] != 1, r["focal_scale"]
-assert abs(r["metric_bias_after"]) < 1e-3 and abs(r["metric_bias_before"]) > abs(r["metric_bias_after"])
+# Held out, neighbours of 20.0 mm squares triangulate within the issue's goal.
+assert cv["mae_with"] < 0.045 and abs(cv["bias_with"]) < 0.005, cv
+# Coverage of camera 1 (left): no corner left of x = 156 px or below y = 935 px.
+left = r["coverage"]["left"]
+assert 150 < left["corners_x"][0] < 160 and 930 < left["corners_y"][1] < 940, left
+assert any("left of x" in w for w in left["warnings"]) and any("below y" in w for w in left["warnings"])
 PY
-  "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo_plain.yaml" \
+  python3 - "$T/stereo.json" "$T/left_ros.yaml" "$T/right_ros.yaml" <<'PY' && ok || bad "ROS stereo camera_info files"
+import json, math, re, sys
+r = json.load(open(sys.argv[1]))
+def matrix(text, key):
+    m = re.search(key + r":\s*rows: (\d+)\s*cols: (\d+)\s*data: \[([^\]]*)\]", text)
+    return [float(x) for x in m.group(3).split(",")]
+left, right = (open(f).read() for f in sys.argv[2:4])
+p1, p2 = matrix(left, "projection_matrix"), matrix(right, "projection_matrix")
+# ROS's StereoCameraModel: baseline = -Tx / fx' in metres; the rig's is 53 mm.
+baseline_m = -p2[3] / p2[0]
+assert abs(baseline_m - math.sqrt(sum(x * x for x in r["T"])) / 1000) < 1e-9, baseline_m
+assert 0.05 < baseline_m < 0.056 and p1[3] == 0 and p1[0] == p2[0], (p1, p2)
+# Rectification rotations, not the identity of a single-camera file.
+r1 = matrix(left, "rectification_matrix")
+assert abs(r1[0] - 1) > 1e-6 and abs(sum(x * x for x in r1) - 3) < 1e-9, r1
+assert matrix(right, "camera_matrix")[0] == r["M2"][0][0]
+PY
+  "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo_plain.yaml" \
     --no-metric-scale --opencv-corners --cache "$T/cache" --json >"$T/stereo_plain.json" 2>/dev/null || bad "calibrate stereo --no-metric-scale --opencv-corners"
   python3 - "$T/stereo_plain.json" "$T/stereo.json" <<'PY' && ok || bad "stereo without the metric step, on OpenCV's corners"
 import json, sys
 plain, default = (json.load(open(f)) for f in sys.argv[1:3])
-assert plain["focal_scale"] == 1 and plain["metric_bias_after"] == 0, plain["focal_scale"]
+assert plain["focal_scale"] == 1 and plain["metric_bias_after"] is None, plain["focal_scale"]
+assert plain["metric_cross_validation"] is None
 # cornerSubPix's corners fit the model less well than the symmetry-refined ones.
 assert plain["rms"] > default["rms"], (plain["rms"], default["rms"])
 PY
-  "$FLEXVI" check stereo --stereo "$T/stereo.yaml" --left "$D/cam1_2*.jpg" --right "$D/cam2_2*.jpg" --cache "$T/cache" --json \
+  "$FLEXVI" check stereo --pattern chessboard:9x7:20 --stereo "$T/stereo.yaml" --left "$D/cam1_2*.jpg" --right "$D/cam2_2*.jpg" --cache "$T/cache" --json \
     >"$T/check.json" 2>/dev/null || bad "check stereo"
   python3 - "$T/check.json" <<'PY' && ok || bad "check stereo: 20.0 mm squares"
 import json, sys
@@ -212,7 +271,7 @@ import statistics
 m = [x["mean_error"] for x in p]; q = [x["predicted_bias"] for x in p]
 assert statistics.correlation(m, q) > 0.5, statistics.correlation(m, q)
 PY
-  "$FLEXVI" experiment stereo-repeatability --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --cache "$T/cache" \
+  "$FLEXVI" experiment stereo-repeatability --pattern chessboard:9x7:20 --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --cache "$T/cache" \
     --out "$T/srep" --runs 2 --subsets 5 --subset-size 15 >/dev/null 2>&1 || bad "experiment stereo-repeatability"
   python3 - "$T/srep/summary.json" <<'PY' && ok || bad "stereo-repeatability summary.json"
 import json, sys
@@ -223,10 +282,17 @@ for kind in ("repeatable", "plain"):
 PY
   "$FLEXVI" rectify --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --out-dir "$T/rect" >/dev/null \
     && [ -s "$T/rect/cam1_014_rectified.png" ] && ok || bad "rectify"
-  "$FLEXVI" triangulate --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --cache "$T/cache" \
+  "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --cache "$T/cache" \
     2>/dev/null | tail -n +2 | wc -l | grep -q '^63$' && ok || bad "triangulate the target's 63 corners"
-  "$FLEXVI" calibrate camera --images "$D/cam1_0*.jpg" -o "$T/real.yaml" \
+  "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$D/cam1_0*.jpg" -o "$T/real.yaml" \
     --cache "$T/cache" --json >"$T/real.json" 2>/dev/null || bad "real calibration failed"
+  "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$D/cam[12]_0[0-4]*.jpg" -o "$T/both.yaml" \
+    --cache "$T/cache" --json >"$T/both.json" 2>"$T/both.err" || bad "calibrate camera on both cameras' images"
+  python3 - "$T/both.json" <<'PY' && grep -q "look like more than one camera" "$T/both.err" && ok || bad "two cameras in one set are warned about"
+import json, sys
+m = json.load(open(sys.argv[1]))["mixed_cameras"]
+assert m["checked"] and m["looks_mixed"] and len(m["groups"]) == 2, m
+PY
   python3 - "$T/real.json" <<'PY' && ok || bad "real calibration result"
 import json, sys
 r = json.load(open(sys.argv[1]))

@@ -11,9 +11,15 @@ namespace flexvi::app {
 
 void DetectionArgs::Add(CLI::App* cmd, bool images_required) {
   auto* opt = cmd->add_option("--images", images, "image set: a quoted glob, a folder or a list file (.txt)");
-  if (images_required) opt->required();
-  cmd->add_option("--pattern", pattern, "kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20 (mm by default)")
-      ->capture_default_str();
+  // No default pattern: a default size would calibrate another board at the wrong scale.
+  auto* pattern_opt = cmd->add_option("--pattern", pattern,
+                                      "required: kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20 (mm by default)");
+  if (images_required) {
+    opt->required();
+    pattern_opt->required();
+  } else {
+    opt->needs(pattern_opt);
+  }
   cmd->add_option("--detector", detector, "chessboard detector: classic (findChessboardCorners) or sector (SB)")
       ->check(CLI::IsMember({"classic", "sector"}))
       ->capture_default_str();
@@ -40,7 +46,8 @@ void StereoImageArgs::Add(CLI::App* cmd) {
   cmd->add_option("--left", left, "left camera's images: quoted glob, folder or list file");
   cmd->add_option("--right", right, "right camera's images");
   cmd->add_option("--pairs", pairs_file, "pairs list instead: one 'left,right' line per pair");
-  cmd->add_option("--pattern", detection.pattern, "kind:COLSxROWS:SPACING[unit]")->capture_default_str();
+  cmd->add_option("--pattern", detection.pattern, "required: kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20")
+      ->required();
   cmd->add_option("--detector", detection.detector, "classic | sector")
       ->check(CLI::IsMember({"classic", "sector"}))->capture_default_str();
   cmd->add_option("--cache", detection.cache_dir, "detection cache folder (default ~/.cache/flexvi)");
@@ -124,6 +131,51 @@ nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
     rows.push_back(row);
   }
   return rows;
+}
+
+nlohmann::json CoverageJson(const ImageCoverage& c) {
+  return {{"cells_covered", c.cells_covered},
+          {"cells", "fraction of a 10 x 10 grid over the image holding at least one corner"},
+          {"corners_x", {c.min_x, c.max_x}},
+          {"corners_y", {c.min_y, c.max_y}},
+          {"image_corners_covered", {c.corner_covered[0], c.corner_covered[1], c.corner_covered[2], c.corner_covered[3]}},
+          {"warnings", c.warnings}};
+}
+
+void PrintCoverage(const ImageCoverage& c, const std::string& camera) {
+  std::printf("%scorners cover %.0f%% of the image (10 x 10 cells), x %.0f..%.0f px, y %.0f..%.0f px%s\n",
+              camera.empty() ? "" : (camera + ": ").c_str(), 100 * c.cells_covered, c.min_x, c.max_x, c.min_y,
+              c.max_y, c.warnings.empty() ? "" : " (see the warnings)");
+}
+
+nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv) {
+  if (cv.folds.empty()) return nullptr;
+  nlohmann::json folds = nlohmann::json::array();
+  for (const auto& f : cv.folds)
+    folds.push_back({{"train_pairs", f.train_pairs}, {"test_pairs_checked", f.test_pairs_checked},
+                     {"test_distances", f.test_distances}, {"focal_scale", f.focal_scale},
+                     {"bias_without", f.bias_without}, {"bias_with", f.bias_with},
+                     {"mae_without", f.mae_without}, {"mae_with", f.mae_with},
+                     {"rms_without", f.rms_without}, {"rms_with", f.rms_with}});
+  return {{"folds", folds},
+          {"folds_helped", cv.folds_helped},
+          {"bias_without", cv.bias_without},
+          {"bias_with", cv.bias_with},
+          {"mae_without", cv.mae_without},
+          {"mae_with", cv.mae_with},
+          {"rms_without", cv.rms_without},
+          {"rms_with", cv.rms_with},
+          {"applied", cv.helps},
+          {"criterion", "applied when the held-out |bias| is smaller with the step over all folds' neighbour "
+                        "distances together and in most folds"}};
+}
+
+void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::string& unit) {
+  if (cv.folds.empty()) return;
+  std::printf("metric depth step %s by %zu-fold cross-validation: held-out neighbour-distance bias %+.4f with, "
+              "%+.4f without, MAE %.4f with, %.4f without %s; |bias| smaller with it in %d of %zu folds\n",
+              cv.helps ? "kept" : "dropped", cv.folds.size(), cv.bias_with, cv.bias_without, cv.mae_with,
+              cv.mae_without, unit.c_str(), cv.folds_helped, cv.folds.size());
 }
 
 nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,

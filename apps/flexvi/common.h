@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "flexvi/calib/image_set_checks.h"
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/stereo_calibration.h"
 #include "flexvi/target/detect.h"
@@ -17,7 +18,7 @@ namespace flexvi::app {
 // Options every command that detects targets shares.
 struct DetectionArgs {
   std::string images;
-  std::string pattern = "chessboard:9x7:20";
+  std::string pattern;  // required (--pattern), no default
   std::string detector = "classic";  // classic | sector
   std::string cache_dir;             // empty: the default cache folder
   bool no_cache = false;
@@ -56,6 +57,15 @@ std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& patte
 nlohmann::json MatrixJson(const Eigen::MatrixXd& m);
 nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
                                const std::vector<std::pair<std::string, std::string>>& skipped);
+
+// The metric depth step's cross-validation evidence (null when not cross-validated), and
+// its summary lines on stdout.
+nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv);
+void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::string& unit);
+
+// The corners' coverage of the image (JSON, and one summary line on stdout).
+nlohmann::json CoverageJson(const ImageCoverage& c);
+void PrintCoverage(const ImageCoverage& c, const std::string& camera = "");
 
 void AddCalibrateCamera(CLI::App* calibrate);
 void AddDetect(CLI::App* app);

@@ -1,6 +1,7 @@
 // flexvi experiment true-intrinsics: the distribution of every intrinsic parameter over
 // many distinct random image subsets, its normal fit with iterated 3-sigma rejection, and
 // the fitted means as the camera ("true intrinsics"), beside the calibration on all images.
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -80,6 +81,22 @@ void Run(const TrueIntrinsicsArgs& a) {
   all_options.compute_std_dev = true;
   all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
   const MonoCalibrationResult all = CalibrateCamera(views, w, h, all_options);
+  // The model decides the numbers: on boards that bow, the flat model's focal length and
+  // principal point sit tens of pixels from the default model's. Say which, and show the
+  // default model's calibration on all images beside a flat-model run.
+  const std::string model = a.full_model ? "default (board bow + corner rejection, as calibrate camera)"
+                                         : "OpenCV (flat board, no corner rejection: the 2014 method)";
+  MonoCalibrationResult default_all;
+  if (!a.full_model) default_all = CalibrateCamera(views, w, h, MonoCalibrationOptions());
+  // The fitted means' own uncertainty: the subsets together use every image about equally,
+  // so the means are about as precise as one calibration on all N images; a calibration's
+  // spread falls as 1 / sqrt(images), hence the n-image subsets' spread times sqrt(n / N).
+  const double to_all = std::sqrt(static_cast<double>(a.size) / static_cast<double>(views.size()));
+  std::vector<double> mean_std_dev;
+  for (int c = 1; c < kTrueIntrinsicsColumns; ++c) mean_std_dev.push_back(r.fits[c].std * to_all);
+  const std::string std_dev_method = "spread of the " + std::to_string(r.runs_kept) + " kept " +
+                                     std::to_string(a.size) + "-image subset calibrations x sqrt(" +
+                                     std::to_string(a.size) + " / " + std::to_string(views.size()) + " images)";
 
   using nlohmann::json;
   const auto& names = TrueIntrinsicsColumnNames();
@@ -89,12 +106,14 @@ void Run(const TrueIntrinsicsArgs& a) {
                         {"runs_dropped", r.runs_dropped}, {"times_outside_band", r.fits[c].outside}};
     if (c == 0) continue;
     all_json[names[c]] = {{"value", all.camera.params()[c - 1]}, {"std_dev", all.std_dev[c - 1]}};
+    params[names[c]]["std_dev_of_mean"] = mean_std_dev[c - 1];
   }
   all_json["rms"] = all.rms_px;
   json summary = {{"subset_size", a.size},
                   {"runs", r.runs.size()},
                   {"seed", a.seed},
-                  {"model", a.full_model ? "board bow + corner rejection" : "OpenCV (flat board, no rejection)"},
+                  {"model", model},
+                  {"std_dev_of_mean_method", std_dev_method},
                   {"views", views.size()},
                   {"runs_kept", r.runs_kept},
                   {"runs_dropped", r.runs_dropped},
@@ -102,6 +121,14 @@ void Run(const TrueIntrinsicsArgs& a) {
                   {"rejection_rounds", r.rounds},
                   {"parameters", params},
                   {"all_images", all_json}};
+  if (!a.full_model) {
+    json d = json::object();
+    for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
+      d[names[c]] = {{"value", default_all.camera.params()[c - 1]}, {"std_dev", default_all.std_dev[c - 1]}};
+    d["rms"] = default_all.rms_px;
+    d["board_warp"] = {default_all.board_warp.x(), default_all.board_warp.y()};
+    summary["all_images_default_model"] = d;
+  }
 
   // Spread against the subset size, when asked.
   if (!sizes.empty()) {
@@ -136,7 +163,13 @@ void Run(const TrueIntrinsicsArgs& a) {
 
   WriteFileAtomically(a.out_dir + "/runs.csv", RunsCsv(r));
   WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
-  WriteFileAtomically(a.out_dir + "/camera.yaml", CameraToOpenCVYaml(r.camera));
+  WriteFileAtomically(a.out_dir + "/camera.yaml",
+                      EstimatedCameraToOpenCVYaml(r.camera,
+                                                  pattern,
+                                                  "true intrinsics: means of " + std::to_string(r.runs_kept) +
+                                                      " subset calibrations of " + std::to_string(a.size) +
+                                                      " images, model " + model,
+                                                  mean_std_dev, std_dev_method));
   std::string error;
   std::vector<std::string> stems;
   for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
@@ -152,10 +185,25 @@ void Run(const TrueIntrinsicsArgs& a) {
     WriteHistogramFigure(stems.back(), f, &error, false);
   }
   if (!RenderFigures(stems, &error)) Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
-  std::printf("%-4s %16s %12s   %16s %12s\n", "", "true (mean)", "subset std", "all images", "its std dev");
-  for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
-    std::printf("%-4s %16.6f %12.6f   %16.6f %12.6f\n", names[c], r.fits[c].mean, r.fits[c].std,
-                all.camera.params()[c - 1], all.std_dev[c - 1]);
+  std::printf("model of every run: %s\n", model.c_str());
+  std::printf("%-4s %16s %12s %12s   %16s %12s", "", "true (mean)", "subset std", "mean's std", "all images",
+              "its std dev");
+  if (!a.full_model) std::printf("   %16s %12s", "default model", "its std dev");
+  std::printf("\n");
+  for (int c = 1; c < kTrueIntrinsicsColumns; ++c) {
+    std::printf("%-4s %16.6f %12.6f %12.6f   %16.6f %12.6f", names[c], r.fits[c].mean, r.fits[c].std,
+                mean_std_dev[c - 1], all.camera.params()[c - 1], all.std_dev[c - 1]);
+    if (!a.full_model) std::printf("   %16.6f %12.6f", default_all.camera.params()[c - 1], default_all.std_dev[c - 1]);
+    std::printf("\n");
+  }
+  std::printf("mean's std: the subsets' spread x sqrt(%d / %zu images) (one calibration's precision on all images)\n",
+              a.size, views.size());
+  if (!a.full_model)
+    std::printf("the flat model puts fx %+.2f px, cx %+.2f px, cy %+.2f px from the default model (board bow %.3f, "
+                "%.3f %s; corner rejection) on all images: the model, not the noise; --full-model runs the default\n",
+                r.fits[1].mean - default_all.camera.fx(), r.fits[3].mean - default_all.camera.cx(),
+                r.fits[4].mean - default_all.camera.cy(), default_all.board_warp.x(), default_all.board_warp.y(),
+                pattern.unit.c_str());
   std::printf("%d runs kept, %d dropped, %zu failed; written %s (runs.csv, summary.json, camera.yaml, figures)\n",
               r.runs_kept, r.runs_dropped, r.failures.size(), a.out_dir.c_str());
 }
@@ -171,7 +219,8 @@ void AddExperimentTrueIntrinsics(CLI::App* experiment) {
   cmd->add_option("--size", args->size, "images per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
   cmd->add_option("--sizes", args->sizes, "also the spread for these sizes, e.g. 8,12,20");
   cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
-  cmd->add_flag("--full-model", args->full_model, "each subset with board bow and corner rejection (slower)");
+  cmd->add_flag("--full-model", args->full_model, "each subset with the default model of calibrate camera (board bow, corner rejection; slower) "
+                "instead of OpenCV's flat model");
   cmd->callback([args]() { Run(*args); });
 }
 

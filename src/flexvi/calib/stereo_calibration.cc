@@ -13,6 +13,7 @@
 #include "flexvi/calib/reprojection_cost.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/parallel.h"
 
 namespace flexvi {
 
@@ -21,6 +22,8 @@ void StereoCalibrationOptions::Check() const {
   Require(min_gate_px > 0 && gate_factor > 1, "epipolar gate must be positive");
   Require(metric_scale_step > 0 && metric_tolerance > 0 && metric_max_scale > 0 && metric_max_scale < 0.5,
           "metric focal scale settings must be positive (and the maximum below 0.5)");
+  Require(metric_cv_folds == 0 || (metric_cv_folds >= 2 && metric_min_pairs_per_fold >= 1),
+          "metric depth cross-validation needs 0 (off) or at least 2 folds of at least 1 pair");
 }
 
 StereoCalibrationOptions StereoCalibrationOptions::OpenCVCompatible() {
@@ -184,19 +187,6 @@ Camera Model(const Camera& like, const std::array<double, kNumIntrinsics>& p, co
   return c;
 }
 
-// Pairs of target points at the smallest spacing (grid neighbours), by index.
-std::vector<std::pair<int, int>> NearestNeighbourPairs(const std::vector<Eigen::Vector3d>& points) {
-  double spacing = 1e300;
-  for (size_t a = 0; a < points.size(); ++a)
-    for (size_t b = a + 1; b < points.size(); ++b) spacing = std::min(spacing, (points[a] - points[b]).norm());
-  std::vector<std::pair<int, int>> out;
-  for (size_t a = 0; a < points.size(); ++a)
-    for (size_t b = a + 1; b < points.size(); ++b)
-      if ((points[a] - points[b]).norm() < spacing * (1 + 1e-6)) out.emplace_back(static_cast<int>(a), static_cast<int>(b));
-  return out;
-}
-
-
 }  // namespace
 
 double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
@@ -227,10 +217,26 @@ double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_rig
   return std::sqrt(2 * summary.final_cost / (2.0 * obj.size()));
 }
 
-StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations>& pairs,
-                                        const Camera& left, const Camera& right,
-                                        const StereoCalibrationOptions& o) {
-  o.Check();
+namespace {
+
+// Mean, mean absolute and RMS of errors (0 for none).
+void ErrorStats(const std::vector<double>& e, double* mean, double* mae, double* rms) {
+  double sum = 0, abs_sum = 0, sq = 0;
+  for (double x : e) {
+    sum += x;
+    abs_sum += std::abs(x);
+    sq += x * x;
+  }
+  const double n = std::max<size_t>(1, e.size());
+  *mean = sum / n;
+  *mae = abs_sum / n;
+  *rms = std::sqrt(sq / n);
+}
+
+// The calibration proper; with the metric step on, `before_metric` (if given) receives the
+// cameras and rig at the reprojection optimum, before the step.
+StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& pairs, const Camera& left,
+                                    const Camera& right, const StereoCalibrationOptions& o, StereoRig* before_metric) {
   Require(pairs.size() >= 3, "only " + std::to_string(pairs.size()) +
                                  " image pairs show the target in both cameras; stereo calibration needs at least 3");
   std::vector<StereoPairObservations> work = pairs;
@@ -405,29 +411,33 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   // target's on average (secant steps; the mean error is nearly linear in the scale), the
   // other parameters re-solved with the focal lengths held.
   if (metric) {
-    const auto neighbours = NearestNeighbourPairs(work.front().object_points);
-    // Each triangulated neighbour vector measured along the board's own direction for it
-    // (the solved board pose's rotation): unlike its length, this is not lengthened by the
-    // noise across the direction, which would bias the scale.
+    const auto neighbours = TargetNeighbourPairs(work.front().object_points);
+    // The used pairs' mean neighbour-distance error (NeighbourDistanceErrors, the
+    // definition `check stereo` uses), over the neighbours whose four corners are kept,
+    // with each pair's board pose from the joint solve.
     auto mean_distance_error = [&]() {
       const auto [l, r, rg] = current();
       double sum = 0;
       int count = 0;
       for (int v : used) {
-        const Eigen::Matrix3d R = FromRotationVectorTranslation(s.poses[v]).RotationMatrix();
-        for (const auto& [a, b] : neighbours) {
-          if (!s.active_left[v][a] || !s.active_left[v][b] || !s.active_right[v][a] || !s.active_right[v][b])
-            continue;
-          const Eigen::Vector3d pa = Triangulate({l, r, rg}, work[v].left_points[a], work[v].right_points[a]);
-          const Eigen::Vector3d pb = Triangulate({l, r, rg}, work[v].left_points[b], work[v].right_points[b]);
-          const Eigen::Vector3d nominal = work[v].object_points[b] - work[v].object_points[a];
-          sum += (pb - pa).dot(R * nominal.normalized()) - nominal.norm();
+        std::vector<std::pair<int, int>> kept;
+        for (const auto& [a, b] : neighbours)
+          if (s.active_left[v][a] && s.active_left[v][b] && s.active_right[v][a] && s.active_right[v][b])
+            kept.emplace_back(a, b);
+        for (double e : NeighbourDistanceErrors({l, r, rg}, FromRotationVectorTranslation(s.poses[v]), work[v].object_points,
+                                                work[v].left_points, work[v].right_points, kept)) {
+          sum += e;
           ++count;
         }
       }
       return count > 0 ? sum / count : 0.0;
     };
     const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;
+    if (before_metric) {
+      const auto [l, r, rg] = current();
+      *before_metric = {l, r, rg};
+    }
+    result.metric_computed = true;
     StereoCalibrationOptions held = o;
     held.mono.fix_focal_length = true;
     auto solve_at = [&](double scale, bool final_solve) {
@@ -508,6 +518,96 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   }
   result.rms_px = std::sqrt(total / std::max(1, count));
   return result;
+}
+
+}  // namespace
+
+StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations>& pairs,
+                                        const Camera& left, const Camera& right,
+                                        const StereoCalibrationOptions& o) {
+  o.Check();
+  const bool metric = o.metric_focal_scale && !o.fix_intrinsics;
+  if (!metric || o.metric_cv_folds == 0) return SolveStereo(pairs, left, right, o, nullptr);
+  StereoCalibrationOptions without = o;
+  without.metric_focal_scale = false;
+  const int k = o.metric_cv_folds, n = static_cast<int>(pairs.size());
+  char buf[400];
+  if (n < k * o.metric_min_pairs_per_fold) {
+    StereoCalibrationResult r = SolveStereo(pairs, left, right, without, nullptr);
+    std::snprintf(buf, sizeof(buf),
+                  "metric depth step not applied: %d pairs are too few to cross-validate it (%d folds of at least "
+                  "%d pairs)",
+                  n, k, o.metric_min_pairs_per_fold);
+    r.metric_note = buf;
+    return r;
+  }
+  // k-fold cross-validation: contiguous blocks of pairs (captured in sequence, so a fold
+  // is held out like a later session would be). The starting cameras come from all pairs;
+  // every fold's joint solve re-estimates everything from its own pairs.
+  MetricCrossValidation cv;
+  cv.folds.resize(k);
+  StereoCalibrationOptions fold_options = o;  // the folds need the rigs, not their std devs
+  fold_options.mono.compute_std_dev = false;
+  std::vector<std::vector<double>> with_errors(k), without_errors(k);
+  std::vector<std::string> failed(k);
+  ParallelFor(k, o.mono.threads > 0 ? o.mono.threads : DefaultThreadCount(), [&](size_t f) {
+    const int begin = static_cast<int>(f) * n / k, end = (static_cast<int>(f) + 1) * n / k;
+    std::vector<StereoPairObservations> train, test;
+    for (int i = 0; i < n; ++i) (i >= begin && i < end ? test : train).push_back(pairs[i]);
+    try {
+      StereoRig before;
+      const StereoCalibrationResult r = SolveStereo(train, left, right, fold_options, &before);
+      // Both rigs on the same held-out pairs: those one board pose fits under the rig
+      // without the step (the gate of `check stereo`).
+      const DistanceCheck co = CheckNeighbourDistances(before, test);
+      std::vector<StereoPairObservations> checked;
+      for (const auto& p : co.pairs)
+        for (const auto& t : test)
+          if (t.left_file == p.left_file && t.right_file == p.right_file) checked.push_back(t);
+      const DistanceCheck cw = CheckNeighbourDistances({r.left, r.right, r.T_right_left}, checked, 1e300);
+      MetricFold& fold = cv.folds[f];
+      fold.train_pairs = static_cast<int>(train.size());
+      fold.test_pairs_checked = cw.pairs_checked;
+      fold.focal_scale = r.focal_scale;
+      with_errors[f] = cw.errors;
+      without_errors[f] = co.errors;
+      fold.test_distances = static_cast<int>(co.errors.size());
+      ErrorStats(cw.errors, &fold.bias_with, &fold.mae_with, &fold.rms_with);
+      ErrorStats(co.errors, &fold.bias_without, &fold.mae_without, &fold.rms_without);
+    } catch (const Error& e) {
+      failed[f] = e.what();
+    }
+  });
+  std::string failures;
+  for (int f = 0; f < k; ++f)
+    if (!failed[f].empty()) failures += (failures.empty() ? "" : "; ") + ("fold " + std::to_string(f + 1) + ": " + failed[f]);
+  std::vector<double> all_with, all_without;
+  for (int f = 0; f < k; ++f) {
+    all_with.insert(all_with.end(), with_errors[f].begin(), with_errors[f].end());
+    all_without.insert(all_without.end(), without_errors[f].begin(), without_errors[f].end());
+    const MetricFold& fold = cv.folds[f];
+    if (fold.test_distances > 0 && std::abs(fold.bias_with) < std::abs(fold.bias_without)) ++cv.folds_helped;
+  }
+  ErrorStats(all_with, &cv.bias_with, &cv.mae_with, &cv.rms_with);
+  ErrorStats(all_without, &cv.bias_without, &cv.mae_without, &cv.rms_without);
+  const bool checked = !all_with.empty() && !all_without.empty();
+  cv.helps = failures.empty() && checked && std::abs(cv.bias_with) < std::abs(cv.bias_without) &&
+             2 * cv.folds_helped > k;
+  StereoCalibrationResult r = SolveStereo(pairs, left, right, cv.helps ? o : without, nullptr);
+  if (!failures.empty()) {
+    r.metric_note = "metric depth step not applied: its cross-validation failed (" + failures + ")";
+  } else if (!checked) {
+    r.metric_note = "metric depth step not applied: no held-out pair of the cross-validation is consistent";
+  } else if (!cv.helps) {
+    std::snprintf(buf, sizeof(buf),
+                  "metric depth step not applied: in %d-fold cross-validation it did not help held-out pairs "
+                  "(neighbour-distance bias %+.4f with, %+.4f without; MAE %.4f with, %.4f without; |bias| smaller "
+                  "with it in %d of %d folds)",
+                  k, cv.bias_with, cv.bias_without, cv.mae_with, cv.mae_without, cv.folds_helped, k);
+    r.metric_note = buf;
+  }
+  r.metric_cv = cv;
+  return r;
 }
 
 }  // namespace flexvi

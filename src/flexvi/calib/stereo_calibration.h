@@ -44,6 +44,15 @@ struct StereoCalibrationOptions {
   double metric_tolerance = 5e-6;     // stop when the mean distance error is below this
                                       // fraction of the spacing (0.0001 mm on 20 mm)
   double metric_max_scale = 0.05;     // never scale by more than this (relative)
+  // The step is kept only when it helps held-out pairs: k-fold cross-validation over the
+  // pairs (contiguous blocks, in the given order), each fold calibrated with and without
+  // the step on the other pairs and checked on its own (CheckNeighbourDistances); the step
+  // is applied when the held-out bias (mean neighbour-distance error, what the step
+  // corrects) is smaller with it over all folds' distances together and in most folds.
+  // 0: apply without cross-validating. Needs at least `metric_min_pairs_per_fold`
+  // pairs a fold; with fewer the step is not applied (and the note says why).
+  int metric_cv_folds = 5;
+  int metric_min_pairs_per_fold = 4;
   void Check() const;
   static StereoCalibrationOptions OpenCVCompatible();
 };
@@ -58,6 +67,24 @@ struct StereoPairReport {
   std::string reason;                        // why rejected
 };
 
+// One fold of the metric depth step's cross-validation: calibrated on the other folds'
+// pairs, checked on this fold's consistent pairs (target unit).
+struct MetricFold {
+  int train_pairs = 0, test_pairs_checked = 0, test_distances = 0;
+  double focal_scale = 1;                  // the step's scale on the training pairs
+  double bias_without = 0, bias_with = 0;  // held-out mean neighbour-distance error
+  double mae_without = 0, mae_with = 0;    // held-out mean absolute error
+  double rms_without = 0, rms_with = 0;    // held-out RMS neighbour-distance error
+};
+
+struct MetricCrossValidation {
+  std::vector<MetricFold> folds;  // empty: not cross-validated
+  int folds_helped = 0;           // folds whose held-out |bias| is smaller with the step
+  // Over every fold's held-out distances together.
+  double bias_without = 0, bias_with = 0, mae_without = 0, mae_with = 0, rms_without = 0, rms_with = 0;
+  bool helps = false;             // |bias| smaller with the step, pooled and in most folds
+};
+
 struct StereoCalibrationResult {
   Camera left, right;
   Rigid3 T_right_left;               // OpenCV's R, T: x_right = R x_left + T
@@ -69,11 +96,14 @@ struct StereoCalibrationResult {
   std::vector<StereoPairReport> pairs;
   int pairs_used = 0;
   int corners_rejected = 0;
-  // Metric depth step: the focal-length scale applied (1: none), and the used pairs' mean
-  // triangulated neighbour-distance error before and after it (target unit).
+  // Metric depth step: the focal-length scale applied (1: none), and, when the step ran
+  // (metric_computed), the used pairs' mean neighbour-distance error before and after it
+  // (NeighbourDistanceErrors, target unit; "after" is at the scale applied).
   double focal_scale = 1.0;
+  bool metric_computed = false;
   double metric_bias_before = 0, metric_bias_after = 0;
   std::string metric_note;  // why the step was not applied, if it was not
+  MetricCrossValidation metric_cv;  // the held-out evidence for the decision
 };
 
 // `left` and `right` are the cameras' initial (or, with fix_intrinsics, final) models;

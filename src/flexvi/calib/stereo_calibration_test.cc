@@ -205,7 +205,28 @@ TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
                 "%+.4f / %.4f without, true rig %+.4f / %.4f\n",
                 twist, a.focal_scale, a.left.fx(), b.left.fx(), left.fx(), ca.mean_error, ca.mean_abs_error,
                 cb.mean_error, cb.mean_abs_error, ct.mean_error, ct.mean_abs_error);
-    EXPECT_LT(std::abs(a.metric_bias_after), 1e-3);
+    // The reported figures are what the shared definition gives on the pairs used
+    // (recomputed here with each pair's rigid board pose instead of the solve's).
+    if (a.metric_computed) {
+      std::vector<StereoPairObservations> used;
+      for (size_t i = 0; i < calib.size(); ++i)
+        if (a.pairs[i].used) used.push_back(calib[i]);
+      const auto self = CheckNeighbourDistances({a.left, a.right, a.T_right_left}, kBoard, used, 1e9);
+      std::printf("  calibration pairs: reported bias after the step %+.5f, recomputed %+.5f (before %+.5f)\n",
+                  a.metric_bias_after, self.mean_error, a.metric_bias_before);
+      EXPECT_NEAR(self.mean_error, a.metric_bias_after, 5e-4);
+    }
+    // The cross-validation's evidence is reported with the decision.
+    ASSERT_EQ(a.metric_cv.folds.size(), 5u);
+    std::printf("  cross-validation: held-out RMS %.5f with, %.5f without, bias %+.5f / %+.5f, %d of 5 folds helped\n",
+                a.metric_cv.rms_with, a.metric_cv.rms_without, a.metric_cv.bias_with, a.metric_cv.bias_without,
+                a.metric_cv.folds_helped);
+    for (const auto& f : a.metric_cv.folds) {
+      EXPECT_EQ(f.train_pairs, 32);
+      EXPECT_GE(f.test_pairs_checked, 1);  // those one rigid board pose fits (the twist costs some)
+      EXPECT_EQ(f.test_distances, 110 * f.test_pairs_checked);  // 8 x 7 + 9 x 6 neighbours a pair
+    }
+    EXPECT_EQ(a.focal_scale != 1.0, a.metric_cv.helps);
     if (twist == 0) {
       // Measured: scale 0.99982, fx 2599.25 (truth 2600), the same held-out MAE.
       EXPECT_NEAR(a.focal_scale, 1.0, 1e-3);
@@ -216,6 +237,10 @@ TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
       // The focal lengths themselves do not land on the truth (2592.7 without, 2606.3
       // with): the twist misleads other parameters too; the scale restores metric depth.
       EXPECT_GT(std::abs(cb.mean_error - ct.mean_error), 0.005);
+      // The twist biases every fold alike: the held-out pairs confirm the step.
+      EXPECT_TRUE(a.metric_cv.helps);
+      EXPECT_GE(a.metric_cv.folds_helped, 4);  // measured: 4 of 5
+      EXPECT_LT(std::abs(a.metric_cv.bias_with), 0.3 * std::abs(a.metric_cv.bias_without));
       EXPECT_LT(std::abs(ca.mean_error - ct.mean_error), 0.3 * std::abs(cb.mean_error - ct.mean_error));
       // When no scale within the allowed range fits, the step is not applied and says why.
       StereoCalibrationOptions narrow = with;

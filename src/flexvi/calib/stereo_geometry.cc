@@ -31,11 +31,46 @@ Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px
   return x.head<3>() / x[3];
 }
 
-DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
-                                      const std::vector<StereoPairObservations>& pairs,
-                                      double max_pair_rms_px) {
+std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& points) {
+  double spacing = 1e300;
+  for (size_t a = 0; a < points.size(); ++a)
+    for (size_t b = a + 1; b < points.size(); ++b) spacing = std::min(spacing, (points[a] - points[b]).norm());
+  std::vector<std::pair<int, int>> out;
+  for (size_t a = 0; a < points.size(); ++a)
+    for (size_t b = a + 1; b < points.size(); ++b)
+      if ((points[a] - points[b]).norm() < spacing * (1 + 1e-6)) out.emplace_back(static_cast<int>(a), static_cast<int>(b));
+  return out;
+}
+
+std::vector<double> NeighbourDistanceErrors(const StereoRig& rig, const Rigid3& T_left_target,
+                                            const std::vector<Eigen::Vector3d>& object_points,
+                                            const std::vector<Eigen::Vector2d>& left_points,
+                                            const std::vector<Eigen::Vector2d>& right_points,
+                                            const std::vector<std::pair<int, int>>& neighbours) {
+  std::vector<Eigen::Vector3d> points(object_points.size());
+  std::vector<char> done(object_points.size(), 0);
+  auto point = [&](int i) -> const Eigen::Vector3d& {
+    if (!done[i]) {
+      points[i] = Triangulate(rig, left_points[i], right_points[i]);
+      done[i] = 1;
+    }
+    return points[i];
+  };
+  const Eigen::Matrix3d R = T_left_target.RotationMatrix();
+  std::vector<double> errors;
+  errors.reserve(neighbours.size());
+  for (const auto& [a, b] : neighbours) {
+    const Eigen::Vector3d nominal = object_points[b] - object_points[a];
+    errors.push_back((point(b) - point(a)).dot(R * nominal.normalized()) - nominal.norm());
+  }
+  return errors;
+}
+
+namespace {
+
+DistanceCheck CheckDistances(const StereoRig& rig, double spacing, const std::vector<StereoPairObservations>& pairs,
+                             double max_pair_rms_px) {
   DistanceCheck c;
-  const auto neighbours = pattern.NeighbourPairs();
   for (const auto& p : pairs) {
     // Numbering may differ between the two cameras: take the order that fits the rig.
     std::vector<Eigen::Vector2d> right = p.right_points;
@@ -43,7 +78,9 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
     if (EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, reversed) <
         EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, right))
       right = reversed;
-    const double fit = RigidPairRms(rig.left, rig.right, rig.T_right_left, p.object_points, p.left_points, right);
+    Rigid3 T_left_board;  // the one board pose for both views
+    const double fit =
+        RigidPairRms(rig.left, rig.right, rig.T_right_left, p.object_points, p.left_points, right, &T_left_board);
     if (fit > max_pair_rms_px) {
       char buf[128];
       std::snprintf(buf, sizeof(buf), ": one board pose fits both views with RMS %.2f px > %.2f px (not simultaneous)",
@@ -51,15 +88,13 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
       c.pairs_skipped.push_back(p.left_file + buf);
       continue;
     }
-    std::vector<Eigen::Vector3d> points;
-    for (size_t i = 0; i < p.left_points.size(); ++i) points.push_back(Triangulate(rig, p.left_points[i], right[i]));
     ++c.pairs_checked;
     PairDistanceCheck pc;
     pc.left_file = p.left_file;
     pc.right_file = p.right_file;
     pc.rigid_rms_px = fit;
-    for (const auto& [a, b] : neighbours) {
-      const double e = (points[a] - points[b]).norm() - pattern.spacing;
+    const auto neighbours = TargetNeighbourPairs(p.object_points);
+    for (double e : NeighbourDistanceErrors(rig, T_left_board, p.object_points, p.left_points, right, neighbours)) {
       c.errors.push_back(e);
       pc.mean_error += e / neighbours.size();
       pc.mean_abs_error += std::abs(e) / neighbours.size();
@@ -70,7 +105,7 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
     const Eigen::Vector3d baseline = rig.T_right_left.translation();
     pc.cameras_disagree_along_baseline =
         ((rig.T_right_left * T_left_target).translation() - T_right_target.translation()).dot(baseline.normalized());
-    pc.predicted_bias = pattern.spacing * pc.cameras_disagree_along_baseline / baseline.norm();
+    pc.predicted_bias = spacing * pc.cameras_disagree_along_baseline / baseline.norm();
     c.pairs.push_back(pc);
   }
   c.distances = static_cast<int>(c.errors.size());
@@ -83,6 +118,22 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
   for (double e : c.errors) c.std_error += (e - c.mean_error) * (e - c.mean_error) / std::max(1, c.distances - 1);
   c.std_error = std::sqrt(c.std_error);
   return c;
+}
+
+}  // namespace
+
+DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
+                                      const std::vector<StereoPairObservations>& pairs, double max_pair_rms_px) {
+  return CheckDistances(rig, pattern.spacing, pairs, max_pair_rms_px);
+}
+
+DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const std::vector<StereoPairObservations>& pairs,
+                                      double max_pair_rms_px) {
+  if (pairs.empty()) return DistanceCheck();
+  const auto& points = pairs.front().object_points;
+  const auto neighbours = TargetNeighbourPairs(points);
+  const double spacing = neighbours.empty() ? 0.0 : (points[neighbours[0].second] - points[neighbours[0].first]).norm();
+  return CheckDistances(rig, spacing, pairs, max_pair_rms_px);
 }
 
 }  // namespace flexvi

@@ -22,6 +22,27 @@ struct StereoRig {
 Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
                             const Eigen::Vector2d& right_px, double* epipolar_px = nullptr);
 
+// Neighbouring target points: every pair of points the smallest distance apart (for a
+// chessboard or symmetric grid, along its rows and columns).
+std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& object_points);
+
+// The stereo neighbour-distance error, the one definition that the metric depth step
+// (CalibrateStereo) and `flexvi check stereo` (CheckNeighbourDistances) use
+// (docs/conventions.md): for neighbours a, b with nominal vector n = X_b - X_a on the
+// target, triangulate both points (Triangulate, left camera frame) and measure the
+// triangulated vector along the target's own direction for it, taken from the one rigid
+// board pose that explains both views (T_left_target):
+//   error = (p_b - p_a) . (R_left_target n / |n|) - |n|   (target unit).
+// Unlike the plain length |p_b - p_a| - |n|, this is not lengthened by triangulation
+// noise across the direction (which biases the length by about var / (2 |n|)); the
+// pose's rotation is fitted to all of the target's points, so its own error is tiny.
+// One error per neighbour (a, b) of `neighbours`, in order.
+std::vector<double> NeighbourDistanceErrors(const StereoRig& rig, const Rigid3& T_left_target,
+                                            const std::vector<Eigen::Vector3d>& object_points,
+                                            const std::vector<Eigen::Vector2d>& left_points,
+                                            const std::vector<Eigen::Vector2d>& right_points,
+                                            const std::vector<std::pair<int, int>>& neighbours);
+
 // One checked pair's errors, and what its two views say about simultaneity: where each
 // camera alone puts the target (PnP), compared through the rig. A difference d along the
 // baseline b (the target moved between the exposures, or the rig is off there) makes the
@@ -47,10 +68,14 @@ struct DistanceCheck {
 };
 
 // Triangulates every point of every pair and compares neighbour distances (along rows
-// and columns) with the pattern's spacing. Pairs that one rigid board pose cannot explain
+// and columns) with the pattern's spacing (NeighbourDistanceErrors, along the axes of
+// the pair's rigid board pose). Pairs that one rigid board pose cannot explain
 // (RigidPairRms above `max_pair_rms_px`) are not simultaneous and are skipped (and listed).
 DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& pattern,
                                       const std::vector<StereoPairObservations>& pairs,
+                                      double max_pair_rms_px = 1.0);
+// The same with the spacing taken from the pairs' object points.
+DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const std::vector<StereoPairObservations>& pairs,
                                       double max_pair_rms_px = 1.0);
 
 }  // namespace flexvi

@@ -45,10 +45,19 @@ TEST(StereoRepeatabilityTest, RecoversTheRigAndReportsVariances) {
   const auto e = StereoRepeatabilityExperiment(pairs, left.width(), left.height(), 3, o);
   ASSERT_EQ(e.repeatable.size(), 3u);
   ASSERT_EQ(e.plain.size(), 3u);
-  for (int i = 0; i < 8; ++i) {
-    EXPECT_GT(e.F_variance_plain[i], 0.0) << i;
-    EXPECT_TRUE(std::isfinite(e.F_variance_repeatable[i])) << i;
+  // The variances are the runs' sample variances (n - 1 divisor: with 3 runs a divisor of
+  // n would be 1.5x off), recomputed here from the runs' F.
+  for (const auto* runs : {&e.plain, &e.repeatable}) {
+    const auto& variance = runs == &e.plain ? e.F_variance_plain : e.F_variance_repeatable;
+    for (int i = 0; i < 9; ++i) {
+      double mean = 0, sq = 0;
+      for (const auto& s : *runs) mean += s.F[i] / runs->size();
+      for (const auto& s : *runs) sq += (s.F[i] - mean) * (s.F[i] - mean);
+      EXPECT_NEAR(variance[i], sq / (runs->size() - 1), 1e-9 * sq) << i;
+    }
   }
+  // Different subsets give different rigs: the plain runs' F varies.
+  EXPECT_NE(e.plain[0].F[0], e.plain[1].F[0]);
   // Deterministic for the seed.
   const auto again = CalibrateStereoRepeatable(pairs, left.width(), left.height(), o);
   EXPECT_EQ(again.subset, r.subset);

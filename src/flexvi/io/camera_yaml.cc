@@ -47,6 +47,21 @@ std::string CameraToOpenCVYaml(const Camera& camera) {
   return fs.releaseAndGetString();
 }
 
+std::string EstimatedCameraToOpenCVYaml(const Camera& camera, const Pattern& pattern, const std::string& method,
+                                        const std::vector<double>& std_dev, const std::string& std_dev_method) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "calibration_time" << TimeStamp();
+  fs << "method" << method;
+  fs << "board_width" << pattern.columns << "board_height" << pattern.rows << "square_size" << pattern.spacing;
+  fs << "pattern" << pattern.ToString() << "unit" << pattern.unit;
+  WriteCamera(fs, camera);
+  std::vector<double> sd = std_dev;
+  sd.resize(4 + NumDistortionCoefficients(camera.model()));
+  fs << "intrinsics_std_dev" << cv::Mat(sd, true);
+  fs << "std_dev_method" << std_dev_method;
+  return fs.releaseAndGetString();
+}
+
 std::string CameraCalibrationToOpenCVYaml(const MonoCalibrationResult& r, const Pattern& pattern) {
   cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs << "calibration_time" << TimeStamp();
@@ -100,6 +115,13 @@ Camera ReadOpenCVCamera(const std::string& path) {
 }
 
 std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name) {
+  Eigen::Matrix<double, 3, 4> p = Eigen::Matrix<double, 3, 4>::Zero();
+  p.leftCols<3>() = c.CameraMatrix();
+  return CameraToRosCameraInfoYaml(c, name, Eigen::Matrix3d::Identity(), p);
+}
+
+std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name, const Eigen::Matrix3d& rectification,
+                                      const Eigen::Matrix<double, 3, 4>& projection) {
   std::ostringstream s;
   s.precision(17);
   auto row = [&](const std::vector<double>& v) {
@@ -107,17 +129,23 @@ std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name) 
     for (size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
     s << "]\n";
   };
+  auto matrix = [&](const Eigen::MatrixXd& m) {
+    s << "\n  rows: " << m.rows() << "\n  cols: " << m.cols() << "\n  data: ";
+    std::vector<double> v;
+    for (int r = 0; r < m.rows(); ++r)
+      for (int k = 0; k < m.cols(); ++k) v.push_back(m(r, k));
+    row(v);
+  };
   s << "image_width: " << c.width() << "\nimage_height: " << c.height() << "\ncamera_name: " << name
-    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: ";
-  row({c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1});
+    << "\ncamera_matrix:";
+  matrix(c.CameraMatrix());
   const auto d = c.Distortion();
-  s << "distortion_model: " << DistortionModelName(c.model()) << "\ndistortion_coefficients:\n  rows: 1\n  cols: "
-    << d.size() << "\n  data: ";
-  row(d);
-  s << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: ";
-  row({1, 0, 0, 0, 1, 0, 0, 0, 1});
-  s << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: ";
-  row({c.fx(), 0, c.cx(), 0, 0, c.fy(), c.cy(), 0, 0, 0, 1, 0});
+  s << "distortion_model: " << DistortionModelName(c.model()) << "\ndistortion_coefficients:";
+  matrix(Eigen::Map<const Eigen::RowVectorXd>(d.data(), static_cast<Eigen::Index>(d.size())));
+  s << "rectification_matrix:";
+  matrix(rectification);
+  s << "projection_matrix:";
+  matrix(projection);
   return s.str();
 }
 

@@ -18,10 +18,21 @@ namespace flexvi {
 std::string CameraCalibrationToOpenCVYaml(const MonoCalibrationResult& result, const Pattern& pattern);
 // A bare camera (e.g. the ground truth of a synthetic set).
 std::string CameraToOpenCVYaml(const Camera& camera);
+// A camera estimated otherwise than by one calibration (the true-intrinsics experiment's
+// fitted means), with the pattern, its unit, what produced it (`method`) and standard
+// deviations of the intrinsics (fx fy cx cy then distortion) with how they were obtained.
+std::string EstimatedCameraToOpenCVYaml(const Camera& camera, const Pattern& pattern, const std::string& method,
+                                        const std::vector<double>& std_dev, const std::string& std_dev_method);
 // Reads camera_matrix, distortion_coefficients, image_width and image_height from an
 // OpenCV YAML/XML file. Throws flexvi::Error with the missing key.
 Camera ReadOpenCVCamera(const std::string& path);
-// ROS sensor_msgs/CameraInfo YAML (camera_calibration_parsers' layout).
+// ROS sensor_msgs/CameraInfo YAML (camera_calibration_parsers' layout) of a single camera:
+// identity rectification, P = [K | 0].
 std::string CameraToRosCameraInfoYaml(const Camera& camera, const std::string& camera_name);
+// The same with a rectification matrix R and a rectified projection matrix P, as given
+// (the caller converts P's last column to ROS's metres).
+std::string CameraToRosCameraInfoYaml(const Camera& camera, const std::string& camera_name,
+                                      const Eigen::Matrix3d& rectification,
+                                      const Eigen::Matrix<double, 3, 4>& projection);
 
 }  // namespace flexvi

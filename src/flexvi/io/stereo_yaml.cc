@@ -6,6 +6,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/io/camera_yaml.h"
 
 namespace flexvi {
 
@@ -38,11 +39,39 @@ std::string StereoToOpenCVYaml(const StereoCalibrationResult& r, const StereoRec
   fs << "distortion_model" << DistortionModelName(r.left.model());
   fs << "pairs_used" << r.pairs_used;
   fs << "board_warp" << cv::Mat(std::vector<double>{r.board_warp.x(), r.board_warp.y()}, true).reshape(1, 1);
-  // The metric depth step (1: not applied) and the calibration pairs' mean triangulated
-  // neighbour-distance error before and after it.
+  // The metric depth step (1: not applied), the calibration pairs' mean triangulated
+  // neighbour-distance error before and after it (when it ran), why it was not applied,
+  // and its cross-validation (held-out pairs, target unit).
   fs << "focal_scale" << r.focal_scale;
-  fs << "metric_bias_before" << r.metric_bias_before << "metric_bias_after" << r.metric_bias_after;
+  if (r.metric_computed) fs << "metric_bias_before" << r.metric_bias_before << "metric_bias_after" << r.metric_bias_after;
+  if (!r.metric_note.empty()) fs << "metric_note" << r.metric_note;
+  if (!r.metric_cv.folds.empty()) {
+    const MetricCrossValidation& cv = r.metric_cv;
+    fs << "metric_cross_validation" << "{";
+    fs << "folds" << static_cast<int>(cv.folds.size()) << "folds_helped" << cv.folds_helped;
+    fs << "heldout_mae_with" << cv.mae_with << "heldout_mae_without" << cv.mae_without;
+    fs << "heldout_bias_with" << cv.bias_with << "heldout_bias_without" << cv.bias_without;
+    fs << "applied" << static_cast<int>(cv.helps);
+    fs << "}";
+  }
   return fs.releaseAndGetString();
+}
+
+double MetresPerUnit(const std::string& unit) {
+  static const std::pair<const char*, double> kUnits[] = {{"um", 1e-6}, {"mm", 1e-3}, {"cm", 1e-2}, {"dm", 1e-1},
+                                                          {"m", 1.0},   {"in", 0.0254}, {"ft", 0.3048}};
+  for (const auto& [name, metres] : kUnits)
+    if (unit == name) return metres;
+  throw Error("the pattern's unit '" + unit +
+              "' is not a length flexvi can convert to metres for ROS (um, mm, cm, dm, m, in, ft): "
+              "give the spacing in one of them");
+}
+
+std::string StereoToRosCameraInfoYaml(const StereoRig& rig, const StereoRectification& rect, const std::string& unit,
+                                      bool left_camera, const std::string& camera_name) {
+  Eigen::Matrix<double, 3, 4> p = left_camera ? rect.P1 : rect.P2;
+  p.col(3) *= MetresPerUnit(unit);  // fx' * T' in the pattern's unit -> metres
+  return CameraToRosCameraInfoYaml(left_camera ? rig.left : rig.right, camera_name, left_camera ? rect.R1 : rect.R2, p);
 }
 
 StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
