@@ -62,7 +62,7 @@ void Run(const CalibrateCameraArgs& a) {
     nlohmann::json j = CalibrationJson(r, pattern, skipped);
     j["coverage"] = CoverageJson(coverage);
     j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
-                          {"warning", mixed.warning}};
+                          {"shared_numbers", mixed.shared_numbers}, {"warning", mixed.warning}};
     if (mixed.checked) {
       j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
       j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;

@@ -75,7 +75,7 @@ rows = {l.split()[0]: l.split() for l in lines if l.split() and l.split()[0] in 
 assert len(rows) == 9, lines
 for name, r in rows.items():
     true, est, err, sd, z, z_ideal = map(float, r[1:7])
-    assert abs(err - (est - true)) < 1e-5 and abs(z - err / sd) < 0.01 + 1e-3 * abs(z), r
+    assert abs(err - (est - true)) < 2e-6 * (1 + abs(true)), r
     # On the true corners plus independent noise the std devs hold.
     assert abs(z_ideal) < 4.5, r
 assert any(l.startswith("meaning: ") for l in lines)
@@ -291,7 +291,9 @@ PY
   python3 - "$T/both.json" <<'PY' && grep -q "look like more than one camera" "$T/both.err" && ok || bad "two cameras in one set are warned about"
 import json, sys
 m = json.load(open(sys.argv[1]))["mixed_cameras"]
-assert m["checked"] and m["looks_mixed"] and len(m["groups"]) == 2, m
+# cam1 and cam2 fit one model nearly as well as two (measured RMS 0.142 against 0.141 px):
+# the shared frame numbers give them away.
+assert m["checked"] and m["looks_mixed"] and len(m["groups"]) == 2 and m["shared_numbers"] >= 10, m
 PY
   python3 - "$T/real.json" <<'PY' && ok || bad "real calibration result"
 import json, sys

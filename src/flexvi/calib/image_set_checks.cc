@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "flexvi/core/error.h"
 
@@ -119,17 +120,33 @@ MixedCamerasCheck CheckMixedCameras(const std::vector<ViewObservations>& views, 
         const double z = sd > 0 ? std::abs(results[a].camera.params()[i] - results[b].camera.params()[i]) / sd : 0;
         if (z > worst) { worst = z; worst_param = i; wa = a; wb = b; }
       }
+  // Frame numbers shared by the two groups compared.
+  auto numbers = [](const std::vector<ViewObservations>& g) {
+    std::set<std::string> out;
+    for (const auto& v : g) {
+      const std::string stem = std::filesystem::path(v.file).stem().string();
+      size_t i = stem.size();
+      while (i > 0 && std::isdigit(static_cast<unsigned char>(stem[i - 1]))) --i;
+      if (i < stem.size()) out.insert(stem.substr(i));
+    }
+    return out;
+  };
+  const auto na = numbers(*big[wa].second), nb = numbers(*big[wb].second);
+  for (const auto& x : na) c.shared_numbers += nb.count(x);
   const bool rms_worse = c.pooled_rms_px > o.rms_ratio * c.groups_rms_px;
-  c.looks_mixed = rms_worse || worst > o.param_sigmas;
+  const bool paired_names = c.shared_numbers >= o.min_views_per_group;
+  c.looks_mixed = rms_worse || worst > o.param_sigmas || paired_names;
   if (c.looks_mixed) {
-    char buf[400];
+    char buf[600];
     std::snprintf(buf, sizeof(buf),
-                  "the images look like more than one camera: '%s' and '%s' calibrate to %s %.2f and %.2f px (%.1f of "
-                  "their combined std devs apart), and one model for all fits with RMS %.3f px against %.3f px with one "
-                  "per group; calibrate each camera's images alone",
-                  big[wa].first.c_str(), big[wb].first.c_str(), IntrinsicNames()[worst_param],
-                  results[wa].camera.params()[worst_param], results[wb].camera.params()[worst_param], worst,
-                  c.pooled_rms_px, c.groups_rms_px);
+                  "the images look like more than one camera: '%s' and '%s'%s calibrate to %s %.2f and %.2f px (%.1f "
+                  "of their combined std devs apart), and one model for all fits with RMS %.3f px against %.3f px with "
+                  "one per group; calibrate each camera's images alone",
+                  big[wa].first.c_str(), big[wb].first.c_str(),
+                  paired_names ? (" (" + std::to_string(c.shared_numbers) + " frame numbers under both names)").c_str()
+                               : "",
+                  IntrinsicNames()[worst_param], results[wa].camera.params()[worst_param],
+                  results[wb].camera.params()[worst_param], worst, c.pooled_rms_px, c.groups_rms_px);
     c.warning = buf;
   }
   return c;

@@ -44,6 +44,7 @@ struct MixedCamerasCheck {
   bool checked = false;            // the file names form at least two groups large enough
   std::vector<std::string> groups; // file-name stems ("cam1_", "cam2_"), with their sizes
   double pooled_rms_px = 0, groups_rms_px = 0;  // all views in one model vs one per group
+  int shared_numbers = 0;          // frame numbers that appear under two stems (cam1_014, cam2_014)
   bool looks_mixed = false;
   std::string warning;             // the evidence, when looks_mixed
 };
@@ -51,8 +52,11 @@ struct MixedCamerasCheck {
 // Views whose file names differ by more than their numbers (cam1_014 vs cam2_014) are
 // grouped by the name with its digits at the end removed; when at least two groups have
 // enough views, each group is calibrated alone (with `options_used`, the calibration's
-// model) and compared with `pooled`: images of two cameras fit one model markedly worse
-// than one model each, or give distinct intrinsics.
+// model) and compared with `pooled`. The set looks mixed when images of the groups fit one
+// model markedly worse than one model each, or give distinct intrinsics, or when the same
+// frame numbers appear under two names (a stereo rig's pairs): two similar cameras fit one
+// model nearly as well as two (a principal point offset trades against the board poses),
+// so the data alone cannot always tell.
 MixedCamerasCheck CheckMixedCameras(const std::vector<ViewObservations>& views, int width, int height,
                                     const MonoCalibrationResult& pooled, const MonoCalibrationOptions& options_used,
                                     const MixedCamerasOptions& options = {});

@@ -49,8 +49,11 @@ TEST(MixedCamerasTest, TellsTwoCamerasFromOne) {
   b.mutable_params()[2] = 660;                           // its centre 24 px to the left
   b.mutable_params()[4] = -0.05;
   auto one = Named(ProjectedViews(a, kBoard, 12, 0.1, 3), "cam1_");
-  const auto two = Named(ProjectedViews(b, kBoard, 12, 0.1, 4), "cam2_");
-  const auto same = Named(ProjectedViews(a, kBoard, 12, 0.1, 4), "cam2_");
+  // Different frame numbers under the two names: only the data can tell.
+  auto two = Named(ProjectedViews(b, kBoard, 12, 0.1, 4), "cam2_");
+  auto same = Named(ProjectedViews(a, kBoard, 12, 0.1, 4), "cam2_");
+  for (auto* set : {&two, &same})
+    for (auto& v : *set) v.file.replace(v.file.find("_1"), 2, "_2");  // cam2_200 ... cam2_211
   std::vector<ViewObservations> mixed = one, single = one;
   mixed.insert(mixed.end(), two.begin(), two.end());
   single.insert(single.end(), same.begin(), same.end());
@@ -66,6 +69,15 @@ TEST(MixedCamerasTest, TellsTwoCamerasFromOne) {
   EXPECT_NE(m.warning.find("'cam1_'"), std::string::npos) << m.warning;
   EXPECT_TRUE(s.checked);
   EXPECT_FALSE(s.looks_mixed) << s.warning;
+  EXPECT_EQ(s.shared_numbers, 0);
+  // The same frame numbers under two names (a rig's pairs): warned about whatever the data.
+  const auto paired = Named(ProjectedViews(a, kBoard, 12, 0.1, 4), "cam2_");
+  std::vector<ViewObservations> rig = one;
+  rig.insert(rig.end(), paired.begin(), paired.end());
+  const auto pr = CheckMixedCameras(rig, a.width(), a.height(), CalibrateCamera(rig, a.width(), a.height(), o), o);
+  EXPECT_EQ(pr.shared_numbers, 12);
+  EXPECT_TRUE(pr.looks_mixed);
+  EXPECT_NE(pr.warning.find("12 frame numbers under both names"), std::string::npos) << pr.warning;
   // One name: nothing to compare.
   EXPECT_FALSE(CheckMixedCameras(one, a.width(), a.height(), pooled_single, o).checked);
 }
