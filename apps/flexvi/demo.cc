@@ -96,7 +96,7 @@ void Run(const DemoArgs& a) {
     std::printf("%-4s %14.6f %14.6f %12.6f %10.6f %+9.2f   %+9.2f\n", IntrinsicNames()[i], t, e, e - t, r.std_dev[i],
                 z, zi);
   }
-  std::printf("std dev: %s\n", "the covariance of the solve (independent corner errors of the residuals' size)");
+  std::printf("std dev: as calibrate camera reports it (docs/conventions.md, Errors and uncertainty)\n");
   std::printf("%d of 9 parameters miss the truth by more than 3 std devs (largest: %s, %+.1f); were the std devs "
               "right, 0.3%% of parameters would (0.02 of 9)\n",
               beyond, worst_name, worst_z);

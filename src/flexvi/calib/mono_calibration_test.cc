@@ -96,7 +96,11 @@ TEST(MonoCalibrationTest, MatchesOpenCVOnSyntheticPointsUnderEveryFlag) {
 TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
   const Camera truth = ExampleCamera();
   const auto poses_seed = 21;
-  const int trials = 40;
+  // Enough trials to tell the divisors apart: ours (2N - P) and OpenCV's (N - P) differ by
+  // sqrt(1791 / 846) = 1.455 here (945 points, 99 parameters); with 250 trials the ratio
+  // below is known to +-0.045 (1 sigma), so the right one passes the 0.15 band at 3.3 sigma
+  // and the wrong one fails it by 6.8 sigma.
+  const int trials = 250;
   std::vector<double> fx, cy;
   double predicted_fx = 0, predicted_cy = 0;
   for (int t = 0; t < trials; ++t) {
@@ -119,9 +123,10 @@ TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
     for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
     return std::sqrt(s);
   };
-  // With 40 trials the sample std is within about +-25% of the true one (2 sigma).
-  EXPECT_NEAR(spread(fx) / predicted_fx, 1.0, 0.3);
-  EXPECT_NEAR(spread(cy) / predicted_cy, 1.0, 0.3);
+  std::printf("Monte-Carlo spread / predicted std dev over %d trials: fx %.3f, cy %.3f\n", trials,
+              spread(fx) / predicted_fx, spread(cy) / predicted_cy);
+  EXPECT_NEAR(spread(fx) / predicted_fx, 1.0, 0.15);
+  EXPECT_NEAR(spread(cy) / predicted_cy, 1.0, 0.15);
 }
 
 TEST(MonoCalibrationTest, RejectsPlantedOutliersAndStaysAccurate) {

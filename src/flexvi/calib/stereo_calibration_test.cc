@@ -52,7 +52,7 @@ std::vector<ViewObservations> Views(const std::vector<StereoPairObservations>& p
 // the later pairs that are consistent: neighbouring corners must triangulate 20.0 mm
 // apart. The goal: MAE at most 0.045 mm and a bias within 0.005 mm (OpenCV's
 // pipeline on such data: 0.067 to 0.072 mm, bias about -0.015 mm;
-// ../shared/notes/peer-figures.md). Measured: MAE 0.0404, bias -0.0023 mm.
+// ../shared/notes/peer-figures.md). Measured: MAE 0.0404, bias -0.0027 mm.
 TEST(StereoRealTest, NeighbourDistancesOnHeldOutPairs) {
   const RealStereoData* data = LoadReal();
   if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
