@@ -6,6 +6,7 @@
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 
 namespace flexvi::app {
@@ -28,9 +29,10 @@ struct CalibrateCameraArgs {
 };
 
 void Run(const CalibrateCameraArgs& a) {
+  OutputSet outputs;  // checked now, written together at the end
+  outputs.AddFile(a.output);
+  if (!a.ros_output.empty()) outputs.AddFile(a.ros_output);
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
-  RequireWritableOutput(a.output);
-  if (!a.ros_output.empty()) RequireWritableOutput(a.ros_output);
   const auto detections = DetectAll(a.detection, pattern);
   std::vector<std::pair<std::string, std::string>> skipped;
   const auto views = ViewsFromDetections(pattern, detections, &skipped);
@@ -49,9 +51,10 @@ void Run(const CalibrateCameraArgs& a) {
        std::to_string(skipped.size()) + " images without the target)");
   const MonoCalibrationResult r =
       CalibrateCamera(views, detections.front().width, detections.front().height, o);
-  // Outputs are written only once everything succeeded, each atomically.
-  WriteFileAtomically(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
-  if (!a.ros_output.empty()) WriteFileAtomically(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
+  // Outputs are written only once everything succeeded, together.
+  outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
+  if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
+  outputs.Commit();
   for (const auto& v : r.views)
     if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
   const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());

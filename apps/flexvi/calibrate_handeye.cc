@@ -12,6 +12,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/reprojection_refine.h"
@@ -217,7 +218,8 @@ std::string StdDevText(const HandEyeStdDev& s) {
 }
 
 void Run(const HandEyeArgs& a) {
-  RequireWritableOutput(a.output);
+  OutputSet outputs;
+  outputs.AddFile(a.output);
   HandEyeOptions o;
   o.method = ParseHandEyeMethod(a.method);
   o.pairs = a.pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
@@ -331,7 +333,8 @@ void Run(const HandEyeArgs& a) {
     Info("refined on the corners' reprojection error: RMS " + std::to_string(refined.rms_px) + " px");
   }
   for (const auto& w : r.warnings) Info("warning: " + w);
-  WriteFileAtomically(a.output, ResultYaml(r, o, elim));
+  outputs.Write(a.output, ResultYaml(r, o, elim));
+  outputs.Commit();
   if (a.json) {
     auto j = ResultJson(r, o, elim);
     if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;

@@ -6,6 +6,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/stereo_yaml.h"
 
@@ -34,11 +35,12 @@ std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pa
 }
 
 void Run(const CalibrateStereoArgs& a) {
+  OutputSet outputs;  // checked now, written together at the end
+  outputs.AddFile(a.output);
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
-  RequireWritableOutput(a.output);
   for (const auto* f : {&a.ros_left, &a.ros_right})
     if (!f->empty()) {
-      RequireWritableOutput(*f);
+      outputs.AddFile(*f);
       MetresPerUnit(pattern.unit);  // ROS files are in metres: a unit we cannot convert fails now
     }
   Require(!a.fix_intrinsics || (!a.left_camera.empty() && !a.right_camera.empty()),
@@ -79,12 +81,13 @@ void Run(const CalibrateStereoArgs& a) {
     r = CalibrateStereo(d.pairs, left, right, o);
   }
   const StereoRectification rect = Rectify({r.left, r.right, r.T_right_left});
-  WriteFileAtomically(a.output, StereoToOpenCVYaml(r, rect, pattern));
+  outputs.Write(a.output, StereoToOpenCVYaml(r, rect, pattern));
   const StereoRig rig{r.left, r.right, r.T_right_left};
   if (!a.ros_left.empty())
-    WriteFileAtomically(a.ros_left, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, true, "left"));
+    outputs.Write(a.ros_left, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, true, "left"));
   if (!a.ros_right.empty())
-    WriteFileAtomically(a.ros_right, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, false, "right"));
+    outputs.Write(a.ros_right, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, false, "right"));
+  outputs.Commit();
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
   const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);

@@ -2,7 +2,7 @@
 # End-to-end checks of the flexvi command line: results on synthetic truth, and bad
 # input giving one line, exit code 2 and no output file.
 set -u
-FLEXVI=$1
+FLEXVI=$(readlink -f "$1")
 SHARED=${2:-}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
@@ -192,6 +192,91 @@ expect_error "no common pairs" "$T/s2.yaml" "$FLEXVI" calibrate stereo --pattern
 printf '%s,%s\n' "$T/set/img_000.png" "$T/set/missing.png" >"$T/pairs.txt"
 expect_error "pairs list names a missing file" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/pairs.txt" -o "$T/s3.yaml"
 expect_error "too few pairs" "$T/s4.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[01].png" --right "$T/set/img_00[01].png" -o "$T/s4.yaml" --no-cache
+
+# --- Hostile outputs and resources (issue 10; docs/bad-input.md) ---
+# expect_unchanged NAME FILE CONTENT CMD...: exit 2 and FILE still holds CONTENT.
+expect_unchanged() {
+  local name=$1 file=$2 content=$3
+  shift 3
+  timeout 120 "$@" >"$T/stdout" 2>"$T/stderr"
+  local rc=$?
+  if [ "$rc" -ne 2 ]; then bad "$name: exit code $rc, want 2"; cat "$T/stderr"; return; fi
+  if [ "$(cat "$file")" != "$content" ]; then bad "$name: $file was changed"; return; fi
+  ok
+}
+# Shell injection through an output path: gnuplot is started without a shell.
+mkdir -p "$T/inj"
+(cd "$T/inj" && "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "x';touch PWNED;'" >/dev/null 2>"$T/inj.err") \
+  && [ -s "$T/inj/x';touch PWNED;'/summary.json" ] && [ ! -e "$T/inj/PWNED" ] && [ ! -e PWNED ] && ok || bad "shell injection through --out"
+grep -q "threshold sweep" "$T/inj.err" && ok || bad "handeye-outliers reports progress"
+if command -v gnuplot >/dev/null; then [ -s "$T/inj/x';touch PWNED;'/var_sum_vs_threshold.png" ] && ok || bad "figures in a folder with quotes"; fi
+# Script injection through a pose file's units: a newline and system(...) reach no script.
+python3 - "$T/heo.json" "$T/units.json" "$T/inj/PWNED2" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["units"] = "mm'\nsystem('touch %s')\n#`touch %s`" % (sys.argv[3], sys.argv[3])
+json.dump(d, open(sys.argv[2], "w"))
+PY
+"$FLEXVI" experiment handeye-outliers --poses "$T/units.json" --out "$T/inj/units" >/dev/null 2>&1
+[ ! -e "$T/inj/PWNED2" ] && ok || bad "script injection through the pose file's units"
+# Unbounded time and memory: stated limits, checked before the work.
+expect_error "thresholds beyond the limit" "$T/thr" timeout 20 "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:1e12:1e-3
+expect_error "thresholds nan" "$T/thr" "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:nan:1
+"$FLEXVI" synth handeye -o "$T/many.json" --poses 1001 --seed 4 >/dev/null || bad "synth 1001 poses"
+expect_error "all pairs beyond the pose limit" "$T/many.yaml" timeout 60 "$FLEXVI" calibrate handeye --poses "$T/many.json" -o "$T/many.yaml"
+"$FLEXVI" calibrate handeye --poses "$T/many.json" --pairs consecutive -o "$T/many.yaml" >/dev/null 2>&1 && ok || bad "1001 poses, consecutive pairs"
+expect_error "outlier experiment beyond the pose limit" "$T/many_out" timeout 60 "$FLEXVI" experiment handeye-outliers --poses "$T/many.json" --out "$T/many_out"
+python3 - "$T/set/img_000.png" "$T/huge.png" <<'PY'
+import struct, sys, zlib
+b = bytearray(open(sys.argv[1], "rb").read())
+b[16:24] = struct.pack(">II", 20000, 15059)          # IHDR width, height
+b[29:33] = struct.pack(">I", zlib.crc32(bytes(b[12:29])))
+open(sys.argv[2], "wb").write(b)
+PY
+expect_error "image beyond the pixel limit" "$T/huge.yaml" timeout 20 "$FLEXVI" calibrate camera --images "$T/huge.png" -o "$T/huge.yaml" --no-cache
+grep -q "megapixels" "$T/stderr" && ok || bad "pixel limit message"
+expect_error "undistort beyond the pixel limit" "$T/huge_u" timeout 20 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/huge.png" --out-dir "$T/huge_u"
+for k in $(seq 5000); do echo "set/img_000.png"; done >"$T/dups.txt"
+expect_error "one image listed 5000 times" "$T/dups.yaml" timeout 20 "$FLEXVI" calibrate camera --images "$T/dups.txt" -o "$T/dups.yaml" --no-cache
+mkdir -p "$T/copies" && cp "$T"/set/img_00[0-4].png "$T/copies/" && cp "$T/set/img_001.png" "$T/copies/copy.png"
+expect_error "a copy under another name" "$T/copies.yaml" "$FLEXVI" calibrate camera --images "$T/copies" -o "$T/copies.yaml" --no-cache
+# Damaged outputs: a later output's failure leaves the earlier ones as they were.
+echo old >"$T/keep.yaml" && mkdir -p "$T/a_folder"
+expect_unchanged "camera: --ros onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/a_folder"
+expect_unchanged "stereo: --ros-right onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate stereo --left "$T/set/*.png" --right "$T/set/*.png" -o "$T/keep.yaml" --ros-right "$T/a_folder"
+expect_unchanged "two outputs on one file" "$T/keep.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/./keep.yaml"
+echo old >"$T/link_target.yaml" && ln -s "$T/link_target.yaml" "$T/link.yaml"
+expect_unchanged "-o onto a symlink" "$T/link_target.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/link.yaml"
+[ -L "$T/link.yaml" ] && ok || bad "the symlink was replaced"
+mkfifo "$T/fifo.yaml"
+expect_error "-o onto a FIFO" "$T/none" timeout 60 "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/fifo.yaml"
+[ -p "$T/fifo.yaml" ] && ok || bad "the FIFO was replaced"
+expect_error "-o onto a device" "$T/none" "$FLEXVI" synth handeye -o /dev/null
+# Per-image outputs: every image or none, and no folder before the inputs are checked.
+expect_error "undistort with a corrupt image" "$T/u_corrupt" "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_corrupt"
+expect_error "detect --draw with a corrupt image" "$T/d_corrupt" "$FLEXVI" detect --images "$T/corrupt" --no-cache --draw "$T/d_corrupt" -o "$T/d_corrupt.json"
+[ ! -e "$T/d_corrupt.json" ] && ok || bad "detect wrote its JSON"
+expect_error "stereo-repeatability with missing images" "$T/sr_bad" "$FLEXVI" experiment stereo-repeatability --left "$T/nope/*.png" --right "$T/set/*.png" --out "$T/sr_bad"
+expect_error "true-intrinsics with a bad pattern" "$T/ti_bad" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --pattern 9x7 --out "$T/ti_bad"
+mkdir -p "$T/u_keep" && echo old >"$T/u_keep/img_000.png"
+expect_unchanged "undistort into a folder: nothing replaced on failure" "$T/u_keep/img_000.png" old "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_keep"
+[ -z "$(ls -A "$T/inj" | grep flexvi-)" ] && [ -z "$(ls -A "$T" | grep flexvi-)" ] && ok || bad "temporaries left behind"
+# SIGKILL at random moments: the output is the old file or the whole new one.
+"$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/ref.yaml" >/dev/null 2>&1
+for delay in 0.05 0.2 0.4 0.7 1.0; do
+  echo old >"$T/killed.yaml"
+  "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/killed.yaml" >/dev/null 2>&1 &
+  pid=$!
+  sleep "$delay"
+  kill -9 "$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+  # (the files differ only in their calibration_time)
+  if [ "$(cat "$T/killed.yaml")" = old ] || cmp -s <(grep -v calibration_time "$T/killed.yaml") <(grep -v calibration_time "$T/ref.yaml"); then
+    ok
+  else
+    bad "SIGKILL after ${delay}s left a damaged file"
+  fi
+done
 
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   D="$SHARED/stereo-chessboard-9x7"

@@ -82,6 +82,9 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
     left.push_back(l);
     right.push_back(r);
   }
+  std::vector<std::string> all = left;
+  all.insert(all.end(), right.begin(), right.end());
+  RequireDistinctImages(all);  // also a left image given as a right one
   const auto progress = [](size_t d, size_t t) { if (t >= 20) Progress("detecting", d, t); };
   const auto dl = DetectImageSet(left, pattern, a.detection.Options(), progress);
   const auto dr = DetectImageSet(right, pattern, a.detection.Options(), progress);

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "common.h"
-#include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/synth/render.h"
 
@@ -45,20 +45,26 @@ std::vector<std::vector<Eigen::Vector2d>> TrueCorners(const Camera& truth, const
 }
 
 void Run(const DemoArgs& a) {
+  OutputSet outputs;
+  outputs.AddFolder(a.out_dir);
   const Camera truth = ExampleCamera();
   const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
   Info("rendering " + std::to_string(a.options.num_views) + " synthetic views into " + a.out_dir);
-  WriteSyntheticCameraSet(a.out_dir + "/images", truth, pattern, a.options);
+  WriteSyntheticCameraSet(&outputs, a.out_dir + "/images", truth, pattern, a.options);
+  // Detected where they are staged: the set appears with its results, or not at all.
   DetectionArgs d;
-  d.images = a.out_dir + "/images/*.png";
+  d.images = outputs.StagingFolder(a.out_dir) + "/images/*.png";
   d.pattern = pattern.ToString();
   d.no_cache = true;
-  const auto detections = DetectAll(d, pattern);
+  auto detections = DetectAll(d, pattern);
+  for (auto& det : detections)
+    det.file = a.out_dir + "/images/" + std::filesystem::path(det.file).filename().string();
   std::vector<std::pair<std::string, std::string>> skipped;
   const auto views = ViewsFromDetections(pattern, detections, &skipped);
   Info("calibrating from " + std::to_string(views.size()) + " views");
   const MonoCalibrationResult r = CalibrateCamera(views, truth.width(), truth.height(), {});
-  WriteFileAtomically(a.out_dir + "/camera.yaml", CameraCalibrationToOpenCVYaml(r, pattern));
+  outputs.Write(a.out_dir + "/camera.yaml", CameraCalibrationToOpenCVYaml(r, pattern));
+  outputs.Commit();
 
   // The detector's own errors against the rendered truth.
   const auto true_corners = TrueCorners(truth, pattern, a.options, views);

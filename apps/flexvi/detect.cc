@@ -10,6 +10,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 
 namespace flexvi::app {
 
@@ -22,25 +23,20 @@ struct DetectArgs {
 };
 
 void Run(const DetectArgs& a) {
+  OutputSet outputs;  // the JSON and the drawn images appear together, at the end
+  const bool to_stdout = a.output.empty() || a.output == "-";
+  if (!to_stdout) outputs.AddFile(a.output);
+  if (!a.draw_dir.empty()) outputs.AddFolder(a.draw_dir);
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
-  if (!a.draw_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(a.draw_dir, ec);
-    Require(!ec, "cannot create folder '" + a.draw_dir + "'");
-  }
   const auto detections = DetectAll(a.detection, pattern);
   const std::string json = DetectionsToJson(pattern, detections);
-  if (a.output.empty() || a.output == "-") {
-    std::cout << json << "\n";
-  } else {
-    WriteFileAtomically(a.output, json);
-  }
+  if (!to_stdout) outputs.Write(a.output, json);
   size_t found = 0;
   for (const auto& d : detections) {
     found += d.found;
     if (!d.found) Info(d.file + ": " + d.reason);
     if (a.draw_dir.empty()) continue;
-    cv::Mat image = cv::imread(d.file, cv::IMREAD_COLOR);
+    cv::Mat image = ReadImage(d.file, cv::IMREAD_COLOR);
     if (d.found) {
       std::vector<cv::Point2f> pts;
       for (const auto& p : d.points) pts.emplace_back(p.x(), p.y());
@@ -50,9 +46,11 @@ void Run(const DetectArgs& a) {
     }
     std::vector<uchar> png;
     cv::imencode(".png", image, png);
-    WriteFileAtomically(a.draw_dir + "/" + std::filesystem::path(d.file).stem().string() + ".png",
-                        std::string(png.begin(), png.end()));
+    outputs.Write(a.draw_dir + "/" + std::filesystem::path(d.file).stem().string() + ".png",
+                  std::string(png.begin(), png.end()));
   }
+  outputs.Commit();
+  if (to_stdout) std::cout << json << "\n";
   Info("target found in " + std::to_string(found) + " of " + std::to_string(detections.size()) + " images");
 }
 

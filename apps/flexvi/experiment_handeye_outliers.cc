@@ -1,5 +1,6 @@
 // flexvi experiment handeye-outliers: hand-eye outlier elimination by precision
 // assessment, its threshold sweep, and the classic alternatives on the same poses.
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -8,6 +9,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/report/figures.h"
 
@@ -26,31 +28,39 @@ struct HandEyeOutliersArgs {
   bool reject_poses = false;
 };
 
+// Each threshold costs a hand-eye solve over the movements it keeps.
+constexpr double kMaxThresholds = 1000;
+
 std::vector<double> ParseRange(const std::string& text) {
   double a = 0, b = 0, step = 0;
   char c1 = 0, c2 = 0;
   std::istringstream in(text);
-  Require(static_cast<bool>(in >> a >> c1 >> b >> c2 >> step) && c1 == ':' && c2 == ':' && step > 0 && b >= a,
-          "--thresholds '" + text + "' is not from:to:step with step > 0 (e.g. 0.2:3:0.1)");
+  Require(static_cast<bool>(in >> a >> c1 >> b >> c2 >> step) && c1 == ':' && c2 == ':' && std::isfinite(a) &&
+              std::isfinite(b) && std::isfinite(step) && step > 0 && b >= a && (in >> std::ws).eof(),
+          "--thresholds '" + text + "' is not from:to:step with finite numbers, to >= from and step > 0 (e.g. 0.2:3:0.1)");
+  // Counted before any is built, so that a tiny step fails at once instead of filling memory.
+  const double count = std::floor((b - a) / step + 1e-9) + 1;
+  Require(count <= kMaxThresholds, "--thresholds '" + text + "' gives " + std::to_string(static_cast<long long>(
+                                                                                 std::min(count, 9e18))) +
+                                       " thresholds; the limit is 1000 (each one is a hand-eye solve): use a larger step");
   std::vector<double> out;
-  for (double t = a; t <= b + 1e-12; t += step) out.push_back(t);
-  Require(out.size() <= 100000, "--thresholds gives too many steps");
+  for (int k = 0; k < static_cast<int>(count); ++k) out.push_back(a + k * step);
   return out;
 }
 
 void Run(const HandEyeOutliersArgs& a) {
+  OutputSet outputs;  // the folder appears at the end, with every file
+  outputs.AddFolder(a.out_dir);
   HandEyeOutlierOptions o;
   o.handeye.setup = a.setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
   o.solver = ParseHandEyeMethod(a.method);
   o.seed = a.seed;
   o.reject_poses = a.reject_poses;
+  o.progress = [](const std::string& stage, size_t done, size_t total) { Progress(stage, done, total); };
   if (!a.thresholds.empty()) o.thresholds = ParseRange(a.thresholds);
   const PoseSet poses = LoadPoseSet(a.poses);
   std::vector<PoseSet> others;
   for (const auto& f : a.evaluate) others.push_back(LoadPoseSet(f));
-  std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  Require(!ec, "cannot create folder '" + a.out_dir + "'");
   const HandEyeOutlierResult r = EliminateHandEyeOutliers(poses, o, others);
   for (const auto& n : r.notes) Info(n);
 
@@ -120,13 +130,15 @@ void Run(const HandEyeOutliersArgs& a) {
                                  {"var_sum_all_poses", r.pose_rejection.var_sum_all},
                                  {"var_sum_out_of_sample", r.pose_rejection.var_sum_other},
                                  {"T_flange_camera", MatrixJson(r.pose_rejection.X.Matrix())}};
-  WriteFileAtomically(a.out_dir + "/sweep.csv", csv.str());
-  WriteFileAtomically(a.out_dir + "/comparison.md", table.str());
-  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/sweep.csv", csv.str());
+  outputs.Write(a.out_dir + "/comparison.md", table.str());
+  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
   std::string error;
-  if (!WriteLineFigure(a.out_dir + "/var_sum_vs_threshold", sum, &error) ||
-      !WriteLineFigure(a.out_dir + "/variance_components_vs_threshold", parts, &error))
+  WriteLineFigure(&outputs, a.out_dir, "var_sum_vs_threshold", sum, &error, false);
+  WriteLineFigure(&outputs, a.out_dir, "variance_components_vs_threshold", parts, &error, false);
+  if (!RenderFigures(&outputs, a.out_dir, {"var_sum_vs_threshold", "variance_components_vs_threshold"}, &error))
     Info("figures skipped: " + error);
+  outputs.Commit();
   std::printf("Var_sum over all %zu poses %.4f -> %.4f %s^2 at threshold %.4g %s (%zu of %zu movements kept)\n",
               poses.T_base_flange.size(), r.var_sum_before, r.var_sum_after, poses.unit.c_str(), r.optimal_threshold,
               poses.unit.c_str(), r.kept_movements.size(), r.movement_pairs.size());

@@ -8,6 +8,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/report/figures.h"
 
@@ -28,10 +29,9 @@ nlohmann::json Array(const std::array<double, N>& a) {
 }
 
 void Run(const StereoRepeatabilityArgs& a) {
+  OutputSet outputs;  // the folder appears at the end, with every file
+  outputs.AddFolder(a.out_dir);
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
-  std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  Require(!ec, "cannot create folder '" + a.out_dir + "'");
   const DetectedPairs d = DetectStereoPairs(a.images, pattern);
   RepeatableStereoOptions o = a.options;
   o.threads = a.images.detection.threads;
@@ -62,8 +62,8 @@ void Run(const StereoRepeatabilityArgs& a) {
       {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
       {"F_normalisation", "F33 = 1; elements row-major"},
       {"unit", pattern.unit}};
-  WriteFileAtomically(a.out_dir + "/runs.csv", csv.str());
-  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/runs.csv", csv.str());
+  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
   LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
                "element of F (row-major, 1..8)", "variance", {}, {{"repeatable", {}}, {"plain", {}}}, true};
   for (int i = 0; i < 8; ++i) {
@@ -72,7 +72,8 @@ void Run(const StereoRepeatabilityArgs& a) {
     f.series[1].second.push_back(std::max(1e-300, r.F_variance_plain[i]));
   }
   std::string error;
-  if (!WriteLineFigure(a.out_dir + "/F_variance", f, &error)) Info("figure skipped: " + error);
+  if (!WriteLineFigure(&outputs, a.out_dir, "F_variance", f, &error)) Info("figure skipped: " + error);
+  outputs.Commit();
   std::printf("%-4s %14s %14s\n", "F", "repeatable", "plain");
   for (int i = 0; i < 8; ++i)
     std::printf("F%d%d  %14.4e %14.4e\n", i / 3 + 1, i % 3 + 1, r.F_variance_repeatable[i], r.F_variance_plain[i]);

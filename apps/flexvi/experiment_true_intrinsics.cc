@@ -10,6 +10,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/experiments/true_intrinsics.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/report/figures.h"
@@ -55,9 +56,8 @@ void Run(const TrueIntrinsicsArgs& a) {
       }
     }
   }
-  std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  Require(!ec, "cannot create folder '" + a.out_dir + "'");
+  OutputSet outputs;  // the folder appears at the end, with every file
+  outputs.AddFolder(a.out_dir);
   const auto detections = DetectAll(a.detection, pattern);
   std::vector<std::pair<std::string, std::string>> skipped;
   const auto views = ViewsFromDetections(pattern, detections, &skipped);
@@ -156,15 +156,15 @@ void Run(const TrueIntrinsicsArgs& a) {
       rows.push_back(row);
     }
     summary["spread_vs_size"] = rows;
-    WriteFileAtomically(a.out_dir + "/spread_vs_size.csv", csv.str());
+    outputs.Write(a.out_dir + "/spread_vs_size.csv", csv.str());
     std::string error;
-    if (!WriteLineFigure(a.out_dir + "/spread_vs_size", spread, &error)) Info("figure skipped: " + error);
+    if (!WriteLineFigure(&outputs, a.out_dir, "spread_vs_size", spread, &error)) Info("figure skipped: " + error);
   }
 
-  WriteFileAtomically(a.out_dir + "/runs.csv", RunsCsv(r));
-  WriteFileAtomically(a.out_dir + "/summary.json", summary.dump(1) + "\n");
-  WriteFileAtomically(a.out_dir + "/camera.yaml",
-                      EstimatedCameraToOpenCVYaml(r.camera,
+  outputs.Write(a.out_dir + "/runs.csv", RunsCsv(r));
+  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/camera.yaml",
+                EstimatedCameraToOpenCVYaml(r.camera,
                                                   pattern,
                                                   "true intrinsics: means of " + std::to_string(r.runs_kept) +
                                                       " subset calibrations of " + std::to_string(a.size) +
@@ -181,10 +181,12 @@ void Run(const TrueIntrinsicsArgs& a) {
       if (r.kept[i]) f.values.push_back(r.runs[i][c]);
     f.mean = r.fits[c].mean;
     f.std = r.fits[c].std;
-    stems.push_back(a.out_dir + "/hist_" + names[c]);
-    WriteHistogramFigure(stems.back(), f, &error, false);
+    stems.push_back(std::string("hist_") + names[c]);
+    WriteHistogramFigure(&outputs, a.out_dir, stems.back(), f, &error, false);
   }
-  if (!RenderFigures(stems, &error)) Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
+  if (!RenderFigures(&outputs, a.out_dir, stems, &error))
+    Info("figures skipped: " + error + " (the .gp scripts are in " + a.out_dir + ")");
+  outputs.Commit();
   std::printf("model of every run: %s\n", model.c_str());
   std::printf("%-4s %16s %12s %12s   %16s %12s", "", "true (mean)", "subset std", "mean's std", "all images",
               "its std dev");

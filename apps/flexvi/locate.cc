@@ -12,6 +12,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 
 namespace flexvi::app {
@@ -26,9 +27,10 @@ struct LocateArgs {
 };
 
 void Run(const LocateArgs& a) {
+  OutputSet outputs;
+  if (!a.output.empty()) outputs.AddFile(a.output);
   const Camera camera = ReadOpenCVCamera(a.camera);
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
-  if (!a.output.empty()) RequireWritableOutput(a.output);
   const auto detections = DetectAll(a.detection, pattern);
   Require(detections.size() == 1, "give one image (the glob matches " + std::to_string(detections.size()) + ")");
   const Detection& d = detections[0];
@@ -67,7 +69,9 @@ void Run(const LocateArgs& a) {
                       {"rms_px", rms},
                       {"homography_target_to_undistorted_px", MatrixJson(he)},
                       {"image", d.file}};
-  if (!a.output.empty()) WriteFileAtomically(a.output, j.dump(1) + "\n");
+  const std::string text = j.dump(1) + "\n";
+  if (!a.output.empty()) outputs.Write(a.output, text);
+  outputs.Commit();
   if (a.json) {
     std::cout << j.dump(1) << "\n";
     return;

@@ -12,6 +12,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/stereo_yaml.h"
 
 namespace flexvi::app {
@@ -28,10 +29,9 @@ struct RectifyArgs {
 };
 
 void Run(const RectifyArgs& a) {
+  OutputSet outputs;  // every pair or none; the folder appears at the end
+  outputs.AddFolder(a.out_dir);
   const StereoRig rig = ReadStereoRig(a.stereo);
-  std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  Require(!ec, "cannot create folder '" + a.out_dir + "'");
   const StereoRectification rect = Rectify(rig, a.alpha);
   const cv::Size size(rig.left.width(), rig.left.height());
   cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry;
@@ -46,7 +46,7 @@ void Run(const RectifyArgs& a) {
   if (a.maps) {
     cv::FileStorage fs(".yml.gz", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs << "left_map_x" << lx << "left_map_y" << ly << "right_map_x" << rx << "right_map_y" << ry;
-    WriteFileAtomically(a.out_dir + "/rectify_maps.yml.gz", fs.releaseAndGetString());
+    outputs.Write(a.out_dir + "/rectify_maps.yml.gz", fs.releaseAndGetString());
   }
   std::vector<std::pair<std::string, std::string>> files;
   std::vector<std::string> unmatched;
@@ -55,8 +55,7 @@ void Run(const RectifyArgs& a) {
   }
   for (const auto& f : unmatched) Info("no partner for " + f);
   for (size_t i = 0; i < files.size(); ++i) {
-    const cv::Mat l = cv::imread(files[i].first, cv::IMREAD_COLOR), r = cv::imread(files[i].second, cv::IMREAD_COLOR);
-    Require(!l.empty() && !r.empty(), "cannot decode '" + files[i].first + "' or '" + files[i].second + "'");
+    const cv::Mat l = ReadImage(files[i].first, cv::IMREAD_COLOR), r = ReadImage(files[i].second, cv::IMREAD_COLOR);
     Require(l.size() == size && r.size() == size, "images of '" + files[i].first + "' are not the rig's size");
     cv::Mat lr, rr, both;
     cv::remap(l, lr, lx, ly, cv::INTER_LINEAR);
@@ -68,10 +67,11 @@ void Run(const RectifyArgs& a) {
     }
     std::vector<uchar> png;
     cv::imencode(".png", both, png);
-    WriteFileAtomically(a.out_dir + "/" + std::filesystem::path(files[i].first).stem().string() + "_rectified.png",
-                        std::string(png.begin(), png.end()));
+    outputs.Write(a.out_dir + "/" + std::filesystem::path(files[i].first).stem().string() + "_rectified.png",
+                  std::string(png.begin(), png.end()));
     if (files.size() >= 20) Progress("rectifying", i + 1, files.size());
   }
+  outputs.Commit();
   std::printf("rectified %zu pairs into %s%s\n", files.size(), a.out_dir.c_str(), a.maps ? " (with rectify_maps.yml.gz)" : "");
 }
 

@@ -2,7 +2,7 @@
 #include <memory>
 
 #include "common.h"
-#include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/synth/render.h"
 
@@ -18,10 +18,13 @@ struct SynthCameraArgs {
 };
 
 void Run(const SynthCameraArgs& a) {
+  OutputSet outputs;
+  outputs.AddFolder(a.out_dir);
   const Camera camera = a.camera.empty() ? ExampleCamera() : ReadOpenCVCamera(a.camera);
   const Pattern pattern = Pattern::Parse(a.pattern);
-  WriteSyntheticCameraSet(a.out_dir, camera, pattern, a.options);
-  WriteFileAtomically(a.out_dir + "/true_camera.yaml", CameraToOpenCVYaml(camera));
+  WriteSyntheticCameraSet(&outputs, a.out_dir, camera, pattern, a.options);
+  outputs.Write(a.out_dir + "/true_camera.yaml", CameraToOpenCVYaml(camera));
+  outputs.Commit();
   std::printf("rendered %d views into %s (ground_truth.json, true_camera.yaml)\n",
               a.options.num_views, a.out_dir.c_str());
 }

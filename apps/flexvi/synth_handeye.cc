@@ -2,7 +2,7 @@
 #include <memory>
 
 #include "common.h"
-#include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/synth/handeye_poses.h"
 
 namespace flexvi::app {
@@ -16,7 +16,8 @@ struct SynthHandEyeArgs {
 };
 
 void Run(const SynthHandEyeArgs& a) {
-  RequireWritableOutput(a.output);
+  OutputSet outputs;
+  outputs.AddFile(a.output);
   SynthHandEyeOptions o = a.options;
   if (a.x_rotation_deg >= 0) o.x_rotation_vector = o.x_rotation_vector.normalized() * (a.x_rotation_deg * M_PI / 180.0);
   const SynthHandEyeSet s = MakeSyntheticHandEye(o);
@@ -24,7 +25,8 @@ void Run(const SynthHandEyeArgs& a) {
   doc["truth"] = {{"T_flange_camera", MatrixJson(s.T_flange_camera.Matrix())},
                   {"T_base_target", MatrixJson(s.T_base_target.Matrix())},
                   {"outlier_poses", s.outliers}};
-  WriteFileAtomically(a.output, doc.dump(1));
+  outputs.Write(a.output, doc.dump(1));
+  outputs.Commit();
   std::printf("wrote %zu poses (%zu outliers) to %s; the truth is in its \"truth\" entry\n",
               s.poses.T_base_flange.size(), s.outliers.size(), a.output.c_str());
 }

@@ -11,6 +11,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 
 namespace flexvi::app {
@@ -25,19 +26,17 @@ struct UndistortArgs {
 };
 
 void Run(const UndistortArgs& a) {
+  OutputSet outputs;  // every image or none; the folder appears at the end
+  outputs.AddFolder(a.out_dir);
   const Camera camera = ReadOpenCVCamera(a.camera);
   const auto files = ExpandImageSet(a.images);
-  std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  Require(!ec, "cannot create folder '" + a.out_dir + "'");
   cv::Mat k, map1, map2;
   cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
   const cv::Size size(camera.width(), camera.height());
   const cv::Mat new_k = cv::getOptimalNewCameraMatrix(k, camera.Distortion(), size, a.alpha, size);
   cv::initUndistortRectifyMap(k, camera.Distortion(), cv::noArray(), new_k, size, CV_16SC2, map1, map2);
   for (size_t i = 0; i < files.size(); ++i) {
-    const cv::Mat image = cv::imread(files[i], cv::IMREAD_UNCHANGED);
-    Require(!image.empty(), "cannot decode image '" + files[i] + "'");
+    const cv::Mat image = ReadImage(files[i], cv::IMREAD_UNCHANGED);
     Require(image.cols == camera.width() && image.rows == camera.height(),
             "image '" + files[i] + "' is not " + std::to_string(camera.width()) + "x" +
                 std::to_string(camera.height()) + " like the camera file");
@@ -45,10 +44,11 @@ void Run(const UndistortArgs& a) {
     cv::remap(image, out, map1, map2, cv::INTER_LINEAR);
     std::vector<uchar> png;
     cv::imencode(".png", out, png);
-    WriteFileAtomically(a.out_dir + "/" + std::filesystem::path(files[i]).stem().string() + ".png",
-                        std::string(png.begin(), png.end()));
+    outputs.Write(a.out_dir + "/" + std::filesystem::path(files[i]).stem().string() + ".png",
+                  std::string(png.begin(), png.end()));
     if (files.size() >= 20) Progress("undistorting", i + 1, files.size());
   }
+  outputs.Commit();
   std::printf("undistorted %zu images into %s\n", files.size(), a.out_dir.c_str());
 }
 

@@ -13,28 +13,17 @@
 #include <sstream>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/output_set.h"
 
 namespace fs = std::filesystem;
 
 namespace flexvi {
 
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    Require(out.good(), "cannot write '" + path +
-                            "': check that its folder exists and is writable");
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    if (!out.good()) {
-      std::remove(tmp.c_str());
-      throw Error("writing '" + path + "' failed (disk full?); nothing was written");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error("cannot replace '" + path + "': check permissions of its folder");
-  }
+  OutputSet output;
+  output.AddFile(path);
+  output.Write(path, contents);
+  output.Commit();
 }
 
 std::string ReadFile(const std::string& path) {
@@ -50,16 +39,7 @@ bool FileExists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
-void RequireWritableOutput(const std::string& path) {
-  Require(!path.empty(), "no output file given");
-  fs::path parent = fs::path(path).parent_path();
-  if (parent.empty()) parent = ".";
-  std::error_code ec;
-  Require(fs::is_directory(parent, ec), "cannot write '" + path + "': folder '" +
-                                            parent.string() + "' does not exist");
-  Require(::access(parent.c_str(), W_OK) == 0,
-          "cannot write '" + path + "': folder '" + parent.string() + "' is not writable");
-}
+void RequireWritableOutput(const std::string& path) { CheckOutputFile(path); }
 
 namespace {
 
@@ -98,6 +78,7 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
         paths.push_back(p.string());
       }
       Require(!paths.empty(), "image list '" + spec + "' names no images");
+      RequireDistinctImages(paths);
       return paths;  // A list keeps the user's order.
     }
     glob_t g{};
@@ -115,7 +96,24 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
     }
   }
   std::sort(paths.begin(), paths.end());
+  RequireDistinctImages(paths);
   return paths;
+}
+
+void RequireDistinctImages(const std::vector<std::string>& paths) {
+  std::map<std::string, const std::string*> by_path;
+  std::map<std::pair<uint64_t, size_t>, const std::string*> by_content;
+  for (const auto& p : paths) {
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(p, ec);
+    const auto [it, fresh] = by_path.emplace(ec ? p : canonical.string(), &p);
+    Require(fresh, "'" + *it->second + "' and '" + p + "' are the same file: name each image once");
+    const std::string bytes = ReadFile(p);
+    const auto [same, fresh_content] = by_content.emplace(
+        std::make_pair(Fnv1a64(bytes.data(), bytes.size()), bytes.size()), &p);
+    Require(fresh_content || ReadFile(*same->second) != bytes,
+            "'" + *same->second + "' and '" + p + "' hold the same image (identical files): remove the copy");
+  }
 }
 
 namespace {

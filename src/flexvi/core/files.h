@@ -9,7 +9,8 @@
 namespace flexvi {
 
 // Writes `contents` to `path` atomically: into a temporary file beside it, then
-// renamed over it, so that an error or Ctrl-C never leaves a half-written file.
+// renamed over it, so that an error or Ctrl-C never leaves a half-written file. A single
+// OutputSet (output_set.h): links, FIFOs and devices are refused, not replaced.
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
 // Reads a whole file; throws flexvi::Error when it cannot be read.
@@ -17,8 +18,9 @@ std::string ReadFile(const std::string& path);
 
 bool FileExists(const std::string& path);
 
-// Throws flexvi::Error unless `path` can be written (its folder exists): checked before
-// long work, so that a typo in an output path does not cost a whole run.
+// Throws flexvi::Error unless `path` can be written (its folder exists, it is absent or a
+// regular file): checked before long work, so that a typo in an output path does not cost
+// a whole run. The same check as OutputSet::AddFile.
 void RequireWritableOutput(const std::string& path);
 
 // Expands an image-set specification into sorted, existing file paths:
@@ -27,6 +29,11 @@ void RequireWritableOutput(const std::string& path);
 //  - otherwise a shell glob ("images/left_*.png").
 // Throws flexvi::Error when nothing matches or a listed file is missing.
 std::vector<std::string> ExpandImageSet(const std::string& spec);
+
+// Throws flexvi::Error when two of `paths` name one file (after resolving links and
+// "..") or two files with identical contents (by hash, confirmed byte by byte): the same
+// view counted twice would weigh double, and detecting 5,000 copies costs 5,000 times.
+void RequireDistinctImages(const std::vector<std::string>& paths);
 
 // Pairs left and right images by the last number in their file names (cam1_014.jpg with
 // cam2_014.jpg), in increasing number. Files without a partner (or without a number) go

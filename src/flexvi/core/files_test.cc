@@ -38,7 +38,7 @@ TEST_F(FilesTest, AtomicWriteIntoMissingFolderThrows) {
 }
 
 TEST_F(FilesTest, ExpandsGlobFolderAndList) {
-  for (const char* n : {"b.png", "a.png", "c.txt"}) WriteFileAtomically((dir_ / n).string(), "x");
+  for (const char* n : {"b.png", "a.png", "c.txt"}) WriteFileAtomically((dir_ / n).string(), n);
   auto globbed = ExpandImageSet((dir_ / "*.png").string());
   ASSERT_EQ(globbed.size(), 2u);
   EXPECT_EQ(fs::path(globbed[0]).filename(), "a.png");
@@ -47,6 +47,18 @@ TEST_F(FilesTest, ExpandsGlobFolderAndList) {
   auto listed = ExpandImageSet((dir_ / "list.txt").string());
   ASSERT_EQ(listed.size(), 2u);
   EXPECT_EQ(fs::path(listed[0]).filename(), "b.png");  // The list's order is kept.
+}
+
+TEST_F(FilesTest, RefusesAnImageGivenTwiceByPathOrByContent) {
+  for (const char* n : {"a.png", "b.png"}) WriteFileAtomically((dir_ / n).string(), n);
+  fs::create_directories(dir_ / "sub");
+  WriteFileAtomically((dir_ / "list.txt").string(), "a.png\nb.png\nsub/../a.png\n");
+  EXPECT_THROW(ExpandImageSet((dir_ / "list.txt").string()), Error);
+  fs::create_symlink(dir_ / "a.png", dir_ / "sub" / "link.png");
+  EXPECT_THROW(RequireDistinctImages({(dir_ / "a.png").string(), (dir_ / "sub/link.png").string()}), Error);
+  EXPECT_NO_THROW(RequireDistinctImages({(dir_ / "a.png").string(), (dir_ / "b.png").string()}));
+  WriteFileAtomically((dir_ / "copy.png").string(), "a.png");  // a's contents under another name
+  EXPECT_THROW(ExpandImageSet((dir_ / "*.png").string()), Error);
 }
 
 TEST_F(FilesTest, BadSpecsGiveErrors) {

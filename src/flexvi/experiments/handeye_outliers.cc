@@ -66,7 +66,9 @@ struct Sweep {
   PoseRejectionResult rejection;
 };
 
-Sweep RunSweep(const PoseSet& poses, const HandEyeOutlierOptions& o, const HandEyeOptions& he) {
+// `stage` names the sweep in progress reports.
+Sweep RunSweep(const PoseSet& poses, const HandEyeOutlierOptions& o, const HandEyeOptions& he,
+               const std::string& stage) {
   Sweep s;
   const auto G = RobotPoses(poses, he.setup);
   const auto& V = poses.T_camera_target;
@@ -93,7 +95,9 @@ Sweep RunSweep(const PoseSet& poses, const HandEyeOutlierOptions& o, const HandE
   s.rejection.var_sum_kept = s.var_sum_all;
   s.rejection.threshold = thresholds.back();
   s.rejection.movements_kept = static_cast<int>(s.movements.size());
-  for (double t : thresholds) {
+  for (size_t k = 0; k < thresholds.size(); ++k) {
+    const double t = thresholds[k];
+    if (o.progress) o.progress(stage, k + 1, thresholds.size());
     ThresholdRow row;
     row.threshold = t;
     std::vector<Movement> kept;
@@ -177,7 +181,8 @@ CrossValidationResult CrossValidate(const PoseSet& poses, const HandEyeOutlierOp
     const PoseSet tr = Subset(poses, train), ho = Subset(poses, held);
     try {
       Require(tr.T_base_flange.size() >= 3, "fewer than 3 training poses");
-      const Sweep s = RunSweep(tr, o, he);
+      const Sweep s = RunSweep(tr, o, he, "cross-validation fold " + std::to_string(f + 1) + " of " +
+                                               std::to_string(cv.folds) + ": threshold sweep");
       append(&none, HeldOutSquares(tr, {}, ho, he, s.X_all));
       append(&precision, HeldOutSquares(tr, {}, ho, he, s.X));
       append(&rejection, HeldOutSquares(tr, s.rejection.rejected_poses, ho, he, s.rejection.X));
@@ -206,6 +211,13 @@ CrossValidationResult CrossValidate(const PoseSet& poses, const HandEyeOutlierOp
 HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEyeOutlierOptions& o,
                                               const std::vector<PoseSet>& evaluation) {
   o.Check();
+  Require(poses.T_base_flange.size() <= kMaxOutlierExperimentPoses,
+          "the outlier experiment takes at most " + std::to_string(kMaxOutlierExperimentPoses) + " poses (" +
+              std::to_string(poses.T_base_flange.size()) +
+              " given; its work grows as the square of the movements): give a subset of the poses");
+  const auto progress = [&](const std::string& stage, size_t done, size_t total) {
+    if (o.progress) o.progress(stage, done, total);
+  };
   HandEyeOptions he = o.handeye;
   he.pairs = PairMode::kAll;
   he.bootstrap_samples = 0;
@@ -232,7 +244,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     return X->Matrix().allFinite();
   };
 
-  const Sweep s = RunSweep(poses, o, he);
+  const Sweep s = RunSweep(poses, o, he, "threshold sweep");
   const auto& movements = s.movements;
   HandEyeOutlierResult r;
   r.X_before = s.X_all;
@@ -273,6 +285,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     AlternativeResult best{"robot translation threshold", static_cast<int>(movements.size()), r.X_before,
                            r.var_sum_before, {}};
     for (int k = 0; k < 40; ++k) {
+      progress("robot translation sweep", k + 1, 40);
       const double t = sorted[std::min(sorted.size() - 1, static_cast<size_t>((0.1 + 0.9 * k / 39.0) * (sorted.size() - 1)))];
       std::vector<Movement> kept;
       for (size_t i = 0; i < movements.size(); ++i)
@@ -291,6 +304,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     Rigid3 X = r.X_before;
     double v = r.var_sum_before;
     while (kept.size() > 3) {
+      progress("iterative removal", movements.size() - kept.size() + 1, movements.size() - 3);
       const auto d = Misfit(kept, X);
       const size_t worst = std::max_element(d.begin(), d.end()) - d.begin();
       std::vector<Movement> trial = kept;
@@ -313,6 +327,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
     std::mt19937_64 rng(o.seed);
     std::vector<Movement> best_inliers;
     for (int it = 0; it < o.ransac_iterations; ++it) {
+      progress("RANSAC", it + 1, o.ransac_iterations);
       std::vector<Movement> sample;
       for (int k = 0; k < 3; ++k) sample.push_back(movements[rng() % movements.size()]);
       Rigid3 X;

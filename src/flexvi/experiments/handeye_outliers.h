@@ -19,6 +19,7 @@
 // movements; all scored by Var_sum over every pose.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,8 @@ struct HandEyeOutlierOptions {
   int folds = 5;                    // of the cross-validation (at most the number of poses)
   int ransac_iterations = 500;
   uint64_t seed = 1;
+  // Called as the work advances: (stage, done, total); may be empty.
+  std::function<void(const std::string&, size_t, size_t)> progress;
   void Check() const;
 };
 
@@ -97,6 +100,11 @@ struct HandEyeOutlierResult {
   std::vector<AlternativeResult> comparison;  // precision (this method) first
   std::vector<std::string> notes;             // skipped thresholds and the like
 };
+
+// Every threshold and each alternative solves over all n (n - 1) / 2 movements (and the
+// iterative removal up to that many times): the experiment takes at most this many poses
+// (measured in docs/bad-input.md: 300 poses take about N s).
+constexpr size_t kMaxOutlierExperimentPoses = 300;
 
 // `evaluation` holds further pose sets of the same rig for out-of-sample Var_sum.
 HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEyeOutlierOptions& options,

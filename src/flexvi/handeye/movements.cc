@@ -1,5 +1,7 @@
 #include "flexvi/handeye/movements.h"
 
+#include <string>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
@@ -9,6 +11,10 @@ namespace flexvi {
 
 std::vector<Movement> BuildMovements(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V,
                                      PairMode mode) {
+  Require(mode != PairMode::kAll || G.size() <= kMaxAllPairsPoses,
+          std::to_string(G.size()) + " poses make " + std::to_string(G.size() * (G.size() - 1) / 2) +
+              " movement pairs; all pairs are limited to " + std::to_string(kMaxAllPairsPoses) +
+              " poses (time and memory grow as the square): use --pairs consecutive or fewer poses");
   std::vector<Movement> out;
   const int n = static_cast<int>(G.size());
   for (int i = 0; i < n; ++i)

@@ -27,6 +27,12 @@ struct Movement {
   Rigid3 B;  // camera motion
 };
 
+// All pairs of n poses are n (n - 1) / 2 movements, each solved over and kept in memory:
+// 1,000 poses (499,500 movements) is the stated limit of PairMode::kAll (time and memory
+// in docs/bad-input.md); more poses need PairMode::kConsecutive.
+constexpr size_t kMaxAllPairsPoses = 1000;
+
+// Throws flexvi::Error beyond kMaxAllPairsPoses poses with PairMode::kAll.
 std::vector<Movement> BuildMovements(const std::vector<Rigid3>& G, const std::vector<Rigid3>& V,
                                      PairMode mode);
 

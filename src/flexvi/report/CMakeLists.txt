@@ -1,3 +1,4 @@
 flexvi_area(report
   SOURCES figures.cc
-  DEPS flexvi_core)
+  DEPS flexvi_core
+  TESTS figures_test.cc)

@@ -1,11 +1,14 @@
 // Figures through gnuplot (a real plotting program, Debian's gnuplot-nox): each figure is
 // written as a data file and a gnuplot script beside it, then rendered to PNG. Where
 // gnuplot is missing the scripts stay, and the caller is told, so that nothing is lost.
+// Figures are outputs of an OutputSet: they appear with the command's other outputs.
 #pragma once
 
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "flexvi/core/output_set.h"
 
 namespace flexvi {
 
@@ -26,13 +29,23 @@ struct LineFigure {
   bool log_y = false;
 };
 
-// Writes `stem`.dat and `stem`.gp and, unless `render` is false, renders `stem`.png;
-// returns false (and the reason) when gnuplot could not render it.
-bool WriteHistogramFigure(const std::string& stem, const HistogramFigure& figure, std::string* error,
-                          bool render = true);
-bool WriteLineFigure(const std::string& stem, const LineFigure& figure, std::string* error, bool render = true);
-// Renders figures written with render = false, in one gnuplot run (gnuplot's start-up
+// Stages `name`.dat and `name`.gp in the declared output folder `folder` of `outputs`
+// and, unless `render` is false, renders `name`.png there; returns false (and the reason)
+// when gnuplot could not render it. `name` is a plain file name ([A-Za-z0-9_.-]); the
+// scripts name their files relatively, and gnuplot runs inside the (staging) folder,
+// started without a shell. Every text reaches the script as a single-quoted gnuplot
+// string (no backquote or macro expansion there), quotes doubled, control characters
+// replaced by '?', so that no title, label or unit from an input file can add a command.
+bool WriteHistogramFigure(OutputSet* outputs, const std::string& folder, const std::string& name,
+                          const HistogramFigure& figure, std::string* error, bool render = true);
+bool WriteLineFigure(OutputSet* outputs, const std::string& folder, const std::string& name,
+                     const LineFigure& figure, std::string* error, bool render = true);
+// Renders figures staged with render = false, in one gnuplot run (gnuplot's start-up
 // costs more than a figure).
-bool RenderFigures(const std::vector<std::string>& stems, std::string* error);
+bool RenderFigures(OutputSet* outputs, const std::string& folder, const std::vector<std::string>& names,
+                   std::string* error);
+
+// `text` as a gnuplot single-quoted string literal (see above).
+std::string GnuplotString(const std::string& text);
 
 }  // namespace flexvi

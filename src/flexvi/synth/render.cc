@@ -178,10 +178,15 @@ cv::Mat TargetRenderer::Render(const Rigid3& T_camera_target, double blur_sigma_
 
 void WriteSyntheticCameraSet(const std::string& folder, const Camera& camera,
                              const Pattern& pattern, const SynthSetOptions& options) {
+  OutputSet outputs;
+  outputs.AddFolder(folder);
+  WriteSyntheticCameraSet(&outputs, folder, camera, pattern, options);
+  outputs.Commit();
+}
+
+void WriteSyntheticCameraSet(OutputSet* outputs, const std::string& folder, const Camera& camera,
+                             const Pattern& pattern, const SynthSetOptions& options) {
   Require(options.num_views >= 1, "number of views must be at least 1");
-  std::error_code ec;
-  std::filesystem::create_directories(folder, ec);
-  Require(!ec, "cannot create folder '" + folder + "': " + ec.message());
   const auto poses = RandomTargetPoses(camera, pattern, options.num_views, options.seed, options.poses);
   const TargetRenderer renderer(camera, pattern);
   nlohmann::json views = nlohmann::json::array();
@@ -192,7 +197,7 @@ void WriteSyntheticCameraSet(const std::string& folder, const Camera& camera,
         renderer.Render(poses[i], options.blur_sigma_px, options.noise_sigma, options.seed * 1000 + i);
     std::vector<uchar> png;
     cv::imencode(".png", image, png);
-    WriteFileAtomically(folder + "/" + name, std::string(png.begin(), png.end()));
+    outputs->Write(folder + "/" + name, std::string(png.begin(), png.end()));
     nlohmann::json m = nlohmann::json::array();
     const Eigen::Matrix4d t = poses[i].Matrix();
     for (int r = 0; r < 4; ++r) m.push_back({t(r, 0), t(r, 1), t(r, 2), t(r, 3)});
@@ -213,7 +218,7 @@ void WriteSyntheticCameraSet(const std::string& folder, const Camera& camera,
       {"noise_sigma", options.noise_sigma},
       {"seed", options.seed},
       {"views", views}};
-  WriteFileAtomically(folder + "/ground_truth.json", truth.dump(1));
+  outputs->Write(folder + "/ground_truth.json", truth.dump(1));
 }
 
 }  // namespace flexvi

@@ -9,6 +9,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "flexvi/core/output_set.h"
 #include "flexvi/camera/camera.h"
 #include "flexvi/geometry/rigid3.h"
 #include "flexvi/target/pattern.h"
@@ -59,6 +60,9 @@ struct SynthSetOptions {
 // Renders a set into `folder` (img_000.png, ...) and writes ground_truth.json beside it
 // (camera, pattern, unit, every T_camera_target and the true image points).
 void WriteSyntheticCameraSet(const std::string& folder, const Camera& camera,
+                             const Pattern& pattern, const SynthSetOptions& options);
+// The same, staged in `outputs` (folder is, or is inside, a folder declared there).
+void WriteSyntheticCameraSet(OutputSet* outputs, const std::string& folder, const Camera& camera,
                              const Pattern& pattern, const SynthSetOptions& options);
 
 // A camera like the real rig's (1360 x 1024, f about 2600 px, moderate distortion).

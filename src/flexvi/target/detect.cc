@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/image_header.h"
 #include "flexvi/core/parallel.h"
 
 namespace fs = std::filesystem;
@@ -175,6 +177,21 @@ Detection DetectionFromJson(const json& j) {
 
 }  // namespace
 
+cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags) {
+  RequireImageSizeWithinLimit(path, bytes);
+  cv::Mat image;
+  if (bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
+    try {
+      image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);
+    } catch (const cv::Exception&) {
+    }
+  }
+  Require(!image.empty(), "cannot decode image '" + path + "' (corrupt or not an image): remove it from the set");
+  return image;
+}
+
+cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadFile(path), flags); }
+
 std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
                                       const Pattern& pattern, const DetectorOptions& options,
                                       const std::function<void(size_t, size_t)>& progress) {
@@ -205,15 +222,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
       }
     }
     if (!out[i].from_cache) {
-      cv::Mat grey;
-      try {
-        grey = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
-                                    const_cast<char*>(bytes.data())),
-                            cv::IMREAD_GRAYSCALE);
-      } catch (const cv::Exception&) {
-      }
-      Require(!grey.empty(), "cannot decode image '" + files[i] +
-                                 "' (corrupt or not an image): remove it from the set");
+      const cv::Mat grey = DecodeImage(files[i], bytes, cv::IMREAD_GRAYSCALE);
       out[i] = DetectInImage(grey, pattern, options);
       out[i].file = files[i];
       if (!cache_file.empty()) {

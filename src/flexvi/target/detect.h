@@ -84,6 +84,13 @@ std::vector<Detection> DetectImageSet(
     const std::vector<std::string>& files, const Pattern& pattern, const DetectorOptions& options,
     const std::function<void(size_t, size_t)>& progress = nullptr);
 
+// Reads and decodes the image file `path` with cv::imread's `flags` (cv::IMREAD_*); the
+// size its header states is checked against kMaxImagePixels (core/image_header.h) before
+// decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too large.
+cv::Mat ReadImage(const std::string& path, int flags);
+// The same for the bytes of a file already read.
+cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
+
 // JSON text of detections ({"pattern": ..., "images": [...]}).
 std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection>& detections);
 // Reads what DetectionsToJson wrote.

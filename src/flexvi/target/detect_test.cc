@@ -111,6 +111,7 @@ TEST(DetectTest, CircleGridsMatchTruth) {
 TEST(DetectTest, ImageSetIsCachedAndReportsMissingTargets) {
   const fs::path dir = fs::temp_directory_path() / ("flexvi_detect_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
+  fs::create_directories(dir);
   const Camera camera = ExampleCamera();
   const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
   SynthSetOptions so;

@@ -1,0 +1,255 @@
+#include "flexvi/core/output_set.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "flexvi/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace flexvi {
+
+namespace {
+
+std::string WithoutTrailingSlashes(std::string path) {
+  while (path.size() > 1 && path.back() == '/') path.pop_back();
+  return path;
+}
+
+std::string ParentOf(const std::string& path) {
+  const std::string parent = fs::path(path).parent_path().string();
+  return parent.empty() ? "." : parent;
+}
+
+void CheckParentFolder(const std::string& path) {
+  const std::string parent = ParentOf(path);
+  struct stat st;
+  Require(::stat(parent.c_str(), &st) == 0 && S_ISDIR(st.st_mode),
+          "cannot write '" + path + "': folder '" + parent + "' does not exist (create it first)");
+  Require(::access(parent.c_str(), W_OK) == 0,
+          "cannot write '" + path + "': folder '" + parent + "' is not writable");
+}
+
+// Refuses anything but an absent path or a regular file, without following links.
+void CheckReplaceable(const std::string& path) {
+  struct stat st;
+  if (::lstat(path.c_str(), &st) != 0) return;
+  Require(!S_ISLNK(st.st_mode), "will not write '" + path +
+                                    "': it is a symbolic link (flexvi replaces only regular files; "
+                                    "give the path of the file itself or a new name)");
+  Require(!S_ISDIR(st.st_mode), "will not write '" + path + "': it is a folder (give a file name)");
+  Require(S_ISREG(st.st_mode), "will not write '" + path +
+                                   "': it is not a regular file (a FIFO, socket or device node); "
+                                   "give the path of a regular file");
+}
+
+// Temporary names are unique per process (pid) and per call (counter), so that threads
+// and concurrent flexvi runs never share one; O_EXCL makes sure.
+std::string TemporaryName(const std::string& target) {
+  static std::atomic<unsigned long> counter{0};
+  const fs::path p(target);
+  return (p.parent_path() / ("." + p.filename().string() + ".flexvi-" + std::to_string(::getpid()) + "-" +
+                             std::to_string(counter++)))
+      .string();
+}
+
+void WriteNewFile(const std::string& tmp, const std::string& target, const std::string& contents) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  Require(fd >= 0, "cannot write '" + target + "': " + std::strerror(errno) +
+                       " (check that its folder exists and is writable)");
+  size_t done = 0;
+  int error = 0;
+  while (done < contents.size()) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error = errno ? errno : EIO;
+      break;
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0 && !error) error = errno;
+  if (error) {
+    ::unlink(tmp.c_str());
+    throw Error("writing '" + target + "' failed (" + std::strerror(error) + "; disk full?): nothing was written");
+  }
+}
+
+void MakeFolder(const std::string& path) {
+  Require(::mkdir(path.c_str(), 0777) == 0 || errno == EEXIST,
+          "cannot create folder '" + path + "': " + std::strerror(errno));
+}
+
+// Files below `root`, as paths relative to it.
+std::vector<std::string> FilesBelow(const std::string& root) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it->is_regular_file(ec) && !it->is_symlink(ec)) out.push_back(it->path().lexically_relative(root).string());
+  }
+  return out;
+}
+
+}  // namespace
+
+void CheckOutputFile(const std::string& path) {
+  Require(!path.empty(), "no output file given");
+  Require(path.back() != '/' && fs::path(path).filename() != "." && fs::path(path).filename() != "..",
+          "output '" + path + "' names a folder: give a file name");
+  CheckReplaceable(path);
+  CheckParentFolder(path);
+}
+
+namespace {
+
+void CheckOutputFolder(const std::string& path) {
+  Require(!path.empty(), "no output folder given");
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0) {
+    Require(S_ISDIR(st.st_mode), "output folder '" + path + "' exists and is not a folder: give another path");
+    Require(::access(path.c_str(), W_OK) == 0, "output folder '" + path + "' is not writable");
+    return;
+  }
+  CheckReplaceable(path);  // a dangling link
+  CheckParentFolder(path);
+}
+
+}  // namespace
+
+OutputSet::~OutputSet() {
+  if (!committed_) Discard();
+}
+
+std::string OutputSet::Key(const std::string& path) const {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(path, ec);
+  return WithoutTrailingSlashes((ec ? fs::path(path) : abs).lexically_normal().string());
+}
+
+void OutputSet::AddFile(const std::string& path) {
+  CheckOutputFile(path);
+  const auto [it, inserted] = keys_.emplace(Key(path), path);
+  Require(inserted, "'" + path + "' is given as two outputs: give each output its own name");
+  files_[path] = "";
+}
+
+void OutputSet::AddFolder(const std::string& given) {
+  const std::string path = WithoutTrailingSlashes(given);
+  CheckOutputFolder(path);
+  const auto [it, inserted] = keys_.emplace(Key(path), path);
+  Require(inserted, "'" + path + "' is given as two outputs: give each output its own name");
+  struct stat st;
+  folders_[path].existed = ::stat(path.c_str(), &st) == 0;
+}
+
+std::string OutputSet::StagingFolder(const std::string& given) {
+  const std::string path = WithoutTrailingSlashes(given);
+  auto it = folders_.find(path);
+  Require(it != folders_.end(), "internal: output folder '" + path + "' was not declared");
+  Folder& f = it->second;
+  if (f.staging.empty()) {
+    // Inside an existing folder (the renames stay on its file system), else beside it.
+    const std::string name = f.existed ? TemporaryName(path + "/staging") : TemporaryName(path);
+    MakeFolder(name);
+    f.staging = name;
+  }
+  return f.staging;
+}
+
+void OutputSet::Write(const std::string& path, const std::string& contents) {
+  auto file = files_.find(path);
+  if (file != files_.end()) {
+    Require(file->second.empty(), "'" + path + "' would be written twice: give each output its own name");
+    const std::string tmp = TemporaryName(path);
+    WriteNewFile(tmp, path, contents);
+    file->second = tmp;
+    return;
+  }
+  const std::string key = Key(path);
+  for (auto& [folder, f] : folders_) {
+    const std::string prefix = Key(folder) + "/";
+    if (key.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string relative = key.substr(prefix.size());
+    const fs::path staged = fs::path(StagingFolder(folder)) / relative;
+    std::error_code ec;
+    fs::create_directories(staged.parent_path(), ec);
+    Require(!ec, "cannot write '" + path + "': " + ec.message());
+    Require(!fs::exists(staged, ec), "'" + path + "' would be written twice (two inputs with the same file name?): "
+                                     "give inputs distinct names");
+    WriteNewFile(staged.string(), path, contents);
+    return;
+  }
+  throw Error("internal: output '" + path + "' was not declared");
+}
+
+void OutputSet::Commit() {
+  try {
+    // Every target is checked before the first rename, so that a refusal changes nothing.
+    for (const auto& [path, tmp] : files_)
+      if (!tmp.empty()) CheckOutputFile(path);
+    for (const auto& [path, f] : folders_) {
+      CheckOutputFolder(path);
+      if (f.staging.empty()) continue;
+      struct stat st;
+      if (::stat(path.c_str(), &st) != 0) continue;
+      for (const auto& rel : FilesBelow(f.staging)) CheckReplaceable(path + "/" + rel);
+    }
+    for (auto& [path, tmp] : files_) {
+      if (tmp.empty()) continue;
+      Require(std::rename(tmp.c_str(), path.c_str()) == 0,
+              "cannot replace '" + path + "': " + std::strerror(errno));
+      tmp.clear();
+    }
+    for (auto& [path, f] : folders_) {
+      struct stat st;
+      const bool exists = ::stat(path.c_str(), &st) == 0;
+      if (f.staging.empty()) {
+        if (!exists) MakeFolder(path);
+        continue;
+      }
+      if (!exists) {
+        Require(std::rename(f.staging.c_str(), path.c_str()) == 0,
+                "cannot create folder '" + path + "': " + std::strerror(errno));
+        f.staging.clear();
+        continue;
+      }
+      for (const auto& rel : FilesBelow(f.staging)) {
+        const fs::path target = fs::path(path) / rel;
+        std::error_code ec;
+        fs::create_directories(target.parent_path(), ec);
+        Require(!ec, "cannot create folder '" + target.parent_path().string() + "': " + ec.message());
+        Require(std::rename((fs::path(f.staging) / rel).c_str(), target.c_str()) == 0,
+                "cannot replace '" + target.string() + "': " + std::strerror(errno));
+      }
+      std::error_code ec;
+      fs::remove_all(f.staging, ec);
+      f.staging.clear();
+    }
+  } catch (...) {
+    Discard();
+    throw;
+  }
+  committed_ = true;
+}
+
+void OutputSet::Discard() {
+  for (auto& [path, tmp] : files_) {
+    if (!tmp.empty()) ::unlink(tmp.c_str());
+    tmp.clear();
+  }
+  for (auto& [path, f] : folders_) {
+    std::error_code ec;
+    if (!f.staging.empty()) fs::remove_all(f.staging, ec);
+    f.staging.clear();
+  }
+}
+
+}  // namespace flexvi

@@ -1,0 +1,67 @@
+// All outputs of a command, written together at the end or not at all.
+//
+// A command declares every output up front (AddFile, AddFolder), which checks each one
+// before any work: its folder exists and is writable, and the target is absent or a
+// regular file (a folder for AddFolder). Symbolic links, FIFOs, sockets and device
+// nodes are refused, never replaced. Contents are then staged in temporaries beside
+// their targets (hidden names `.NAME.flexvi-PID-N`), and Commit() renames them all onto
+// their targets; an exception, or a destructor without Commit(), removes them all.
+// Since a target only ever changes by rename(2), a crash or SIGKILL at any moment leaves
+// each file either old or new, never truncated (a SIGKILL can leave a hidden temporary).
+//
+// A declared folder collects per-image outputs and an experiment's files; it is created
+// only at Commit(): when it is absent, its staging folder is renamed onto it whole.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace flexvi {
+
+class OutputSet {
+ public:
+  OutputSet() = default;
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+
+  // Declares the output file `path`; throws flexvi::Error when it cannot be written or
+  // is not a regular file, or was declared before.
+  void AddFile(const std::string& path);
+  // Declares the output folder `path`: absent (its parent folder exists and is writable)
+  // or a writable folder. Files written into it replace same-named files only.
+  void AddFolder(const std::string& path);
+
+  // Stages `contents` for a declared file, or for `folder/name` inside a declared folder
+  // (`name` may hold subfolders). Writing one path twice is refused (two inputs with one
+  // output name would otherwise lose one silently).
+  void Write(const std::string& path, const std::string& contents);
+  // The staging folder of the declared folder `folder`, for a program that writes files
+  // into it (gnuplot); what it holds at Commit() is committed.
+  std::string StagingFolder(const std::string& folder);
+
+  // Moves every staged output onto its target (checking the targets again first) and
+  // creates declared folders. Throws flexvi::Error, and removes every temporary, when a
+  // target can no longer be replaced.
+  void Commit();
+  // Removes every staged temporary; the destructor does this unless Commit() succeeded.
+  void Discard();
+
+ private:
+  struct Folder {
+    std::string staging;  // empty until first used
+    bool existed = false;
+  };
+  std::string Key(const std::string& path) const;
+  std::map<std::string, std::string> files_;     // declared path -> staged temporary ("" none)
+  std::map<std::string, Folder> folders_;        // declared folder -> its staging
+  std::map<std::string, std::string> keys_;      // normalised path -> declared path
+  bool committed_ = false;
+};
+
+// Throws flexvi::Error unless `path` may be written as an output file: its folder exists
+// and is writable, and it is absent or a regular file (never a link, FIFO or device).
+void CheckOutputFile(const std::string& path);
+
+}  // namespace flexvi

@@ -1,0 +1,171 @@
+#include "flexvi/core/output_set.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+
+namespace fs = std::filesystem;
+
+namespace flexvi {
+namespace {
+
+class OutputSetTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("flexvi_output_set_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string P(const std::string& name) const { return (dir_ / name).string(); }
+  // Every entry of the test folder, hidden temporaries included.
+  std::vector<std::string> Entries() const {
+    std::vector<std::string> out;
+    for (const auto& e : fs::recursive_directory_iterator(dir_)) out.push_back(e.path().lexically_relative(dir_).string());
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+  fs::path dir_;
+};
+
+TEST_F(OutputSetTest, NothingChangesBeforeCommitThenAllAtOnce) {
+  WriteFileAtomically(P("a.yaml"), "old a");
+  OutputSet out;
+  out.AddFile(P("a.yaml"));
+  out.AddFile(P("b.yaml"));
+  out.AddFolder(P("images"));
+  out.Write(P("a.yaml"), "new a");
+  out.Write(P("b.yaml"), "new b");
+  out.Write(P("images/x.png"), "x");
+  out.Write(P("images/sub/y.png"), "y");
+  EXPECT_EQ(ReadFile(P("a.yaml")), "old a");
+  EXPECT_FALSE(fs::exists(P("b.yaml")));
+  EXPECT_FALSE(fs::exists(P("images")));  // folders appear only at commit
+  out.Commit();
+  EXPECT_EQ(ReadFile(P("a.yaml")), "new a");
+  EXPECT_EQ(ReadFile(P("b.yaml")), "new b");
+  EXPECT_EQ(ReadFile(P("images/x.png")), "x");
+  EXPECT_EQ(ReadFile(P("images/sub/y.png")), "y");
+  EXPECT_EQ(Entries(), (std::vector<std::string>{"a.yaml", "b.yaml", "images", "images/sub", "images/sub/y.png",
+                                                 "images/x.png"}));
+}
+
+TEST_F(OutputSetTest, WithoutCommitNothingIsLeft) {
+  WriteFileAtomically(P("a.yaml"), "old a");
+  fs::create_directories(P("existing"));
+  WriteFileAtomically(P("existing/keep.png"), "keep");
+  {
+    OutputSet out;
+    out.AddFile(P("a.yaml"));
+    out.AddFolder(P("new_folder"));
+    out.AddFolder(P("existing"));
+    out.Write(P("a.yaml"), "new a");
+    out.Write(P("new_folder/x.png"), "x");
+    out.Write(P("existing/keep.png"), "replaced");
+    // A failure here (an exception) unwinds through the destructor.
+  }
+  EXPECT_EQ(ReadFile(P("a.yaml")), "old a");
+  EXPECT_EQ(ReadFile(P("existing/keep.png")), "keep");
+  EXPECT_EQ(Entries(), (std::vector<std::string>{"a.yaml", "existing", "existing/keep.png"}));
+}
+
+TEST_F(OutputSetTest, ExistingFolderKeepsOtherFiles) {
+  fs::create_directories(P("out"));
+  WriteFileAtomically(P("out/other.txt"), "other");
+  WriteFileAtomically(P("out/x.png"), "old");
+  OutputSet out;
+  out.AddFolder(P("out/"));
+  out.Write(P("out/x.png"), "new");
+  std::string staging = out.StagingFolder(P("out"));
+  WriteFileAtomically(staging + "/from_program.png", "p");  // as gnuplot would
+  out.Commit();
+  EXPECT_EQ(ReadFile(P("out/x.png")), "new");
+  EXPECT_EQ(ReadFile(P("out/other.txt")), "other");
+  EXPECT_EQ(ReadFile(P("out/from_program.png")), "p");
+  EXPECT_EQ(Entries(), (std::vector<std::string>{"out", "out/from_program.png", "out/other.txt", "out/x.png"}));
+}
+
+TEST_F(OutputSetTest, RefusesNodesThatAreNotRegularFiles) {
+  WriteFileAtomically(P("real.yaml"), "real");
+  fs::create_symlink(P("real.yaml"), P("link.yaml"));
+  ASSERT_EQ(::mkfifo(P("fifo").c_str(), 0600), 0);
+  fs::create_directories(P("folder"));
+  OutputSet out;
+  EXPECT_THROW(out.AddFile(P("link.yaml")), Error);
+  EXPECT_THROW(out.AddFile(P("fifo")), Error);
+  EXPECT_THROW(out.AddFile("/dev/null"), Error);
+  EXPECT_THROW(out.AddFile(P("folder")), Error);
+  EXPECT_THROW(out.AddFile(P("folder/")), Error);
+  EXPECT_THROW(out.AddFile(P("missing/a.yaml")), Error);
+  EXPECT_THROW(out.AddFolder(P("real.yaml")), Error);
+  EXPECT_THROW(out.AddFolder(P("missing/out")), Error);
+  EXPECT_THROW(WriteFileAtomically(P("link.yaml"), "x"), Error);
+  EXPECT_TRUE(fs::is_symlink(P("link.yaml")));
+  EXPECT_TRUE(fs::is_fifo(P("fifo")));
+  EXPECT_EQ(ReadFile(P("real.yaml")), "real");
+}
+
+TEST_F(OutputSetTest, RefusesOneFileGivenAsTwoOutputsOrWrittenTwice) {
+  OutputSet out;
+  out.AddFile(P("a.yaml"));
+  EXPECT_THROW(out.AddFile(P("./a.yaml")), Error);
+  EXPECT_THROW(out.Write(P("undeclared.yaml"), "x"), Error);
+  out.Write(P("a.yaml"), "one");
+  EXPECT_THROW(out.Write(P("a.yaml"), "two"), Error);
+  out.AddFolder(P("images"));
+  out.Write(P("images/x.png"), "from a/x.png");
+  EXPECT_THROW(out.Write(P("images/x.png"), "from b/x.png"), Error);
+}
+
+TEST_F(OutputSetTest, TargetTurnedIntoLinkBeforeCommitChangesNothing) {
+  WriteFileAtomically(P("a.yaml"), "old a");
+  WriteFileAtomically(P("z.yaml"), "old z");
+  OutputSet out;
+  out.AddFile(P("a.yaml"));
+  out.AddFile(P("z.yaml"));
+  out.Write(P("a.yaml"), "new a");
+  out.Write(P("z.yaml"), "new z");
+  fs::remove(P("z.yaml"));
+  fs::create_symlink("/etc/passwd", P("z.yaml"));
+  EXPECT_THROW(out.Commit(), Error);
+  EXPECT_EQ(ReadFile(P("a.yaml")), "old a");  // checked before the first rename
+  EXPECT_EQ(Entries(), (std::vector<std::string>{"a.yaml", "z.yaml"}));
+}
+
+// A child process writes one of two large contents over and over and is killed at a
+// random moment: the file is always one of them, whole.
+TEST_F(OutputSetTest, SigkillNeverLeavesATruncatedFile) {
+  const std::string a(3 << 20, 'a'), b(2 << 20, 'b');
+  const std::string path = P("big.bin");
+  WriteFileAtomically(path, a);
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      for (int k = 0;; ++k) {
+        OutputSet out;
+        out.AddFile(path);
+        out.Write(path, k % 2 ? a : b);
+        out.Commit();
+      }
+    }
+    ::usleep(std::uniform_int_distribution<int>(1000, 30000)(rng));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    const std::string now = ReadFile(path);
+    EXPECT_TRUE(now == a || now == b) << "trial " << trial << ": " << now.size() << " bytes";
+  }
+}
+
+}  // namespace
+}  // namespace flexvi
