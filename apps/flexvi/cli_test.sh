@@ -233,39 +233,39 @@ b[16:24] = struct.pack(">II", 20000, 15059)          # IHDR width, height
 b[29:33] = struct.pack(">I", zlib.crc32(bytes(b[12:29])))
 open(sys.argv[2], "wb").write(b)
 PY
-expect_error "image beyond the pixel limit" "$T/huge.yaml" timeout 20 "$FLEXVI" calibrate camera --images "$T/huge.png" -o "$T/huge.yaml" --no-cache
+expect_error "image beyond the pixel limit" "$T/huge.yaml" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/huge.png" -o "$T/huge.yaml" --no-cache
 grep -q "megapixels" "$T/stderr" && ok || bad "pixel limit message"
 expect_error "undistort beyond the pixel limit" "$T/huge_u" timeout 20 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/huge.png" --out-dir "$T/huge_u"
 for k in $(seq 5000); do echo "set/img_000.png"; done >"$T/dups.txt"
-expect_error "one image listed 5000 times" "$T/dups.yaml" timeout 20 "$FLEXVI" calibrate camera --images "$T/dups.txt" -o "$T/dups.yaml" --no-cache
+expect_error "one image listed 5000 times" "$T/dups.yaml" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/dups.txt" -o "$T/dups.yaml" --no-cache
 mkdir -p "$T/copies" && cp "$T"/set/img_00[0-4].png "$T/copies/" && cp "$T/set/img_001.png" "$T/copies/copy.png"
-expect_error "a copy under another name" "$T/copies.yaml" "$FLEXVI" calibrate camera --images "$T/copies" -o "$T/copies.yaml" --no-cache
+expect_error "a copy under another name" "$T/copies.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/copies" -o "$T/copies.yaml" --no-cache
 # Damaged outputs: a later output's failure leaves the earlier ones as they were.
 echo old >"$T/keep.yaml" && mkdir -p "$T/a_folder"
-expect_unchanged "camera: --ros onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/a_folder"
-expect_unchanged "stereo: --ros-right onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate stereo --left "$T/set/*.png" --right "$T/set/*.png" -o "$T/keep.yaml" --ros-right "$T/a_folder"
-expect_unchanged "two outputs on one file" "$T/keep.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/./keep.yaml"
+expect_unchanged "camera: --ros onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/a_folder"
+expect_unchanged "stereo: --ros-right onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/*.png" --right "$T/set/*.png" -o "$T/keep.yaml" --ros-right "$T/a_folder"
+expect_unchanged "two outputs on one file" "$T/keep.yaml" old "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/./keep.yaml"
 echo old >"$T/link_target.yaml" && ln -s "$T/link_target.yaml" "$T/link.yaml"
-expect_unchanged "-o onto a symlink" "$T/link_target.yaml" old "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/link.yaml"
+expect_unchanged "-o onto a symlink" "$T/link_target.yaml" old "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/link.yaml"
 [ -L "$T/link.yaml" ] && ok || bad "the symlink was replaced"
 mkfifo "$T/fifo.yaml"
-expect_error "-o onto a FIFO" "$T/none" timeout 60 "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/fifo.yaml"
+expect_error "-o onto a FIFO" "$T/none" timeout 60 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/fifo.yaml"
 [ -p "$T/fifo.yaml" ] && ok || bad "the FIFO was replaced"
 expect_error "-o onto a device" "$T/none" "$FLEXVI" synth handeye -o /dev/null
 # Per-image outputs: every image or none, and no folder before the inputs are checked.
 expect_error "undistort with a corrupt image" "$T/u_corrupt" "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_corrupt"
-expect_error "detect --draw with a corrupt image" "$T/d_corrupt" "$FLEXVI" detect --images "$T/corrupt" --no-cache --draw "$T/d_corrupt" -o "$T/d_corrupt.json"
+expect_error "detect --draw with a corrupt image" "$T/d_corrupt" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/corrupt" --no-cache --draw "$T/d_corrupt" -o "$T/d_corrupt.json"
 [ ! -e "$T/d_corrupt.json" ] && ok || bad "detect wrote its JSON"
-expect_error "stereo-repeatability with missing images" "$T/sr_bad" "$FLEXVI" experiment stereo-repeatability --left "$T/nope/*.png" --right "$T/set/*.png" --out "$T/sr_bad"
+expect_error "stereo-repeatability with missing images" "$T/sr_bad" "$FLEXVI" experiment stereo-repeatability --pattern chessboard:9x7:20 --left "$T/nope/*.png" --right "$T/set/*.png" --out "$T/sr_bad"
 expect_error "true-intrinsics with a bad pattern" "$T/ti_bad" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --pattern 9x7 --out "$T/ti_bad"
 mkdir -p "$T/u_keep" && echo old >"$T/u_keep/img_000.png"
 expect_unchanged "undistort into a folder: nothing replaced on failure" "$T/u_keep/img_000.png" old "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_keep"
 [ -z "$(ls -A "$T/inj" | grep flexvi-)" ] && [ -z "$(ls -A "$T" | grep flexvi-)" ] && ok || bad "temporaries left behind"
 # SIGKILL at random moments: the output is the old file or the whole new one.
-"$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/ref.yaml" >/dev/null 2>&1
+"$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/ref.yaml" >/dev/null 2>&1
 for delay in 0.05 0.2 0.4 0.7 1.0; do
   echo old >"$T/killed.yaml"
-  "$FLEXVI" calibrate camera --images "$T/set/*.png" --cache "$T/cache" -o "$T/killed.yaml" >/dev/null 2>&1 &
+  "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/killed.yaml" >/dev/null 2>&1 &
   pid=$!
   sleep "$delay"
   kill -9 "$pid" 2>/dev/null
