@@ -41,6 +41,7 @@ double OursCalibrate(const std::vector<ViewObservations>& views, int w, int h, i
   MonoCalibrationOptions o =
       full_model ? MonoCalibrationOptions() : MonoCalibrationOptions::OpenCVCompatible();
   o.threads = threads;
+  o.compute_std_dev = false;  // the solve's time; the bootstrap's is measured on its own
   std::vector<double> times;
   double rms = 0;
   for (int r = 0; r < repeats; ++r) {

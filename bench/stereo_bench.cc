@@ -46,12 +46,15 @@ OpenCVStereoCalibration OpenCVPipeline(const std::vector<StereoPairObservations>
 StereoCalibrationResult Ours(const std::vector<StereoPairObservations>& pairs, int w, int h,
                              double* mono_seconds = nullptr, const StereoCalibrationOptions& options = {}) {
   // Starting cameras only: the joint solve models the bow and rejects corners itself.
-  const MonoCalibrationOptions mono = MonoCalibrationOptions::OpenCVCompatible();
+  MonoCalibrationOptions mono = MonoCalibrationOptions::OpenCVCompatible();
+  mono.compute_std_dev = false;
   const auto t0 = std::chrono::steady_clock::now();
   const Camera l = CalibrateCamera(Side(pairs, true), w, h, mono).camera;
   const Camera r = CalibrateCamera(Side(pairs, false), w, h, mono).camera;
   if (mono_seconds) *mono_seconds = Seconds(t0);
-  return CalibrateStereo(pairs, l, r, options);
+  StereoCalibrationOptions o = options;
+  o.mono.compute_std_dev = false;  // the bench times and scores the estimate, not its std devs
+  return CalibrateStereo(pairs, l, r, o);
 }
 
 // The right corners in the left's numbering: the order with the steadier left-right offset

@@ -26,6 +26,9 @@ struct CalibrateCameraArgs {
   bool fix_k3 = false;
   bool no_board_warp = false;
   double outlier_sigmas = MonoCalibrationOptions().outlier_sigmas;
+  std::string std_dev_method = "bootstrap";
+  int bootstrap_samples = StdDevOptions().bootstrap_samples;
+  uint64_t seed = StdDevOptions().seed;
 };
 
 void Run(const CalibrateCameraArgs& a) {
@@ -47,6 +50,10 @@ void Run(const CalibrateCameraArgs& a) {
   o.fix_aspect_ratio = a.fix_aspect_ratio;
   o.zero_tangential = a.zero_tangential;
   o.fix_k3 = a.fix_k3;
+  o.std_dev_options.method = a.std_dev_method == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
+  o.std_dev_options.bootstrap_samples = a.bootstrap_samples;
+  o.std_dev_options.seed = a.seed;
+  o.std_dev_options.threads = a.detection.threads;
   Info("calibrating from " + std::to_string(views.size()) + " views (" +
        std::to_string(skipped.size()) + " images without the target)");
   const MonoCalibrationResult r =
@@ -61,6 +68,7 @@ void Run(const CalibrateCameraArgs& a) {
   const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
   for (const auto& w : coverage.warnings) Info("warning: " + w);
   if (mixed.looks_mixed) Info("warning: " + mixed.warning);
+  PrintWarnings(r.warnings);
   if (a.json) {
     nlohmann::json j = CalibrationJson(r, pattern, skipped);
     j["coverage"] = CoverageJson(coverage);
@@ -77,8 +85,18 @@ void Run(const CalibrateCameraArgs& a) {
   std::printf("rms %.4f px over %d points in %zu views (%zu corners rejected)\n", r.rms_px,
               r.points_used, r.views.size(), r.rejected_points.size());
   const int n = 4 + NumDistortionCoefficients(r.camera.model());
-  for (int i = 0; i < n; ++i)
-    std::printf("%-3s %14.6f +- %.6f\n", IntrinsicNames()[i], p[i], r.std_dev[i]);
+  if (!r.std_dev_method.empty()) std::printf("std dev: %s; covariance's in brackets\n", r.std_dev_method.c_str());
+  for (int i = 0; i < n; ++i) {
+    std::printf("%-3s %14.6f", IntrinsicNames()[i], p[i]);
+    if (r.std_dev_status[i] == StdDevStatus::kEstimated) {
+      std::printf(" +- %.6f", r.std_dev[i]);
+    } else if (!r.std_dev_method.empty()) {
+      std::printf("    (%s)", StdDevStatusName(r.std_dev_status[i]));
+    }
+    if (r.std_dev_covariance_status[i] == StdDevStatus::kEstimated && r.std_dev_method.rfind("bootstrap", 0) == 0)
+      std::printf("  [%.6f]", r.std_dev_covariance[i]);
+    std::printf("\n");
+  }
   if (r.board_warp_estimated)
     std::printf("board bow %.4f %.4f %s\n", r.board_warp.x(), r.board_warp.y(), pattern.unit.c_str());
   PrintCoverage(coverage);
@@ -104,6 +122,7 @@ void AddCalibrateCamera(CLI::App* calibrate) {
   cmd->add_flag("--no-board-warp", args->no_board_warp, "assume a flat target");
   cmd->add_option("--outlier-sigmas", args->outlier_sigmas,
                   "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+  AddStdDevOptions(cmd, &args->std_dev_method, &args->bootstrap_samples, &args->seed);
   cmd->callback([args]() { Run(*args); });
 }
 

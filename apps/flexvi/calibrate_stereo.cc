@@ -26,7 +26,61 @@ struct CalibrateStereoArgs {
   bool json = false;
   bool repeatable = false;
   RepeatableStereoOptions repeat;
+  std::string std_dev_method = "bootstrap";
+  int bootstrap_samples = StdDevOptions().bootstrap_samples;
 };
+
+// "name value +- std [covariance's]", or the reason there is no std dev.
+std::string WithStdDev(double value, double sd, double sd_covariance, StdDevStatus status,
+                       StdDevStatus covariance_status, bool bootstrap) {
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "%.6g", value);
+  std::string out = buf;
+  if (status == StdDevStatus::kEstimated) {
+    std::snprintf(buf, sizeof(buf), " +- %.3g", sd);
+    out += buf;
+  } else {
+    out += std::string(" (std dev ") + StdDevStatusName(status) + ")";
+  }
+  if (bootstrap && covariance_status == StdDevStatus::kEstimated) {
+    std::snprintf(buf, sizeof(buf), " [%.3g]", sd_covariance);
+    out += buf;
+  }
+  return out;
+}
+
+void PrintStereoFigures(const StereoCalibrationResult& r, const std::string& unit) {
+  const bool bootstrap = r.std_dev_method.rfind("bootstrap", 0) == 0;
+  if (!r.std_dev_method.empty())
+    std::printf("std dev: %s%s\n", r.std_dev_method.c_str(), bootstrap ? "; covariance's in brackets" : "");
+  const Eigen::Vector3d rv = r.T_right_left.AxisAngle() * 180 / M_PI;
+  const Eigen::Vector3d t = r.T_right_left.translation();
+  const char* axes[3] = {"x", "y", "z"};
+  std::printf("R as rotation vector (deg):");
+  for (int k = 0; k < 3; ++k)
+    std::printf("  %s %s", axes[k],
+                WithStdDev(rv[k], r.rotation_std_deg[k], r.rotation_std_deg_covariance[k], r.rig_std_dev_status,
+                           r.rig_std_dev_covariance_status, bootstrap).c_str());
+  std::printf("\nT (%s):", unit.c_str());
+  for (int k = 0; k < 3; ++k)
+    std::printf("  %s %s", axes[k],
+                WithStdDev(t[k], r.translation_std[k], r.translation_std_covariance[k], r.rig_std_dev_status,
+                           r.rig_std_dev_covariance_status, bootstrap).c_str());
+  std::printf("\nbaseline %s %s\n",
+              WithStdDev(t.norm(), r.baseline_std, r.baseline_std_covariance, r.rig_std_dev_status,
+                         r.rig_std_dev_covariance_status, bootstrap).c_str(),
+              unit.c_str());
+  for (const bool left : {true, false}) {
+    const Camera& c = left ? r.left : r.right;
+    const IntrinsicsStdDev& sd = left ? r.left_std_dev : r.right_std_dev;
+    const IntrinsicsStdDev& cov = left ? r.left_std_dev_covariance : r.right_std_dev_covariance;
+    std::printf("%s:", left ? "left " : "right");
+    for (int i = 0; i < 4; ++i)
+      std::printf("  %s %s", IntrinsicNames()[i],
+                  WithStdDev(c.params()[i], sd.value[i], cov.value[i], sd.status[i], cov.status[i], bootstrap).c_str());
+    std::printf("\n");
+  }
+}
 
 std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pairs, bool left) {
   std::vector<ViewObservations> v;
@@ -54,6 +108,11 @@ void Run(const CalibrateStereoArgs& a) {
   o.mono.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
   o.fix_intrinsics = a.fix_intrinsics;
   if (a.no_metric_scale) o.metric_focal_scale = false;
+  o.mono.std_dev_options.method =
+      a.std_dev_method == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
+  o.mono.std_dev_options.bootstrap_samples = a.bootstrap_samples;
+  o.mono.std_dev_options.seed = a.repeat.seed;
+  o.mono.std_dev_options.threads = a.images.detection.threads;
   Camera left, right;
   if (a.repeatable) {
     Require(!a.fix_intrinsics, "--repeatable chooses the intrinsics itself: drop --fix-intrinsics");
@@ -65,6 +124,7 @@ void Run(const CalibrateStereoArgs& a) {
     MonoCalibrationOptions start = o.mono;
     start.estimate_board_warp = false;
     start.outlier_sigmas = 0;
+    start.compute_std_dev = false;
     Info("calibrating each camera on " + std::to_string(d.pairs.size()) + " views");
     left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start).camera;
     right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start).camera;
@@ -95,6 +155,7 @@ void Run(const CalibrateStereoArgs& a) {
   for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
   for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
   if (!r.metric_note.empty()) Info(r.metric_note);
+  PrintWarnings(r.warnings);
   if (a.json) {
     nlohmann::json pairs = nlohmann::json::array();
     for (const auto& p : r.pairs)
@@ -128,6 +189,7 @@ void Run(const CalibrateStereoArgs& a) {
                         {"coverage", {{"left", CoverageJson(left_coverage)}, {"right", CoverageJson(right_coverage)}}},
                         {"unmatched_images", d.unmatched},
                         {"target_not_found", not_found}};
+    j.update(StereoStdDevJson(r));
     std::cout << j.dump(1) << "\n";
     return;
   }
@@ -140,6 +202,7 @@ void Run(const CalibrateStereoArgs& a) {
   PrintMetricCrossValidation(r.metric_cv, pattern.unit);
   PrintCoverage(left_coverage, "left");
   PrintCoverage(right_coverage, "right");
+  PrintStereoFigures(r, pattern.unit);
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -165,7 +228,9 @@ void AddCalibrateStereo(CLI::App* calibrate) {
                 "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");
   cmd->add_option("--subsets", args->repeat.num_subsets, "with --repeatable: subsets drawn (m)")->capture_default_str();
   cmd->add_option("--subset-size", args->repeat.subset_size, "with --repeatable: pairs per subset (n)")->capture_default_str();
-  cmd->add_option("--seed", args->repeat.seed, "with --repeatable: random seed")->capture_default_str();
+  cmd->add_option("--seed", args->repeat.seed, "random seed of the bootstrap and of --repeatable's subsets")
+      ->capture_default_str();
+  AddStdDevOptions(cmd, &args->std_dev_method, &args->bootstrap_samples, nullptr);
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -179,14 +179,62 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
               "%+.4f without, MAE %.4f with, %.4f without %s; |bias| smaller with it in %d of %zu folds\n",
               cv.helps ? "kept" : "dropped", cv.folds.size(), cv.bias_with, cv.bias_without, cv.mae_with,
               cv.mae_without, unit.c_str(), cv.folds_helped, cv.folds.size());
+nlohmann::json IntrinsicsStdDevJson(const IntrinsicsStdDev& sd, int count) {
+  nlohmann::json out = nlohmann::json::object();
+  for (int i = 0; i < count; ++i) {
+    if (sd.status[i] == StdDevStatus::kEstimated) {
+      out[IntrinsicNames()[i]] = sd.value[i];
+    } else {
+      out[IntrinsicNames()[i]] = StdDevStatusName(sd.status[i]);
+    }
+  }
+  return out;
+}
+
+nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r) {
+  using nlohmann::json;
+  const int n = 4 + NumDistortionCoefficients(r.left.model());
+  auto rig = [](StdDevStatus status, const Eigen::Vector3d& rot, const Eigen::Vector3d& t, double baseline) {
+    if (status != StdDevStatus::kEstimated) return json(StdDevStatusName(status));
+    return json{{"rotation_vector_deg", {rot.x(), rot.y(), rot.z()}}, {"T", {t.x(), t.y(), t.z()}}, {"baseline", baseline}};
+  };
+  const Eigen::Vector3d rv = r.T_right_left.AxisAngle() * 180 / M_PI;
+  json out = {{"R_rotation_vector_deg", {rv.x(), rv.y(), rv.z()}},
+              {"baseline", r.T_right_left.translation().norm()},
+              {"converged", r.converged},
+              {"warnings", r.warnings}};
+  if (!r.converged) out["solver_message"] = r.solver_message;
+  if (r.std_dev_method.empty()) return out;
+  out["std_dev_method"] = r.std_dev_method;
+  out["std_dev"] = {{"M1_D1", IntrinsicsStdDevJson(r.left_std_dev, n)},
+                    {"M2_D2", IntrinsicsStdDevJson(r.right_std_dev, n)},
+                    {"rig", rig(r.rig_std_dev_status, r.rotation_std_deg, r.translation_std, r.baseline_std)}};
+  out["std_dev_covariance"] = {
+      {"M1_D1", IntrinsicsStdDevJson(r.left_std_dev_covariance, n)},
+      {"M2_D2", IntrinsicsStdDevJson(r.right_std_dev_covariance, n)},
+      {"rig", rig(r.rig_std_dev_covariance_status, r.rotation_std_deg_covariance, r.translation_std_covariance,
+                  r.baseline_std_covariance)}};
+  return out;
+}
+
+void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed) {
+  cmd->add_option("--std-dev-method", *method,
+                  "how std_dev is computed: bootstrap (over views/pairs, the default: confirmed on held-out "
+                  "images) or covariance (independent corner noise; 2-5x too small on real images)")
+      ->check(CLI::IsMember({"bootstrap", "covariance"}))
+      ->capture_default_str();
+  cmd->add_option("--bootstrap-samples", *samples, "bootstrap resamples")->check(CLI::Range(10, 100000))->capture_default_str();
+  if (seed) cmd->add_option("--seed", *seed, "bootstrap seed: the same seed gives the same std devs")->capture_default_str();
+}
+
+void PrintWarnings(const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) Info("warning: " + w);
 }
 
 nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
                                const std::vector<std::pair<std::string, std::string>>& skipped) {
   using nlohmann::json;
-  json sd = json::object();
   const int n = 4 + NumDistortionCoefficients(r.camera.model());
-  for (int i = 0; i < n; ++i) sd[IntrinsicNames()[i]] = r.std_dev[i];
   json used = json::array();
   for (const auto& v : r.views) {
     json j = {{"file", v.file}, {"rms_px", v.rms_px}, {"points_used", v.points_used},
@@ -205,7 +253,10 @@ nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pa
               {"camera_matrix", MatrixJson(r.camera.CameraMatrix())},
               {"distortion_model", DistortionModelName(r.camera.model())},
               {"distortion_coefficients", r.camera.Distortion()},
-              {"std_dev", sd},
+              {"std_dev", IntrinsicsStdDevJson(r.StdDev(), n)},
+              {"std_dev_covariance", IntrinsicsStdDevJson(r.StdDevCovariance(), n)},
+              {"converged", r.converged},
+              {"warnings", r.warnings},
               {"pattern", pattern.ToString()},
               {"unit", pattern.unit},
               {"views_used", used},
@@ -213,9 +264,16 @@ nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pa
               {"rejected_corners", corners},
               {"points_used", r.points_used},
               {"solver_iterations", r.iterations}};
+  if (!r.std_dev_method.empty()) {
+    out["std_dev_method"] = r.std_dev_method;
+    if (r.board_warp_estimated) {
+      out["board_warp"]["std_dev"] = {r.board_warp_std.x(), r.board_warp_std.y()};
+      out["board_warp"]["std_dev_covariance"] = {r.board_warp_std_covariance.x(), r.board_warp_std_covariance.y()};
+    }
+  }
+  if (!r.converged) out["solver_message"] = r.solver_message;
   if (r.board_warp_estimated) {
     out["board_warp"] = {{"value", {r.board_warp.x(), r.board_warp.y()}},
-                         {"std_dev", {r.board_warp_std.x(), r.board_warp_std.y()}},
                          {"unit", pattern.unit},
                          {"model", "z = w0 (1 - xn^2) + w1 (1 - yn^2), xn, yn in [-1, 1] over the target"}};
   }

@@ -55,6 +55,16 @@ void Info(const std::string& line);
 std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern);
 
 nlohmann::json MatrixJson(const Eigen::MatrixXd& m);
+// Standard deviations as {name: value} for the first `count` intrinsics, the reason
+// ("fixed", ...) in place of a value where there is none.
+nlohmann::json IntrinsicsStdDevJson(const IntrinsicsStdDev& sd, int count);
+// std_dev_method, std_dev, std_dev_covariance, the rig's std devs, convergence and warnings
+// of a stereo result.
+nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r);
+// --std-dev-method, --bootstrap-samples, and --seed unless `seed` is null (docs/uncertainty.md).
+void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed);
+// Each warning on stderr ("flexvi: warning: ...").
+void PrintWarnings(const std::vector<std::string>& warnings);
 nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
                                const std::vector<std::pair<std::string, std::string>>& skipped);
 

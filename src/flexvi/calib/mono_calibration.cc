@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <opencv2/calib3d.hpp>
 
@@ -22,6 +24,30 @@ const std::array<const char*, kNumIntrinsics>& IntrinsicNames() {
   return names;
 }
 
+const char* StdDevMethodName(StdDevMethod m) {
+  return m == StdDevMethod::kBootstrap ? "bootstrap" : "covariance";
+}
+
+const char* StdDevStatusName(StdDevStatus s) {
+  switch (s) {
+    case StdDevStatus::kEstimated: return "estimated";
+    case StdDevStatus::kFixed: return "fixed";
+    case StdDevStatus::kUndetermined: return "not determined by the data";
+    case StdDevStatus::kNotComputed: break;
+  }
+  return "not computed";
+}
+
+void StdDevOptions::Check() const {
+  Require(method == StdDevMethod::kCovariance || bootstrap_samples >= 10,
+          "the bootstrap needs at least 10 resamples");
+  Require(disagreement_factor > 1 && max_variance_inflation > 1,
+          "std dev disagreement factor and variance inflation limit must be above 1");
+  Require(threads >= 0, "std dev threads must not be negative");
+  Require(resample_function_tolerance > 0 && resample_function_tolerance < 1e-3,
+          "resample tolerance must be in (0, 1e-3)");
+}
+
 MonoCalibrationOptions MonoCalibrationOptions::OpenCVCompatible() {
   MonoCalibrationOptions o;
   o.estimate_board_warp = false;
@@ -34,7 +60,10 @@ void MonoCalibrationOptions::Check() const {
   Require(outlier_sigmas == 0 || outlier_sigmas >= 2,
           "outlier threshold must be 0 (off) or at least 2 sigmas");
   Require(max_iterations > 0 && max_outlier_rounds >= 0, "iteration limits must be positive");
-  Require(function_tolerance > 0 && function_tolerance < 1e-3, "function tolerance must be in (0, 1e-3)");
+  Require(function_tolerance > 0 && function_tolerance < 1e-3 && gradient_tolerance > 0 &&
+              gradient_tolerance < 1e-3 && parameter_tolerance > 0 && parameter_tolerance < 1e-3,
+          "solver tolerances must be in (0, 1e-3)");
+  std_dev_options.Check();
   Require(flag_view_factor > 1, "view flag factor must be above 1");
 }
 
@@ -66,6 +95,114 @@ std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& o) {
   return c;
 }
 
+InformationStdDev StdDevFromInformation(const Eigen::MatrixXd& info, double sigma2,
+                                        const std::vector<std::string>& names, double max_inflation) {
+  const int n = static_cast<int>(info.rows());
+  InformationStdDev out;
+  out.std_dev.assign(n, 0.0);
+  out.status.assign(n, StdDevStatus::kEstimated);
+  out.covariance = Eigen::MatrixXd::Zero(n, n);
+  if (n == 0) return out;
+  // Scaled to unit diagonal, so that units (pixels against unitless k) do not decide.
+  Eigen::VectorXd scale(n);
+  for (int i = 0; i < n; ++i) scale(i) = info(i, i) > 0 ? 1.0 / std::sqrt(info(i, i)) : 0.0;
+  const Eigen::MatrixXd c = scale.asDiagonal() * info * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+  const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
+  // A direction whose information is below 1e-12 of the unit diagonal is not determined
+  // (double rounding of J^T J reaches about 1e-14).
+  std::vector<bool> undetermined(n, false);
+  for (int i = 0; i < n; ++i) undetermined[i] = info(i, i) <= 0;
+  for (int k = 0; k < n; ++k) {
+    if (lambda(k) > 1e-12) break;
+    for (int i = 0; i < n; ++i)
+      if (std::abs(eig.eigenvectors()(i, k)) > 0.2) undetermined[i] = true;
+  }
+  if (std::any_of(undetermined.begin(), undetermined.end(), [](bool u) { return u; })) {
+    for (int i = 0; i < n; ++i) {
+      out.status[i] = undetermined[i] ? StdDevStatus::kUndetermined : StdDevStatus::kNotComputed;
+      if (undetermined[i]) out.undetermined.push_back(names[i]);
+    }
+    return out;
+  }
+  const Eigen::MatrixXd c_inv = eig.eigenvectors() * lambda.cwiseInverse().asDiagonal() *
+                                eig.eigenvectors().transpose();
+  out.covariance = sigma2 * scale.asDiagonal() * c_inv * scale.asDiagonal();
+  for (int i = 0; i < n; ++i) {
+    out.std_dev[i] = std::sqrt(std::max(0.0, out.covariance(i, i)));
+    // c_inv(i, i) is the variance inflation: 1 / (1 - R^2) of i on the others.
+    if (c_inv(i, i) > max_inflation) {
+      int partner = -1;
+      double best = 0;
+      for (int j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const double rho = std::abs(c_inv(i, j)) / std::sqrt(c_inv(i, i) * c_inv(j, j));
+        if (rho > best) { best = rho; partner = j; }
+      }
+      char buf[200];
+      std::snprintf(buf, sizeof(buf), "%s (variance inflation %.2g; correlation %.5f with %s)", names[i].c_str(),
+                    c_inv(i, i), best, partner >= 0 ? names[partner].c_str() : "-");
+      out.over_parameterised.push_back(buf);
+    }
+  }
+  return out;
+}
+
+std::vector<std::vector<int>> BootstrapViewCounts(int n, int samples, uint64_t seed, int min_distinct) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  std::vector<std::vector<int>> out;
+  while (static_cast<int>(out.size()) < samples) {
+    std::vector<int> counts(n, 0);
+    for (int k = 0; k < n; ++k) ++counts[pick(rng)];
+    if (std::count_if(counts.begin(), counts.end(), [](int c) { return c > 0; }) >= min_distinct)
+      out.push_back(std::move(counts));
+  }
+  return out;
+}
+
+std::vector<double> ColumnStdDev(const std::vector<std::vector<double>>& rows) {
+  if (rows.empty()) return {};
+  const size_t m = rows.front().size();
+  std::vector<double> mean(m, 0.0), var(m, 0.0);
+  for (const auto& r : rows)
+    for (size_t j = 0; j < m; ++j) mean[j] += r[j] / rows.size();
+  for (const auto& r : rows)
+    for (size_t j = 0; j < m; ++j) var[j] += (r[j] - mean[j]) * (r[j] - mean[j]) / std::max<size_t>(1, rows.size() - 1);
+  for (auto& v : var) v = std::sqrt(v);
+  return var;
+}
+
+std::string DisagreementWarning(const std::vector<std::string>& names, const std::vector<double>& method_sd,
+                                const std::vector<double>& cov_sd, const std::vector<bool>& compare,
+                                double factor) {
+  std::string list;
+  double lo = 1e300, hi = 0;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (!compare[i] || cov_sd[i] <= 0) continue;
+    const double ratio = method_sd[i] / cov_sd[i];
+    if (ratio <= factor && ratio >= 1 / factor) continue;
+    list += (list.empty() ? "" : ", ") + names[i];
+    lo = std::min(lo, ratio);
+    hi = std::max(hi, ratio);
+  }
+  if (list.empty()) return "";
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), " are %.2g to %.2gx the covariance's", lo, hi);
+  return "the bootstrap std devs of " + list + buf +
+         " (which assumes independent corner noise): the bootstrap's std_dev stands, "
+         "std_dev_covariance is beside it";
+}
+
+MonoCalibrationOptions ResampleOptions(const MonoCalibrationOptions& o) {
+  MonoCalibrationOptions r = o;
+  r.function_tolerance = std::max(o.function_tolerance, o.std_dev_options.resample_function_tolerance);
+  r.gradient_tolerance = std::max(o.gradient_tolerance, 1e-2 * r.function_tolerance);
+  r.parameter_tolerance = std::max(o.parameter_tolerance, r.function_tolerance);
+  r.threads = 1;  // the resamples run in parallel
+  return r;
+}
+
 namespace {
 
 struct SolverState {
@@ -89,8 +226,16 @@ std::unique_ptr<ceres::CostFunction> MakeViewCost(const ViewObservations& v,
       ViewReprojectionCost::Create(std::move(obj), std::move(img), warp, extent, aspect));
 }
 
-int Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
-          const BoardExtent& extent, SolverState* s) {
+struct SolveOutcome {
+  int iterations = 0;
+  bool converged = true;
+  std::string message;
+};
+
+// `weights` (empty: all 1) multiply each view's squared errors; 0 leaves a view out (the
+// bootstrap's counts).
+SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
+                   const BoardExtent& extent, SolverState* s, const std::vector<int>& weights = {}) {
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   const double aspect = o.fix_aspect_ratio ? o.aspect_ratio : 0.0;
@@ -100,10 +245,13 @@ int Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptio
     problem.SetManifold(s->intrinsics.data(), new ceres::SubsetManifold(kNumIntrinsics, constant));
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (size_t v = 0; v < views.size(); ++v) {
+    const int w = weights.empty() ? 1 : weights[v];
+    if (w == 0) continue;
     auto cost = MakeViewCost(views[v], s->active[v], o.estimate_board_warp, extent, aspect);
     std::vector<double*> blocks = {s->intrinsics.data(), s->poses[v].data()};
     if (o.estimate_board_warp) blocks.push_back(s->warp.data());
-    problem.AddResidualBlock(cost.release(), nullptr, blocks);
+    ceres::LossFunction* loss = w == 1 ? nullptr : new ceres::ScaledLoss(nullptr, w, ceres::TAKE_OWNERSHIP);
+    problem.AddResidualBlock(cost.release(), loss, blocks);
     ordering->AddElementToGroup(s->poses[v].data(), 0);
   }
   ordering->AddElementToGroup(s->intrinsics.data(), 1);
@@ -115,15 +263,16 @@ int Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptio
   so.num_threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = o.function_tolerance;
-  so.gradient_tolerance = 1e-2 * o.function_tolerance;
-  so.parameter_tolerance = o.function_tolerance;
+  so.gradient_tolerance = o.gradient_tolerance;
+  so.parameter_tolerance = o.parameter_tolerance;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   Require(summary.IsSolutionUsable(),
           "the calibration solver failed (" + summary.message +
               "): check the pattern size and that the images show the target");
-  return static_cast<int>(summary.iterations.size());
+  return {static_cast<int>(summary.iterations.size()), summary.termination_type == ceres::CONVERGENCE,
+          summary.message};
 }
 
 // Residual vectors (pixels) per view, per point, for every point (active or not).
@@ -144,14 +293,21 @@ std::vector<std::vector<Eigen::Vector2d>> AllResiduals(const std::vector<ViewObs
   return out;
 }
 
-// Standard deviations from the Schur complement of J^T J on the shared parameters.
-void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
-                   const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
-                   int num_residuals, MonoCalibrationResult* result) {
+// Free intrinsics (camera.h indices) under the options.
+std::vector<int> FreeIntrinsicIndices(const MonoCalibrationOptions& o) {
   std::vector<int> free_idx;
   const std::vector<int> constant = ConstantIntrinsicIndices(o);
   for (int i = 0; i < kNumIntrinsics; ++i)
     if (std::find(constant.begin(), constant.end(), i) == constant.end()) free_idx.push_back(i);
+  return free_idx;
+}
+
+// Covariance standard deviations from the Schur complement of J^T J on the shared
+// parameters (free intrinsics, then the bow).
+void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
+                             const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
+                             int num_residuals, MonoCalibrationResult* result) {
+  const std::vector<int> free_idx = FreeIntrinsicIndices(o);
   const int nf = static_cast<int>(free_idx.size());
   const int nw = o.estimate_board_warp ? 2 : 0;
   const int ns = nf + nw;
@@ -176,11 +332,115 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   }
   const int num_params = ns + 6 * static_cast<int>(views.size());
   const double sigma2 = sum_sq / std::max(1, num_residuals - num_params);
-  const Eigen::MatrixXd cov = sigma2 * schur.inverse();
-  result->std_dev.fill(0.0);
-  for (int c = 0; c < nf; ++c) result->std_dev[free_idx[c]] = std::sqrt(std::max(0.0, cov(c, c)));
-  if (o.fix_aspect_ratio) result->std_dev[0] = o.aspect_ratio * result->std_dev[1];
-  for (int c = 0; c < nw; ++c) result->board_warp_std[c] = std::sqrt(std::max(0.0, cov(nf + c, nf + c)));
+  std::vector<std::string> names;
+  for (int i : free_idx) names.push_back(IntrinsicNames()[i]);
+  if (nw) { names.push_back("board_warp_x"); names.push_back("board_warp_y"); }
+  const InformationStdDev sd =
+      StdDevFromInformation(schur, sigma2, names, o.std_dev_options.max_variance_inflation);
+  for (int c = 0; c < nf; ++c) {
+    result->std_dev_covariance[free_idx[c]] = sd.std_dev[c];
+    result->std_dev_covariance_status[free_idx[c]] = sd.status[c];
+  }
+  if (o.fix_aspect_ratio && !o.fix_focal_length) {  // fx = aspect * fy
+    result->std_dev_covariance[0] = o.aspect_ratio * result->std_dev_covariance[1];
+    result->std_dev_covariance_status[0] = result->std_dev_covariance_status[1];
+  }
+  for (int c = 0; c < nw; ++c) result->board_warp_std_covariance[c] = sd.std_dev[nf + c];
+  if (!sd.undetermined.empty()) {
+    std::string list;
+    for (const auto& n : sd.undetermined) list += (list.empty() ? "" : ", ") + n;
+    result->warnings.push_back("the views do not determine " + list +
+                               ": the model is over-parameterised for these images (hold them fixed, e.g. "
+                               "--fix-k3, or take views that tilt the target and fill the image)");
+  }
+  if (!sd.over_parameterised.empty()) {
+    std::string list;
+    for (const auto& n : sd.over_parameterised) list += (list.empty() ? "" : "; ") + n;
+    result->warnings.push_back("the model is over-parameterised: the views determine only combinations of " +
+                               list + "; their values and std devs are large and mean little alone (use the "
+                               "default model, or hold some fixed)");
+  }
+}
+
+// Both standard deviations: the covariance's, and (when asked) the bootstrap's over views,
+// each resample re-solved from the optimum with the corners kept as they are.
+void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
+                   const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
+                   int num_residuals, MonoCalibrationResult* result) {
+  const StdDevOptions& so = o.std_dev_options;
+  for (int i : ConstantIntrinsicIndices(o)) {
+    result->std_dev_status[i] = StdDevStatus::kFixed;
+    result->std_dev_covariance_status[i] = StdDevStatus::kFixed;
+  }
+  if (o.fix_aspect_ratio && !o.fix_focal_length) result->std_dev_status[0] = result->std_dev_covariance_status[0] = StdDevStatus::kNotComputed;
+  ComputeCovarianceStdDev(views, s, o, extent, sum_sq, num_residuals, result);
+  if (so.method == StdDevMethod::kCovariance) {
+    result->std_dev = result->std_dev_covariance;
+    result->std_dev_status = result->std_dev_covariance_status;
+    result->board_warp_std = result->board_warp_std_covariance;
+    result->std_dev_method = "covariance (independent corner noise)";
+    return;
+  }
+  const int n = static_cast<int>(views.size());
+  const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
+  std::vector<std::vector<double>> samples(counts.size());
+  std::vector<char> ok(counts.size(), 0), converged(counts.size(), 0);
+  MonoCalibrationOptions resample = ResampleOptions(o);
+  ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
+    SolverState copy = s;
+    try {
+      converged[b] = Solve(views, resample, extent, &copy, counts[b]).converged;
+    } catch (const Error&) {
+      return;  // a failed resample is counted below
+    }
+    samples[b].assign(copy.intrinsics.begin(), copy.intrinsics.end());
+    samples[b].push_back(copy.warp[0]);
+    samples[b].push_back(copy.warp[1]);
+    ok[b] = 1;
+  });
+  std::vector<std::vector<double>> good;
+  int not_converged = 0;
+  for (size_t b = 0; b < counts.size(); ++b) {
+    if (ok[b]) good.push_back(samples[b]);
+    not_converged += ok[b] && !converged[b];
+  }
+  char method[160];
+  std::snprintf(method, sizeof(method), "bootstrap over views (%zu resamples of %d views, seed %llu)", good.size(), n,
+                static_cast<unsigned long long>(so.seed));
+  result->std_dev_method = method;
+  if (good.size() < counts.size())
+    result->warnings.push_back(std::to_string(counts.size() - good.size()) + " of " + std::to_string(counts.size()) +
+                               " bootstrap resamples failed to solve and were left out");
+  if (not_converged > 0)
+    result->warnings.push_back(std::to_string(not_converged) +
+                               " bootstrap resamples stopped before converging (max_iterations)");
+  if (good.size() < 10) {
+    result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+    return;
+  }
+  const std::vector<double> sd = ColumnStdDev(good);
+  for (int i : FreeIntrinsicIndices(o)) {
+    if (result->std_dev_covariance_status[i] == StdDevStatus::kUndetermined) {
+      result->std_dev_status[i] = StdDevStatus::kUndetermined;
+      continue;
+    }
+    result->std_dev[i] = sd[i];
+    result->std_dev_status[i] = StdDevStatus::kEstimated;
+  }
+  if (o.fix_aspect_ratio && !o.fix_focal_length) {
+    result->std_dev[0] = o.aspect_ratio * result->std_dev[1];
+    result->std_dev_status[0] = result->std_dev_status[1];
+  }
+  result->board_warp_std = Eigen::Vector2d(sd[kNumIntrinsics], sd[kNumIntrinsics + 1]);
+  std::vector<std::string> names(IntrinsicNames().begin(), IntrinsicNames().end());
+  std::vector<bool> compare(kNumIntrinsics);
+  for (int i = 0; i < kNumIntrinsics; ++i)
+    compare[i] = result->std_dev_status[i] == StdDevStatus::kEstimated &&
+                 result->std_dev_covariance_status[i] == StdDevStatus::kEstimated;
+  const std::string w = DisagreementWarning(names, std::vector<double>(result->std_dev.begin(), result->std_dev.end()),
+                                            std::vector<double>(result->std_dev_covariance.begin(), result->std_dev_covariance.end()),
+                                            compare, so.disagreement_factor);
+  if (!w.empty()) result->warnings.push_back(w);
 }
 
 }  // namespace
@@ -242,7 +502,10 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
   MonoCalibrationResult result;
   std::vector<std::vector<Eigen::Vector2d>> residuals;
   for (int round = 0;; ++round) {
-    result.iterations += Solve(views, o, extent, &s);
+    const SolveOutcome outcome = Solve(views, o, extent, &s);
+    result.iterations += outcome.iterations;
+    result.converged = outcome.converged;  // the last solve's is the result's
+    result.solver_message = outcome.message;
     ++result.solves;
     residuals = AllResiduals(views, s, o, extent);
     if (o.outlier_sigmas <= 0 || round >= o.max_outlier_rounds) break;
@@ -308,8 +571,10 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
       r.flag_reason = buf;
     }
   }
-  if (o.compute_std_dev)
-    ComputeStdDev(views, s, o, extent, total_sq, 2 * total_points, &result);
+  if (!result.converged)
+    result.warnings.push_back("the solver did not converge (" + result.solver_message +
+                              "): the result may be off its optimum; raise max_iterations or check the views");
+  if (o.compute_std_dev) ComputeStdDev(views, s, o, extent, total_sq, 2 * total_points, &result);
   return result;
 }
 

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,53 @@
 #include "flexvi/target/detect.h"
 
 namespace flexvi {
+
+// How the standard deviations a result stands behind (`std_dev`) are computed
+// (docs/uncertainty.md).
+enum class StdDevMethod {
+  // Whole views resampled with replacement and re-solved (seeded, deterministic): captures
+  // the errors that are common to a view (board pose, lighting, bow, timing), which on
+  // real images dominate. The default.
+  kBootstrap,
+  // sigma^2 (J^T J)^-1 alone: assumes independent corner noise, and on real images is 2-5x
+  // too small.
+  kCovariance,
+};
+const char* StdDevMethodName(StdDevMethod method);
+
+// Whether a parameter has a standard deviation, or why not.
+enum class StdDevStatus {
+  kNotComputed,   // not asked for, or the method failed (see the result's warnings)
+  kEstimated,     // the value is the standard deviation
+  kFixed,         // held fixed by the options: no uncertainty is claimed
+  kUndetermined,  // the data do not determine it (singular information)
+};
+const char* StdDevStatusName(StdDevStatus status);
+
+// Settings of the standard deviations, shared by the camera and stereo solvers.
+struct StdDevOptions {
+  bool compute = true;
+  StdDevMethod method = StdDevMethod::kBootstrap;
+  int bootstrap_samples = 100;        // resamples; the std dev itself is good to ~7% at 100
+  uint64_t seed = 1;                  // resampling seed: same seed, same figures
+  int threads = 0;                    // resamples solved in parallel; 0: all cores
+  double disagreement_factor = 2.0;   // warn when bootstrap and covariance differ by more
+  // Resamples start at the optimum and stop at this relative cost change: their scatter,
+  // not their last digits, is the figure.
+  double resample_function_tolerance = 1e-9;
+  // A parameter is reported as over-parameterised when its variance is this many times what
+  // it would be were the other parameters known (variance inflation factor): the data
+  // determine only a combination of it with others.
+  double max_variance_inflation = 1e5;
+  void Check() const;
+};
+
+// Standard deviations of one camera's intrinsics (camera.h layout); a value means something
+// only where its status is kEstimated.
+struct IntrinsicsStdDev {
+  std::array<double, kNumIntrinsics> value{};
+  std::array<StdDevStatus, kNumIntrinsics> status{};
+};
 
 struct MonoCalibrationOptions {
   DistortionModel model = DistortionModel::kOpenCV5;  // kRational8 adds k4..k6
@@ -38,10 +86,13 @@ struct MonoCalibrationOptions {
   double flag_view_factor = 3.0;
   int max_iterations = 100;          // Levenberg-Marquardt iterations a solve
   double function_tolerance = 1e-12; // stop when the cost changes by less (relative)
+  double gradient_tolerance = 1e-14; // stop when max |gradient| is below this (relative)
+  double parameter_tolerance = 1e-12;// stop when the step is below this fraction of |x|
   // Solver threads. 1 is fastest here: each view is small, and thread hand-offs cost
   // more than they save (docs/benchmarks.md); 0: all cores.
   int threads = 1;
-  bool compute_std_dev = true;       // standard deviations from the covariance
+  bool compute_std_dev = true;       // standard deviations (std_dev_options says how)
+  StdDevOptions std_dev_options;
 
   // The settings under which results are comparable to cv::calibrateCamera's.
   static MonoCalibrationOptions OpenCVCompatible();
@@ -79,12 +130,28 @@ struct RejectedPoint {
 struct MonoCalibrationResult {
   Camera camera;
   double rms_px = 0;         // sqrt(mean squared pixel distance), OpenCV's definition
-  // Standard deviations of the intrinsic parameters (layout of camera.h; 0 when held
-  // fixed), from the covariance at the optimum scaled by the residual variance.
+  // Standard deviations of the intrinsic parameters (layout of camera.h): `std_dev` is the
+  // figure the tool stands behind, computed by `std_dev_method`; `std_dev_covariance` the
+  // covariance's (independent corner noise). A value means something only where its
+  // status is kEstimated (it is 0 otherwise, and outputs write the status instead).
   std::array<double, kNumIntrinsics> std_dev{};
+  std::array<StdDevStatus, kNumIntrinsics> std_dev_status{};
+  std::array<double, kNumIntrinsics> std_dev_covariance{};
+  std::array<StdDevStatus, kNumIntrinsics> std_dev_covariance_status{};
+  std::string std_dev_method;  // e.g. "bootstrap over views (100 resamples, seed 1)"
+  IntrinsicsStdDev StdDev() const { return {std_dev, std_dev_status}; }
+  IntrinsicsStdDev StdDevCovariance() const { return {std_dev_covariance, std_dev_covariance_status}; }
   bool board_warp_estimated = false;
   Eigen::Vector2d board_warp = Eigen::Vector2d::Zero();      // target unit
-  Eigen::Vector2d board_warp_std = Eigen::Vector2d::Zero();
+  Eigen::Vector2d board_warp_std = Eigen::Vector2d::Zero();  // by std_dev_method
+  Eigen::Vector2d board_warp_std_covariance = Eigen::Vector2d::Zero();
+  // Whether the final solve met its tolerances (false: stopped at max_iterations or the
+  // like; solver_message says why).
+  bool converged = true;
+  std::string solver_message;
+  // What a user must know about these figures: an over-parameterised model, std devs
+  // whose methods disagree, non-convergence. The library prints nothing; the CLI does.
+  std::vector<std::string> warnings;
   std::vector<ViewReport> views;
   std::vector<RejectedPoint> rejected_points;
   int points_used = 0;
@@ -101,5 +168,37 @@ std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& options)
 
 // Names of the intrinsic parameters in camera.h's layout: fx fy cx cy k1 .. k6.
 const std::array<const char*, kNumIntrinsics>& IntrinsicNames();
+
+// --- Pieces of the uncertainty shared with the stereo solver (docs/uncertainty.md) ---
+
+// Standard deviations from the information matrix `information` (J^T J of the shared
+// parameters, the per-view poses eliminated) times the residual variance `sigma2`, with
+// the parameters the data do not determine: a (numerically) singular direction makes its
+// parameters kUndetermined; a variance inflation above `max_variance_inflation` names the
+// parameter in `over_parameterised` (its std dev stays, large).
+struct InformationStdDev {
+  std::vector<double> std_dev;
+  std::vector<StdDevStatus> status;
+  Eigen::MatrixXd covariance;                  // zero when singular
+  std::vector<std::string> undetermined;       // names
+  std::vector<std::string> over_parameterised; // names, with the partner they trade off with
+};
+InformationStdDev StdDevFromInformation(const Eigen::MatrixXd& information, double sigma2,
+                                        const std::vector<std::string>& names,
+                                        double max_variance_inflation);
+
+// The options a bootstrap resample is solved with: the resample tolerance, one thread.
+MonoCalibrationOptions ResampleOptions(const MonoCalibrationOptions& o);
+// Bootstrap resamples of n views: how many times each view is drawn (n draws with
+// replacement), `samples` of them from `seed` (std::mt19937_64), each with at least
+// `min_distinct` distinct views.
+std::vector<std::vector<int>> BootstrapViewCounts(int n, int samples, uint64_t seed, int min_distinct);
+// Sample standard deviation (n - 1) of each column over the rows.
+std::vector<double> ColumnStdDev(const std::vector<std::vector<double>>& rows);
+// The warning when the two methods disagree by more than `factor` on any estimated
+// parameter (empty when they agree).
+std::string DisagreementWarning(const std::vector<std::string>& names, const std::vector<double>& method_sd,
+                                const std::vector<double>& covariance_sd, const std::vector<bool>& compare,
+                                double factor);
 
 }  // namespace flexvi

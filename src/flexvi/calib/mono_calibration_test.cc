@@ -25,6 +25,7 @@ std::vector<ViewObservations> SyntheticViews(const Camera& camera, int count, do
 // Same objective and optimum as OpenCV, and the same covariance, under each flag set.
 void ExpectSameAsOpenCV(const std::vector<ViewObservations>& views, int w, int h,
                         MonoCalibrationOptions o, const std::string& label) {
+  o.std_dev_options.method = StdDevMethod::kCovariance;  // compared with OpenCV's covariance
   const MonoCalibrationResult ours = CalibrateCamera(views, w, h, o);
   const OpenCVCalibration cv = CalibrateWithOpenCV(views, w, h, OpenCVCalibrationFlags(o));
   EXPECT_LE(ours.rms_px, cv.rms * (1 + 1e-6)) << label;
@@ -54,7 +55,7 @@ void ExpectSameAsOpenCV(const std::vector<ViewObservations>& views, int w, int h
     // OpenCV scales the covariance by sum(r^2) / (points - params); the residual variance
     // per coordinate is sum(r^2) / (2 points - params), which is what we use (checked
     // against Monte-Carlo truth below). Same Jacobian, so the ratio is exactly that.
-    EXPECT_NEAR(ours.std_dev[i], sd * opencv_to_ours, 0.01 * sd) << label << " std " << IntrinsicNames()[i];
+    EXPECT_NEAR(ours.std_dev_covariance[i], sd * opencv_to_ours, 0.01 * sd) << label << " std " << IntrinsicNames()[i];
   }
 }
 
@@ -110,8 +111,10 @@ TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
     std::normal_distribution<double> noise(0, 0.3);
     for (auto& v : views)
       for (auto& p : v.image_points) p += Eigen::Vector2d(noise(rng), noise(rng));
-    const auto r = CalibrateCamera(views, truth.width(), truth.height(),
-                                   MonoCalibrationOptions::OpenCVCompatible());
+    MonoCalibrationOptions o = MonoCalibrationOptions::OpenCVCompatible();
+    o.std_dev_options.method = StdDevMethod::kCovariance;  // independent noise: the covariance is exact
+    const auto r = CalibrateCamera(views, truth.width(), truth.height(), o);
+    EXPECT_EQ(r.std_dev_status[0], StdDevStatus::kEstimated);
     fx.push_back(r.camera.fx());
     cy.push_back(r.camera.cy());
     predicted_fx += r.std_dev[0] / trials;
@@ -212,12 +215,76 @@ TEST(MonoCalibrationRealTest, BoardBowAgreesWithMrcal) {
   const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), kBoard, DetectorOptions());
   const auto views = ViewsFromDetections(kBoard, detections);
   ASSERT_GE(views.size(), 115u);
-  const auto r = CalibrateCamera(views, detections[0].width, detections[0].height, {});
+  MonoCalibrationOptions o;
+  o.compute_std_dev = false;
+  const auto r = CalibrateCamera(views, detections[0].width, detections[0].height, o);
   EXPECT_NEAR(r.board_warp.x(), -0.23, 0.05);
   EXPECT_NEAR(r.camera.fx(), 2620, 8);
   EXPECT_NEAR(r.camera.cy(), 561, 12);
   // Rejection removes a few percent of corners at most.
   EXPECT_LT(r.rejected_points.size(), 0.04 * views.size() * kBoard.NumPoints());
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// Issue 9: the std dev a 12-image calibration reports must predict how much 12-image
+// calibrations of the same camera scatter. The scatter is measured on disjoint 12-image
+// subsets (several random partitions of all the camera's views, pooled: one partition's
+// ten subsets alone would leave the scatter uncertain to +-24%); the prediction is the
+// RMS std dev of one partition's subsets. Both within a factor 1.5 either way, for fx, fy,
+// cx, cy of both cameras. The covariance figures (printed) fail this by 2-5x.
+TEST(MonoCalibrationRealTest, StdDevPredictsScatterOfDisjointSubsets) {
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  const int subset_size = 12, partitions = 6;
+  for (const char* camera : {"cam1", "cam2"}) {
+    const auto detections = DetectImageSet(ExpandImageSet(dir + "/" + camera + "_*.jpg"), kBoard, DetectorOptions());
+    const auto views = ViewsFromDetections(kBoard, detections);
+    ASSERT_GE(views.size(), 100u);
+    const int w = detections[0].width, h = detections[0].height;
+    const int per_partition = static_cast<int>(views.size()) / subset_size;
+    std::array<double, 4> scatter_var{}, predicted_sq{}, covariance_sq{};
+    std::mt19937 rng(77);
+    for (int p = 0; p < partitions; ++p) {
+      std::vector<int> order(views.size());
+      for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+      std::shuffle(order.begin(), order.end(), rng);
+      std::vector<std::array<double, 4>> estimates;
+      for (int k = 0; k < per_partition; ++k) {
+        std::vector<ViewObservations> subset;
+        for (int i = 0; i < subset_size; ++i) subset.push_back(views[order[k * subset_size + i]]);
+        MonoCalibrationOptions o;
+        o.compute_std_dev = p == 0;  // the prediction from the first partition's subsets
+        const auto r = CalibrateCamera(subset, w, h, o);
+        estimates.push_back({r.camera.fx(), r.camera.fy(), r.camera.cx(), r.camera.cy()});
+        if (p == 0) {
+          for (int c = 0; c < 4; ++c) {
+            ASSERT_EQ(r.std_dev_status[c], StdDevStatus::kEstimated);
+            predicted_sq[c] += r.std_dev[c] * r.std_dev[c] / per_partition;
+            covariance_sq[c] += r.std_dev_covariance[c] * r.std_dev_covariance[c] / per_partition;
+          }
+        }
+      }
+      for (int c = 0; c < 4; ++c) {
+        double mean = 0, var = 0;
+        for (const auto& e : estimates) mean += e[c] / estimates.size();
+        for (const auto& e : estimates) var += (e[c] - mean) * (e[c] - mean) / (estimates.size() - 1);
+        scatter_var[c] += var / partitions;
+      }
+    }
+    for (int c = 0; c < 4; ++c) {
+      const double scatter = std::sqrt(scatter_var[c]), predicted = std::sqrt(predicted_sq[c]);
+      std::printf("%s %s: scatter of %d-view subsets %.2f px, std_dev %.2f (ratio %.2f), covariance %.2f (ratio %.2f)\n",
+                  camera, IntrinsicNames()[c], subset_size, scatter, predicted, predicted / scatter,
+                  std::sqrt(covariance_sq[c]), std::sqrt(covariance_sq[c]) / scatter);
+      EXPECT_LT(predicted, 1.5 * scatter) << camera << " " << IntrinsicNames()[c];
+      EXPECT_GT(predicted, scatter / 1.5) << camera << " " << IntrinsicNames()[c];
+    }
+  }
 }
 
 }  // namespace

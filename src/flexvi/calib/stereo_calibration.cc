@@ -24,6 +24,8 @@ void StereoCalibrationOptions::Check() const {
           "metric focal scale settings must be positive (and the maximum below 0.5)");
   Require(metric_cv_folds == 0 || (metric_cv_folds >= 2 && metric_min_pairs_per_fold >= 1),
           "metric depth cross-validation needs 0 (off) or at least 2 folds of at least 1 pair");
+  Require(selection_function_tolerance > 0 && selection_gradient_tolerance > 0 && selection_parameter_tolerance > 0,
+          "pair selection tolerances must be positive");
 }
 
 StereoCalibrationOptions StereoCalibrationOptions::OpenCVCompatible() {
@@ -123,10 +125,13 @@ struct JointState {
   std::vector<std::array<double, 6>> poses;
   std::array<double, 2> warp{0, 0};
   std::vector<std::vector<char>> active_left, active_right;
+  bool converged = true;  // the last solve's
+  std::string solver_message;
 };
 
 // `final_solve` converges tightly; the solves that only decide which pairs and corners to
 // keep stop earlier (each next one starts where it ended).
+// Records in `s` whether it converged (false: stopped at max_iterations), with the message.
 void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
                 const StereoCalibrationOptions& o, const BoardExtent& extent, JointState* s,
                 bool final_solve) {
@@ -170,21 +175,286 @@ void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vec
   so.linear_solver_type = ceres::DENSE_SCHUR;
   so.num_threads = o.mono.threads > 0 ? o.mono.threads : 1;
   so.max_num_iterations = o.mono.max_iterations;
-  so.function_tolerance = final_solve ? 1e-12 : 1e-7;
-  so.gradient_tolerance = final_solve ? 1e-14 : 1e-10;
-  so.parameter_tolerance = final_solve ? 1e-12 : 1e-8;
+  so.function_tolerance = final_solve ? o.mono.function_tolerance : o.selection_function_tolerance;
+  so.gradient_tolerance = final_solve ? o.mono.gradient_tolerance : o.selection_gradient_tolerance;
+  so.parameter_tolerance = final_solve ? o.mono.parameter_tolerance : o.selection_parameter_tolerance;
   // Each solve starts near the optimum of the last: a wide trust region saves iterations.
   so.initial_trust_region_radius = 1e8;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   Require(summary.IsSolutionUsable(), "the stereo solver failed: " + summary.message);
+  s->converged = summary.termination_type == ceres::CONVERGENCE;
+  s->solver_message = summary.message;
 }
 
 Camera Model(const Camera& like, const std::array<double, kNumIntrinsics>& p, const MonoCalibrationOptions& o) {
   Camera c(like.width(), like.height(), like.model(), p);
   if (o.fix_aspect_ratio) c.mutable_params()[0] = o.aspect_ratio * p[1];
   return c;
+}
+
+// The shared parameters of the joint problem, in the order of its information matrix:
+// the left camera's free intrinsics, the right's, the rig (rotation vector, T), the bow.
+struct SharedLayout {
+  std::vector<int> free_intrinsics;  // camera.h indices (empty with fix_intrinsics)
+  int nf = 0, nw = 0;
+  int Left(int c) const { return c; }
+  int Right(int c) const { return nf + c; }
+  int Rig(int k) const { return 2 * nf + k; }
+  int Warp(int k) const { return 2 * nf + 6 + k; }
+  int Size() const { return 2 * nf + 6 + nw; }
+};
+
+SharedLayout Layout(const StereoCalibrationOptions& o) {
+  SharedLayout l;
+  if (!o.fix_intrinsics) {
+    const std::vector<int> constant = ConstantIntrinsicIndices(o.mono);
+    for (int i = 0; i < kNumIntrinsics; ++i)
+      if (std::find(constant.begin(), constant.end(), i) == constant.end()) l.free_intrinsics.push_back(i);
+  }
+  l.nf = static_cast<int>(l.free_intrinsics.size());
+  l.nw = o.mono.estimate_board_warp ? 2 : 0;
+  return l;
+}
+
+// sigma^2 (J^T J)^-1 of the shared parameters (the pairs' poses eliminated by the Schur
+// complement), over the used pairs' active corners.
+InformationStdDev JointCovariance(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
+                                  const StereoCalibrationOptions& o, const BoardExtent& extent, const JointState& s,
+                                  const SharedLayout& layout, std::vector<std::string>* names) {
+  const int ns = layout.Size();
+  Eigen::MatrixXd schur = Eigen::MatrixXd::Zero(ns, ns);
+  const double aspect = o.mono.fix_aspect_ratio ? o.mono.aspect_ratio : 0.0;
+  double sum_sq = 0;
+  int residuals = 0;
+  for (int v : used) {
+    const auto& p = pairs[v];
+    std::vector<Eigen::Vector3d> lobj, robj;
+    std::vector<Eigen::Vector2d> limg, rimg, basis;
+    for (size_t i = 0; i < p.object_points.size(); ++i) {
+      if (s.active_left[v][i]) { lobj.push_back(p.object_points[i]); limg.push_back(p.left_points[i]); }
+      if (s.active_right[v][i]) {
+        const double xn = extent.Xn(p.object_points[i].x()), yn = extent.Yn(p.object_points[i].y());
+        robj.push_back(p.object_points[i]);
+        rimg.push_back(p.right_points[i]);
+        basis.emplace_back(1 - xn * xn, 1 - yn * yn);
+      }
+    }
+    const std::unique_ptr<ceres::CostFunction> lc(ViewReprojectionCost::Create(lobj, limg, true, extent, aspect));
+    const std::unique_ptr<ceres::CostFunction> rc(RightViewError::Create(robj, rimg, basis, aspect));
+    const int ml = lc->num_residuals(), mr = rc->num_residuals(), m = ml + mr;
+    Eigen::MatrixXd js = Eigen::MatrixXd::Zero(m, ns);
+    Eigen::Matrix<double, Eigen::Dynamic, 6> jp(m, 6);
+    {
+      std::vector<double> r(ml), ji(ml * kNumIntrinsics), jpose(ml * 6), jw(ml * 2);
+      const double* params[3] = {s.left.data(), s.poses[v].data(), s.warp.data()};
+      double* jac[3] = {ji.data(), jpose.data(), jw.data()};
+      lc->Evaluate(params, r.data(), jac);
+      for (int row = 0; row < ml; ++row) {
+        sum_sq += r[row] * r[row];
+        for (int c = 0; c < layout.nf; ++c) js(row, layout.Left(c)) = ji[row * kNumIntrinsics + layout.free_intrinsics[c]];
+        for (int c = 0; c < layout.nw; ++c) js(row, layout.Warp(c)) = jw[row * 2 + c];
+        for (int c = 0; c < 6; ++c) jp(row, c) = jpose[row * 6 + c];
+      }
+    }
+    {
+      std::vector<double> r(mr), ji(mr * kNumIntrinsics), jpose(mr * 6), jrig(mr * 6), jw(mr * 2);
+      const double* params[4] = {s.right.data(), s.poses[v].data(), s.rig.data(), s.warp.data()};
+      double* jac[4] = {ji.data(), jpose.data(), jrig.data(), jw.data()};
+      rc->Evaluate(params, r.data(), jac);
+      for (int row = 0; row < mr; ++row) {
+        sum_sq += r[row] * r[row];
+        for (int c = 0; c < layout.nf; ++c) js(ml + row, layout.Right(c)) = ji[row * kNumIntrinsics + layout.free_intrinsics[c]];
+        for (int c = 0; c < 6; ++c) js(ml + row, layout.Rig(c)) = jrig[row * 6 + c];
+        for (int c = 0; c < layout.nw; ++c) js(ml + row, layout.Warp(c)) = jw[row * 2 + c];
+        for (int c = 0; c < 6; ++c) jp(ml + row, c) = jpose[row * 6 + c];
+      }
+    }
+    residuals += m;
+    const Eigen::Matrix<double, 6, 6> vv = jp.transpose() * jp;
+    const Eigen::MatrixXd w = js.transpose() * jp;
+    schur += js.transpose() * js - w * vv.ldlt().solve(w.transpose());
+  }
+  const int num_params = ns + 6 * static_cast<int>(used.size());
+  const double sigma2 = sum_sq / std::max(1, residuals - num_params);
+  names->clear();
+  for (const char* side : {"left ", "right "})
+    for (int i : layout.free_intrinsics) names->push_back(std::string(side) + IntrinsicNames()[i]);
+  for (const char* n : {"rig rx", "rig ry", "rig rz", "rig tx", "rig ty", "rig tz"}) names->push_back(n);
+  if (layout.nw) { names->push_back("board_warp_x"); names->push_back("board_warp_y"); }
+  return StdDevFromInformation(schur, sigma2, *names, o.mono.std_dev_options.max_variance_inflation);
+}
+
+// The figures reported for one set of shared-parameter values (a solve or a resample):
+// both cameras' intrinsics, the rig's rotation vector in degrees, T, and |T|.
+std::vector<double> ReportedFigures(const JointState& s) {
+  std::vector<double> f(s.left.begin(), s.left.end());
+  f.insert(f.end(), s.right.begin(), s.right.end());
+  for (int k = 0; k < 3; ++k) f.push_back(s.rig[k] * 180 / M_PI);
+  for (int k = 3; k < 6; ++k) f.push_back(s.rig[k]);
+  f.push_back(std::sqrt(s.rig[3] * s.rig[3] + s.rig[4] * s.rig[4] + s.rig[5] * s.rig[5]));
+  return f;
+}
+constexpr int kFigures = 2 * kNumIntrinsics + 7;
+
+// Fills `sd` (the reported figures' std devs, ReportedFigures' layout) from the shared
+// parameters' covariance: linear in everything but |T|, whose gradient is T / |T|.
+void FiguresFromCovariance(const Eigen::MatrixXd& cov, const SharedLayout& l, const JointState& s,
+                           const MonoCalibrationOptions& mono, std::vector<double>* sd) {
+  sd->assign(kFigures, 0.0);
+  for (int c = 0; c < l.nf; ++c) {
+    (*sd)[l.free_intrinsics[c]] = std::sqrt(cov(l.Left(c), l.Left(c)));
+    (*sd)[kNumIntrinsics + l.free_intrinsics[c]] = std::sqrt(cov(l.Right(c), l.Right(c)));
+  }
+  if (mono.fix_aspect_ratio && !mono.fix_focal_length) {
+    (*sd)[0] = mono.aspect_ratio * (*sd)[1];
+    (*sd)[kNumIntrinsics] = mono.aspect_ratio * (*sd)[kNumIntrinsics + 1];
+  }
+  for (int k = 0; k < 3; ++k) (*sd)[2 * kNumIntrinsics + k] = std::sqrt(cov(l.Rig(k), l.Rig(k))) * 180 / M_PI;
+  for (int k = 3; k < 6; ++k) (*sd)[2 * kNumIntrinsics + k] = std::sqrt(cov(l.Rig(k), l.Rig(k)));
+  const Eigen::Vector3d t(s.rig[3], s.rig[4], s.rig[5]);
+  const Eigen::Vector3d g = t.normalized();
+  const Eigen::Matrix3d ct = cov.block(l.Rig(3), l.Rig(3), 3, 3);
+  (*sd)[2 * kNumIntrinsics + 6] = std::sqrt(std::max(0.0, g.dot(ct * g)));
+}
+
+// Both std devs of a stereo result: the covariance's, and (when asked) the bootstrap's over
+// the used pairs, each resample re-solved from the final state with the pairs and corners
+// kept (the reprojection optimum: the metric depth step is not repeated).
+void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
+                         const StereoCalibrationOptions& o, const BoardExtent& extent, const JointState& s,
+                         StereoCalibrationResult* result) {
+  const StdDevOptions& so = o.mono.std_dev_options;
+  const SharedLayout layout = Layout(o);
+  // Statuses: fixed where held, else from the covariance.
+  std::array<StdDevStatus, kNumIntrinsics> base{};
+  base.fill(o.fix_intrinsics ? StdDevStatus::kFixed : StdDevStatus::kNotComputed);
+  if (!o.fix_intrinsics)
+    for (int i : ConstantIntrinsicIndices(o.mono)) base[i] = StdDevStatus::kFixed;
+  result->left_std_dev_covariance.status = result->right_std_dev_covariance.status = base;
+  std::vector<std::string> names;
+  const InformationStdDev cov = JointCovariance(pairs, used, o, extent, s, layout, &names);
+  std::vector<double> cov_sd(kFigures, 0.0);
+  const bool cov_ok = cov.undetermined.empty();
+  if (cov_ok) FiguresFromCovariance(cov.covariance, layout, s, o.mono, &cov_sd);
+  auto status_of = [&](int shared) { return cov.status[shared]; };
+  for (int c = 0; c < layout.nf; ++c) {
+    result->left_std_dev_covariance.status[layout.free_intrinsics[c]] = status_of(layout.Left(c));
+    result->right_std_dev_covariance.status[layout.free_intrinsics[c]] = status_of(layout.Right(c));
+  }
+  if (o.mono.fix_aspect_ratio && !o.mono.fix_focal_length && !o.fix_intrinsics) {
+    result->left_std_dev_covariance.status[0] = result->left_std_dev_covariance.status[1];
+    result->right_std_dev_covariance.status[0] = result->right_std_dev_covariance.status[1];
+  }
+  bool rig_determined = true;
+  for (int k = 0; k < 6; ++k) rig_determined = rig_determined && status_of(layout.Rig(k)) == StdDevStatus::kEstimated;
+  result->rig_std_dev_covariance_status = rig_determined ? StdDevStatus::kEstimated
+                                          : cov_ok     ? StdDevStatus::kNotComputed
+                                                       : StdDevStatus::kUndetermined;
+  for (int i = 0; i < kNumIntrinsics; ++i) {
+    result->left_std_dev_covariance.value[i] = cov_sd[i];
+    result->right_std_dev_covariance.value[i] = cov_sd[kNumIntrinsics + i];
+  }
+  result->rotation_std_deg_covariance = Eigen::Vector3d(cov_sd[24], cov_sd[25], cov_sd[26]);
+  result->translation_std_covariance = Eigen::Vector3d(cov_sd[27], cov_sd[28], cov_sd[29]);
+  result->baseline_std_covariance = cov_sd[30];
+  auto list = [](const std::vector<std::string>& v, const char* sep) {
+    std::string out;
+    for (const auto& x : v) out += (out.empty() ? "" : sep) + x;
+    return out;
+  };
+  if (!cov.undetermined.empty())
+    result->warnings.push_back("the pairs do not determine " + list(cov.undetermined, ", ") +
+                               ": the model is over-parameterised for these images");
+  if (!cov.over_parameterised.empty())
+    result->warnings.push_back("the model is over-parameterised: the pairs determine only combinations of " +
+                               list(cov.over_parameterised, "; ") + "; their values and std devs mean little alone");
+  if (so.method == StdDevMethod::kCovariance) {
+    result->std_dev_method = "covariance (independent corner noise)";
+    result->left_std_dev = result->left_std_dev_covariance;
+    result->right_std_dev = result->right_std_dev_covariance;
+    result->rotation_std_deg = result->rotation_std_deg_covariance;
+    result->translation_std = result->translation_std_covariance;
+    result->baseline_std = result->baseline_std_covariance;
+    result->rig_std_dev_status = result->rig_std_dev_covariance_status;
+    return;
+  }
+  const int n = static_cast<int>(used.size());
+  const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
+  std::vector<std::vector<double>> samples(counts.size());
+  std::vector<char> not_converged(counts.size(), 0);
+  StereoCalibrationOptions resample_options = o;
+  resample_options.mono = ResampleOptions(o.mono);
+  ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
+    std::vector<int> resample;
+    for (int k = 0; k < n; ++k)
+      for (int c = 0; c < counts[b][k]; ++c) resample.push_back(used[k]);
+    JointState copy = s;
+    try {
+      SolveJoint(pairs, resample, resample_options, extent, &copy, true);
+    } catch (const Error&) {
+      return;  // counted below
+    }
+    not_converged[b] = !copy.converged;
+    samples[b] = ReportedFigures(copy);
+  });
+  std::vector<std::vector<double>> good;
+  int unconverged = 0;
+  for (size_t b = 0; b < counts.size(); ++b) {
+    if (samples[b].empty()) continue;
+    good.push_back(samples[b]);
+    unconverged += not_converged[b];
+  }
+  char method[200];
+  std::snprintf(method, sizeof(method), "bootstrap over pairs (%zu resamples of %d pairs, seed %llu)", good.size(), n,
+                static_cast<unsigned long long>(so.seed));
+  result->std_dev_method = method;
+  if (good.size() < counts.size())
+    result->warnings.push_back(std::to_string(counts.size() - good.size()) + " of " + std::to_string(counts.size()) +
+                               " bootstrap resamples failed to solve and were left out");
+  if (unconverged > 0)
+    result->warnings.push_back(std::to_string(unconverged) + " bootstrap resamples stopped before converging");
+  result->left_std_dev.status = result->right_std_dev.status = base;
+  if (good.size() < 10) {
+    result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+    return;
+  }
+  const std::vector<double> sd = ColumnStdDev(good);
+  auto bootstrap_status = [&](StdDevStatus covariance_status, StdDevStatus held) {
+    if (held == StdDevStatus::kFixed) return StdDevStatus::kFixed;
+    return covariance_status == StdDevStatus::kUndetermined ? StdDevStatus::kUndetermined : StdDevStatus::kEstimated;
+  };
+  for (int i = 0; i < kNumIntrinsics; ++i) {
+    result->left_std_dev.status[i] = bootstrap_status(result->left_std_dev_covariance.status[i], base[i]);
+    result->right_std_dev.status[i] = bootstrap_status(result->right_std_dev_covariance.status[i], base[i]);
+    result->left_std_dev.value[i] = result->left_std_dev.status[i] == StdDevStatus::kEstimated ? sd[i] : 0.0;
+    result->right_std_dev.value[i] =
+        result->right_std_dev.status[i] == StdDevStatus::kEstimated ? sd[kNumIntrinsics + i] : 0.0;
+  }
+  result->rotation_std_deg = Eigen::Vector3d(sd[24], sd[25], sd[26]);
+  result->translation_std = Eigen::Vector3d(sd[27], sd[28], sd[29]);
+  result->baseline_std = sd[30];
+  result->rig_std_dev_status = result->rig_std_dev_covariance_status == StdDevStatus::kUndetermined
+                                   ? StdDevStatus::kUndetermined
+                                   : StdDevStatus::kEstimated;
+  // Disagreement, over every figure both methods estimate.
+  std::vector<std::string> figure_names;
+  std::vector<bool> compare;
+  for (const char* side : {"left ", "right "})
+    for (int i = 0; i < kNumIntrinsics; ++i) {
+      figure_names.push_back(std::string(side) + IntrinsicNames()[i]);
+      const auto& a = side[0] == 'l' ? result->left_std_dev : result->right_std_dev;
+      const auto& b = side[0] == 'l' ? result->left_std_dev_covariance : result->right_std_dev_covariance;
+      compare.push_back(a.status[i] == StdDevStatus::kEstimated && b.status[i] == StdDevStatus::kEstimated);
+    }
+  for (const char* f : {"rotation x", "rotation y", "rotation z", "T x", "T y", "T z", "baseline"}) {
+    figure_names.push_back(f);
+    compare.push_back(result->rig_std_dev_status == StdDevStatus::kEstimated &&
+                      result->rig_std_dev_covariance_status == StdDevStatus::kEstimated);
+  }
+  const std::string w = DisagreementWarning(figure_names, sd, cov_sd, compare, so.disagreement_factor);
+  if (!w.empty()) result->warnings.push_back(w);
 }
 
 }  // namespace
@@ -517,6 +787,12 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
     }
   }
   result.rms_px = std::sqrt(total / std::max(1, count));
+  result.converged = s.converged;
+  result.solver_message = s.solver_message;
+  if (!result.converged)
+    result.warnings.push_back("the stereo solver did not converge (" + result.solver_message +
+                              "): the result may be off its optimum; raise max_iterations or check the pairs");
+  if (o.mono.compute_std_dev) ComputeStereoStdDev(work, used, o, extent, s, &result);
   return result;
 }
 

@@ -53,6 +53,11 @@ struct StereoCalibrationOptions {
   // pairs a fold; with fewer the step is not applied (and the note says why).
   int metric_cv_folds = 5;
   int metric_min_pairs_per_fold = 4;
+  // The solves that only decide which pairs and corners to keep stop at these looser
+  // tolerances (the final solve uses mono's); each next one starts where the last ended.
+  double selection_function_tolerance = 1e-7;
+  double selection_gradient_tolerance = 1e-10;
+  double selection_parameter_tolerance = 1e-8;
   void Check() const;
   static StereoCalibrationOptions OpenCVCompatible();
 };
@@ -104,6 +109,22 @@ struct StereoCalibrationResult {
   double metric_bias_before = 0, metric_bias_after = 0;
   std::string metric_note;  // why the step was not applied, if it was not
   MetricCrossValidation metric_cv;  // the held-out evidence for the decision
+
+  // Standard deviations (docs/uncertainty.md): `*_std_dev` by `std_dev_method` (the figures
+  // the tool stands behind), `*_std_dev_covariance` from the covariance beside them. The rig:
+  // its rotation vector's components (degrees), T (target unit) and the baseline |T|.
+  // Meaningful only where the status is kEstimated.
+  std::string std_dev_method;
+  IntrinsicsStdDev left_std_dev, right_std_dev, left_std_dev_covariance, right_std_dev_covariance;
+  Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero(), rotation_std_deg_covariance = Eigen::Vector3d::Zero();
+  Eigen::Vector3d translation_std = Eigen::Vector3d::Zero(), translation_std_covariance = Eigen::Vector3d::Zero();
+  double baseline_std = 0, baseline_std_covariance = 0;
+  StdDevStatus rig_std_dev_status = StdDevStatus::kNotComputed;
+  StdDevStatus rig_std_dev_covariance_status = StdDevStatus::kNotComputed;
+  // Whether the final joint solve met its tolerances (solver_message says why not).
+  bool converged = true;
+  std::string solver_message;
+  std::vector<std::string> warnings;  // over-parameterised, methods disagree, not converged
 };
 
 // `left` and `right` are the cameras' initial (or, with fix_intrinsics, final) models;

@@ -59,9 +59,11 @@ TEST(StereoRealTest, NeighbourDistancesOnHeldOutPairs) {
   ASSERT_GE(data->pairs.size(), 100u);
   const std::vector<StereoPairObservations> calib(data->pairs.begin(), data->pairs.begin() + 72);
   const std::vector<StereoPairObservations> test(data->pairs.begin() + 72, data->pairs.end());
-  const auto left = CalibrateCamera(Views(calib, true), data->width, data->height, {});
-  const auto right = CalibrateCamera(Views(calib, false), data->width, data->height, {});
-  const auto r = CalibrateStereo(calib, left.camera, right.camera, {});
+  StereoCalibrationOptions o;
+  o.mono.compute_std_dev = false;  // StdDevPredictsDisjointHalves checks them
+  const auto left = CalibrateCamera(Views(calib, true), data->width, data->height, o.mono);
+  const auto right = CalibrateCamera(Views(calib, false), data->width, data->height, o.mono);
+  const auto r = CalibrateStereo(calib, left.camera, right.camera, o);
   int rejected = 0;
   for (const auto& p : r.pairs) rejected += !p.used;
   std::printf("stereo: rms %.4f px, %d of %zu pairs used, %d corners rejected, baseline %.3f mm, bow %.3f %.3f\n",
@@ -194,6 +196,7 @@ TEST(StereoSyntheticTest, MetricFocalScaleCorrectsDepthOnHeldOutPairs) {
       (i < 40 ? calib : test).push_back(p);
     }
     StereoCalibrationOptions with, without;
+    with.mono.compute_std_dev = without.mono.compute_std_dev = false;
     without.metric_focal_scale = false;
     const auto a = CalibrateStereo(calib, left, right, with);
     const auto b = CalibrateStereo(calib, left, right, without);
@@ -279,6 +282,7 @@ TEST(StereoRealTest, AtLeastAsGoodAsOpenCVStereoCalibrate) {
     const OpenCVStereoCalibration cv_result = StereoCalibrateWithOpenCV(pairs, data->width, data->height, !fixed);
     const double cv_rms = cv_result.rms;
     StereoCalibrationOptions o = StereoCalibrationOptions::OpenCVCompatible();
+    o.mono.compute_std_dev = false;
     o.fix_intrinsics = fixed;
     const auto ours = CalibrateStereo(pairs, cv_result.left_start, cv_result.right_start, o);
     EXPECT_EQ(ours.pairs_used, 30);
@@ -288,6 +292,75 @@ TEST(StereoRealTest, AtLeastAsGoodAsOpenCVStereoCalibrate) {
       EXPECT_LT((ours.T_right_left.translation() - cv_result.rig.T_right_left.translation()).norm(), 0.05);  // mm
     }
   }
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// Stereo std devs against held-out data: the odd and the even pairs calibrated apart must
+// differ, figure by figure (both cameras' fx fy cx cy, the rig's rotation vector, T and
+// baseline), by what their std devs predict: |a - b| / sqrt(sa^2 + sb^2) below 3.5 for
+// every figure, and not far below 1 on average (RMS above 0.3: std devs not inflated). The
+// covariance's figures are printed beside (issue 9: the stereo step moved cy by 10 of them).
+TEST(StereoRealTest, StdDevPredictsDisjointHalves) {
+  const RealStereoData* data = LoadReal();
+  if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  std::vector<StereoPairObservations> half[2];
+  for (size_t i = 0; i < data->pairs.size(); ++i) half[i % 2].push_back(data->pairs[i]);
+  StereoCalibrationResult r[2];
+  for (int h = 0; h < 2; ++h) {
+    MonoCalibrationOptions start;
+    start.compute_std_dev = false;
+    const auto left = CalibrateCamera(Views(half[h], true), data->width, data->height, start);
+    const auto right = CalibrateCamera(Views(half[h], false), data->width, data->height, start);
+    r[h] = CalibrateStereo(half[h], left.camera, right.camera, {});
+    ASSERT_EQ(r[h].rig_std_dev_status, StdDevStatus::kEstimated);
+    ASSERT_EQ(r[h].rig_std_dev_covariance_status, StdDevStatus::kEstimated);
+    EXPECT_TRUE(r[h].converged);
+  }
+  struct Figure { std::string name; double value[2], sd[2], cov[2]; };
+  std::vector<Figure> figures;
+  for (int side = 0; side < 2; ++side)
+    for (int i = 0; i < 4; ++i) {
+      Figure f{std::string(side ? "right " : "left ") + IntrinsicNames()[i], {}, {}, {}};
+      for (int h = 0; h < 2; ++h) {
+        const auto& sd = side ? r[h].right_std_dev : r[h].left_std_dev;
+        const auto& cov = side ? r[h].right_std_dev_covariance : r[h].left_std_dev_covariance;
+        ASSERT_EQ(sd.status[i], StdDevStatus::kEstimated);
+        f.value[h] = (side ? r[h].right : r[h].left).params()[i];
+        f.sd[h] = sd.value[i];
+        f.cov[h] = cov.value[i];
+      }
+      figures.push_back(f);
+    }
+  for (int k = 0; k < 7; ++k) {
+    Figure f{k < 3 ? std::string("rotation ") + "xyz"[k] + " deg" : k < 6 ? std::string("T ") + "xyz"[k - 3] : "baseline",
+             {}, {}, {}};
+    for (int h = 0; h < 2; ++h) {
+      const Eigen::Vector3d rv = r[h].T_right_left.AxisAngle() * 180 / M_PI, t = r[h].T_right_left.translation();
+      f.value[h] = k < 3 ? rv[k] : k < 6 ? t[k - 3] : t.norm();
+      f.sd[h] = k < 3 ? r[h].rotation_std_deg[k] : k < 6 ? r[h].translation_std[k - 3] : r[h].baseline_std;
+      f.cov[h] = k < 3 ? r[h].rotation_std_deg_covariance[k] : k < 6 ? r[h].translation_std_covariance[k - 3]
+                                                                     : r[h].baseline_std_covariance;
+    }
+    figures.push_back(f);
+  }
+  double sum_z2 = 0;
+  for (const auto& f : figures) {
+    const double d = f.value[0] - f.value[1];
+    const double z = std::abs(d) / std::hypot(f.sd[0], f.sd[1]);
+    const double z_cov = std::abs(d) / std::hypot(f.cov[0], f.cov[1]);
+    std::printf("%-16s halves differ by %9.4f: %5.2f std_dev (%.4f, %.4f), %6.2f covariance std devs\n",
+                f.name.c_str(), d, z, f.sd[0], f.sd[1], z_cov);
+    EXPECT_LT(z, 3.5) << f.name;
+    sum_z2 += z * z;
+  }
+  const double rms_z = std::sqrt(sum_z2 / figures.size());
+  std::printf("RMS difference in std devs: %.2f (%s; %s)\n", rms_z, r[0].std_dev_method.c_str(), r[1].std_dev_method.c_str());
+  EXPECT_GT(rms_z, 0.3);
 }
 
 }  // namespace

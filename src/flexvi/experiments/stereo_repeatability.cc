@@ -60,6 +60,7 @@ RepeatableStereoResult CalibrateStereoRepeatable(const std::vector<StereoPairObs
   const auto subsets = DrawDistinctSubsets(static_cast<int>(pairs.size()), o.subset_size, o.num_subsets, o.seed);
   MonoCalibrationOptions mono = o.stereo.mono;
   mono.threads = 1;
+  mono.compute_std_dev = false;  // only the subsets' RMS and cameras are used
   std::vector<double> rms(subsets.size(), std::numeric_limits<double>::infinity());
   std::vector<Camera> lefts(subsets.size());  // kept, so the chosen one is not solved again
   ParallelFor(subsets.size(), o.threads > 0 ? o.threads : DefaultThreadCount(), [&](size_t i) {
@@ -99,10 +100,12 @@ StereoRepeatabilityResult StereoRepeatabilityExperiment(const std::vector<Stereo
     for (int i : subset) chosen.push_back(pairs[i]);
     MonoCalibrationOptions mono = o.stereo.mono;
     mono.threads = 1;
+    mono.compute_std_dev = false;  // starting cameras
     const Camera left = CalibrateCamera(Side(pairs, subset, true), w, h, mono).camera;
     const Camera right = CalibrateCamera(Side(pairs, subset, false), w, h, mono).camera;
     StereoCalibrationOptions so = o.stereo;
     so.fix_intrinsics = false;
+    so.mono.compute_std_dev = false;  // the runs' spread is the measure here
     r.plain.push_back(Sample(CalibrateStereo(chosen, left, right, so)));
   }
   r.F_variance_repeatable = Variance(r.repeatable, &RigSample::F);

@@ -73,16 +73,45 @@ std::string CameraCalibrationToOpenCVYaml(const MonoCalibrationResult& r, const 
   fs << "unit" << pattern.unit;
   WriteCamera(fs, r.camera);
   fs << "avg_reprojection_error" << r.rms_px;
-  std::vector<double> per_view, sd(r.std_dev.begin(), r.std_dev.end());
+  std::vector<double> per_view;
   for (const auto& v : r.views) per_view.push_back(v.rms_px);
   fs << "per_view_reprojection_errors" << cv::Mat(per_view, true);
-  sd.resize(4 + NumDistortionCoefficients(r.camera.model()));
-  fs << "intrinsics_std_dev" << cv::Mat(sd, true);
+  // The std devs the tool stands behind, their method, and the covariance's beside them
+  // (docs/uncertainty.md).
+  const int n = 4 + NumDistortionCoefficients(r.camera.model());
+  if (!r.std_dev_method.empty()) fs << "std_dev_method" << r.std_dev_method;
+  WriteIntrinsicsStdDev(fs, "std_dev", r.StdDev(), n);
+  WriteIntrinsicsStdDev(fs, "std_dev_covariance", r.StdDevCovariance(), n);
   if (r.board_warp_estimated) {
     fs << "board_warp" << cv::Mat(std::vector<double>{r.board_warp.x(), r.board_warp.y()}, true);
+    if (!r.std_dev_method.empty()) {
+      fs << "board_warp_std_dev" << cv::Mat(std::vector<double>{r.board_warp_std.x(), r.board_warp_std.y()}, true);
+      fs << "board_warp_std_dev_covariance"
+         << cv::Mat(std::vector<double>{r.board_warp_std_covariance.x(), r.board_warp_std_covariance.y()}, true);
+    }
   }
   fs << "rejected_corners" << static_cast<int>(r.rejected_points.size());
+  fs << "converged" << static_cast<int>(r.converged);
+  if (!r.converged) fs << "solver_message" << r.solver_message;
+  if (!r.warnings.empty()) {
+    fs << "warnings" << "[";
+    for (const auto& w : r.warnings) fs << w;
+    fs << "]";
+  }
   return fs.releaseAndGetString();
+}
+
+void WriteIntrinsicsStdDev(cv::FileStorage& fs, const std::string& key, const IntrinsicsStdDev& sd, int count) {
+  fs << key << "{";
+  for (int i = 0; i < count; ++i) {
+    fs << IntrinsicNames()[i];
+    if (sd.status[i] == StdDevStatus::kEstimated) {
+      fs << sd.value[i];
+    } else {
+      fs << StdDevStatusName(sd.status[i]);
+    }
+  }
+  fs << "}";
 }
 
 Camera ReadOpenCVCamera(const std::string& path) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/persistence.hpp>
+
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/camera/camera.h"
 #include "flexvi/target/pattern.h"
@@ -26,6 +28,10 @@ std::string EstimatedCameraToOpenCVYaml(const Camera& camera, const Pattern& pat
 // Reads camera_matrix, distortion_coefficients, image_width and image_height from an
 // OpenCV YAML/XML file. Throws flexvi::Error with the missing key.
 Camera ReadOpenCVCamera(const std::string& path);
+// Writes `key` as a map from the first `count` intrinsics' names to their standard
+// deviations, or to the reason there is none ("fixed", "not determined by the data",
+// "not computed"): never a 0 that was not computed.
+void WriteIntrinsicsStdDev(cv::FileStorage& fs, const std::string& key, const IntrinsicsStdDev& sd, int count);
 // ROS sensor_msgs/CameraInfo YAML (camera_calibration_parsers' layout) of a single camera:
 // identity rectification, P = [K | 0].
 std::string CameraToRosCameraInfoYaml(const Camera& camera, const std::string& camera_name);

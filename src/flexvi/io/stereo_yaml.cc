@@ -1,5 +1,7 @@
 #include "flexvi/io/stereo_yaml.h"
 
+#include <cmath>
+
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -17,6 +19,41 @@ cv::Mat ToMat(const M& m) {
   cv::Mat out;
   cv::eigen2cv(Eigen::MatrixXd(m), out);
   return out;
+}
+
+// Standard deviations of both cameras and the rig (docs/uncertainty.md): by std_dev_method,
+// and the covariance's beside them; a figure without one names the reason.
+void WriteStereoStdDev(cv::FileStorage& fs, const StereoCalibrationResult& r) {
+  // R as its rotation vector (axis times angle, degrees) and |T|: the figures of rig_std_dev.
+  fs << "R_rotation_vector_deg" << ToMat((r.T_right_left.AxisAngle() * 180 / M_PI).transpose());
+  fs << "baseline" << r.T_right_left.translation().norm();
+  fs << "converged" << static_cast<int>(r.converged);
+  if (!r.converged) fs << "solver_message" << r.solver_message;
+  if (!r.std_dev_method.empty()) {
+    fs << "std_dev_method" << r.std_dev_method;
+    const int n = 4 + NumDistortionCoefficients(r.left.model());
+    for (const bool covariance : {false, true}) {
+      const std::string suffix = covariance ? "_covariance" : "";
+      WriteIntrinsicsStdDev(fs, "M1_D1_std_dev" + suffix, covariance ? r.left_std_dev_covariance : r.left_std_dev, n);
+      WriteIntrinsicsStdDev(fs, "M2_D2_std_dev" + suffix, covariance ? r.right_std_dev_covariance : r.right_std_dev, n);
+      const StdDevStatus status = covariance ? r.rig_std_dev_covariance_status : r.rig_std_dev_status;
+      fs << "rig_std_dev" + suffix << "{";
+      if (status == StdDevStatus::kEstimated) {
+        const Eigen::Vector3d rot = covariance ? r.rotation_std_deg_covariance : r.rotation_std_deg;
+        const Eigen::Vector3d t = covariance ? r.translation_std_covariance : r.translation_std;
+        fs << "rotation_vector_deg" << ToMat(rot.transpose()) << "T" << ToMat(t.transpose());
+        fs << "baseline" << (covariance ? r.baseline_std_covariance : r.baseline_std);
+      } else {
+        fs << "status" << StdDevStatusName(status);
+      }
+      fs << "}";
+    }
+  }
+  if (!r.warnings.empty()) {
+    fs << "warnings" << "[";
+    for (const auto& w : r.warnings) fs << w;
+    fs << "]";
+  }
 }
 
 }  // namespace
@@ -54,6 +91,7 @@ std::string StereoToOpenCVYaml(const StereoCalibrationResult& r, const StereoRec
     fs << "applied" << static_cast<int>(cv.helps);
     fs << "}";
   }
+  WriteStereoStdDev(fs, r);
   return fs.releaseAndGetString();
 }
 
