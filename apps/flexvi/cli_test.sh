@@ -42,7 +42,20 @@ assert abs(k[0][0] - 2600) < 5 and abs(k[1][1] - 2598) < 5, k
 assert abs(k[0][2] - 684) < 5 and abs(k[1][2] - 506) < 5, k
 assert r["rms"] < 0.2 and len(r["views_used"]) == 14 and r["image_width"] == 1360
 assert r["unit"] == "mm"
+# Uncertainty: the bootstrap's std devs, the covariance's beside them, convergence.
+assert r["std_dev_method"].startswith("bootstrap over views") and r["converged"], r["std_dev_method"]
+assert all(isinstance(r["std_dev"][k], float) and r["std_dev"][k] > 0 for k in ("fx", "fy", "cx", "cy", "k3"))
+assert all(isinstance(r["std_dev_covariance"][k], float) for k in ("fx", "fy", "cx", "cy"))
 PY
+"$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam_k3.yaml" --fix-k3 \
+  --std-dev-method covariance --no-cache --json >"$T/cal_k3.json" 2>/dev/null || bad "calibrate camera --fix-k3"
+python3 - "$T/cal_k3.json" <<'PY' && ok || bad "a held-fixed parameter is marked fixed, not 0"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["std_dev"]["k3"] == "fixed" and r["std_dev_covariance"]["k3"] == "fixed", r["std_dev"]
+assert r["std_dev_method"].startswith("covariance") and r["std_dev"]["fx"] > 0
+PY
+grep -q "k3: fixed" "$T/cam_k3.yaml" && grep -q "std_dev_method" "$T/cam_k3.yaml" && ok || bad "fixed k3 in the camera YAML"
 grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "$T/cam_ros.yaml" && ok || bad "output files"
 
 "$FLEXVI" detect --images "$T/set/img_00*.png" --pattern chessboard:9x7:20 -o "$T/det.json" \
@@ -332,13 +345,26 @@ r1 = matrix(left, "rectification_matrix")
 assert abs(r1[0] - 1) > 1e-6 and abs(sum(x * x for x in r1) - 3) < 1e-9, r1
 assert matrix(right, "camera_matrix")[0] == r["M2"][0][0]
 PY
+  python3 - "$T/stereo.json" <<'PY' && ok || bad "stereo std devs in JSON"
+import json, sys
+r = json.load(open(sys.argv[1]))
+# Std devs of both cameras and the rig, the covariance's beside them.
+assert r["std_dev_method"].startswith("bootstrap over pairs") and r["converged"]
+rig, rig_cov = r["std_dev"]["rig"], r["std_dev_covariance"]["rig"]
+assert len(rig["rotation_vector_deg"]) == 3 and len(rig["T"]) == 3 and 0 < rig["baseline"] < 1, rig
+assert 0 < rig_cov["baseline"] < rig["baseline"], rig_cov
+assert all(r["std_dev"][c]["fx"] > 0 for c in ("M1_D1", "M2_D2"))
+assert abs(r["baseline"] - sum(t * t for t in r["T"]) ** 0.5) < 1e-9
+PY
+  grep -q "rig_std_dev:" "$T/stereo.yaml" && grep -q "M2_D2_std_dev_covariance:" "$T/stereo.yaml" && ok || bad "stereo YAML std devs"
   "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo_plain.yaml" \
-    --no-metric-scale --opencv-corners --cache "$T/cache" --json >"$T/stereo_plain.json" 2>/dev/null || bad "calibrate stereo --no-metric-scale --opencv-corners"
+    --no-metric-scale --opencv-corners --std-dev-method covariance --cache "$T/cache" --json >"$T/stereo_plain.json" 2>/dev/null || bad "calibrate stereo --no-metric-scale --opencv-corners"
   python3 - "$T/stereo_plain.json" "$T/stereo.json" <<'PY' && ok || bad "stereo without the metric step, on OpenCV's corners"
 import json, sys
 plain, default = (json.load(open(f)) for f in sys.argv[1:3])
 assert plain["focal_scale"] == 1 and plain["metric_bias_after"] is None, plain["focal_scale"]
 assert plain["metric_cross_validation"] is None
+assert plain["std_dev_method"].startswith("covariance") and plain["std_dev"] == plain["std_dev_covariance"]
 # cornerSubPix's corners fit the model less well than the symmetry-refined ones.
 assert plain["rms"] > default["rms"], (plain["rms"], default["rms"])
 PY
