@@ -179,6 +179,8 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
               "%+.4f without, MAE %.4f with, %.4f without %s; |bias| smaller with it in %d of %zu folds\n",
               cv.helps ? "kept" : "dropped", cv.folds.size(), cv.bias_with, cv.bias_without, cv.mae_with,
               cv.mae_without, unit.c_str(), cv.folds_helped, cv.folds.size());
+}
+
 nlohmann::json IntrinsicsStdDevJson(const IntrinsicsStdDev& sd, int count) {
   nlohmann::json out = nlohmann::json::object();
   for (int i = 0; i < count; ++i) {
