@@ -10,6 +10,8 @@ endif()
 
 option(FLEXVI_BUILD_TESTS "Build unit tests" ON)
 option(FLEXVI_BUILD_BENCH "Build benchmarks" ON)
+# libFuzzer targets of the input parsers (clang only; scripts/fuzz.sh sets it up).
+option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
@@ -29,4 +31,7 @@ add_subdirectory(src/flexvi)
 add_subdirectory(apps/flexvi)
 if(FLEXVI_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(FLEXVI_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -56,6 +56,7 @@ ImagePoses PosesFromImages(const HandEyeArgs& a) {
   Require(unit == pattern.unit, "robot poses are in " + unit + " but the pattern spacing in " +
                                     pattern.unit + ": give both in one unit (e.g. --pattern chessboard:9x7:20mm)");
   const auto detections = DetectAll(a.detection, pattern);
+  RequireCameraFitsImages(camera, detections.front().width, detections.front().height, a.camera);
   Require(detections.size() == robot.size(),
           std::to_string(detections.size()) + " images but " + std::to_string(robot.size()) +
               " robot poses: they must match one to one, in sorted file order");

@@ -1,4 +1,5 @@
 // flexvi calibrate stereo: both cameras and the rig's geometry from image pairs.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -34,6 +35,31 @@ std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pa
   return v;
 }
 
+// Each pair's relative pose of the cameras, from each camera's own board pose: for images
+// taken at one moment they agree (up to noise and a few late triggers); pairs mismatched,
+// e.g. file numbers shifted by one, scatter, and a rig solved on them has a large rms with
+// every pair "used". Throws flexvi::Error when fewer than half the pairs agree.
+void RequirePairsAgree(const MonoCalibrationResult& left, const MonoCalibrationResult& right) {
+  const size_t n = std::min(left.views.size(), right.views.size());
+  std::vector<Eigen::Vector3d> t;
+  for (size_t i = 0; i < n; ++i)
+    t.push_back((right.views[i].T_camera_target * left.views[i].T_camera_target.Inverse()).translation());
+  Eigen::Vector3d median;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> c;
+    for (const auto& v : t) c.push_back(v[k]);
+    std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
+    median[k] = c[c.size() / 2];
+  }
+  size_t agree = 0;
+  for (const auto& v : t) agree += (v - median).norm() <= 0.25 * median.norm();
+  Info("pairs agreeing on the cameras' relative pose: " + std::to_string(agree) + " of " + std::to_string(n));
+  Require(2 * agree >= n, "only " + std::to_string(agree) + " of " + std::to_string(n) +
+                              " pairs agree on where the right camera is relative to the left: the left and right "
+                              "images of a pair were not taken at one moment (pairs mismatched, e.g. file numbers "
+                              "shifted?): check the pairing or give --pairs FILE");
+}
+
 void Run(const CalibrateStereoArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
@@ -60,14 +86,19 @@ void Run(const CalibrateStereoArgs& a) {
   } else if (a.fix_intrinsics) {
     left = ReadOpenCVCamera(a.left_camera);
     right = ReadOpenCVCamera(a.right_camera);
+    RequireCameraFitsImages(left, d.width, d.height, a.left_camera);
+    RequireCameraFitsImages(right, d.width, d.height, a.right_camera);
   } else {
     // Starting cameras only: the joint solve models the bow and rejects corners itself.
     MonoCalibrationOptions start = o.mono;
     start.estimate_board_warp = false;
     start.outlier_sigmas = 0;
     Info("calibrating each camera on " + std::to_string(d.pairs.size()) + " views");
-    left = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start).camera;
-    right = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start).camera;
+    const MonoCalibrationResult l = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start);
+    const MonoCalibrationResult r = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start);
+    RequirePairsAgree(l, r);
+    left = l.camera;
+    right = r.camera;
   }
   StereoCalibrationResult r;
   if (a.repeatable) {

@@ -1,11 +1,14 @@
 #include "common.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <sstream>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/text.h"
 
 namespace flexvi::app {
 
@@ -61,17 +64,10 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
   DetectedPairs out;
   std::vector<std::pair<std::string, std::string>> files;
   if (!a.pairs_file.empty()) {
-    std::istringstream list(ReadFile(a.pairs_file));
-    std::string line;
-    while (std::getline(list, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      const auto comma = line.find(',');
-      Require(comma != std::string::npos, "pairs list '" + a.pairs_file + "': line '" + line + "' is not 'left,right'");
-      std::string l = line.substr(0, comma), r = line.substr(comma + 1);
-      while (!r.empty() && (r.back() == '\r' || r.back() == ' ')) r.pop_back();
-      Require(FileExists(l) && FileExists(r), "pairs list '" + a.pairs_file + "' names a missing file in '" + line + "'");
-      files.emplace_back(l, r);
-    }
+    files = ParsePairsList(ReadFile(a.pairs_file), a.pairs_file);
+    for (const auto& [l, r] : files)
+      Require(FileExists(l) && FileExists(r),
+              "pairs list " + Quote(a.pairs_file) + " names a missing file in " + Quote(l + "," + r));
   } else {
     Require(!a.left.empty() && !a.right.empty(), "give --left and --right image sets (or --pairs FILE)");
     files = PairImagesByNumber(ExpandImageSet(a.left), ExpandImageSet(a.right), &out.unmatched);
@@ -79,6 +75,9 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
   Require(!files.empty(), "no image pairs: the left and right file names share no number (give --pairs FILE)");
   std::vector<std::string> left, right;
   for (const auto& [l, r] : files) {
+    std::error_code ec;
+    Require(!std::filesystem::equivalent(l, r, ec),
+            "pair " + Quote(l) + " / " + Quote(r) + " is one file twice: give each camera's own images");
     left.push_back(l);
     right.push_back(r);
   }
@@ -97,10 +96,26 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
   for (size_t i = 0; i < dl.size(); ++i) {
     if (!dl[i].found) out.not_found.emplace_back(dl[i].file, dl[i].reason);
     if (!dr[i].found) out.not_found.emplace_back(dr[i].file, dr[i].reason);
+    if (dl[i].found && dr[i].found) {
+      double differ = 0;
+      for (size_t k = 0; k < dl[i].points.size(); ++k)
+        differ = std::max(differ, (dl[i].points[k] - dr[i].points[k]).cwiseAbs().maxCoeff());
+      // The same picture on both sides gives a rig with no baseline.
+      Require(differ > 1e-6, "pair " + Quote(dl[i].file) + " / " + Quote(dr[i].file) +
+                                 " shows the target at the same pixels in both images (one image twice?): "
+                                 "give each camera's own images");
+    }
     if (dl[i].found && dr[i].found)
       out.pairs.push_back({dl[i].file, dr[i].file, pattern.Points(), dl[i].points, dr[i].points});
   }
   return out;
+}
+
+void RequireCameraFitsImages(const Camera& camera, int width, int height, const std::string& camera_file) {
+  Require(camera.width() == width && camera.height() == height,
+          "camera file " + Quote(camera_file) + " is for " + std::to_string(camera.width()) + "x" +
+              std::to_string(camera.height()) + " images but the images are " + std::to_string(width) + "x" +
+              std::to_string(height) + ": give that camera's own calibration");
 }
 
 void Info(const std::string& line) { std::fprintf(stderr, "flexvi: %s\n", line.c_str()); }

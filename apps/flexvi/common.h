@@ -46,6 +46,9 @@ struct DetectedPairs {
 };
 DetectedPairs DetectStereoPairs(const StereoImageArgs& args, const Pattern& pattern);
 
+// Throws flexvi::Error unless the camera (read from `camera_file`) has the images' size.
+void RequireCameraFitsImages(const Camera& camera, int width, int height, const std::string& camera_file);
+
 // Progress lines on stderr ("flexvi: detecting 40/120"), at most every 10%.
 void Progress(const std::string& what, size_t done, size_t total);
 void Info(const std::string& line);

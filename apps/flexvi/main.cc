@@ -1,14 +1,46 @@
 // flexvi: one binary, one subcommand per question. Results go to stdout (--json for
 // machines), progress to stderr. Bad input: one line on stderr and exit code 2.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <filesystem>
+#include <new>
 
+#include <glog/logging.h>
 #include <opencv2/core.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/text.h"
+
+namespace {
+
+// Every floating-point option of every subcommand refuses NaN and infinity (CLI11's
+// range checks let NaN through: every comparison with it is false).
+void RequireFiniteNumbers(CLI::App* app) {
+  const CLI::Validator finite(
+      [](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end != value.c_str() && *end == '\0' && !std::isfinite(v))
+          return "must be a finite number, not " + value;
+        return "";
+      },
+      "", "FINITE");
+  for (CLI::Option* option : app->get_options())
+    if (option->get_type_name().find("FLOAT") != std::string::npos) option->check(finite);
+  for (CLI::App* sub : app->get_subcommands([](CLI::App*) { return true; })) RequireFiniteNumbers(sub);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
+  // Ceres logs through glog: its INFO and WARNING lines are not for the user (results and
+  // problems are reported by flexvi itself).
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  FLAGS_logtostderr = true;
   CLI::App app{"flexvi: calibration of cameras, stereo rigs and hand-eye setups"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "flexvi 0.1.0");
@@ -31,6 +63,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddUndistort(&app);
   flexvi::app::AddSynthCamera(synth);
   flexvi::app::AddDemo(&app);
+  RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -40,13 +73,21 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "flexvi: error: %s (see --help)\n", e.what());
+    std::fprintf(stderr, "flexvi: error: %s (see --help)\n", flexvi::ShortReason(e.what(), 200).c_str());
     return 2;
   } catch (const flexvi::Error& e) {
     std::fprintf(stderr, "flexvi: error: %s\n", e.what());
     return 2;
   } catch (const cv::Exception& e) {
-    std::fprintf(stderr, "flexvi: error: OpenCV could not process the input (%s)\n", e.err.c_str());
+    std::fprintf(stderr, "flexvi: error: OpenCV could not process the input (%s)\n",
+                 flexvi::ShortReason(e.err).c_str());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "flexvi: error: out of memory: the input is too large for this machine "
+                         "(fewer or smaller images or poses)\n");
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "flexvi: error: %s\n", flexvi::ShortReason(e.what(), 200).c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "flexvi: internal error: %s (please report it)\n", e.what());

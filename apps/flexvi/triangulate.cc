@@ -7,6 +7,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
 
 namespace flexvi::app {
@@ -24,19 +25,7 @@ void Run(const TriangulateArgs& a) {
   const StereoRig rig = ReadStereoRig(a.stereo, &unit);
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
   if (!a.points.empty()) {
-    std::istringstream in(ReadFile(a.points));
-    std::string line;
-    int n = 0;
-    while (std::getline(in, line)) {
-      ++n;
-      if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0]))) continue;
-      double v[4];
-      char c;
-      std::istringstream ls(line);
-      Require(static_cast<bool>(ls >> v[0] >> c >> v[1] >> c >> v[2] >> c >> v[3]),
-              "'" + a.points + "' line " + std::to_string(n) + " is not xl,yl,xr,yr");
-      pairs.emplace_back(Eigen::Vector2d(v[0], v[1]), Eigen::Vector2d(v[2], v[3]));
-    }
+    pairs = ParsePointPairsCsv(ReadFile(a.points), a.points);
   } else {
     const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
     const DetectedPairs d = DetectStereoPairs(a.images, pattern);

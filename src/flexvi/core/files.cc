@@ -14,6 +14,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
 
 namespace fs = std::filesystem;
 
@@ -52,16 +53,59 @@ bool IsImageName(const std::string& name) {
 
 }  // namespace
 
+void RequireUtf8FileName(const std::string& path) {
+  Require(IsValidUtf8(path), "file name " + Quote(path) +
+                                 " is not valid UTF-8 (results name their images in JSON): rename the file");
+}
+
+std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::string& text,
+                                                                const std::string& source) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream list(text);
+  std::string line;
+  int n = 0;
+  auto trim = [](std::string s) {
+    while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.pop_back();
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.erase(s.begin());
+    return s;
+  };
+  while (std::getline(list, line)) {
+    ++n;
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    const std::string where = "pairs list " + Quote(source) + " line " + std::to_string(n);
+    const auto comma = line.find(',');
+    Require(comma != std::string::npos && line.find(',', comma + 1) == std::string::npos,
+            where + " is not 'left,right' (one comma): " + Quote(line));
+    const std::string l = trim(line.substr(0, comma)), r = trim(line.substr(comma + 1));
+    Require(!l.empty() && !r.empty(), where + " is not 'left,right' (a name is empty): " + Quote(line));
+    RequireUtf8FileName(l);
+    RequireUtf8FileName(r);
+    out.emplace_back(l, r);
+  }
+  Require(!out.empty(), "pairs list " + Quote(source) + " names no pairs: give one 'left,right' line per pair");
+  return out;
+}
+
 std::vector<std::string> ExpandImageSet(const std::string& spec) {
   Require(!spec.empty(), "no images given: pass a glob, a folder or a list file");
   std::vector<std::string> paths;
   std::error_code ec;
   if (fs::is_directory(spec, ec)) {
-    for (const auto& entry : fs::directory_iterator(spec, ec)) {
-      if (entry.is_regular_file() && IsImageName(entry.path().string()))
-        paths.push_back(entry.path().string());
+    fs::directory_iterator it(spec, ec), end;
+    Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
+    for (; it != end; it.increment(ec)) {
+      Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
+      const std::string path = it->path().string();
+      if (!IsImageName(path)) continue;
+      std::error_code entry_ec;
+      const bool regular = it->is_regular_file(entry_ec);
+      // A symbolic link loop or a dangling link named like an image is refused, not skipped.
+      Require(!entry_ec, "image " + Quote(path) + " cannot be opened (" + entry_ec.message() +
+                             "): fix or remove it");
+      if (regular) paths.push_back(path);
     }
-    Require(!paths.empty(), "folder '" + spec + "' holds no images (.png, .jpg, ...)");
+    Require(!paths.empty(), "folder " + Quote(spec) + " holds no images (.png, .jpg, ...)");
   } else {
     const std::string ext = fs::path(spec).extension().string();
     if ((ext == ".txt" || ext == ".lst") && fs::is_regular_file(spec, ec)) {
@@ -73,11 +117,12 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
         if (line.empty() || line[0] == '#') continue;
         fs::path p(line);
         if (p.is_relative()) p = base / p;
-        Require(FileExists(p.string()), "image list '" + spec + "' names '" + line +
-                                            "', which does not exist: fix the list");
+        Require(FileExists(p.string()), "image list " + Quote(spec) + " names " + Quote(line) +
+                                            ", which does not exist: fix the list");
+        RequireUtf8FileName(p.string());
         paths.push_back(p.string());
       }
-      Require(!paths.empty(), "image list '" + spec + "' names no images");
+      Require(!paths.empty(), "image list " + Quote(spec) + " names no images");
       RequireDistinctImages(paths);
       return paths;  // A list keeps the user's order.
     }
@@ -92,9 +137,10 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
       const fs::path parent = fs::path(spec).parent_path();
       if (!parent.empty() && !fs::exists(parent, ec))
         throw Error("folder '" + parent.string() + "' does not exist: check the image path");
-      throw Error("'" + spec + "' matches no image files: check the glob (quote it)");
+      throw Error(Quote(spec) + " matches no image files: check the glob (quote it)");
     }
   }
+  for (const auto& p : paths) RequireUtf8FileName(p);
   std::sort(paths.begin(), paths.end());
   RequireDistinctImages(paths);
   return paths;

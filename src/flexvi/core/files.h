@@ -27,13 +27,22 @@ void RequireWritableOutput(const std::string& path);
 //  - a folder: every *.png, *.jpg, *.jpeg, *.bmp, *.tif(f), *.pgm in it;
 //  - a list file (ending in .txt or .lst): one path a line, relative to the file;
 //  - otherwise a shell glob ("images/left_*.png").
-// Throws flexvi::Error when nothing matches or a listed file is missing.
+// Throws flexvi::Error when nothing matches, a listed file is missing, an image-named
+// folder entry cannot be opened (a symbolic link loop) or a name is not valid UTF-8.
 std::vector<std::string> ExpandImageSet(const std::string& spec);
 
 // Throws flexvi::Error when two of `paths` name one file (after resolving links and
 // "..") or two files with identical contents (by hash, confirmed byte by byte): the same
 // view counted twice would weigh double, and detecting 5,000 copies costs 5,000 times.
 void RequireDistinctImages(const std::vector<std::string>& paths);
+// Throws flexvi::Error unless `path` is valid UTF-8.
+void RequireUtf8FileName(const std::string& path);
+
+// A pairs list: one "left,right" line per pair ('#' comments, blanks around names
+// allowed). Throws flexvi::Error naming the line for anything else, and for a list that
+// names no pairs. Files are not checked here.
+std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::string& text,
+                                                                const std::string& source);
 
 // Pairs left and right images by the last number in their file names (cam1_014.jpg with
 // cam2_014.jpg), in increasing number. Files without a partner (or without a number) go

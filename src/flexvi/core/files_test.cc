@@ -75,5 +75,31 @@ TEST(ParallelForTest, VisitsEveryIndexOnceAndRethrows) {
   EXPECT_THROW(ParallelFor(10, 2, [](size_t i) { if (i == 3) throw Error("x"); }), Error);
 }
 
+TEST_F(FilesTest, HostileImageFoldersAndListsAreErrors) {
+  // A symbolic link loop named like an image.
+  fs::create_directories(dir_ / "loop");
+  WriteFileAtomically((dir_ / "loop" / "a.png").string(), "x");
+  fs::create_symlink(dir_ / "loop" / "b.png", dir_ / "loop" / "b.png");
+  EXPECT_THROW(ExpandImageSet((dir_ / "loop").string()), Error);
+  // A file name that is not UTF-8 (results name their images in JSON).
+  fs::create_directories(dir_ / "latin1");
+  WriteFileAtomically((dir_ / "latin1" / "bild_\xe4.png").string(), "x");
+  EXPECT_THROW(ExpandImageSet((dir_ / "latin1").string()), Error);
+  EXPECT_THROW(ExpandImageSet((dir_ / "latin1" / "*.png").string()), Error);
+  // Pairs lists.
+  const auto pairs = ParsePairsList("# l,r\n a.png , b.png\r\n\nc.png,d.png\n", "p.txt");
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[0].first, "a.png");
+  EXPECT_EQ(pairs[0].second, "b.png");
+  EXPECT_EQ(pairs[1].second, "d.png");
+  for (const char* bad : {"", "# only a comment\n", "a.png\n", "a.png,b.png,c.png\n", ",b.png\n", "a,\xff.png\n"})
+    EXPECT_THROW(ParsePairsList(bad, "p.txt"), Error) << bad;
+  try {
+    ParsePairsList("", "p.txt");
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("names no pairs"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace flexvi

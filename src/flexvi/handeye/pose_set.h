@@ -29,6 +29,8 @@ struct PoseSet {
 };
 
 // Reads .json or .csv; throws flexvi::Error naming the pose and the problem (NaN,
+// wrong types or lengths, an entry missing its robot or camera pose, a pose given twice,
+// translations over 1e9, CSV cells that are not wholly a number,
 // non-orthonormal rotation, last row not 0 0 0 1, mismatched counts, fewer than 3 poses).
 PoseSet LoadPoseSet(const std::string& path);
 PoseSet ParsePoseSetJson(const std::string& text, const std::string& source);
@@ -36,6 +38,8 @@ PoseSet ParsePoseSetCsv(const std::string& text, const std::string& source);
 // Robot poses only ({"units": ..., "poses": [{"T_base_flange": ...}]}, or T_flange_base),
 // for pairing with camera poses computed from images.
 std::vector<Rigid3> LoadRobotPoses(const std::string& path, std::string* unit);
+std::vector<Rigid3> ParseRobotPoses(const std::string& text, const std::string& source, std::string* unit);
+std::vector<Rigid3> ParseRobotPoses(const std::string& text, const std::string& source, std::string* unit);
 
 // Writes the 2014 JSON form (T_base_flange, T_object_camera).
 std::string PoseSetToJson(const PoseSet& poses);

@@ -1,5 +1,6 @@
 #include "flexvi/io/camera_yaml.h"
 
+#include <cmath>
 #include <ctime>
 #include <sstream>
 
@@ -8,6 +9,8 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/text.h"
+#include "flexvi/io/opencv_storage.h"
 
 namespace flexvi {
 
@@ -85,33 +88,42 @@ std::string CameraCalibrationToOpenCVYaml(const MonoCalibrationResult& r, const 
   return fs.releaseAndGetString();
 }
 
-Camera ReadOpenCVCamera(const std::string& path) {
-  Require(FileExists(path), "camera file '" + path + "' does not exist");
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-  }
-  Require(fs.isOpened(), "cannot parse '" + path + "' as OpenCV YAML/XML");
-  cv::Mat k, d;
-  int width = 0, height = 0;
+Camera CameraFromStorage(const cv::FileStorage& fs, const std::string& k_key, const std::string& d_key,
+                         int width, int height, const std::string& source) {
+  const Eigen::MatrixXd k = ReadStorageMatrix(fs, k_key, 3, 3, source);
+  Require(k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1,
+          Quote(source) + ": " + k_key + " is not a camera matrix (its last row must be 0 0 1, below the "
+                                          "diagonal 0): check the file");
+  Require(std::abs(k(0, 1)) <= 1e-6 * std::abs(k(0, 0)),
+          Quote(source) + ": " + k_key + " has a skew (row 0, column 1); flexvi's camera model has none");
+  Require(k(0, 0) > 0 && k(1, 1) > 0 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 1)) < 1e7 &&
+              std::abs(k(0, 2)) < 1e7 && std::abs(k(1, 2)) < 1e7,
+          Quote(source) + ": " + k_key + " has a focal length that is not positive or entries over 1e7 pixels");
+  const Eigen::MatrixXd d = ReadStorageMatrix(fs, d_key, -1, -1, source);
+  Require(d.rows() == 1 || d.cols() == 1, Quote(source) + ": " + d_key + " must be one row or one column");
+  Require(d.size() == 4 || d.size() == 5 || d.size() == 8,
+          Quote(source) + ": " + d_key + " has " + std::to_string(d.size()) +
+              " coefficients; flexvi reads 4, 5 or 8 (OpenCV order k1 k2 p1 p2 [k3 [k4 k5 k6]])");
+  Require(d.cwiseAbs().maxCoeff() < 1e6, Quote(source) + ": " + d_key + " holds a coefficient over 1e6");
+  const std::vector<double> dist(d.data(), d.data() + d.size());
+  return Camera::FromOpenCV(width, height, Eigen::Matrix3d(k), dist);
+}
+
+Camera ParseOpenCVCamera(const std::string& text, const std::string& source) {
+  const cv::FileStorage fs = OpenStorage(text, source);
+  bool has_w = false, has_h = false;
+  const int width = ReadStorageInt(fs, "image_width", 1, kMaxImageSide, source, &has_w);
+  const int height = ReadStorageInt(fs, "image_height", 1, kMaxImageSide, source, &has_h);
+  Require(has_w && has_h, Quote(source) + " has no image_width/image_height");
   // The stereo file's keys (M1/D1) are accepted as well, for the left camera.
-  fs["camera_matrix"] >> k;
-  if (k.empty()) fs["M1"] >> k;
-  fs["distortion_coefficients"] >> d;
-  if (d.empty()) fs["D1"] >> d;
-  fs["image_width"] >> width;
-  fs["image_height"] >> height;
-  Require(k.rows == 3 && k.cols == 3, "'" + path + "' has no 3x3 camera_matrix");
-  Require(!d.empty(), "'" + path + "' has no distortion_coefficients");
-  Require(width > 0 && height > 0, "'" + path + "' has no image_width/image_height");
-  Eigen::Matrix3d ke;
-  k.convertTo(k, CV_64F);
-  cv::cv2eigen(k, ke);
-  d.convertTo(d, CV_64F);
-  std::vector<double> dist(d.begin<double>(), d.end<double>());
-  if (dist.size() > 8) dist.resize(8);
-  return Camera::FromOpenCV(width, height, ke, dist);
+  const bool stereo = fs["camera_matrix"].empty() && !fs["M1"].empty();
+  return CameraFromStorage(fs, stereo ? "M1" : "camera_matrix", stereo ? "D1" : "distortion_coefficients",
+                           width, height, source);
+}
+
+Camera ReadOpenCVCamera(const std::string& path) {
+  Require(FileExists(path), "camera file " + Quote(path) + " does not exist");
+  return ParseOpenCVCamera(ReadFile(path), path);
 }
 
 std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name) {

@@ -11,6 +11,10 @@
 #include "flexvi/camera/camera.h"
 #include "flexvi/target/pattern.h"
 
+namespace cv {
+class FileStorage;
+}
+
 namespace flexvi {
 
 // The OpenCV YAML text of a calibration (camera, RMS, per-view errors, std devs, the
@@ -24,8 +28,17 @@ std::string CameraToOpenCVYaml(const Camera& camera);
 std::string EstimatedCameraToOpenCVYaml(const Camera& camera, const Pattern& pattern, const std::string& method,
                                         const std::vector<double>& std_dev, const std::string& std_dev_method);
 // Reads camera_matrix, distortion_coefficients, image_width and image_height from an
-// OpenCV YAML/XML file. Throws flexvi::Error with the missing key.
+// OpenCV YAML/XML file (or M1/D1 of a stereo file). Throws flexvi::Error with the missing
+// or bad key: a camera matrix whose last row is not 0 0 1, other than 4, 5 or 8
+// distortion coefficients, NaN or inf, sizes outside 1..kMaxImageSide (see
+// opencv_storage.h for the limits on the text itself).
 Camera ReadOpenCVCamera(const std::string& path);
+Camera ParseOpenCVCamera(const std::string& text, const std::string& source);
+// The camera under keys `k_key` (3x3) and `d_key` of an opened file.
+Camera CameraFromStorage(const cv::FileStorage& fs, const std::string& k_key, const std::string& d_key,
+                         int width, int height, const std::string& source);
+// Largest image width or height a camera file may state.
+constexpr int kMaxImageSide = 100000;
 // ROS sensor_msgs/CameraInfo YAML (camera_calibration_parsers' layout) of a single camera:
 // identity rectification, P = [K | 0].
 std::string CameraToRosCameraInfoYaml(const Camera& camera, const std::string& camera_name);

@@ -6,7 +6,9 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/text.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/opencv_storage.h"
 
 namespace flexvi {
 
@@ -74,47 +76,38 @@ std::string StereoToRosCameraInfoYaml(const StereoRig& rig, const StereoRectific
   return CameraToRosCameraInfoYaml(left_camera ? rig.left : rig.right, camera_name, left_camera ? rect.R1 : rect.R2, p);
 }
 
-StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
-  Require(FileExists(path), "stereo file '" + path + "' does not exist");
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-  }
-  Require(fs.isOpened(), "cannot parse '" + path + "' as OpenCV YAML");
-  auto matrix = [&](const char* key, int rows, int cols) {
-    cv::Mat m;
-    fs[key] >> m;
-    Require(!m.empty() && (rows < 0 || (m.rows == rows && m.cols == cols)),
-            "'" + path + "' has no " + key + " (OpenCV stereo file keys M1 D1 M2 D2 R T)");
-    m.convertTo(m, CV_64F);
-    return m;
-  };
-  int width = 0, height = 0;
-  fs["image_width"] >> width;
-  fs["image_height"] >> height;
-  Require(width > 0 && height > 0, "'" + path + "' has no image_width/image_height");
-  const cv::Mat m1 = matrix("M1", 3, 3), m2 = matrix("M2", 3, 3), d1 = matrix("D1", -1, -1),
-                d2 = matrix("D2", -1, -1), r = matrix("R", 3, 3), t = matrix("T", 3, 1);
-  Eigen::Matrix3d k1, k2, re;
-  Eigen::Vector3d te;
-  cv::cv2eigen(m1, k1);
-  cv::cv2eigen(m2, k2);
-  cv::cv2eigen(r, re);
-  cv::cv2eigen(t, te);
+StereoRig ParseStereoRig(const std::string& text, const std::string& source, std::string* unit) {
+  const cv::FileStorage fs = OpenStorage(text, source);
+  bool has_w = false, has_h = false;
+  const int width = ReadStorageInt(fs, "image_width", 1, kMaxImageSide, source, &has_w);
+  const int height = ReadStorageInt(fs, "image_height", 1, kMaxImageSide, source, &has_h);
+  Require(has_w && has_h, Quote(source) + " has no image_width/image_height");
   StereoRig rig;
-  rig.left = Camera::FromOpenCV(width, height, k1, std::vector<double>(d1.begin<double>(), d1.end<double>()));
-  rig.right = Camera::FromOpenCV(width, height, k2, std::vector<double>(d2.begin<double>(), d2.end<double>()));
+  rig.left = CameraFromStorage(fs, "M1", "D1", width, height, source);
+  rig.right = CameraFromStorage(fs, "M2", "D2", width, height, source);
+  const Eigen::Matrix3d r = ReadStorageMatrix(fs, "R", 3, 3, source);
+  Eigen::MatrixXd t = ReadStorageMatrix(fs, "T", -1, -1, source);
+  Require(t.size() == 3, Quote(source) + ": T must hold 3 numbers (the translation of the right camera)");
+  const Eigen::Vector3d te(t(0), t(1), t(2));
+  Require(te.norm() > 0 && te.norm() < 1e9,
+          Quote(source) + ": T (the baseline) is " + (te.norm() > 0 ? "over 1e9" : "zero") +
+              ": a stereo rig needs two cameras apart; recalibrate it");
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = re;
+  m.topLeftCorner<3, 3>() = r;
   m.topRightCorner<3, 1>() = te;
-  rig.T_right_left = Rigid3::FromMatrix(m);
-  if (unit) {
-    std::string u;
-    fs["unit"] >> u;
-    *unit = u.empty() ? "mm" : u;
+  try {
+    rig.T_right_left = Rigid3::FromMatrix(m);
+  } catch (const Error& e) {
+    throw Error(Quote(source) + " R and T: " + e.what());
   }
+  const std::string u = ReadStorageWord(fs, "unit", source);
+  if (unit) *unit = u.empty() ? "mm" : u;
   return rig;
+}
+
+StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
+  Require(FileExists(path), "stereo file " + Quote(path) + " does not exist");
+  return ParseStereoRig(ReadFile(path), path, unit);
 }
 
 }  // namespace flexvi

@@ -22,6 +22,8 @@ std::string StereoToRosCameraInfoYaml(const StereoRig& rig, const StereoRectific
                                       const std::string& unit, bool left_camera, const std::string& camera_name);
 
 // Reads M1 D1 M2 D2 R T and the image size; throws flexvi::Error naming a missing key.
+// Each camera is checked as ReadOpenCVCamera checks it; T must be non-zero, R orthonormal.
 StereoRig ReadStereoRig(const std::string& path, std::string* unit = nullptr);
+StereoRig ParseStereoRig(const std::string& text, const std::string& source, std::string* unit = nullptr);
 
 }  // namespace flexvi

@@ -17,6 +17,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/image_header.h"
 #include "flexvi/core/parallel.h"
+#include "flexvi/core/text.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -177,8 +178,54 @@ Detection DetectionFromJson(const json& j) {
 
 }  // namespace
 
+bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out) {
+  Detection d;
+  try {
+    const json j = json::parse(text);
+    if (!j.is_object() || !j.contains("width") || !j.contains("height") || !j.contains("found") ||
+        !j.contains("points") || !j["width"].is_number_integer() || !j["height"].is_number_integer() ||
+        !j["found"].is_boolean() || !j["points"].is_array() || j["width"].get<int64_t>() < 1 ||
+        j["width"].get<int64_t>() > 1000000 || j["height"].get<int64_t>() < 1 ||
+        j["height"].get<int64_t>() > 1000000)
+      return false;
+    d = DetectionFromJson(j);
+    if (j.contains("reason") && !j["reason"].is_string()) return false;
+    for (const auto& p : j["points"])
+      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) return false;
+  } catch (const json::exception&) {
+    return false;
+  }
+  if (d.width < 1 || d.height < 1 || d.width > 1000000 || d.height > 1000000) return false;
+  // Found means every point of the pattern, inside the image; not found means none.
+  if (d.found != (static_cast<int>(d.points.size()) == pattern.NumPoints())) return false;
+  if (!d.found && !d.points.empty()) return false;
+  for (const auto& p : d.points)
+    if (!p.allFinite() || p.x() < -1 || p.y() < -1 || p.x() > d.width || p.y() > d.height) return false;
+  *out = d;
+  return true;
+}
+
+void CheckImageComplete(const std::string& bytes, const std::string& file) {
+  const auto byte = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  if (bytes.size() >= 4 && byte(0) == 0xFF && byte(1) == 0xD8) {
+    // JPEG: the last scan (after the last start-of-scan marker FF DA) must be followed by
+    // the end-of-image marker FF D9; entropy-coded data never holds FF DA or FF D9.
+    size_t last_sos = std::string::npos;
+    for (size_t i = 2; i + 1 < bytes.size(); ++i)
+      if (byte(i) == 0xFF && byte(i + 1) == 0xDA) last_sos = i;
+    bool end = false;
+    for (size_t i = last_sos == std::string::npos ? bytes.size() : last_sos; i + 1 < bytes.size() && !end; ++i)
+      end = byte(i) == 0xFF && byte(i + 1) == 0xD9;
+    Require(end, "image " + Quote(file) + " is a truncated JPEG (no end-of-image marker): copy it again or remove it");
+  } else if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
+    Require(bytes.rfind("IEND") != std::string::npos,
+            "image " + Quote(file) + " is a truncated PNG (no IEND chunk): copy it again or remove it");
+  }
+}
+
 cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags) {
   RequireImageSizeWithinLimit(path, bytes);
+  CheckImageComplete(bytes, path);
   cv::Mat image;
   if (bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
     try {
@@ -213,12 +260,12 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
             : options.cache_dir + "/" +
                   HexString(Fnv1a64(bytes.data(), bytes.size(), key_hash)) + ".json";
     if (!cache_file.empty() && FileExists(cache_file)) {
-      try {
-        out[i] = DetectionFromJson(json::parse(ReadFile(cache_file)));
+      // A corrupt or inconsistent cache entry is detected again (and rewritten).
+      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i])) {
         out[i].file = files[i];
         out[i].from_cache = true;
-      } catch (const std::exception&) {
-        out[i] = Detection();  // A corrupt cache entry is recomputed.
+      } else {
+        out[i] = Detection();
       }
     }
     if (!out[i].from_cache) {

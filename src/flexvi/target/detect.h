@@ -90,6 +90,15 @@ std::vector<Detection> DetectImageSet(
 cv::Mat ReadImage(const std::string& path, int flags);
 // The same for the bytes of a file already read.
 cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
+// One detection cache entry (DetectionToJson's object for one image) for `pattern`:
+// false, and *out untouched, for anything but well-typed JSON whose "found" entry has
+// every pattern point, finite and inside the image (and a not-found entry none).
+bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out);
+
+// Throws flexvi::Error naming `file` when its bytes are a JPEG without its end-of-image
+// marker or a PNG without its IEND chunk (a truncated copy that decoders would fill
+// with grey and only warn about).
+void CheckImageComplete(const std::string& bytes, const std::string& file);
 
 // JSON text of detections ({"pattern": ..., "images": [...]}).
 std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection>& detections);

@@ -28,8 +28,59 @@ TEST(PatternTest, ParsesAndRejects) {
   EXPECT_EQ(p.unit, "mm");
   EXPECT_EQ(Pattern::Parse("acircles:4x11:0.015m").unit, "m");
   EXPECT_EQ(p.NeighbourPairs().size(), static_cast<size_t>(8 * 7 + 9 * 6));
-  for (const char* bad : {"chessboard:9x7", "chess:9x7:20", "chessboard:1x7:20", "chessboard:9x7:-2"})
+  EXPECT_DOUBLE_EQ(Pattern::Parse("circles:4x11:.5").spacing, 0.5);
+  for (const char* bad : {"chessboard:9x7", "chess:9x7:20", "chessboard:1x7:20", "chessboard:9x7:-2",
+                          "chessboard:2147483648x2:20", "chessboard:9x7:20.", "chessboard:9x7:1.2.3",
+                          "chessboard:9x7:nan", "chessboard:9x7:inf", "chessboard:9x7:1e5", "chessboard:1001x2:20",
+                          "chessboard:9x7:20m m", "chessboard:+9x7:20", "chessboard:9x7:0"})
     EXPECT_THROW(Pattern::Parse(bad), Error) << bad;
+  EXPECT_THROW(Pattern::Parse("chessboard:9x7:" + std::string(400, '9')), Error);
+  // Long input: no regex recursion (27,000 characters overflowed the stack).
+  for (const std::string& big : std::vector<std::string>{std::string(27000, '9'), "chessboard:9x7:" + std::string(27000, '1'),
+                                 "chessboard:" + std::string(27000, 'x')}) {
+    try {
+      Pattern::Parse(big);
+      ADD_FAILURE() << "accepted " << big.size() << " characters";
+    } catch (const Error& e) {
+      EXPECT_LT(std::string(e.what()).size(), 300u);  // The input is not echoed whole.
+    }
+  }
+}
+
+TEST(DetectTest, CacheEntriesAreValidated) {
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  std::string points;
+  for (int i = 0; i < 63; ++i) points += std::string(i ? "," : "") + "[" + std::to_string(10 + i) + ",20.5]";
+  Detection d;
+  EXPECT_TRUE(ParseCacheEntry(R"({"width":1360,"height":1024,"found":true,"points":[)" + points + "]}", pattern, &d));
+  EXPECT_EQ(d.points.size(), 63u);
+  EXPECT_DOUBLE_EQ(d.points[62].x(), 72);
+  EXPECT_TRUE(ParseCacheEntry(R"({"width":1360,"height":1024,"found":false,"reason":"x","points":[]})", pattern, &d));
+  for (const std::string& bad : std::vector<std::string>{
+           R"({"width":1360,"height":1024,"found":true,"points":[]})",  // found, no points: --draw crashed
+        R"({"width":1360,"height":1024,"found":true,"points":[[1,2]]})",
+        R"({"width":1360,"height":1024,"found":false,"points":[)" + points + "]}",
+        R"({"width":0,"height":1024,"found":false,"points":[]})",
+        R"({"width":"1360","height":1024,"found":false,"points":[]})",
+        R"({"width":1360,"height":1024,"found":1,"points":[]})",
+        R"({"width":10,"height":10,"found":true,"points":[)" + points + "]}",  // outside the image
+        R"([1,2])", "", "{", R"({"width":1e300,"height":1024,"found":false,"points":[]})"})
+    EXPECT_FALSE(ParseCacheEntry(bad, pattern, &d)) << bad;
+}
+
+TEST(DetectTest, TruncatedImagesAreRefused) {
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const Camera camera = ExampleCamera();
+  const cv::Mat image =
+      TargetRenderer(camera, pattern).Render(RandomTargetPoses(camera, pattern, 1, 1)[0], 0.7, 2.0, 1);
+  for (const char* ext : {".jpg", ".png"}) {
+    std::vector<uchar> buf;
+    ASSERT_TRUE(cv::imencode(ext, image, buf));
+    const std::string bytes(buf.begin(), buf.end());
+    EXPECT_NO_THROW(CheckImageComplete(bytes, std::string("a") + ext));
+    EXPECT_NO_THROW(CheckImageComplete(bytes + "trailing", std::string("a") + ext));
+    EXPECT_THROW(CheckImageComplete(bytes.substr(0, bytes.size() * 2 / 3), std::string("a") + ext), Error) << ext;
+  }
 }
 
 // Detected corners sit on the rendered truth, in canonical order, also when the board

@@ -1,31 +1,58 @@
 #include "flexvi/target/pattern.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
-#include <regex>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/text.h"
 
 namespace flexvi {
 
 Pattern Pattern::Parse(const std::string& text) {
-  static const std::regex re(R"(^(chessboard|circles|acircles):(\d+)x(\d+):([0-9]*\.?[0-9]+)([a-zA-Z]*)$)");
-  std::smatch m;
-  Require(std::regex_match(text, m, re),
-          "pattern '" + text +
-              "' is not of the form kind:COLSxROWS:SPACING (e.g. chessboard:9x7:20), "
-              "kind one of chessboard, circles, acircles");
+  // Parsed by hand (not std::regex, whose matcher recurses per character and overflows
+  // the stack on long input), with every number bounded.
+  const std::string form =
+      " is not of the form kind:COLSxROWS:SPACING[unit] (e.g. chessboard:9x7:20), "
+      "kind one of chessboard, circles, acircles";
+  Require(text.size() <= 64, "pattern " + Quote(text) + " is too long (" + std::to_string(text.size()) +
+                                 " characters, at most 64): give kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20");
+  const size_t colon1 = text.find(':');
+  const size_t colon2 = colon1 == std::string::npos ? colon1 : text.find(':', colon1 + 1);
+  Require(colon2 != std::string::npos, "pattern " + Quote(text) + form);
+  const std::string kind = text.substr(0, colon1);
+  const std::string size = text.substr(colon1 + 1, colon2 - colon1 - 1);
+  const std::string rest = text.substr(colon2 + 1);
   Pattern p;
-  const std::string kind = m[1];
-  p.kind = kind == "chessboard" ? PatternKind::kChessboard
-           : kind == "circles"  ? PatternKind::kCirclesSymmetric
-                                : PatternKind::kCirclesAsymmetric;
-  p.columns = std::stoi(m[2]);
-  p.rows = std::stoi(m[3]);
-  p.spacing = std::stod(m[4]);
-  if (m[5].length() > 0) p.unit = m[5];
-  Require(p.columns >= 2 && p.rows >= 2 && p.columns * p.rows >= 4,
-          "pattern '" + text + "' needs at least 2 x 2 points");
-  Require(p.spacing > 0, "pattern '" + text + "' needs a positive spacing");
+  if (kind == "chessboard") p.kind = PatternKind::kChessboard;
+  else if (kind == "circles") p.kind = PatternKind::kCirclesSymmetric;
+  else if (kind == "acircles") p.kind = PatternKind::kCirclesAsymmetric;
+  else throw Error("pattern " + Quote(text) + form);
+  const size_t x = size.find('x');
+  Require(x != std::string::npos, "pattern " + Quote(text) + form);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  const std::string cols = size.substr(0, x), rows = size.substr(x + 1);
+  Require(digits(cols) && digits(rows), "pattern " + Quote(text) + form);
+  long c = 0, r = 0;
+  Require(ParseBoundedInt(cols, 0, kMaxPointsPerSide, &c) && ParseBoundedInt(rows, 0, kMaxPointsPerSide, &r),
+          "pattern " + Quote(text) + ": at most " + std::to_string(kMaxPointsPerSide) +
+              " points along a side");
+  p.columns = static_cast<int>(c);
+  p.rows = static_cast<int>(r);
+  size_t unit_start = 0;
+  while (unit_start < rest.size() && ((rest[unit_start] >= '0' && rest[unit_start] <= '9') || rest[unit_start] == '.'))
+    ++unit_start;
+  const std::string spacing = rest.substr(0, unit_start), unit = rest.substr(unit_start);
+  Require(!spacing.empty() && std::count(spacing.begin(), spacing.end(), '.') <= 1 && spacing.back() != '.' &&
+              std::all_of(unit.begin(), unit.end(), [](char ch) { return std::isalpha(static_cast<unsigned char>(ch)); }),
+          "pattern " + Quote(text) + form);
+  Require(ParseFiniteDouble(spacing, &p.spacing) && p.spacing <= 1e6,
+          "pattern " + Quote(text) + ": the spacing must be a number up to 1e6");
+  if (!unit.empty()) p.unit = unit;
+  Require(p.columns >= 2 && p.rows >= 2, "pattern " + Quote(text) + " needs at least 2 x 2 points");
+  Require(p.spacing > 0, "pattern " + Quote(text) + " needs a positive spacing");
   return p;
 }
 

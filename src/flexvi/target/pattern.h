@@ -17,6 +17,8 @@ enum class PatternKind {
 };
 
 struct Pattern {
+  // Parse refuses larger grids (OpenCV's detectors are unusable far below this).
+  static constexpr int kMaxPointsPerSide = 1000;
   PatternKind kind = PatternKind::kChessboard;
   int columns = 0;       // points along a row (inner corners for a chessboard)
   int rows = 0;          // points along a column
@@ -25,7 +27,8 @@ struct Pattern {
 
   // Parses "kind:COLSxROWS:SPACING[unit]", e.g. "chessboard:9x7:20" or
   // "circles:4x11:15mm"; kinds: chessboard, circles, acircles. The unit defaults to mm.
-  // Throws flexvi::Error with the expected form on a malformed string.
+  // Throws flexvi::Error with the expected form on a malformed string, more than 64
+  // characters, a side over kMaxPointsPerSide or a spacing over 1e6.
   static Pattern Parse(const std::string& text);
   std::string ToString() const;
   std::string KindName() const;

@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<opencv_storage>
+<image_width>800</image_width>
+<image_height>600</image_height>
+<camera_matrix type_id="opencv-matrix">
+  <rows>3</rows>
+  <cols>3</cols>
+  <dt>d</dt>
+  <data>1500. 0. 400. 0. 1500. 300. 0. 0. 1.</data></camera_matrix>
+<distortion_coefficients type_id="opencv-matrix">
+  <rows>1</rows>
+  <cols>8</cols>
+  <dt>d</dt>
+  <data>0. 0. 0. 0. 0. 0. 0. 0.</data></distortion_coefficients>
+</opencv_storage>

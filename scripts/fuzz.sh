@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Builds flexvi's libFuzzer targets (fuzz/, one per input parser) with Debian's clang 14
+# and -fsanitize=fuzzer,address,undefined in build-fuzz/ (separate from build/), then
+# runs each for a bounded time. Seeds: fuzz/seeds/<target>/ plus, at run time, the real
+# files of ../shared/data (read there, never copied into the project).
+#
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 60 s, every target)
+#
+# Targets: pose_json robot_poses pose_csv camera_yaml stereo_yaml pattern pairs_list
+# point_csv cache_entry. Runs one target at a time under nice -n 19. Prints one line per
+# target (seconds, executions, findings); a finding is saved as
+# build-fuzz/findings/<target>-crash-* and makes the script exit 1. Needs clang-14 and
+# libclang-rt-14-dev.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_PER_TARGET=${1:-60}
+[ $# -gt 0 ] && shift
+ALL="pose_json robot_poses pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry"
+TARGETS=${*:-$ALL}
+SHARED=../shared/data
+B=build-fuzz
+CXX=${CXX_FUZZ:-clang++-14}
+command -v "$CXX" >/dev/null || { echo "fuzz.sh: $CXX not found (apt-get install clang-14 libclang-rt-14-dev)" >&2; exit 2; }
+LAUNCHER=""
+command -v ccache >/dev/null && LAUNCHER="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$CXX" $LAUNCHER \
+  -DFLEXVI_FUZZ=ON -DFLEXVI_BUILD_TESTS=OFF -DFLEXVI_BUILD_BENCH=OFF \
+  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+  >/dev/null
+build_targets=""
+for t in $TARGETS; do build_targets="$build_targets fuzz_$t"; done
+# shellcheck disable=SC2086
+nice -n 10 cmake --build "$B" -j2 --target $build_targets >/dev/null
+mkdir -p "$B/findings" "$B/logs"
+status=0
+for t in $TARGETS; do
+  corpus="$B/corpus/$t"
+  extra="$B/seeds-shared/$t"
+  mkdir -p "$corpus" "$extra"
+  # Seeds from the real data, referenced (or derived) at run time.
+  case $t in
+    pose_json | robot_poses)
+      [ -d "$SHARED/handeye" ] && ln -sf "$(realpath "$SHARED"/handeye/*.json)" "$extra/" ;;
+    pairs_list)
+      if [ -d "$SHARED/stereo-chessboard-9x7" ]; then
+        for f in "$SHARED"/stereo-chessboard-9x7/cam1_0[0-4]*.jpg; do echo "$f,${f/cam1_/cam2_}"; done >"$extra/real_pairs.txt"
+      fi ;;
+  esac
+  log="$B/logs/$t.log"
+  set +e
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
+    nice -n 19 "$B/fuzz/fuzz_$t" -max_total_time="$SECONDS_PER_TARGET" -max_len=16384 -timeout=10 \
+    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$B/findings/$t-" \
+    "$corpus" "fuzz/seeds/$t" "$extra" >"$log" 2>&1
+  rc=$?
+  set -e
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  secs=$(grep -o 'stat::total_time_in_seconds: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  findings=$( (ls "$B/findings/$t-"* 2>/dev/null || true) | wc -l)
+  echo "fuzz_$t: ${secs:-?} s, ${execs:-?} executions, $findings findings (exit $rc, log $log)"
+  [ "$rc" -ne 0 ] || [ "$findings" -ne 0 ] && status=1
+done
+exit $status

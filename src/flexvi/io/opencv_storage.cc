@@ -1,0 +1,144 @@
+#include "flexvi/io/opencv_storage.h"
+
+#include <cctype>
+#include <cmath>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/text.h"
+
+namespace flexvi {
+
+void CheckStorageShape(const std::string& text, const std::string& source) {
+  Require(text.size() <= kMaxStorageFileBytes,
+          Quote(source) + " is " + std::to_string(text.size()) + " bytes; a camera or stereo file is at most " +
+              std::to_string(kMaxStorageFileBytes) + ": give the calibration file");
+  const std::string deep = Quote(source) + " nests deeper than " + std::to_string(kMaxStorageNesting) +
+                           " levels: not a camera or stereo file";
+  int brackets = 0, elements = 0;
+  bool line_start = true;
+  int indent = 0, dashes = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      line_start = true;
+      indent = dashes = 0;
+      continue;
+    }
+    if (line_start) {
+      // Block nesting: indentation and "- - -" sequences at the start of a line.
+      if (c == ' ') {
+        Require(++indent <= 4 * kMaxStorageNesting, deep);
+        continue;
+      }
+      if (c == '-' && i + 1 < text.size() && (text[i + 1] == ' ' || text[i + 1] == '\n')) {
+        Require(++dashes <= kMaxStorageNesting, deep);
+        ++indent;
+        continue;
+      }
+      line_start = false;
+    }
+    switch (c) {
+      case '#':  // A YAML comment runs to the end of the line.
+        while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        break;
+      case '"':
+      case '\'': {  // Quoted scalars: skip to the closing quote on the same line.
+        const char quote = c;
+        while (i + 1 < text.size() && text[i + 1] != quote && text[i + 1] != '\n') {
+          if (text[i + 1] == '\\' && quote == '"' && i + 2 < text.size()) ++i;
+          ++i;
+        }
+        if (i + 1 < text.size() && text[i + 1] == quote) ++i;
+        break;
+      }
+      case '[':
+      case '{':
+        Require(++brackets <= kMaxStorageNesting, deep);
+        break;
+      case ']':
+      case '}':
+        --brackets;
+        break;
+      case '<':
+        if (i + 1 < text.size() && text[i + 1] == '/') {
+          --elements;
+        } else if (i + 1 < text.size() && std::isalpha(static_cast<unsigned char>(text[i + 1]))) {
+          Require(++elements <= kMaxStorageNesting, deep);
+        }
+        break;
+      case '/':
+        if (i + 1 < text.size() && text[i + 1] == '>') --elements;
+        break;
+      default:
+        break;
+    }
+  }
+}
+
+cv::FileStorage OpenStorage(const std::string& text, const std::string& source) {
+  CheckStorageShape(text, source);
+  cv::FileStorage fs;
+  std::string reason = "not OpenCV YAML, XML or JSON";
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  } catch (const cv::Exception& e) {
+    reason = ShortReason(e.err);
+  }
+  Require(fs.isOpened(), "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file (" + reason + ")");
+  return fs;
+}
+
+Eigen::MatrixXd ReadStorageMatrix(const cv::FileStorage& fs, const std::string& key, int rows, int cols,
+                                  const std::string& source) {
+  const std::string want = rows > 0 ? std::to_string(rows) + "x" + std::to_string(cols) : "small";
+  const std::string bad = Quote(source) + " has no " + want + " matrix " + key;
+  const cv::FileNode node = fs[key];
+  Require(!node.empty() && node.isMap(), bad);
+  // Checked before OpenCV allocates rows x cols.
+  const cv::FileNode r = node["rows"], c = node["cols"];
+  Require(r.isInt() && c.isInt(), bad);
+  const int nr = static_cast<int>(r), nc = static_cast<int>(c);
+  Require(nr >= 1 && nc >= 1 && nr <= 16 && nc <= 16, bad + " (it is " + std::to_string(nr) + "x" +
+                                                           std::to_string(nc) + ")");
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception& e) {
+    throw Error(bad + " (" + ShortReason(e.err) + ")");
+  }
+  Require(!m.empty() && m.channels() == 1, bad);
+  Require(rows < 0 || (m.rows == rows && m.cols == cols),
+          bad + " (it is " + std::to_string(m.rows) + "x" + std::to_string(m.cols) + ")");
+  m.convertTo(m, CV_64F);
+  Eigen::MatrixXd out(m.rows, m.cols);
+  for (int i = 0; i < m.rows; ++i)
+    for (int j = 0; j < m.cols; ++j) out(i, j) = m.at<double>(i, j);
+  Require(out.allFinite(), Quote(source) + ": " + key + " holds NaN or infinity");
+  return out;
+}
+
+int ReadStorageInt(const cv::FileStorage& fs, const std::string& key, int min, int max,
+                   const std::string& source, bool* found) {
+  const cv::FileNode node = fs[key];
+  *found = !node.empty();
+  if (!*found) return 0;
+  Require(node.isInt() || node.isReal(), Quote(source) + ": " + key + " is not a number");
+  const double v = node.real();
+  Require(std::isfinite(v) && v == std::floor(v) && v >= min && v <= max,
+          Quote(source) + ": " + key + " must be a whole number in " + std::to_string(min) + ".." +
+              std::to_string(max));
+  return static_cast<int>(v);
+}
+
+std::string ReadStorageWord(const cv::FileStorage& fs, const std::string& key, const std::string& source) {
+  const cv::FileNode node = fs[key];
+  if (node.empty()) return "";
+  Require(node.isString(), Quote(source) + ": " + key + " is not a string");
+  const std::string s = node.string();
+  bool word = !s.empty() && s.size() <= 16;
+  for (char ch : s) word = word && std::isalpha(static_cast<unsigned char>(ch));
+  Require(word, Quote(source) + ": " + key + " " + Quote(s) + " is not a unit name (letters, e.g. mm)");
+  return s;
+}
+
+}  // namespace flexvi
