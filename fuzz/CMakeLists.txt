@@ -1,6 +1,6 @@
 # libFuzzer targets (scripts/fuzz.sh builds them with clang and
 # -fsanitize=fuzzer-no-link,address,undefined on the whole library).
-foreach(target pose_json robot_poses pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry)
+foreach(target pose_json pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry)
   string(TOUPPER ${target} macro)
   add_executable(fuzz_${target} fuzz_targets.cc)
   target_compile_definitions(fuzz_${target} PRIVATE FLEXVI_FUZZ_${macro})

@@ -19,10 +19,12 @@ namespace {
 
 void Parse(const std::string& text) {
 #if defined(FLEXVI_FUZZ_POSE_JSON)
-  flexvi::ParsePoseSetJson(text, "fuzz.json");
-#elif defined(FLEXVI_FUZZ_ROBOT_POSES)
   std::string unit;
-  flexvi::ParseRobotPoses(text, "fuzz.json", &unit);
+  try {
+    flexvi::ParseRobotPoses(text, "fuzz.json", &unit);  // --robot-poses
+  } catch (const flexvi::Error&) {
+  }
+  flexvi::ParsePoseSetJson(text, "fuzz.json");  // --poses
 #elif defined(FLEXVI_FUZZ_POSE_CSV)
   flexvi::ParsePoseSetCsv(text, "fuzz.csv");
 #elif defined(FLEXVI_FUZZ_CAMERA_YAML)

@@ -6,7 +6,7 @@
 #
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 60 s, every target)
 #
-# Targets: pose_json robot_poses pose_csv camera_yaml stereo_yaml pattern pairs_list
+# Targets: pose_json (and robot poses) pose_csv camera_yaml stereo_yaml pattern pairs_list
 # point_csv cache_entry. Runs one target at a time under nice -n 19. Prints one line per
 # target (seconds, executions, findings); a finding is saved as
 # build-fuzz/findings/<target>-crash-* and makes the script exit 1. Needs clang-14 and
@@ -15,7 +15,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${1:-60}
 [ $# -gt 0 ] && shift
-ALL="pose_json robot_poses pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry"
+ALL="pose_json pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry"
 TARGETS=${*:-$ALL}
 SHARED=../shared/data
 B=build-fuzz
@@ -39,7 +39,7 @@ for t in $TARGETS; do
   mkdir -p "$corpus" "$extra"
   # Seeds from the real data, referenced (or derived) at run time.
   case $t in
-    pose_json | robot_poses)
+    pose_json)
       [ -d "$SHARED/handeye" ] && ln -sf "$(realpath "$SHARED"/handeye/*.json)" "$extra/" ;;
     pairs_list)
       if [ -d "$SHARED/stereo-chessboard-9x7" ]; then
@@ -55,7 +55,7 @@ for t in $TARGETS; do
   rc=$?
   set -e
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
-  secs=$(grep -o 'stat::total_time_in_seconds: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  secs=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' || echo "?")
   findings=$( (ls "$B/findings/$t-"* 2>/dev/null || true) | wc -l)
   echo "fuzz_$t: ${secs:-?} s, ${execs:-?} executions, $findings findings (exit $rc, log $log)"
   [ "$rc" -ne 0 ] || [ "$findings" -ne 0 ] && status=1

@@ -13,17 +13,17 @@ ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 
 # expect_error NAME OUTPUT_FILE CMD...: exit 2, one short 'flexvi: error:' line on
-# stderr (no raw library texts), no output file.
+# stderr, last (progress lines may precede it), no raw library texts, no output file.
 expect_error() {
   local name=$1 out=$2
   shift 2
   "$@" >"$T/stdout" 2>"$T/stderr"
   local rc=$?
   if [ "$rc" -ne 2 ]; then bad "$name: exit code $rc, want 2"; head -c 400 "$T/stderr"; return; fi
-  if [ "$(wc -l <"$T/stderr")" -ne 1 ] || ! grep -q '^flexvi: error: ' "$T/stderr"; then
-    bad "$name: want exactly one 'flexvi: error:' line"; head -c 600 "$T/stderr"; return
+  if [ "$(grep -c 'error' "$T/stderr")" -ne 1 ] || ! tail -1 "$T/stderr" | grep -q '^flexvi: error: '; then
+    bad "$name: want exactly one 'flexvi: error:' line, last"; head -c 600 "$T/stderr"; return
   fi
-  if [ "$(wc -c <"$T/stderr")" -gt 400 ]; then bad "$name: the message is $(wc -c <"$T/stderr") bytes"; return; fi
+  if [ "$(tail -1 "$T/stderr" | wc -c)" -gt 400 ]; then bad "$name: the message is $(tail -1 "$T/stderr" | wc -c) bytes"; return; fi
   if grep -qE 'json\.exception|OpenCV\(|cv::|Assertion|terminate|what\(\)' "$T/stderr"; then
     bad "$name: raw library text: $(cat "$T/stderr")"; return
   fi
