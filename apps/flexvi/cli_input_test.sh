@@ -42,11 +42,11 @@ expect_error "27,000-character --pattern" "$T/c1.yaml" \
 python3 -c "import sys; open(sys.argv[1],'w').write('%YAML:1.0\n---\na: ' + '[' * 40000)" "$T/deep.yaml"
 python3 -c "import sys; open(sys.argv[1],'w').write('%YAML:1.0\n---\na:\n' + '- ' * 40000 + '1\n')" "$T/deep2.yaml"
 expect_error "YAML nested 40,000 deep (--camera)" "$T/u1" "$FLEXVI" undistort --camera "$T/deep.yaml" --images "$T/set/img_000.png" --out-dir "$T/u1"
-expect_error "YAML nested 40,000 deep (--stereo)" "" "$FLEXVI" triangulate --stereo "$T/deep2.yaml" --points "$T/none.csv"
+expect_error "YAML nested 40,000 deep (--stereo)" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/deep2.yaml" --points "$T/none.csv"
 # A cache entry marked found with no points is detected again, and --draw works.
-"$FLEXVI" detect --images "$T/set/img_00[01].png" --cache "$T/cache" -o "$T/d0.json" 2>/dev/null || bad "detect (fill the cache)"
+"$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" --cache "$T/cache" -o "$T/d0.json" 2>/dev/null || bad "detect (fill the cache)"
 for f in "$T"/cache/*.json; do echo '{"file":"x","width":1360,"height":1024,"found":true,"points":[]}' >"$f"; done
-"$FLEXVI" detect --images "$T/set/img_00[01].png" --cache "$T/cache" -o "$T/d1.json" --draw "$T/drawn" 2>/dev/null \
+"$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" --cache "$T/cache" -o "$T/d1.json" --draw "$T/drawn" 2>/dev/null \
   && python3 - "$T/d1.json" <<'PY' && ok || bad "a found-without-points cache entry is detected again"
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -68,9 +68,9 @@ expect_error "quaternion a string" "$T/h.yaml" "$FLEXVI" calibrate handeye --pos
 expect_error "columns 2147483648" "$T/c2.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:2147483648x2:20 -o "$T/c2.yaml"
 expect_error "400-digit spacing" "$T/c3.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern "chessboard:9x7:$(printf '9%.0s' $(seq 400))" -o "$T/c3.yaml"
 mkdir -p "$T/loop" && cp "$T"/set/img_00[0-4].png "$T/loop/" && ln -s "$T/loop/x.png" "$T/loop/x.png"
-expect_error "symbolic link loop in an image folder" "$T/c4.yaml" "$FLEXVI" calibrate camera --images "$T/loop" -o "$T/c4.yaml" --no-cache
+expect_error "symbolic link loop in an image folder" "$T/c4.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/loop" -o "$T/c4.yaml" --no-cache
 mkdir -p "$T/latin1" && cp "$T"/set/img_00[0-3].png "$T/latin1/" && cp "$T/set/img_004.png" "$T/latin1/bild_$(printf '\xe4').png"
-expect_error "file name not UTF-8 (before any output)" "$T/c5.yaml" "$FLEXVI" calibrate camera --images "$T/latin1" -o "$T/c5.yaml" --json --no-cache
+expect_error "file name not UTF-8 (before any output)" "$T/c5.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/latin1" -o "$T/c5.yaml" --json --no-cache
 # Memory exhaustion: a clear line, exit 2 (an address-space limit makes allocations fail).
 (ulimit -v 600000 2>/dev/null && "$FLEXVI" synth handeye -o "$T/big.json" --poses 100000 >/dev/null 2>&1
  "$FLEXVI" calibrate handeye --poses "$T/big.json" -o "$T/big.yaml" >"$T/stdout" 2>"$T/stderr"; echo $? >"$T/rc")
@@ -107,7 +107,7 @@ PY
 stereo_file "$T/rig.yaml" "-250., 0., 0."
 stereo_file "$T/rig_t0.yaml" "0., 0., 0."
 printf '700,500,650,500\n' >"$T/pts.csv"
-expect_error "T = 0 in a stereo file" "" "$FLEXVI" triangulate --stereo "$T/rig_t0.yaml" --points "$T/pts.csv"
+expect_error "T = 0 in a stereo file" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig_t0.yaml" --points "$T/pts.csv"
 expect_error "--alpha nan" "$T/u4" "$FLEXVI" undistort --camera "$CAM" --images "$T/set/img_000.png" --out-dir "$T/u4" --alpha nan
 expect_error "--alpha nan (rectify)" "$T/r1" "$FLEXVI" rectify --stereo "$T/rig.yaml" --left "$T/set/img_000.png" --right "$T/set/img_001.png" --out-dir "$T/r1" --alpha nan
 expect_error "--blur nan" "$T/s1" "$FLEXVI" synth camera --out "$T/s1" --views 3 --blur nan
@@ -159,18 +159,18 @@ open(sys.argv[2], "w").write(cam)
 PY
 expect_error "camera YAML with 15 coefficients" "$T/u6" "$FLEXVI" undistort --camera "$T/d15.yaml" --images "$T/set/img_000.png" --out-dir "$T/u6"
 sed 's/image_width: [0-9]*/image_width: 1000/' "$CAM" >"$T/cam1000.yaml"
-expect_error "--fix-intrinsics with a camera file of another image size" "$T/s3.yaml" "$FLEXVI" calibrate stereo \
+expect_error "--fix-intrinsics with a camera file of another image size" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 \
   --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" --fix-intrinsics --left-camera "$T/cam1000.yaml" \
   --right-camera "$T/cam1000.yaml" -o "$T/s3.yaml" --cache "$T/cache"
 mkdir -p "$T/copy" && for i in 0 1 2 3 4; do cp "$T/set/img_00$i.png" "$T/copy/right_00$i.png"; done
-expect_error "left = right (copies)" "$T/s4.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-4].png" --right "$T/copy/*.png" -o "$T/s4.yaml" --cache "$T/cache"
-expect_error "left = right (one set twice)" "$T/s5.yaml" "$FLEXVI" calibrate stereo --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" -o "$T/s5.yaml" --cache "$T/cache"
+expect_error "left = right (copies)" "$T/s4.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/copy/*.png" -o "$T/s4.yaml" --cache "$T/cache"
+expect_error "left = right (one set twice)" "$T/s5.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" -o "$T/s5.yaml" --cache "$T/cache"
 printf 'xl,yl,xr,yr\n700 500 650 500\n' >"$T/pts_blank.csv"
-"$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts_blank.csv" >"$T/tri_blank.txt" 2>/dev/null
-"$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts.csv" >"$T/tri_comma.txt" 2>/dev/null
+"$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts_blank.csv" >"$T/tri_blank.txt" 2>/dev/null
+"$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts.csv" >"$T/tri_comma.txt" 2>/dev/null
 [ -s "$T/tri_comma.txt" ] && cmp -s "$T/tri_blank.txt" "$T/tri_comma.txt" && ok || bad "triangulate reads '700 500 650 500' as (700, 500, 650, 500)"
 printf '700,500,650\n' >"$T/pts3.csv"
-expect_error "triangulate: three numbers" "" "$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts3.csv"
+expect_error "triangulate: three numbers" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts3.csv"
 mkdir -p "$T/trunc" && cp "$T"/set/img_00[0-3].png "$T/trunc/"
 python3 -c "
 import cv2, sys
@@ -179,7 +179,7 @@ ok, buf = cv2.imencode('.jpg', img)
 open(sys.argv[2], 'wb').write(buf.tobytes()[: len(buf) // 2])" "$T/set/img_004.png" "$T/trunc/img_004.jpg" 2>/dev/null \
   || head -c 20000 "$SHARED/stereo-chessboard-9x7/cam1_014.jpg" >"$T/trunc/img_004.jpg" 2>/dev/null
 if [ -s "$T/trunc/img_004.jpg" ]; then
-  expect_error "truncated JPEG" "$T/c6.yaml" "$FLEXVI" calibrate camera --images "$T/trunc" -o "$T/c6.yaml" --no-cache
+  expect_error "truncated JPEG" "$T/c6.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/trunc" -o "$T/c6.yaml" --no-cache
   grep -q "img_004.jpg" "$T/stderr" && ok || bad "the truncated JPEG is named"
 fi
 
@@ -194,7 +194,7 @@ head -c 130000 /dev/zero | tr '\0' 'x' >"$T/big_units"
 mutate "$T/m1.json" "d['units']=open('$T/big_units').read()"
 expect_error "130 KB of input is not echoed back" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/m1.json" -o "$T/h.yaml"
 : >"$T/empty_pairs.txt"
-expect_error "empty pairs file" "$T/s6.yaml" "$FLEXVI" calibrate stereo --pairs "$T/empty_pairs.txt" -o "$T/s6.yaml"
+expect_error "empty pairs file" "$T/s6.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/empty_pairs.txt" -o "$T/s6.yaml"
 grep -q "names no pairs" "$T/stderr" && ok || bad "empty pairs file message: $(cat "$T/stderr")"
 
 # --- Real data: stereo pairs shifted by one number --------------------------------------
@@ -207,7 +207,7 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
     [ -n "$prev" ] && echo "$prev,${f/cam1_/cam2_}" >>"$T/shift.txt"
     prev=$f
   done
-  expect_error "stereo pairs shifted by one number" "$T/s7.yaml" "$FLEXVI" calibrate stereo --pairs "$T/shift.txt" -o "$T/s7.yaml" --cache "$T/cache"
+  expect_error "stereo pairs shifted by one number" "$T/s7.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/shift.txt" -o "$T/s7.yaml" --cache "$T/cache"
 else
   echo "SKIP: ../shared/data not found; the shifted-pairs check is skipped"
 fi
