@@ -14,4 +14,5 @@ endif()
 if(FLEXVI_BUILD_TESTS)
   add_test(NAME flexvi_cli_input_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_input_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(flexvi_cli_input_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
 endif()
