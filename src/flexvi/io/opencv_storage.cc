@@ -77,14 +77,27 @@ void CheckStorageShape(const std::string& text, const std::string& source) {
 
 cv::FileStorage OpenStorage(const std::string& text, const std::string& source) {
   CheckStorageShape(text, source);
+  // OpenCV's parsers read C strings: a NUL or other control byte inside the text makes its
+  // XML parser read past the buffer (found by fuzz_camera_yaml). A text file has none.
+  for (const char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    Require(u >= 0x20 || c == '\n' || c == '\r' || c == '\t',
+            Quote(source) + " holds control bytes (byte " + std::to_string(u) +
+                "): not a camera or stereo text file");
+  }
   cv::FileStorage fs;
   std::string reason = "not OpenCV YAML, XML or JSON";
+  bool top_is_map = false;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    // Keys are looked up in the top-level node, which OpenCV asserts to be a map (found
+    // by fuzz_stereo_yaml: a top-level sequence threw from FileNode::operator[]).
+    top_is_map = fs.isOpened() && fs.root().isMap();
   } catch (const cv::Exception& e) {
     reason = ShortReason(e.err);
   }
   Require(fs.isOpened(), "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file (" + reason + ")");
+  Require(top_is_map, "cannot parse " + Quote(source) + " as a camera or stereo file (its top level is not a map of keys)");
   return fs;
 }
 

@@ -97,6 +97,19 @@ TEST(StereoParseTest, BadRigsAreErrors) {
   EXPECT_THROW(ParseStereoRig(text, "s.yaml"), Error);
 }
 
+// Found by fuzz_camera_yaml and fuzz_stereo_yaml: NUL bytes inside an XML file made
+// OpenCV's parser read past its buffer (SEGV); a top-level sequence made OpenCV throw its
+// own exception from the key lookup.
+TEST(StereoParseTest, FuzzFindingsAreErrors) {
+  std::string nul = "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>";
+  nul += std::string(40, '\0') + "1360</image_width>\n</opencv_storage>\n";
+  const std::string sequence = "%YAML:1.0\n---\n- 1\n- 2\n";
+  for (const std::string& bad : {nul, sequence}) {
+    EXPECT_THROW(ParseOpenCVCamera(bad, "c.yaml"), Error);
+    EXPECT_THROW(ParseStereoRig(bad, "s.yaml"), Error);
+  }
+}
+
 TEST(PointCsvTest, FourNumbersALine) {
   const auto p = ParsePointPairsCsv("xl,yl,xr,yr\n700,500,650,500\n# c\n700 500 650 500\n 1.5 , 2 ,3,4\r\n", "p.csv");
   ASSERT_EQ(p.size(), 3u);
