@@ -95,6 +95,9 @@ cv::FileStorage OpenStorage(const std::string& text, const std::string& source) 
     top_is_map = fs.isOpened() && fs.root().isMap();
   } catch (const cv::Exception& e) {
     reason = ShortReason(e.err);
+  } catch (const std::exception&) {  // OpenCV's parser lets std::length_error out (fuzz_camera_yaml)
+    fs.release();
+    reason = "OpenCV's parser failed on it";
   }
   Require(fs.isOpened(), "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file (" + reason + ")");
   Require(top_is_map, "cannot parse " + Quote(source) + " as a camera or stereo file (its top level is not a map of keys)");
