@@ -12,6 +12,7 @@
 
 #include "common.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 
 namespace {
@@ -36,6 +37,8 @@ void RequireFiniteNumbers(CLI::App* app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // First, before any thread: an interrupt removes staged outputs (core/output_set.h).
+  flexvi::RemoveTemporariesOnInterrupt();
   // Ceres logs through glog: its INFO and WARNING lines are not for the user (results and
   // problems are reported by flexvi itself).
   google::InitGoogleLogging(argv[0]);

@@ -1,6 +1,9 @@
 #include "flexvi/core/output_set.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -9,14 +12,69 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
+#include <set>
+#include <thread>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 
 namespace fs = std::filesystem;
 
 namespace flexvi {
 
 namespace {
+
+// Every temporary that exists right now (staged files and staging folders), so that an
+// interrupt (SIGINT, SIGTERM, SIGHUP) removes them before the process ends. Commit()
+// holds the lock across its renames, so an interrupt waits for a commit to finish:
+// the outputs are then all new, or (interrupted before it) all old.
+struct TemporaryRegistry {
+  std::recursive_mutex mutex;
+  std::set<std::string> paths;
+};
+
+TemporaryRegistry& Registry() {
+  static TemporaryRegistry* registry = new TemporaryRegistry;  // never destroyed: used at exit
+  return *registry;
+}
+
+void Register(const std::string& path) {
+  std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+  Registry().paths.insert(path);
+}
+
+void Unregister(const std::string& path) {
+  std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+  Registry().paths.erase(path);
+}
+
+// Removes the hidden temporaries `.NAME.flexvi-PID-N` (files or folders) in `folder`
+// that a flexvi process killed by SIGKILL left behind: only those whose process no
+// longer exists, so that a concurrent run's temporaries are never touched.
+void RemoveStaleTemporaries(const std::string& folder, const std::string& name) {
+  const std::string prefix = "." + name + ".flexvi-";
+  DIR* dir = ::opendir(folder.c_str());
+  if (!dir) return;
+  std::vector<std::string> stale;
+  while (const dirent* e = ::readdir(dir)) {
+    const std::string entry = e->d_name;
+    if (entry.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string rest = entry.substr(prefix.size());
+    const size_t dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos || dash > 9) continue;
+    if (rest.find_first_not_of("0123456789-") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(rest.substr(0, dash)));
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    stale.push_back((fs::path(folder) / entry).string());
+  }
+  ::closedir(dir);
+  for (const auto& path : stale) {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+}
 
 std::string WithoutTrailingSlashes(std::string path) {
   while (path.size() > 1 && path.back() == '/') path.pop_back();
@@ -136,6 +194,7 @@ std::string OutputSet::Key(const std::string& path) const {
 
 void OutputSet::AddFile(const std::string& path) {
   CheckOutputFile(path);
+  RemoveStaleTemporaries(ParentOf(path), fs::path(path).filename().string());
   const auto [it, inserted] = keys_.emplace(Key(path), path);
   Require(inserted, "'" + path + "' is given as two outputs: give each output its own name");
   files_[path] = "";
@@ -144,6 +203,8 @@ void OutputSet::AddFile(const std::string& path) {
 void OutputSet::AddFolder(const std::string& given) {
   const std::string path = WithoutTrailingSlashes(given);
   CheckOutputFolder(path);
+  RemoveStaleTemporaries(ParentOf(path), fs::path(path).filename().string());
+  if (fs::is_directory(path)) RemoveStaleTemporaries(path, "staging");
   const auto [it, inserted] = keys_.emplace(Key(path), path);
   Require(inserted, "'" + path + "' is given as two outputs: give each output its own name");
   struct stat st;
@@ -158,6 +219,7 @@ std::string OutputSet::StagingFolder(const std::string& given) {
   if (f.staging.empty()) {
     // Inside an existing folder (the renames stay on its file system), else beside it.
     const std::string name = f.existed ? TemporaryName(path + "/staging") : TemporaryName(path);
+    Register(name);
     MakeFolder(name);
     f.staging = name;
   }
@@ -165,11 +227,18 @@ std::string OutputSet::StagingFolder(const std::string& given) {
 }
 
 void OutputSet::Write(const std::string& path, const std::string& contents) {
+  if (IsCheckedTextOutput(path)) RequireNoNonFiniteNumbers(path, contents);
   auto file = files_.find(path);
   if (file != files_.end()) {
     Require(file->second.empty(), "'" + path + "' would be written twice: give each output its own name");
     const std::string tmp = TemporaryName(path);
-    WriteNewFile(tmp, path, contents);
+    Register(tmp);
+    try {
+      WriteNewFile(tmp, path, contents);
+    } catch (...) {
+      Unregister(tmp);
+      throw;
+    }
     file->second = tmp;
     return;
   }
@@ -191,6 +260,8 @@ void OutputSet::Write(const std::string& path, const std::string& contents) {
 }
 
 void OutputSet::Commit() {
+  // An interrupt waits until every rename is done (see Registry()).
+  std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
   try {
     // Every target is checked before the first rename, so that a refusal changes nothing.
     for (const auto& [path, tmp] : files_)
@@ -206,6 +277,7 @@ void OutputSet::Commit() {
       if (tmp.empty()) continue;
       Require(std::rename(tmp.c_str(), path.c_str()) == 0,
               "cannot replace '" + path + "': " + std::strerror(errno));
+      Unregister(tmp);
       tmp.clear();
     }
     for (auto& [path, f] : folders_) {
@@ -218,6 +290,7 @@ void OutputSet::Commit() {
       if (!exists) {
         Require(std::rename(f.staging.c_str(), path.c_str()) == 0,
                 "cannot create folder '" + path + "': " + std::strerror(errno));
+        Unregister(f.staging);
         f.staging.clear();
         continue;
       }
@@ -231,6 +304,7 @@ void OutputSet::Commit() {
       }
       std::error_code ec;
       fs::remove_all(f.staging, ec);
+      Unregister(f.staging);
       f.staging.clear();
     }
   } catch (...) {
@@ -241,15 +315,48 @@ void OutputSet::Commit() {
 }
 
 void OutputSet::Discard() {
+  std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
   for (auto& [path, tmp] : files_) {
-    if (!tmp.empty()) ::unlink(tmp.c_str());
+    if (!tmp.empty()) {
+      ::unlink(tmp.c_str());
+      Unregister(tmp);
+    }
     tmp.clear();
   }
   for (auto& [path, f] : folders_) {
     std::error_code ec;
-    if (!f.staging.empty()) fs::remove_all(f.staging, ec);
+    if (!f.staging.empty()) {
+      fs::remove_all(f.staging, ec);
+      Unregister(f.staging);
+    }
     f.staging.clear();
   }
+}
+
+void RemoveTemporariesOnInterrupt() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGHUP);
+    // Blocked here, and so in every thread started later; one thread takes them.
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    std::thread([set] {
+      int sig = 0;
+      while (sigwait(&set, &sig) != 0) {
+      }
+      std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+      for (const auto& path : Registry().paths) {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+      }
+      const char* text = "flexvi: interrupted: outputs not yet written were discarded\n";
+      [[maybe_unused]] const ssize_t n = ::write(2, text, std::strlen(text));
+      ::_exit(128 + sig);
+    }).detach();
+  });
 }
 
 }  // namespace flexvi

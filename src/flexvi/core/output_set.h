@@ -7,7 +7,11 @@
 // their targets (hidden names `.NAME.flexvi-PID-N`), and Commit() renames them all onto
 // their targets; an exception, or a destructor without Commit(), removes them all.
 // Since a target only ever changes by rename(2), a crash or SIGKILL at any moment leaves
-// each file either old or new, never truncated (a SIGKILL can leave a hidden temporary).
+// each file either old or new, never truncated. SIGINT, SIGTERM and SIGHUP (with
+// RemoveTemporariesOnInterrupt) remove the temporaries and never split a Commit(); only
+// SIGKILL or a power cut during Commit()'s renames (microseconds) can leave some outputs
+// new and others old. A SIGKILL leaves hidden temporaries; the next run that writes the
+// same output removes those of processes that no longer exist.
 //
 // A declared folder collects per-image outputs and an experiment's files; it is created
 // only at Commit(): when it is absent, its staging folder is renamed onto it whole.
@@ -59,6 +63,11 @@ class OutputSet {
   std::map<std::string, std::string> keys_;      // normalised path -> declared path
   bool committed_ = false;
 };
+
+// For a program's main(), before it starts any thread: SIGINT, SIGTERM and SIGHUP then
+// remove every staged temporary (waiting for a Commit() under way to finish), print one
+// line on stderr and end the process with exit code 128 + the signal.
+void RemoveTemporariesOnInterrupt();
 
 // Throws flexvi::Error unless `path` may be written as an output file: its folder exists
 // and is writable, and it is absent or a regular file (never a link, FIFO or device).

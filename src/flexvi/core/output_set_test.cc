@@ -167,5 +167,62 @@ TEST_F(OutputSetTest, SigkillNeverLeavesATruncatedFile) {
   }
 }
 
+// SIGINT (and SIGTERM) while outputs are staged: the temporaries go, the targets stay as
+// they were, and the exit code is 128 + the signal.
+TEST_F(OutputSetTest, InterruptRemovesStagedOutputsAndKeepsTargets) {
+  for (const int sig : {SIGINT, SIGTERM}) {
+    WriteFileAtomically(P("a.yaml"), "old a");
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      RemoveTemporariesOnInterrupt();
+      OutputSet out;
+      out.AddFile(P("a.yaml"));
+      out.AddFolder(P("set"));
+      out.Write(P("a.yaml"), "new a");
+      out.Write(P("set/1.png"), "one");
+      [[maybe_unused]] const ssize_t n = ::write(ready[1], "x", 1);
+      for (;;) ::pause();
+    }
+    char c = 0;
+    ASSERT_EQ(::read(ready[0], &c, 1), 1);
+    ::close(ready[0]);
+    ::close(ready[1]);
+    EXPECT_GE(Entries().size(), 3u);  // the staged file and folder exist
+    ::kill(pid, sig);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status)) << "signal " << sig;
+    EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+    EXPECT_EQ(ReadFile(P("a.yaml")), "old a");
+    EXPECT_EQ(Entries(), std::vector<std::string>{"a.yaml"}) << "signal " << sig;
+  }
+}
+
+// Temporaries a SIGKILLed run left behind are removed by the next run writing the same
+// output; those of a process that still runs are left alone.
+TEST_F(OutputSetTest, StaleTemporariesOfDeadProcessesAreRemoved) {
+  const pid_t dead = ::fork();
+  ASSERT_GE(dead, 0);
+  if (dead == 0) ::_exit(0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(dead, &status, 0), dead);  // reaped: the pid names no process now
+  const std::string stale_file = ".a.yaml.flexvi-" + std::to_string(dead) + "-0";
+  const std::string stale_folder = ".set.flexvi-" + std::to_string(dead) + "-3";
+  const std::string live = ".a.yaml.flexvi-" + std::to_string(::getppid()) + "-1";
+  WriteFileAtomically(P(stale_file), "partial");
+  WriteFileAtomically(P(live), "a concurrent run's");
+  fs::create_directories(P(stale_folder));
+  WriteFileAtomically(P(stale_folder + "/1.png"), "x");
+  OutputSet out;
+  out.AddFile(P("a.yaml"));
+  out.AddFolder(P("set"));
+  EXPECT_FALSE(fs::exists(P(stale_file)));
+  EXPECT_FALSE(fs::exists(P(stale_folder)));
+  EXPECT_TRUE(fs::exists(P(live)));
+}
+
 }  // namespace
 }  // namespace flexvi
