@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -61,14 +62,10 @@ void Run(const CalibrateCameraArgs& a) {
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
-  outputs.Commit();
-  for (const auto& v : r.views)
-    if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
   const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());
   const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
-  for (const auto& w : coverage.warnings) Info("warning: " + w);
-  if (mixed.looks_mixed) Info("warning: " + mixed.warning);
-  PrintWarnings(r.warnings);
+  // The JSON is built and checked before the files are committed.
+  std::string json_text;
   if (a.json) {
     nlohmann::json j = CalibrationJson(r, pattern, skipped);
     j["coverage"] = CoverageJson(coverage);
@@ -78,7 +75,16 @@ void Run(const CalibrateCameraArgs& a) {
       j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
       j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;
     }
-    std::cout << j.dump(1) << "\n";
+    json_text = FiniteJsonText(j);
+  }
+  outputs.Commit();
+  for (const auto& v : r.views)
+    if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
+  for (const auto& w : coverage.warnings) Info("warning: " + w);
+  if (mixed.looks_mixed) Info("warning: " + mixed.warning);
+  PrintWarnings(r.warnings);
+  if (a.json) {
+    std::cout << json_text << "\n";
     return;
   }
   const auto& p = r.camera.params();

@@ -12,6 +12,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/handeye/calibrate_handeye.h"
@@ -335,11 +336,16 @@ void Run(const HandEyeArgs& a) {
   }
   for (const auto& w : r.warnings) Info("warning: " + w);
   outputs.Write(a.output, ResultYaml(r, o, elim));
-  outputs.Commit();
+  // The JSON is built and checked before the file is committed.
+  std::string json_text;
   if (a.json) {
     auto j = ResultJson(r, o, elim);
     if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
-    std::cout << j.dump(1) << "\n";
+    json_text = FiniteJsonText(j);
+  }
+  outputs.Commit();
+  if (a.json) {
+    std::cout << json_text << "\n";
     return;
   }
   const Eigen::Matrix4d m = r.X.Matrix();

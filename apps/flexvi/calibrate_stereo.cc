@@ -5,6 +5,7 @@
 
 #include "common.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -178,15 +179,11 @@ void Run(const CalibrateStereoArgs& a) {
     outputs.Write(a.ros_left, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, true, "left"));
   if (!a.ros_right.empty())
     outputs.Write(a.ros_right, StereoToRosCameraInfoYaml(rig, rect, pattern.unit, false, "right"));
-  outputs.Commit();
-  for (const auto& p : r.pairs)
-    if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
   const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);
   const ImageCoverage right_coverage = MeasureCoverage(Side(d.pairs, false), d.width, d.height);
-  for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
-  for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
-  if (!r.metric_note.empty()) Info(r.metric_note);
-  PrintWarnings(r.warnings);
+  // The JSON is built, and checked, before any file is committed: a result that cannot be
+  // printed leaves no file behind.
+  std::string json_text;
   if (a.json) {
     nlohmann::json pairs = nlohmann::json::array();
     for (const auto& p : r.pairs)
@@ -221,7 +218,17 @@ void Run(const CalibrateStereoArgs& a) {
                         {"unmatched_images", d.unmatched},
                         {"target_not_found", not_found}};
     j.update(StereoStdDevJson(r));
-    std::cout << j.dump(1) << "\n";
+    json_text = FiniteJsonText(j);
+  }
+  outputs.Commit();
+  for (const auto& p : r.pairs)
+    if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
+  for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
+  for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
+  if (!r.metric_note.empty()) Info(r.metric_note);
+  PrintWarnings(r.warnings);
+  if (a.json) {
+    std::cout << json_text << "\n";
     return;
   }
   std::printf("rms %.4f px, %d of %zu pairs used, baseline %.3f %s\n", r.rms_px, r.pairs_used, r.pairs.size(),

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/io/stereo_yaml.h"
 
@@ -37,7 +38,7 @@ void Run(const CheckStereoArgs& a) {
                        {"rigid_rms_px", p.rigid_rms_px},
                        {"cameras_disagree_along_baseline", p.cameras_disagree_along_baseline},
                        {"predicted_bias", p.predicted_bias}});
-    std::cout << nlohmann::json({{"pairs_checked", c.pairs_checked},
+    std::cout << FiniteJsonText(nlohmann::json({{"pairs_checked", c.pairs_checked},
                                  {"pairs", pairs},
                                  {"pairs_skipped", c.pairs_skipped},
                                  {"distances", c.distances},
@@ -49,8 +50,7 @@ void Run(const CheckStereoArgs& a) {
                                  {"mean_error", c.mean_error},
                                  {"std_error", c.std_error},
                                  {"mean_abs_error", c.mean_abs_error},
-                                 {"max_abs_error", c.max_abs_error}})
-                     .dump(1)
+                                 {"max_abs_error", c.max_abs_error}}))
               << "\n";
     return;
   }

@@ -7,29 +7,8 @@ FLEXVI=$1
 SHARED=${2:-}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+source "$(dirname "$0")/cli_lib.sh"
 
-# expect_error NAME OUTPUT_FILE CMD...: exit 2, one short 'flexvi: error:' line on
-# stderr, last (progress lines may precede it), no raw library texts, no output file.
-expect_error() {
-  local name=$1 out=$2
-  shift 2
-  "$@" >"$T/stdout" 2>"$T/stderr"
-  local rc=$?
-  if [ "$rc" -ne 2 ]; then bad "$name: exit code $rc, want 2"; head -c 400 "$T/stderr"; return; fi
-  if [ "$(grep -c 'error' "$T/stderr")" -ne 1 ] || ! tail -1 "$T/stderr" | grep -q '^flexvi: error: '; then
-    bad "$name: want exactly one 'flexvi: error:' line, last"; head -c 600 "$T/stderr"; return
-  fi
-  if [ "$(tail -1 "$T/stderr" | wc -c)" -gt 400 ]; then bad "$name: the message is $(tail -1 "$T/stderr" | wc -c) bytes"; return; fi
-  if grep -qE 'json\.exception|OpenCV\(|cv::|Assertion|terminate|what\(\)' "$T/stderr"; then
-    bad "$name: raw library text: $(cat "$T/stderr")"; return
-  fi
-  if [ -n "$out" ] && [ -e "$out" ]; then bad "$name: wrote $out"; return; fi
-  ok
-}
 
 # A small synthetic set, a camera file and hand-eye poses to mutate.
 "$FLEXVI" synth camera --out "$T/set" --views 5 --seed 4 >/dev/null 2>&1 || bad "synth camera"
@@ -37,12 +16,12 @@ CAM="$T/set/true_camera.yaml"
 "$FLEXVI" synth handeye -o "$T/he.json" --seed 3 >/dev/null 2>&1 || bad "synth handeye"
 
 # --- Crashes ---------------------------------------------------------------------------
-expect_error "27,000-character --pattern" "$T/c1.yaml" \
+expect_error "27,000-character --pattern" "$T/c1.yaml" "is too long" \
   "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern "chessboard:9x7:$(printf '1%.0s' $(seq 27000))" -o "$T/c1.yaml"
 python3 -c "import sys; open(sys.argv[1],'w').write('%YAML:1.0\n---\na: ' + '[' * 40000)" "$T/deep.yaml"
 python3 -c "import sys; open(sys.argv[1],'w').write('%YAML:1.0\n---\na:\n' + '- ' * 40000 + '1\n')" "$T/deep2.yaml"
-expect_error "YAML nested 40,000 deep (--camera)" "$T/u1" "$FLEXVI" undistort --camera "$T/deep.yaml" --images "$T/set/img_000.png" --out-dir "$T/u1"
-expect_error "YAML nested 40,000 deep (--stereo)" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/deep2.yaml" --points "$T/none.csv"
+expect_error "YAML nested 40,000 deep (--camera)" "$T/u1" "nests deeper than 64 levels" "$FLEXVI" undistort --camera "$T/deep.yaml" --images "$T/set/img_000.png" --out-dir "$T/u1"
+expect_error "YAML nested 40,000 deep (--stereo)" "" "nests deeper than 64 levels" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/deep2.yaml" --points "$T/none.csv"
 # A cache entry marked found with no points is detected again, and --draw works.
 "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" --cache "$T/cache" -o "$T/d0.json" 2>/dev/null || bad "detect (fill the cache)"
 for f in "$T"/cache/*.json; do echo '{"file":"x","width":1360,"height":1024,"found":true,"points":[]}' >"$f"; done
@@ -58,19 +37,19 @@ mutate() {  # mutate OUT PYTHON-STATEMENT: the synthetic pose file changed by th
   python3 -c "import json,sys; d=json.load(open(sys.argv[1])); $2; json.dump(d,open(sys.argv[3],'w'))" "$T/he.json" - "$1"
 }
 mutate "$T/p1.json" "d['units']=5"
-expect_error "units not a string" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/p1.json" -o "$T/h.yaml"
+expect_error "units not a string" "$T/h.yaml" "\"units\" is not a string" "$FLEXVI" calibrate handeye --poses "$T/p1.json" -o "$T/h.yaml"
 echo '[1, 2, 3]' >"$T/p2.json"
-expect_error "top level not an object" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/p2.json" -o "$T/h.yaml"
+expect_error "top level not an object" "$T/h.yaml" "is not a JSON object" "$FLEXVI" calibrate handeye --poses "$T/p2.json" -o "$T/h.yaml"
 mutate "$T/p3.json" "d['poses'][0]['T_base_flange']={'translation':[1,2,3,4],'quaternion_xyzw':[0,0,0,1]}"
-expect_error "translation of length 4" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/p3.json" -o "$T/h.yaml"
+expect_error "translation of length 4" "$T/h.yaml" "translation must be an array of 3 numbers" "$FLEXVI" calibrate handeye --poses "$T/p3.json" -o "$T/h.yaml"
 mutate "$T/p4.json" "d['poses'][0]['T_base_flange']={'translation':[1,2,3],'quaternion_xyzw':'0,0,0,1'}"
-expect_error "quaternion a string" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/p4.json" -o "$T/h.yaml"
-expect_error "columns 2147483648" "$T/c2.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:2147483648x2:20 -o "$T/c2.yaml"
-expect_error "400-digit spacing" "$T/c3.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern "chessboard:9x7:$(printf '9%.0s' $(seq 400))" -o "$T/c3.yaml"
+expect_error "quaternion a string" "$T/h.yaml" "quaternion_xyzw must be an array of 4 numbers" "$FLEXVI" calibrate handeye --poses "$T/p4.json" -o "$T/h.yaml"
+expect_error "columns 2147483648" "$T/c2.yaml" "at most 1000 points along a side" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:2147483648x2:20 -o "$T/c2.yaml"
+expect_error "400-digit spacing" "$T/c3.yaml" "is too long" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern "chessboard:9x7:$(printf '9%.0s' $(seq 400))" -o "$T/c3.yaml"
 mkdir -p "$T/loop" && cp "$T"/set/img_00[0-4].png "$T/loop/" && ln -s "$T/loop/x.png" "$T/loop/x.png"
-expect_error "symbolic link loop in an image folder" "$T/c4.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/loop" -o "$T/c4.yaml" --no-cache
+expect_error "symbolic link loop in an image folder" "$T/c4.yaml" "Too many levels of symbolic links" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/loop" -o "$T/c4.yaml" --no-cache
 mkdir -p "$T/latin1" && cp "$T"/set/img_00[0-3].png "$T/latin1/" && cp "$T/set/img_004.png" "$T/latin1/bild_$(printf '\xe4').png"
-expect_error "file name not UTF-8 (before any output)" "$T/c5.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/latin1" -o "$T/c5.yaml" --json --no-cache
+expect_error "file name not UTF-8 (before any output)" "$T/c5.yaml" "is not valid UTF-8" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/latin1" -o "$T/c5.yaml" --json --no-cache
 # Memory exhaustion: a clear line, exit 2 (an address-space limit makes allocations fail).
 (ulimit -v 600000 2>/dev/null && "$FLEXVI" synth handeye -o "$T/big.json" --poses 100000 >/dev/null 2>&1
  "$FLEXVI" calibrate handeye --poses "$T/big.json" -o "$T/big.yaml" >"$T/stdout" 2>"$T/stderr"; echo $? >"$T/rc")
@@ -81,12 +60,12 @@ fi
 
 # --- NaN and inf -------------------------------------------------------------------------
 mutate "$T/n1.json" "d['poses'][2]['T_base_flange'][0][3]=1e200"
-expect_error "translation 1e200" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/n1.json" -o "$T/h.yaml"
+expect_error "translation 1e200" "$T/h.yaml" "a translation over 1e9" "$FLEXVI" calibrate handeye --poses "$T/n1.json" -o "$T/h.yaml"
 awk 'BEGIN{d=0} /distortion_coefficients/{d=1} d&&/data:/{sub(/\[ *[^,]*,/,"[ .nan,"); d=0} {print}' "$CAM" >"$T/nan_cam.yaml"
 grep -q '\.nan' "$T/nan_cam.yaml" || bad "test setup: no NaN in the camera file"
-expect_error "NaN distortion coefficient" "$T/u2" "$FLEXVI" undistort --camera "$T/nan_cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/u2"
+expect_error "NaN distortion coefficient" "$T/u2" "distortion_coefficients holds NaN or infinity" "$FLEXVI" undistort --camera "$T/nan_cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/u2"
 awk 'BEGIN{d=0} /distortion_coefficients/{d=1} d&&/data:/{sub(/\[ *[^,]*,/,"[ .inf,"); d=0} {print}' "$CAM" >"$T/inf_cam.yaml"
-expect_error "inf distortion coefficient" "$T/u3" "$FLEXVI" undistort --camera "$T/inf_cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/u3"
+expect_error "inf distortion coefficient" "$T/u3" "distortion_coefficients holds NaN or infinity" "$FLEXVI" undistort --camera "$T/inf_cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/u3"
 stereo_file() {  # stereo_file OUT T-DATA: a stereo file of two copies of the synthetic camera
   python3 - "$CAM" "$1" "$2" <<'PY'
 import re, sys
@@ -107,22 +86,22 @@ PY
 stereo_file "$T/rig.yaml" "-250., 0., 0."
 stereo_file "$T/rig_t0.yaml" "0., 0., 0."
 printf '700,500,650,500\n' >"$T/pts.csv"
-expect_error "T = 0 in a stereo file" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig_t0.yaml" --points "$T/pts.csv"
-expect_error "--alpha nan" "$T/u4" "$FLEXVI" undistort --camera "$CAM" --images "$T/set/img_000.png" --out-dir "$T/u4" --alpha nan
-expect_error "--alpha nan (rectify)" "$T/r1" "$FLEXVI" rectify --stereo "$T/rig.yaml" --left "$T/set/img_000.png" --right "$T/set/img_001.png" --out-dir "$T/r1" --alpha nan
-expect_error "--blur nan" "$T/s1" "$FLEXVI" synth camera --out "$T/s1" --views 3 --blur nan
-expect_error "--distance inf" "$T/s2.json" "$FLEXVI" synth handeye -o "$T/s2.json" --distance inf
+expect_error "T = 0 in a stereo file" "" "T (the baseline) is zero" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig_t0.yaml" --points "$T/pts.csv"
+expect_error "--alpha nan" "$T/u4" "--alpha: must be a finite number" "$FLEXVI" undistort --camera "$CAM" --images "$T/set/img_000.png" --out-dir "$T/u4" --alpha nan
+expect_error "--alpha nan (rectify)" "$T/r1" "--alpha: must be a finite number" "$FLEXVI" rectify --stereo "$T/rig.yaml" --left "$T/set/img_000.png" --right "$T/set/img_001.png" --out-dir "$T/r1" --alpha nan
+expect_error "--blur nan" "$T/s1" "--blur: must be a finite number" "$FLEXVI" synth camera --out "$T/s1" --views 3 --blur nan
+expect_error "--distance inf" "$T/s2.json" "--distance: must be a finite number" "$FLEXVI" synth handeye -o "$T/s2.json" --distance inf
 
 # --- Bad input accepted silently -------------------------------------------------------
 mutate "$T/b1.json" "d['poses'][3]=[1,2]"
-expect_error "pose entry not an object" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/b1.json" -o "$T/h.yaml"
+expect_error "pose entry not an object" "$T/h.yaml" "pose 3 is not an object" "$FLEXVI" calibrate handeye --poses "$T/b1.json" -o "$T/h.yaml"
 mutate "$T/b2.json" "d['poses'][2].pop('T_object_camera'); d['poses'][5].pop('T_base_flange')"
-expect_error "missing camera pose in one entry, robot pose in another" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/b2.json" -o "$T/h.yaml"
+expect_error "missing camera pose in one entry, robot pose in another" "$T/h.yaml" "pose 2 has no camera pose" "$FLEXVI" calibrate handeye --poses "$T/b2.json" -o "$T/h.yaml"
 grep -q "pose 2" "$T/stderr" && ok || bad "the entry missing a pose is named: $(cat "$T/stderr")"
 mutate "$T/b3.json" "d['poses'][1]['T_base_flange'][0].append(7)"
-expect_error "extra array element" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/b3.json" -o "$T/h.yaml"
+expect_error "extra array element" "$T/h.yaml" "must hold 4 numbers" "$FLEXVI" calibrate handeye --poses "$T/b3.json" -o "$T/h.yaml"
 mutate "$T/b4.json" "d['poses'][0]['T_base_flange']={'translation':[1,2,3],'quaternion_xyzw':[0,0,0,1],'quaternion_wxyz':[1,0,0,0]}"
-expect_error "both quaternion keys" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/b4.json" -o "$T/h.yaml"
+expect_error "both quaternion keys" "$T/h.yaml" "both quaternion_xyzw and quaternion_wxyz are given" "$FLEXVI" calibrate handeye --poses "$T/b4.json" -o "$T/h.yaml"
 python3 - "$T/he.json" "$T/poses.csv" <<'PY'
 import json, sys, math
 d = json.load(open(sys.argv[1]))
@@ -146,10 +125,10 @@ PY
 "$FLEXVI" calibrate handeye --poses "$T/poses.csv" -o "$T/hcsv.yaml" >/dev/null 2>&1 && ok || bad "the CSV form of the synthetic poses is read"
 sed '3s/^\([-0-9.e]*\),/\1abc,/' "$T/poses.csv" >"$T/poses_abc.csv"
 grep -q 'abc' "$T/poses_abc.csv" || bad "test setup: no 1abc cell"
-expect_error "CSV number read by prefix (1abc)" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/poses_abc.csv" -o "$T/h.yaml"
+expect_error "CSV number read by prefix (1abc)" "$T/h.yaml" "is not a finite number" "$FLEXVI" calibrate handeye --poses "$T/poses_abc.csv" -o "$T/h.yaml"
 sed 's/0\., 0\., 1\. \]/0., 0., 2. ]/' "$CAM" >"$T/k22.yaml"
 grep -q '2\. \]' "$T/k22.yaml" || bad "test setup: K[2][2] unchanged"
-expect_error "camera YAML with K[2][2] = 2" "$T/u5" "$FLEXVI" undistort --camera "$T/k22.yaml" --images "$T/set/img_000.png" --out-dir "$T/u5"
+expect_error "camera YAML with K[2][2] = 2" "$T/u5" "its last row must be 0 0 1" "$FLEXVI" undistort --camera "$T/k22.yaml" --images "$T/set/img_000.png" --out-dir "$T/u5"
 python3 - "$CAM" "$T/d15.yaml" <<'PY'
 import re, sys
 cam = open(sys.argv[1]).read()
@@ -157,20 +136,22 @@ cam = re.sub(r"(distortion_coefficients: !!opencv-matrix\s*rows: )\d+(.*?data: \
              lambda m: m.group(1) + "15" + m.group(2) + " " + ", ".join(["0."] * 15) + " ]", cam, flags=re.S)
 open(sys.argv[2], "w").write(cam)
 PY
-expect_error "camera YAML with 15 coefficients" "$T/u6" "$FLEXVI" undistort --camera "$T/d15.yaml" --images "$T/set/img_000.png" --out-dir "$T/u6"
+expect_error "camera YAML with 15 coefficients" "$T/u6" "has 15 coefficients" "$FLEXVI" undistort --camera "$T/d15.yaml" --images "$T/set/img_000.png" --out-dir "$T/u6"
 sed 's/image_width: [0-9]*/image_width: 1000/' "$CAM" >"$T/cam1000.yaml"
-expect_error "--fix-intrinsics with a camera file of another image size" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 \
-  --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" --fix-intrinsics --left-camera "$T/cam1000.yaml" \
+"$FLEXVI" synth camera --out "$T/set_b" --views 3 --seed 5 >/dev/null 2>&1 || bad "synth camera (a second set)"
+for i in 0 1 2; do echo "$T/set/img_00$i.png,$T/set_b/img_00$i.png"; done >"$T/size_pairs.txt"
+expect_error "--fix-intrinsics with a camera file of another image size" "$T/s3.yaml" "is for 1000x1024 images but the images are 1360x1024" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 \
+  --pairs "$T/size_pairs.txt" --fix-intrinsics --left-camera "$T/cam1000.yaml" \
   --right-camera "$T/cam1000.yaml" -o "$T/s3.yaml" --cache "$T/cache"
 mkdir -p "$T/copy" && for i in 0 1 2 3 4; do cp "$T/set/img_00$i.png" "$T/copy/right_00$i.png"; done
-expect_error "left = right (copies)" "$T/s4.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/copy/*.png" -o "$T/s4.yaml" --cache "$T/cache"
-expect_error "left = right (one set twice)" "$T/s5.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" -o "$T/s5.yaml" --cache "$T/cache"
+expect_error "left = right (copies)" "$T/s4.yaml" "hold the same image" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/copy/*.png" -o "$T/s4.yaml" --cache "$T/cache"
+expect_error "left = right (one set twice)" "$T/s5.yaml" "is one file twice" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-4].png" --right "$T/set/img_00[0-4].png" -o "$T/s5.yaml" --cache "$T/cache"
 printf 'xl,yl,xr,yr\n700 500 650 500\n' >"$T/pts_blank.csv"
 "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts_blank.csv" >"$T/tri_blank.txt" 2>/dev/null
 "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts.csv" >"$T/tri_comma.txt" 2>/dev/null
 [ -s "$T/tri_comma.txt" ] && cmp -s "$T/tri_blank.txt" "$T/tri_comma.txt" && ok || bad "triangulate reads '700 500 650 500' as (700, 500, 650, 500)"
 printf '700,500,650\n' >"$T/pts3.csv"
-expect_error "triangulate: three numbers" "" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts3.csv"
+expect_error "triangulate: three numbers" "" "has 3 fields" "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/rig.yaml" --points "$T/pts3.csv"
 mkdir -p "$T/trunc" && cp "$T"/set/img_00[0-3].png "$T/trunc/"
 python3 -c "
 import cv2, sys
@@ -179,7 +160,7 @@ ok, buf = cv2.imencode('.jpg', img)
 open(sys.argv[2], 'wb').write(buf.tobytes()[: len(buf) // 2])" "$T/set/img_004.png" "$T/trunc/img_004.jpg" 2>/dev/null \
   || head -c 20000 "$SHARED/stereo-chessboard-9x7/cam1_014.jpg" >"$T/trunc/img_004.jpg" 2>/dev/null
 if [ -s "$T/trunc/img_004.jpg" ]; then
-  expect_error "truncated JPEG" "$T/c6.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/trunc" -o "$T/c6.yaml" --no-cache
+  expect_error "truncated JPEG" "$T/c6.yaml" "is a truncated JPEG" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/trunc" -o "$T/c6.yaml" --no-cache
   grep -q "img_004.jpg" "$T/stderr" && ok || bad "the truncated JPEG is named"
 fi
 
@@ -187,15 +168,44 @@ fi
 "$FLEXVI" calibrate handeye --poses "$T/he.json" -o "$T/ok.yaml" >/dev/null 2>"$T/stderr" || bad "calibrate handeye"
 grep -qE '^[IWE][0-9]{4} ' "$T/stderr" && bad "glog lines on stderr: $(head -2 "$T/stderr")" || ok
 printf '%%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: [\n' >"$T/broken.yaml"
-expect_error "broken YAML: no raw OpenCV text" "$T/u7" "$FLEXVI" undistort --camera "$T/broken.yaml" --images "$T/set/img_000.png" --out-dir "$T/u7"
+expect_error "broken YAML: no raw OpenCV text" "$T/u7" "cannot parse" "$FLEXVI" undistort --camera "$T/broken.yaml" --images "$T/set/img_000.png" --out-dir "$T/u7"
 printf '{"units": "mm", "poses": [tru' >"$T/broken.json"
-expect_error "broken JSON: no nlohmann error code" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/broken.json" -o "$T/h.yaml"
+expect_error "broken JSON: no nlohmann error code" "$T/h.yaml" "is not valid JSON" "$FLEXVI" calibrate handeye --poses "$T/broken.json" -o "$T/h.yaml"
 head -c 130000 /dev/zero | tr '\0' 'x' >"$T/big_units"
 mutate "$T/m1.json" "d['units']=open('$T/big_units').read()"
-expect_error "130 KB of input is not echoed back" "$T/h.yaml" "$FLEXVI" calibrate handeye --poses "$T/m1.json" -o "$T/h.yaml"
+expect_error "130 KB of input is not echoed back" "$T/h.yaml" "is not a unit name" "$FLEXVI" calibrate handeye --poses "$T/m1.json" -o "$T/h.yaml"
 : >"$T/empty_pairs.txt"
-expect_error "empty pairs file" "$T/s6.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/empty_pairs.txt" -o "$T/s6.yaml"
+expect_error "empty pairs file" "$T/s6.yaml" "names no pairs" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/empty_pairs.txt" -o "$T/s6.yaml"
 grep -q "names no pairs" "$T/stderr" && ok || bad "empty pairs file message: $(cat "$T/stderr")"
+
+# --- Interrupted runs ---------------------------------------------------------------------
+# SIGINT or SIGTERM during a run with several outputs: exit 128 + signal, the old outputs
+# untouched, no hidden temporaries left; a SIGKILLed run's temporaries are removed by the
+# next run writing the same outputs.
+mkdir -p "$T/intr"
+for sig in INT TERM; do
+  echo "old" >"$T/intr/cam.yaml"
+  "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" \
+    -o "$T/intr/cam.yaml" --ros "$T/intr/ros.yaml" --bootstrap-samples 100000 >/dev/null 2>"$T/intr.err" &
+  pid=$!
+  sleep 1.5
+  kill -s "$sig" "$pid"
+  wait "$pid"
+  rc=$?
+  want=$((128 + $(kill -l "$sig")))
+  [ "$rc" -eq "$want" ] && [ "$(cat "$T/intr/cam.yaml")" = "old" ] && [ ! -e "$T/intr/ros.yaml" ] \
+    && [ -z "$(ls -A "$T/intr" | grep -v '^cam.yaml$')" ] && ok \
+    || bad "SIG$sig during calibrate camera: exit $rc (want $want), folder: $(ls -A "$T/intr" | tr '\n' ' ')"
+done
+"$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" \
+  -o "$T/intr/cam.yaml" --bootstrap-samples 100000 >/dev/null 2>&1 &
+pid=$!
+sleep 1.5
+kill -9 "$pid"
+wait "$pid" 2>/dev/null
+"$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/intr/cam.yaml" \
+  --bootstrap-samples 20 >/dev/null 2>&1 && [ "$(ls -A "$T/intr")" = "cam.yaml" ] && ok \
+  || bad "temporaries of a SIGKILLed run are not removed by the next run: $(ls -A "$T/intr" | tr '\n' ' ')"
 
 # --- Real data: stereo pairs shifted by one number --------------------------------------
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
@@ -207,7 +217,7 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
     [ -n "$prev" ] && echo "$prev,${f/cam1_/cam2_}" >>"$T/shift.txt"
     prev=$f
   done
-  expect_error "stereo pairs shifted by one number" "$T/s7.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/shift.txt" -o "$T/s7.yaml" --cache "$T/cache"
+  expect_error "stereo pairs shifted by one number" "$T/s7.yaml" "pairs agree on where the right camera is" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/shift.txt" -o "$T/s7.yaml" --cache "$T/cache"
 else
   echo "SKIP: ../shared/data not found; the shifted-pairs check is skipped"
 fi

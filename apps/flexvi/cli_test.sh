@@ -6,26 +6,8 @@ FLEXVI=$(readlink -f "$1")
 SHARED=${2:-}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+source "$(dirname "$0")/cli_lib.sh"
 
-# expect_error NAME OUTPUT_FILE CMD...: exit 2, one line on stderr, no output file.
-expect_error() {
-  local name=$1 out=$2
-  shift 2
-  "$@" >"$T/stdout" 2>"$T/stderr"
-  local rc=$?
-  local lines
-  lines=$(grep -c 'error' "$T/stderr")
-  if [ "$rc" -ne 2 ]; then bad "$name: exit code $rc, want 2"; return; fi
-  if [ "$lines" -ne 1 ] || [ "$(tail -1 "$T/stderr" | grep -c '^flexvi: error: ')" -ne 1 ]; then
-    bad "$name: want exactly one 'flexvi: error:' line, last"; cat "$T/stderr"; return
-  fi
-  if [ -e "$out" ]; then bad "$name: wrote $out"; return; fi
-  ok
-}
 
 "$FLEXVI" synth camera --out "$T/set" --views 14 --seed 3 >/dev/null || bad "synth camera failed"
 "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam.yaml" \
@@ -67,17 +49,17 @@ grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "
 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/c2.yaml" --cache "$T/cache" >/dev/null 2>&1
 [ "$(ls "$T/cache" | wc -l)" -eq 14 ] && ok || bad "cache holds one entry per image"
 
-expect_error "glob matches nothing" "$T/o1.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.bmp" -o "$T/o1.yaml"
-expect_error "missing folder" "$T/o2.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/nope/*.png" -o "$T/o2.yaml"
-expect_error "wrong pattern" "$T/o3.yaml" "$FLEXVI" calibrate camera --images "$T/set/img_00[0-2].png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
-expect_error "malformed pattern" "$T/o4.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern 9x7 -o "$T/o4.yaml"
-expect_error "no --pattern" "$T/o9.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/o9.yaml" --no-cache
-expect_error "too few views" "$T/o5.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
-expect_error "unknown option" "$T/o6.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"
+expect_error "glob matches nothing" "$T/o1.yaml" "matches no image files" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.bmp" -o "$T/o1.yaml"
+expect_error "missing folder" "$T/o2.yaml" "does not exist: check the image path" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/nope/*.png" -o "$T/o2.yaml"
+expect_error "wrong pattern" "$T/o3.yaml" "was found in none of the 3 images" "$FLEXVI" calibrate camera --images "$T/set/img_00[0-2].png" --pattern chessboard:8x5:20 -o "$T/o3.yaml" --no-cache
+expect_error "malformed pattern" "$T/o4.yaml" "is not of the form kind:COLSxROWS:SPACING" "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern 9x7 -o "$T/o4.yaml"
+expect_error "no --pattern" "$T/o9.yaml" "--pattern is required" "$FLEXVI" calibrate camera --images "$T/set/*.png" -o "$T/o9.yaml" --no-cache
+expect_error "too few views" "$T/o5.yaml" "calibration needs at least 3" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/img_00[01].png" -o "$T/o5.yaml" --no-cache
+expect_error "unknown option" "$T/o6.yaml" "--frobnicate" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --frobnicate -o "$T/o6.yaml"
 mkdir -p "$T/corrupt" && cp "$T/set/img_000.png" "$T/set/img_001.png" "$T/set/img_002.png" "$T/corrupt/" && echo junk >"$T/corrupt/img_003.png"
-expect_error "corrupt image" "$T/o7.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/corrupt/*.png" -o "$T/o7.yaml" --no-cache
-expect_error "output folder missing" "$T/no/o8.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
-expect_error "missing camera file" "$T/u" "$FLEXVI" undistort --camera "$T/none.yaml" --images "$T/set/img_000.png" --out-dir "$T/u"
+expect_error "corrupt image" "$T/o7.yaml" "cannot decode image" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/corrupt/*.png" -o "$T/o7.yaml" --no-cache
+expect_error "output folder missing" "$T/no/o8.yaml" "does not exist (create it first)" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/no/o8.yaml" --no-cache
+expect_error "missing camera file" "$T/u" "camera file" "$FLEXVI" undistort --camera "$T/none.yaml" --images "$T/set/img_000.png" --out-dir "$T/u"
 
 # The demo: recovered values against the truth in std devs, and what that means.
 "$FLEXVI" demo --out "$T/demo" --views 16 --seed 2 >"$T/demo.txt" 2>/dev/null || bad "demo"
@@ -137,12 +119,12 @@ assert "refined on its corners" in r["std_dev_method"] and r["std_dev_covariance
 assert max(abs(x[i][j] - truth[i][j]) for i in range(3) for j in range(3)) < 0.002
 PY
 printf '{"units": "mm", "poses": [{"T_base_flange": [[1.3,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}, {"T_base_flange": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_object_camera": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}' >"$T/bad_rot.json"
-expect_error "non-orthonormal rotation" "$T/h1.yaml" "$FLEXVI" calibrate handeye --poses "$T/bad_rot.json" -o "$T/h1.yaml"
+expect_error "non-orthonormal rotation" "$T/h1.yaml" "rotation is not orthonormal" "$FLEXVI" calibrate handeye --poses "$T/bad_rot.json" -o "$T/h1.yaml"
 python3 -c "import json,sys; d=json.load(open(sys.argv[1])); d['poses']=d['poses'][:2]; json.dump(d,open(sys.argv[2],'w'))" "$T/he.json" "$T/two.json"
-expect_error "fewer than three poses" "$T/h2.yaml" "$FLEXVI" calibrate handeye --poses "$T/two.json" -o "$T/h2.yaml"
-expect_error "missing pose file" "$T/h3.yaml" "$FLEXVI" calibrate handeye --poses "$T/none.json" -o "$T/h3.yaml"
+expect_error "fewer than three poses" "$T/h2.yaml" "hand-eye calibration needs at least 3" "$FLEXVI" calibrate handeye --poses "$T/two.json" -o "$T/h2.yaml"
+expect_error "missing pose file" "$T/h3.yaml" "cannot read" "$FLEXVI" calibrate handeye --poses "$T/none.json" -o "$T/h3.yaml"
 "$FLEXVI" synth handeye -o "$T/flat.json" --max-rotation 0.5 --rotation-noise 0 --translation-noise 0 >/dev/null
-expect_error "degenerate motions" "$T/h4.yaml" "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h4.yaml"
+expect_error "degenerate motions" "$T/h4.yaml" "degenerate motions" "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h4.yaml"
 "$FLEXVI" calibrate handeye --poses "$T/flat.json" -o "$T/h5.yaml" --allow-degenerate >/dev/null 2>&1 && grep -q "warnings" "$T/h5.yaml" && ok || bad "--allow-degenerate keeps the warning"
 
 # True intrinsics on the synthetic set: the files and their columns.
@@ -163,7 +145,7 @@ grep -q '^unit: mm' "$T/ti/camera.yaml" && grep -q '^pattern: "chessboard:9x7:20
   && grep -q '^intrinsics_std_dev:' "$T/ti/camera.yaml" && grep -q '^std_dev_method:' "$T/ti/camera.yaml" \
   && grep -q '^method: "true intrinsics: means of .* model OpenCV' "$T/ti/camera.yaml" && ok || bad "true-intrinsics camera.yaml"
 if command -v gnuplot >/dev/null; then [ -s "$T/ti/hist_fx.png" ] && [ -s "$T/ti/spread_vs_size.png" ] && ok || bad "figures"; fi
-expect_error "subset larger than the views" "$T/ti2/summary.json" "$FLEXVI" experiment true-intrinsics --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
+expect_error "subset larger than the views" "$T/ti2/summary.json" "subsets of 40 need at least that many" "$FLEXVI" experiment true-intrinsics --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" --out "$T/ti2" --size 40
 
 # Hand-eye outliers on a synthetic set with planted outlier poses.
 "$FLEXVI" synth handeye -o "$T/heo.json" --outliers 3 --seed 5 >/dev/null
@@ -199,12 +181,13 @@ distortion_coefficients: !!opencv-matrix
    data: [ 0., 0., 0., 0., 0. ]
 YAML
 "$FLEXVI" synth camera --out "$T/small" --camera "$T/small_cam.yaml" --views 4 --min-distance 800 --max-distance 1000 >/dev/null 2>&1 || bad "synth with a camera file"
-expect_error "stereo image sizes differ" "$T/s1.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/small/*.png" -o "$T/s1.yaml" --no-cache
+expect_error "stereo image sizes differ" "$T/s1.yaml" "both cameras must have one image size" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/small/*.png" -o "$T/s1.yaml" --no-cache
 mkdir -p "$T/other" && cp "$T/set/img_000.png" "$T/other/view_900.png"
-expect_error "no common pairs" "$T/s2.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/other/*.png" -o "$T/s2.yaml" --no-cache
+expect_error "no common pairs" "$T/s2.yaml" "share no number" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[0-3].png" --right "$T/other/*.png" -o "$T/s2.yaml" --no-cache
 printf '%s,%s\n' "$T/set/img_000.png" "$T/set/missing.png" >"$T/pairs.txt"
-expect_error "pairs list names a missing file" "$T/s3.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/pairs.txt" -o "$T/s3.yaml"
-expect_error "too few pairs" "$T/s4.yaml" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$T/set/img_00[01].png" --right "$T/set/img_00[01].png" -o "$T/s4.yaml" --no-cache
+expect_error "pairs list names a missing file" "$T/s3.yaml" "names a missing file" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/pairs.txt" -o "$T/s3.yaml"
+printf '%s\n' "$T/set/img_000.png,$T/set/img_002.png" "$T/set/img_001.png,$T/set/img_003.png" >"$T/two_pairs.txt"
+expect_error "too few pairs" "$T/s4.yaml" "stereo calibration needs at least 3" "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --pairs "$T/two_pairs.txt" -o "$T/s4.yaml" --no-cache
 
 # --- Hostile outputs and resources (issue 10; docs/bad-input.md) ---
 # expect_unchanged NAME FILE CONTENT CMD...: exit 2 and FILE still holds CONTENT.
@@ -233,12 +216,12 @@ PY
 "$FLEXVI" experiment handeye-outliers --poses "$T/units.json" --out "$T/inj/units" >/dev/null 2>&1
 [ ! -e "$T/inj/PWNED2" ] && ok || bad "script injection through the pose file's units"
 # Unbounded time and memory: stated limits, checked before the work.
-expect_error "thresholds beyond the limit" "$T/thr" timeout 20 "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:1e12:1e-3
-expect_error "thresholds nan" "$T/thr" "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:nan:1
+expect_error "thresholds beyond the limit" "$T/thr" "the limit is 1000" timeout 20 "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:1e12:1e-3
+expect_error "thresholds nan" "$T/thr" "is not from:to:step with finite numbers" "$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/thr" --thresholds 0:nan:1
 "$FLEXVI" synth handeye -o "$T/many.json" --poses 1001 --seed 4 >/dev/null || bad "synth 1001 poses"
-expect_error "all pairs beyond the pose limit" "$T/many.yaml" timeout 60 "$FLEXVI" calibrate handeye --poses "$T/many.json" -o "$T/many.yaml"
+expect_error "all pairs beyond the pose limit" "$T/many.yaml" "all pairs are limited to 1000 poses" timeout 60 "$FLEXVI" calibrate handeye --poses "$T/many.json" -o "$T/many.yaml"
 "$FLEXVI" calibrate handeye --poses "$T/many.json" --pairs consecutive -o "$T/many.yaml" >/dev/null 2>&1 && ok || bad "1001 poses, consecutive pairs"
-expect_error "outlier experiment beyond the pose limit" "$T/many_out" timeout 60 "$FLEXVI" experiment handeye-outliers --poses "$T/many.json" --out "$T/many_out"
+expect_error "outlier experiment beyond the pose limit" "$T/many_out" "takes at most 300 poses" timeout 60 "$FLEXVI" experiment handeye-outliers --poses "$T/many.json" --out "$T/many_out"
 python3 - "$T/set/img_000.png" "$T/huge.png" <<'PY'
 import struct, sys, zlib
 b = bytearray(open(sys.argv[1], "rb").read())
@@ -246,13 +229,13 @@ b[16:24] = struct.pack(">II", 20000, 15059)          # IHDR width, height
 b[29:33] = struct.pack(">I", zlib.crc32(bytes(b[12:29])))
 open(sys.argv[2], "wb").write(b)
 PY
-expect_error "image beyond the pixel limit" "$T/huge.yaml" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/huge.png" -o "$T/huge.yaml" --no-cache
+expect_error "image beyond the pixel limit" "$T/huge.yaml" "flexvi decodes at most 150 megapixels" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/huge.png" -o "$T/huge.yaml" --no-cache
 grep -q "megapixels" "$T/stderr" && ok || bad "pixel limit message"
-expect_error "undistort beyond the pixel limit" "$T/huge_u" timeout 20 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/huge.png" --out-dir "$T/huge_u"
+expect_error "undistort beyond the pixel limit" "$T/huge_u" "flexvi decodes at most 150 megapixels" timeout 20 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/huge.png" --out-dir "$T/huge_u"
 for k in $(seq 5000); do echo "set/img_000.png"; done >"$T/dups.txt"
-expect_error "one image listed 5000 times" "$T/dups.yaml" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/dups.txt" -o "$T/dups.yaml" --no-cache
+expect_error "one image listed 5000 times" "$T/dups.yaml" "are the same file" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/dups.txt" -o "$T/dups.yaml" --no-cache
 mkdir -p "$T/copies" && cp "$T"/set/img_00[0-4].png "$T/copies/" && cp "$T/set/img_001.png" "$T/copies/copy.png"
-expect_error "a copy under another name" "$T/copies.yaml" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/copies" -o "$T/copies.yaml" --no-cache
+expect_error "a copy under another name" "$T/copies.yaml" "hold the same image" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/copies" -o "$T/copies.yaml" --no-cache
 # Damaged outputs: a later output's failure leaves the earlier ones as they were.
 echo old >"$T/keep.yaml" && mkdir -p "$T/a_folder"
 expect_unchanged "camera: --ros onto a folder" "$T/keep.yaml" old "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/keep.yaml" --ros "$T/a_folder"
@@ -262,15 +245,15 @@ echo old >"$T/link_target.yaml" && ln -s "$T/link_target.yaml" "$T/link.yaml"
 expect_unchanged "-o onto a symlink" "$T/link_target.yaml" old "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/link.yaml"
 [ -L "$T/link.yaml" ] && ok || bad "the symlink was replaced"
 mkfifo "$T/fifo.yaml"
-expect_error "-o onto a FIFO" "$T/none" timeout 60 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/fifo.yaml"
+expect_error "-o onto a FIFO" "$T/none" "it is not a regular file" timeout 60 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" --cache "$T/cache" -o "$T/fifo.yaml"
 [ -p "$T/fifo.yaml" ] && ok || bad "the FIFO was replaced"
-expect_error "-o onto a device" "$T/none" "$FLEXVI" synth handeye -o /dev/null
+expect_error "-o onto a device" "$T/none" "it is not a regular file" "$FLEXVI" synth handeye -o /dev/null
 # Per-image outputs: every image or none, and no folder before the inputs are checked.
-expect_error "undistort with a corrupt image" "$T/u_corrupt" "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_corrupt"
-expect_error "detect --draw with a corrupt image" "$T/d_corrupt" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/corrupt" --no-cache --draw "$T/d_corrupt" -o "$T/d_corrupt.json"
+expect_error "undistort with a corrupt image" "$T/u_corrupt" "cannot decode image" "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_corrupt"
+expect_error "detect --draw with a corrupt image" "$T/d_corrupt" "cannot decode image" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/corrupt" --no-cache --draw "$T/d_corrupt" -o "$T/d_corrupt.json"
 [ ! -e "$T/d_corrupt.json" ] && ok || bad "detect wrote its JSON"
-expect_error "stereo-repeatability with missing images" "$T/sr_bad" "$FLEXVI" experiment stereo-repeatability --pattern chessboard:9x7:20 --left "$T/nope/*.png" --right "$T/set/*.png" --out "$T/sr_bad"
-expect_error "true-intrinsics with a bad pattern" "$T/ti_bad" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --pattern 9x7 --out "$T/ti_bad"
+expect_error "stereo-repeatability with missing images" "$T/sr_bad" "does not exist: check the image path" "$FLEXVI" experiment stereo-repeatability --pattern chessboard:9x7:20 --left "$T/nope/*.png" --right "$T/set/*.png" --out "$T/sr_bad"
+expect_error "true-intrinsics with a bad pattern" "$T/ti_bad" "is not of the form kind:COLSxROWS:SPACING" "$FLEXVI" experiment true-intrinsics --images "$T/set/*.png" --pattern 9x7 --out "$T/ti_bad"
 mkdir -p "$T/u_keep" && echo old >"$T/u_keep/img_000.png"
 expect_unchanged "undistort into a folder: nothing replaced on failure" "$T/u_keep/img_000.png" old "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/corrupt" --out-dir "$T/u_keep"
 [ -z "$(ls -A "$T/inj" | grep flexvi-)" ] && [ -z "$(ls -A "$T" | grep flexvi-)" ] && ok || bad "temporaries left behind"

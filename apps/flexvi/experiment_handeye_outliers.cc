@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -132,7 +133,7 @@ void Run(const HandEyeOutliersArgs& a) {
                                  {"T_flange_camera", MatrixJson(r.pose_rejection.X.Matrix())}};
   outputs.Write(a.out_dir + "/sweep.csv", csv.str());
   outputs.Write(a.out_dir + "/comparison.md", table.str());
-  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   std::string error;
   WriteLineFigure(&outputs, a.out_dir, "var_sum_vs_threshold", sum, &error, false);
   WriteLineFigure(&outputs, a.out_dir, "variance_components_vs_threshold", parts, &error, false);

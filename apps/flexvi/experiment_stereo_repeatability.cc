@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -63,7 +64,7 @@ void Run(const StereoRepeatabilityArgs& a) {
       {"F_normalisation", "F33 = 1; elements row-major"},
       {"unit", pattern.unit}};
   outputs.Write(a.out_dir + "/runs.csv", csv.str());
-  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
                "element of F (row-major, 1..8)", "variance", {}, {{"repeatable", {}}, {"plain", {}}}, true};
   for (int i = 0; i < 8; ++i) {

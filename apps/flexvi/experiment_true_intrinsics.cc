@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -88,15 +89,9 @@ void Run(const TrueIntrinsicsArgs& a) {
                                          : "OpenCV (flat board, no corner rejection: the 2014 method)";
   MonoCalibrationResult default_all;
   if (!a.full_model) default_all = CalibrateCamera(views, w, h, MonoCalibrationOptions());
-  // The fitted means' own uncertainty: the subsets together use every image about equally,
-  // so the means are about as precise as one calibration on all N images; a calibration's
-  // spread falls as 1 / sqrt(images), hence the n-image subsets' spread times sqrt(n / N).
-  const double to_all = std::sqrt(static_cast<double>(a.size) / static_cast<double>(views.size()));
   std::vector<double> mean_std_dev;
-  for (int c = 1; c < kTrueIntrinsicsColumns; ++c) mean_std_dev.push_back(r.fits[c].std * to_all);
-  const std::string std_dev_method = "spread of the " + std::to_string(r.runs_kept) + " kept " +
-                                     std::to_string(a.size) + "-image subset calibrations x sqrt(" +
-                                     std::to_string(a.size) + " / " + std::to_string(views.size()) + " images)";
+  for (int c = 1; c < kTrueIntrinsicsColumns; ++c) mean_std_dev.push_back(r.fits[c].std_of_mean);
+  const std::string& std_dev_method = r.std_of_mean_method;
 
   using nlohmann::json;
   const auto& names = TrueIntrinsicsColumnNames();
@@ -162,7 +157,7 @@ void Run(const TrueIntrinsicsArgs& a) {
   }
 
   outputs.Write(a.out_dir + "/runs.csv", RunsCsv(r));
-  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   outputs.Write(a.out_dir + "/camera.yaml",
                 EstimatedCameraToOpenCVYaml(r.camera,
                                                   pattern,

@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -69,11 +70,11 @@ void Run(const LocateArgs& a) {
                       {"rms_px", rms},
                       {"homography_target_to_undistorted_px", MatrixJson(he)},
                       {"image", d.file}};
-  const std::string text = j.dump(1) + "\n";
+  const std::string text = FiniteJsonText(j) + "\n";
   if (!a.output.empty()) outputs.Write(a.output, text);
   outputs.Commit();
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << FiniteJsonText(j) << "\n";
     return;
   }
   const Eigen::Matrix4d m = T.Matrix();

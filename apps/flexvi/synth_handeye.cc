@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/synth/handeye_poses.h"
 
@@ -25,7 +26,7 @@ void Run(const SynthHandEyeArgs& a) {
   doc["truth"] = {{"T_flange_camera", MatrixJson(s.T_flange_camera.Matrix())},
                   {"T_base_target", MatrixJson(s.T_base_target.Matrix())},
                   {"outlier_poses", s.outliers}};
-  outputs.Write(a.output, doc.dump(1));
+  outputs.Write(a.output, FiniteJsonText(doc));
   outputs.Commit();
   std::printf("wrote %zu poses (%zu outliers) to %s; the truth is in its \"truth\" entry\n",
               s.poses.T_base_flange.size(), s.outliers.size(), a.output.c_str());
