@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
 
@@ -270,11 +271,10 @@ std::string PoseSetToJson(const PoseSet& poses) {
   for (size_t i = 0; i < poses.T_base_flange.size(); ++i)
     list.push_back({{"T_base_flange", matrix(poses.T_base_flange[i])},
                     {"T_object_camera", matrix(poses.T_camera_target[i].Inverse())}});
-  return json({{"units", poses.unit},
+  return FiniteJsonText(json({{"units", poses.unit},
                {"convention", "T_base_flange: flange pose in the base frame; T_object_camera: camera "
                               "pose in the object frame (inverse of T_camera_object)"},
-               {"poses", list}})
-      .dump(1);
+               {"poses", list}}));
 }
 
 }  // namespace flexvi

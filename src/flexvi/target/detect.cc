@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/image_header.h"
 #include "flexvi/core/parallel.h"
@@ -300,7 +301,7 @@ std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection
   json images = json::array();
   for (const auto& d : detections) images.push_back(DetectionToJson(d));
   j["images"] = images;
-  return j.dump(1);
+  return FiniteJsonText(j);
 }
 
 std::vector<Detection> DetectionsFromJson(const std::string& text, Pattern* pattern) {
