@@ -3,5 +3,5 @@ flexvi_area(experiments
   DEPS flexvi_calib flexvi_handeye flexvi_core
   TESTS true_intrinsics_test.cc handeye_outliers_test.cc stereo_repeatability_test.cc)
 if(TARGET flexvi_experiments_test)
-  target_link_libraries(flexvi_experiments_test PRIVATE flexvi_synth)
+  target_link_libraries(flexvi_experiments_test PRIVATE flexvi_synth flexvi_target)
 endif()

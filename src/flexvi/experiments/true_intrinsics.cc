@@ -135,6 +135,15 @@ TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>&
   std::array<double, kNumIntrinsics> p{};
   for (int k = 0; k < 9; ++k) p[k] = r.fits[1 + k].mean;
   r.camera = Camera(width, height, DistortionModel::kOpenCV5, p);
+  // The subsets together use every image about equally, so the means are about as precise
+  // as one calibration on all N images; a calibration's spread falls as 1 / sqrt(images),
+  // hence the n-image subsets' spread times sqrt(n / N). Checked against the scatter of
+  // disjoint image sets in TrueIntrinsicsRealTest.
+  const double to_all = std::sqrt(static_cast<double>(o.subset_size) / static_cast<double>(views.size()));
+  for (auto& fit : r.fits) fit.std_of_mean = fit.std * to_all;
+  r.std_of_mean_method = "spread of the " + std::to_string(r.runs_kept) + " kept " + std::to_string(o.subset_size) +
+                         "-image subset calibrations x sqrt(" + std::to_string(o.subset_size) + " / " +
+                         std::to_string(views.size()) + " images)";
   return r;
 }
 

@@ -34,6 +34,7 @@ struct ParameterFit {
   double mean = 0;
   double std = 0;             // sample standard deviation of the kept runs
   int outside = 0;            // runs this parameter put outside the band at some round
+  double std_of_mean = 0;     // the mean's own std dev: std * sqrt(subset size / all views)
 };
 
 struct TrueIntrinsicsResult {
@@ -44,6 +45,7 @@ struct TrueIntrinsicsResult {
   std::array<ParameterFit, kTrueIntrinsicsColumns> fits;
   int runs_kept = 0, runs_dropped = 0, rounds = 0;
   Camera camera;                                                 // the fitted means
+  std::string std_of_mean_method;                                // how std_of_mean is computed
 };
 
 // `count` distinct subsets of `size` indices out of [0, total), sorted within each subset;

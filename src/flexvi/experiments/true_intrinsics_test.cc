@@ -2,10 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <random>
 #include <set>
 
+#include "flexvi/core/files.h"
 #include "flexvi/synth/projected_views.h"
+#include "flexvi/target/detect.h"
 
 namespace flexvi {
 namespace {
@@ -46,6 +51,61 @@ TEST(TrueIntrinsicsTest, MeansBeatASingleSubsetCalibration) {
   const auto again = EstimateTrueIntrinsics(views, truth.width(), truth.height(), o);
   EXPECT_EQ(again.fits[1].mean, r.fits[1].mean);
   EXPECT_EQ(again.runs_kept, r.runs_kept);
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// Issue 9: true-intrinsics' std dev of the means (the subsets' spread x sqrt(n / N)) must
+// predict how much the means of independent image sets scatter. Camera 1's 120 real views
+// are split into 4 disjoint sets of 30, several times over; on each set the experiment runs
+// as the CLI does (100 subsets of 12); the scatter of the 4 sets' means against the RMS of
+// their predicted std devs, pooled over the partitions, for fx, fy, cx and cy: within a
+// factor 1.5 either way.
+TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  const Pattern board = Pattern::Parse("chessboard:9x7:20");
+  const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), board, DetectorOptions());
+  const auto views = ViewsFromDetections(board, detections);
+  ASSERT_GE(views.size(), 115u);
+  const int sets = 4, set_size = 30, partitions = 5;
+  std::array<double, 4> scatter_var{}, predicted_sq{};
+  std::mt19937 rng(11);
+  for (int p = 0; p < partitions; ++p) {
+    std::vector<int> order(views.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<std::array<double, 4>> means;
+    for (int k = 0; k < sets; ++k) {
+      std::vector<ViewObservations> set;
+      for (int i = 0; i < set_size; ++i) set.push_back(views[order[k * set_size + i]]);
+      TrueIntrinsicsOptions o;
+      o.seed = 100 + p * sets + k;
+      const auto r = EstimateTrueIntrinsics(set, detections[0].width, detections[0].height, o);
+      means.push_back({r.fits[1].mean, r.fits[2].mean, r.fits[3].mean, r.fits[4].mean});
+      for (int c = 0; c < 4; ++c) predicted_sq[c] += r.fits[1 + c].std_of_mean * r.fits[1 + c].std_of_mean;
+    }
+    for (int c = 0; c < 4; ++c) {
+      double mean = 0, var = 0;
+      for (const auto& m : means) mean += m[c] / sets;
+      for (const auto& m : means) var += (m[c] - mean) * (m[c] - mean) / (sets - 1);
+      scatter_var[c] += var / partitions;
+    }
+  }
+  const char* names[] = {"fx", "fy", "cx", "cy"};
+  for (int c = 0; c < 4; ++c) {
+    const double predicted = std::sqrt(predicted_sq[c] / (sets * partitions));
+    const double scatter = std::sqrt(scatter_var[c]);
+    const double ratio = predicted / scatter;
+    std::printf("%s: predicted std of the mean %.3f px, scatter of disjoint sets' means %.3f px, ratio %.2f\n",
+                names[c], predicted, scatter, ratio);
+    EXPECT_GT(ratio, 1 / 1.5) << names[c];
+    EXPECT_LT(ratio, 1.5) << names[c];
+  }
 }
 
 }  // namespace
