@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <tuple>
 
@@ -319,12 +320,23 @@ void FiguresFromCovariance(const Eigen::MatrixXd& cov, const SharedLayout& l, co
   (*sd)[2 * kNumIntrinsics + 6] = std::sqrt(std::max(0.0, g.dot(ct * g)));
 }
 
+// The metric depth step as a bootstrap resample repeats it: the mean neighbour-distance
+// error of a state over a (resampled) list of pairs, and the error's slope per unit focal
+// scale at the full data's solution (from the step's last secant).
+struct MetricResample {
+  bool applied = false;
+  double slope = 0;
+  std::function<double(const JointState&, const std::vector<int>&)> mean_error;
+};
+
 // Both std devs of a stereo result: the covariance's, and (when asked) the bootstrap's over
 // the used pairs, each resample re-solved from the final state with the pairs and corners
-// kept (the reprojection optimum: the metric depth step is not repeated).
+// kept. Where the metric depth step was applied, each resample repeats it to first order:
+// its focal lengths are scaled by 1 - e / slope, e the resample's own mean
+// neighbour-distance error, so the step's uncertainty is in the focal lengths' std dev.
 void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const std::vector<int>& used,
                          const StereoCalibrationOptions& o, const BoardExtent& extent, const JointState& s,
-                         StereoCalibrationResult* result) {
+                         const MetricResample& metric, StereoCalibrationResult* result) {
   const StdDevOptions& so = o.mono.std_dev_options;
   const SharedLayout layout = Layout(o);
   // Statuses: fixed where held, else from the covariance.
@@ -397,6 +409,14 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
       return;  // counted below
     }
     not_converged[b] = !copy.converged;
+    if (metric.applied) {
+      const double scale = 1.0 - metric.mean_error(copy, resample) / metric.slope;
+      if (!std::isfinite(scale)) return;  // counted as failed below
+      for (int k = 0; k < 2; ++k) {
+        copy.left[k] *= scale;
+        copy.right[k] *= scale;
+      }
+    }
     samples[b] = ReportedFigures(copy);
   });
   std::vector<std::vector<double>> good;
@@ -407,8 +427,9 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
     unconverged += not_converged[b];
   }
   char method[200];
-  std::snprintf(method, sizeof(method), "bootstrap over pairs (%zu resamples of %d pairs, seed %llu)", good.size(), n,
-                static_cast<unsigned long long>(so.seed));
+  std::snprintf(method, sizeof(method), "bootstrap over pairs (%zu resamples of %d pairs, seed %llu%s)", good.size(), n,
+                static_cast<unsigned long long>(so.seed),
+                metric.applied ? "; each repeats the metric depth step to first order" : "");
   result->std_dev_method = method;
   if (good.size() < counts.size())
     result->warnings.push_back(std::to_string(counts.size() - good.size()) + " of " + std::to_string(counts.size()) +
@@ -680,21 +701,25 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   // of the calibration pairs do. Scale both cameras' fx, fy until those distances match the
   // target's on average (secant steps; the mean error is nearly linear in the scale), the
   // other parameters re-solved with the focal lengths held.
+  MetricResample metric_resample;
   if (metric) {
     const auto neighbours = TargetNeighbourPairs(work.front().object_points);
     // The used pairs' mean neighbour-distance error (NeighbourDistanceErrors, the
     // definition `check stereo` uses), over the neighbours whose four corners are kept,
     // with each pair's board pose from the joint solve.
-    auto mean_distance_error = [&]() {
-      const auto [l, r, rg] = current();
+    auto mean_distance_error_of = [&, neighbours](const JointState& state, const std::vector<int>& set) {
+      const Camera l = Model(left, state.left, o.mono), r = Model(right, state.right, o.mono);
+      const Rigid3 rg = FromRotationVectorTranslation(state.rig);
       double sum = 0;
       int count = 0;
-      for (int v : used) {
+      for (int v : set) {
         std::vector<std::pair<int, int>> kept;
         for (const auto& [a, b] : neighbours)
-          if (s.active_left[v][a] && s.active_left[v][b] && s.active_right[v][a] && s.active_right[v][b])
+          if (state.active_left[v][a] && state.active_left[v][b] && state.active_right[v][a] &&
+              state.active_right[v][b])
             kept.emplace_back(a, b);
-        for (double e : NeighbourDistanceErrors({l, r, rg}, FromRotationVectorTranslation(s.poses[v]), work[v].object_points,
+        for (double e : NeighbourDistanceErrors({l, r, rg}, FromRotationVectorTranslation(state.poses[v]),
+                                                work[v].object_points,
                                                 work[v].left_points, work[v].right_points, kept)) {
           sum += e;
           ++count;
@@ -702,6 +727,7 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
       }
       return count > 0 ? sum / count : 0.0;
     };
+    auto mean_distance_error = [&]() { return mean_distance_error_of(s, used); };
     const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;
     if (before_metric) {
       const auto [l, r, rg] = current();
@@ -752,6 +778,9 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
     }
     result.focal_scale = k1;
     result.metric_bias_after = e1;
+    const double slope = k1 != k0 ? (e1 - e0) / (k1 - k0) : 0.0;
+    if (k1 != 1.0 && std::isfinite(slope) && slope != 0.0)
+      metric_resample = {true, slope, mean_distance_error_of};
   }
 
   result.left = Model(left, s.left, o.mono);
@@ -792,7 +821,7 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   if (!result.converged)
     result.warnings.push_back("the stereo solver did not converge (" + result.solver_message +
                               "): the result may be off its optimum; raise max_iterations or check the pairs");
-  if (o.mono.compute_std_dev) ComputeStereoStdDev(work, used, o, extent, s, &result);
+  if (o.mono.compute_std_dev) ComputeStereoStdDev(work, used, o, extent, s, metric_resample, &result);
   return result;
 }
 

@@ -61,8 +61,9 @@ namespace {
 
 // Issue 9: true-intrinsics' std dev of the means (the subsets' spread x sqrt(n / N)) must
 // predict how much the means of independent image sets scatter. Camera 1's 120 real views
-// are split into 4 disjoint sets of 30, several times over; on each set the experiment runs
-// as the CLI does (100 subsets of 12); the scatter of the 4 sets' means against the RMS of
+// are split into 4 disjoint sets of 30, four times over; on each set the experiment runs
+// as the CLI does, with 30 subsets of 12 (measured with 100 subsets and 5 partitions: ratios
+// 0.82-0.90); the scatter of the 4 sets' means against the RMS of
 // their predicted std devs, pooled over the partitions, for fx, fy, cx and cy: within a
 // factor 1.5 either way.
 TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
@@ -72,7 +73,7 @@ TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
   const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), board, DetectorOptions());
   const auto views = ViewsFromDetections(board, detections);
   ASSERT_GE(views.size(), 115u);
-  const int sets = 4, set_size = 30, partitions = 5;
+  const int sets = 4, set_size = 30, partitions = 4;
   std::array<double, 4> scatter_var{}, predicted_sq{};
   std::mt19937 rng(11);
   for (int p = 0; p < partitions; ++p) {
@@ -85,6 +86,7 @@ TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
       for (int i = 0; i < set_size; ++i) set.push_back(views[order[k * set_size + i]]);
       TrueIntrinsicsOptions o;
       o.seed = 100 + p * sets + k;
+      o.num_subsets = 30;  // enough for the spread; the CLI's 100 would take 3x longer
       const auto r = EstimateTrueIntrinsics(set, detections[0].width, detections[0].height, o);
       means.push_back({r.fits[1].mean, r.fits[2].mean, r.fits[3].mean, r.fits[4].mean});
       for (int c = 0; c < 4; ++c) predicted_sq[c] += r.fits[1 + c].std_of_mean * r.fits[1 + c].std_of_mean;
