@@ -62,8 +62,8 @@ namespace {
 // Issue 9: true-intrinsics' std dev of the means (the subsets' spread x sqrt(n / N)) must
 // predict how much the means of independent image sets scatter. Camera 1's 120 real views
 // are split into 4 disjoint sets of 30, four times over; on each set the experiment runs
-// as the CLI does, with 30 subsets of 12 (measured with 100 subsets and 5 partitions: ratios
-// 0.82-0.90); the scatter of the 4 sets' means against the RMS of
+// as the CLI does, with 30 subsets of 12 (ratios 0.83-1.07; with 100 subsets and 5
+// partitions 0.82-0.90); the scatter of the 4 sets' means against the RMS of
 // their predicted std devs, pooled over the partitions, for fx, fy, cx and cy: within a
 // factor 1.5 either way.
 TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
