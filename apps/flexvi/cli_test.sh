@@ -377,6 +377,9 @@ for kind in ("repeatable", "plain"):
 PY
   "$FLEXVI" rectify --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --out-dir "$T/rect" >/dev/null \
     && [ -s "$T/rect/cam1_014_rectified.png" ] && ok || bad "rectify"
+  echo "$D/cam1_014.jpg,$D/cam2_014.jpg" >"$T/rect_pairs.txt"
+  "$FLEXVI" rectify --stereo "$T/stereo.yaml" --pairs "$T/rect_pairs.txt" --out-dir "$T/rect_p" >/dev/null \
+    && cmp -s "$T/rect/cam1_014_rectified.png" "$T/rect_p/cam1_014_rectified.png" && ok || bad "rectify --pairs"
   "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" --cache "$T/cache" \
     2>/dev/null | tail -n +2 | wc -l | grep -q '^63$' && ok || bad "triangulate the target's 63 corners"
   "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$D/cam1_0*.jpg" -o "$T/real.yaml" \

@@ -60,8 +60,8 @@ void StereoImageArgs::Add(CLI::App* cmd) {
   cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
 }
 
-DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern) {
-  DetectedPairs out;
+std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,
+                                                                 std::vector<std::string>* unmatched) {
   std::vector<std::pair<std::string, std::string>> files;
   if (!a.pairs_file.empty()) {
     files = ParsePairsList(ReadFile(a.pairs_file), a.pairs_file);
@@ -70,9 +70,15 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
               "pairs list " + Quote(a.pairs_file) + " names a missing file in " + Quote(l + "," + r));
   } else {
     Require(!a.left.empty() && !a.right.empty(), "give --left and --right image sets (or --pairs FILE)");
-    files = PairImagesByNumber(ExpandImageSet(a.left), ExpandImageSet(a.right), &out.unmatched);
+    files = PairImagesByNumber(ExpandImageSet(a.left), ExpandImageSet(a.right), unmatched);
   }
   Require(!files.empty(), "no image pairs: the left and right file names share no number (give --pairs FILE)");
+  return files;
+}
+
+DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern) {
+  DetectedPairs out;
+  const std::vector<std::pair<std::string, std::string>> files = ListStereoPairs(a, &out.unmatched);
   std::vector<std::string> left, right;
   for (const auto& [l, r] : files) {
     std::error_code ec;

@@ -38,6 +38,11 @@ struct StereoImageArgs {
   void Add(CLI::App* cmd);
 };
 
+// The image pairs of `a`: its pairs list (every file must exist), else its left and right
+// sets paired by file number (images without a partner go to `unmatched`). Never empty.
+std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,
+                                                                 std::vector<std::string>* unmatched);
+
 struct DetectedPairs {
   std::vector<StereoPairObservations> pairs;  // the target found in both images
   std::vector<std::string> unmatched;         // images with no partner

@@ -50,9 +50,8 @@ void Run(const RectifyArgs& a) {
   }
   std::vector<std::pair<std::string, std::string>> files;
   std::vector<std::string> unmatched;
-  if (!a.images.left.empty() || !a.images.pairs_file.empty()) {
-    files = PairImagesByNumber(ExpandImageSet(a.images.left), ExpandImageSet(a.images.right), &unmatched);
-  }
+  if (!a.images.left.empty() || !a.images.right.empty() || !a.images.pairs_file.empty())
+    files = ListStereoPairs(a.images, &unmatched);
   for (const auto& f : unmatched) Info("no partner for " + f);
   for (size_t i = 0; i < files.size(); ++i) {
     const cv::Mat l = ReadImage(files[i].first, cv::IMREAD_COLOR), r = ReadImage(files[i].second, cv::IMREAD_COLOR);
@@ -83,6 +82,7 @@ void AddRectify(CLI::App* app) {
   cmd->add_option("--stereo", args->stereo, "stereo YAML from 'flexvi calibrate stereo'")->required();
   cmd->add_option("--left", args->images.left, "left images");
   cmd->add_option("--right", args->images.right, "right images");
+  cmd->add_option("--pairs", args->images.pairs_file, "pairs list instead: one 'left,right' line per pair");
   cmd->add_option("--out-dir", args->out_dir, "output folder")->required();
   cmd->add_option("--lines", args->lines, "horizontal guide lines")->check(CLI::Range(0, 500))->capture_default_str();
   cmd->add_option("--alpha", args->alpha, "0: valid pixels only, 1: all source pixels")->check(CLI::Range(0.0, 1.0))->capture_default_str();
