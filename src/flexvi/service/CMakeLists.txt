@@ -1,4 +1,10 @@
 flexvi_area(service
-  SOURCES registry.cc
-  DEPS flexvi_core SQLite::SQLite3 nlohmann_json::nlohmann_json
-  TESTS registry_test.cc)
+  SOURCES registry.cc calibration_job.cc service.cc
+  DEPS flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core SQLite::SQLite3 PkgConfig::ZMQ
+       nlohmann_json::nlohmann_json opencv_core
+  TESTS registry_test.cc service_test.cc)
+target_include_directories(flexvi_service PUBLIC ${CPPZMQ_INCLUDE_DIR})
+target_compile_definitions(flexvi_service PRIVATE FLEXVI_VERSION="${PROJECT_VERSION}")
+if(FLEXVI_BUILD_TESTS)
+  target_link_libraries(flexvi_service_test PRIVATE flexvi_synth)
+endif()

@@ -1,0 +1,56 @@
+// The calibrations `flexvi serve` runs: a `calibrate` request (JSON, docs/service.md) is
+// checked when it arrives (types, names, the pattern, paths inside the allowed image
+// roots), and run later by a worker through the same library functions the command line
+// calls (ExpandImageSet, DetectImageSet, ViewsFromDetections, CalibrateCamera,
+// LoadPoseSet, CalibrateHandEye, the OpenCV and ROS YAML writers). The result is a
+// registry version: inputs with their content hashes, options as applied, tool version,
+// uncertainty, the result, and for a camera its OpenCV and ROS YAML.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "flexvi/service/registry.h"
+
+namespace flexvi {
+
+// "flexvi 0.1.0"
+std::string ToolVersion();
+
+struct ImageRoots {
+  std::vector<std::string> roots;  // canonical absolute folders
+  // Canonicalises `folders` (each must exist and be a folder); throws flexvi::Error.
+  static ImageRoots FromFolders(const std::vector<std::string>& folders);
+  // Throws flexvi::Error unless `path` (absolute; lexically, before any wildcard) lies in
+  // a root. `what` names it in the message ("images").
+  void RequireInsideLexically(const std::string& path, const std::string& what) const;
+  // Throws flexvi::Error unless the file `path`, links resolved, lies in a root.
+  void RequireInside(const std::string& path, const std::string& what) const;
+};
+
+// Throws flexvi::Error with one line for a request the service cannot run: kind not
+// camera or handeye (stereo: not served yet), device missing, wrong types, unknown
+// options, a bad pattern, paths outside the roots.
+void CheckCalibrateRequest(const nlohmann::json& request, const ImageRoots& roots);
+
+// Progress of a job: (stage, done, total). May throw to stop the job.
+using JobProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
+
+struct JobContext {
+  std::string cache_dir;                       // detection cache; empty: none
+  const std::atomic<bool>* cancel = nullptr;   // set: stop at the next progress point
+  JobProgressFn progress;
+  int threads = 0;                             // detection and bootstrap threads; 0: all cores
+};
+
+// Runs a checked request. Returns the version to store (device, kind and every field but
+// id, job_id and time). Throws flexvi::Error with the CLI's one-line texts; when
+// `context.cancel` was set, the Error says "cancelled".
+CalibrationRecord RunCalibrationJob(const nlohmann::json& request, const ImageRoots& roots,
+                                    const JobContext& context);
+
+}  // namespace flexvi

@@ -1,0 +1,293 @@
+#include "flexvi/service/service.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
+#include "flexvi/io/camera_yaml.h"
+#include "flexvi/synth/handeye_poses.h"
+#include "flexvi/synth/render.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace flexvi {
+namespace {
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("flexvi_service_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "root");
+    fs::create_directories(dir_ / "outside");
+    options_.db = P("cell.sqlite");
+    options_.image_roots = {P("root")};
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string P(const std::string& name) const { return (dir_ / name).string(); }
+  // A rendered set of the example camera (the truth) in root/NAME.
+  void Render(const std::string& name, int views) {
+    SynthSetOptions o;
+    o.num_views = views;
+    o.seed = 3;
+    WriteSyntheticCameraSet(P("root/" + name), ExampleCamera(), Pattern::Parse("chessboard:9x7:20"), o);
+  }
+  static json Call(Service& s, const json& request) { return json::parse(s.Handle(request.dump())); }
+  // Polls `job` until it leaves queued and running (at most 240 s).
+  static json Wait(Service& s, int64_t job) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+    for (;;) {
+      json r = Call(s, {{"version", 1}, {"op", "job"}, {"job", job}});
+      const std::string state = r.value("state", "");
+      if ((state != "queued" && state != "running") || std::chrono::steady_clock::now() > deadline) return r;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  json CameraRequest(const std::string& images, const std::string& device = "cell1/cam1") const {
+    return {{"version", 1}, {"op", "calibrate"}, {"kind", "camera"}, {"device", device}, {"images", images},
+            {"pattern", "chessboard:9x7:20"}, {"approve", true},
+            {"options", {{"std_dev_method", "covariance"}}}};
+  }
+  fs::path dir_;
+  ServeOptions options_;
+};
+
+TEST(ServiceEndpointTest, OnlyLoopbackAndIpcAreBound) {
+  for (const char* ok : {"tcp://127.0.0.1:5555", "tcp://localhost:1", "tcp://[::1]:65535", "tcp://127.1.2.3:80",
+                         "ipc:///tmp/flexvi.sock"})
+    EXPECT_NO_THROW(RequireLocalEndpoint(ok)) << ok;
+  for (const char* bad : {"tcp://*:5555", "tcp://0.0.0.0:5555", "tcp://192.168.1.4:5555", "tcp://eth0:5555",
+                          "tcp://127.0.0.1.evil.com:5555", "tcp://127.0.0.1:0", "tcp://127.0.0.1:70000",
+                          "tcp://127.0.0.1", "pgm://x", "ipc://", ""}) {
+    try {
+      RequireLocalEndpoint(bad);
+      ADD_FAILURE() << "bound " << bad;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+    }
+  }
+  try {
+    RequireLocalEndpoint("tcp://0.0.0.0:5555");
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a loopback address"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("CURVE"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
+  Service s(options_);
+  const std::string big(2 << 20, ' ');
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "not JSON"},
+      {"{\"version\":1,\"op\":", "not JSON"},
+      {"\xff\xfe", "not JSON"},
+      {"[1,2]", "must be a JSON object"},
+      {"{\"op\":\"ping\"}", "'version' is missing"},
+      {"{\"version\":2,\"op\":\"ping\"}", "protocol version 2 is not served"},
+      {"{\"version\":\"1\",\"op\":\"ping\"}", "protocol version \"1\" is not served"},
+      {"{\"version\":1}", "'op' is missing"},
+      {"{\"version\":1,\"op\":7}", "'op' must be a string"},
+      {"{\"version\":1,\"op\":\"format_disk\"}", "unknown op 'format_disk'"},
+      {"{\"version\":1,\"op\":\"job\",\"job\":\"1\"}", "'job' must be an integer"},
+      {"{\"version\":1,\"op\":\"job\",\"job\":42}", "no job 42"},
+      {"{\"version\":1,\"op\":\"current\",\"device\":[]}", "'device' must be a string"},
+      {"{\"version\":1,\"op\":\"current\",\"device\":\"cam9\"}", "device 'cam9' has no current calibration"},
+      {"{\"version\":1,\"op\":\"approve\",\"device\":\"cam9\",\"calibration\":3}", "no calibration version 3"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"lidar\",\"device\":\"d\"}", "unknown kind 'lidar'"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\"}", "kind stereo is not served yet"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7\"}",
+       "chessboard:9x7"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"/etc/*.png\","
+       "\"pattern\":\"chessboard:9x7:20\"}",
+       "outside the service's image roots"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/../outside/*.png\",\"pattern\":\"chessboard:9x7:20\"}",
+       "outside the service's image roots"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"set/*.png\","
+       "\"pattern\":\"chessboard:9x7:20\"}",
+       "absolute path"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"options\":{\"rational\":1}}",
+       "option 'rational' must be true or false"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"options\":{\"rm_rf\":true}}",
+       "unknown option 'rm_rf' for kind camera"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"options\":{\"bootstrap_samples\":-5}}",
+       "option 'bootstrap_samples' must be in [2, 100000]"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"\",\"images\":\"x\"}",
+       "'device' is empty"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"poses\":5}",
+       "'poses' must be a file path or the pose JSON"},
+      {"{\"version\":1,\"op\":\"export\",\"device\":\"d\",\"format\":\"xml\"}", "has no current calibration"},
+      {big, "over the limit of 1048576"},
+  };
+  for (const auto& [request, expected] : cases) {
+    std::string op;
+    bool ok = true;
+    const json reply = json::parse(s.Handle(request, &op, &ok));
+    EXPECT_FALSE(ok);
+    EXPECT_EQ(reply["ok"], false) << request.substr(0, 200);
+    ASSERT_TRUE(reply["error"].is_string()) << request.substr(0, 200);
+    const std::string error = reply["error"].get<std::string>();
+    EXPECT_NE(error.find(expected), std::string::npos) << request.substr(0, 200) << " -> " << error;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  }
+  const json pong = Call(s, {{"version", 1}, {"op", "ping"}, {"id", "p1"}});
+  EXPECT_EQ(pong["ok"], true);
+  EXPECT_EQ(pong["version"], kProtocolVersion);
+  EXPECT_EQ(pong["id"], "p1");
+  // Nothing was queued by the refused requests.
+  EXPECT_EQ(pong["jobs_queued"], 0);
+  EXPECT_FALSE(s.registry().Job(1).has_value());
+}
+
+TEST_F(ServiceTest, CameraJobRecoversTheRenderedCameraAndIsAVersion) {
+  Render("set", 12);
+  options_.workers = 1;
+  Service s(options_);
+  const json submitted = Call(s, CameraRequest(P("root/set") + "/*.png"));
+  ASSERT_EQ(submitted["ok"], true) << submitted;
+  EXPECT_EQ(submitted["state"], "queued");
+  // A ping is answered at once while the job runs.
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "ping"}})["ok"], true);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+  const json job = Wait(s, submitted["job"]);
+  ASSERT_EQ(job["state"], "done") << job;
+  const json& c = job["calibration"];
+  EXPECT_EQ(c["current"], true);  // approve: true
+  EXPECT_EQ(c["device"], "cell1/cam1");
+  EXPECT_EQ(c["tool_version"], ToolVersion());
+  const Camera truth = ExampleCamera();
+  const json& cam = c["result"]["camera"];
+  const json& sd = c["uncertainty"]["std_dev"];
+  for (const char* name : {"fx", "fy", "cx", "cy"}) {
+    const int i = name == std::string("fx") ? 0 : name == std::string("fy") ? 1 : name == std::string("cx") ? 2 : 3;
+    const double error = cam[name].get<double>() - truth.params()[i];
+    EXPECT_LT(std::abs(error), 5.0) << name;
+    ASSERT_TRUE(sd[name].is_number()) << sd;
+    EXPECT_LT(std::abs(error), 6 * sd[name].get<double>()) << name << " std dev " << sd[name];
+  }
+  EXPECT_LT(c["result"]["rms_px"].get<double>(), 0.2);
+  EXPECT_EQ(c["result"]["views"], 12);
+  EXPECT_EQ(c["options"]["std_dev_method"], "covariance");
+  // Inputs: every image with its content hash.
+  const auto files = ExpandImageSet(P("root/set") + "/*.png");
+  ASSERT_EQ(c["inputs"].size(), files.size());
+  const std::string bytes = ReadFile(files[3]);
+  EXPECT_EQ(c["inputs"][3]["path"], files[3]);
+  EXPECT_EQ(c["inputs"][3]["fnv1a64"], HexString(Fnv1a64(bytes.data(), bytes.size())));
+  // current, history, export: the same version.
+  const json current = Call(s, {{"version", 1}, {"op", "current"}, {"device", "cell1/cam1"}});
+  EXPECT_EQ(current["calibration"]["version"], c["version"]);
+  const json history = Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}});
+  ASSERT_EQ(history["versions"].size(), 1u);
+  const json yaml = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "opencv"}});
+  ASSERT_EQ(yaml["ok"], true) << yaml;
+  const Camera exported = ParseOpenCVCamera(yaml["text"].get<std::string>(), "export");
+  EXPECT_NEAR(exported.fx(), cam["fx"].get<double>(), 1e-6 * exported.fx());
+  EXPECT_EQ(exported.width(), 1360);
+  const json ros = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "ros"}});
+  EXPECT_NE(ros["text"].get<std::string>().find("camera_name: cell1/cam1"), std::string::npos) << ros["text"];
+  EXPECT_NE(ros["text"].get<std::string>().find("plumb_bob"), std::string::npos);
+}
+
+TEST_F(ServiceTest, ALinkOutOfTheRootIsRefusedWhenTheJobRuns) {
+  SynthSetOptions o;
+  o.num_views = 3;
+  WriteSyntheticCameraSet(P("outside/set"), ExampleCamera(), Pattern::Parse("chessboard:9x7:20"), o);
+  fs::create_directory_symlink(P("outside/set"), P("root/link"));
+  Service s(options_);
+  const json submitted = Call(s, CameraRequest(P("root/link") + "/*.png"));
+  ASSERT_EQ(submitted["ok"], true) << submitted;  // lexically inside
+  const json job = Wait(s, submitted["job"]);
+  EXPECT_EQ(job["state"], "failed");
+  EXPECT_NE(job["error"].get<std::string>().find("outside the service's image roots"), std::string::npos) << job;
+}
+
+TEST_F(ServiceTest, HandEyeJobRecoversXAndApproveMovesCurrent) {
+  SynthHandEyeOptions o;
+  o.num_poses = 15;
+  const SynthHandEyeSet set = MakeSyntheticHandEye(o);
+  const json poses = json::parse(PoseSetToJson(set.poses));
+  Service s(options_);
+  json request = {{"version", 1}, {"op", "calibrate"}, {"kind", "handeye"}, {"device", "cell1/arm"},
+                  {"poses", poses}, {"options", {{"method", "park"}, {"bootstrap", 30}}}};
+  const json first = Wait(s, Call(s, request)["job"]);
+  ASSERT_EQ(first["state"], "done") << first;
+  const json& r = first["calibration"]["result"];
+  EXPECT_EQ(r["name"], "T_flange_camera");
+  const Eigen::Vector3d t(r["translation"][0], r["translation"][1], r["translation"][2]);
+  EXPECT_LT((t - set.T_flange_camera.translation()).norm(), 2.0) << t.transpose();
+  EXPECT_EQ(first["calibration"]["current"], false);  // not approved
+  EXPECT_EQ(first["calibration"]["uncertainty"]["std_dev"]["available"], true);
+  // A second version, then approve the first, then the second.
+  request["options"]["method"] = "tsai";
+  const json second = Wait(s, Call(s, request)["job"]);
+  ASSERT_EQ(second["state"], "done") << second;
+  const int64_t v1 = first["calibration"]["version"], v2 = second["calibration"]["version"];
+  EXPECT_NE(v1, v2);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "approve"}, {"device", "cell1/arm"}, {"calibration", v1}})["ok"], true);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "current"}, {"device", "cell1/arm"}})["calibration"]["version"], v1);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "approve"}, {"device", "cell1/arm"}, {"calibration", v2}})["ok"], true);
+  const json history = Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/arm"}});
+  ASSERT_EQ(history["versions"].size(), 2u);
+  EXPECT_EQ(history["current"], v2);
+  EXPECT_EQ(history["versions"][0]["options"]["method"], "park");
+  EXPECT_EQ(history["versions"][1]["options"]["method"], "tsai");
+  const json wrong = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"}, {"format", "ros"}});
+  EXPECT_NE(wrong["error"].get<std::string>().find("for camera calibrations"), std::string::npos) << wrong;
+  const json exported = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"}, {"format", "json"}});
+  EXPECT_EQ(json::parse(exported["text"].get<std::string>())["version"], v2);
+  // Too few poses: failed, with the library's text.
+  request["poses"] = json::parse(PoseSetToJson(PoseSet{{set.poses.T_base_flange[0], set.poses.T_base_flange[1]},
+                                                       {set.poses.T_camera_target[0], set.poses.T_camera_target[1]},
+                                                       "mm", ""}));
+  const json failed = Wait(s, Call(s, request)["job"]);
+  EXPECT_EQ(failed["state"], "failed") << failed;
+  EXPECT_NE(failed["error"].get<std::string>().find("3"), std::string::npos) << failed;
+}
+
+TEST_F(ServiceTest, CancelAQueuedJobAndARestartReportsUnfinishedJobsInterrupted) {
+  Render("set", 6);
+  options_.workers = 1;
+  int64_t queued_at_stop = 0;
+  {
+    Service s(options_);
+    const int64_t a = Call(s, CameraRequest(P("root/set") + "/*.png"))["job"];
+    const int64_t b = Call(s, CameraRequest(P("root/set") + "/*.png"))["job"];
+    queued_at_stop = Call(s, CameraRequest(P("root/set") + "/*.png"))["job"];
+    const json cancelled = Call(s, {{"version", 1}, {"op", "cancel"}, {"job", b}});
+    EXPECT_EQ(cancelled["ok"], true) << cancelled;
+    EXPECT_EQ(Wait(s, a)["state"], "done");
+    EXPECT_EQ(Call(s, {{"version", 1}, {"op", "job"}, {"job", b}})["state"], "cancelled");
+    const json again = Call(s, {{"version", 1}, {"op", "cancel"}, {"job", a}});
+    EXPECT_NE(again["error"].get<std::string>().find("is done"), std::string::npos) << again;
+    // Keep the worker busy so that the third job is still queued or running at the stop.
+    Call(s, {{"version", 1}, {"op", "cancel"}, {"job", queued_at_stop}});
+  }
+  {
+    // A third job left queued by a stopped service.
+    Registry r(options_.db);
+    const int64_t left = r.AddJob("camera", "cell1/cam1", CameraRequest(P("root/set") + "/*.png").dump());
+    r.SetJobState(left, kJobRunning);
+    queued_at_stop = left;
+  }
+  Service s(options_);
+  EXPECT_EQ(s.interrupted_at_start(), 1);
+  const json j = Call(s, {{"version", 1}, {"op", "job"}, {"job", queued_at_stop}});
+  EXPECT_EQ(j["state"], "interrupted") << j;
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}})["versions"].size(), 1u);
+  EXPECT_EQ(s.registry().IntegrityCheck(), "ok");
+}
+
+}  // namespace
+}  // namespace flexvi
