@@ -95,5 +95,6 @@ void AddExperimentHandEyeOutliers(CLI::App* experiment);
 void AddExperimentStereoRepeatability(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
+void AddServe(CLI::App* app);
 
 }  // namespace flexvi::app
