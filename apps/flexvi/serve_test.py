@@ -31,25 +31,35 @@ def free_port():
 class Client:
     """A DEALER socket: requests and replies as JSON, each call with a timeout."""
 
+    counter = 0
+
     def __init__(self, ctx, address, kind=zmq.DEALER):
         self.kind = kind
         self.sock = ctx.socket(kind)
         self.sock.setsockopt(zmq.LINGER, 0)
         self.sock.connect(address)
 
-    def raw(self, data, timeout=15.0):
+    def raw(self, data, timeout=15.0, request_id=None):
+        """Sends `data`, returns the reply as JSON. With `request_id`, replies to earlier
+        requests that timed out (another id) are skipped."""
         if self.kind == zmq.DEALER:
             self.sock.send_multipart([b"", data])  # the empty delimiter, as REQ sends
         else:
             self.sock.send(data)
-        if not self.sock.poll(int(timeout * 1000)):
-            raise AssertionError("no reply within %.0f s to %r" % (timeout, data[:100]))
-        frames = self.sock.recv_multipart()
-        return json.loads(frames[-1])
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.sock.poll(int(left * 1000)):
+                raise AssertionError("no reply within %.0f s to %r" % (timeout, data[:100]))
+            reply = json.loads(self.sock.recv_multipart()[-1])
+            if request_id is None or reply.get("id") == request_id:
+                return reply
 
     def call(self, timeout=15.0, **request):
         request.setdefault("version", 1)
-        return self.raw(json.dumps(request).encode(), timeout)
+        Client.counter += 1
+        request["id"] = Client.counter
+        return self.raw(json.dumps(request).encode(), timeout, Client.counter)
 
     def close(self):
         self.sock.close()
