@@ -237,7 +237,7 @@ CalibrationRecord RunCamera(const json& request, const ImageRoots& roots, const 
   c.detector.cache_dir = context.cache_dir;
   c.detector.threads = context.threads;
   c.mono.std_dev_options.threads = context.threads;
-  roots.RequireInsideLexically(BeforeWildcards(c.images), "images");
+  roots.RequireInsideLexically(c.images, "images");
   const std::vector<std::string> files = ExpandImageSet(c.images);
   for (const auto& f : files) roots.RequireInside(f, "image");
   json inputs = json::array();
@@ -352,10 +352,10 @@ ImageRoots ImageRoots::FromFolders(const std::vector<std::string>& folders) {
 void ImageRoots::RequireInsideLexically(const std::string& path, const std::string& what) const {
   Require(!roots.empty(), "the service was started without --image-root: it reads no files");
   Require(!path.empty() && path[0] == '/', what + " must be given as an absolute path on the server");
-  const fs::path p = fs::path(path).lexically_normal();
+  const fs::path p = fs::path(BeforeWildcards(path)).lexically_normal();
   for (const auto& r : roots)
     if (InsideOf(p, r)) return;
-  throw Error(what + " path " + path.substr(0, 200) + " is outside the service's image roots (--image-root)");
+  throw Error(what + " " + path.substr(0, 200) + " is outside the service's image roots (--image-root)");
 }
 
 void ImageRoots::RequireInside(const std::string& path, const std::string& what) const {
@@ -377,7 +377,7 @@ void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
   if (request.contains("approve")) Require(request["approve"].is_boolean(), "'approve' must be true or false");
   if (kind == "camera") {
     const CameraRequest c = ReadCameraRequest(request);
-    roots.RequireInsideLexically(BeforeWildcards(c.images), "images");
+    roots.RequireInsideLexically(c.images, "images");
   } else if (kind == "handeye") {
     const HandEyeRequest h = ReadHandEyeRequest(request);
     if (!h.poses_file.empty()) roots.RequireInsideLexically(h.poses_file, "poses");

@@ -25,8 +25,8 @@ struct ImageRoots {
   std::vector<std::string> roots;  // canonical absolute folders
   // Canonicalises `folders` (each must exist and be a folder); throws flexvi::Error.
   static ImageRoots FromFolders(const std::vector<std::string>& folders);
-  // Throws flexvi::Error unless `path` (absolute; lexically, before any wildcard) lies in
-  // a root. `what` names it in the message ("images").
+  // Throws flexvi::Error unless `path` (absolute; an image-set specification is judged
+  // lexically by its part before the first wildcard) lies in a root. `what` names it in the message ("images").
   void RequireInsideLexically(const std::string& path, const std::string& what) const;
   // Throws flexvi::Error unless the file `path`, links resolved, lies in a root.
   void RequireInside(const std::string& path, const std::string& what) const;
