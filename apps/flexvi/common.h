@@ -96,5 +96,6 @@ void AddExperimentStereoRepeatability(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 void AddServe(CLI::App* app);
+void AddClient(CLI::App* app);
 
 }  // namespace flexvi::app

@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddSynthCamera(synth);
   flexvi::app::AddDemo(&app);
   flexvi::app::AddServe(&app);
+  flexvi::app::AddClient(&app);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);

@@ -252,3 +252,55 @@ def test_serve_calibrate_hostile_kill_restart(env):
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert con.execute("SELECT version FROM schema_version").fetchone()[0] == 2
     con.close()
+
+
+def client_cli(*args, timeout=300):
+    return subprocess.run([FLEXVI, "client"] + list(args), capture_output=True, text=True, timeout=timeout)
+
+
+def test_command_line_client_and_a_flooding_client(env):
+    tmp, ctx = env["tmp"], env["ctx"]
+    truth = json.load(open(os.path.join(tmp, "root", "set", "ground_truth.json")))
+    server = Server(tmp, os.path.join(tmp, "client.sqlite"), free_port())
+    client = Client(ctx, server.address)
+    try:
+        server.wait_ready(client)
+        r = client_cli("ping", "--server", server.address)
+        assert r.returncode == 0 and json.loads(r.stdout)["ok"] is True, r
+        r = client_cli("calibrate", "--server", server.address, "--wait", "300", "kind=camera", "device=cli/cam",
+                       "images=" + os.path.join(tmp, "root", "set", "*.png"), "pattern=" + PATTERN,
+                       "approve:=true", 'options:={"std_dev_method": "covariance"}')
+        assert r.returncode == 0, r
+        done = json.loads(r.stdout)
+        assert done["state"] == "done", done
+        cam = done["calibration"]["result"]["camera"]
+        for k in ("fx", "fy", "cx", "cy"):
+            assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
+        out = os.path.join(tmp, "exported.yaml")
+        r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
+        assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
+        r = client_cli("job", "--server", server.address, "job:=999")
+        assert r.returncode == 2 and r.stderr.strip() == "flexvi: error: no job 999", r
+        r = client_cli("ping", "--server", "tcp://127.0.0.1:%d" % free_port(), "--timeout", "1")
+        assert r.returncode == 2 and "no reply from" in r.stderr and "within 1 s" in r.stderr, r
+
+        # One client floods (3,000 requests sent without reading a reply); another is still served.
+        flood = Client(ctx, server.address)
+        n = 3000
+        for i in range(n):
+            flood.sock.send_multipart([b"", json.dumps({"version": 1, "op": "ping", "id": i}).encode()])
+        t0 = time.monotonic()
+        assert client.call(op="ping", timeout=10)["ok"]
+        other = time.monotonic() - t0
+        got = set()
+        deadline = time.monotonic() + 60
+        while len(got) < n and time.monotonic() < deadline:
+            if flood.sock.poll(1000):
+                got.add(json.loads(flood.sock.recv_multipart()[-1])["id"])
+        flood.close()
+        print("flood: %d of %d answered; another client's ping meanwhile %.1f ms" % (len(got), n, 1000 * other))
+        assert len(got) == n
+        assert server.proc.poll() is None
+    finally:
+        client.close()
+        server.stop()

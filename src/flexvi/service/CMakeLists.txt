@@ -1,5 +1,5 @@
 flexvi_area(service
-  SOURCES registry.cc calibration_job.cc service.cc
+  SOURCES registry.cc calibration_job.cc service.cc client.cc
   DEPS flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core SQLite::SQLite3 PkgConfig::ZMQ
        nlohmann_json::nlohmann_json opencv_core
   TESTS registry_test.cc service_test.cc)

@@ -1,0 +1,74 @@
+// flexvi client: one request to flexvi serve (docs/service.md) from a shell or script.
+#include <cstdio>
+#include <memory>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/output_set.h"
+#include "flexvi/service/client.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct ClientArgs {
+  std::string op;
+  std::string server = "tcp://127.0.0.1:5555";
+  double timeout_s = 30;
+  double wait_s = 0;
+  std::string output;
+  std::vector<std::string> fields;
+};
+
+void Run(const ClientArgs& a) {
+  OutputSet outputs;
+  if (!a.output.empty()) outputs.AddFile(a.output);
+  nlohmann::json request = {{"op", a.op}};
+  for (const auto& f : a.fields) {
+    const size_t eq = f.find('=');
+    Require(eq != std::string::npos && eq > 0, "field '" + f + "' must be NAME=TEXT or NAME:=JSON");
+    if (f[eq - 1] == ':') {
+      const auto value = nlohmann::json::parse(f.substr(eq + 1), nullptr, false);
+      Require(!value.is_discarded(), "field " + f.substr(0, eq - 1) + ":= is not JSON");
+      request[f.substr(0, eq - 1)] = value;
+    } else {
+      request[f.substr(0, eq)] = f.substr(eq + 1);
+    }
+  }
+  nlohmann::json reply = ServiceRequest(a.server, request, a.timeout_s);
+  Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));
+  if (a.wait_s > 0 && a.op == "calibrate") {
+    Info("job " + std::to_string(reply["job"].get<int64_t>()) + " queued; waiting");
+    reply = WaitForJob(a.server, reply["job"].get<int64_t>(), a.wait_s);
+    Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));
+    const std::string state = reply["state"].get<std::string>();
+    Require(state == "done", "job " + std::to_string(reply["job"].get<int64_t>()) + " " + state +
+                                 (reply.contains("error") ? ": " + reply["error"].get<std::string>() : ""));
+  }
+  if (!a.output.empty()) {
+    Require(reply.contains("text") && reply["text"].is_string(), "the reply has no text to write (-o is for export)");
+    outputs.Write(a.output, reply["text"].get<std::string>());
+    outputs.Commit();
+    std::printf("written %s\n", a.output.c_str());
+    return;
+  }
+  reply.erase("id");
+  std::printf("%s\n", reply.dump(1).c_str());
+}
+
+}  // namespace
+
+void AddClient(CLI::App* app) {
+  auto args = std::make_shared<ClientArgs>();
+  auto* cmd = app->add_subcommand("client", "send one request to flexvi serve (docs/service.md)");
+  cmd->add_option("op", args->op, "ping, calibrate, job, cancel, current, history, approve or export")->required();
+  cmd->add_option("fields", args->fields, "request fields: NAME=TEXT or NAME:=JSON (job:=3, options:='{\"seed\":2}')");
+  cmd->add_option("--server", args->server, "the service's address")->capture_default_str();
+  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for a reply")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
+  cmd->add_option("--wait", args->wait_s, "calibrate: wait up to this many seconds for the job to finish")
+      ->check(CLI::Range(0.0, 86400.0));
+  cmd->add_option("-o,--output", args->output, "export: write the reply's text to this file");
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app

@@ -1,0 +1,20 @@
+// The client side of `flexvi serve`'s protocol (docs/service.md), for `flexvi client` and
+// other C++ callers.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace flexvi {
+
+// Sends one request (a JSON object; "version" is added when absent, and a fresh "id") to
+// `server` over a DEALER socket and returns the reply. Throws flexvi::Error when no reply
+// comes within `timeout_s` seconds, or the reply is not a JSON object with "ok".
+nlohmann::json ServiceRequest(const std::string& server, nlohmann::json request, double timeout_s = 30.0);
+
+// Polls `job` with ServiceRequest until it is neither queued nor running, or `timeout_s`
+// passes (then throws flexvi::Error); returns the last `job` reply.
+nlohmann::json WaitForJob(const std::string& server, int64_t job, double timeout_s);
+
+}  // namespace flexvi
