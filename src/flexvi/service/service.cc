@@ -144,7 +144,11 @@ void Service::RunJob(int64_t id) {
   try {
     const auto job = registry_.Job(id);
     Require(job.has_value(), "job " + std::to_string(id) + " vanished from the registry");
-    if (live->cancel || job->state != kJobQueued) return;  // cancelled while queued
+    if (job->state != kJobQueued) return;  // cancelled while queued
+    if (live->cancel) {  // cancelled as it left the queue
+      registry_.SetJobState(id, kJobCancelled);
+      return;
+    }
     registry_.SetJobState(id, kJobRunning);
     JobContext context;
     context.cache_dir = options_.cache_dir;
