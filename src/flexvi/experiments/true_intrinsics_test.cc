@@ -73,7 +73,8 @@ TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
   const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), board, DetectorOptions());
   const auto views = ViewsFromDetections(board, detections);
   ASSERT_GE(views.size(), 115u);
-  const int sets = 4, set_size = 30, partitions = 4;
+  const int sets = 4, partitions = 4;
+  const int set_size = static_cast<int>(views.size()) / sets;  // 30 with all 120 views found
   std::array<double, 4> scatter_var{}, predicted_sq{};
   std::mt19937 rng(11);
   for (int p = 0; p < partitions; ++p) {
