@@ -4,3 +4,6 @@ set_target_properties(calib_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_
 add_executable(stereo_bench stereo_bench.cc)
 target_link_libraries(stereo_bench PRIVATE flexvi_calib flexvi_core opencv_calib3d)
 set_target_properties(stereo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_executable(detect_bench detect_bench.cc)
+target_link_libraries(detect_bench PRIVATE flexvi_target flexvi_core)
+set_target_properties(detect_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

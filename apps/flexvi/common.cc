@@ -41,6 +41,7 @@ DetectorOptions DetectionArgs::Options() const {
   if (opencv_corners) {
     o.symmetric_refinement = false;
     o.subpix_blur_sigma_px = 0;
+    o.search_full_resolution = true;
   }
   return o;
 }

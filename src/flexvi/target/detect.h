@@ -24,13 +24,20 @@ struct DetectorOptions {
   // Chessboards: use cv::findChessboardCornersSB (sector-based, slower, more robust to
   // blur and partial lighting) instead of cv::findChessboardCorners + cornerSubPix.
   bool sector_based = false;
-  // Images whose longer side exceeds this are first searched at a reduced scale, as a
-  // gate: OpenCV's search can take 40 s on a 1360 x 1024 image where the board has
-  // another size than asked (a wrong --pattern), about 2.5 s at 820 px. Where the gate
-  // finds the board, the corners come from the full-resolution search (the same corners
-  // as OpenCV's pipeline). On the real captures the gate misses 1 image of 240.
+  // Images whose longer side exceeds this are searched at a reduced scale: OpenCV's search
+  // can take 40 s on a 1360 x 1024 image where the board has another size than asked (a
+  // wrong --pattern), about 2.5 s at 820 px, and takes 10 ms where the board is found
+  // against 2 ms at 680 px. The image is reduced by the integer factor that brings its
+  // longer side to this or below (1360 -> 680 px: blocks of 2 x 2 pixels averaged), and
+  // cornerSubPix starts from the corners found there. Where that search fails, the search
+  // at exactly this size is the gate of a search at full size (the real captures: 118 of
+  // 120 images are found at 680 px, 119 at 820 px, the search at full size finds no more).
   // 0: search at full size only.
   int max_search_side_px = 820;
+  // Chessboards: cornerSubPix starts from the corners of a search at full size where the
+  // gate found the board (OpenCV's pipeline, and flexvi's before 2026-12; 4x slower)
+  // instead of from the reduced-scale search's corners. --opencv-corners sets it.
+  bool search_full_resolution = false;
   // cornerSubPix's winSize, i.e. half the side of its search window: 11 is OpenCV's
   // sample's Size(11, 11), a 23 x 23 window. On the real 1360 x 1024 captures it matters:
   // half-size 5 triangulates neighbour distances with twice the error (docs/benchmarks.md).

@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+
 namespace flexvi {
 
 struct SymmetricCornerOptions {
@@ -31,11 +32,23 @@ class SymmetricCornerRefiner {
   SymmetricCornerRefiner(const cv::Mat& grey, const SymmetricCornerOptions& options);
   // Refines `corner` with a (2 h + 1)^2 window (Gaussian weights, sigma h / 2). False, and
   // `corner` unchanged, when it does not converge or the window leaves the image.
+  // Not thread-safe: one refiner per thread (it keeps work buffers and weight tables).
   bool Refine(cv::Point2f* corner, int half_window_px) const;
 
  private:
+  // The half window's offsets d (each pair +-d once: rows dy = 1..h whole, row 0 dx > 0),
+  // flattened row by row, with their Gaussian weights and the weights' constant sums.
+  struct Window {
+    std::vector<float> w, wu, wv;    // w(d), w(d) dx, w(d) dy
+    std::vector<int> index;          // into a (2 h + 3)^2 grid centred on the corner
+    double suu = 0, suv = 0, svv = 0;  // sums of w dx^2, w dx dy, w dy^2
+  };
+  const Window& WindowFor(int h) const;
+
   cv::Mat image_;
   SymmetricCornerOptions options_;
+  mutable std::vector<Window> windows_;  // by h, built on first use
+  mutable std::vector<float> patch_, grid_b_, grid_s_, grid_d_, jx_, jy_, r_;
 };
 
 }  // namespace flexvi
