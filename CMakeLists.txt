@@ -14,7 +14,7 @@ option(FLEXVI_BUILD_BENCH "Build benchmarks" ON)
 option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)  # aruco: libopencv-contrib-dev
 find_package(Ceres 2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 QUIET)

@@ -62,8 +62,6 @@ ImagePoses PosesFromImages(const HandEyeArgs& a) {
               " robot poses: they must match one to one, in sorted file order");
   cv::Mat k;
   cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  std::vector<cv::Point3d> obj;
-  for (const auto& p : pattern.Points()) obj.emplace_back(p.x(), p.y(), p.z());
   ImagePoses result;
   result.camera = camera;
   PoseSet& out = result.poses;
@@ -76,11 +74,14 @@ ImagePoses PosesFromImages(const HandEyeArgs& a) {
     }
     std::vector<cv::Point2d> img;
     for (const auto& p : detections[i].points) img.emplace_back(p.x(), p.y());
+    const auto object_points = DetectedObjectPoints(pattern, detections[i]);  // by id: views may be partial
+    std::vector<cv::Point3d> obj;
+    for (const auto& p : object_points) obj.emplace_back(p.x(), p.y(), p.z());
     cv::Vec3d rvec, tvec;
     cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
     cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
     out.T_base_flange.push_back(robot[i]);
-    result.corners.push_back({pattern.Points(), detections[i].points});
+    result.corners.push_back({object_points, detections[i].points});
     out.T_camera_target.push_back(Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]),
                                                         Eigen::Vector3d(tvec[0], tvec[1], tvec[2])));
   }

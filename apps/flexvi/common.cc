@@ -98,16 +98,24 @@ DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern
     if (!dl[i].found) out.not_found.emplace_back(dl[i].file, dl[i].reason);
     if (!dr[i].found) out.not_found.emplace_back(dr[i].file, dr[i].reason);
     if (dl[i].found && dr[i].found) {
+      StereoPairObservations pair{dl[i].file, dr[i].file, {}, {}, {}};
+      CommonPoints(pattern, dl[i], dr[i], &pair.object_points, &pair.left_points, &pair.right_points);
+      const int min_common = a.detection.Options().min_corners;
+      if (static_cast<int>(pair.object_points.size()) < min_common) {
+        out.not_found.emplace_back(dl[i].file + " / " + dr[i].file,
+                                   "only " + std::to_string(pair.object_points.size()) +
+                                       " corners seen in both images, at least " + std::to_string(min_common) + " needed");
+        continue;
+      }
       double differ = 0;
-      for (size_t k = 0; k < dl[i].points.size(); ++k)
-        differ = std::max(differ, (dl[i].points[k] - dr[i].points[k]).cwiseAbs().maxCoeff());
+      for (size_t k = 0; k < pair.left_points.size(); ++k)
+        differ = std::max(differ, (pair.left_points[k] - pair.right_points[k]).cwiseAbs().maxCoeff());
       // The same picture on both sides gives a rig with no baseline.
       Require(differ > 1e-6, "pair " + Quote(dl[i].file) + " / " + Quote(dr[i].file) +
                                  " shows the target at the same pixels in both images (one image twice?): "
                                  "give each camera's own images");
+      out.pairs.push_back(std::move(pair));
     }
-    if (dl[i].found && dr[i].found)
-      out.pairs.push_back({dl[i].file, dr[i].file, pattern.Points(), dl[i].points, dr[i].points});
   }
   return out;
 }

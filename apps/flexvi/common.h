@@ -95,5 +95,6 @@ void AddExperimentHandEyeOutliers(CLI::App* experiment);
 void AddExperimentStereoRepeatability(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
+void AddBoard(CLI::App* app);
 
 }  // namespace flexvi::app

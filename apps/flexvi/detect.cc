@@ -40,9 +40,17 @@ void Run(const DetectArgs& a) {
     if (d.found) {
       std::vector<cv::Point2f> pts;
       for (const auto& p : d.points) pts.emplace_back(p.x(), p.y());
-      cv::drawChessboardCorners(image, cv::Size(pattern.columns, pattern.rows), pts, true);
-      // Mark point 0 so that the canonical numbering can be checked by eye.
-      cv::circle(image, pts[0], 12, cv::Scalar(0, 0, 255), 3);
+      if (pattern.HasIds()) {  // each corner with its id
+        for (size_t k = 0; k < pts.size(); ++k) {
+          cv::circle(image, pts[k], 5, cv::Scalar(0, 200, 0), 2);
+          cv::putText(image, std::to_string(d.Id(k)), pts[k] + cv::Point2f(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                      cv::Scalar(0, 0, 255), 1);
+        }
+      } else {
+        cv::drawChessboardCorners(image, cv::Size(pattern.columns, pattern.rows), pts, true);
+        // Mark point 0 so that the canonical numbering can be checked by eye.
+        cv::circle(image, pts[0], 12, cv::Scalar(0, 0, 255), 3);
+      }
     }
     std::vector<uchar> png;
     cv::imencode(".png", image, png);

@@ -37,8 +37,9 @@ void Run(const LocateArgs& a) {
   Require(d.width == camera.width() && d.height == camera.height(), "the image is not the camera file's size");
   std::vector<cv::Point3d> obj;
   std::vector<cv::Point2d> img;
-  for (int i = 0; i < pattern.NumPoints(); ++i) {
-    const auto p = pattern.Point(i);
+  const int n = static_cast<int>(d.points.size());
+  for (int i = 0; i < n; ++i) {
+    const auto p = pattern.Point(d.Id(i));  // by id: a ChArUco view may be partial
     obj.emplace_back(p.x(), p.y(), 0);
     img.emplace_back(d.points[i].x(), d.points[i].y());
   }
@@ -49,11 +50,11 @@ void Run(const LocateArgs& a) {
   cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
   const Rigid3 T = Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
   double sq = 0;
-  for (int i = 0; i < pattern.NumPoints(); ++i) sq += (camera.Project(T * pattern.Point(i)) - d.points[i]).squaredNorm();
-  const double rms = std::sqrt(sq / pattern.NumPoints());
+  for (int i = 0; i < n; ++i) sq += (camera.Project(T * pattern.Point(d.Id(i))) - d.points[i]).squaredNorm();
+  const double rms = std::sqrt(sq / n);
   // Homography from the target plane (x, y in the target unit) to undistorted pixels.
   std::vector<cv::Point2d> plane, ideal;
-  for (int i = 0; i < pattern.NumPoints(); ++i) {
+  for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d xy = camera.Unproject(d.points[i]);
     plane.emplace_back(obj[i].x, obj[i].y);
     ideal.emplace_back(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());

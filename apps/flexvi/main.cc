@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddUndistort(&app);
   flexvi::app::AddSynthCamera(synth);
   flexvi::app::AddDemo(&app);
+  flexvi::app::AddBoard(&app);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);

@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/core/error.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/synth/render.h"
@@ -22,6 +23,9 @@ void Run(const SynthCameraArgs& a) {
   outputs.AddFolder(a.out_dir);
   const Camera camera = a.camera.empty() ? ExampleCamera() : ReadOpenCVCamera(a.camera);
   const Pattern pattern = Pattern::Parse(a.pattern);
+  Require(a.options.poses.min_visible_fraction == 1 || pattern.HasIds(),
+          "--min-visible below 1 needs a board whose corners carry ids (charuco:...): a chessboard cut by the "
+          "image border is not detected");
   WriteSyntheticCameraSet(&outputs, a.out_dir, camera, pattern, a.options);
   outputs.Write(a.out_dir + "/true_camera.yaml", CameraToOpenCVYaml(camera));
   outputs.Commit();
@@ -44,6 +48,11 @@ void AddSynthCamera(CLI::App* synth) {
   cmd->add_option("--min-distance", args->options.poses.min_distance, "target unit")->capture_default_str();
   cmd->add_option("--max-distance", args->options.poses.max_distance, "target unit")->capture_default_str();
   cmd->add_option("--max-tilt", args->options.poses.max_tilt_deg, "degrees")->capture_default_str();
+  cmd->add_option("--min-visible", args->options.poses.min_visible_fraction,
+                  "below 1 (boards with ids, e.g. charuco:...): views cut by the image border, at least this "
+                  "fraction of the corners inside")
+      ->check(CLI::Range(0.05, 1.0))
+      ->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -71,13 +71,12 @@ std::vector<ViewObservations> ViewsFromDetections(
     const Pattern& pattern, const std::vector<Detection>& detections,
     std::vector<std::pair<std::string, std::string>>* skipped) {
   std::vector<ViewObservations> views;
-  const auto points = pattern.Points();
   for (const auto& d : detections) {
     if (!d.found) {
       if (skipped) skipped->emplace_back(d.file, d.reason);
       continue;
     }
-    views.push_back({d.file, points, d.points});
+    views.push_back({d.file, DetectedObjectPoints(pattern, d), d.points});  // by id: views may be partial
   }
   return views;
 }

@@ -12,6 +12,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/target/charuco.h"
 
 namespace flexvi {
 
@@ -25,6 +26,7 @@ void PoseSamplingOptions::Check() const {
   Require(min_distance > 0 && max_distance >= min_distance, "pose distances must be 0 < min <= max");
   Require(max_tilt_deg >= 0 && max_tilt_deg < 80, "tilt must be within 0..80 degrees");
   Require(max_roll_deg >= 0 && max_roll_deg < 45, "roll must be within 0..45 degrees");
+  Require(min_visible_fraction > 0 && min_visible_fraction <= 1, "the visible fraction must be in (0, 1]");
 }
 
 Camera ExampleCamera() {
@@ -47,8 +49,10 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
     Require(attempt < 1000 * count,
             "cannot place the target inside the image: lower the distance range or the tilt");
     const double z = options.min_distance + u01(rng) * (options.max_distance - options.min_distance);
-    const Eigen::Vector2d pixel(camera.width() * (0.5 + 0.35 * u11(rng)),
-                                camera.height() * (0.5 + 0.35 * u11(rng)));
+    const bool partial = options.min_visible_fraction < 1;
+    const double spread = partial ? 0.5 : 0.35;
+    const Eigen::Vector2d pixel(camera.width() * (0.5 + spread * u11(rng)),
+                                camera.height() * (0.5 + spread * u11(rng)));
     const Eigen::Vector2d xy((pixel.x() - camera.cx()) / camera.fx(),
                              (pixel.y() - camera.cy()) / camera.fy());
     const Eigen::Matrix3d r =
@@ -59,6 +63,18 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
     const Eigen::Vector3d target_centre_in_camera(xy.x() * z, xy.y() * z, z);
     const Rigid3 pose(r, target_centre_in_camera - r * centre);
     bool inside = true;
+    if (partial) {
+      int visible = 0;
+      for (int i = 0; i < pattern.NumPoints() && inside; ++i) {
+        const Eigen::Vector3d pc = pose * points[i];
+        if (pc.z() <= 0) { inside = false; break; }
+        const Eigen::Vector2d px = camera.Project(pc);
+        const double m = options.margin_px;
+        visible += px.x() >= m && px.y() >= m && px.x() <= camera.width() - 1 - m && px.y() <= camera.height() - 1 - m;
+      }
+      if (inside && visible >= options.min_visible_fraction * pattern.NumPoints()) poses.push_back(pose);
+      continue;
+    }
     for (int i = 0; i < pattern.NumPoints() && inside; ++i) {
       // Also keep the target's outer squares in view.
       for (double dx : {-1.0, 1.0})
@@ -88,7 +104,18 @@ TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
   const int tw = static_cast<int>(std::ceil((extent_x + 2 * offset) * pixels_per_unit_));
   const int th = static_cast<int>(std::ceil((pattern.rows * s + 2 * offset) * pixels_per_unit_));
   texture_ = cv::Mat(th, tw, CV_8U, cv::Scalar(kWhite));
-  for (int v = 0; v < th; ++v) {
+  if (pattern.kind == PatternKind::kCharuco) {
+    // OpenCV's drawing of the board, kPixelsPerSpacing a square, its frame's origin (the
+    // board's outer corner) offset * ppu texture pixels in: square edges between pixels.
+    const int ppu = static_cast<int>(kPixelsPerSpacing);
+    const cv::Mat board = DrawCharucoBoard(pattern, ppu, 0);
+    const int in = static_cast<int>(std::lround(offset * pixels_per_unit_));
+    texture_ = cv::Mat(board.rows + 2 * in, board.cols + 2 * in, CV_8U, cv::Scalar(255));
+    board.copyTo(texture_(cv::Rect(in, in, board.cols, board.rows)));
+    // The same grey levels as the chessboard's.
+    texture_.convertTo(texture_, CV_8U, (kWhite - kBlack) / 255.0, kBlack);
+  }
+  for (int v = 0; v < th && pattern.kind != PatternKind::kCharuco; ++v) {
     auto* row = texture_.ptr<uint8_t>(v);
     for (int u = 0; u < tw; ++u) {
       const double x = (u + 0.5) / pixels_per_unit_ - offset;

@@ -22,10 +22,15 @@ struct PoseSamplingOptions {
   double max_tilt_deg = 40.0;   // tilt of the target about its x and y axes
   double max_roll_deg = 25.0;   // turn about the optical axis (kept below 45: see conventions)
   double margin_px = 15.0;      // every point at least this far inside the image
+  // 1: the whole target in view. Below 1 (boards with ids, ChArUco): views cut by the image
+  // border, the target's centre anywhere in the image and at least this fraction of its
+  // points `margin_px` inside.
+  double min_visible_fraction = 1.0;
   void Check() const;
 };
 
-// `count` poses T_camera_target with the whole target in view, deterministic for `seed`.
+// `count` poses T_camera_target with the target in view (see min_visible_fraction),
+// deterministic for `seed`.
 std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& pattern, int count,
                                       uint64_t seed, const PoseSamplingOptions& options = {});
 

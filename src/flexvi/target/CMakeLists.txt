@@ -1,8 +1,8 @@
 flexvi_area(target
-  SOURCES pattern.cc detect.cc symmetric_corner.cc
-  DEPS flexvi_core Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
+  SOURCES pattern.cc detect.cc symmetric_corner.cc charuco.cc
+  DEPS flexvi_core Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_aruco
        nlohmann_json::nlohmann_json
-  TESTS detect_test.cc image_read_test.cc previous_detect_test.cc)
+  TESTS detect_test.cc image_read_test.cc previous_detect_test.cc charuco_test.cc)
 if(TARGET flexvi_target_test)
-  target_link_libraries(flexvi_target_test PRIVATE flexvi_synth)
+  target_link_libraries(flexvi_target_test PRIVATE flexvi_synth flexvi_calib)
 endif()

@@ -1,4 +1,5 @@
 #include "flexvi/target/detect.h"
+#include "flexvi/target/charuco.h"
 #include "flexvi/target/symmetric_corner.h"
 
 #include <algorithm>
@@ -32,6 +33,7 @@ void DetectorOptions::Check() const {
   Require(subpix_epsilon_px > 0 && subpix_max_iterations >= 1,
           "sub-pixel refinement needs a positive epsilon and at least one iteration");
   Require(threads >= 0, "thread count must not be negative");
+  Require(min_corners >= 4, "a view needs at least 4 corners");
 }
 
 std::string DetectorOptions::Key(const Pattern& pattern) const {
@@ -42,7 +44,8 @@ std::string DetectorOptions::Key(const Pattern& pattern) const {
          ";it=" + std::to_string(subpix_max_iterations) + ";blur=" + std::to_string(subpix_blur_sigma_px) +
          ";sym=" + std::to_string(symmetric_refinement) + "," +
          std::to_string(symmetric_window_fraction) + "," + std::to_string(symmetric_max_half_window) +
-         ";side=" + std::to_string(max_search_side_px) + ";full=" + std::to_string(search_full_resolution);
+         ";side=" + std::to_string(max_search_side_px) + ";full=" + std::to_string(search_full_resolution) +
+         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "");
 }
 
 std::string DefaultCacheDir() {
@@ -56,7 +59,8 @@ std::string DefaultCacheDir() {
 void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* points) {
   auto& p = *points;
   const int cols = pattern.columns, rows = pattern.rows;
-  if (static_cast<int>(p.size()) != cols * rows || pattern.kind == PatternKind::kCirclesAsymmetric)
+  if (static_cast<int>(p.size()) != cols * rows || pattern.kind == PatternKind::kCirclesAsymmetric ||
+      pattern.HasIds())
     return;
   // Right-handed in the image: row direction x column direction > 0 (y points down), as
   // for a board seen from its front. A mirrored numbering reverses each row.
@@ -174,8 +178,32 @@ void RefineChessboardCorners(const cv::Mat& grey, const cv::Size& size, const De
 
 }  // namespace
 
+std::vector<Eigen::Vector3d> DetectedObjectPoints(const Pattern& pattern, const Detection& d) {
+  std::vector<Eigen::Vector3d> out;
+  for (size_t k = 0; k < d.points.size(); ++k) out.push_back(pattern.Point(d.Id(k)));
+  return out;
+}
+
+void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b,
+                  std::vector<Eigen::Vector3d>* object_points, std::vector<Eigen::Vector2d>* points_a,
+                  std::vector<Eigen::Vector2d>* points_b) {
+  object_points->clear();
+  points_a->clear();
+  points_b->clear();
+  std::vector<int> in_b(pattern.NumPoints(), -1);
+  for (size_t k = 0; k < b.points.size(); ++k) in_b[b.Id(k)] = static_cast<int>(k);
+  for (size_t k = 0; k < a.points.size(); ++k) {
+    const int j = in_b[a.Id(k)];
+    if (j < 0) continue;
+    object_points->push_back(pattern.Point(a.Id(k)));
+    points_a->push_back(a.points[k]);
+    points_b->push_back(b.points[j]);
+  }
+}
+
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
+  if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
   Detection d;
   d.width = grey.cols;
   d.height = grey.rows;
@@ -198,6 +226,8 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
     case PatternKind::kCirclesAsymmetric:
       found = cv::findCirclesGrid(grey, size, corners, cv::CALIB_CB_ASYMMETRIC_GRID);
       break;
+    case PatternKind::kCharuco:
+      break;  // DetectCharuco above
   }
   if (!found || static_cast<int>(corners.size()) != pattern.NumPoints()) {
     d.reason = "target " + pattern.KindName() + " " + std::to_string(pattern.columns) + "x" +
@@ -218,6 +248,7 @@ json DetectionToJson(const Detection& d) {
   json pts = json::array();
   for (const auto& p : d.points) pts.push_back({p.x(), p.y()});
   j["points"] = pts;
+  if (!d.ids.empty()) j["ids"] = d.ids;
   return j;
 }
 
@@ -229,12 +260,14 @@ Detection DetectionFromJson(const json& j) {
   d.found = j.at("found");
   d.reason = j.value("reason", "");
   for (const auto& p : j.at("points")) d.points.emplace_back(p.at(0), p.at(1));
+  if (j.contains("ids"))
+    for (const auto& id : j.at("ids")) d.ids.push_back(id);
   return d;
 }
 
 }  // namespace
 
-bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out) {
+bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out, int min_corners) {
   Detection d;
   try {
     const json j = json::parse(text);
@@ -244,6 +277,11 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
         j["width"].get<int64_t>() > 1000000 || j["height"].get<int64_t>() < 1 ||
         j["height"].get<int64_t>() > 1000000)
       return false;
+    if (j.contains("ids")) {
+      if (!j["ids"].is_array()) return false;
+      for (const auto& id : j["ids"])
+        if (!id.is_number_integer() || id.get<int64_t>() < 0 || id.get<int64_t>() >= pattern.NumPoints()) return false;
+    }
     d = DetectionFromJson(j);
     if (j.contains("reason") && !j["reason"].is_string()) return false;
     for (const auto& p : j["points"])
@@ -252,8 +290,17 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
     return false;
   }
   if (d.width < 1 || d.height < 1 || d.width > 1000000 || d.height > 1000000) return false;
-  // Found means every point of the pattern, inside the image; not found means none.
-  if (d.found != (static_cast<int>(d.points.size()) == pattern.NumPoints())) return false;
+  // Found means every point of the pattern (with ids: at least min_corners, ids distinct
+  // and ascending), inside the image; not found means none.
+  if (pattern.HasIds()) {
+    if (d.ids.size() != d.points.size()) return false;
+    if (d.found != (static_cast<int>(d.points.size()) >= min_corners)) return false;
+    for (size_t k = 1; k < d.ids.size(); ++k)
+      if (d.ids[k] <= d.ids[k - 1]) return false;
+  } else {
+    if (!d.ids.empty()) return false;
+    if (d.found != (static_cast<int>(d.points.size()) == pattern.NumPoints())) return false;
+  }
   if (!d.found && !d.points.empty()) return false;
   for (const auto& p : d.points)
     if (!p.allFinite() || p.x() < -1 || p.y() < -1 || p.x() > d.width || p.y() > d.height) return false;
@@ -320,7 +367,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
                   HexString(Fnv1a64(bytes.data(), bytes.size(), key_hash)) + ".json";
     if (!cache_file.empty() && FileExists(cache_file)) {
       // A corrupt or inconsistent cache entry is detected again (and rewritten).
-      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i])) {
+      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i], options.min_corners)) {
         out[i].file = files[i];
         out[i].from_cache = true;
       } else {

@@ -55,6 +55,10 @@ struct DetectorOptions {
   int symmetric_max_half_window = 30;
   // Gaussian smoothing (sigma, pixels) of the image cornerSubPix refines on; 0: none.
   double subpix_blur_sigma_px = 1.0;
+  // Boards whose corners carry ids (ChArUco): an image counts as showing the target when
+  // at least this many corners are found, not all on one line (a pose needs 4 off a line;
+  // 8 leave some redundancy against a corner gone wrong).
+  int min_corners = 8;
   // Folder of the detection cache; empty disables caching. Default: $XDG_CACHE_HOME/flexvi
   // or ~/.cache/flexvi (see DefaultCacheDir()).
   std::string cache_dir;
@@ -74,9 +78,24 @@ struct Detection {
   int height = 0;
   bool found = false;
   std::string reason;                    // why not found (empty when found)
-  std::vector<Eigen::Vector2d> points;   // canonical order, pattern.Point(i) <-> points[i]
+  // Patterns without ids: every point, in canonical order, pattern.Point(i) <-> points[i].
+  // Patterns with ids (ChArUco): the points seen, pattern.Point(ids[k]) <-> points[k], ids
+  // ascending.
+  std::vector<Eigen::Vector2d> points;
+  std::vector<int> ids;
   bool from_cache = false;
+  // The pattern point index of points[k].
+  int Id(size_t k) const { return ids.empty() ? static_cast<int>(k) : ids[k]; }
 };
+
+// The target-frame points of a detection's points, in their order.
+std::vector<Eigen::Vector3d> DetectedObjectPoints(const Pattern& pattern, const Detection& d);
+
+// The points two detections of one pattern both saw (by id), in the target frame and in
+// each image.
+void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b,
+                  std::vector<Eigen::Vector3d>* object_points, std::vector<Eigen::Vector2d>* points_a,
+                  std::vector<Eigen::Vector2d>* points_b);
 
 // Detects the pattern in one greyscale image; never throws for a target not found.
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern, const DetectorOptions& options);
@@ -99,8 +118,9 @@ cv::Mat ReadImage(const std::string& path, int flags);
 cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
 // One detection cache entry (DetectionToJson's object for one image) for `pattern`:
 // false, and *out untouched, for anything but well-typed JSON whose "found" entry has
-// every pattern point, finite and inside the image (and a not-found entry none).
-bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out);
+// every pattern point, finite and inside the image (and a not-found entry none); for a
+// pattern with ids, at least `min_corners` points with distinct, ascending, valid ids.
+bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out, int min_corners = 8);
 
 // Throws flexvi::Error naming `file` when its bytes are a JPEG without its end-of-image
 // marker or a PNG without its IEND chunk (a truncated copy that decoders would fill

@@ -6,21 +6,83 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
+#include "flexvi/target/charuco.h"
 
 namespace flexvi {
+
+namespace {
+
+// "12.5mm" -> 12.5, "mm"; false for anything else.
+bool ParseLength(const std::string& text, double* value, std::string* unit) {
+  size_t unit_start = 0;
+  while (unit_start < text.size() && ((text[unit_start] >= '0' && text[unit_start] <= '9') || text[unit_start] == '.'))
+    ++unit_start;
+  const std::string number = text.substr(0, unit_start);
+  *unit = text.substr(unit_start);
+  return !number.empty() && std::count(number.begin(), number.end(), '.') <= 1 && number.back() != '.' &&
+         std::all_of(unit->begin(), unit->end(), [](char ch) { return std::isalpha(static_cast<unsigned char>(ch)); }) &&
+         ParseFiniteDouble(number, value) && *value <= 1e6;
+}
+
+Pattern ParseCharuco(const std::string& text) {
+  const std::string form = " is not of the form charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT (squares across "
+                           "and down, e.g. charuco:11x8:20:15:DICT_5X5_100)";
+  std::vector<std::string> parts;
+  for (size_t start = 0;;) {
+    const size_t colon = text.find(':', start);
+    parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  Require(parts.size() == 5, "pattern " + Quote(text) + form);
+  const size_t x = parts[1].find('x');
+  Require(x != std::string::npos, "pattern " + Quote(text) + form);
+  const std::string cols = parts[1].substr(0, x), rows = parts[1].substr(x + 1);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  long c = 0, r = 0;
+  Require(digits(cols) && digits(rows) && ParseBoundedInt(cols, 0, 100, &c) && ParseBoundedInt(rows, 0, 100, &r),
+          "pattern " + Quote(text) + form + "; at most 100 squares a side");
+  Require(c >= 3 && r >= 3, "pattern " + Quote(text) + ": a ChArUco board needs at least 3 x 3 squares");
+  Pattern p;
+  p.kind = PatternKind::kCharuco;
+  p.columns = static_cast<int>(c) - 1;
+  p.rows = static_cast<int>(r) - 1;
+  std::string square_unit, marker_unit;
+  Require(ParseLength(parts[2], &p.spacing, &square_unit) && ParseLength(parts[3], &p.marker, &marker_unit),
+          "pattern " + Quote(text) + form + "; sizes are numbers up to 1e6");
+  Require(square_unit.empty() || marker_unit.empty() || square_unit == marker_unit,
+          "pattern " + Quote(text) + ": the square and the marker are in one unit");
+  if (!square_unit.empty()) p.unit = square_unit;
+  if (!marker_unit.empty()) p.unit = marker_unit;
+  Require(p.spacing > 0 && p.marker > 0 && p.marker < p.spacing,
+          "pattern " + Quote(text) + ": the marker must be smaller than the square, both positive");
+  p.dictionary = parts[4];
+  const int markers = ((p.columns + 1) * (p.rows + 1)) / 2;
+  const int capacity = ArucoDictionarySize(p.dictionary);
+  Require(capacity > 0, "pattern " + Quote(text) + ": unknown dictionary " + Quote(p.dictionary) +
+                            " (OpenCV's names, e.g. DICT_4X4_50, DICT_5X5_100, DICT_6X6_250, DICT_APRILTAG_36h11)");
+  Require(markers <= capacity, "pattern " + Quote(text) + ": " + std::to_string(markers) + " markers but " +
+                                   p.dictionary + " has " + std::to_string(capacity));
+  return p;
+}
+
+}  // namespace
 
 Pattern Pattern::Parse(const std::string& text) {
   // Parsed by hand (not std::regex, whose matcher recurses per character and overflows
   // the stack on long input), with every number bounded.
   const std::string form =
       " is not of the form kind:COLSxROWS:SPACING[unit] (e.g. chessboard:9x7:20), "
-      "kind one of chessboard, circles, acircles";
+      "kind one of chessboard, circles, acircles, charuco";
   Require(text.size() <= 64, "pattern " + Quote(text) + " is too long (" + std::to_string(text.size()) +
                                  " characters, at most 64): give kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20");
   const size_t colon1 = text.find(':');
   const size_t colon2 = colon1 == std::string::npos ? colon1 : text.find(':', colon1 + 1);
   Require(colon2 != std::string::npos, "pattern " + Quote(text) + form);
   const std::string kind = text.substr(0, colon1);
+  if (kind == "charuco") return ParseCharuco(text);
   const std::string size = text.substr(colon1 + 1, colon2 - colon1 - 1);
   const std::string rest = text.substr(colon2 + 1);
   Pattern p;
@@ -61,6 +123,7 @@ std::string Pattern::KindName() const {
     case PatternKind::kChessboard: return "chessboard";
     case PatternKind::kCirclesSymmetric: return "circles";
     case PatternKind::kCirclesAsymmetric: return "acircles";
+    case PatternKind::kCharuco: return "charuco";
   }
   return "?";
 }
@@ -68,6 +131,12 @@ std::string Pattern::KindName() const {
 std::string Pattern::ToString() const {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%g", spacing);
+  if (kind == PatternKind::kCharuco) {
+    char marker_text[32];
+    std::snprintf(marker_text, sizeof(marker_text), "%g", marker);
+    return "charuco:" + std::to_string(columns + 1) + "x" + std::to_string(rows + 1) + ":" + buf + unit + ":" +
+           marker_text + ":" + dictionary;
+  }
   return KindName() + ":" + std::to_string(columns) + "x" + std::to_string(rows) + ":" + buf +
          unit;
 }
@@ -76,6 +145,8 @@ Eigen::Vector3d Pattern::Point(int index) const {
   const int c = index % columns, r = index / columns;
   if (kind == PatternKind::kCirclesAsymmetric)  // OpenCV's layout for asymmetric grids.
     return Eigen::Vector3d((2 * c + r % 2) * spacing, r * spacing, 0.0);
+  if (kind == PatternKind::kCharuco)  // OpenCV's frame: origin at the board's outer corner.
+    return Eigen::Vector3d((c + 1) * spacing, (r + 1) * spacing, 0.0);
   return Eigen::Vector3d(c * spacing, r * spacing, 0.0);
 }
 

@@ -14,6 +14,8 @@ enum class PatternKind {
   kChessboard,          // inner corners of a chessboard
   kCirclesSymmetric,    // a grid of circles, rows aligned
   kCirclesAsymmetric,   // OpenCV's asymmetric circle grid (alternate rows shifted)
+  kCharuco,             // OpenCV's ChArUco board: a chessboard with ArUco markers in its
+                        // white squares; its corners carry ids, views may be partial
 };
 
 struct Pattern {
@@ -24,15 +26,23 @@ struct Pattern {
   int rows = 0;          // points along a column
   double spacing = 0.0;  // distance between neighbouring points, in `unit`
   std::string unit = "mm";
+  // ChArUco only: `columns` x `rows` are its inner corners, i.e. (squares across - 1) x
+  // (squares down - 1); `spacing` is the square's side.
+  double marker = 0.0;     // the markers' side, in `unit`
+  std::string dictionary;  // OpenCV's predefined dictionary, e.g. "DICT_5X5_100"
 
   // Parses "kind:COLSxROWS:SPACING[unit]", e.g. "chessboard:9x7:20" or
   // "circles:4x11:15mm"; kinds: chessboard, circles, acircles. The unit defaults to mm.
+  // ChArUco: "charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT" with COLS x ROWS squares
+  // (at least 3 x 3), e.g. "charuco:11x8:20:15:DICT_5X5_100" (docs/conventions.md).
   // Throws flexvi::Error with the expected form on a malformed string, more than 64
   // characters, a side over kMaxPointsPerSide or a spacing over 1e6.
   static Pattern Parse(const std::string& text);
   std::string ToString() const;
   std::string KindName() const;
   int NumPoints() const { return columns * rows; }
+  // Whether detections carry ids and may hold part of the points (ChArUco).
+  bool HasIds() const { return kind == PatternKind::kCharuco; }
   // Point i of the pattern in the target frame, in `unit`.
   Eigen::Vector3d Point(int index) const;
   std::vector<Eigen::Vector3d> Points() const;

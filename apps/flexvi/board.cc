@@ -1,0 +1,71 @@
+// flexvi board: a printable target (ChArUco), PNG at a given resolution or SVG.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common.h"
+#include "flexvi/core/error.h"
+#include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
+#include "flexvi/io/stereo_yaml.h"
+#include "flexvi/target/charuco.h"
+
+namespace flexvi::app {
+
+namespace {
+
+struct BoardArgs {
+  std::string pattern;
+  std::string output;
+  double dpi = 300;
+};
+
+bool EndsWith(const std::string& s, const std::string& end) {
+  return s.size() >= end.size() && s.compare(s.size() - end.size(), end.size(), end) == 0;
+}
+
+void Run(const BoardArgs& a) {
+  const Pattern pattern = Pattern::Parse(a.pattern);
+  Require(pattern.kind == PatternKind::kCharuco, "flexvi board draws ChArUco boards (charuco:COLSxROWS:SQUARE:MARKER:DICT)");
+  const bool svg = EndsWith(a.output, ".svg");
+  Require(svg || EndsWith(a.output, ".png"), "the output must be a .png or .svg file: " + Quote(a.output));
+  OutputSet outputs;
+  outputs.AddFile(a.output);
+  const double square_in = pattern.spacing * MetresPerUnit(pattern.unit) / 0.0254;
+  if (svg) {
+    outputs.Write(a.output, CharucoBoardSvg(pattern));
+    outputs.Commit();
+    std::printf("written %s: %s, squares %g %s (print at 100%%)\n", a.output.c_str(), pattern.ToString().c_str(),
+                pattern.spacing, pattern.unit.c_str());
+    return;
+  }
+  // A whole number of pixels a square, so that every square is alike; the printed square
+  // is that many pixels at the given dpi.
+  const int px = static_cast<int>(std::lround(square_in * a.dpi));
+  Require(px >= 8, "at " + std::to_string(a.dpi) + " dpi a square would be " + std::to_string(px) +
+                       " pixels: give a higher --dpi (at least 8 pixels a square)");
+  const cv::Mat image = DrawCharucoBoard(pattern, px, px);
+  std::vector<uchar> png;
+  cv::imencode(".png", image, png);
+  outputs.Write(a.output, std::string(png.begin(), png.end()));
+  outputs.Commit();
+  const double printed = px / a.dpi * 0.0254 / MetresPerUnit(pattern.unit);
+  std::printf("written %s: %s, %d x %d pixels, %d pixels a square = %.4g %s at %g dpi (%.3f%% from %g)\n",
+              a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, px, printed, pattern.unit.c_str(),
+              a.dpi, 100 * (printed / pattern.spacing - 1), pattern.spacing);
+}
+
+}  // namespace
+
+void AddBoard(CLI::App* app) {
+  auto args = std::make_shared<BoardArgs>();
+  auto* cmd = app->add_subcommand("board", "draw a printable ChArUco board (PNG or SVG)");
+  cmd->add_option("pattern", args->pattern, "charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT")->required();
+  cmd->add_option("-o,--output", args->output, "board.png or board.svg")->required();
+  cmd->add_option("--dpi", args->dpi, "PNG: printer resolution")->check(CLI::Range(10.0, 10000.0))->capture_default_str();
+  cmd->callback([args]() { Run(*args); });
+}
+
+}  // namespace flexvi::app
