@@ -2,8 +2,9 @@
 # Detection end to end, side by side with the peer (issue 13): the first 96 images of
 # camera 1 (sorted by name, as the peer takes them), no detection cache on our side.
 #   bash bench/detect_peer_bench.sh build/bin/flexvi ../shared [runs]
-# Prints wall seconds (median of `runs`, default 3) and the ratios; the peer is run once
-# per run too. `nproc`, the load average and the commands are printed with the numbers.
+# Prints wall and CPU (user + system) seconds (the run of median wall time of `runs`,
+# default 3) and the peer / ours ratios; the peer is run as often. On a loaded machine the
+# wall times mislead (ours runs 2 threads, the peer 1): compare the CPU columns too. `nproc`, the load average and the commands are printed with the numbers.
 set -euo pipefail
 FLEXVI=$1
 SHARED=$2
@@ -13,14 +14,12 @@ D=$(cd "$SHARED/data/stereo-chessboard-9x7" && pwd)
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 ls "$D"/cam1_*.jpg | sort | head -96 > "$T/cam1_96.txt"
-wall() {  # wall seconds of one command (its output discarded)
-  local start end
-  start=$(date +%s.%N)
-  "$@" > /dev/null 2> "$T/stderr" || { echo "failed: $*" >&2; cat "$T/stderr" >&2; exit 1; }
-  end=$(date +%s.%N)
-  echo "$end - $start" | bc
+wall() {  # "wall cpu" seconds of one command (its output discarded; cpu = user + system)
+  /usr/bin/time -f "%e %U %S" -o "$T/time" "$@" > /dev/null 2> "$T/stderr" ||
+    { echo "failed: $*" >&2; cat "$T/stderr" >&2; exit 1; }
+  awk '{printf "%s %.2f\n", $1, $2 + $3}' "$T/time"
 }
-median() { sort -g | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'; }
+median() { sort -g | awk '{a[NR] = $0} END {print a[int((NR + 1) / 2)]}'; }  # by wall time
 row() {  # label, ours command..., --, peer command...
   local label=$1; shift
   local ours=() peer=()
@@ -30,11 +29,12 @@ row() {  # label, ours command..., --, peer command...
   local o p
   o=$(for _ in $(seq "$RUNS"); do wall "${ours[@]}"; done | median)
   p=$(for _ in $(seq "$RUNS"); do wall "${peer[@]}"; done | median)
-  echo "| $label | $o | $p | $(echo "scale=1; $p / $o" | bc)x |"
+  set -- $o $p
+  echo "| $label | $1 | $2 | $3 | $4 | $(echo "scale=1; $3 / $1" | bc)x | $(echo "scale=1; $4 / $2" | bc)x |"
 }
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load average $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "| 96 images of camera 1, no cache | ours s | peer s | peer / ours |"
-echo "|---|---|---|---|"
+echo "| 96 images of camera 1, no cache | ours wall s | ours cpu s | peer wall s | peer cpu s | wall ratio | cpu ratio |"
+echo "|---|---|---|---|---|---|---|"
 row "detect (ours: default refinement)" "$FLEXVI" detect --images "$T/cam1_96.txt" --pattern chessboard:9x7:20 --no-cache -o "$T/d.json" -- \
   $PEER detect --images "$D/cam1_*.jpg" --pattern 9x7 --first 96
 row "detect, ours --opencv-corners" "$FLEXVI" detect --images "$T/cam1_96.txt" --pattern chessboard:9x7:20 --no-cache --opencv-corners -o "$T/d.json" -- \
