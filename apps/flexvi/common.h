@@ -102,5 +102,6 @@ void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 void AddServe(CLI::App* app);
 void AddClient(CLI::App* app);
+void AddBoard(CLI::App* app);
 
 }  // namespace flexvi::app

@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddDemo(&app);
   flexvi::app::AddServe(&app);
   flexvi::app::AddClient(&app);
+  flexvi::app::AddBoard(&app);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);

@@ -1,4 +1,5 @@
 #include "flexvi/target/detect.h"
+#include "flexvi/target/charuco.h"
 #include "flexvi/target/symmetric_corner.h"
 
 #include <algorithm>
@@ -33,17 +34,19 @@ void DetectorOptions::Check() const {
   Require(subpix_epsilon_px > 0 && subpix_max_iterations >= 1,
           "sub-pixel refinement needs a positive epsilon and at least one iteration");
   Require(threads >= 0, "thread count must not be negative");
+  Require(min_corners >= 4, "a view needs at least 4 corners");
 }
 
 std::string DetectorOptions::Key(const Pattern& pattern) const {
   // Bump the version when detection code changes what it returns.
-  return "v3;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
+  return "v4;" + pattern.KindName() + ";" + std::to_string(pattern.columns) + "x" +
          std::to_string(pattern.rows) + ";sb=" + std::to_string(sector_based) +
          ";win=" + std::to_string(subpix_half_window) + ";eps=" + std::to_string(subpix_epsilon_px) +
          ";it=" + std::to_string(subpix_max_iterations) + ";blur=" + std::to_string(subpix_blur_sigma_px) +
          ";sym=" + std::to_string(symmetric_refinement) + "," +
          std::to_string(symmetric_window_fraction) + "," + std::to_string(symmetric_max_half_window) +
-         ";side=" + std::to_string(max_search_side_px);
+         ";side=" + std::to_string(max_search_side_px) + ";full=" + std::to_string(search_full_resolution) +
+         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "");
 }
 
 std::string DefaultCacheDir() {
@@ -57,7 +60,8 @@ std::string DefaultCacheDir() {
 void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* points) {
   auto& p = *points;
   const int cols = pattern.columns, rows = pattern.rows;
-  if (static_cast<int>(p.size()) != cols * rows || pattern.kind == PatternKind::kCirclesAsymmetric)
+  if (static_cast<int>(p.size()) != cols * rows || pattern.kind == PatternKind::kCirclesAsymmetric ||
+      pattern.HasIds())
     return;
   // Right-handed in the image: row direction x column direction > 0 (y points down), as
   // for a board seen from its front. A mirrored numbering reverses each row.
@@ -73,8 +77,134 @@ void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* poi
   if (diagonal.dot(Eigen::Vector2d(cols - 1, rows - 1)) < 0) std::reverse(p.begin(), p.end());
 }
 
+namespace {
+
+// OpenCV's search, gated by a search at a reduced scale (DetectorOptions::max_search_side_px).
+bool FindChessboard(const cv::Mat& grey, const cv::Size& size, const DetectorOptions& options,
+                    std::vector<cv::Point2f>* corners) {
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+  const int side = std::max(grey.cols, grey.rows);
+  if (options.max_search_side_px == 0 || side <= options.max_search_side_px)
+    return cv::findChessboardCorners(grey, size, *corners, flags);
+  // Corners found at 1 / scale of the image size, in full-image pixels (pixel centres:
+  // x_full = (x_small + 0.5) * scale - 0.5).
+  const auto to_full = [](std::vector<cv::Point2f>* c, double scale) {
+    for (auto& p : *c)
+      p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
+  };
+  if (!options.search_full_resolution) {
+    // An integer reduction (pixel blocks averaged: cv::resize's fast path, 0.3 ms) to at
+    // most max_search_side_px; cornerSubPix then starts from these corners.
+    const int factor = (side + options.max_search_side_px - 1) / options.max_search_side_px;
+    cv::Mat small;
+    cv::resize(grey, small, cv::Size(), 1.0 / factor, 1.0 / factor, cv::INTER_AREA);
+    if (cv::findChessboardCorners(small, size, *corners, flags)) {
+      to_full(corners, factor);
+      return true;
+    }
+  }
+  // The search at max_search_side_px exactly, then at full size where that found the board.
+  const double scale = static_cast<double>(options.max_search_side_px) / side;
+  cv::Mat small;
+  cv::resize(grey, small, cv::Size(), scale, scale, cv::INTER_AREA);
+  std::vector<cv::Point2f> coarse;
+  if (!cv::findChessboardCorners(small, size, coarse, flags)) return false;
+  to_full(&coarse, 1.0 / scale);
+  if (!cv::findChessboardCorners(grey, size, *corners, flags)) *corners = coarse;
+  return true;
+}
+
+// Makes OpenCV's own parallel loops serial while it lives (when `on`); restores them.
+class SerialOpenCV {
+ public:
+  explicit SerialOpenCV(bool on) : saved_(on ? cv::getNumThreads() : -1) {
+    if (on) cv::setNumThreads(1);
+  }
+  ~SerialOpenCV() {
+    if (saved_ >= 0) cv::setNumThreads(saved_);
+  }
+
+ private:
+  int saved_;
+};
+
+// cornerSubPix (on a smoothed copy), then the point-symmetry refinement.
+void RefineChessboardCorners(const cv::Mat& grey, const cv::Size& size, const DetectorOptions& options,
+                             std::vector<cv::Point2f>* corners_io) {
+  auto& corners = *corners_io;
+  const int w = options.subpix_half_window;
+  cv::Mat refine_on = grey;
+  if (options.subpix_blur_sigma_px > 0) {
+    // Smoothed only where the refinements read: the corners' bounding box with a margin
+    // wider than either window. Isolated, for OpenCV's bit-exact 8-bit smoothing (a
+    // submatrix gets another implementation, whose rounding differs by a grey level in
+    // places): more than the kernel's radius inside the box, the pixels are the whole
+    // image's smoothing.
+    float x0 = corners[0].x, y0 = corners[0].y, x1 = x0, y1 = y0;
+    for (const auto& c : corners) {
+      x0 = std::min(x0, c.x); x1 = std::max(x1, c.x);
+      y0 = std::min(y0, c.y); y1 = std::max(y1, c.y);
+    }
+    const int margin = std::max(w, options.symmetric_max_half_window) + 16;
+    const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(x0) - margin, static_cast<int>(y0) - margin),
+                                  cv::Point(static_cast<int>(x1) + margin + 1, static_cast<int>(y1) + margin + 1)) &
+                         cv::Rect(0, 0, grey.cols, grey.rows);
+    refine_on = grey.clone();
+    cv::Mat out = refine_on(box);
+    cv::GaussianBlur(grey(box), out, cv::Size(), options.subpix_blur_sigma_px, 0,
+                     cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
+  }
+  const cv::TermCriteria stop(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, options.subpix_max_iterations,
+                              options.subpix_epsilon_px);
+  cv::cornerSubPix(refine_on, corners, cv::Size(w, w), cv::Size(-1, -1), stop);
+  if (!options.symmetric_refinement) return;
+  // Each corner's window from its nearest grid neighbour, so that it stays near the four
+  // squares around the corner on small, far or slanted boards.
+  const SymmetricCornerRefiner refiner(refine_on, {});
+  const std::vector<cv::Point2f> start = corners;
+  for (int r = 0; r < size.height; ++r)
+    for (int c = 0; c < size.width; ++c) {
+      const int i = r * size.width + c;
+      double nearest = 1e9;
+      for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int cc = c + dc, rr = r + dr;
+        if (cc < 0 || rr < 0 || cc >= size.width || rr >= size.height) continue;
+        nearest = std::min(nearest, cv::norm(start[i] - start[rr * size.width + cc]));
+      }
+      const int half = std::min(options.symmetric_max_half_window,
+                                static_cast<int>(options.symmetric_window_fraction * nearest));
+      refiner.Refine(&corners[i], half);
+    }
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> DetectedObjectPoints(const Pattern& pattern, const Detection& d) {
+  std::vector<Eigen::Vector3d> out;
+  for (size_t k = 0; k < d.points.size(); ++k) out.push_back(pattern.Point(d.Id(k)));
+  return out;
+}
+
+void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b,
+                  std::vector<Eigen::Vector3d>* object_points, std::vector<Eigen::Vector2d>* points_a,
+                  std::vector<Eigen::Vector2d>* points_b) {
+  object_points->clear();
+  points_a->clear();
+  points_b->clear();
+  std::vector<int> in_b(pattern.NumPoints(), -1);
+  for (size_t k = 0; k < b.points.size(); ++k) in_b[b.Id(k)] = static_cast<int>(k);
+  for (size_t k = 0; k < a.points.size(); ++k) {
+    const int j = in_b[a.Id(k)];
+    if (j < 0) continue;
+    object_points->push_back(pattern.Point(a.Id(k)));
+    points_a->push_back(a.points[k]);
+    points_b->push_back(b.points[j]);
+  }
+}
+
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
+  if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
   Detection d;
   d.width = grey.cols;
   d.height = grey.rows;
@@ -87,54 +217,8 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
         found = cv::findChessboardCornersSB(grey, size, corners,
                                             cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
       } else {
-        const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
-        const int side = std::max(grey.cols, grey.rows);
-        bool gate = true;
-        std::vector<cv::Point2f> coarse;
-        if (options.max_search_side_px > 0 && side > options.max_search_side_px) {
-          const double scale = static_cast<double>(options.max_search_side_px) / side;
-          cv::Mat small;
-          cv::resize(grey, small, cv::Size(), scale, scale, cv::INTER_AREA);
-          gate = cv::findChessboardCorners(small, size, coarse, flags);
-          // Pixel centres: x_full = (x_small + 0.5) / scale - 0.5.
-          for (auto& c : coarse)
-            c = (c + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(1.0 / scale) - cv::Point2f(0.5f, 0.5f);
-        }
-        if (gate) {
-          found = cv::findChessboardCorners(grey, size, corners, flags);
-          if (!found && !coarse.empty()) {
-            corners = coarse;
-            found = true;
-          }
-        }
-        if (found) {
-          const int w = options.subpix_half_window;
-          cv::Mat refine_on = grey;
-          if (options.subpix_blur_sigma_px > 0)
-            cv::GaussianBlur(grey, refine_on, cv::Size(), options.subpix_blur_sigma_px);
-          const cv::TermCriteria stop(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
-                                      options.subpix_max_iterations, options.subpix_epsilon_px);
-          cv::cornerSubPix(refine_on, corners, cv::Size(w, w), cv::Size(-1, -1), stop);
-          if (options.symmetric_refinement) {
-            // Each corner's window from its nearest grid neighbour, so that it stays near
-            // the four squares around the corner on small, far or slanted boards.
-            const SymmetricCornerRefiner refiner(refine_on, {});
-            const std::vector<cv::Point2f> start = corners;
-            for (int r = 0; r < size.height; ++r)
-              for (int c = 0; c < size.width; ++c) {
-                const int i = r * size.width + c;
-                double nearest = 1e9;
-                for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-                  const int cc = c + dc, rr = r + dr;
-                  if (cc < 0 || rr < 0 || cc >= size.width || rr >= size.height) continue;
-                  nearest = std::min(nearest, cv::norm(start[i] - start[rr * size.width + cc]));
-                }
-                const int half = std::min(options.symmetric_max_half_window,
-                                          static_cast<int>(options.symmetric_window_fraction * nearest));
-                refiner.Refine(&corners[i], half);
-              }
-          }
-        }
+        found = FindChessboard(grey, size, options, &corners);
+        if (found) RefineChessboardCorners(grey, size, options, &corners);
       }
       break;
     case PatternKind::kCirclesSymmetric:
@@ -143,6 +227,8 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
     case PatternKind::kCirclesAsymmetric:
       found = cv::findCirclesGrid(grey, size, corners, cv::CALIB_CB_ASYMMETRIC_GRID);
       break;
+    case PatternKind::kCharuco:
+      break;  // DetectCharuco above
   }
   if (!found || static_cast<int>(corners.size()) != pattern.NumPoints()) {
     d.reason = "target " + pattern.KindName() + " " + std::to_string(pattern.columns) + "x" +
@@ -163,6 +249,7 @@ json DetectionToJson(const Detection& d) {
   json pts = json::array();
   for (const auto& p : d.points) pts.push_back({p.x(), p.y()});
   j["points"] = pts;
+  if (!d.ids.empty()) j["ids"] = d.ids;
   return j;
 }
 
@@ -174,12 +261,14 @@ Detection DetectionFromJson(const json& j) {
   d.found = j.at("found");
   d.reason = j.value("reason", "");
   for (const auto& p : j.at("points")) d.points.emplace_back(p.at(0), p.at(1));
+  if (j.contains("ids"))
+    for (const auto& id : j.at("ids")) d.ids.push_back(id);
   return d;
 }
 
 }  // namespace
 
-bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out) {
+bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out, int min_corners) {
   Detection d;
   try {
     const json j = json::parse(text);
@@ -189,6 +278,11 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
         j["width"].get<int64_t>() > 1000000 || j["height"].get<int64_t>() < 1 ||
         j["height"].get<int64_t>() > 1000000)
       return false;
+    if (j.contains("ids")) {
+      if (!j["ids"].is_array()) return false;
+      for (const auto& id : j["ids"])
+        if (!id.is_number_integer() || id.get<int64_t>() < 0 || id.get<int64_t>() >= pattern.NumPoints()) return false;
+    }
     d = DetectionFromJson(j);
     if (j.contains("reason") && !j["reason"].is_string()) return false;
     for (const auto& p : j["points"])
@@ -197,8 +291,17 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
     return false;
   }
   if (d.width < 1 || d.height < 1 || d.width > 1000000 || d.height > 1000000) return false;
-  // Found means every point of the pattern, inside the image; not found means none.
-  if (d.found != (static_cast<int>(d.points.size()) == pattern.NumPoints())) return false;
+  // Found means every point of the pattern (with ids: at least min_corners, ids distinct
+  // and ascending), inside the image; not found means none.
+  if (pattern.HasIds()) {
+    if (d.ids.size() != d.points.size()) return false;
+    if (d.found != (static_cast<int>(d.points.size()) >= min_corners)) return false;
+    for (size_t k = 1; k < d.ids.size(); ++k)
+      if (d.ids[k] <= d.ids[k - 1]) return false;
+  } else {
+    if (!d.ids.empty()) return false;
+    if (d.found != (static_cast<int>(d.points.size()) == pattern.NumPoints())) return false;
+  }
   if (!d.found && !d.points.empty()) return false;
   for (const auto& p : d.points)
     if (!p.allFinite() || p.x() < -1 || p.y() < -1 || p.x() > d.width || p.y() > d.height) return false;
@@ -253,6 +356,9 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
   std::vector<Detection> out(files.size());
   std::atomic<size_t> done{0};
   const int threads = options.threads > 0 ? options.threads : DefaultThreadCount();
+  // One image per worker thread, and OpenCV serial inside it: OpenCV's own workers (TBB
+  // in Debian's build) would contend with ours for the same cores (docs/benchmarks.md).
+  const SerialOpenCV serial_opencv(threads > 1 && files.size() > 1);
   ParallelFor(files.size(), threads, [&](size_t i) {
     const std::string bytes = ReadFile(files[i]);
     const std::string cache_file =
@@ -262,7 +368,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
                   HexString(Fnv1a64(bytes.data(), bytes.size(), key_hash)) + ".json";
     if (!cache_file.empty() && FileExists(cache_file)) {
       // A corrupt or inconsistent cache entry is detected again (and rewritten).
-      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i])) {
+      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i], options.min_corners)) {
         out[i].file = files[i];
         out[i].from_cache = true;
       } else {
