@@ -83,37 +83,6 @@ void PrintStereoFigures(const StereoCalibrationResult& r, const std::string& uni
   }
 }
 
-std::vector<ViewObservations> Side(const std::vector<StereoPairObservations>& pairs, bool left) {
-  std::vector<ViewObservations> v;
-  for (const auto& p : pairs) v.push_back({left ? p.left_file : p.right_file, p.object_points, left ? p.left_points : p.right_points});
-  return v;
-}
-
-// Each pair's relative pose of the cameras, from each camera's own board pose: for images
-// taken at one moment they agree (up to noise and a few late triggers); pairs mismatched,
-// e.g. file numbers shifted by one, scatter, and a rig solved on them has a large rms with
-// every pair "used". Throws flexvi::Error when fewer than half the pairs agree.
-void RequirePairsAgree(const MonoCalibrationResult& left, const MonoCalibrationResult& right) {
-  const size_t n = std::min(left.views.size(), right.views.size());
-  std::vector<Eigen::Vector3d> t;
-  for (size_t i = 0; i < n; ++i)
-    t.push_back((right.views[i].T_camera_target * left.views[i].T_camera_target.Inverse()).translation());
-  Eigen::Vector3d median;
-  for (int k = 0; k < 3; ++k) {
-    std::vector<double> c;
-    for (const auto& v : t) c.push_back(v[k]);
-    std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
-    median[k] = c[c.size() / 2];
-  }
-  size_t agree = 0;
-  for (const auto& v : t) agree += (v - median).norm() <= 0.25 * median.norm();
-  Info("pairs agreeing on the cameras' relative pose: " + std::to_string(agree) + " of " + std::to_string(n));
-  Require(2 * agree >= n, "only " + std::to_string(agree) + " of " + std::to_string(n) +
-                              " pairs agree on where the right camera is relative to the left: the left and right "
-                              "images of a pair were not taken at one moment (pairs mismatched, e.g. file numbers "
-                              "shifted?): check the pairing or give --pairs FILE");
-}
-
 void Run(const CalibrateStereoArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
@@ -148,17 +117,12 @@ void Run(const CalibrateStereoArgs& a) {
     RequireCameraFitsImages(left, d.width, d.height, a.left_camera);
     RequireCameraFitsImages(right, d.width, d.height, a.right_camera);
   } else {
-    // Starting cameras only: the joint solve models the bow and rejects corners itself.
-    MonoCalibrationOptions start = o.mono;
-    start.estimate_board_warp = false;
-    start.outlier_sigmas = 0;
-    start.compute_std_dev = false;
     Info("calibrating each camera on " + std::to_string(d.pairs.size()) + " views");
-    const MonoCalibrationResult l = CalibrateCamera(Side(d.pairs, true), d.width, d.height, start);
-    const MonoCalibrationResult r = CalibrateCamera(Side(d.pairs, false), d.width, d.height, start);
-    RequirePairsAgree(l, r);
-    left = l.camera;
-    right = r.camera;
+    const StereoStartingCameras start = StartingCamerasForStereo(d.pairs, d.width, d.height, o.mono);
+    Info("pairs agreeing on the cameras' relative pose: " + std::to_string(start.pairs_agreeing) + " of " +
+         std::to_string(start.pairs_compared));
+    left = start.left;
+    right = start.right;
   }
   StereoCalibrationResult r;
   if (a.repeatable) {
@@ -181,8 +145,8 @@ void Run(const CalibrateStereoArgs& a) {
   outputs.Commit();
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
-  const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);
-  const ImageCoverage right_coverage = MeasureCoverage(Side(d.pairs, false), d.width, d.height);
+  const ImageCoverage left_coverage = MeasureCoverage(StereoSide(d.pairs, true), d.width, d.height);
+  const ImageCoverage right_coverage = MeasureCoverage(StereoSide(d.pairs, false), d.width, d.height);
   for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
   for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
   if (!r.metric_note.empty()) Info(r.metric_note);

@@ -61,61 +61,11 @@ void StereoImageArgs::Add(CLI::App* cmd) {
 }
 
 DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern) {
-  DetectedPairs out;
-  std::vector<std::pair<std::string, std::string>> files;
-  if (!a.pairs_file.empty()) {
-    files = ParsePairsList(ReadFile(a.pairs_file), a.pairs_file);
-    for (const auto& [l, r] : files)
-      Require(FileExists(l) && FileExists(r),
-              "pairs list " + Quote(a.pairs_file) + " names a missing file in " + Quote(l + "," + r));
-  } else {
-    Require(!a.left.empty() && !a.right.empty(), "give --left and --right image sets (or --pairs FILE)");
-    files = PairImagesByNumber(ExpandImageSet(a.left), ExpandImageSet(a.right), &out.unmatched);
-  }
-  Require(!files.empty(), "no image pairs: the left and right file names share no number (give --pairs FILE)");
-  std::vector<std::string> left, right;
-  for (const auto& [l, r] : files) {
-    std::error_code ec;
-    Require(!std::filesystem::equivalent(l, r, ec),
-            "pair " + Quote(l) + " / " + Quote(r) + " is one file twice: give each camera's own images");
-    left.push_back(l);
-    right.push_back(r);
-  }
-  std::vector<std::string> all = left;
-  all.insert(all.end(), right.begin(), right.end());
-  RequireDistinctImages(all);  // also a left image given as a right one
-  const auto progress = [](size_t d, size_t t) { if (t >= 20) Progress("detecting", d, t); };
-  const auto dl = DetectImageSet(left, pattern, a.detection.Options(), progress);
-  const auto dr = DetectImageSet(right, pattern, a.detection.Options(), progress);
-  Require(dl[0].width == dr[0].width && dl[0].height == dr[0].height,
-          "left images are " + std::to_string(dl[0].width) + "x" + std::to_string(dl[0].height) +
-              " but right images " + std::to_string(dr[0].width) + "x" + std::to_string(dr[0].height) +
-              ": both cameras must have one image size");
-  out.width = dl[0].width;
-  out.height = dl[0].height;
-  for (size_t i = 0; i < dl.size(); ++i) {
-    if (!dl[i].found) out.not_found.emplace_back(dl[i].file, dl[i].reason);
-    if (!dr[i].found) out.not_found.emplace_back(dr[i].file, dr[i].reason);
-    if (dl[i].found && dr[i].found) {
-      double differ = 0;
-      for (size_t k = 0; k < dl[i].points.size(); ++k)
-        differ = std::max(differ, (dl[i].points[k] - dr[i].points[k]).cwiseAbs().maxCoeff());
-      // The same picture on both sides gives a rig with no baseline.
-      Require(differ > 1e-6, "pair " + Quote(dl[i].file) + " / " + Quote(dr[i].file) +
-                                 " shows the target at the same pixels in both images (one image twice?): "
-                                 "give each camera's own images");
-    }
-    if (dl[i].found && dr[i].found)
-      out.pairs.push_back({dl[i].file, dr[i].file, pattern.Points(), dl[i].points, dr[i].points});
-  }
+  std::vector<std::string> unmatched;
+  const auto files = StereoImagePairs(a.left, a.right, a.pairs_file, &unmatched);
+  DetectedPairs out = flexvi::DetectStereoPairs(files, pattern, a.detection.Options(), DetectionProgress);
+  out.unmatched = unmatched;
   return out;
-}
-
-void RequireCameraFitsImages(const Camera& camera, int width, int height, const std::string& camera_file) {
-  Require(camera.width() == width && camera.height() == height,
-          "camera file " + Quote(camera_file) + " is for " + std::to_string(camera.width()) + "x" +
-              std::to_string(camera.height()) + " images but the images are " + std::to_string(width) + "x" +
-              std::to_string(height) + ": give that camera's own calibration");
 }
 
 void Info(const std::string& line) { std::fprintf(stderr, "flexvi: %s\n", line.c_str()); }
@@ -128,27 +78,12 @@ void Progress(const std::string& what, size_t done, size_t total) {
     std::fprintf(stderr, "flexvi: %s %zu/%zu\n", what.c_str(), done, total);
 }
 
-std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern) {
-  const auto files = ExpandImageSet(args.images);
-  auto detections = DetectImageSet(files, pattern, args.Options(), [](size_t d, size_t t) {
-    if (t >= 20) Progress("detecting", d, t);
-  });
-  size_t found = 0;
-  for (const auto& d : detections) found += d.found;
-  Require(found > 0, "the pattern " + pattern.ToString() + " was found in none of the " +
-                         std::to_string(files.size()) +
-                         " images: check --pattern (inner corners, e.g. 9x7 for a 10x8-square board)");
-  return detections;
+void DetectionProgress(const std::string& what, size_t done, size_t total) {
+  if (total >= 20) Progress(what, done, total);
 }
 
-nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
+std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern) {
+  return DetectImages(ExpandImageSet(args.images), pattern, args.Options(), DetectionProgress);
 }
 
 nlohmann::json CoverageJson(const ImageCoverage& c) {
@@ -194,18 +129,6 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
               "%+.4f without, MAE %.4f with, %.4f without %s; |bias| smaller with it in %d of %zu folds\n",
               cv.helps ? "kept" : "dropped", cv.folds.size(), cv.bias_with, cv.bias_without, cv.mae_with,
               cv.mae_without, unit.c_str(), cv.folds_helped, cv.folds.size());
-}
-
-nlohmann::json IntrinsicsStdDevJson(const IntrinsicsStdDev& sd, int count) {
-  nlohmann::json out = nlohmann::json::object();
-  for (int i = 0; i < count; ++i) {
-    if (sd.status[i] == StdDevStatus::kEstimated) {
-      out[IntrinsicNames()[i]] = sd.value[i];
-    } else {
-      out[IntrinsicNames()[i]] = StdDevStatusName(sd.status[i]);
-    }
-  }
-  return out;
 }
 
 nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r) {

@@ -11,6 +11,8 @@
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/io/json_values.h"
+#include "flexvi/pipeline/image_sets.h"
 #include "flexvi/target/detect.h"
 
 namespace flexvi::app {
@@ -38,29 +40,20 @@ struct StereoImageArgs {
   void Add(CLI::App* cmd);
 };
 
-struct DetectedPairs {
-  std::vector<StereoPairObservations> pairs;  // the target found in both images
-  std::vector<std::string> unmatched;         // images with no partner
-  std::vector<std::pair<std::string, std::string>> not_found;  // (file, reason)
-  int width = 0, height = 0;
-};
+// The pairs of the arguments' images, detected (pipeline/image_sets.h), with progress.
+using DetectedPairs = StereoDetections;
 DetectedPairs DetectStereoPairs(const StereoImageArgs& args, const Pattern& pattern);
-
-// Throws flexvi::Error unless the camera (read from `camera_file`) has the images' size.
-void RequireCameraFitsImages(const Camera& camera, int width, int height, const std::string& camera_file);
 
 // Progress lines on stderr ("flexvi: detecting 40/120"), at most every 10%.
 void Progress(const std::string& what, size_t done, size_t total);
+// Progress of image detection: lines only for sets of 20 images or more.
+void DetectionProgress(const std::string& what, size_t done, size_t total);
 void Info(const std::string& line);
 
 // Expands the image set and detects, with progress; throws flexvi::Error when no image
 // shows the target.
 std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern);
 
-nlohmann::json MatrixJson(const Eigen::MatrixXd& m);
-// Standard deviations as {name: value} for the first `count` intrinsics, the reason
-// ("fixed", ...) in place of a value where there is none.
-nlohmann::json IntrinsicsStdDevJson(const IntrinsicsStdDev& sd, int count);
 // std_dev_method, std_dev, std_dev_covariance, the rig's std devs, convergence and warnings
 // of a stereo result.
 nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r);

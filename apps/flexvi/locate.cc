@@ -5,15 +5,13 @@
 #include <memory>
 
 #include <Eigen/Core>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/pipeline/locate.h"
 
 namespace flexvi::app {
 
@@ -33,34 +31,11 @@ void Run(const LocateArgs& a) {
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
   const auto detections = DetectAll(a.detection, pattern);
   Require(detections.size() == 1, "give one image (the glob matches " + std::to_string(detections.size()) + ")");
+  const TargetLocation loc = LocateTarget(camera, pattern, detections[0]);
+  const Rigid3& T = loc.T_camera_target;
+  const double rms = loc.rms_px;
+  const Eigen::Matrix3d& he = loc.homography_target_to_undistorted_px;
   const Detection& d = detections[0];
-  Require(d.width == camera.width() && d.height == camera.height(), "the image is not the camera file's size");
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> img;
-  for (int i = 0; i < pattern.NumPoints(); ++i) {
-    const auto p = pattern.Point(i);
-    obj.emplace_back(p.x(), p.y(), 0);
-    img.emplace_back(d.points[i].x(), d.points[i].y());
-  }
-  cv::Mat k;
-  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  cv::Vec3d rvec, tvec;
-  cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-  cv::solvePnP(obj, img, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  const Rigid3 T = Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
-  double sq = 0;
-  for (int i = 0; i < pattern.NumPoints(); ++i) sq += (camera.Project(T * pattern.Point(i)) - d.points[i]).squaredNorm();
-  const double rms = std::sqrt(sq / pattern.NumPoints());
-  // Homography from the target plane (x, y in the target unit) to undistorted pixels.
-  std::vector<cv::Point2d> plane, ideal;
-  for (int i = 0; i < pattern.NumPoints(); ++i) {
-    const Eigen::Vector2d xy = camera.Unproject(d.points[i]);
-    plane.emplace_back(obj[i].x, obj[i].y);
-    ideal.emplace_back(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());
-  }
-  cv::Mat h = cv::findHomography(plane, ideal);
-  Eigen::Matrix3d he;
-  cv::cv2eigen(h, he);
   const Eigen::Vector4d q = T.QuaternionXyzw();
   nlohmann::json j = {{"T_camera_target", MatrixJson(T.Matrix())},
                       {"translation", {T.translation().x(), T.translation().y(), T.translation().z()}},

@@ -14,6 +14,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/pipeline/remap.h"
 
 namespace flexvi::app {
 
@@ -32,17 +33,10 @@ void Run(const RectifyArgs& a) {
   OutputSet outputs;  // every pair or none; the folder appears at the end
   outputs.AddFolder(a.out_dir);
   const StereoRig rig = ReadStereoRig(a.stereo);
-  const StereoRectification rect = Rectify(rig, a.alpha);
+  RectifyMaps maps = MakeRectifyMaps(rig, a.alpha);
   const cv::Size size(rig.left.width(), rig.left.height());
-  cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry;
-  cv::eigen2cv(Eigen::Matrix3d(rig.left.CameraMatrix()), k1);
-  cv::eigen2cv(Eigen::Matrix3d(rig.right.CameraMatrix()), k2);
-  cv::eigen2cv(rect.R1, r1);
-  cv::eigen2cv(rect.R2, r2);
-  cv::eigen2cv(Eigen::MatrixXd(rect.P1), p1);
-  cv::eigen2cv(Eigen::MatrixXd(rect.P2), p2);
-  cv::initUndistortRectifyMap(k1, rig.left.Distortion(), r1, p1, size, CV_32FC1, lx, ly);
-  cv::initUndistortRectifyMap(k2, rig.right.Distortion(), r2, p2, size, CV_32FC1, rx, ry);
+  const cv::Mat lx(size, CV_32F, maps.left_x.data()), ly(size, CV_32F, maps.left_y.data());
+  const cv::Mat rx(size, CV_32F, maps.right_x.data()), ry(size, CV_32F, maps.right_y.data());
   if (a.maps) {
     cv::FileStorage fs(".yml.gz", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs << "left_map_x" << lx << "left_map_y" << ly << "right_map_x" << rx << "right_map_y" << ry;

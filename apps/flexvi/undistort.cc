@@ -13,6 +13,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/pipeline/remap.h"
 
 namespace flexvi::app {
 
@@ -30,11 +31,9 @@ void Run(const UndistortArgs& a) {
   outputs.AddFolder(a.out_dir);
   const Camera camera = ReadOpenCVCamera(a.camera);
   const auto files = ExpandImageSet(a.images);
-  cv::Mat k, map1, map2;
-  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  const cv::Size size(camera.width(), camera.height());
-  const cv::Mat new_k = cv::getOptimalNewCameraMatrix(k, camera.Distortion(), size, a.alpha, size);
-  cv::initUndistortRectifyMap(k, camera.Distortion(), cv::noArray(), new_k, size, CV_16SC2, map1, map2);
+  UndistortMaps maps = MakeUndistortMaps(camera, a.alpha);
+  const cv::Mat map1(camera.height(), camera.width(), CV_32F, maps.map_x.data());
+  const cv::Mat map2(camera.height(), camera.width(), CV_32F, maps.map_y.data());
   for (size_t i = 0; i < files.size(); ++i) {
     const cv::Mat image = ReadImage(files[i], cv::IMREAD_UNCHANGED);
     Require(image.cols == camera.width() && image.rows == camera.height(),

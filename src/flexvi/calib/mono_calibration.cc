@@ -1,6 +1,7 @@
 #include "flexvi/calib/mono_calibration.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -386,6 +387,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   std::vector<std::vector<double>> samples(counts.size());
   std::vector<char> ok(counts.size(), 0), converged(counts.size(), 0);
   MonoCalibrationOptions resample = ResampleOptions(o);
+  std::atomic<size_t> resamples_done{0};
   ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
     SolverState copy = s;
     try {
@@ -397,6 +399,8 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
     samples[b].push_back(copy.warp[0]);
     samples[b].push_back(copy.warp[1]);
     ok[b] = 1;
+    const size_t finished = ++resamples_done;
+    if (so.progress) so.progress(finished, counts.size());
   });
   std::vector<std::vector<double>> good;
   int not_converged = 0;

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,9 @@ struct StdDevOptions {
   // it would be were the other parameters known (variance inflation factor): the data
   // determine only a combination of it with others.
   double max_variance_inflation = 1e5;
+  // Called as bootstrap resamples complete: (done, total), from worker threads; may be
+  // empty. An exception it throws stops the calibration and reaches the caller.
+  std::function<void(size_t, size_t)> progress;
   void Check() const;
 };
 

@@ -1,6 +1,7 @@
 #include "flexvi/calib/stereo_calibration.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <tuple>
@@ -386,6 +387,7 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   std::vector<char> not_converged(counts.size(), 0);
   StereoCalibrationOptions resample_options = o;
   resample_options.mono = ResampleOptions(o.mono);
+  std::atomic<size_t> resamples_done{0};
   ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
     std::vector<int> resample;
     for (int k = 0; k < n; ++k)
@@ -398,6 +400,8 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
     }
     not_converged[b] = !copy.converged;
     samples[b] = ReportedFigures(copy);
+    const size_t finished = ++resamples_done;
+    if (so.progress) so.progress(finished, counts.size());
   });
   std::vector<std::vector<double>> good;
   int unconverged = 0;

@@ -1,0 +1,30 @@
+// Hand-eye result files: the YAML that `calibrate handeye -o` writes (OpenCV FileStorage,
+// X as a 4x4 matrix under its name, T_flange_camera or T_base_camera, with translation,
+// quaternion_xyzw, roll-pitch-yaw, unit, method, setup, std devs, precision and warnings),
+// its reader, and the JSON object of `--json`.
+#pragma once
+
+#include <string>
+
+#include "flexvi/geometry/rigid3.h"
+#include "flexvi/pipeline/handeye_calibration.h"
+
+namespace flexvi {
+
+std::string HandEyeToYaml(const HandEyeCalibration& calibration);
+// One JSON object (indented by one space), as `calibrate handeye --json` prints it.
+std::string HandEyeToJson(const HandEyeCalibration& calibration);
+
+// What a hand-eye YAML file states.
+struct HandEyeFile {
+  Rigid3 X;
+  std::string x_name;  // T_flange_camera (eye-in-hand) or T_base_camera (eye-to-hand)
+  std::string unit;
+  std::string method;
+  std::string setup;   // eye-in-hand | eye-to-hand
+};
+// Throws flexvi::Error naming the file and the key for a file without a 4x4 rigid X.
+HandEyeFile ParseHandEyeYaml(const std::string& text, const std::string& source);
+HandEyeFile ReadHandEyeYaml(const std::string& path);
+
+}  // namespace flexvi

@@ -1,0 +1,7 @@
+flexvi_area(pipeline
+  SOURCES image_sets.cc handeye_calibration.cc locate.cc remap.cc
+  DEPS flexvi_experiments flexvi_calib flexvi_handeye flexvi_target flexvi_core opencv_calib3d
+  TESTS pipeline_test.cc)
+if(TARGET flexvi_pipeline_test)
+  target_link_libraries(flexvi_pipeline_test PRIVATE flexvi_synth)
+endif()

@@ -1,0 +1,27 @@
+// The pose of a target fixed in the cell (a feeder, a fixture) from one image and the
+// camera's intrinsics: T_camera_target, its reprojection error, and the homography of the
+// target plane to undistorted pixels.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "flexvi/camera/camera.h"
+#include "flexvi/geometry/rigid3.h"
+#include "flexvi/target/detect.h"
+
+namespace flexvi {
+
+struct TargetLocation {
+  Rigid3 T_camera_target;  // target unit
+  double rms_px = 0;       // reprojection RMS of the pattern's points
+  // Target plane (x, y in the target unit) to undistorted pixels (fx x' + cx, fy y' + cy).
+  Eigen::Matrix3d homography_target_to_undistorted_px = Eigen::Matrix3d::Identity();
+  std::string image;
+};
+
+// Throws flexvi::Error when the target was not found or the image is not the camera's size.
+TargetLocation LocateTarget(const Camera& camera, const Pattern& pattern, const Detection& detection);
+
+}  // namespace flexvi

@@ -1,0 +1,172 @@
+#include <algorithm>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "flexvi/core/error.h"
+#include "flexvi/experiments/handeye_outliers.h"
+#include "flexvi/pipeline/handeye_calibration.h"
+#include "flexvi/pipeline/image_sets.h"
+#include "flexvi/pipeline/locate.h"
+#include "flexvi/synth/handeye_poses.h"
+#include "flexvi/synth/render.h"
+
+namespace flexvi {
+namespace {
+
+const Pattern kPattern = Pattern::Parse("chessboard:9x7:20");
+
+// The detection a perfect detector would give, plus Gaussian noise.
+Detection Detected(const Camera& camera, const Rigid3& T_camera_target, double noise_px, std::mt19937_64* rng,
+                   const std::string& file) {
+  std::normal_distribution<double> n(0, noise_px);
+  Detection d;
+  d.file = file;
+  d.width = camera.width();
+  d.height = camera.height();
+  d.found = true;
+  for (const auto& p : kPattern.Points()) d.points.push_back(camera.Project(T_camera_target * p) + Eigen::Vector2d(n(*rng), n(*rng)));
+  return d;
+}
+
+double AngleDeg(const Rigid3& a, const Rigid3& b) { return (a.Inverse() * b).AxisAngle().norm() * 180 / M_PI; }
+
+TEST(LocateTest, PoseOfTheTargetAgainstTheTruth) {
+  const Camera camera = ExampleCamera();
+  const Rigid3 truth = RandomTargetPoses(camera, kPattern, 1, 7)[0];
+  std::mt19937_64 rng(3);
+  const TargetLocation loc = LocateTarget(camera, kPattern, Detected(camera, truth, 0.1, &rng, "a.png"));
+  EXPECT_LT((loc.T_camera_target.translation() - truth.translation()).norm(), 0.5);  // mm, at 450-900 mm
+  EXPECT_LT(AngleDeg(loc.T_camera_target, truth), 0.05);
+  EXPECT_GT(loc.rms_px, 0.05);  // the noise's RMS over 2 coordinates is 0.14 px, less the fit's 6 dof
+  EXPECT_LT(loc.rms_px, 0.2);
+  // The homography maps the target plane to undistorted pixels: point 10 lands where the
+  // pinhole model puts it.
+  const Eigen::Vector3d p = truth * kPattern.Point(10);
+  const Eigen::Vector3d h = loc.homography_target_to_undistorted_px * Eigen::Vector3d(kPattern.Point(10).x(), kPattern.Point(10).y(), 1);
+  EXPECT_NEAR(h.x() / h.z(), camera.fx() * p.x() / p.z() + camera.cx(), 0.5);
+  EXPECT_NEAR(h.y() / h.z(), camera.fy() * p.y() / p.z() + camera.cy(), 0.5);
+  Detection missing;
+  missing.file = "b.png";
+  missing.reason = "not found";
+  EXPECT_THROW(LocateTarget(camera, kPattern, missing), Error);
+}
+
+// A hand-eye set with images: T_camera_target_i = (G_i X)^-1 C and corners projected.
+struct ImageHandEye {
+  std::vector<Detection> detections;
+  std::vector<Rigid3> robot;
+  Rigid3 X, C;
+};
+
+ImageHandEye MakeImageHandEye(const Camera& camera, int n, double noise_px) {
+  SynthHandEyeOptions so;
+  so.num_poses = n;
+  so.rotation_noise_deg = 0;
+  so.translation_noise = 0;
+  const SynthHandEyeSet s = MakeSyntheticHandEye(so);
+  ImageHandEye out;
+  out.X = s.T_flange_camera;
+  out.C = s.T_base_target;
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < n; ++i) {
+    const Rigid3 V = (s.poses.T_base_flange[i] * out.X).Inverse() * out.C;
+    // The board's centre, not its corner, in front of the camera.
+    out.detections.push_back(Detected(camera, V, noise_px, &rng, "img_" + std::to_string(i) + ".png"));
+    out.robot.push_back(s.poses.T_base_flange[i]);
+  }
+  return out;
+}
+
+TEST(HandEyeCalibrationTest, CameraPosesFromImagesPairInFileOrderAndDropTheMissing) {
+  const Camera camera = ExampleCamera();
+  ImageHandEye set = MakeImageHandEye(camera, 8, 0.0);
+  set.detections[2].found = false;
+  set.detections[2].reason = "no board";
+  set.detections[2].points.clear();
+  const HandEyeImagePoses p = CameraPosesFromImages(camera, kPattern, set.detections, set.robot, "mm", "set");
+  ASSERT_EQ(p.poses.T_base_flange.size(), 7u);
+  ASSERT_EQ(p.left_out.size(), 1u);
+  EXPECT_NE(p.left_out[0].find("img_2.png"), std::string::npos);
+  // Pose 3 of the set is the third kept; its PnP pose is the truth (noise-free corners).
+  const Rigid3 V3 = (set.robot[3] * set.X).Inverse() * set.C;
+  EXPECT_LT((p.poses.T_camera_target[2].translation() - V3.translation()).norm(), 1e-6);
+  EXPECT_TRUE(p.poses.T_base_flange[2].Matrix().isApprox(set.robot[3].Matrix()));
+  EXPECT_THROW(CameraPosesFromImages(camera, kPattern, set.detections, set.robot, "m", "set"), Error);
+  set.robot.pop_back();
+  EXPECT_THROW(CameraPosesFromImages(camera, kPattern, set.detections, set.robot, "mm", "set"), Error);
+}
+
+TEST(HandEyeCalibrationTest, CornerRefinementRecoversTheTruth) {
+  const Camera camera = ExampleCamera();
+  const ImageHandEye set = MakeImageHandEye(camera, 12, 0.2);
+  const HandEyeImagePoses p = CameraPosesFromImages(camera, kPattern, set.detections, set.robot, "mm", "set");
+  HandEyeCalibrationOptions o;
+  o.handeye.bootstrap_samples = 20;
+  const HandEyeCalibration c = RunHandEyeCalibration(p.poses, o, &p);
+  EXPECT_GT(c.reprojection_rms_px, 0.1);  // the corners' noise, 0.2 px a coordinate
+  EXPECT_LT(c.reprojection_rms_px, 0.4);
+  EXPECT_LT((c.result.X.translation() - set.X.translation()).norm(), 1.0);  // mm
+  EXPECT_LT(AngleDeg(c.result.X, set.X), 0.1);
+  ASSERT_TRUE(c.result.std_dev.available);
+  EXPECT_NE(c.result.std_dev.method.find("refined on its corners"), std::string::npos);
+  EXPECT_FALSE(c.elimination.done);
+}
+
+TEST(HandEyeCalibrationTest, OutlierEliminationIsTheExperimentsOptimumWithItsOwnDiagnostics) {
+  SynthHandEyeOptions so;
+  so.num_poses = 16;
+  so.num_outliers = 2;
+  const SynthHandEyeSet s = MakeSyntheticHandEye(so);
+  HandEyeCalibrationOptions o;
+  o.handeye.bootstrap_samples = 20;
+  o.outliers = HandEyeOutliers::kPrecision;
+  const HandEyeCalibration c = RunHandEyeCalibration(s.poses, o);
+  ASSERT_TRUE(c.elimination.done);
+  // The experiment's optimum (experiments/handeye_outliers.h), Park-Martin for the refined method.
+  HandEyeOutlierOptions eo;
+  eo.handeye = o.handeye;
+  const HandEyeOutlierResult e = EliminateHandEyeOutliers(s.poses, eo);
+  EXPECT_TRUE(c.result.X.Matrix().isApprox(e.X_after.Matrix(), 1e-12));
+  EXPECT_EQ(c.elimination.movements.size(), e.kept_movements.size());
+  EXPECT_DOUBLE_EQ(c.elimination.threshold, e.optimal_threshold);
+  EXPECT_DOUBLE_EQ(c.elimination.var_sum_before, e.var_sum_before);
+  // The diagnostics are X's own over every pose, recomputed here.
+  EXPECT_NEAR(c.result.translation_variance_sum, VarSum(s.poses, o.handeye, c.result.X), 1e-9);
+  EXPECT_LE(c.result.translation_variance_sum, c.elimination.var_sum_before + 1e-12);
+  // Each kept pose is in a kept movement, and each kept movement's poses are kept.
+  for (const auto& [i, j] : c.elimination.movements) {
+    EXPECT_TRUE(std::count(c.elimination.poses.begin(), c.elimination.poses.end(), i));
+    EXPECT_TRUE(std::count(c.elimination.poses.begin(), c.elimination.poses.end(), j));
+  }
+  ASSERT_TRUE(c.result.std_dev.available);
+  EXPECT_NE(c.result.std_dev.method.find("kept movement pairs only"), std::string::npos);
+  EXPECT_FALSE(c.result.std_dev_covariance.available);
+  EXPECT_NE(c.MethodName().find("outlier elimination"), std::string::npos);
+  EXPECT_LT((c.result.X.translation() - s.T_flange_camera.translation()).norm(), 10.0);  // mm, outliers in
+}
+
+TEST(StereoStartTest, ShiftedPairsAreRefusedAndTruePairsAgree) {
+  const Camera left = ExampleCamera();
+  const Camera right = ExampleCamera();
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.05, 0), Eigen::Vector3d(-120, 0, 0));
+  const auto poses = RandomTargetPoses(left, kPattern, 12, 4);
+  std::mt19937_64 rng(2);
+  std::vector<StereoPairObservations> pairs;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Detection l = Detected(left, poses[i], 0.1, &rng, "l");
+    const Detection r = Detected(right, T_right_left * poses[i], 0.1, &rng, "r");
+    pairs.push_back({"l" + std::to_string(i), "r" + std::to_string(i), kPattern.Points(), l.points, r.points});
+  }
+  const StereoStartingCameras start = StartingCamerasForStereo(pairs, left.width(), left.height(), {});
+  EXPECT_EQ(start.pairs_agreeing, 12u);
+  EXPECT_NEAR(start.left.fx(), left.fx(), 20);
+  EXPECT_EQ(StereoSide(pairs, false)[3].file, "r3");
+  // Right views shifted by one: each pair's two views are of different moments.
+  std::vector<StereoPairObservations> shifted = pairs;
+  for (size_t i = 0; i < pairs.size(); ++i) shifted[i].right_points = pairs[(i + 1) % pairs.size()].right_points;
+  EXPECT_THROW(StartingCamerasForStereo(shifted, left.width(), left.height(), {}), Error);
+}
+
+}  // namespace
+}  // namespace flexvi

@@ -1,0 +1,54 @@
+#include "flexvi/pipeline/remap.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "flexvi/core/error.h"
+
+namespace flexvi {
+
+namespace {
+
+PixelMap ToMap(const cv::Mat& m) {
+  PixelMap out(m.rows, m.cols);
+  cv::Mat view(m.rows, m.cols, CV_32F, out.data());
+  m.copyTo(view);
+  return out;
+}
+
+void Maps(const Camera& camera, const Eigen::Matrix3d& R, const Eigen::MatrixXd& P, PixelMap* x, PixelMap* y) {
+  cv::Mat k, r, p, mx, my;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  cv::eigen2cv(R, r);
+  cv::eigen2cv(P, p);
+  cv::initUndistortRectifyMap(k, camera.Distortion(), r, p, cv::Size(camera.width(), camera.height()), CV_32FC1, mx,
+                              my);
+  *x = ToMap(mx);
+  *y = ToMap(my);
+}
+
+}  // namespace
+
+UndistortMaps MakeUndistortMaps(const Camera& camera, double alpha) {
+  Require(alpha >= 0 && alpha <= 1, "alpha must be in [0, 1], not " + std::to_string(alpha));
+  Require(camera.width() > 0 && camera.height() > 0, "the camera has no image size");
+  cv::Mat k;
+  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
+  const cv::Size size(camera.width(), camera.height());
+  const cv::Mat new_k = cv::getOptimalNewCameraMatrix(k, camera.Distortion(), size, alpha, size);
+  UndistortMaps out;
+  cv::cv2eigen(new_k, out.new_camera_matrix);
+  Maps(camera, Eigen::Matrix3d::Identity(), out.new_camera_matrix, &out.map_x, &out.map_y);
+  return out;
+}
+
+RectifyMaps MakeRectifyMaps(const StereoRig& rig, double alpha) {
+  Require(alpha >= 0 && alpha <= 1, "alpha must be in [0, 1], not " + std::to_string(alpha));
+  RectifyMaps out;
+  out.rectification = Rectify(rig, alpha);
+  Maps(rig.left, out.rectification.R1, out.rectification.P1, &out.left_x, &out.left_y);
+  Maps(rig.right, out.rectification.R2, out.rectification.P2, &out.right_x, &out.right_y);
+  return out;
+}
+
+}  // namespace flexvi

@@ -1,0 +1,31 @@
+// Pixel maps that remove lens distortion (one camera) or rectify a stereo rig: for every
+// pixel of the output image, where to sample the source image (cv::remap's map_x,
+// map_y; cv::initUndistortRectifyMap's arithmetic).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "flexvi/calib/stereo_geometry.h"
+#include "flexvi/camera/camera.h"
+
+namespace flexvi {
+
+// height x width, row-major: map(y, x) is the source coordinate of output pixel (x, y).
+using PixelMap = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct UndistortMaps {
+  PixelMap map_x, map_y;
+  Eigen::Matrix3d new_camera_matrix;  // of the undistorted image
+};
+// `alpha` in [0, 1]: 0 keeps only valid pixels, 1 every source pixel
+// (cv::getOptimalNewCameraMatrix). Throws flexvi::Error for another alpha.
+UndistortMaps MakeUndistortMaps(const Camera& camera, double alpha = 0.0);
+
+struct RectifyMaps {
+  PixelMap left_x, left_y, right_x, right_y;
+  StereoRectification rectification;
+};
+// Maps of both cameras onto the rectified images of Rectify(rig, alpha).
+RectifyMaps MakeRectifyMaps(const StereoRig& rig, double alpha = 0.0);
+
+}  // namespace flexvi
