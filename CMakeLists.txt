@@ -8,7 +8,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# Position-independent code everywhere: the libraries go into shared objects and the
+# Python module.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 option(FLEXVI_BUILD_TESTS "Build unit tests" ON)
+# The Python module `flexvi` (pybind11, python/); tested with pytest under ctest.
+option(FLEXVI_PYTHON "Build the Python module" ON)
 option(FLEXVI_BUILD_BENCH "Build benchmarks" ON)
 # libFuzzer targets of the input parsers (clang only; scripts/fuzz.sh sets it up).
 option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
@@ -25,10 +31,22 @@ if(FLEXVI_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+if(FLEXVI_PYTHON)
+  # Debian's interpreter when it exists (pybind11-dev, python3-numpy and python3-pytest are
+  # its packages), whatever python3 comes first on PATH (e.g. pyenv's).
+  if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "interpreter of the Python module")
+  endif()
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+endif()
+
 include(cmake/flexvi_area.cmake)
 
 add_subdirectory(src/flexvi)
 add_subdirectory(apps/flexvi)
+if(FLEXVI_PYTHON)
+  add_subdirectory(python)
+endif()
 if(FLEXVI_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

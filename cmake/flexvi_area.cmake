@@ -2,6 +2,7 @@
 set(FLEXVI_UNIT_TIMEOUT 300 CACHE STRING "timeout of a unit test (s)")
 set(FLEXVI_REAL_DATA_TIMEOUT 900 CACHE STRING "timeout of a test on ../shared/data (s)")
 set(FLEXVI_CLI_TIMEOUT 1500 CACHE STRING "timeout of the command-line test (s)")
+set(FLEXVI_PYTHON_TIMEOUT 1200 CACHE STRING "timeout of the Python module's tests (s)")
 
 # flexvi_area(NAME SOURCES a.cc ... DEPS target ... TESTS a_test.cc ...)
 # Builds one area of the library as flexvi_NAME (static) and its tests, which sit
