@@ -1052,15 +1052,15 @@ T_flange_camera (or T_base_camera) and the diagnostics.)");
           for (const auto& run : r.runs) rows.push_back(std::vector<double>(run.begin(), run.end()));
           py::dict table = TableDict(cols, rows);
           table["kept"] = py::array(py::cast(std::vector<bool>(r.kept.begin(), r.kept.end())));
-          const double to_all = std::sqrt(static_cast<double>(size) / static_cast<double>(views.size()));
           py::dict fits;
           for (int c = 0; c < kTrueIntrinsicsColumns; ++c)
             fits[names[c]] = py::dict("mean"_a = r.fits[c].mean, "std"_a = r.fits[c].std,
-                                      "std_dev_of_mean"_a = r.fits[c].std * to_all,
+                                      "std_dev_of_mean"_a = r.fits[c].std_of_mean,
                                       "times_outside_band"_a = r.fits[c].outside);
           return py::dict("runs"_a = table, "fits"_a = fits, "camera"_a = r.camera, "runs_kept"_a = r.runs_kept,
                           "runs_dropped"_a = r.runs_dropped, "rejection_rounds"_a = r.rounds,
                           "failures"_a = r.failures, "views"_a = views.size(), "subset_size"_a = size,
+                          "std_dev_of_mean_method"_a = r.std_of_mean_method,
                           "model"_a = full_model ? "default (board bow + corner rejection, as calibrate camera)"
                                                  : "OpenCV (flat board, no corner rejection: the 2014 method)");
         },

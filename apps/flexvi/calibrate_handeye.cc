@@ -84,9 +84,11 @@ void Run(const HandEyeArgs& a) {
   for (const auto& n : c.notes) Info(n);
   for (const auto& w : r.warnings) Info("warning: " + w);
   outputs.Write(a.output, HandEyeToYaml(c));
+  // The JSON is built and checked before the file is committed.
+  const std::string json_text = a.json ? HandEyeToJson(c) : "";
   outputs.Commit();
   if (a.json) {
-    std::cout << HandEyeToJson(c) << "\n";
+    std::cout << json_text << "\n";
     return;
   }
   const Eigen::Matrix4d m = r.X.Matrix();

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -44,11 +45,11 @@ void Run(const LocateArgs& a) {
                       {"rms_px", rms},
                       {"homography_target_to_undistorted_px", MatrixJson(he)},
                       {"image", d.file}};
-  const std::string text = j.dump(1) + "\n";
+  const std::string text = FiniteJsonText(j) + "\n";
   if (!a.output.empty()) outputs.Write(a.output, text);
   outputs.Commit();
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << FiniteJsonText(j) << "\n";
     return;
   }
   const Eigen::Matrix4d m = T.Matrix();

@@ -217,6 +217,7 @@ def test_experiment_true_intrinsics_gives_the_cli_numbers(synth_set, tmp_path):
     for name in ("fx", "fy", "cx", "cy", "k1"):
         assert r["fits"][name]["mean"] == pytest.approx(cli["parameters"][name]["mean"], rel=1e-9)
         assert r["fits"][name]["std"] == pytest.approx(cli["parameters"][name]["std"], rel=1e-6)
+        assert r["fits"][name]["std_dev_of_mean"] == pytest.approx(cli["parameters"][name]["std_dev_of_mean"], rel=1e-6)
     assert abs(r["fits"]["fx"]["mean"] - truth["intrinsics"]["fx"]) < 10
     assert r["runs_kept"] == cli["runs_kept"]
 

@@ -7,6 +7,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/text.h"
 #include "flexvi/io/json_values.h"
 #include "flexvi/io/opencv_storage.h"
@@ -139,7 +140,7 @@ std::string HandEyeToJson(const HandEyeCalibration& c) {
                                 {"var_sum_after", r.translation_variance_sum}};
   }
   if (c.reprojection_rms_px >= 0) j["reprojection_rms_px"] = c.reprojection_rms_px;
-  return j.dump(1);
+  return FiniteJsonText(j);
 }
 
 HandEyeFile ParseHandEyeYaml(const std::string& text, const std::string& source) {

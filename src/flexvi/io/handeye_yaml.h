@@ -12,7 +12,8 @@
 namespace flexvi {
 
 std::string HandEyeToYaml(const HandEyeCalibration& calibration);
-// One JSON object (indented by one space), as `calibrate handeye --json` prints it.
+// One JSON object (indented by one space), as `calibrate handeye --json` prints it; throws
+// flexvi::Error for a NaN or infinite number in it (FiniteJsonText).
 std::string HandEyeToJson(const HandEyeCalibration& calibration);
 
 // What a hand-eye YAML file states.
