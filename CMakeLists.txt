@@ -12,6 +12,11 @@ endif()
 # Python module.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# The library's areas as shared libraries (installed, exported as flexvi::flexvi).
+option(FLEXVI_SHARED "Build shared libraries" ON)
+# Installed programs and libraries find the installed libraries beside them.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../lib")
+
 option(FLEXVI_BUILD_TESTS "Build unit tests" ON)
 # The Python module `flexvi` (pybind11, python/); tested with pytest under ctest.
 option(FLEXVI_PYTHON "Build the Python module" ON)
@@ -43,6 +48,23 @@ endif()
 include(cmake/flexvi_area.cmake)
 
 add_subdirectory(src/flexvi)
+
+# flexvi::flexvi: every area of the library, for programs outside the tree
+# (find_package(flexvi CONFIG REQUIRED); the install test builds one).
+get_property(_flexvi_areas GLOBAL PROPERTY FLEXVI_AREA_TARGETS)
+add_library(flexvi_library INTERFACE)
+target_link_libraries(flexvi_library INTERFACE ${_flexvi_areas})
+set_target_properties(flexvi_library PROPERTIES EXPORT_NAME flexvi)
+add_library(flexvi::flexvi ALIAS flexvi_library)
+install(TARGETS flexvi_library EXPORT flexviTargets)
+install(DIRECTORY src/flexvi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/flexviConfig.cmake.in ${PROJECT_BINARY_DIR}/flexviConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/flexviConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(EXPORT flexviTargets NAMESPACE flexvi:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
+install(FILES ${PROJECT_BINARY_DIR}/flexviConfig.cmake ${PROJECT_BINARY_DIR}/flexviConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
 add_subdirectory(apps/flexvi)
 if(FLEXVI_PYTHON)
   add_subdirectory(python)

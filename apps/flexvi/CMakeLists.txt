@@ -16,3 +16,11 @@ if(FLEXVI_BUILD_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_input_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(flexvi_cli_input_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
 endif()
+install(TARGETS flexvi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(FLEXVI_BUILD_TESTS)
+  # A separate CMake project builds against `cmake --install` into a temporary prefix.
+  add_test(NAME flexvi_install_test
+    COMMAND bash ${PROJECT_SOURCE_DIR}/apps/install_test/install_test.sh ${PROJECT_BINARY_DIR}
+            ${PROJECT_SOURCE_DIR}/apps/install_test)
+  set_tests_properties(flexvi_install_test PROPERTIES LABELS install TIMEOUT ${FLEXVI_INSTALL_TIMEOUT})
+endif()
