@@ -60,9 +60,14 @@ void StereoImageArgs::Add(CLI::App* cmd) {
   cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
 }
 
+std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,
+                                                                 std::vector<std::string>* unmatched) {
+  return StereoImagePairs(a.left, a.right, a.pairs_file, unmatched);
+}
+
 DetectedPairs DetectStereoPairs(const StereoImageArgs& a, const Pattern& pattern) {
   std::vector<std::string> unmatched;
-  const auto files = StereoImagePairs(a.left, a.right, a.pairs_file, &unmatched);
+  const auto files = ListStereoPairs(a, &unmatched);
   DetectedPairs out = flexvi::DetectStereoPairs(files, pattern, a.detection.Options(), DetectionProgress);
   out.unmatched = unmatched;
   return out;

@@ -40,6 +40,12 @@ struct StereoImageArgs {
   void Add(CLI::App* cmd);
 };
 
+// The image pairs of `a` (pipeline/image_sets.h StereoImagePairs): its pairs list (every
+// file must exist), else its left and right sets paired by file number (images without a
+// partner go to `unmatched`). Never empty.
+std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,
+                                                                 std::vector<std::string>* unmatched);
+
 // The pairs of the arguments' images, detected (pipeline/image_sets.h), with progress.
 using DetectedPairs = StereoDetections;
 DetectedPairs DetectStereoPairs(const StereoImageArgs& args, const Pattern& pattern);
