@@ -8,7 +8,18 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# Position-independent code everywhere: the libraries go into shared objects and the
+# Python module.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+# The library's areas as shared libraries (installed, exported as flexvi::flexvi).
+option(FLEXVI_SHARED "Build shared libraries" ON)
+# Installed programs and libraries find the installed libraries beside them.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../lib")
+
 option(FLEXVI_BUILD_TESTS "Build unit tests" ON)
+# The Python module `flexvi` (pybind11, python/); tested with pytest under ctest.
+option(FLEXVI_PYTHON "Build the Python module" ON)
 option(FLEXVI_BUILD_BENCH "Build benchmarks" ON)
 # libFuzzer targets of the input parsers (clang only; scripts/fuzz.sh sets it up).
 option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
@@ -30,10 +41,39 @@ if(FLEXVI_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+if(FLEXVI_PYTHON)
+  # Debian's interpreter when it exists (pybind11-dev, python3-numpy and python3-pytest are
+  # its packages), whatever python3 comes first on PATH (e.g. pyenv's).
+  if(NOT DEFINED PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "interpreter of the Python module")
+  endif()
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+endif()
+
 include(cmake/flexvi_area.cmake)
 
 add_subdirectory(src/flexvi)
+
+# flexvi::flexvi: every area of the library, for programs outside the tree
+# (find_package(flexvi CONFIG REQUIRED); the install test builds one).
+get_property(_flexvi_areas GLOBAL PROPERTY FLEXVI_AREA_TARGETS)
+add_library(flexvi_library INTERFACE)
+target_link_libraries(flexvi_library INTERFACE ${_flexvi_areas})
+set_target_properties(flexvi_library PROPERTIES EXPORT_NAME flexvi)
+add_library(flexvi::flexvi ALIAS flexvi_library)
+install(TARGETS flexvi_library EXPORT flexviTargets)
+install(DIRECTORY src/flexvi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/flexviConfig.cmake.in ${PROJECT_BINARY_DIR}/flexviConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/flexviConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(EXPORT flexviTargets NAMESPACE flexvi:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
+install(FILES ${PROJECT_BINARY_DIR}/flexviConfig.cmake ${PROJECT_BINARY_DIR}/flexviConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)
 add_subdirectory(apps/flexvi)
+if(FLEXVI_PYTHON)
+  add_subdirectory(python)
+endif()
 if(FLEXVI_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
