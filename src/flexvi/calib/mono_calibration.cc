@@ -346,6 +346,11 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const S
     result->std_dev_covariance_status[0] = result->std_dev_covariance_status[1];
   }
   for (int c = 0; c < nw; ++c) result->board_warp_std_covariance[c] = sd.std_dev[nf + c];
+  if (sd.covariance.rows() == ns) {
+    result->intrinsics_covariance = Eigen::MatrixXd::Zero(kNumIntrinsics, kNumIntrinsics);
+    for (int a = 0; a < nf; ++a)
+      for (int b = 0; b < nf; ++b) result->intrinsics_covariance(free_idx[a], free_idx[b]) = sd.covariance(a, b);
+  }
   if (!sd.undetermined.empty()) {
     std::string list;
     for (const auto& n : sd.undetermined) list += (list.empty() ? "" : ", ") + n;
@@ -416,9 +421,21 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
                                " bootstrap resamples stopped before converging (max_iterations)");
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+    result->intrinsics_covariance.resize(0, 0);
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);
+  {
+    Eigen::MatrixXd x(good.size(), kNumIntrinsics);
+    for (size_t b = 0; b < good.size(); ++b)
+      for (int i = 0; i < kNumIntrinsics; ++i) x(b, i) = good[b][i];
+    const Eigen::MatrixXd centred = x.rowwise() - x.colwise().mean();
+    result->intrinsics_covariance = centred.transpose() * centred / static_cast<double>(good.size() - 1);
+    for (int i : ConstantIntrinsicIndices(o)) {
+      result->intrinsics_covariance.row(i).setZero();
+      result->intrinsics_covariance.col(i).setZero();
+    }
+  }
   for (int i : FreeIntrinsicIndices(o)) {
     if (result->std_dev_covariance_status[i] == StdDevStatus::kUndetermined) {
       result->std_dev_status[i] = StdDevStatus::kUndetermined;

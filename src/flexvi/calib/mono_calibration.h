@@ -139,6 +139,11 @@ struct MonoCalibrationResult {
   std::array<double, kNumIntrinsics> std_dev_covariance{};
   std::array<StdDevStatus, kNumIntrinsics> std_dev_covariance_status{};
   std::string std_dev_method;  // e.g. "bootstrap over views (100 resamples, seed 1)"
+  // Covariance of the intrinsics (camera.h layout, kNumIntrinsics square) by std_dev_method:
+  // the resamples' sample covariance, or sigma^2 (J^T J)^-1 of the free intrinsics. Zero
+  // rows and columns for parameters held fixed; empty when not computed. The reports
+  // propagate it to the projection's uncertainty over the image.
+  Eigen::MatrixXd intrinsics_covariance;
   IntrinsicsStdDev StdDev() const { return {std_dev, std_dev_status}; }
   IntrinsicsStdDev StdDevCovariance() const { return {std_dev_covariance, std_dev_covariance_status}; }
   bool board_warp_estimated = false;

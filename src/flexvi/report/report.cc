@@ -1,0 +1,572 @@
+#include "flexvi/report/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include "flexvi/core/error.h"
+#include "flexvi/report/figures.h"
+#include "flexvi/report/report_internal.h"
+
+namespace flexvi {
+
+namespace report_internal {
+
+std::string DataLabel(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    out += c == '"' ? '\'' : (u < 0x20 || u == 0x7f) ? '?' : c;
+  }
+  return out + "\"";
+}
+
+std::string BaseName(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string ImageAxes(int width, int height) {
+  std::ostringstream s;
+  s << "set xrange [0:" << width << "]\nset yrange [" << height << ":0]\nset size ratio -1\n"
+    << "set xlabel 'x (px)'\nset ylabel 'y (px)'\nset grid front\nset key outside bottom center horizontal\n";
+  return s.str();
+}
+
+Eigen::MatrixXd MatrixFromJson(const json& j) {
+  Require(j.is_array() && !j.empty() && j[0].is_array(), "a matrix in the result is not a list of rows");
+  Eigen::MatrixXd m(j.size(), j[0].size());
+  for (size_t r = 0; r < j.size(); ++r) {
+    Require(j[r].size() == j[0].size(), "a matrix in the result has rows of different lengths");
+    for (size_t c = 0; c < j[r].size(); ++c) m(r, c) = j[r][c].get<double>();
+  }
+  return m;
+}
+
+Camera CameraFromJson(const json& j, const std::string& matrix_key, const std::string& distortion_key) {
+  const Eigen::MatrixXd k = MatrixFromJson(j.at(matrix_key));
+  Require(k.rows() == 3 && k.cols() == 3, "the camera matrix in the result is not 3 x 3");
+  const std::vector<double> d = j.at(distortion_key).get<std::vector<double>>();
+  const int w = j.at("image_width").get<int>(), h = j.at("image_height").get<int>();
+  Require(w > 0 && h > 0 && w <= 100000 && h <= 100000, "the result's image size is not plausible");
+  Require(d.size() == 5 || d.size() == 8, "the result's distortion has " + std::to_string(d.size()) +
+                                              " coefficients (5 or 8 expected)");
+  return Camera::FromOpenCV(w, h, k, d);
+}
+
+std::string Cell(const json& v, const char* format) {
+  if (v.is_number()) return Fmt(format, v.get<double>());
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  if (v.is_null()) return "-";
+  return v.dump();
+}
+
+void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
+               const std::string& caption, const ReportOptions& o, int width, int height) {
+  PlotOptions p = o.plot;
+  if (width > 0) p.width = width;
+  if (height > 0) p.height = height;
+  doc->Raw(Plot(commands, data, caption, p).html);
+}
+
+std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& cov, int cols,
+                                                      int rows) {
+  std::vector<std::vector<double>> out(rows, std::vector<double>(cols, NAN));
+  if (cov.rows() != kNumIntrinsics || cov.cols() != kNumIntrinsics) return out;
+  const int n = 4 + NumDistortionCoefficients(camera.model());
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d pixel((c + 0.5) * camera.width() / cols, (r + 0.5) * camera.height() / rows);
+      Eigen::Vector2d xy;
+      try {
+        xy = camera.Unproject(pixel);
+      } catch (const Error&) {
+        continue;
+      }
+      const Eigen::Vector3d ray(xy.x(), xy.y(), 1.0);
+      Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(2, kNumIntrinsics);
+      for (int i = 0; i < n; ++i) {
+        const double h = 1e-6 * std::max(1.0, std::abs(camera.params()[i]));
+        auto plus = camera.params(), minus = camera.params();
+        plus[i] += h;
+        minus[i] -= h;
+        jac.col(i) = (Camera(camera.width(), camera.height(), camera.model(), plus).Project(ray) -
+                      Camera(camera.width(), camera.height(), camera.model(), minus).Project(ray)) / (2 * h);
+      }
+      const Eigen::Matrix2d c2 = jac * cov * jac.transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(c2);
+      out[r][c] = std::sqrt(std::max(0.0, es.eigenvalues().maxCoeff()));
+    }
+  return out;
+}
+
+namespace {
+
+struct Corner {
+  double u, v, du, dv;
+};
+
+std::vector<Corner> Corners(const json& views) {
+  std::vector<Corner> out;
+  for (const auto& v : views)
+    if (v.contains("corners"))
+      for (const auto& c : v.at("corners")) out.push_back({c[0].get<double>(), c[1].get<double>(), c[2].get<double>(), c[3].get<double>()});
+  return out;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+void ViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                  const ReportOptions& o) {
+  doc->Section(id + "views", hp + "Reprojection error per view");
+  const json& views = cam.at("views_used");
+  std::vector<size_t> order(views.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return views[a].at("rms_px").get<double>() > views[b].at("rms_px").get<double>();
+  });
+  std::vector<double> rms;
+  for (const auto& v : views) rms.push_back(v.at("rms_px").get<double>());
+  const double median = Percentile(rms, 0.5);
+  std::ostringstream data;
+  data.precision(9);
+  int flagged = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const json& v = views[order[k]];
+    const bool f = v.value("flagged", false);
+    flagged += f;
+    data << k << " " << DataLabel(BaseName(v.at("file").get<std::string>())) << " " << v.at("rms_px").get<double>()
+         << " " << (f ? 0xc44e52 : 0x4c72b0) << "\n";
+  }
+  const int n = static_cast<int>(views.size());
+  std::ostringstream gp;
+  gp << "set style fill solid 0.8 border -1\nset boxwidth 0.8\nset grid ytics\nset ylabel 'RMS (px)'\n"
+     << "set xtics rotate by 90 right font '," << (n > 60 ? 6 : n > 30 ? 8 : 10) << "'\n"
+     << "set xrange [-0.6:" << n - 0.4 << "]\nset yrange [0:*]\nset key top right\n"
+     << "plot 'views.dat' using 1:3:4:xtic(2) with boxes lc rgb variable title 'view RMS (red: flagged)', "
+     << median << " with lines lw 2 dt 2 lc rgb '#333333' title 'median', " << median * o.flag_view_factor
+     << " with lines lw 1 dt 3 lc rgb '#c44e52' title " << GnuplotString(Fmt("%.3g x median", o.flag_view_factor))
+     << "\n";
+  AddFigure(doc, gp.str(), {{"views.dat", data.str()}},
+            "RMS reprojection error of each view, worst first; red bars are flagged views", o, 0,
+            n > 40 ? 620 : 520);
+  if (flagged) doc->Warning(std::to_string(flagged) + " view(s) flagged (marked in the table).");
+  std::vector<std::vector<std::string>> rows;
+  std::vector<bool> marked;
+  for (size_t i : order) {
+    const json& v = views[i];
+    rows.push_back({v.at("file").get<std::string>(), Fmt("%.4f", v.at("rms_px").get<double>()),
+                    std::to_string(v.value("points_used", 0)), std::to_string(v.value("points_rejected", 0)),
+                    v.value("flag_reason", std::string())});
+    marked.push_back(v.value("flagged", false));
+  }
+  doc->Table({"view (worst first)", "RMS (px)", "corners used", "corners rejected", "flagged because"}, rows, marked);
+  if (cam.contains("views_rejected") && !cam.at("views_rejected").empty()) {
+    std::vector<std::vector<std::string>> skipped;
+    for (const auto& s : cam.at("views_rejected"))
+      skipped.push_back({s.at("file").get<std::string>(), s.value("reason", std::string())});
+    doc->Paragraph("Images not used (target not found):");
+    doc->Table({"image", "reason"}, skipped);
+  }
+}
+
+void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                      const ReportOptions& o) {
+  const int w = cam.at("image_width").get<int>(), h = cam.at("image_height").get<int>();
+  const std::vector<Corner> corners = Corners(cam.at("views_used"));
+  doc->Section(id + "residuals", hp + "Residuals over the image");
+  if (corners.empty()) {
+    doc->Note("The result holds no corner residuals (written by an older flexvi): run the calibration again.");
+    return;
+  }
+  std::vector<double> mags;
+  for (const auto& c : corners) mags.push_back(std::hypot(c.du, c.dv));
+  const double p95 = std::max(1e-9, Percentile(mags, 0.95));
+  const double scale = 0.04 * w / p95;
+  std::ostringstream vec;
+  vec.precision(8);
+  for (const auto& c : corners) vec << c.u << " " << c.v << " " << c.du * scale << " " << c.dv * scale << "\n";
+  std::ostringstream gp;
+  gp << ImageAxes(w, h)
+     << "plot 'res.dat' using 1:2:3:4 with vectors head size 3,20 filled lc rgb '#4c72b0' title "
+     << GnuplotString(Fmt("residual (predicted - observed) x %.0f", scale)) << "\n";
+  AddFigure(doc, gp.str(), {{"res.dat", vec.str()}},
+            "Residual vectors of the corners used, magnified " + Fmt("%.0f", scale) + " times (95% are shorter than " +
+                Fmt("%.3f", p95) + " px); systematic patterns mean a model error, not noise",
+            o);
+  const int cols = o.grid_columns, rows = std::max(1, static_cast<int>(std::lround(cols * double(h) / w)));
+  std::vector<double> sum(cols * rows, 0);
+  std::vector<int> count(cols * rows, 0);
+  for (size_t i = 0; i < corners.size(); ++i) {
+    const int c = std::clamp(static_cast<int>(corners[i].u / w * cols), 0, cols - 1);
+    const int r = std::clamp(static_cast<int>(corners[i].v / h * rows), 0, rows - 1);
+    sum[r * cols + c] += mags[i] * mags[i];
+    count[r * cols + c]++;
+  }
+  std::ostringstream heat;
+  heat.precision(8);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (count[r * cols + c])
+        heat << (c + 0.5) * w / cols << " " << (r + 0.5) * h / rows << " " << 0.5 * w / cols << " " << 0.5 * h / rows
+             << " " << std::sqrt(sum[r * cols + c] / count[r * cols + c]) << "\n";
+  std::ostringstream gh;
+  gh << ImageAxes(w, h) << "set palette defined (0 '#fff7bc', 0.5 '#fe9929', 1 '#8c2d04')\nset cblabel 'RMS (px)'\n"
+     << "set cbrange [0:*]\nplot 'heat.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
+  AddFigure(doc, gh.str(), {{"heat.dat", heat.str()}},
+            "RMS residual of the corners in each cell (" + std::to_string(cols) + " x " + std::to_string(rows) +
+                " cells; blank: no corner)",
+            o);
+
+  doc->Section(id + "coverage", hp + "Corner coverage");
+  const int gc = 10, gr = 10;
+  std::vector<int> cell(gc * gr, 0);
+  std::ostringstream pts, empty;
+  pts.precision(8);
+  for (const auto& c : corners) {
+    pts << c.u << " " << c.v << "\n";
+    cell[std::clamp(static_cast<int>(c.v / h * gr), 0, gr - 1) * gc +
+         std::clamp(static_cast<int>(c.u / w * gc), 0, gc - 1)]++;
+  }
+  int empty_cells = 0;
+  for (int r = 0; r < gr; ++r)
+    for (int c = 0; c < gc; ++c)
+      if (!cell[r * gc + c]) {
+        ++empty_cells;
+        empty << (c + 0.5) * w / gc << " " << (r + 0.5) * h / gr << " " << 0.5 * w / gc << " " << 0.5 * h / gr << "\n";
+      }
+  std::ostringstream gc2;
+  gc2 << ImageAxes(w, h) << "plot ";
+  if (empty_cells)
+    gc2 << "'empty.dat' using 1:2:3:4 with boxxyerror fs transparent solid 0.35 noborder lc rgb '#c44e52' "
+           "title 'no corner in this cell', ";
+  gc2 << "'pts.dat' using 1:2 with points pt 7 ps 0.25 lc rgb '#4c72b0' title 'corners used'\n";
+  std::map<std::string, std::string> data = {{"pts.dat", pts.str()}};
+  if (empty_cells) data["empty.dat"] = empty.str();
+  AddFigure(doc, gc2.str(), data,
+            "Corners of all views over the image; red: cells of a 10 x 10 grid without a corner, where the "
+            "model is extrapolated",
+            o);
+  doc->Paragraph(std::to_string(100 - empty_cells) + "% of the 10 x 10 cells hold a corner.");
+  if (cam.contains("coverage") && cam.at("coverage").contains("warnings"))
+    for (const auto& wtext : cam.at("coverage").at("warnings")) doc->Warning(wtext.get<std::string>());
+}
+
+void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                   const ReportOptions& o) {
+  const Camera camera = CameraFromJson(cam);
+  const int w = camera.width(), h = camera.height();
+  const int cols = o.grid_columns, rows = std::max(1, static_cast<int>(std::lround(cols * double(h) / w)));
+  doc->Section(id + "distortion", hp + "Distortion field");
+  std::ostringstream field;
+  field.precision(8);
+  double max_shift = 0;
+  for (int r = 0; r <= rows; ++r)
+    for (int c = 0; c <= cols; ++c) {
+      const Eigen::Vector2d pixel(double(c) * w / cols, double(r) * h / rows);
+      Eigen::Vector2d xy;
+      try {
+        xy = camera.Unproject(pixel);
+      } catch (const Error&) {
+        continue;
+      }
+      const Eigen::Vector2d pinhole(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());
+      const Eigen::Vector2d d = pixel - pinhole;
+      max_shift = std::max(max_shift, d.norm());
+      field << pinhole.x() << " " << pinhole.y() << " " << d.x() << " " << d.y() << " " << d.norm() << "\n";
+    }
+  std::ostringstream gd;
+  gd << ImageAxes(w, h) << "set palette defined (0 '#2c7bb6', 0.5 '#ffffbf', 1 '#d7191c')\n"
+     << "set cblabel 'shift (px)'\nset label 1 'x' at " << camera.cx() << "," << camera.cy()
+     << " center front textcolor rgb '#000000'\n"
+     << "plot 'field.dat' using 1:2:3:4:5 with vectors head size 3,20 filled lc palette title "
+     << "'where the lens moves a pinhole point (true length)'\n";
+  AddFigure(doc, gd.str(), {{"field.dat", field.str()}},
+            "Distortion: arrows from the pinhole projection to the pixel the model predicts, at true scale; "
+            "x marks the principal point. Largest shift " + Fmt("%.1f", max_shift) + " px",
+            o);
+
+  doc->Section(id + "uncertainty", hp + "Projection uncertainty over the image");
+  if (!cam.contains("intrinsics_covariance") || cam.at("intrinsics_covariance").is_null()) {
+    doc->Note("The result holds no intrinsics covariance (std devs not computed, or an older flexvi).");
+  } else {
+    const Eigen::MatrixXd cov = MatrixFromJson(cam.at("intrinsics_covariance"));
+    const auto grid = ProjectionStdDevGrid(camera, cov, cols, rows);
+    std::ostringstream u;
+    u.precision(8);
+    double lo = 1e300, hi = 0, centre = NAN;
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        if (!std::isfinite(grid[r][c])) continue;
+        lo = std::min(lo, grid[r][c]);
+        hi = std::max(hi, grid[r][c]);
+        u << (c + 0.5) * w / cols << " " << (r + 0.5) * h / rows << " " << 0.5 * w / cols << " " << 0.5 * h / rows
+          << " " << grid[r][c] << "\n";
+      }
+    centre = grid[rows / 2][cols / 2];
+    std::ostringstream gu;
+    gu << ImageAxes(w, h) << "set palette defined (0 '#f7fcf5', 0.5 '#74c476', 1 '#00441b')\n"
+       << "set cblabel 'std dev (px)'\nset cbrange [0:*]\n"
+       << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
+    AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
+              "Worst-direction standard deviation of the projection of a fixed ray through each cell, from the "
+              "intrinsics' covariance (" + cam.value("std_dev_method", std::string("method not stated")) + ")",
+              o);
+    if (hi > 0)
+      doc->Paragraph("Projection std dev " + Fmt("%.3f", lo) + " .. " + Fmt("%.3f", hi) + " px (centre " +
+                     Fmt("%.3f", centre) + " px).");
+    doc->Note("The map propagates the intrinsics' covariance (camera frame held fixed), so it does not depend on "
+              "the distance of the point; mrcal's show-projection-uncertainty also carries the uncertainty of "
+              "the camera's pose relative to the boards, which grows for near points. Here the corners of the "
+              "image, where no board was seen, show the extrapolation.");
+  }
+}
+
+void RejectedAndPoses(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                      const ReportOptions& o) {
+  const int w = cam.at("image_width").get<int>(), h = cam.at("image_height").get<int>();
+  doc->Section(id + "rejected", hp + "Rejected corners");
+  const json rejected = cam.value("rejected_corners", json::array());
+  if (rejected.empty()) {
+    doc->Paragraph("No corner was rejected.");
+  } else {
+    std::ostringstream d;
+    d.precision(8);
+    bool have_pixels = false;
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& c : rejected) {
+      std::string where = "-";
+      if (c.contains("pixel")) {
+        have_pixels = true;
+        d << c["pixel"][0].get<double>() << " " << c["pixel"][1].get<double>() << "\n";
+        where = Fmt("%.1f", c["pixel"][0].get<double>()) + ", " + Fmt("%.1f", c["pixel"][1].get<double>());
+      }
+      rows.push_back({c.at("file").get<std::string>(), std::to_string(c.at("point").get<int>()), where,
+                      Fmt("%.3f", c.at("residual_px").get<double>())});
+    }
+    if (have_pixels) {
+      std::ostringstream g;
+      g << ImageAxes(w, h) << "plot 'rej.dat' using 1:2 with points pt 6 ps 1.5 lw 2 lc rgb '#c44e52' title "
+        << "'rejected corner'\n";
+      AddFigure(doc, g.str(), {{"rej.dat", d.str()}}, "Where the rejected corners are in the image", o, 0, 480);
+    }
+    doc->Table({"view", "corner", "pixel", "residual (px)"}, rows);
+  }
+
+  doc->Section(id + "poses", hp + "Board poses");
+  const json& views = cam.at("views_used");
+  if (!cam.contains("target_extent") || views.empty() || !views[0].contains("T_camera_target")) {
+    doc->Note("The result holds no board poses (written by an older flexvi).");
+    return;
+  }
+  const auto e = cam.at("target_extent").get<std::vector<double>>();
+  Require(e.size() == 4, "target_extent must hold 4 numbers");
+  const std::vector<Eigen::Vector3d> outline = {{e[0], e[2], 0}, {e[1], e[2], 0}, {e[1], e[3], 0}, {e[0], e[3], 0},
+                                                {e[0], e[2], 0}};
+  std::ostringstream d;
+  d.precision(8);
+  double depth = 0;
+  for (const auto& v : views) {
+    const auto rv = v.at("T_camera_target").at("rotation_vector").get<std::vector<double>>();
+    const auto t = v.at("T_camera_target").at("translation").get<std::vector<double>>();
+    const Rigid3 T = Rigid3::FromAxisAngle(Eigen::Vector3d(rv.at(0), rv.at(1), rv.at(2)),
+                                           Eigen::Vector3d(t.at(0), t.at(1), t.at(2)));
+    for (const auto& p : outline) {
+      const Eigen::Vector3d q = T * p;
+      depth = std::max(depth, q.z());
+      d << q.x() << " " << q.z() << " " << -q.y() << "\n";
+    }
+    d << "\n\n";
+  }
+  // The camera as a small pyramid at the origin, looking along +z.
+  const double s = 0.12 * depth, ax = s * w / (2.0 * std::max(w, h)), ay = s * h / (2.0 * std::max(w, h));
+  std::ostringstream cam_lines;
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{-ax, -ay}, {ax, -ay}, {ax, ay}, {-ax, ay}, {-ax, -ay}})
+    cam_lines << x << " " << s << " " << -y << "\n";
+  cam_lines << "\n";
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{-ax, -ay}, {ax, -ay}, {ax, ay}, {-ax, ay}})
+    cam_lines << "0 0 0\n" << x << " " << s << " " << -y << "\n\n";
+  const std::string unit = cam.value("unit", std::string());
+  std::ostringstream g;
+  g << "set view 68, 28\nset view equal xyz\nset xlabel " << GnuplotString("x (" + unit + ")") << "\nset ylabel "
+    << GnuplotString("depth z (" + unit + ")") << "\nset zlabel " << GnuplotString("up (" + unit + ")")
+    << "\nset ticslevel 0\nset key top left\n"
+    << "splot 'boards.dat' using 1:2:3 with lines lw 1.5 lc rgb '#4c72b0' title 'boards', "
+    << "'camera.dat' using 1:2:3 with lines lw 2 lc rgb '#c44e52' title 'camera'\n";
+  AddFigure(doc, g.str(), {{"boards.dat", d.str()}, {"camera.dat", cam_lines.str()}},
+            "The target's outline in every view, in the camera's frame, seen from beside and above the camera", o);
+  std::ostringstream g2;
+  g2 << "set size ratio -1\nset xlabel " << GnuplotString("depth z (" + unit + ")") << "\nset ylabel "
+     << GnuplotString("up, -y (" + unit + ")") << "\nset grid\nset key top left\n"
+     << "plot 'boards.dat' using 2:3 with lines lw 1.5 lc rgb '#4c72b0' title 'boards (side view)', "
+     << "'camera.dat' using 2:3 with lines lw 2 lc rgb '#c44e52' title 'camera'\n";
+  AddFigure(doc, g2.str(), {{"boards.dat", d.str()}, {"camera.dat", cam_lines.str()}},
+            "The same from the side: the range of distances and tilts the views cover", o, 0, 420);
+}
+
+void ParameterSection(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp) {
+  doc->Section(id + "parameters", hp + "Parameters");
+  const Camera camera = CameraFromJson(cam);
+  const int n = 4 + NumDistortionCoefficients(camera.model());
+  const json sd = cam.value("std_dev", json::object()), cov = cam.value("std_dev_covariance", json::object());
+  std::vector<std::vector<std::string>> rows;
+  for (int i = 0; i < n; ++i) {
+    const std::string name = IntrinsicNames()[i];
+    rows.push_back({name, Fmt("%.6f", camera.params()[i]), sd.contains(name) ? Cell(sd[name]) : "-",
+                    cov.contains(name) ? Cell(cov[name]) : "-"});
+  }
+  doc->Table({"parameter", "value", "std dev (" + cam.value("std_dev_method", std::string("not computed")) + ")",
+              "std dev (covariance, independent corner noise)"},
+             rows);
+  doc->Note("The first std dev is the one flexvi stands behind; the covariance's assumes independent corner noise "
+            "and is on real images 2-5x too small (docs/uncertainty.md).");
+}
+
+void SummarySection(HtmlDocument* doc, const json& j) {
+  doc->Section("summary", "Summary");
+  const size_t used = j.at("views_used").size();
+  doc->Paragraph("RMS reprojection error " + Fmt("%.4f", j.at("rms").get<double>()) + " px over " +
+                 std::to_string(j.value("points_used", 0)) + " corners in " + std::to_string(used) +
+                 " views; " + std::to_string(j.value("rejected_corners", json::array()).size()) +
+                 " corners rejected; image " + std::to_string(j.at("image_width").get<int>()) + " x " +
+                 std::to_string(j.at("image_height").get<int>()) + " px; model " +
+                 j.value("distortion_model", std::string("?")) + "; target " + j.value("pattern", std::string("?")) +
+                 ".");
+  if (j.contains("board_warp") && j.at("board_warp").contains("value"))
+    doc->Paragraph("Board bow " + Fmt("%.4f", j["board_warp"]["value"][0].get<double>()) + ", " +
+                   Fmt("%.4f", j["board_warp"]["value"][1].get<double>()) + " " + j.value("unit", std::string()) +
+                   ".");
+  if (!j.value("converged", true)) doc->Warning("The solver did not converge: " + j.value("solver_message", std::string()));
+  for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
+  if (j.contains("mixed_cameras") && j["mixed_cameras"].value("looks_mixed", false))
+    doc->Warning(j["mixed_cameras"].value("warning", std::string()));
+}
+
+}  // namespace
+
+void CameraSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                    const ReportOptions& o) {
+  ParameterSection(doc, cam, id, hp);
+  ViewsSection(doc, cam, id, hp, o);
+  ResidualSections(doc, cam, id, hp, o);
+  ModelSections(doc, cam, id, hp, o);
+  RejectedAndPoses(doc, cam, id, hp, o);
+}
+
+}  // namespace report_internal
+
+using report_internal::json;
+
+void ReportOptions::Check() const {
+  plot.Check();
+  Require(grid_columns >= 4 && grid_columns <= 200, "the report's grid must have 4..200 columns");
+  Require(flag_view_factor > 0, "flag_view_factor must be positive");
+}
+
+void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views, json* j) {
+  Require(r.views.size() == views.size(), "internal: the views do not match the calibration's");
+  (*j)["report_kind"] = "camera";
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& v : views)
+    for (const auto& p : v.object_points) {
+      x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x()), y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
+    }
+  (*j)["target_extent"] = {x0, x1, y0, y1};
+  std::vector<std::vector<char>> rejected(views.size());
+  for (size_t v = 0; v < views.size(); ++v) rejected[v].assign(views[v].object_points.size(), 0);
+  for (const auto& p : r.rejected_points) rejected.at(p.view).at(p.point) = 1;
+  const bool warp = r.board_warp_estimated && x1 > x0 && y1 > y0;
+  std::vector<std::vector<Eigen::Vector2d>> residuals(views.size());
+  json& used = (*j)["views_used"];
+  for (size_t v = 0; v < views.size(); ++v) {
+    Require(r.views[v].file == views[v].file, "internal: the views do not match the calibration's");
+    json corners = json::array();
+    for (size_t k = 0; k < views[v].object_points.size(); ++k) {
+      Eigen::Vector3d p = views[v].object_points[k];
+      if (warp) {
+        const double xn = 2 * (p.x() - x0) / (x1 - x0) - 1, yn = 2 * (p.y() - y0) / (y1 - y0) - 1;
+        p.z() += r.board_warp.x() * (1 - xn * xn) + r.board_warp.y() * (1 - yn * yn);
+      }
+      const Eigen::Vector2d e = r.camera.Project(r.views[v].T_camera_target * p) - views[v].image_points[k];
+      residuals[v].push_back(e);
+      if (!rejected[v][k])
+        corners.push_back({views[v].image_points[k].x(), views[v].image_points[k].y(), e.x(), e.y()});
+    }
+    const Eigen::Vector3d rv = r.views[v].T_camera_target.AxisAngle(), t = r.views[v].T_camera_target.translation();
+    if (v < used.size()) {
+      used[v]["corners"] = corners;
+      used[v]["T_camera_target"] = {{"rotation_vector", {rv.x(), rv.y(), rv.z()}}, {"translation", {t.x(), t.y(), t.z()}}};
+    }
+  }
+  json& rc = (*j)["rejected_corners"];
+  for (size_t k = 0; k < r.rejected_points.size() && k < rc.size(); ++k) {
+    const auto& p = r.rejected_points[k];
+    const Eigen::Vector2d px = views[p.view].image_points[p.point], e = residuals[p.view][p.point];
+    rc[k]["pixel"] = {px.x(), px.y()};
+    rc[k]["residual"] = {e.x(), e.y()};
+  }
+  if (r.intrinsics_covariance.rows() == kNumIntrinsics) {
+    json m = json::array();
+    for (int a = 0; a < kNumIntrinsics; ++a) {
+      json row = json::array();
+      for (int b = 0; b < kNumIntrinsics; ++b) row.push_back(r.intrinsics_covariance(a, b));
+      m.push_back(row);
+    }
+    (*j)["intrinsics_covariance"] = m;
+  }
+}
+
+std::string ReportHtml(const json& j, const ReportOptions& o) {
+  o.Check();
+  using namespace report_internal;
+  try {
+    Require(j.is_object() && j.contains("report_kind") && j["report_kind"].is_string(),
+            "the result has no report_kind: give a result JSON that flexvi wrote (--json of a calibrate, "
+            "experiment or compare command)");
+    const std::string kind = j["report_kind"].get<std::string>();
+    static const std::map<std::string, std::string> titles = {
+        {"camera", "Camera calibration"},
+        {"stereo", "Stereo rig calibration"},
+        {"handeye", "Hand-eye calibration"},
+        {"experiment-true-intrinsics", "Experiment: true intrinsics"},
+        {"experiment-handeye-outliers", "Experiment: hand-eye outliers"},
+        {"experiment-stereo-repeatability", "Experiment: stereo repeatability"},
+        {"compare-camera", "Comparison of two camera calibrations"},
+        {"compare-stereo", "Comparison of two stereo calibrations"}};
+    const auto it = titles.find(kind);
+    Require(it != titles.end(), "the result's report_kind '" + kind + "' is not one flexvi knows");
+    HtmlDocument doc("flexvi: " + it->second);
+    if (kind == "camera") {
+      SummarySection(&doc, j);
+      CameraSections(&doc, j, "", "", o);
+    } else if (kind == "stereo") {
+      StereoReport(&doc, j, o);
+    } else if (kind == "handeye") {
+      HandEyeReport(&doc, j, o);
+    } else if (kind == "experiment-true-intrinsics") {
+      TrueIntrinsicsReport(&doc, j, o);
+    } else if (kind == "experiment-handeye-outliers") {
+      HandEyeOutliersReport(&doc, j, o);
+    } else if (kind == "experiment-stereo-repeatability") {
+      StereoRepeatabilityReport(&doc, j, o);
+    } else if (kind == "compare-camera") {
+      CompareCameraReport(&doc, j, o);
+    } else {
+      CompareStereoReport(&doc, j, o);
+    }
+    return doc.Str();
+  } catch (const json::exception& e) {
+    throw Error(std::string("the result JSON lacks a field the report needs, or holds it with the wrong type (") +
+                e.what() + ")");
+  }
+}
+
+}  // namespace flexvi

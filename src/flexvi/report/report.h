@@ -1,0 +1,60 @@
+// Reports a person reads in a browser: one self-contained HTML file per result (figures
+// inline as SVG, drawn by gnuplot; no network, no JavaScript), built from the result's
+// JSON (what `--json` prints, with the fields the report draws added by the Add*ReportData
+// functions), so that `flexvi report RESULT.json` draws the same page later.
+//
+// The result JSON's "report_kind" says which report: camera, stereo, handeye,
+// experiment-true-intrinsics, experiment-handeye-outliers, experiment-stereo-repeatability,
+// compare-camera, compare-stereo.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/report/plot.h"
+
+namespace flexvi {
+
+struct ReportOptions {
+  PlotOptions plot;            // gnuplot and the figures' size
+  int grid_columns = 20;       // cells across the image in the maps (rows follow the aspect)
+  double flag_view_factor = 3; // for the bar chart's reference line: views above this x the median
+  void Check() const;
+};
+
+// Adds to `result` (CalibrationJson's object) what the camera report draws: report_kind,
+// each used view's corners (pixel and residual, predicted minus observed, under the
+// solved camera, board pose and bow) and board pose, the rejected corners' pixels and
+// residuals, the target's extent and the intrinsics' covariance. `views` are the views
+// given to CalibrateCamera, in the same order.
+void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
+                         nlohmann::json* result);
+
+// Adds to a stereo result JSON what the stereo report draws: report_kind, and per camera
+// (report_cameras.left/right) the used pairs' corners and residuals under one rigid board
+// pose a pair (RigidPairRms's, without the bow), as for a camera.
+void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
+                         nlohmann::json* result);
+
+// The HTML page of a result. Throws flexvi::Error when the JSON is not a result flexvi
+// wrote (no report_kind, or a field missing or of the wrong type).
+std::string ReportHtml(const nlohmann::json& result, const ReportOptions& options);
+
+}  // namespace flexvi
+
+#include "flexvi/calib/compare_calibrations.h"
+
+namespace flexvi {
+
+// The comparison results as JSON (report_kind compare-camera / compare-stereo): the
+// figures, the rotation and the per-pixel map; `a_name`, `b_name` name the inputs.
+nlohmann::json CameraDifferenceJson(const ProjectionDifference& d, const Camera& a, const std::string& a_name,
+                                    const std::string& b_name);
+nlohmann::json StereoDifferenceJson(const StereoDifference& d, const StereoRig& a, const std::string& a_name,
+                                    const std::string& b_name, const std::string& unit);
+
+}  // namespace flexvi

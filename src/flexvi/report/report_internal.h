@@ -1,0 +1,52 @@
+// Pieces shared by the report pages (not a public interface).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "flexvi/camera/camera.h"
+#include "flexvi/report/html.h"
+#include "flexvi/report/report.h"
+
+namespace flexvi::report_internal {
+
+using nlohmann::json;
+
+// A text as a double-quoted gnuplot data-file string (quotes and control characters
+// replaced): data files are read, never run.
+std::string DataLabel(const std::string& text);
+std::string BaseName(const std::string& path);
+// gnuplot commands: image axes (x right, y down, square pixels) over width x height.
+std::string ImageAxes(int width, int height);
+// The camera of a result JSON object holding camera_matrix (or `matrix_key`),
+// distortion_coefficients (or `distortion_key`), image_width and image_height.
+Camera CameraFromJson(const json& j, const std::string& matrix_key = "camera_matrix",
+                      const std::string& distortion_key = "distortion_coefficients");
+// A value or a status text ("fixed") as a cell.
+std::string Cell(const json& v, const char* format = "%.6g");
+void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
+               const std::string& caption, const ReportOptions& o, int width = 0, int height = 0);
+// The worst-direction standard deviation (pixels) of the projection of the ray through
+// each pixel of a grid, from the intrinsics' covariance; NaN where not computable.
+std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& covariance,
+                                                      int cols, int rows);
+Eigen::MatrixXd MatrixFromJson(const json& j);
+
+// The camera sections (views, residuals, coverage, distortion, uncertainty, rejected
+// corners, poses, parameters) of a camera object, ids prefixed by `id_prefix`, headings
+// by `heading_prefix`.
+void CameraSections(HtmlDocument* doc, const json& camera, const std::string& id_prefix,
+                    const std::string& heading_prefix, const ReportOptions& o);
+
+void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void StereoRepeatabilityReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void CompareCameraReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+void CompareStereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
+
+}  // namespace flexvi::report_internal

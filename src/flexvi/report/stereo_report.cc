@@ -1,0 +1,187 @@
+// The stereo report, and the data it draws.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "flexvi/core/error.h"
+#include "flexvi/report/figures.h"
+#include "flexvi/report/report_internal.h"
+
+namespace flexvi {
+
+using report_internal::json;
+
+void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
+                         json* j) {
+  (*j)["report_kind"] = "stereo";
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& p : pairs)
+    for (const auto& q : p.object_points) {
+      x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+    }
+  json cams = json::object();
+  for (const bool left : {true, false}) {
+    const Camera& c = left ? r.left : r.right;
+    const IntrinsicsStdDev& sd = left ? r.left_std_dev : r.right_std_dev;
+    const IntrinsicsStdDev& cov = left ? r.left_std_dev_covariance : r.right_std_dev_covariance;
+    const int n = 4 + NumDistortionCoefficients(c.model());
+    json sdj = json::object(), covj = json::object();
+    for (int i = 0; i < n; ++i) {
+      const auto put = [&](json* o, const IntrinsicsStdDev& s) {
+        (*o)[IntrinsicNames()[i]] = s.status[i] == StdDevStatus::kEstimated ? json(s.value[i]) : json(StdDevStatusName(s.status[i]));
+      };
+      put(&sdj, sd);
+      put(&covj, cov);
+    }
+    json k = json::array();
+    const Eigen::Matrix3d m = c.CameraMatrix();
+    for (int a = 0; a < 3; ++a) k.push_back({m(a, 0), m(a, 1), m(a, 2)});
+    cams[left ? "left" : "right"] = {{"camera_matrix", k}, {"distortion_coefficients", c.Distortion()},
+                                     {"distortion_model", DistortionModelName(c.model())},
+                                     {"image_width", c.width()}, {"image_height", c.height()},
+                                     {"std_dev", sdj}, {"std_dev_covariance", covj},
+                                     {"std_dev_method", r.std_dev_method}, {"unit", j->value("unit", std::string())},
+                                     {"target_extent", {x0, x1, y0, y1}}, {"views_used", json::array()},
+                                     {"rejected_corners", json::array()}};
+  }
+  for (const auto& pr : r.pairs) {
+    if (!pr.used) continue;
+    const auto it = std::find_if(pairs.begin(), pairs.end(), [&](const StereoPairObservations& p) {
+      return p.left_file == pr.left_file && p.right_file == pr.right_file;
+    });
+    if (it == pairs.end()) continue;
+    Rigid3 T_left_target;
+    RigidPairRms(r.left, r.right, r.T_right_left, it->object_points, it->left_points, it->right_points, &T_left_target);
+    for (const bool left : {true, false}) {
+      const Rigid3 T = left ? T_left_target : r.T_right_left * T_left_target;
+      const Camera& c = left ? r.left : r.right;
+      const auto& pts = left ? it->left_points : it->right_points;
+      json corners = json::array();
+      double ss = 0;
+      for (size_t k = 0; k < pts.size(); ++k) {
+        const Eigen::Vector2d e = c.Project(T * it->object_points[k]) - pts[k];
+        ss += e.squaredNorm();
+        corners.push_back({pts[k].x(), pts[k].y(), e.x(), e.y()});
+      }
+      const Eigen::Vector3d rv = T.AxisAngle(), t = T.translation();
+      cams[left ? "left" : "right"]["views_used"].push_back(
+          {{"file", left ? pr.left_file : pr.right_file},
+           {"rms_px", left ? pr.left_rms_px : pr.right_rms_px},
+           {"points_used", static_cast<int>(pts.size())},
+           {"flagged", false},
+           {"corners", corners},
+           {"T_camera_target", {{"rotation_vector", {rv.x(), rv.y(), rv.z()}}, {"translation", {t.x(), t.y(), t.z()}}}}});
+    }
+  }
+  (*j)["report_cameras"] = cams;
+}
+
+namespace report_internal {
+
+void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
+  doc->Section("summary", "Summary");
+  const json& pairs = j.at("pairs");
+  const std::string unit = j.value("unit", std::string());
+  const auto t = j.at("T").get<std::vector<double>>();
+  doc->Paragraph("RMS reprojection error " + Fmt("%.4f", j.at("rms").get<double>()) + " px over both cameras; " +
+                 std::to_string(j.value("pairs_used", 0)) + " of " + std::to_string(pairs.size()) +
+                 " pairs used; baseline " + Fmt("%.3f", std::hypot(t.at(0), t.at(1), t.at(2))) + " " + unit + "; " +
+                 std::to_string(j.value("corners_rejected", 0)) + " corners rejected.");
+  for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
+  if (!j.value("metric_note", std::string()).empty()) doc->Note(j["metric_note"].get<std::string>());
+
+  doc->Section("rig", "The rig");
+  std::vector<std::vector<std::string>> rig;
+  const json sd = j.contains("std_dev") ? j["std_dev"].value("rig", json()) : json();
+  const json cov = j.contains("std_dev_covariance") ? j["std_dev_covariance"].value("rig", json()) : json();
+  const auto rv = j.value("R_rotation_vector_deg", std::vector<double>{0, 0, 0});
+  const char* axes[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    rig.push_back({std::string("rotation vector ") + axes[k] + " (deg)", Fmt("%.5f", rv.at(k)),
+                   sd.is_object() ? Cell(sd["rotation_vector_deg"][k]) : Cell(sd),
+                   cov.is_object() ? Cell(cov["rotation_vector_deg"][k]) : Cell(cov)});
+  }
+  for (int k = 0; k < 3; ++k)
+    rig.push_back({std::string("T ") + axes[k] + " (" + unit + ")", Fmt("%.4f", t.at(k)),
+                   sd.is_object() ? Cell(sd["T"][k]) : Cell(sd), cov.is_object() ? Cell(cov["T"][k]) : Cell(cov)});
+  rig.push_back({"baseline (" + unit + ")", Fmt("%.4f", std::hypot(t.at(0), t.at(1), t.at(2))),
+                 sd.is_object() ? Cell(sd["baseline"]) : Cell(sd), cov.is_object() ? Cell(cov["baseline"]) : Cell(cov)});
+  doc->Table({"", "value", "std dev (" + j.value("std_dev_method", std::string("not computed")) + ")",
+              "std dev (covariance)"},
+             rig);
+  if (j.contains("focal_scale") && j["focal_scale"].is_number())
+    doc->Paragraph("Metric depth step: focal lengths scaled by " + Fmt("%.5f", j["focal_scale"].get<double>()) +
+                   (j["metric_bias_before"].is_number()
+                        ? "; the calibration pairs' mean neighbour-distance error " +
+                              Fmt("%+.4f", j["metric_bias_before"].get<double>()) + " -> " +
+                              Fmt("%+.4f", j["metric_bias_after"].get<double>()) + " " + unit
+                        : std::string()) +
+                   ".");
+  if (j.contains("metric_cross_validation") && j["metric_cross_validation"].is_object()) {
+    const json& cv = j["metric_cross_validation"];
+    std::vector<std::vector<std::string>> rows;
+    int k = 0;
+    for (const auto& f : cv.at("folds"))
+      rows.push_back({std::to_string(++k), std::to_string(f.value("test_distances", 0)),
+                      Fmt("%+.4f", f.value("bias_without", 0.0)), Fmt("%+.4f", f.value("bias_with", 0.0)),
+                      Fmt("%.4f", f.value("mae_without", 0.0)), Fmt("%.4f", f.value("mae_with", 0.0))});
+    rows.push_back({"all", "", Fmt("%+.4f", cv.value("bias_without", 0.0)), Fmt("%+.4f", cv.value("bias_with", 0.0)),
+                    Fmt("%.4f", cv.value("mae_without", 0.0)), Fmt("%.4f", cv.value("mae_with", 0.0))});
+    doc->Paragraph("Neighbour-distance errors of held-out pairs (triangulated neighbouring corners against the "
+                   "target's spacing, " + unit + "), without and with the metric depth step:");
+    doc->Table({"fold", "distances", "bias without", "bias with", "MAE without", "MAE with"}, rows);
+  }
+
+  doc->Section("pairs", "Pairs: reprojection, epipolar and rigid-fit errors");
+  std::ostringstream d;
+  d.precision(8);
+  std::vector<std::vector<std::string>> rows;
+  std::vector<bool> marked;
+  int k = 0;
+  for (const auto& p : pairs) {
+    const bool used = p.value("used", true);
+    d << k++ << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " "
+      << p.value("left_rms_px", 0.0) << " " << p.value("right_rms_px", 0.0) << " " << p.value("epipolar_rms_px", 0.0)
+      << " " << p.value("rigid_rms_px", 0.0) << " " << (used ? 1 : 0) << "\n";
+    rows.push_back({p.at("left").get<std::string>(), p.at("right").get<std::string>(), used ? "yes" : "no",
+                    Fmt("%.4f", p.value("left_rms_px", 0.0)), Fmt("%.4f", p.value("right_rms_px", 0.0)),
+                    Fmt("%.4f", p.value("epipolar_rms_px", 0.0)), Fmt("%.4f", p.value("rigid_rms_px", 0.0)),
+                    p.value("right_renumbered", false) ? "yes" : "", p.value("reason", std::string())});
+    marked.push_back(!used);
+  }
+  const int n = static_cast<int>(pairs.size());
+  std::ostringstream gp;
+  gp << "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
+     << "set grid ytics\nset ylabel 'RMS (px)'\nset logscale y\nset key top right\n"
+     << "set xtics rotate by 90 right font '," << (n > 60 ? 6 : n > 30 ? 8 : 10) << "'\n"
+     << "plot 'pairs.dat' using 3:xtic(2) title 'left reprojection' lc rgb '#4c72b0', '' using 4 title 'right "
+        "reprojection' lc rgb '#55a868', '' using 5 title 'epipolar' lc rgb '#8172b2', '' using 6 title "
+        "'rigid board fit' lc rgb '#c44e52'\n";
+  AddFigure(doc, gp.str(), {{"pairs.dat", d.str()}},
+            "Per pair (left file named): reprojection errors of the used pairs, and the epipolar and rigid-board "
+            "errors that decide whether a pair is used (log scale)",
+            o, 0, n > 40 ? 640 : 540);
+  doc->Table({"left", "right", "used", "left RMS (px)", "right RMS (px)", "epipolar RMS (px)", "rigid RMS (px)",
+              "right renumbered", "why rejected"},
+             rows, marked);
+  if (j.contains("unmatched_images") && !j["unmatched_images"].empty()) {
+    std::vector<std::vector<std::string>> u;
+    for (const auto& f : j["unmatched_images"]) u.push_back({f.get<std::string>()});
+    doc->Paragraph("Images without a partner:");
+    doc->Table({"image"}, u);
+  }
+
+  if (!j.contains("report_cameras")) {
+    doc->Note("The result holds no per-camera data (written by an older flexvi).");
+    return;
+  }
+  for (const std::string side : {"left", "right"}) {
+    json cam = j["report_cameras"].at(side);
+    CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o);
+  }
+  doc->Note("Per camera, the residuals are those of one rigid board pose a pair fitted under the final rig "
+            "(without the bow, with the corners the solver rejected), so they differ a little from the solver's.");
+}
+
+}  // namespace report_internal
+}  // namespace flexvi
