@@ -8,6 +8,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/report/report.h"
 
 namespace flexvi::app {
 
@@ -17,6 +18,7 @@ struct CalibrateCameraArgs {
   DetectionArgs detection;
   std::string output;
   std::string ros_output;
+  std::string report;
   bool json = false;
   bool opencv_compatible = false;
   bool rational = false;
@@ -35,6 +37,7 @@ void Run(const CalibrateCameraArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
   if (!a.ros_output.empty()) outputs.AddFile(a.ros_output);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
   const auto detections = DetectAll(a.detection, pattern);
   std::vector<std::pair<std::string, std::string>> skipped;
@@ -58,26 +61,28 @@ void Run(const CalibrateCameraArgs& a) {
        std::to_string(skipped.size()) + " images without the target)");
   const MonoCalibrationResult r =
       CalibrateCamera(views, detections.front().width, detections.front().height, o);
+  const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());
+  const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
+  nlohmann::json j = CalibrationJson(r, pattern, skipped);
+  j["coverage"] = CoverageJson(coverage);
+  j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
+                        {"shared_numbers", mixed.shared_numbers}, {"warning", mixed.warning}};
+  if (mixed.checked) {
+    j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
+    j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;
+  }
+  AddCameraReportData(r, views, &j);
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   for (const auto& v : r.views)
     if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
-  const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());
-  const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
   for (const auto& w : coverage.warnings) Info("warning: " + w);
   if (mixed.looks_mixed) Info("warning: " + mixed.warning);
   PrintWarnings(r.warnings);
   if (a.json) {
-    nlohmann::json j = CalibrationJson(r, pattern, skipped);
-    j["coverage"] = CoverageJson(coverage);
-    j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
-                          {"shared_numbers", mixed.shared_numbers}, {"warning", mixed.warning}};
-    if (mixed.checked) {
-      j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
-      j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;
-    }
     std::cout << j.dump(1) << "\n";
     return;
   }
@@ -111,6 +116,7 @@ void AddCalibrateCamera(CLI::App* calibrate) {
   args->detection.Add(cmd);
   cmd->add_option("-o,--output", args->output, "OpenCV YAML camera file to write")->required();
   cmd->add_option("--ros", args->ros_output, "also write a ROS camera_info YAML");
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
   cmd->add_flag("--opencv-compatible", args->opencv_compatible,
                 "no board bow, no corner rejection: results comparable to cv::calibrateCamera");

@@ -10,6 +10,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -31,6 +32,7 @@ struct HandEyeArgs {
   std::string pairs = "all";
   std::string setup = "eye-in-hand";
   std::string output;
+  std::string report;
   bool json = false;
   bool allow_degenerate = false;
   std::string outliers = "none";  // none | precision
@@ -221,6 +223,7 @@ std::string StdDevText(const HandEyeStdDev& s) {
 void Run(const HandEyeArgs& a) {
   OutputSet outputs;
   outputs.AddFile(a.output);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   HandEyeOptions o;
   o.method = ParseHandEyeMethod(a.method);
   o.pairs = a.pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
@@ -335,10 +338,12 @@ void Run(const HandEyeArgs& a) {
   }
   for (const auto& w : r.warnings) Info("warning: " + w);
   outputs.Write(a.output, ResultYaml(r, o, elim));
+  auto j = ResultJson(r, o, elim);
+  if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
+  j["report_kind"] = "handeye";
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
-    auto j = ResultJson(r, o, elim);
-    if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
     std::cout << j.dump(1) << "\n";
     return;
   }
@@ -389,6 +394,7 @@ void AddCalibrateHandEye(CLI::App* calibrate) {
       ->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
   cmd->add_option("-o,--output", args->output, "YAML file to write")->required();
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_option("--outliers", args->outliers, "none | precision (outlier elimination by precision assessment)")
       ->check(CLI::IsMember({"none", "precision"}))->capture_default_str();
   cmd->add_option("--bootstrap", args->bootstrap, "resamples of the poses for std_dev (0: none)")

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/core/files.h"
@@ -18,6 +19,7 @@ namespace {
 struct CalibrateStereoArgs {
   StereoImageArgs images;
   std::string output;
+  std::string report;
   std::string ros_left, ros_right;
   std::string left_camera, right_camera;  // with --fix-intrinsics
   bool fix_intrinsics = false;
@@ -117,6 +119,7 @@ void RequirePairsAgree(const MonoCalibrationResult& left, const MonoCalibrationR
 void Run(const CalibrateStereoArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   for (const auto* f : {&a.ros_left, &a.ros_right})
     if (!f->empty()) {
@@ -172,6 +175,43 @@ void Run(const CalibrateStereoArgs& a) {
     r = CalibrateStereo(d.pairs, left, right, o);
   }
   const StereoRectification rect = Rectify({r.left, r.right, r.T_right_left});
+  const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);
+  const ImageCoverage right_coverage = MeasureCoverage(Side(d.pairs, false), d.width, d.height);
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const auto& p : r.pairs)
+    pairs.push_back({{"left", p.left_file}, {"right", p.right_file}, {"used", p.used},
+                     {"left_rms_px", p.left_rms_px}, {"right_rms_px", p.right_rms_px},
+                     {"epipolar_rms_px", p.epipolar_rms_px}, {"rigid_rms_px", p.rigid_rms_px},
+                     {"right_renumbered", p.right_renumbered}, {"reason", p.reason}});
+  nlohmann::json not_found = nlohmann::json::array();
+  for (const auto& [f, why] : d.not_found) not_found.push_back({{"file", f}, {"reason", why}});
+  nlohmann::json j = {{"rms", r.rms_px},
+                      {"image_width", d.width},
+                      {"image_height", d.height},
+                      {"M1", MatrixJson(r.left.CameraMatrix())},
+                      {"D1", r.left.Distortion()},
+                      {"M2", MatrixJson(r.right.CameraMatrix())},
+                      {"D2", r.right.Distortion()},
+                      {"R", MatrixJson(r.T_right_left.RotationMatrix())},
+                      {"T", {r.T_right_left.translation().x(), r.T_right_left.translation().y(), r.T_right_left.translation().z()}},
+                      {"E", MatrixJson(r.E)},
+                      {"F", MatrixJson(r.F)},
+                      {"unit", pattern.unit},
+                      {"board_warp", {r.board_warp.x(), r.board_warp.y()}},
+                      {"pairs_used", r.pairs_used},
+                      {"corners_rejected", r.corners_rejected},
+                      {"focal_scale", r.focal_scale},
+                      {"metric_bias_before", r.metric_computed ? nlohmann::json(r.metric_bias_before) : nlohmann::json()},
+                      {"metric_bias_after", r.metric_computed ? nlohmann::json(r.metric_bias_after) : nlohmann::json()},
+                      {"metric_note", r.metric_note},
+                      {"metric_cross_validation", MetricCrossValidationJson(r.metric_cv)},
+                      {"pairs", pairs},
+                      {"coverage", {{"left", CoverageJson(left_coverage)}, {"right", CoverageJson(right_coverage)}}},
+                      {"unmatched_images", d.unmatched},
+                      {"target_not_found", not_found}};
+  j.update(StereoStdDevJson(r));
+  AddStereoReportData(r, d.pairs, &j);
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Write(a.output, StereoToOpenCVYaml(r, rect, pattern));
   const StereoRig rig{r.left, r.right, r.T_right_left};
   if (!a.ros_left.empty())
@@ -181,46 +221,11 @@ void Run(const CalibrateStereoArgs& a) {
   outputs.Commit();
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
-  const ImageCoverage left_coverage = MeasureCoverage(Side(d.pairs, true), d.width, d.height);
-  const ImageCoverage right_coverage = MeasureCoverage(Side(d.pairs, false), d.width, d.height);
   for (const auto& w : left_coverage.warnings) Info("warning: left camera: " + w);
   for (const auto& w : right_coverage.warnings) Info("warning: right camera: " + w);
   if (!r.metric_note.empty()) Info(r.metric_note);
   PrintWarnings(r.warnings);
   if (a.json) {
-    nlohmann::json pairs = nlohmann::json::array();
-    for (const auto& p : r.pairs)
-      pairs.push_back({{"left", p.left_file}, {"right", p.right_file}, {"used", p.used},
-                       {"left_rms_px", p.left_rms_px}, {"right_rms_px", p.right_rms_px},
-                       {"epipolar_rms_px", p.epipolar_rms_px}, {"rigid_rms_px", p.rigid_rms_px},
-                       {"right_renumbered", p.right_renumbered}, {"reason", p.reason}});
-    nlohmann::json not_found = nlohmann::json::array();
-    for (const auto& [f, why] : d.not_found) not_found.push_back({{"file", f}, {"reason", why}});
-    nlohmann::json j = {{"rms", r.rms_px},
-                        {"image_width", d.width},
-                        {"image_height", d.height},
-                        {"M1", MatrixJson(r.left.CameraMatrix())},
-                        {"D1", r.left.Distortion()},
-                        {"M2", MatrixJson(r.right.CameraMatrix())},
-                        {"D2", r.right.Distortion()},
-                        {"R", MatrixJson(r.T_right_left.RotationMatrix())},
-                        {"T", {r.T_right_left.translation().x(), r.T_right_left.translation().y(), r.T_right_left.translation().z()}},
-                        {"E", MatrixJson(r.E)},
-                        {"F", MatrixJson(r.F)},
-                        {"unit", pattern.unit},
-                        {"board_warp", {r.board_warp.x(), r.board_warp.y()}},
-                        {"pairs_used", r.pairs_used},
-                        {"corners_rejected", r.corners_rejected},
-                        {"focal_scale", r.focal_scale},
-                        {"metric_bias_before", r.metric_computed ? nlohmann::json(r.metric_bias_before) : nlohmann::json()},
-                        {"metric_bias_after", r.metric_computed ? nlohmann::json(r.metric_bias_after) : nlohmann::json()},
-                        {"metric_note", r.metric_note},
-                        {"metric_cross_validation", MetricCrossValidationJson(r.metric_cv)},
-                        {"pairs", pairs},
-                        {"coverage", {{"left", CoverageJson(left_coverage)}, {"right", CoverageJson(right_coverage)}}},
-                        {"unmatched_images", d.unmatched},
-                        {"target_not_found", not_found}};
-    j.update(StereoStdDevJson(r));
     std::cout << j.dump(1) << "\n";
     return;
   }
@@ -255,6 +260,7 @@ void AddCalibrateStereo(CLI::App* calibrate) {
   cmd->add_flag("--no-metric-scale", args->no_metric_scale,
                 "keep the reprojection optimum's focal lengths (no metric depth step)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_flag("--repeatable", args->repeatable,
                 "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");
   cmd->add_option("--subsets", args->repeat.num_subsets, "with --repeatable: subsets drawn (m)")->capture_default_str();

@@ -95,5 +95,7 @@ void AddExperimentHandEyeOutliers(CLI::App* experiment);
 void AddExperimentStereoRepeatability(CLI::App* experiment);
 void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
+void AddReport(CLI::App* app);
+void AddCompare(CLI::App* compare);
 
 }  // namespace flexvi::app

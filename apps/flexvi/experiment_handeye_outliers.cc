@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -21,6 +22,7 @@ struct HandEyeOutliersArgs {
   std::string poses;
   std::vector<std::string> evaluate;
   std::string out_dir;
+  std::string report;
   std::string thresholds;  // a:b:step
   std::string setup = "eye-in-hand";
   std::string method = "park";
@@ -51,6 +53,7 @@ std::vector<double> ParseRange(const std::string& text) {
 void Run(const HandEyeOutliersArgs& a) {
   OutputSet outputs;  // the folder appears at the end, with every file
   outputs.AddFolder(a.out_dir);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   HandEyeOutlierOptions o;
   o.handeye.setup = a.setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
   o.solver = ParseHandEyeMethod(a.method);
@@ -130,6 +133,14 @@ void Run(const HandEyeOutliersArgs& a) {
                                  {"var_sum_all_poses", r.pose_rejection.var_sum_all},
                                  {"var_sum_out_of_sample", r.pose_rejection.var_sum_other},
                                  {"T_flange_camera", MatrixJson(r.pose_rejection.X.Matrix())}};
+  summary["report_kind"] = "experiment-handeye-outliers";
+  summary["sweep"] = json::array();
+  for (const auto& row : r.sweep)
+    if (!row.skipped)
+      summary["sweep"].push_back({{"threshold", row.threshold}, {"movements_kept", row.movements_kept},
+                                  {"var_sum", row.var_sum},
+                                  {"variance", {row.variance.x(), row.variance.y(), row.variance.z()}}});
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
   outputs.Write(a.out_dir + "/sweep.csv", csv.str());
   outputs.Write(a.out_dir + "/comparison.md", table.str());
   outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
@@ -160,6 +171,7 @@ void AddExperimentHandEyeOutliers(CLI::App* experiment) {
   cmd->add_option("--poses", args->poses, "pose file (as for calibrate handeye)")->required();
   cmd->add_option("--evaluate", args->evaluate, "further pose files of the same rig: Var_sum out of sample");
   cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_option("--thresholds", args->thresholds, "sweep from:to:step (pose unit); default: automatic");
   cmd->add_option("--setup", args->setup, "eye-in-hand | eye-to-hand")->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
   cmd->add_option("--method", args->method, "movement solver: park | tsai | horaud | andreff | daniilidis")

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -19,6 +20,7 @@ namespace {
 struct StereoRepeatabilityArgs {
   StereoImageArgs images;
   std::string out_dir;
+  std::string report;
   int runs = 10;
   RepeatableStereoOptions options;
 };
@@ -31,6 +33,7 @@ nlohmann::json Array(const std::array<double, N>& a) {
 void Run(const StereoRepeatabilityArgs& a) {
   OutputSet outputs;  // the folder appears at the end, with every file
   outputs.AddFolder(a.out_dir);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   const DetectedPairs d = DetectStereoPairs(a.images, pattern);
   RepeatableStereoOptions o = a.options;
@@ -51,7 +54,7 @@ void Run(const StereoRepeatabilityArgs& a) {
       for (double v : (*set)[k].T) csv << "," << v;
       csv << "\n";
     }
-  const nlohmann::json summary = {
+  nlohmann::json summary = {
       {"runs", a.runs},
       {"subsets", o.num_subsets},
       {"subset_size", o.subset_size},
@@ -62,6 +65,14 @@ void Run(const StereoRepeatabilityArgs& a) {
       {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
       {"F_normalisation", "F33 = 1; elements row-major"},
       {"unit", pattern.unit}};
+  summary["report_kind"] = "experiment-stereo-repeatability";
+  for (const auto* set : {&r.repeatable, &r.plain}) {
+    std::vector<double> mean(9, 0.0);
+    for (const auto& run : *set)
+      for (int i = 0; i < 9; ++i) mean[i] += run.F[i] / set->size();
+    summary["F_mean"][set == &r.repeatable ? "repeatable" : "plain"] = mean;
+  }
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
   outputs.Write(a.out_dir + "/runs.csv", csv.str());
   outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
   LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
@@ -89,6 +100,7 @@ void AddExperimentStereoRepeatability(CLI::App* experiment) {
   auto* cmd = experiment->add_subcommand("stereo-repeatability", "spread of repeatable vs plain stereo calibrations");
   args->images.Add(cmd);
   cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_option("--runs", args->runs, "repetitions (different seeds)")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--subsets", args->options.num_subsets, "subsets drawn per run (m)")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--subset-size", args->options.subset_size, "pairs per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -22,6 +23,7 @@ namespace {
 struct TrueIntrinsicsArgs {
   DetectionArgs detection;
   std::string out_dir;
+  std::string report;
   int runs = 100;
   int size = 12;
   std::string sizes;  // "8,12,20"
@@ -58,6 +60,7 @@ void Run(const TrueIntrinsicsArgs& a) {
   }
   OutputSet outputs;  // the folder appears at the end, with every file
   outputs.AddFolder(a.out_dir);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   const auto detections = DetectAll(a.detection, pattern);
   std::vector<std::pair<std::string, std::string>> skipped;
   const auto views = ViewsFromDetections(pattern, detections, &skipped);
@@ -161,6 +164,15 @@ void Run(const TrueIntrinsicsArgs& a) {
     if (!WriteLineFigure(&outputs, a.out_dir, "spread_vs_size", spread, &error)) Info("figure skipped: " + error);
   }
 
+  summary["report_kind"] = "experiment-true-intrinsics";
+  summary["run_values"] = json::object();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+    std::vector<double> kept;
+    for (size_t i = 0; i < r.runs.size(); ++i)
+      if (r.kept[i]) kept.push_back(r.runs[i][c]);
+    summary["run_values"][names[c]] = kept;
+  }
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
   outputs.Write(a.out_dir + "/runs.csv", RunsCsv(r));
   outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
   outputs.Write(a.out_dir + "/camera.yaml",
@@ -217,6 +229,7 @@ void AddExperimentTrueIntrinsics(CLI::App* experiment) {
   auto* cmd = experiment->add_subcommand("true-intrinsics", "intrinsics by distribution fitting over random image subsets");
   args->detection.Add(cmd);
   cmd->add_option("--out", args->out_dir, "output folder")->required();
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_option("--runs", args->runs, "number of distinct subsets (m)")->check(CLI::Range(2, 1000000))->capture_default_str();
   cmd->add_option("--size", args->size, "images per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
   cmd->add_option("--sizes", args->sizes, "also the spread for these sizes, e.g. 8,12,20");

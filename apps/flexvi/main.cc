@@ -63,6 +63,9 @@ int main(int argc, char** argv) {
   flexvi::app::AddUndistort(&app);
   flexvi::app::AddSynthCamera(synth);
   flexvi::app::AddDemo(&app);
+  flexvi::app::AddReport(&app);
+  auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);
+  flexvi::app::AddCompare(compare);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);

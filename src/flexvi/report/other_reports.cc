@@ -280,7 +280,8 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
   for (const auto& [name, p] : params.items()) {
     rows.push_back({name, Fmt("%.6f", p.value("mean", 0.0)), Fmt("%.6f", p.value("std", 0.0)),
                     p.contains("std_dev_of_mean") ? Fmt("%.6f", p["std_dev_of_mean"].get<double>()) : "",
-                    all.contains(name) ? Fmt("%.6f", all[name].value("value", 0.0)) : name == "rms" && all.contains("rms") ? Fmt("%.6f", all["rms"].get<double>()) : "",
+                    all.contains(name) && all[name].is_object() ? Fmt("%.6f", all[name].value("value", 0.0))
+                    : all.contains(name) && all[name].is_number() ? Fmt("%.6f", all[name].get<double>()) : "",
                     all.contains(name) && all[name].is_object() ? Cell(all[name].value("std_dev", json())) : ""});
   }
   doc->Table({"", "true (mean of subsets)", "subset std", "mean's std", "all images", "its std dev"}, rows);

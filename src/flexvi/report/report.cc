@@ -73,10 +73,14 @@ void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<st
 }
 
 std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& cov, int cols,
-                                                      int rows) {
+                                                      int rows, bool compensate_rotation) {
   std::vector<std::vector<double>> out(rows, std::vector<double>(cols, NAN));
   if (cov.rows() != kNumIntrinsics || cov.cols() != kNumIntrinsics) return out;
   const int n = 4 + NumDistortionCoefficients(camera.model());
+  // Per grid pixel: d pixel / d intrinsics (J) and d pixel / d small rotation of the ray (K).
+  std::vector<int> cells;
+  std::vector<Eigen::MatrixXd> jacs;
+  std::vector<Eigen::Matrix<double, 2, 3>> rots;
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       const Eigen::Vector2d pixel((c + 0.5) * camera.width() / cols, (r + 0.5) * camera.height() / rows);
@@ -96,10 +100,32 @@ std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, cons
         jac.col(i) = (Camera(camera.width(), camera.height(), camera.model(), plus).Project(ray) -
                       Camera(camera.width(), camera.height(), camera.model(), minus).Project(ray)) / (2 * h);
       }
-      const Eigen::Matrix2d c2 = jac * cov * jac.transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(c2);
-      out[r][c] = std::sqrt(std::max(0.0, es.eigenvalues().maxCoeff()));
+      Eigen::Matrix<double, 2, 3> k;
+      for (int a = 0; a < 3; ++a) {
+        const double h = 1e-7;
+        const Eigen::Vector3d w = Eigen::Vector3d::Unit(a) * h;
+        k.col(a) = (camera.Project(ray + w.cross(ray)) - camera.Project(ray - w.cross(ray))) / (2 * h);
+      }
+      cells.push_back(r * cols + c);
+      jacs.push_back(jac);
+      rots.push_back(k);
     }
+  if (cells.empty()) return out;
+  // The shifts an intrinsics perturbation causes, less the part a rotation of the camera
+  // frame explains (fitted over the whole grid, as the comparison fits it): J_c = (I - K K^+) J.
+  const int m = static_cast<int>(cells.size());
+  Eigen::MatrixXd jall(2 * m, kNumIntrinsics), kall(2 * m, 3);
+  for (int i = 0; i < m; ++i) {
+    jall.middleRows(2 * i, 2) = jacs[i];
+    kall.middleRows(2 * i, 2) = rots[i];
+  }
+  if (compensate_rotation) jall -= kall * (kall.transpose() * kall).ldlt().solve(kall.transpose() * jall);
+  for (int i = 0; i < m; ++i) {
+    const Eigen::MatrixXd ji = jall.middleRows(2 * i, 2);
+    const Eigen::Matrix2d c2 = ji * cov * ji.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(c2);
+    out[cells[i] / cols][cells[i] % cols] = std::sqrt(std::max(0.0, es.eigenvalues().maxCoeff()));
+  }
   return out;
 }
 
@@ -152,9 +178,11 @@ void ViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, con
      << "set xtics rotate by 90 right font '," << (n > 60 ? 6 : n > 30 ? 8 : 10) << "'\n"
      << "set xrange [-0.6:" << n - 0.4 << "]\nset yrange [0:*]\nset key top right\n"
      << "plot 'views.dat' using 1:3:4:xtic(2) with boxes lc rgb variable title 'view RMS (red: flagged)', "
-     << median << " with lines lw 2 dt 2 lc rgb '#333333' title 'median', " << median * o.flag_view_factor
-     << " with lines lw 1 dt 3 lc rgb '#c44e52' title " << GnuplotString(Fmt("%.3g x median", o.flag_view_factor))
-     << "\n";
+     << median << " with lines lw 2 dt 2 lc rgb '#333333' title 'median'";
+  if (!rms.empty() && *std::max_element(rms.begin(), rms.end()) > 0.6 * median * o.flag_view_factor)
+    gp << ", " << median * o.flag_view_factor << " with lines lw 1 dt 3 lc rgb '#c44e52' title "
+       << GnuplotString(Fmt("%.3g x median", o.flag_view_factor));
+  gp << "\n";
   AddFigure(doc, gp.str(), {{"views.dat", data.str()}},
             "RMS reprojection error of each view, worst first; red bars are flagged views", o, 0,
             n > 40 ? 620 : 520);
@@ -190,7 +218,7 @@ void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id,
   std::vector<double> mags;
   for (const auto& c : corners) mags.push_back(std::hypot(c.du, c.dv));
   const double p95 = std::max(1e-9, Percentile(mags, 0.95));
-  const double scale = 0.04 * w / p95;
+  const double scale = 0.02 * w / p95;
   std::ostringstream vec;
   vec.precision(8);
   for (const auto& c : corners) vec << c.u << " " << c.v << " " << c.du * scale << " " << c.dv * scale << "\n";
@@ -283,15 +311,19 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
       max_shift = std::max(max_shift, d.norm());
       field << pinhole.x() << " " << pinhole.y() << " " << d.x() << " " << d.y() << " " << d.norm() << "\n";
     }
+  // Arrows magnified so that the longest spans about a cell.
+  const double magnify = max_shift > 0 ? std::max(1.0, 0.9 * w / cols / max_shift) : 1.0;
   std::ostringstream gd;
   gd << ImageAxes(w, h) << "set palette defined (0 '#2c7bb6', 0.5 '#ffffbf', 1 '#d7191c')\n"
      << "set cblabel 'shift (px)'\nset label 1 'x' at " << camera.cx() << "," << camera.cy()
      << " center front textcolor rgb '#000000'\n"
-     << "plot 'field.dat' using 1:2:3:4:5 with vectors head size 3,20 filled lc palette title "
-     << "'where the lens moves a pinhole point (true length)'\n";
+     << "plot 'field.dat' using 1:2:($3*" << magnify << "):($4*" << magnify
+     << "):5 with vectors head size 3,20 filled lc palette title "
+     << GnuplotString(Fmt("where the lens moves a pinhole point, x %.1f", magnify)) << "\n";
   AddFigure(doc, gd.str(), {{"field.dat", field.str()}},
-            "Distortion: arrows from the pinhole projection to the pixel the model predicts, at true scale; "
-            "x marks the principal point. Largest shift " + Fmt("%.1f", max_shift) + " px",
+            "Distortion: arrows from the pinhole projection to the pixel the model predicts, magnified " +
+                Fmt("%.1f", magnify) + " times (colour: true length); x marks the principal point. Largest shift " +
+                Fmt("%.1f", max_shift) + " px",
             o);
 
   doc->Section(id + "uncertainty", hp + "Projection uncertainty over the image");
@@ -299,7 +331,12 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
     doc->Note("The result holds no intrinsics covariance (std devs not computed, or an older flexvi).");
   } else {
     const Eigen::MatrixXd cov = MatrixFromJson(cam.at("intrinsics_covariance"));
-    const auto grid = ProjectionStdDevGrid(camera, cov, cols, rows);
+    const auto grid = ProjectionStdDevGrid(camera, cov, cols, rows, true);
+    const auto raw = ProjectionStdDevGrid(camera, cov, cols, rows, false);
+    double raw_lo = 1e300, raw_hi = 0;
+    for (const auto& row : raw)
+      for (double v : row)
+        if (std::isfinite(v)) raw_lo = std::min(raw_lo, v), raw_hi = std::max(raw_hi, v);
     std::ostringstream u;
     u.precision(8);
     double lo = 1e300, hi = 0, centre = NAN;
@@ -317,16 +354,19 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
        << "set cblabel 'std dev (px)'\nset cbrange [0:*]\n"
        << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
     AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
-              "Worst-direction standard deviation of the projection of a fixed ray through each cell, from the "
-              "intrinsics' covariance (" + cam.value("std_dev_method", std::string("method not stated")) + ")",
+              "Worst-direction standard deviation of the projection through each cell, from the intrinsics' "
+              "covariance (" + cam.value("std_dev_method", std::string("method not stated")) + "), the part a "
+              "rotation of the camera frame explains removed",
               o);
     if (hi > 0)
       doc->Paragraph("Projection std dev " + Fmt("%.3f", lo) + " .. " + Fmt("%.3f", hi) + " px (centre " +
-                     Fmt("%.3f", centre) + " px).");
-    doc->Note("The map propagates the intrinsics' covariance (camera frame held fixed), so it does not depend on "
-              "the distance of the point; mrcal's show-projection-uncertainty also carries the uncertainty of "
-              "the camera's pose relative to the boards, which grows for near points. Here the corners of the "
-              "image, where no board was seen, show the extrapolation.");
+                     Fmt("%.3f", centre) + " px); with the rotation not removed " + Fmt("%.3f", raw_lo) + " .. " +
+                     Fmt("%.3f", raw_hi) + " px, mostly the principal point's trade with a turn of the frame.");
+    doc->Note("The map propagates the intrinsics' covariance to the pixels and removes, as compare camera does, the "
+              "shifts that a small rotation of the camera frame explains (fitted over the whole image): a "
+              "principal point that moves with a turn of the frame projects the same. The rays are taken at "
+              "infinity; mrcal's show-projection-uncertainty also carries the uncertainty of the camera's pose "
+              "relative to the boards, which matters for near points and is not modelled here.");
   }
 }
 

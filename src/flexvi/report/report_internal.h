@@ -30,9 +30,11 @@ std::string Cell(const json& v, const char* format = "%.6g");
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width = 0, int height = 0);
 // The worst-direction standard deviation (pixels) of the projection of the ray through
-// each pixel of a grid, from the intrinsics' covariance; NaN where not computable.
+// each cell centre of a grid, from the intrinsics' covariance; NaN where not computable.
+// With `compensate_rotation`, the shifts a small rotation of the camera frame explains
+// (least squares over the grid) are removed first.
 std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& covariance,
-                                                      int cols, int rows);
+                                                      int cols, int rows, bool compensate_rotation);
 Eigen::MatrixXd MatrixFromJson(const json& j);
 
 // The camera sections (views, residuals, coverage, distortion, uncertainty, rejected

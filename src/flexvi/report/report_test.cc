@@ -127,15 +127,25 @@ TEST(CameraReport, ProjectionStdDevIsTheCovariancePropagated) {
   const Camera cam(640, 480, DistortionModel::kOpenCV5, {500, 500, 320, 240, 0, 0, 0, 0, 0});
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kNumIntrinsics, kNumIntrinsics);
   cov(2, 2) = 0.25;
-  const auto g = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6);
+  const auto g = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, false);
   for (const auto& row : g)
     for (double v : row) EXPECT_NEAR(v, 0.5, 1e-6);
   // fx alone: the x error grows with the distance from cx, sigma_fx |x - cx| / fx.
   cov.setZero();
   cov(0, 0) = 4.0;
-  const auto f = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6);
+  const auto f = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, false);
   EXPECT_NEAR(f[0][0], 2.0 * std::abs(40.0 - 320) / 500, 1e-5);
   EXPECT_NEAR(f[3][4], 2.0 * std::abs(360.0 - 320) / 500, 1e-5);
+  // cx alone, the frame's rotation removed: a principal-point shift is nearly a turn of the
+  // camera (a turn by theta about y moves x by f theta (1 + (x/f)^2)), so what remains near
+  // the centre is about 0.5 px times the mean (x/f)^2 over the image, 0.5 * 0.14: far below
+  // the 0.5 px without the rotation, and it grows outwards.
+  cov.setZero();
+  cov(2, 2) = 0.25;
+  const auto c = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, true);
+  EXPECT_LT(c[3][4], 0.1);
+  EXPECT_GT(c[0][0], c[3][4]);
+  EXPECT_LT(c[0][0], 0.5);
 }
 
 TEST(Report, WithoutGnuplotTheReportSaysSo) {
