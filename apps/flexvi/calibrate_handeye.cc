@@ -340,7 +340,7 @@ void Run(const HandEyeArgs& a) {
   outputs.Write(a.output, ResultYaml(r, o, elim));
   auto j = ResultJson(r, o, elim);
   if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
-  j["report_kind"] = "handeye";
+  AddHandEyeReportData(poses.T_base_flange, &j);
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {

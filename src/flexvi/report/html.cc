@@ -24,8 +24,8 @@ const char kStyle[] =
     "body{font-family:'DejaVu Sans',sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}"
     "h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;margin-top:1.6em}"
     "table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}"
-    "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f0f0f0}"
-    "td:first-child{text-align:left}tr.marked td{background:#fde2e2}"
+    "td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}th{background:#f0f0f0}"
+    "td.n{text-align:right}tr.marked td{background:#fde2e2}"
     ".note{color:#555;font-style:italic}.warning{color:#a00000}"
     "figure{margin:0.8em 0}figure svg{max-width:100%;height:auto;display:block}"
     "figcaption{font-size:0.85em;color:#444}nav ul{columns:2}";
@@ -94,7 +94,12 @@ void HtmlDocument::Table(const std::vector<std::string>& header, const std::vect
   body_ += "</tr>\n";
   for (size_t r = 0; r < rows.size(); ++r) {
     body_ += r < marked.size() && marked[r] ? "<tr class=\"marked\">" : "<tr>";
-    for (const auto& c : rows[r]) body_ += "<td>" + HtmlEscape(c) + "</td>";
+    for (const auto& c : rows[r]) {
+      // Numbers right-aligned, so that their digits line up.
+      const bool number = !c.empty() && c.find_first_not_of("0123456789.+-e ,") == std::string::npos &&
+                          c.find_first_of("0123456789") != std::string::npos;
+      body_ += (number ? "<td class=\"n\">" : "<td>") + HtmlEscape(c) + "</td>";
+    }
     body_ += "</tr>\n";
   }
   body_ += "</table>\n";

@@ -32,6 +32,18 @@ json DifferenceFigures(const ProjectionDifference& d) {
 
 }  // namespace
 
+void AddHandEyeReportData(const std::vector<Rigid3>& T_base_flange, json* j) {
+  (*j)["report_kind"] = "handeye";
+  json axes = json::array();
+  for (const auto& m : j->value("movements", json::array())) {
+    const size_t a = m.at("i").get<size_t>(), b = m.at("j").get<size_t>();
+    Require(a < T_base_flange.size() && b < T_base_flange.size(), "internal: a movement names a pose not given");
+    const Eigen::Vector3d r = (T_base_flange[a].Inverse() * T_base_flange[b]).AxisAngle() * 180 / M_PI;
+    axes.push_back({r.x(), r.y(), r.z()});
+  }
+  (*j)["movement_axes"] = axes;
+}
+
 json CameraDifferenceJson(const ProjectionDifference& d, const Camera& a, const std::string& a_name,
                           const std::string& b_name) {
   json j = DifferenceFigures(d);
@@ -202,7 +214,7 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   if (j.contains("std_dev") && j["std_dev"].is_object()) {
     std::vector<std::vector<std::string>> sd;
     for (const auto& [k, v] : j["std_dev"].items())
-      sd.push_back({k, Cell(v.is_array() ? json(v.dump()) : v)});
+      sd.push_back({k, Cell(v)});
     doc->Paragraph("Std devs (" + j.value("std_dev_method", std::string("not computed")) + "):");
     doc->Table({"", "value"}, sd);
   }
@@ -254,12 +266,15 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   if (j.contains("movement_axes")) {
     doc->Section("rotation-coverage", "Rotation coverage of the movements");
     std::ostringstream a;
-    for (const auto& m : j["movement_axes"]) {
-      const auto v = m.get<std::vector<double>>();
+    double m = 1;
+    for (const auto& mv : j["movement_axes"]) {
+      const auto v = mv.get<std::vector<double>>();
       a << "0 0 0\n" << v.at(0) << " " << v.at(1) << " " << v.at(2) << "\n\n";
+      for (int c = 0; c < 3; ++c) m = std::max(m, 1.1 * std::abs(v.at(c)));
     }
     std::ostringstream g3;
-    g3 << "set view equal xyz\nset view 60, 30\nset xrange [-180:180]\nset yrange [-180:180]\nset zrange [-180:180]\n"
+    g3 << "set view equal xyz\nset view 60, 30\nset xrange [" << -m << ":" << m << "]\nset yrange [" << -m << ":"
+       << m << "]\nset zrange [" << -m << ":" << m << "]\n"
        << "set xlabel 'x'\nset ylabel 'y'\nset zlabel 'z'\n"
        << "splot 'axes.dat' using 1:2:3 with lines lw 1.5 lc rgb '#4c72b0' title 'rotation vector of a movement (deg)'\n";
     AddFigure(doc, g3.str(), {{"axes.dat", a.str()}},

@@ -28,6 +28,21 @@ std::string BaseName(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
+std::string CommonFolder(const std::vector<std::string>& paths) {
+  std::string folder;
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const size_t slash = paths[i].find_last_of('/');
+    const std::string f = slash == std::string::npos ? "" : paths[i].substr(0, slash);
+    if (i == 0) folder = f;
+    else if (f != folder) return "";
+  }
+  return folder;
+}
+
+std::string Shorten(const std::string& path, const std::string& folder) {
+  return !folder.empty() && path.rfind(folder + "/", 0) == 0 ? path.substr(folder.size() + 1) : path;
+}
+
 std::string ImageAxes(int width, int height) {
   std::ostringstream s;
   s << "set xrange [0:" << width << "]\nset yrange [" << height << ":0]\nset size ratio -1\n"
@@ -61,6 +76,11 @@ std::string Cell(const json& v, const char* format) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
   if (v.is_null()) return "-";
+  if (v.is_array()) {
+    std::string out;
+    for (const auto& e : v) out += (out.empty() ? "" : ", ") + Cell(e, format);
+    return out;
+  }
   return v.dump();
 }
 
@@ -187,11 +207,15 @@ void ViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, con
             "RMS reprojection error of each view, worst first; red bars are flagged views", o, 0,
             n > 40 ? 620 : 520);
   if (flagged) doc->Warning(std::to_string(flagged) + " view(s) flagged (marked in the table).");
+  std::vector<std::string> files;
+  for (const auto& v : views) files.push_back(v.at("file").get<std::string>());
+  const std::string folder = CommonFolder(files);
+  if (!folder.empty()) doc->Paragraph("Images in " + folder + "/:");
   std::vector<std::vector<std::string>> rows;
   std::vector<bool> marked;
   for (size_t i : order) {
     const json& v = views[i];
-    rows.push_back({v.at("file").get<std::string>(), Fmt("%.4f", v.at("rms_px").get<double>()),
+    rows.push_back({Shorten(v.at("file").get<std::string>(), folder), Fmt("%.4f", v.at("rms_px").get<double>()),
                     std::to_string(v.value("points_used", 0)), std::to_string(v.value("points_rejected", 0)),
                     v.value("flag_reason", std::string())});
     marked.push_back(v.value("flagged", false));
@@ -389,7 +413,7 @@ void RejectedAndPoses(HtmlDocument* doc, const json& cam, const std::string& id,
         d << c["pixel"][0].get<double>() << " " << c["pixel"][1].get<double>() << "\n";
         where = Fmt("%.1f", c["pixel"][0].get<double>()) + ", " + Fmt("%.1f", c["pixel"][1].get<double>());
       }
-      rows.push_back({c.at("file").get<std::string>(), std::to_string(c.at("point").get<int>()), where,
+      rows.push_back({BaseName(c.at("file").get<std::string>()), std::to_string(c.at("point").get<int>()), where,
                       Fmt("%.3f", c.at("residual_px").get<double>())});
     }
     if (have_pixels) {
@@ -436,7 +460,7 @@ void RejectedAndPoses(HtmlDocument* doc, const json& cam, const std::string& id,
     cam_lines << "0 0 0\n" << x << " " << s << " " << -y << "\n\n";
   const std::string unit = cam.value("unit", std::string());
   std::ostringstream g;
-  g << "set view 68, 28\nset view equal xyz\nset xlabel " << GnuplotString("x (" + unit + ")") << "\nset ylabel "
+  g << "set view 62, 32, 1, 1.3\nset xlabel " << GnuplotString("x (" + unit + ")") << "\nset ylabel "
     << GnuplotString("depth z (" + unit + ")") << "\nset zlabel " << GnuplotString("up (" + unit + ")")
     << "\nset ticslevel 0\nset key top left\n"
     << "splot 'boards.dat' using 1:2:3 with lines lw 1.5 lc rgb '#4c72b0' title 'boards', "

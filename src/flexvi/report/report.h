@@ -40,6 +40,11 @@ void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewO
 void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
                          nlohmann::json* result);
 
+// Adds to a hand-eye result JSON (with its "movements", pose indices i, j) what the
+// hand-eye report draws: report_kind, and each movement's rotation vector (degrees) of
+// inverse(T_base_flange_i) T_base_flange_j, the robot's motion in the flange frame.
+void AddHandEyeReportData(const std::vector<Rigid3>& T_base_flange, nlohmann::json* result);
+
 // The HTML page of a result. Throws flexvi::Error when the JSON is not a result flexvi
 // wrote (no report_kind, or a field missing or of the wrong type).
 std::string ReportHtml(const nlohmann::json& result, const ReportOptions& options);

@@ -19,6 +19,11 @@ using nlohmann::json;
 // replaced): data files are read, never run.
 std::string DataLabel(const std::string& text);
 std::string BaseName(const std::string& path);
+// The folder all `paths` share ("" when they are in different folders or none); tables then
+// show base names and name the folder once.
+std::string CommonFolder(const std::vector<std::string>& paths);
+// `path` without `folder` + "/" when it starts with it.
+std::string Shorten(const std::string& path, const std::string& folder);
 // gnuplot commands: image axes (x right, y down, square pixels) over width x height.
 std::string ImageAxes(int width, int height);
 // The camera of a result JSON object holding camera_matrix (or `matrix_key`),

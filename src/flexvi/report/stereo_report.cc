@@ -137,13 +137,19 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   d.precision(8);
   std::vector<std::vector<std::string>> rows;
   std::vector<bool> marked;
+  std::vector<std::string> lefts, rights;
+  for (const auto& p : pairs) {
+    lefts.push_back(p.at("left").get<std::string>());
+    rights.push_back(p.at("right").get<std::string>());
+  }
+  const std::string lf = CommonFolder(lefts), rf = CommonFolder(rights);
   int k = 0;
   for (const auto& p : pairs) {
     const bool used = p.value("used", true);
     d << k++ << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " "
       << p.value("left_rms_px", 0.0) << " " << p.value("right_rms_px", 0.0) << " " << p.value("epipolar_rms_px", 0.0)
       << " " << p.value("rigid_rms_px", 0.0) << " " << (used ? 1 : 0) << "\n";
-    rows.push_back({p.at("left").get<std::string>(), p.at("right").get<std::string>(), used ? "yes" : "no",
+    rows.push_back({Shorten(p.at("left").get<std::string>(), lf), Shorten(p.at("right").get<std::string>(), rf), used ? "yes" : "no",
                     Fmt("%.4f", p.value("left_rms_px", 0.0)), Fmt("%.4f", p.value("right_rms_px", 0.0)),
                     Fmt("%.4f", p.value("epipolar_rms_px", 0.0)), Fmt("%.4f", p.value("rigid_rms_px", 0.0)),
                     p.value("right_renumbered", false) ? "yes" : "", p.value("reason", std::string())});
@@ -151,16 +157,19 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   }
   const int n = static_cast<int>(pairs.size());
   std::ostringstream gp;
-  gp << "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
-     << "set grid ytics\nset ylabel 'RMS (px)'\nset logscale y\nset key top right\n"
+  gp << "set grid ytics\nset ylabel 'RMS (px)'\nset logscale y\nset key outside bottom center horizontal\n"
+     << "set xrange [-0.6:" << n - 0.4 << "]\n"
      << "set xtics rotate by 90 right font '," << (n > 60 ? 6 : n > 30 ? 8 : 10) << "'\n"
-     << "plot 'pairs.dat' using 3:xtic(2) title 'left reprojection' lc rgb '#4c72b0', '' using 4 title 'right "
-        "reprojection' lc rgb '#55a868', '' using 5 title 'epipolar' lc rgb '#8172b2', '' using 6 title "
-        "'rigid board fit' lc rgb '#c44e52'\n";
+     << "plot 'pairs.dat' using 1:($7 == 1 ? $3 : NaN):xtic(2) with points pt 7 ps 0.6 lc rgb '#4c72b0' title "
+        "'left reprojection', '' using 1:($7 == 1 ? $4 : NaN) with points pt 7 ps 0.6 lc rgb '#55a868' title "
+        "'right reprojection', '' using 1:5 with points pt 6 ps 0.8 lc rgb '#8172b2' title 'epipolar', "
+        "'' using 1:($7 == 1 ? $6 : NaN) with points pt 2 ps 0.8 lc rgb '#333333' title 'rigid board fit', "
+        "'' using 1:($7 == 0 ? $6 : NaN) with points pt 9 ps 1.3 lc rgb '#c44e52' title 'rigid fit, pair rejected'\n";
   AddFigure(doc, gp.str(), {{"pairs.dat", d.str()}},
             "Per pair (left file named): reprojection errors of the used pairs, and the epipolar and rigid-board "
-            "errors that decide whether a pair is used (log scale)",
+            "errors that decide whether a pair is used; red triangles: rejected pairs (log scale)",
             o, 0, n > 40 ? 640 : 540);
+  if (!lf.empty()) doc->Paragraph("Left images in " + lf + "/, right images in " + (rf.empty() ? "their folders" : rf + "/") + ":");
   doc->Table({"left", "right", "used", "left RMS (px)", "right RMS (px)", "epipolar RMS (px)", "rigid RMS (px)",
               "right renumbered", "why rejected"},
              rows, marked);
