@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "common.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -75,6 +76,8 @@ void Run(const CalibrateCameraArgs& a) {
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
+  // The JSON is built, and checked, before any file is committed.
+  const std::string json_text = a.json ? FiniteJsonText(j) : std::string();
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   for (const auto& v : r.views)
@@ -83,7 +86,7 @@ void Run(const CalibrateCameraArgs& a) {
   if (mixed.looks_mixed) Info("warning: " + mixed.warning);
   PrintWarnings(r.warnings);
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << json_text << "\n";
     return;
   }
   const auto& p = r.camera.params();

@@ -13,6 +13,7 @@
 #include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/handeye/calibrate_handeye.h"
@@ -341,10 +342,12 @@ void Run(const HandEyeArgs& a) {
   auto j = ResultJson(r, o, elim);
   if (reprojection_rms >= 0) j["reprojection_rms_px"] = reprojection_rms;
   AddHandEyeReportData(poses.T_base_flange, &j);
+  // The JSON is built, and checked, before any file is committed.
+  const std::string json_text = a.json ? FiniteJsonText(j) : std::string();
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << json_text << "\n";
     return;
   }
   const Eigen::Matrix4d m = r.X.Matrix();

@@ -6,6 +6,7 @@
 #include "common.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -211,6 +212,8 @@ void Run(const CalibrateStereoArgs& a) {
                       {"target_not_found", not_found}};
   j.update(StereoStdDevJson(r));
   AddStereoReportData(r, d.pairs, &j);
+  // The JSON is built, and checked, before any file is committed.
+  const std::string json_text = a.json ? FiniteJsonText(j) : std::string();
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Write(a.output, StereoToOpenCVYaml(r, rect, pattern));
   const StereoRig rig{r.left, r.right, r.T_right_left};
@@ -226,7 +229,7 @@ void Run(const CalibrateStereoArgs& a) {
   if (!r.metric_note.empty()) Info(r.metric_note);
   PrintWarnings(r.warnings);
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << json_text << "\n";
     return;
   }
   std::printf("rms %.4f px, %d of %zu pairs used, baseline %.3f %s\n", r.rms_px, r.pairs_used, r.pairs.size(),

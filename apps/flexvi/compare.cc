@@ -5,6 +5,7 @@
 #include "common.h"
 #include "flexvi/calib/compare_calibrations.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/stereo_yaml.h"
@@ -36,7 +37,7 @@ void RunCamera(const CompareArgs& a) {
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << FiniteJsonText(j) << "\n";
     return;
   }
   PrintDifference("", d);
@@ -53,7 +54,7 @@ void RunStereo(const CompareArgs& a) {
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
-    std::cout << j.dump(1) << "\n";
+    std::cout << FiniteJsonText(j) << "\n";
     return;
   }
   std::printf("baseline %.4f -> %.4f %s (%+.4f); rotation between the rigs %.5f deg; T directions %.5f deg apart\n",

@@ -8,6 +8,7 @@
 
 #include "common.h"
 #include "flexvi/report/report.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -143,7 +144,7 @@ void Run(const HandEyeOutliersArgs& a) {
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
   outputs.Write(a.out_dir + "/sweep.csv", csv.str());
   outputs.Write(a.out_dir + "/comparison.md", table.str());
-  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   std::string error;
   WriteLineFigure(&outputs, a.out_dir, "var_sum_vs_threshold", sum, &error, false);
   WriteLineFigure(&outputs, a.out_dir, "variance_components_vs_threshold", parts, &error, false);

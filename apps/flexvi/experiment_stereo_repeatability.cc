@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "flexvi/report/report.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
@@ -74,7 +75,7 @@ void Run(const StereoRepeatabilityArgs& a) {
   }
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
   outputs.Write(a.out_dir + "/runs.csv", csv.str());
-  outputs.Write(a.out_dir + "/summary.json", summary.dump(1) + "\n");
+  outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
                "element of F (row-major, 1..8)", "variance", {}, {{"repeatable", {}}, {"plain", {}}}, true};
   for (int i = 0; i < 8; ++i) {

@@ -57,5 +57,27 @@ TEST(Figures, HostileTextsRenderAsTextOnly) {
   fs::remove_all(dir);
 }
 
+// The scripts left beside the figures name their files relatively: run by hand from
+// inside the committed output folder (as a user redraws a figure after editing it), they
+// draw it again there.
+TEST(Figures, ScriptsRunFromInsideTheOutputFolder) {
+  if (!RunProgram({"gnuplot", "--version"}).started) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = fs::temp_directory_path() / ("flexvi_figures_rerun_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string out_dir = (dir / "out").string();
+  OutputSet outputs;
+  outputs.AddFolder(out_dir);
+  LineFigure f{"t", "x", "y", {1, 2, 3}, {{"a", {1, 4, 9}}}, false};
+  std::string error;
+  ASSERT_TRUE(WriteLineFigure(&outputs, out_dir, "line", f, &error)) << error;
+  outputs.Commit();
+  fs::remove(out_dir + "/line.png");
+  const ProgramRun run = RunProgram({"gnuplot", "line.gp"}, out_dir);
+  EXPECT_TRUE(run.Succeeded());
+  EXPECT_GT(fs::file_size(out_dir + "/line.png"), 1000u);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace flexvi
