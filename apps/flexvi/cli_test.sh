@@ -40,6 +40,22 @@ PY
 grep -q "k3: fixed" "$T/cam_k3.yaml" && grep -q "std_dev_method" "$T/cam_k3.yaml" && ok || bad "fixed k3 in the camera YAML"
 grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "$T/cam_ros.yaml" && ok || bad "output files"
 
+# Reports: declared with the other outputs (a bad report path leaves no camera file), and
+# refused input leaves no page.
+expect_error "report into a missing folder" "$T/cam_rep.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" \
+  --pattern chessboard:9x7:20 -o "$T/cam_rep.yaml" --no-cache --report "$T/no_such_folder/r.html"
+echo '{"rms": 1}' >"$T/not_a_result.json"
+expect_error "report of a JSON that is no result" "$T/not_a_result.html" "$FLEXVI" report "$T/not_a_result.json" -o "$T/not_a_result.html"
+expect_error "report of a file that is not JSON" "$T/garbage.html" "$FLEXVI" report "$T/cam.yaml" -o "$T/garbage.html"
+expect_error "compare with a missing camera" "$T/cmp_missing.html" "$FLEXVI" compare camera "$T/cam.yaml" \
+  "$T/no_such.yaml" --report "$T/cmp_missing.html"
+"$FLEXVI" compare camera "$T/cam.yaml" "$T/cam.yaml" --json >"$T/cmp_same.json" || bad "compare camera"
+python3 - "$T/cmp_same.json" <<'PY' && ok || bad "a camera compared with itself differs by nothing"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["max_px"] < 1e-6 and r["rotation_deg"] < 1e-6 and r["pixels_compared"] > 100, r["max_px"]
+PY
+
 "$FLEXVI" detect --images "$T/set/img_00*.png" --pattern chessboard:9x7:20 -o "$T/det.json" \
   --draw "$T/drawn" --no-cache 2>/dev/null && [ -s "$T/det.json" ] && [ -s "$T/drawn/img_000.png" ] && ok || bad "detect"
 "$FLEXVI" undistort --camera "$T/cam.yaml" --images "$T/set/img_000.png" --out-dir "$T/undist" >/dev/null \

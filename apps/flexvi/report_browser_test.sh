@@ -96,7 +96,7 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --pattern chessboard:9x7:20 \
     -o "$T/real_stereo.yaml" --cache "$T/cache" --std-dev-method covariance --report "$T/real-stereo.html" \
     >/dev/null 2>&1 || bad "real calibrate stereo failed"
-  check real-stereo "$T/real-stereo.html" summary rig pairs left-views left-residuals right-coverage right-poses
+  check real-stereo "$T/real-stereo.html" summary rig pairs rectified left-views left-residuals right-coverage right-poses
   "$FLEXVI" compare stereo "$T/real_stereo.yaml" "$T/real_stereo.yaml" --report "$T/real-compare-stereo.html" \
     >/dev/null || bad "compare stereo failed"
   check real-compare-stereo "$T/real-compare-stereo.html" summary rectification left-difference-map

@@ -3,7 +3,15 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
+#include "flexvi/target/detect.h"
 #include "flexvi/report/figures.h"
 #include "flexvi/report/report_internal.h"
 
@@ -77,6 +85,86 @@ void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<Ste
 }
 
 namespace report_internal {
+
+namespace {
+
+std::string Base64(const std::vector<uchar>& bytes) {
+  static const char* const kTable = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned v = (bytes[i] << 16) | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) |
+                       (i + 2 < bytes.size() ? bytes[i + 2] : 0);
+    out += kTable[(v >> 18) & 63];
+    out += kTable[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kTable[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kTable[v & 63] : '=';
+  }
+  return out;
+}
+
+// The first used pair rectified side by side with horizontal guide lines, as an inline JPEG;
+// a note when its images cannot be read (moved since, or the report drawn elsewhere).
+void RectifiedPairSection(HtmlDocument* doc, const json& j) {
+  doc->Section("rectified", "A rectified pair");
+  const json* pair = nullptr;
+  for (const auto& p : j.at("pairs"))
+    if (p.value("used", false)) {
+      pair = &p;
+      break;
+    }
+  if (!pair || !j.contains("report_cameras")) {
+    doc->Note("No used pair to show.");
+    return;
+  }
+  const Camera left = CameraFromJson(j["report_cameras"].at("left")), right = CameraFromJson(j["report_cameras"].at("right"));
+  const Eigen::MatrixXd r = MatrixFromJson(j.at("R"));
+  const auto t = j.at("T").get<std::vector<double>>();
+  Require(r.rows() == 3 && r.cols() == 3 && t.size() == 3, "the result's R or T has the wrong size");
+  const StereoRig rig{left, right, Rigid3(Eigen::Matrix3d(r), Eigen::Vector3d(t[0], t[1], t[2]))};
+  cv::Mat l, rr;
+  try {
+    l = ReadImage(pair->at("left").get<std::string>(), cv::IMREAD_GRAYSCALE);
+    rr = ReadImage(pair->at("right").get<std::string>(), cv::IMREAD_GRAYSCALE);
+  } catch (const Error& e) {
+    doc->Note(std::string("The pair's images could not be read, so no rectified pair is shown: ") + e.what());
+    return;
+  }
+  const cv::Size size(left.width(), left.height());
+  if (l.size() != size || rr.size() != size) {
+    doc->Note("The pair's images are not the rig's size: no rectified pair is shown.");
+    return;
+  }
+  const StereoRectification rect = Rectify(rig);
+  cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry, lo, ro, both;
+  cv::eigen2cv(Eigen::Matrix3d(left.CameraMatrix()), k1);
+  cv::eigen2cv(Eigen::Matrix3d(right.CameraMatrix()), k2);
+  cv::eigen2cv(rect.R1, r1);
+  cv::eigen2cv(rect.R2, r2);
+  cv::eigen2cv(Eigen::MatrixXd(rect.P1), p1);
+  cv::eigen2cv(Eigen::MatrixXd(rect.P2), p2);
+  cv::initUndistortRectifyMap(k1, left.Distortion(), r1, p1, size, CV_32FC1, lx, ly);
+  cv::initUndistortRectifyMap(k2, right.Distortion(), r2, p2, size, CV_32FC1, rx, ry);
+  cv::remap(l, lo, lx, ly, cv::INTER_LINEAR);
+  cv::remap(rr, ro, rx, ry, cv::INTER_LINEAR);
+  cv::hconcat(lo, ro, both);
+  const double scale = std::min(1.0, 1600.0 / both.cols);
+  cv::resize(both, both, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::cvtColor(both, both, cv::COLOR_GRAY2BGR);
+  for (int k = 1; k <= 16; ++k) {
+    const int y = k * both.rows / 17;
+    cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+  }
+  std::vector<uchar> jpeg;
+  cv::imencode(".jpg", both, jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+  doc->Raw("<figure><img style=\"max-width:100%\" alt=\"rectified pair\" src=\"data:image/jpeg;base64," + Base64(jpeg) +
+           "\"><figcaption>" + HtmlEscape(BaseName(pair->at("left").get<std::string>()) + " and " +
+                                           BaseName(pair->at("right").get<std::string>())) +
+           " rectified (cv::stereoRectify, alpha 0), side by side with horizontal guide lines: corresponding points "
+           "lie on one row</figcaption></figure>\n");
+}
+
+}  // namespace
 
 void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   doc->Section("summary", "Summary");
@@ -184,6 +272,7 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     doc->Note("The result holds no per-camera data (written by an older flexvi).");
     return;
   }
+  RectifiedPairSection(doc, j);
   for (const std::string side : {"left", "right"}) {
     json cam = j["report_cameras"].at(side);
     CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o);
