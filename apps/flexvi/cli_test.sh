@@ -42,12 +42,12 @@ grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "
 
 # Reports: declared with the other outputs (a bad report path leaves no camera file), and
 # refused input leaves no page.
-expect_error "report into a missing folder" "$T/cam_rep.yaml" "$FLEXVI" calibrate camera --images "$T/set/*.png" \
+expect_error "report into a missing folder" "$T/cam_rep.yaml" "does not exist (create it first)" "$FLEXVI" calibrate camera --images "$T/set/*.png" \
   --pattern chessboard:9x7:20 -o "$T/cam_rep.yaml" --no-cache --report "$T/no_such_folder/r.html"
 echo '{"rms": 1}' >"$T/not_a_result.json"
-expect_error "report of a JSON that is no result" "$T/not_a_result.html" "$FLEXVI" report "$T/not_a_result.json" -o "$T/not_a_result.html"
-expect_error "report of a file that is not JSON" "$T/garbage.html" "$FLEXVI" report "$T/cam.yaml" -o "$T/garbage.html"
-expect_error "compare with a missing camera" "$T/cmp_missing.html" "$FLEXVI" compare camera "$T/cam.yaml" \
+expect_error "report of a JSON that is no result" "$T/not_a_result.html" "has no report_kind" "$FLEXVI" report "$T/not_a_result.json" -o "$T/not_a_result.html"
+expect_error "report of a file that is not JSON" "$T/garbage.html" "is not JSON" "$FLEXVI" report "$T/cam.yaml" -o "$T/garbage.html"
+expect_error "compare with a missing camera" "$T/cmp_missing.html" "does not exist" "$FLEXVI" compare camera "$T/cam.yaml" \
   "$T/no_such.yaml" --report "$T/cmp_missing.html"
 "$FLEXVI" compare camera "$T/cam.yaml" "$T/cam.yaml" --json >"$T/cmp_same.json" || bad "compare camera"
 python3 - "$T/cmp_same.json" <<'PY' && ok || bad "a camera compared with itself differs by nothing"

@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/text.h"
 #include "flexvi/report/figures.h"
 #include "flexvi/report/report_internal.h"
 
@@ -628,8 +629,8 @@ std::string ReportHtml(const json& j, const ReportOptions& o) {
     }
     return doc.Str();
   } catch (const json::exception& e) {
-    throw Error(std::string("the result JSON lacks a field the report needs, or holds it with the wrong type (") +
-                e.what() + ")");
+    throw Error("the result JSON lacks a field the report needs, or holds it with the wrong type (" +
+                ShortReason(e.what()) + ")");
   }
 }
 
