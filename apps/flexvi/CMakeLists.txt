@@ -1,7 +1,7 @@
 add_executable(flexvi main.cc common.cc calibrate_camera.cc detect.cc undistort.cc synth_camera.cc demo.cc calibrate_handeye.cc synth_handeye.cc
   calibrate_stereo.cc rectify.cc triangulate.cc check_stereo.cc locate.cc
   experiment_true_intrinsics.cc experiment_handeye_outliers.cc
-  experiment_stereo_repeatability.cc serve.cc client.cc board.cc)
+  experiment_stereo_repeatability.cc serve.cc client.cc board.cc report.cc compare.cc)
 target_link_libraries(flexvi PRIVATE flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_core
   opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json)
 target_compile_options(flexvi PRIVATE -Wall -Wextra)
@@ -28,4 +28,7 @@ if(FLEXVI_BUILD_TESTS)
     COMMAND bash ${PROJECT_SOURCE_DIR}/apps/install_test/install_test.sh ${PROJECT_BINARY_DIR}
             ${PROJECT_SOURCE_DIR}/apps/install_test)
   set_tests_properties(flexvi_install_test PROPERTIES LABELS install TIMEOUT ${FLEXVI_INSTALL_TIMEOUT})
+  add_test(NAME flexvi_report_browser_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(flexvi_report_browser_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
 endif()

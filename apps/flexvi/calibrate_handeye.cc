@@ -6,8 +6,10 @@
 #include <Eigen/Core>
 
 #include "common.h"
+#include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/io/camera_yaml.h"
@@ -27,6 +29,7 @@ struct HandEyeArgs {
   std::string pairs = "all";
   std::string setup = "eye-in-hand";
   std::string output;
+  std::string report;
   bool json = false;
   bool allow_degenerate = false;
   std::string outliers = "none";  // none | precision
@@ -64,6 +67,7 @@ std::string StdDevFrame(const HandEyeResult& r) {
 void Run(const HandEyeArgs& a) {
   OutputSet outputs;
   outputs.AddFile(a.output);
+  if (!a.report.empty()) outputs.AddFile(a.report);
   HandEyeCalibrationOptions options;
   HandEyeOptions& o = options.handeye;
   o.method = ParseHandEyeMethod(a.method);
@@ -84,8 +88,11 @@ void Run(const HandEyeArgs& a) {
   for (const auto& n : c.notes) Info(n);
   for (const auto& w : r.warnings) Info("warning: " + w);
   outputs.Write(a.output, HandEyeToYaml(c));
-  // The JSON is built and checked before the file is committed.
-  const std::string json_text = a.json ? HandEyeToJson(c) : "";
+  nlohmann::json j = nlohmann::json::parse(HandEyeToJson(c));
+  AddHandEyeReportData(poses.T_base_flange, &j);
+  // The JSON is built, and checked, before any file is committed.
+  const std::string json_text = a.json ? FiniteJsonText(j) : std::string();
+  if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
     std::cout << json_text << "\n";
@@ -138,6 +145,7 @@ void AddCalibrateHandEye(CLI::App* calibrate) {
       ->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
   cmd->add_option("-o,--output", args->output, "YAML file to write")->required();
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
+  cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_option("--outliers", args->outliers, "none | precision (outlier elimination by precision assessment)")
       ->check(CLI::IsMember({"none", "precision"}))->capture_default_str();
   cmd->add_option("--bootstrap", args->bootstrap, "resamples of the poses for std_dev (0: none)")

@@ -97,5 +97,7 @@ void AddDemo(CLI::App* app);
 void AddServe(CLI::App* app);
 void AddClient(CLI::App* app);
 void AddBoard(CLI::App* app);
+void AddReport(CLI::App* app);
+void AddCompare(CLI::App* compare);
 
 }  // namespace flexvi::app

@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
   flexvi::app::AddServe(&app);
   flexvi::app::AddClient(&app);
   flexvi::app::AddBoard(&app);
+  flexvi::app::AddReport(&app);
+  auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);
+  flexvi::app::AddCompare(compare);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);
