@@ -136,6 +136,9 @@ def test_calibrate_handeye_gives_the_cli_numbers(tmp_path):
         assert he.translation_variance_sum == pytest.approx(cli["translation_variance_sum"], rel=1e-12)
         np.testing.assert_allclose(he.std_dev["translation"], cli["std_dev"]["translation"], rtol=1e-9)
         assert he.method == cli["method"]
+        # The CLI's JSON also carries what its HTML report draws (report_kind, movement_axes).
+        for key in ("report_kind", "movement_axes"):
+            cli.pop(key, None)
         assert json.loads(he.to_json()) == cli
         assert he.to_yaml() == open(tmp_path / "h.yaml").read()  # no time stamp in it
         f = flexvi.read_handeye(tmp_path / "h.yaml")

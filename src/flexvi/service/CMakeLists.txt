@@ -1,10 +1,12 @@
 flexvi_area(service
   SOURCES registry.cc calibration_job.cc service.cc client.cc
-  DEPS flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core SQLite::SQLite3 PkgConfig::ZMQ
-       nlohmann_json::nlohmann_json opencv_core
+  DEPS flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core nlohmann_json::nlohmann_json opencv_core
   TESTS registry_test.cc service_test.cc)
-target_include_directories(flexvi_service PUBLIC ${CPPZMQ_INCLUDE_DIR})
+# SQLite and ZeroMQ stay inside the service's sources (no public header names them), so
+# they are private: an installed flexvi does not make its users find them.
+target_link_libraries(flexvi_service PRIVATE SQLite::SQLite3 PkgConfig::ZMQ)
+target_include_directories(flexvi_service PRIVATE ${CPPZMQ_INCLUDE_DIR})
 target_compile_definitions(flexvi_service PRIVATE FLEXVI_VERSION="${PROJECT_VERSION}")
 if(FLEXVI_BUILD_TESTS)
-  target_link_libraries(flexvi_service_test PRIVATE flexvi_synth)
+  target_link_libraries(flexvi_service_test PRIVATE flexvi_synth SQLite::SQLite3)
 endif()
