@@ -88,7 +88,7 @@ void Run(const HandEyeArgs& a) {
   for (const auto& n : c.notes) Info(n);
   for (const auto& w : r.warnings) Info("warning: " + w);
   outputs.Write(a.output, HandEyeToYaml(c));
-  nlohmann::json j = nlohmann::json::parse(HandEyeToJson(c));
+  nlohmann::json j = HandEyeJson(c);
   AddHandEyeReportData(poses.T_base_flange, &j);
   // The JSON is built, and checked, before any file is committed.
   const std::string json_text = a.json ? FiniteJsonText(j) : std::string();

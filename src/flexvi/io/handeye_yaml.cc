@@ -80,7 +80,7 @@ std::string HandEyeToYaml(const HandEyeCalibration& c) {
   return fs.releaseAndGetString();
 }
 
-std::string HandEyeToJson(const HandEyeCalibration& c) {
+nlohmann::json HandEyeJson(const HandEyeCalibration& c) {
   using nlohmann::json;
   const HandEyeResult& r = c.result;
   const HandEyeOptions& o = c.options;
@@ -140,8 +140,10 @@ std::string HandEyeToJson(const HandEyeCalibration& c) {
                                 {"var_sum_after", r.translation_variance_sum}};
   }
   if (c.reprojection_rms_px >= 0) j["reprojection_rms_px"] = c.reprojection_rms_px;
-  return FiniteJsonText(j);
+  return j;
 }
+
+std::string HandEyeToJson(const HandEyeCalibration& c) { return FiniteJsonText(HandEyeJson(c)); }
 
 HandEyeFile ParseHandEyeYaml(const std::string& text, const std::string& source) {
   const cv::FileStorage fs = OpenStorage(text, source);

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "flexvi/geometry/rigid3.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 
@@ -15,6 +17,8 @@ std::string HandEyeToYaml(const HandEyeCalibration& calibration);
 // One JSON object (indented by one space), as `calibrate handeye --json` prints it; throws
 // flexvi::Error for a NaN or infinite number in it (FiniteJsonText).
 std::string HandEyeToJson(const HandEyeCalibration& calibration);
+// The same object as a JSON value, unchecked (for a caller that adds to it before printing).
+nlohmann::json HandEyeJson(const HandEyeCalibration& calibration);
 
 // What a hand-eye YAML file states.
 struct HandEyeFile {
