@@ -36,14 +36,18 @@
 #include "flexvi/experiments/true_intrinsics.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
+#include "flexvi/core/finite_check.h"
+#include "flexvi/io/calibration_json.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/handeye_yaml.h"
 #include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
 #include "flexvi/pipeline/locate.h"
 #include "flexvi/pipeline/remap.h"
+#include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -294,21 +298,12 @@ void WriteText(const py::object& path, const std::string& text) {
 // ---------------------------------------------------------------------------------------
 // Results held for Python.
 
-struct CameraCalibration {
-  MonoCalibrationResult result;
-  Pattern pattern;
-  std::vector<std::pair<std::string, std::string>> skipped;  // images without the target
-  ImageCoverage coverage;
-  int NumParams() const { return 4 + NumDistortionCoefficients(result.camera.model()); }
-};
+// The results held for Python are the library's runs (pipeline/camera_pipeline.h,
+// pipeline/stereo_pipeline.h), which the command line prints.
+using CameraCalibration = CameraCalibrationRun;
+using StereoCalibration = StereoCalibrationRun;
 
-struct StereoCalibration {
-  StereoCalibrationResult result;
-  Pattern pattern;
-  StereoDetections detections;
-  StereoRectification rectification;
-  StereoRig Rig() const { return {result.left, result.right, result.T_right_left}; }
-};
+int NumParamsOf(const MonoCalibrationResult& r) { return 4 + NumDistortionCoefficients(r.camera.model()); }
 
 py::list ViewsList(const MonoCalibrationResult& r) {
   py::list views;
@@ -326,37 +321,9 @@ py::dict CoverageDict(const ImageCoverage& c) {
 
 CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int width, int height,
                                  const MonoCalibrationOptions& o, const Pattern& pattern, LongCall* call) {
-  CameraCalibration c;
-  c.pattern = pattern;
   MonoCalibrationOptions options = o;
   options.std_dev_options.progress = call->Progress("bootstrap");
-  c.result = call->Run([&] { return CalibrateCamera(views, width, height, options); });
-  c.coverage = MeasureCoverage(views, width, height);
-  return c;
-}
-
-MonoCalibrationOptions MonoOptions(bool opencv_compatible, bool rational, bool fix_principal_point,
-                                   bool fix_aspect_ratio, bool zero_tangential, bool fix_k3, bool no_board_warp,
-                                   double outlier_sigmas, const std::string& std_dev_method, int bootstrap_samples,
-                                   uint64_t seed, int threads) {
-  MonoCalibrationOptions o =
-      opencv_compatible ? MonoCalibrationOptions::OpenCVCompatible() : MonoCalibrationOptions();
-  if (!opencv_compatible) {
-    o.outlier_sigmas = outlier_sigmas;
-    o.estimate_board_warp = !no_board_warp;
-  }
-  o.model = rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
-  o.fix_principal_point = fix_principal_point;
-  o.fix_aspect_ratio = fix_aspect_ratio;
-  o.zero_tangential = zero_tangential;
-  o.fix_k3 = fix_k3;
-  o.std_dev_options.method = StdDevMethodOf(std_dev_method);
-  Require(bootstrap_samples >= 10 && bootstrap_samples <= 100000, "bootstrap_samples must be in 10..100000");
-  o.std_dev_options.bootstrap_samples = bootstrap_samples;
-  o.std_dev_options.seed = seed;
-  o.std_dev_options.threads = threads;
-  o.Check();
-  return o;
+  return call->Run([&] { return CalibrateCameraFromViews(pattern, views, width, height, options); });
 }
 
 std::pair<int, int> ImageSizeOf(const py::object& size) {
@@ -503,9 +470,9 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
       .def_property_readonly("dist_coeffs", [](const CameraCalibration& c) { return py::array(py::cast(c.result.camera.Distortion())); })
       .def_property_readonly("image_size", [](const CameraCalibration& c) { return py::make_tuple(c.result.camera.width(), c.result.camera.height()); })
       .def_property_readonly("rms", [](const CameraCalibration& c) { return c.result.rms_px; }, "RMS reprojection error, px (OpenCV's)")
-      .def_property_readonly("std_dev", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDev(), c.NumParams()); },
+      .def_property_readonly("std_dev", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDev(), NumParamsOf(c.result)); },
                              "std devs by name (fx fy cx cy k1 ...), or the reason there is none")
-      .def_property_readonly("std_dev_covariance", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDevCovariance(), c.NumParams()); })
+      .def_property_readonly("std_dev_covariance", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDevCovariance(), NumParamsOf(c.result)); })
       .def_property_readonly("std_dev_method", [](const CameraCalibration& c) { return c.result.std_dev_method; })
       .def_property_readonly("views", [](const CameraCalibration& c) { return ViewsList(c.result); },
                              "per view: file, rms_px, points_used, points_rejected, flagged, T_camera_target")
@@ -528,6 +495,12 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
       .def_property_readonly("pattern", [](const CameraCalibration& c) { return c.pattern; })
       .def("to_yaml", [](const CameraCalibration& c) { return CameraCalibrationToOpenCVYaml(c.result, c.pattern); },
            "The OpenCV YAML text that `calibrate camera -o` writes.")
+      .def("to_json", [](const CameraCalibration& c) { return FiniteJsonText(CameraCalibrationJson(c)); },
+           "The JSON of `calibrate camera --json` (without the report's drawing data).")
+      .def_property_readonly("mixed_cameras", [](const CameraCalibration& c) {
+        return py::dict("checked"_a = c.mixed.checked, "groups"_a = c.mixed.groups, "looks_mixed"_a = c.mixed.looks_mixed,
+                        "warning"_a = c.mixed.warning);
+      }, "whether the images look like two cameras' (file-name groups compared)")
       .def("__repr__", [](const CameraCalibration& c) {
         char buf[200];
         std::snprintf(buf, sizeof(buf), "flexvi.CameraCalibration(rms=%.4f px, %zu views, fx=%.3f, fy=%.3f, cx=%.3f, cy=%.3f)",
@@ -543,9 +516,20 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
            double outlier_sigmas, const std::string& std_dev_method, int bootstrap_samples, uint64_t seed,
            const std::string& detector, const py::object& cache, bool no_cache, bool opencv_corners, int threads,
            py::object progress) {
-          const MonoCalibrationOptions o =
-              MonoOptions(opencv_compatible, rational, fix_principal_point, fix_aspect_ratio, zero_tangential, fix_k3,
-                          no_board_warp, outlier_sigmas, std_dev_method, bootstrap_samples, seed, threads);
+          CameraCalibrationChoices choices;
+          choices.opencv_compatible = opencv_compatible;
+          choices.rational = rational;
+          choices.fix_principal_point = fix_principal_point;
+          choices.fix_aspect_ratio = fix_aspect_ratio;
+          choices.zero_tangential = zero_tangential;
+          choices.fix_k3 = fix_k3;
+          choices.no_board_warp = no_board_warp;
+          choices.outlier_sigmas = outlier_sigmas;
+          choices.std_dev_method = std_dev_method;
+          choices.bootstrap_samples = bootstrap_samples;
+          choices.seed = seed;
+          choices.threads = threads;
+          const MonoCalibrationOptions o = choices.ToOptions();
           LongCall call(progress);
           if (images.is_none()) {
             Require(!object_points.is_none() && !image_points.is_none(),
@@ -570,11 +554,9 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
           const DetectorOptions d = DetectorOf(detector, cache, no_cache, opencv_corners, threads);
           auto pf = call.Progress();
           const auto detections = call.Run([&] { return DetectImages(files, p, d, pf); });
-          std::vector<std::pair<std::string, std::string>> skipped;
-          const auto views = ViewsFromDetections(p, detections, &skipped);
-          CameraCalibration c = CalibrateViews(views, detections.front().width, detections.front().height, o, p, &call);
-          c.skipped = skipped;
-          return c;
+          MonoCalibrationOptions options = o;
+          options.std_dev_options.progress = call.Progress("bootstrap");
+          return call.Run([&] { return CalibrateCameraFromDetections(p, detections, options); });
         },
         "images"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "object_points"_a = py::none(),
         "image_points"_a = py::none(), "image_size"_a = py::none(), "opencv_compatible"_a = false,
@@ -661,6 +643,8 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
         const auto& r = s.rectification;
         return py::dict("R1"_a = r.R1, "R2"_a = r.R2, "P1"_a = r.P1, "P2"_a = r.P2, "Q"_a = r.Q);
       })
+      .def("to_json", [](const StereoCalibration& s) { return FiniteJsonText(StereoCalibrationJson(s)); },
+           "The JSON of `calibrate stereo --json` (without the report's drawing data).")
       .def("to_yaml", [](const StereoCalibration& s) { return StereoToOpenCVYaml(s.result, s.rectification, s.pattern); },
            "The stereo YAML that `calibrate stereo -o` writes.");
 
@@ -710,49 +694,29 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
             s.detections = call.Run([&] { return DetectStereoPairs(files, s.pattern, d, pf); });
             s.detections.unmatched = unmatched;
           }
-          const StereoDetections& det = s.detections;
-          Require(det.pairs.size() >= 3, "the target is found in both images of only " + std::to_string(det.pairs.size()) +
-                                             " pairs; stereo calibration needs at least 3");
-          StereoCalibrationOptions o =
-              opencv_compatible ? StereoCalibrationOptions::OpenCVCompatible() : StereoCalibrationOptions();
-          o.mono.model = rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
-          o.fix_intrinsics = fix_intrinsics;
-          if (no_metric_scale) o.metric_focal_scale = false;
-          o.mono.std_dev_options.method = StdDevMethodOf(std_dev_method);
-          Require(bootstrap_samples >= 10 && bootstrap_samples <= 100000, "bootstrap_samples must be in 10..100000");
-          o.mono.std_dev_options.bootstrap_samples = bootstrap_samples;
-          o.mono.std_dev_options.seed = seed;
-          o.mono.std_dev_options.threads = threads;
-          o.mono.std_dev_options.progress = call.Progress("bootstrap");
+          StereoCalibrationChoices choices;
+          choices.opencv_compatible = opencv_compatible;
+          choices.rational = rational;
+          choices.fix_intrinsics = fix_intrinsics;
+          choices.no_metric_scale = no_metric_scale;
+          choices.repeatable = repeatable;
+          choices.subsets = subsets;
+          choices.subset_size = subset_size;
+          choices.seed = seed;
+          choices.std_dev_method = std_dev_method;
+          choices.bootstrap_samples = bootstrap_samples;
+          choices.threads = threads;
+          choices.Check();
           Require(!fix_intrinsics || (!left_camera.is_none() && !right_camera.is_none()),
                   "fix_intrinsics needs left_camera and right_camera");
-          if (repeatable) {
-            Require(!fix_intrinsics, "repeatable chooses the intrinsics itself: drop fix_intrinsics");
-            RepeatableStereoOptions ro;
-            ro.num_subsets = subsets;
-            ro.subset_size = subset_size;
-            ro.seed = seed;
-            ro.stereo = o;
-            ro.threads = threads;
-            s.result = call.Run([&] { return CalibrateStereoRepeatable(det.pairs, det.width, det.height, ro).stereo; });
-          } else {
-            Camera l, r;
-            if (fix_intrinsics) {
-              l = CameraOf(left_camera, "left_camera");
-              r = CameraOf(right_camera, "right_camera");
-              const std::string lf = py::isinstance<Camera>(left_camera) ? "left_camera" : PathText(left_camera);
-              const std::string rf = py::isinstance<Camera>(right_camera) ? "right_camera" : PathText(right_camera);
-              RequireCameraFitsImages(l, det.width, det.height, lf);
-              RequireCameraFitsImages(r, det.width, det.height, rf);
-            } else {
-              const auto start = call.Run([&] { return StartingCamerasForStereo(det.pairs, det.width, det.height, o.mono); });
-              l = start.left;
-              r = start.right;
-            }
-            s.result = call.Run([&] { return CalibrateStereo(det.pairs, l, r, o); });
+          std::optional<FixedStereoCameras> fixed;
+          if (fix_intrinsics) {
+            fixed = FixedStereoCameras{CameraOf(left_camera, "left_camera"), CameraOf(right_camera, "right_camera"),
+                                       py::isinstance<Camera>(left_camera) ? "left_camera" : PathText(left_camera),
+                                       py::isinstance<Camera>(right_camera) ? "right_camera" : PathText(right_camera)};
           }
-          s.rectification = Rectify(s.Rig());
-          return s;
+          auto pf = call.Progress();
+          return call.Run([&] { return CalibrateStereoFromDetections(s.pattern, std::move(s.detections), choices, fixed, pf); });
         },
         "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "pairs"_a = py::none(),
         "object_points"_a = py::none(), "left_points"_a = py::none(), "right_points"_a = py::none(),

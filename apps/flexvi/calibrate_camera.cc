@@ -1,4 +1,5 @@
 // flexvi calibrate camera: intrinsics and distortion from images of a target.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -21,17 +22,7 @@ struct CalibrateCameraArgs {
   std::string ros_output;
   std::string report;
   bool json = false;
-  bool opencv_compatible = false;
-  bool rational = false;
-  bool fix_principal_point = false;
-  bool fix_aspect_ratio = false;
-  bool zero_tangential = false;
-  bool fix_k3 = false;
-  bool no_board_warp = false;
-  double outlier_sigmas = MonoCalibrationOptions().outlier_sigmas;
-  std::string std_dev_method = "bootstrap";
-  int bootstrap_samples = StdDevOptions().bootstrap_samples;
-  uint64_t seed = StdDevOptions().seed;
+  CameraCalibrationChoices choices;
 };
 
 void Run(const CalibrateCameraArgs& a) {
@@ -40,39 +31,19 @@ void Run(const CalibrateCameraArgs& a) {
   if (!a.ros_output.empty()) outputs.AddFile(a.ros_output);
   if (!a.report.empty()) outputs.AddFile(a.report);
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
+  CameraCalibrationChoices choices = a.choices;
+  choices.threads = a.detection.threads;
+  const MonoCalibrationOptions o = choices.ToOptions();
   const auto detections = DetectAll(a.detection, pattern);
-  std::vector<std::pair<std::string, std::string>> skipped;
-  const auto views = ViewsFromDetections(pattern, detections, &skipped);
-  MonoCalibrationOptions o = a.opencv_compatible ? MonoCalibrationOptions::OpenCVCompatible()
-                                                 : MonoCalibrationOptions();
-  if (!a.opencv_compatible) {
-    o.outlier_sigmas = a.outlier_sigmas;
-    o.estimate_board_warp = !a.no_board_warp;
-  }
-  o.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
-  o.fix_principal_point = a.fix_principal_point;
-  o.fix_aspect_ratio = a.fix_aspect_ratio;
-  o.zero_tangential = a.zero_tangential;
-  o.fix_k3 = a.fix_k3;
-  o.std_dev_options.method = a.std_dev_method == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
-  o.std_dev_options.bootstrap_samples = a.bootstrap_samples;
-  o.std_dev_options.seed = a.seed;
-  o.std_dev_options.threads = a.detection.threads;
-  Info("calibrating from " + std::to_string(views.size()) + " views (" +
-       std::to_string(skipped.size()) + " images without the target)");
-  const MonoCalibrationResult r =
-      CalibrateCamera(views, detections.front().width, detections.front().height, o);
-  const ImageCoverage coverage = MeasureCoverage(views, r.camera.width(), r.camera.height());
-  const MixedCamerasCheck mixed = CheckMixedCameras(views, r.camera.width(), r.camera.height(), r, o);
-  nlohmann::json j = CalibrationJson(r, pattern, skipped);
-  j["coverage"] = CoverageJson(coverage);
-  j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
-                        {"shared_numbers", mixed.shared_numbers}, {"warning", mixed.warning}};
-  if (mixed.checked) {
-    j["mixed_cameras"]["pooled_rms_px"] = mixed.pooled_rms_px;
-    j["mixed_cameras"]["groups_rms_px"] = mixed.groups_rms_px;
-  }
-  AddCameraReportData(r, views, &j);
+  const auto found = std::count_if(detections.begin(), detections.end(), [](const Detection& d) { return d.found; });
+  Info("calibrating from " + std::to_string(found) + " views (" + std::to_string(detections.size() - found) +
+       " images without the target)");
+  const CameraCalibrationRun run = CalibrateCameraFromDetections(pattern, detections, o);
+  const MonoCalibrationResult& r = run.result;
+  const ImageCoverage& coverage = run.coverage;
+  const MixedCamerasCheck& mixed = run.mixed;
+  nlohmann::json j = CameraCalibrationJson(run);
+  AddCameraReportData(r, run.views, &j);
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
@@ -121,17 +92,17 @@ void AddCalibrateCamera(CLI::App* calibrate) {
   cmd->add_option("--ros", args->ros_output, "also write a ROS camera_info YAML");
   cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
-  cmd->add_flag("--opencv-compatible", args->opencv_compatible,
+  cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
                 "no board bow, no corner rejection: results comparable to cv::calibrateCamera");
-  cmd->add_flag("--rational", args->rational, "rational distortion model (k1..k6, p1, p2)");
-  cmd->add_flag("--fix-principal-point", args->fix_principal_point, "keep cx, cy at the image centre");
-  cmd->add_flag("--fix-aspect-ratio", args->fix_aspect_ratio, "keep fx / fy = 1");
-  cmd->add_flag("--zero-tangential", args->zero_tangential, "p1 = p2 = 0");
-  cmd->add_flag("--fix-k3", args->fix_k3, "k3 = 0");
-  cmd->add_flag("--no-board-warp", args->no_board_warp, "assume a flat target");
-  cmd->add_option("--outlier-sigmas", args->outlier_sigmas,
+  cmd->add_flag("--rational", args->choices.rational, "rational distortion model (k1..k6, p1, p2)");
+  cmd->add_flag("--fix-principal-point", args->choices.fix_principal_point, "keep cx, cy at the image centre");
+  cmd->add_flag("--fix-aspect-ratio", args->choices.fix_aspect_ratio, "keep fx / fy = 1");
+  cmd->add_flag("--zero-tangential", args->choices.zero_tangential, "p1 = p2 = 0");
+  cmd->add_flag("--fix-k3", args->choices.fix_k3, "k3 = 0");
+  cmd->add_flag("--no-board-warp", args->choices.no_board_warp, "assume a flat target");
+  cmd->add_option("--outlier-sigmas", args->choices.outlier_sigmas,
                   "reject corners beyond this many sigmas (0: never)")->capture_default_str();
-  AddStdDevOptions(cmd, &args->std_dev_method, &args->bootstrap_samples, &args->seed);
+  AddStdDevOptions(cmd, &args->choices.std_dev_method, &args->choices.bootstrap_samples, &args->choices.seed);
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -92,14 +92,6 @@ std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& patte
   return DetectImages(ExpandImageSet(args.images), pattern, args.Options(), DetectionProgress);
 }
 
-nlohmann::json CoverageJson(const ImageCoverage& c) {
-  return {{"cells_covered", c.cells_covered},
-          {"cells", "fraction of a 10 x 10 grid over the image holding at least one corner"},
-          {"corners_x", {c.min_x, c.max_x}},
-          {"corners_y", {c.min_y, c.max_y}},
-          {"image_corners_covered", {c.corner_covered[0], c.corner_covered[1], c.corner_covered[2], c.corner_covered[3]}},
-          {"warnings", c.warnings}};
-}
 
 void PrintCoverage(const ImageCoverage& c, const std::string& camera) {
   std::printf("%scorners cover %.0f%% of the image (10 x 10 cells), x %.0f..%.0f px, y %.0f..%.0f px%s\n",
@@ -107,27 +99,6 @@ void PrintCoverage(const ImageCoverage& c, const std::string& camera) {
               c.max_y, c.warnings.empty() ? "" : " (see the warnings)");
 }
 
-nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv) {
-  if (cv.folds.empty()) return nullptr;
-  nlohmann::json folds = nlohmann::json::array();
-  for (const auto& f : cv.folds)
-    folds.push_back({{"train_pairs", f.train_pairs}, {"test_pairs_checked", f.test_pairs_checked},
-                     {"test_distances", f.test_distances}, {"focal_scale", f.focal_scale},
-                     {"bias_without", f.bias_without}, {"bias_with", f.bias_with},
-                     {"mae_without", f.mae_without}, {"mae_with", f.mae_with},
-                     {"rms_without", f.rms_without}, {"rms_with", f.rms_with}});
-  return {{"folds", folds},
-          {"folds_helped", cv.folds_helped},
-          {"bias_without", cv.bias_without},
-          {"bias_with", cv.bias_with},
-          {"mae_without", cv.mae_without},
-          {"mae_with", cv.mae_with},
-          {"rms_without", cv.rms_without},
-          {"rms_with", cv.rms_with},
-          {"applied", cv.helps},
-          {"criterion", "applied when the held-out |bias| is smaller with the step over all folds' neighbour "
-                        "distances together and in most folds"}};
-}
 
 void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::string& unit) {
   if (cv.folds.empty()) return;
@@ -137,31 +108,6 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
               cv.mae_without, unit.c_str(), cv.folds_helped, cv.folds.size());
 }
 
-nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r) {
-  using nlohmann::json;
-  const int n = 4 + NumDistortionCoefficients(r.left.model());
-  auto rig = [](StdDevStatus status, const Eigen::Vector3d& rot, const Eigen::Vector3d& t, double baseline) {
-    if (status != StdDevStatus::kEstimated) return json(StdDevStatusName(status));
-    return json{{"rotation_vector_deg", {rot.x(), rot.y(), rot.z()}}, {"T", {t.x(), t.y(), t.z()}}, {"baseline", baseline}};
-  };
-  const Eigen::Vector3d rv = r.T_right_left.AxisAngle() * 180 / M_PI;
-  json out = {{"R_rotation_vector_deg", {rv.x(), rv.y(), rv.z()}},
-              {"baseline", r.T_right_left.translation().norm()},
-              {"converged", r.converged},
-              {"warnings", r.warnings}};
-  if (!r.converged) out["solver_message"] = r.solver_message;
-  if (r.std_dev_method.empty()) return out;
-  out["std_dev_method"] = r.std_dev_method;
-  out["std_dev"] = {{"M1_D1", IntrinsicsStdDevJson(r.left_std_dev, n)},
-                    {"M2_D2", IntrinsicsStdDevJson(r.right_std_dev, n)},
-                    {"rig", rig(r.rig_std_dev_status, r.rotation_std_deg, r.translation_std, r.baseline_std)}};
-  out["std_dev_covariance"] = {
-      {"M1_D1", IntrinsicsStdDevJson(r.left_std_dev_covariance, n)},
-      {"M2_D2", IntrinsicsStdDevJson(r.right_std_dev_covariance, n)},
-      {"rig", rig(r.rig_std_dev_covariance_status, r.rotation_std_deg_covariance, r.translation_std_covariance,
-                  r.baseline_std_covariance)}};
-  return out;
-}
 
 void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed) {
   cmd->add_option("--std-dev-method", *method,
@@ -177,53 +123,5 @@ void PrintWarnings(const std::vector<std::string>& warnings) {
   for (const auto& w : warnings) Info("warning: " + w);
 }
 
-nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
-                               const std::vector<std::pair<std::string, std::string>>& skipped) {
-  using nlohmann::json;
-  const int n = 4 + NumDistortionCoefficients(r.camera.model());
-  json used = json::array();
-  for (const auto& v : r.views) {
-    json j = {{"file", v.file}, {"rms_px", v.rms_px}, {"points_used", v.points_used},
-              {"points_rejected", v.points_rejected}, {"flagged", v.flagged}};
-    if (v.flagged) j["flag_reason"] = v.flag_reason;
-    used.push_back(j);
-  }
-  json rejected = json::array();
-  for (const auto& [file, reason] : skipped) rejected.push_back({{"file", file}, {"reason", reason}});
-  json corners = json::array();
-  for (const auto& p : r.rejected_points)
-    corners.push_back({{"file", r.views[p.view].file}, {"point", p.point}, {"residual_px", p.residual_px}});
-  json out = {{"rms", r.rms_px},
-              {"image_width", r.camera.width()},
-              {"image_height", r.camera.height()},
-              {"camera_matrix", MatrixJson(r.camera.CameraMatrix())},
-              {"distortion_model", DistortionModelName(r.camera.model())},
-              {"distortion_coefficients", r.camera.Distortion()},
-              {"std_dev", IntrinsicsStdDevJson(r.StdDev(), n)},
-              {"std_dev_covariance", IntrinsicsStdDevJson(r.StdDevCovariance(), n)},
-              {"converged", r.converged},
-              {"warnings", r.warnings},
-              {"pattern", pattern.ToString()},
-              {"unit", pattern.unit},
-              {"views_used", used},
-              {"views_rejected", rejected},
-              {"rejected_corners", corners},
-              {"points_used", r.points_used},
-              {"solver_iterations", r.iterations}};
-  if (!r.std_dev_method.empty()) {
-    out["std_dev_method"] = r.std_dev_method;
-    if (r.board_warp_estimated) {
-      out["board_warp"]["std_dev"] = {r.board_warp_std.x(), r.board_warp_std.y()};
-      out["board_warp"]["std_dev_covariance"] = {r.board_warp_std_covariance.x(), r.board_warp_std_covariance.y()};
-    }
-  }
-  if (!r.converged) out["solver_message"] = r.solver_message;
-  if (r.board_warp_estimated) {
-    out["board_warp"] = {{"value", {r.board_warp.x(), r.board_warp.y()}},
-                         {"unit", pattern.unit},
-                         {"model", "z = w0 (1 - xn^2) + w1 (1 - yn^2), xn, yn in [-1, 1] over the target"}};
-  }
-  return out;
-}
 
 }  // namespace flexvi::app

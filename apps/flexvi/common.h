@@ -11,7 +11,10 @@
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/io/calibration_json.h"
 #include "flexvi/io/json_values.h"
+#include "flexvi/pipeline/camera_pipeline.h"
+#include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/pipeline/image_sets.h"
 #include "flexvi/target/detect.h"
 
@@ -60,23 +63,15 @@ void Info(const std::string& line);
 // shows the target.
 std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern);
 
-// std_dev_method, std_dev, std_dev_covariance, the rig's std devs, convergence and warnings
-// of a stereo result.
-nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r);
 // --std-dev-method, --bootstrap-samples, and --seed unless `seed` is null (docs/uncertainty.md).
 void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed);
 // Each warning on stderr ("flexvi: warning: ...").
 void PrintWarnings(const std::vector<std::string>& warnings);
-nlohmann::json CalibrationJson(const MonoCalibrationResult& r, const Pattern& pattern,
-                               const std::vector<std::pair<std::string, std::string>>& skipped);
 
-// The metric depth step's cross-validation evidence (null when not cross-validated), and
-// its summary lines on stdout.
-nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv);
+// The metric depth step's cross-validation summary lines on stdout.
 void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::string& unit);
 
-// The corners' coverage of the image (JSON, and one summary line on stdout).
-nlohmann::json CoverageJson(const ImageCoverage& c);
+// The corners' coverage of the image: one summary line on stdout.
 void PrintCoverage(const ImageCoverage& c, const std::string& camera = "");
 
 void AddCalibrateCamera(CLI::App* calibrate);

@@ -80,6 +80,12 @@ def test_calibrate_camera_gives_the_cli_numbers(synth_set, tmp_path):
     def lines(text):
         return [l for l in text.splitlines() if not l.startswith("calibration_time")]
     assert lines(cal.to_yaml()) == lines(open(tmp_path / "c.yaml").read())
+    # to_json is the command line's --json less the report's drawing data.
+    mine = json.loads(cal.to_json())
+    assert set(mine) <= set(cli) and "report_kind" not in mine
+    for key in ("camera_matrix", "distortion_coefficients", "std_dev", "points_used", "coverage", "mixed_cameras",
+                "board_warp"):
+        assert mine[key] == cli[key], key
 
 
 def test_calibrate_camera_against_the_truth(synth_set):

@@ -250,3 +250,6 @@ def test_real_stereo_matches_the_cli(tmp_path):
     assert s.rms == pytest.approx(cli["rms"], rel=1e-10)
     assert s.pairs_used == cli["pairs_used"]
     assert abs(s.baseline - 53.1) < 1.0  # docs/tour.md
+    mine = json.loads(s.to_json())
+    for key in ("M1", "D1", "M2", "D2", "R", "T", "F", "pairs", "coverage", "std_dev", "pairs_used"):
+        assert mine[key] == cli[key], key

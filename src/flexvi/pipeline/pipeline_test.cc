@@ -5,9 +5,11 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/experiments/handeye_outliers.h"
+#include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
 #include "flexvi/pipeline/locate.h"
+#include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
 
@@ -166,6 +168,103 @@ TEST(StereoStartTest, ShiftedPairsAreRefusedAndTruePairsAgree) {
   std::vector<StereoPairObservations> shifted = pairs;
   for (size_t i = 0; i < pairs.size(); ++i) shifted[i].right_points = pairs[(i + 1) % pairs.size()].right_points;
   EXPECT_THROW(StartingCamerasForStereo(shifted, left.width(), left.height(), {}), Error);
+}
+
+TEST(CameraPipelineTest, ChoicesMapOntoTheSolverOptions) {
+  CameraCalibrationChoices c;
+  EXPECT_TRUE(c.ToOptions().estimate_board_warp);
+  EXPECT_EQ(c.ToOptions().std_dev_options.method, StdDevMethod::kBootstrap);
+  c.opencv_compatible = true;
+  c.outlier_sigmas = 2.0;  // ignored: OpenCV's problem rejects no corners
+  EXPECT_FALSE(c.ToOptions().estimate_board_warp);
+  EXPECT_EQ(c.ToOptions().outlier_sigmas, MonoCalibrationOptions::OpenCVCompatible().outlier_sigmas);
+  c.rational = true;
+  c.std_dev_method = "covariance";
+  EXPECT_EQ(c.ToOptions().model, DistortionModel::kRational8);
+  EXPECT_EQ(c.ToOptions().std_dev_options.method, StdDevMethod::kCovariance);
+  c.std_dev_method = "jackknife";
+  EXPECT_THROW(c.ToOptions(), Error);
+  c.std_dev_method = "bootstrap";
+  c.bootstrap_samples = 5;
+  EXPECT_THROW(c.ToOptions(), Error);
+}
+
+TEST(CameraPipelineTest, FromDetectionsRecoversTheCameraAndReportsTheImagesWithoutTarget) {
+  const Camera truth = ExampleCamera();
+  const auto poses = RandomTargetPoses(truth, kPattern, 12, 5);
+  std::mt19937_64 rng(3);
+  std::vector<Detection> detections;
+  for (size_t i = 0; i < poses.size(); ++i)
+    detections.push_back(Detected(truth, poses[i], 0.1, &rng, "img_" + std::to_string(i) + ".png"));
+  Detection empty = detections.front();
+  empty.file = "blank.png";
+  empty.found = false;
+  empty.points.clear();
+  empty.reason = "no chessboard";
+  detections.push_back(empty);
+  CameraCalibrationChoices c;
+  c.std_dev_method = "covariance";
+  c.no_board_warp = true;
+  const CameraCalibrationRun run = CalibrateCameraFromDetections(kPattern, detections, c.ToOptions());
+  EXPECT_EQ(run.views.size(), 12u);
+  ASSERT_EQ(run.skipped.size(), 1u);
+  EXPECT_EQ(run.skipped[0].first, "blank.png");
+  // Within 4 of its own std devs of the truth (the noise is the covariance's model).
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_EQ(run.result.std_dev_status[i], StdDevStatus::kEstimated);
+    EXPECT_LT(run.result.std_dev[i], 5.0);  // px: 12 views at 0.1 px
+    EXPECT_NEAR(run.result.camera.params()[i], truth.params()[i], 4 * run.result.std_dev[i]) << IntrinsicNames()[i];
+  }
+  EXPECT_LT(run.result.rms_px, 0.2);
+  EXPECT_GT(run.coverage.cells_covered, 0.0);
+  EXPECT_FALSE(run.mixed.looks_mixed);
+}
+
+// Pairs of two cameras 120 mm apart seeing the board at once.
+StereoDetections RigPairs(const Camera& left, const Camera& right, const Rigid3& T_right_left, int count) {
+  const auto poses = RandomTargetPoses(left, kPattern, count, 4);
+  std::mt19937_64 rng(2);
+  StereoDetections d;
+  d.width = left.width();
+  d.height = left.height();
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Detection l = Detected(left, poses[i], 0.1, &rng, "l");
+    const Detection r = Detected(right, T_right_left * poses[i], 0.1, &rng, "r");
+    d.pairs.push_back({"l" + std::to_string(i), "r" + std::to_string(i), kPattern.Points(), l.points, r.points});
+  }
+  return d;
+}
+
+TEST(StereoPipelineTest, RecoversTheRigFromStartingCamerasOrKeptOnes) {
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[0] += 15;  // a different focal length, so that left and right cannot be swapped
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.05, 0), Eigen::Vector3d(-120, 0, 0));
+  const StereoDetections d = RigPairs(left, right, T_right_left, 14);
+  StereoCalibrationChoices c;
+  c.std_dev_method = "covariance";
+  const StereoCalibrationRun run = CalibrateStereoFromDetections(kPattern, d, c);
+  EXPECT_EQ(run.pairs_compared, 14u);
+  EXPECT_EQ(run.pairs_agreeing, 14u);
+  EXPECT_NEAR(run.result.T_right_left.translation().norm(), 120.0, 0.5);
+  EXPECT_NEAR(run.result.right.fx(), right.fx(), 3.0);
+  EXPECT_TRUE(run.rectification.P2.allFinite());
+  EXPECT_GT(run.left_coverage.cells_covered, 0.0);
+
+  c.fix_intrinsics = true;
+  EXPECT_THROW(CalibrateStereoFromDetections(kPattern, d, c), Error);  // no cameras to keep
+  const StereoCalibrationRun kept = CalibrateStereoFromDetections(kPattern, d, c, FixedStereoCameras{left, right});
+  EXPECT_EQ(kept.result.left.fx(), left.fx());
+  EXPECT_EQ(kept.result.right.fx(), right.fx());
+  EXPECT_EQ(kept.pairs_compared, 0u);
+  EXPECT_NEAR(kept.result.T_right_left.translation().norm(), 120.0, 0.5);
+  Camera other_size(left.width() + 10, left.height(), left.model(), left.params());
+  EXPECT_THROW(CalibrateStereoFromDetections(kPattern, d, c, FixedStereoCameras{other_size, right}), Error);
+  c.repeatable = true;
+  EXPECT_THROW(c.Check(), Error);  // repeatable chooses the intrinsics itself
+  StereoDetections two = d;
+  two.pairs.resize(2);
+  EXPECT_THROW(CalibrateStereoFromDetections(kPattern, two, StereoCalibrationChoices()), Error);
 }
 
 }  // namespace
