@@ -39,6 +39,7 @@
 #include "flexvi/core/finite_check.h"
 #include "flexvi/io/calibration_json.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/experiment_json.h"
 #include "flexvi/io/handeye_yaml.h"
 #include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
@@ -48,6 +49,7 @@
 #include "flexvi/pipeline/locate.h"
 #include "flexvi/pipeline/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
+#include "flexvi/pipeline/true_intrinsics_experiment.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -989,27 +991,26 @@ T_flange_camera (or T_base_camera) and the diagnostics.)");
 
   // --- Experiments ---------------------------------------------------------------------
   m.def("true_intrinsics",
-        [](const py::object& images, const py::object& pattern, int runs, int size, uint64_t seed, bool full_model,
-           const py::object& cache, bool no_cache, int threads, py::object progress) {
+        [](const py::object& images, const py::object& pattern, int runs, int size, const std::vector<int>& sizes,
+           uint64_t seed, bool full_model, const py::object& cache, bool no_cache, int threads, py::object progress) {
           const Pattern p = PatternOf(pattern);
           const auto files = ImageFiles(images);
-          Require(runs >= 2 && size >= 3, "runs must be at least 2 and size at least 3");
+          TrueIntrinsicsChoices choices;
+          choices.runs = runs;
+          choices.size = size;
+          choices.sizes = sizes;
+          choices.seed = seed;
+          choices.full_model = full_model;
+          choices.threads = threads;
+          choices.Check();
           const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
           LongCall call(progress);
           auto pf = call.Progress();
           const auto det = call.Run([&] { return DetectImages(files, p, d, pf); });
           const auto views = ViewsFromDetections(p, det);
-          TrueIntrinsicsOptions o;
-          o.subset_size = size;
-          o.num_subsets = runs;
-          o.seed = seed;
-          o.threads = threads;
-          if (full_model) o.calibration = MonoCalibrationOptions();
-          o.calibration.compute_std_dev = false;
-          o.calibration.function_tolerance = 1e-9;  // as the command line: to ~1e-5 of the runs' spread
-          auto sp = call.Progress("subset calibrations");
-          const TrueIntrinsicsResult r =
-              call.Run([&] { return EstimateTrueIntrinsics(views, det.front().width, det.front().height, o, sp); });
+          const TrueIntrinsicsExperiment e = call.Run(
+              [&] { return RunTrueIntrinsicsExperiment(p, views, det.front().width, det.front().height, choices, pf); });
+          const TrueIntrinsicsResult& r = e.result;
           const auto& names = TrueIntrinsicsColumnNames();
           std::vector<std::string> cols(names.begin(), names.end());
           std::vector<std::vector<double>> rows;
@@ -1021,19 +1022,26 @@ T_flange_camera (or T_base_camera) and the diagnostics.)");
             fits[names[c]] = py::dict("mean"_a = r.fits[c].mean, "std"_a = r.fits[c].std,
                                       "std_dev_of_mean"_a = r.fits[c].std_of_mean,
                                       "times_outside_band"_a = r.fits[c].outside);
+          // The command line's summary.json, as Python objects.
+          py::object summary = py::module_::import("json").attr("loads")(FiniteJsonText(TrueIntrinsicsSummaryJson(e)));
           return py::dict("runs"_a = table, "fits"_a = fits, "camera"_a = r.camera, "runs_kept"_a = r.runs_kept,
                           "runs_dropped"_a = r.runs_dropped, "rejection_rounds"_a = r.rounds,
                           "failures"_a = r.failures, "views"_a = views.size(), "subset_size"_a = size,
-                          "std_dev_of_mean_method"_a = r.std_of_mean_method,
-                          "model"_a = full_model ? "default (board bow + corner rejection, as calibrate camera)"
-                                                 : "OpenCV (flat board, no corner rejection: the 2014 method)");
+                          "std_dev_of_mean_method"_a = r.std_of_mean_method, "model"_a = choices.ModelName(),
+                          "all_images"_a = e.all_images.camera,
+                          "all_images_default_model"_a =
+                              e.default_all ? py::cast(e.default_all->camera) : py::object(py::none()),
+                          "summary"_a = summary);
         },
-        "images"_a, "pattern"_a, py::kw_only(), "runs"_a = 100, "size"_a = 12, "seed"_a = 1, "full_model"_a = false,
+        "images"_a, "pattern"_a, py::kw_only(), "runs"_a = 100, "size"_a = 12, "sizes"_a = std::vector<int>(),
+        "seed"_a = 1, "full_model"_a = false,
         "cache"_a = py::none(), "no_cache"_a = false, "threads"_a = 0, "progress"_a = py::none(),
         R"(True intrinsics by distribution fitting over random image subsets (as `flexvi experiment
 true-intrinsics`). Returns a dict: runs (a table: one array per column rms fx fy cx cy k1
 k2 p1 p2 k3, and kept), fits (per parameter mean, std, std_dev_of_mean), camera (the
-fitted means), runs_kept, runs_dropped, failures, model.)");
+fitted means), runs_kept, runs_dropped, failures, model, all_images (the calibration on all
+images with the runs' model), all_images_default_model (None with full_model), summary (the
+command line's summary.json: also the spread at each of `sizes`, e.g. sizes=[8, 12, 20]).)");
 
   m.def("handeye_outliers",
         [](const py::object& T_base_flange, const py::object& T_camera_target, const py::object& poses,

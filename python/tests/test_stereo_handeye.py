@@ -223,6 +223,12 @@ def test_experiment_true_intrinsics_gives_the_cli_numbers(synth_set, tmp_path):
         assert r["fits"][name]["std_dev_of_mean"] == pytest.approx(cli["parameters"][name]["std_dev_of_mean"], rel=1e-6)
     assert abs(r["fits"]["fx"]["mean"] - truth["intrinsics"]["fx"]) < 10
     assert r["runs_kept"] == cli["runs_kept"]
+    # The summary is the command line's summary.json (same library code, same seed).
+    for name in ("fx", "cx"):
+        assert r["summary"]["all_images"][name]["value"] == pytest.approx(cli["all_images"][name]["value"], rel=1e-9)
+        assert r["summary"]["all_images_default_model"][name]["value"] == pytest.approx(
+            cli["all_images_default_model"][name]["value"], rel=1e-9)
+    assert r["all_images"].camera_matrix[0, 0] == pytest.approx(cli["all_images"]["fx"]["value"], rel=1e-9)
 
 
 @pytest.mark.skipif(not os.path.isdir(STEREO), reason="real captures absent (../shared/data)")

@@ -1,0 +1,111 @@
+#include "flexvi/io/experiment_json.h"
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "flexvi/io/camera_yaml.h"
+
+namespace flexvi {
+
+using nlohmann::json;
+
+json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e) {
+  const TrueIntrinsicsResult& r = e.result;
+  const MonoCalibrationResult& all = e.all_images;
+  const auto& names = TrueIntrinsicsColumnNames();
+  json params = json::object(), all_json = json::object();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+    params[names[c]] = {{"mean", r.fits[c].mean}, {"std", r.fits[c].std}, {"runs_kept", r.runs_kept},
+                        {"runs_dropped", r.runs_dropped}, {"times_outside_band", r.fits[c].outside}};
+    if (c == 0) continue;
+    all_json[names[c]] = {{"value", all.camera.params()[c - 1]}, {"std_dev", all.std_dev[c - 1]}};
+    params[names[c]]["std_dev_of_mean"] = r.fits[c].std_of_mean;
+  }
+  all_json["rms"] = all.rms_px;
+  json summary = {{"subset_size", e.choices.size},
+                  {"runs", r.runs.size()},
+                  {"seed", e.choices.seed},
+                  {"model", e.choices.ModelName()},
+                  {"std_dev_of_mean_method", r.std_of_mean_method},
+                  {"views", e.views},
+                  {"runs_kept", r.runs_kept},
+                  {"runs_dropped", r.runs_dropped},
+                  {"runs_failed", r.failures.size()},
+                  {"failures", r.failures},
+                  {"rejection_rounds", r.rounds},
+                  {"parameters", params},
+                  {"all_images", all_json},
+                  {"unit", e.pattern.unit}};
+  if (e.default_all) {
+    json d = json::object();
+    for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
+      d[names[c]] = {{"value", e.default_all->camera.params()[c - 1]}, {"std_dev", e.default_all->std_dev[c - 1]}};
+    d["rms"] = e.default_all->rms_px;
+    d["board_warp"] = {e.default_all->board_warp.x(), e.default_all->board_warp.y()};
+    summary["all_images_default_model"] = d;
+  }
+  if (!e.spread.empty()) {
+    json rows = json::array();
+    for (const auto& s : e.spread) {
+      json row = {{"size", s.size}, {"runs_kept", s.runs_kept}};
+      for (int c = 0; c < kTrueIntrinsicsColumns; ++c) row[std::string(names[c]) + "_std"] = s.std[c];
+      rows.push_back(row);
+    }
+    summary["spread_vs_size"] = rows;
+  }
+  summary["report_kind"] = "experiment-true-intrinsics";
+  summary["run_values"] = json::object();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+    std::vector<double> kept;
+    for (size_t i = 0; i < r.runs.size(); ++i)
+      if (r.kept[i]) kept.push_back(r.runs[i][c]);
+    summary["run_values"][names[c]] = kept;
+  }
+  return summary;
+}
+
+std::string TrueIntrinsicsRunsCsv(const TrueIntrinsicsResult& r) {
+  std::ostringstream s;
+  s.precision(12);
+  const auto& names = TrueIntrinsicsColumnNames();
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) s << (c ? "," : "") << names[c];
+  s << ",kept\n";
+  for (size_t i = 0; i < r.runs.size(); ++i) {
+    // A failed run's fields are left empty (no value), never "nan".
+    for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+      if (c) s << ",";
+      if (std::isfinite(r.runs[i][c])) s << r.runs[i][c];
+    }
+    s << "," << static_cast<int>(r.kept[i]) << "\n";
+  }
+  return s.str();
+}
+
+std::string SubsetSizeSpreadCsv(const TrueIntrinsicsExperiment& e) {
+  if (e.spread.empty()) return "";
+  const auto& names = TrueIntrinsicsColumnNames();
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "size,runs_kept";
+  for (int c = 0; c < kTrueIntrinsicsColumns; ++c) csv << "," << names[c] << "_std";
+  csv << "\n";
+  for (const auto& s : e.spread) {
+    csv << s.size << "," << s.runs_kept;
+    for (int c = 0; c < kTrueIntrinsicsColumns; ++c) csv << "," << s.std[c];
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+std::string TrueIntrinsicsCameraYaml(const TrueIntrinsicsExperiment& e) {
+  std::vector<double> mean_std_dev;
+  for (int c = 1; c < kTrueIntrinsicsColumns; ++c) mean_std_dev.push_back(e.result.fits[c].std_of_mean);
+  return EstimatedCameraToOpenCVYaml(e.result.camera, e.pattern,
+                                     "true intrinsics: means of " + std::to_string(e.result.runs_kept) +
+                                         " subset calibrations of " + std::to_string(e.choices.size) +
+                                         " images, model " + e.choices.ModelName(),
+                                     mean_std_dev, e.result.std_of_mean_method);
+}
+
+}  // namespace flexvi
