@@ -1151,7 +1151,9 @@ thresholds: a list (empty: automatic); evaluate: further pose files of the same 
                           "F_variance"_a = py::dict("repeatable"_a = arr(r.F_variance_repeatable), "plain"_a = arr(r.F_variance_plain)),
                           "R_variance"_a = py::dict("repeatable"_a = arr(r.R_variance_repeatable), "plain"_a = arr(r.R_variance_plain)),
                           "T_variance"_a = py::dict("repeatable"_a = arr(r.T_variance_repeatable), "plain"_a = arr(r.T_variance_plain)),
-                          "pairs_available"_a = det.pairs.size(), "unit"_a = p.unit);
+                          "pairs_available"_a = det.pairs.size(), "unit"_a = p.unit,
+                          "summary"_a = py::module_::import("json").attr("loads")(
+                              FiniteJsonText(StereoRepeatabilitySummaryJson(r, runs, o, det.pairs.size(), p.unit))));
         },
         "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "pairs"_a = py::none(),
         "runs"_a = 10, "subsets"_a = RepeatableStereoOptions().num_subsets,

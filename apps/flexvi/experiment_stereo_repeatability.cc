@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "flexvi/io/experiment_json.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
@@ -26,11 +27,6 @@ struct StereoRepeatabilityArgs {
   RepeatableStereoOptions options;
 };
 
-template <size_t N>
-nlohmann::json Array(const std::array<double, N>& a) {
-  return nlohmann::json(std::vector<double>(a.begin(), a.end()));
-}
-
 void Run(const StereoRepeatabilityArgs& a) {
   OutputSet outputs;  // the folder appears at the end, with every file
   outputs.AddFolder(a.out_dir);
@@ -41,40 +37,9 @@ void Run(const StereoRepeatabilityArgs& a) {
   o.threads = a.images.detection.threads;
   Info("running " + std::to_string(a.runs) + " repeatable and " + std::to_string(a.runs) + " plain calibrations");
   const auto r = StereoRepeatabilityExperiment(d.pairs, d.width, d.height, a.runs, o);
-  std::ostringstream csv;
-  csv.precision(12);
-  csv << "kind,run";
-  for (int i = 0; i < 9; ++i) csv << ",F" << i / 3 + 1 << i % 3 + 1;
-  for (int i = 0; i < 9; ++i) csv << ",R" << i / 3 + 1 << i % 3 + 1;
-  csv << ",T1,T2,T3\n";
-  for (const auto* set : {&r.repeatable, &r.plain})
-    for (size_t k = 0; k < set->size(); ++k) {
-      csv << (set == &r.repeatable ? "repeatable" : "plain") << "," << k;
-      for (double v : (*set)[k].F) csv << "," << v;
-      for (double v : (*set)[k].R) csv << "," << v;
-      for (double v : (*set)[k].T) csv << "," << v;
-      csv << "\n";
-    }
-  nlohmann::json summary = {
-      {"runs", a.runs},
-      {"subsets", o.num_subsets},
-      {"subset_size", o.subset_size},
-      {"seed", o.seed},
-      {"pairs_available", d.pairs.size()},
-      {"F_variance", {{"repeatable", Array(r.F_variance_repeatable)}, {"plain", Array(r.F_variance_plain)}}},
-      {"R_variance", {{"repeatable", Array(r.R_variance_repeatable)}, {"plain", Array(r.R_variance_plain)}}},
-      {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
-      {"F_normalisation", "F33 = 1; elements row-major"},
-      {"unit", pattern.unit}};
-  summary["report_kind"] = "experiment-stereo-repeatability";
-  for (const auto* set : {&r.repeatable, &r.plain}) {
-    std::vector<double> mean(9, 0.0);
-    for (const auto& run : *set)
-      for (int i = 0; i < 9; ++i) mean[i] += run.F[i] / set->size();
-    summary["F_mean"][set == &r.repeatable ? "repeatable" : "plain"] = mean;
-  }
+  const nlohmann::json summary = StereoRepeatabilitySummaryJson(r, a.runs, o, d.pairs.size(), pattern.unit);
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
-  outputs.Write(a.out_dir + "/runs.csv", csv.str());
+  outputs.Write(a.out_dir + "/runs.csv", StereoRepeatabilityRunsCsv(r));
   outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   LineFigure f{"Variance of the elements of F (F33 = 1) over " + std::to_string(a.runs) + " runs",
                "element of F (row-major, 1..8)", "variance", {}, {{"repeatable", {}}, {"plain", {}}}, true};

@@ -259,3 +259,18 @@ def test_real_stereo_matches_the_cli(tmp_path):
     mine = json.loads(s.to_json())
     for key in ("M1", "D1", "M2", "D2", "R", "T", "F", "pairs", "coverage", "std_dev", "pairs_used"):
         assert mine[key] == cli[key], key
+
+
+def test_real_stereo_repeatability_gives_the_cli_summary(tmp_path):
+    require_real_data()
+    left, right = os.path.join(STEREO, "cam1_0[0-3]*.jpg"), os.path.join(STEREO, "cam2_0[0-3]*.jpg")
+    run_cli("experiment", "stereo-repeatability", "--left", left, "--right", right, "--pattern", PATTERN,
+            "--runs", 2, "--subsets", 3, "--subset-size", 5, "--out", tmp_path / "sr")
+    cli = json.load(open(tmp_path / "sr" / "summary.json"))
+    r = flexvi.stereo_repeatability(left, right, PATTERN, runs=2, subsets=3, subset_size=5)
+    assert r["summary"]["pairs_available"] == cli["pairs_available"] == r["pairs_available"]
+    np.testing.assert_allclose(r["summary"]["T_variance"]["plain"], cli["T_variance"]["plain"], rtol=1e-6)
+    np.testing.assert_allclose(r["T_variance"]["repeatable"], cli["T_variance"]["repeatable"], rtol=1e-6)
+    assert r["repeatable"]["F"].shape == (2, 3, 3)
+    # The runs' baselines: the rig is 53.1 mm wide (docs/tour.md).
+    assert np.all(np.abs(np.linalg.norm(r["plain"]["T"], axis=1) - 53.1) < 2.0)

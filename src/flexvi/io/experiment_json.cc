@@ -108,4 +108,52 @@ std::string TrueIntrinsicsCameraYaml(const TrueIntrinsicsExperiment& e) {
                                      mean_std_dev, e.result.std_of_mean_method);
 }
 
+namespace {
+template <size_t N>
+json Array(const std::array<double, N>& a) {
+  return json(std::vector<double>(a.begin(), a.end()));
+}
+}  // namespace
+
+json StereoRepeatabilitySummaryJson(const StereoRepeatabilityResult& r, int runs, const RepeatableStereoOptions& o,
+                                    size_t pairs_available, const std::string& unit) {
+  json summary = {
+      {"runs", runs},
+      {"subsets", o.num_subsets},
+      {"subset_size", o.subset_size},
+      {"seed", o.seed},
+      {"pairs_available", pairs_available},
+      {"F_variance", {{"repeatable", Array(r.F_variance_repeatable)}, {"plain", Array(r.F_variance_plain)}}},
+      {"R_variance", {{"repeatable", Array(r.R_variance_repeatable)}, {"plain", Array(r.R_variance_plain)}}},
+      {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
+      {"F_normalisation", "F33 = 1; elements row-major"},
+      {"unit", unit}};
+  summary["report_kind"] = "experiment-stereo-repeatability";
+  for (const auto* set : {&r.repeatable, &r.plain}) {
+    std::vector<double> mean(9, 0.0);
+    for (const auto& run : *set)
+      for (int i = 0; i < 9; ++i) mean[i] += run.F[i] / set->size();
+    summary["F_mean"][set == &r.repeatable ? "repeatable" : "plain"] = mean;
+  }
+  return summary;
+}
+
+std::string StereoRepeatabilityRunsCsv(const StereoRepeatabilityResult& r) {
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "kind,run";
+  for (int i = 0; i < 9; ++i) csv << ",F" << i / 3 + 1 << i % 3 + 1;
+  for (int i = 0; i < 9; ++i) csv << ",R" << i / 3 + 1 << i % 3 + 1;
+  csv << ",T1,T2,T3\n";
+  for (const auto* set : {&r.repeatable, &r.plain})
+    for (size_t k = 0; k < set->size(); ++k) {
+      csv << (set == &r.repeatable ? "repeatable" : "plain") << "," << k;
+      for (double v : (*set)[k].F) csv << "," << v;
+      for (double v : (*set)[k].R) csv << "," << v;
+      for (double v : (*set)[k].T) csv << "," << v;
+      csv << "\n";
+    }
+  return csv.str();
+}
+
 }  // namespace flexvi

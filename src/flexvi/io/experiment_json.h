@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 
 namespace flexvi {
@@ -19,5 +20,14 @@ std::string TrueIntrinsicsRunsCsv(const TrueIntrinsicsResult& r);
 std::string SubsetSizeSpreadCsv(const TrueIntrinsicsExperiment& e);
 // The fitted means as an OpenCV camera file, with the means' std devs.
 std::string TrueIntrinsicsCameraYaml(const TrueIntrinsicsExperiment& e);
+
+// `experiment stereo-repeatability`'s summary.json: the variances of F (F33 = 1), R and T
+// over the runs, repeatable and plain, and F's means (report_kind
+// "experiment-stereo-repeatability"). `pairs_available`: the pairs the runs drew from.
+nlohmann::json StereoRepeatabilitySummaryJson(const StereoRepeatabilityResult& r, int runs,
+                                              const RepeatableStereoOptions& options, size_t pairs_available,
+                                              const std::string& unit);
+// One row a run: kind (repeatable | plain), run, F11..F33, R11..R33, T1..T3.
+std::string StereoRepeatabilityRunsCsv(const StereoRepeatabilityResult& r);
 
 }  // namespace flexvi
