@@ -356,7 +356,7 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const S
     for (const auto& n : sd.undetermined) list += (list.empty() ? "" : ", ") + n;
     result->warnings.push_back("the views do not determine " + list +
                                ": the model is over-parameterised for these images (hold them fixed, e.g. "
-                               "--fix-k3, or take views that tilt the target and fill the image)");
+                               "k3 = 0, or take views that tilt the target and fill the image)");
   }
   if (!sd.over_parameterised.empty()) {
     std::string list;

@@ -75,7 +75,7 @@ TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>&
   o.Check();
   Require(static_cast<int>(views.size()) >= o.subset_size,
           "only " + std::to_string(views.size()) + " views show the target; subsets of " +
-              std::to_string(o.subset_size) + " need at least that many (lower --size)");
+              std::to_string(o.subset_size) + " need at least that many (use smaller subsets)");
   TrueIntrinsicsResult r;
   r.subsets = DrawDistinctSubsets(static_cast<int>(views.size()), o.subset_size, o.num_subsets, o.seed);
   const size_t m = r.subsets.size();

@@ -250,7 +250,7 @@ void CheckOtherSetup(const PoseSet& poses, const HandEyeOptions& o, HandEyeResul
   if (misfit[0] > 3 * misfit[1] && misfit[0] - misfit[1] > 0.05)
     r->warnings.push_back("the poses fit the " + std::string(name) + " setup far better: movement rotation misfit " +
                           Format("%.3g deg against %.3g deg in this setup", misfit[1], misfit[0]) +
-                          " (Park-Martin in both); check --setup, and whether the camera poses are inverted "
+                          " (Park-Martin in both); check the setup (eye-in-hand or eye-to-hand), and whether the camera poses are inverted "
                           "(which looks the same to the rotations)");
 }
 
@@ -302,7 +302,7 @@ HandEyeResult CalibrateHandEye(const PoseSet& poses, const HandEyeOptions& o) {
   HandEyeResult r;
   const std::string degenerate = MotionDegeneracy(movements, o);
   if (!degenerate.empty()) {
-    if (!o.allow_degenerate) throw Error("degenerate motions: " + degenerate + "; --allow-degenerate solves anyway");
+    if (!o.allow_degenerate) throw Error("degenerate motions: " + degenerate + "; take poses with larger rotations, or allow degenerate motions to solve anyway");
     r.warnings.push_back(degenerate);
   }
   CheckTargetInFront(poses, &r);

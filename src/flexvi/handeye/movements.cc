@@ -14,7 +14,7 @@ std::vector<Movement> BuildMovements(const std::vector<Rigid3>& G, const std::ve
   Require(mode != PairMode::kAll || G.size() <= kMaxAllPairsPoses,
           std::to_string(G.size()) + " poses make " + std::to_string(G.size() * (G.size() - 1) / 2) +
               " movement pairs; all pairs are limited to " + std::to_string(kMaxAllPairsPoses) +
-              " poses (time and memory grow as the square): use --pairs consecutive or fewer poses");
+              " poses (time and memory grow as the square): use consecutive pairs or fewer poses");
   std::vector<Movement> out;
   const int n = static_cast<int>(G.size());
   for (int i = 0; i < n; ++i)

@@ -15,7 +15,7 @@ HandEyeImagePoses CameraPosesFromImages(const Camera& camera, const Pattern& pat
                                         const std::string& source, const std::string& camera_file) {
   Require(robot_unit == pattern.unit, "robot poses are in " + robot_unit + " but the pattern spacing in " +
                                           pattern.unit +
-                                          ": give both in one unit (e.g. --pattern chessboard:9x7:20mm)");
+                                          ": give both in one unit (e.g. the pattern chessboard:9x7:20mm)");
   Require(!detections.empty(), "no images");
   RequireCameraFitsImages(camera, detections.front().width, detections.front().height, camera_file);
   Require(detections.size() == T_base_flange.size(),

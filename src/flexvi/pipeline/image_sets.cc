@@ -25,7 +25,7 @@ std::vector<Detection> DetectImages(const std::vector<std::string>& files, const
   for (const auto& d : detections) found += d.found;
   Require(found > 0, "the pattern " + pattern.ToString() + " was found in none of the " +
                          std::to_string(files.size()) +
-                         " images: check --pattern (inner corners, e.g. 9x7 for a 10x8-square board)");
+                         " images: check the pattern (inner corners, e.g. 9x7 for a 10x8-square board)");
   return detections;
 }
 
@@ -39,11 +39,11 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
       Require(FileExists(l) && FileExists(r),
               "pairs list " + Quote(pairs_file) + " names a missing file in " + Quote(l + "," + r));
   } else {
-    Require(!left.empty() && !right.empty(), "give --left and --right image sets (or --pairs FILE)");
+    Require(!left.empty() && !right.empty(), "give both the left and the right image set (or a pairs list)");
     std::vector<std::string> none;
     files = PairImagesByNumber(ExpandImageSet(left), ExpandImageSet(right), unmatched ? unmatched : &none);
   }
-  Require(!files.empty(), "no image pairs: the left and right file names share no number (give --pairs FILE)");
+  Require(!files.empty(), "no image pairs: the left and right file names share no number (give a pairs list)");
   return files;
 }
 
@@ -129,7 +129,7 @@ StereoStartingCameras StartingCamerasForStereo(const std::vector<StereoPairObser
   Require(2 * agree >= n, "only " + std::to_string(agree) + " of " + std::to_string(n) +
                               " pairs agree on where the right camera is relative to the left: the left and right "
                               "images of a pair were not taken at one moment (pairs mismatched, e.g. file numbers "
-                              "shifted?): check the pairing or give --pairs FILE");
+                              "shifted?): check the pairing or give a pairs list");
   return {left.camera, right.camera, agree, n};
 }
 

@@ -594,7 +594,7 @@ std::string ReportHtml(const json& j, const ReportOptions& o) {
   using namespace report_internal;
   try {
     Require(j.is_object() && j.contains("report_kind") && j["report_kind"].is_string(),
-            "the result has no report_kind: give a result JSON that flexvi wrote (--json of a calibrate, "
+            "the result has no report_kind: give a result JSON that flexvi wrote (the JSON of a calibrate, "
             "experiment or compare command)");
     const std::string kind = j["report_kind"].get<std::string>();
     static const std::map<std::string, std::string> titles = {
