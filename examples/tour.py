@@ -59,8 +59,8 @@ def main():
     print("One camera, as OpenCV would")
     c = flexvi.calibrate_camera(cam1, PATTERN, opencv_compatible=True)
     k = c.camera.params
-    line("RMS px", f"{c.rms:.3f}", "0.200")
-    line("fx fy cx cy", f"{k['fx']:.1f} {k['fy']:.1f} {k['cx']:.1f} {k['cy']:.1f}", "2597.0 2593.0 703.1 603.8")
+    line("RMS px", f"{c.rms:.3f}", "0.196")
+    line("fx fy cx cy", f"{k['fx']:.1f} {k['fy']:.1f} {k['cx']:.1f} {k['cy']:.1f}", "2598.1 2594.1 701.4 602.6")
 
     print("One camera, with the board's bow (the default)")
     c = flexvi.calibrate_camera(cam1, PATTERN)
