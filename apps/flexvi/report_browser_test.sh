@@ -100,6 +100,10 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   "$FLEXVI" compare stereo "$T/real_stereo.yaml" "$T/real_stereo.yaml" --report "$T/real-compare-stereo.html" \
     >/dev/null || bad "compare stereo failed"
   check real-compare-stereo "$T/real-compare-stereo.html" summary rectification left-difference-map
+  "$FLEXVI" experiment stereo-repeatability --left "$D/cam1_0[0-3]*.jpg" --right "$D/cam2_0[0-3]*.jpg" \
+    --pattern chessboard:9x7:20 --cache "$T/cache" --runs 3 --subsets 3 --subset-size 6 --out "$T/sr" \
+    --report "$T/real-stereo-repeatability.html" >/dev/null 2>&1 || bad "real stereo-repeatability failed"
+  check real-stereo-repeatability "$T/real-stereo-repeatability.html" summary f-variance t-variance
 else
   echo "note: ../shared/data absent: the real-data reports were not opened"
 fi
