@@ -482,21 +482,17 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
   // Zhang's closed form for the camera matrix, then one PnP pose per view.
   std::vector<std::vector<cv::Point3f>> obj(views.size());
   std::vector<std::vector<cv::Point2f>> img(views.size());
-  BoardExtent extent{1e300, -1e300, 1e300, -1e300};
+  BoardExtent extent = BoardExtent::Empty();
   for (size_t v = 0; v < views.size(); ++v) {
     for (size_t i = 0; i < views[v].object_points.size(); ++i) {
       const auto& p = views[v].object_points[i];
       Require(std::abs(p.z()) < 1e-9, "target points must be planar (z = 0)");
       obj[v].emplace_back(p.x(), p.y(), 0.f);
       img[v].emplace_back(views[v].image_points[i].x(), views[v].image_points[i].y());
-      extent.x_min = std::min(extent.x_min, p.x());
-      extent.x_max = std::max(extent.x_max, p.x());
-      extent.y_min = std::min(extent.y_min, p.y());
-      extent.y_max = std::max(extent.y_max, p.y());
+      extent.Include(p);
     }
   }
-  Require(extent.x_max > extent.x_min && extent.y_max > extent.y_min,
-          "target points are collinear: check the pattern");
+  Require(extent.Spans(), "target points are collinear: check the pattern");
   cv::Mat k0 = cv::initCameraMatrix2D(obj, img, cv::Size(width, height),
                                       o.fix_aspect_ratio ? o.aspect_ratio : 0.0);
   SolverState s;

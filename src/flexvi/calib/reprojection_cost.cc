@@ -20,10 +20,7 @@ ViewReprojectionCost::ViewReprojectionCost(std::vector<Eigen::Vector3d> object_p
   mutable_parameter_block_sizes()->push_back(kNumIntrinsics);
   mutable_parameter_block_sizes()->push_back(6);
   if (with_warp_) mutable_parameter_block_sizes()->push_back(2);
-  for (const auto& p : object_points_) {
-    const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
-    warp_basis_.emplace_back(1 - xn * xn, 1 - yn * yn);
-  }
+  for (const auto& p : object_points_) warp_basis_.push_back(extent.WarpBasis(p));
 }
 
 namespace {

@@ -16,16 +16,11 @@
 #include <ceres/cost_function.h>
 #include <Eigen/Core>
 
+#include "flexvi/calib/board_extent.h"
 #include "flexvi/camera/camera.h"
 
 namespace flexvi {
 
-struct BoardExtent {
-  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;
-  // Normalised coordinates in [-1, 1] and the warp's z at a target point.
-  double Xn(double x) const { return 2 * (x - x_min) / (x_max - x_min) - 1; }
-  double Yn(double y) const { return 2 * (y - y_min) / (y_max - y_min) - 1; }
-};
 
 class ViewReprojectionCost : public ceres::CostFunction {
  public:

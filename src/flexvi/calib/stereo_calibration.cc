@@ -156,10 +156,9 @@ void SolveJoint(const std::vector<StereoPairObservations>& pairs, const std::vec
     std::vector<Eigen::Vector2d> rimg, basis;
     for (size_t i = 0; i < p.object_points.size(); ++i) {
       if (!s->active_right[v][i]) continue;
-      const double xn = extent.Xn(p.object_points[i].x()), yn = extent.Yn(p.object_points[i].y());
       robj.push_back(p.object_points[i]);
       rimg.push_back(p.right_points[i]);
-      basis.emplace_back(1 - xn * xn, 1 - yn * yn);
+      basis.push_back(extent.WarpBasis(p.object_points[i]));
     }
     problem.AddResidualBlock(RightViewError::Create(robj, rimg, basis, aspect), nullptr, s->right.data(),
                              s->poses[v].data(), s->rig.data(), s->warp.data());
@@ -237,10 +236,9 @@ InformationStdDev JointCovariance(const std::vector<StereoPairObservations>& pai
     for (size_t i = 0; i < p.object_points.size(); ++i) {
       if (s.active_left[v][i]) { lobj.push_back(p.object_points[i]); limg.push_back(p.left_points[i]); }
       if (s.active_right[v][i]) {
-        const double xn = extent.Xn(p.object_points[i].x()), yn = extent.Yn(p.object_points[i].y());
         robj.push_back(p.object_points[i]);
         rimg.push_back(p.right_points[i]);
-        basis.emplace_back(1 - xn * xn, 1 - yn * yn);
+        basis.push_back(extent.WarpBasis(p.object_points[i]));
       }
     }
     const std::unique_ptr<ceres::CostFunction> lc(ViewReprojectionCost::Create(lobj, limg, true, extent, aspect));
@@ -591,22 +589,18 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
     s.active_left[v].assign(work[v].object_points.size(), 1);
     s.active_right[v].assign(work[v].object_points.size(), 1);
   }
-  BoardExtent extent{1e300, -1e300, 1e300, -1e300};
-  for (const auto& p : work.front().object_points) {
-    extent.x_min = std::min(extent.x_min, p.x());
-    extent.x_max = std::max(extent.x_max, p.x());
-    extent.y_min = std::min(extent.y_min, p.y());
-    extent.y_max = std::max(extent.y_max, p.y());
-  }
+  // Over every pair's points, as the mono calibration's: with partial views (boards with
+  // ids) the first pair need not span the board.
+  BoardExtent extent = BoardExtent::Empty();
+  for (const auto& pair : work)
+    for (const auto& p : pair.object_points) extent.Include(p);
 
   // Residual norms of every corner of pair v under the current joint state.
   auto corner_errors = [&](const Camera& l, const Camera& r, const Rigid3& rg, int v,
                            std::vector<double>* el, std::vector<double>* er) {
     const Rigid3 tl = FromRotationVectorTranslation(s.poses[v]);
     for (size_t i = 0; i < work[v].object_points.size(); ++i) {
-      Eigen::Vector3d p = work[v].object_points[i];
-      const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
-      p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
+      const Eigen::Vector3d p = extent.Warped(work[v].object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
       el->push_back((l.Project(tl * p) - work[v].left_points[i]).norm());
       er->push_back((r.Project(rg * (tl * p)) - work[v].right_points[i]).norm());
     }
@@ -803,9 +797,7 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;
     for (size_t i = 0; i < work[v].object_points.size(); ++i) {
-      Eigen::Vector3d p = work[v].object_points[i];
-      const double xn = extent.Xn(p.x()), yn = extent.Yn(p.y());
-      p.z() += s.warp[0] * (1 - xn * xn) + s.warp[1] * (1 - yn * yn);
+      const Eigen::Vector3d p = extent.Warped(work[v].object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
       const double dl = (result.left.Project(tl * p) - work[v].left_points[i]).squaredNorm();
       const double dr = (result.right.Project(tr * p) - work[v].right_points[i]).squaredNorm();
       if (s.active_left[v][i]) { sl += dl; ++nl; }

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "flexvi/calib/board_extent.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
 #include "flexvi/report/figures.h"
@@ -539,27 +540,21 @@ void ReportOptions::Check() const {
 void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views, json* j) {
   Require(r.views.size() == views.size(), "internal: the views do not match the calibration's");
   (*j)["report_kind"] = "camera";
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  BoardExtent extent = BoardExtent::Empty();  // as the calibration's: over every view's points
   for (const auto& v : views)
-    for (const auto& p : v.object_points) {
-      x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x()), y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
-    }
-  (*j)["target_extent"] = {x0, x1, y0, y1};
+    for (const auto& p : v.object_points) extent.Include(p);
+  (*j)["target_extent"] = {extent.x_min, extent.x_max, extent.y_min, extent.y_max};
   std::vector<std::vector<char>> rejected(views.size());
   for (size_t v = 0; v < views.size(); ++v) rejected[v].assign(views[v].object_points.size(), 0);
   for (const auto& p : r.rejected_points) rejected.at(p.view).at(p.point) = 1;
-  const bool warp = r.board_warp_estimated && x1 > x0 && y1 > y0;
+  const bool warp = r.board_warp_estimated && extent.Spans();
   std::vector<std::vector<Eigen::Vector2d>> residuals(views.size());
   json& used = (*j)["views_used"];
   for (size_t v = 0; v < views.size(); ++v) {
     Require(r.views[v].file == views[v].file, "internal: the views do not match the calibration's");
     json corners = json::array();
     for (size_t k = 0; k < views[v].object_points.size(); ++k) {
-      Eigen::Vector3d p = views[v].object_points[k];
-      if (warp) {
-        const double xn = 2 * (p.x() - x0) / (x1 - x0) - 1, yn = 2 * (p.y() - y0) / (y1 - y0) - 1;
-        p.z() += r.board_warp.x() * (1 - xn * xn) + r.board_warp.y() * (1 - yn * yn);
-      }
+      const Eigen::Vector3d p = warp ? extent.Warped(views[v].object_points[k], r.board_warp) : views[v].object_points[k];
       const Eigen::Vector2d e = r.camera.Project(r.views[v].T_camera_target * p) - views[v].image_points[k];
       residuals[v].push_back(e);
       if (!rejected[v][k])
