@@ -1104,6 +1104,8 @@ command line's summary.json: also the spread at each of `sizes`, e.g. sizes=[8, 
                                              "var_sum_kept_poses"_a = r.pose_rejection.var_sum_kept,
                                              "var_sum_all_poses"_a = r.pose_rejection.var_sum_all,
                                              "T_flange_camera"_a = r.pose_rejection.X.Matrix());
+          out["summary"] = py::module_::import("json").attr("loads")(
+              FiniteJsonText(HandEyeOutliersSummaryJson(r, set.unit, method)));  // the CLI's summary.json
           return out;
         },
         "T_base_flange"_a = py::none(), "T_camera_target"_a = py::none(), py::kw_only(), "poses"_a = py::none(),

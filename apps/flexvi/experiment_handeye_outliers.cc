@@ -13,6 +13,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/experiments/handeye_outliers.h"
+#include "flexvi/io/experiment_json.h"
 #include "flexvi/report/figures.h"
 
 namespace flexvi::app {
@@ -68,17 +69,11 @@ void Run(const HandEyeOutliersArgs& a) {
   const HandEyeOutlierResult r = EliminateHandEyeOutliers(poses, o, others);
   for (const auto& n : r.notes) Info(n);
 
-  std::ostringstream csv;
-  csv.precision(10);
-  csv << "threshold,movements_kept,poses_kept,skipped,var_x,var_y,var_z,var_sum,var_sum_kept_poses\n";
   LineFigure sum{"Precision of T_base_target against the threshold", "threshold d_max (" + poses.unit + ")",
                  "Var_sum (" + poses.unit + "^2)", {}, {{"after elimination", {}}, {"before (all movements)", {}}}, false};
   LineFigure parts{"Translation variance of T_base_target per axis", "threshold d_max (" + poses.unit + ")",
                    "variance (" + poses.unit + "^2)", {}, {{"x", {}}, {"y", {}}, {"z", {}}}, false};
   for (const auto& row : r.sweep) {
-    csv << row.threshold << "," << row.movements_kept << "," << row.poses_kept << "," << row.skipped << ","
-        << row.variance.x() << "," << row.variance.y() << "," << row.variance.z() << "," << row.var_sum << ","
-        << row.var_sum_kept << "\n";
     if (row.skipped) continue;
     sum.x.push_back(row.threshold);
     sum.series[0].second.push_back(row.var_sum);
@@ -86,64 +81,14 @@ void Run(const HandEyeOutliersArgs& a) {
     parts.x.push_back(row.threshold);
     for (int k = 0; k < 3; ++k) parts.series[k].second.push_back(row.variance[k]);
   }
-  using nlohmann::json;
-  json comparison = json::array();
-  std::ostringstream table;
-  table << "| method | movements kept | Var_sum, all poses (" << poses.unit << "^2)";
-  for (const auto& f : a.evaluate) table << " | on " << std::filesystem::path(f).filename().string();
-  table << " |\n|---|---|---|";
-  for (size_t k = 0; k < a.evaluate.size(); ++k) table << "---|";
-  table << "\n";
-  for (const auto& c : r.comparison) {
-    comparison.push_back({{"method", c.name}, {"movements_kept", c.movements_kept}, {"var_sum_all_poses", c.var_sum},
-                          {"var_sum_out_of_sample", c.var_sum_other}, {"T_flange_camera", MatrixJson(c.X.Matrix())}});
-    table << "| " << c.name << " | " << c.movements_kept << " | " << c.var_sum;
-    for (double v : c.var_sum_other) table << " | " << v;
-    table << " |\n";
-  }
-  json movements = json::array();
-  for (size_t i = 0; i < r.movement_translation.size(); ++i)
-    movements.push_back({{"translation", r.movement_translation[i]}, {"rotation_deg", r.movement_rotation_deg[i]}});
+  std::vector<std::string> evaluated;
+  for (const auto& f : a.evaluate) evaluated.push_back(std::filesystem::path(f).filename().string());
+  const std::string table = HandEyeOutliersComparisonMarkdown(r, poses.unit, evaluated);
+  const nlohmann::json summary = HandEyeOutliersSummaryJson(r, poses.unit, a.method);
   const auto& cv = r.cross_validation;
-  json held_out = json::array();
-  for (size_t k = 0; k < cv.held_out_msd.size(); ++k)
-    held_out.push_back({{"method", cv.held_out_msd[k].first}, {"mean_squared_distance", cv.held_out_msd[k].second},
-                        {"median_squared_distance", cv.held_out_median[k].second}});
-  json summary = {{"var_sum_definition", "sum of the per-axis translation variances (n - 1) of T_base_target = G_i X V_i over every pose"},
-                  {"optimal_threshold", r.optimal_threshold},
-                  {"var_sum_before", r.var_sum_before},
-                  {"var_sum_after", r.var_sum_after},
-                  {"movements_kept", r.kept_movements.size()},
-                  {"poses_without_kept_movements", r.poses_without_movements},
-                  {"T_flange_camera", MatrixJson(r.X_after.Matrix())},
-                  {"T_flange_camera_before", MatrixJson(r.X_before.Matrix())},
-                  {"cross_validation", {{"folds", cv.folds}, {"held_out_poses", cv.held_out_poses},
-                                        {"score", "squared distance of a held-out pose's T_base_target from the training poses' mean"},
-                                        {"methods", held_out}, {"notes", cv.notes}}},
-                  {"unit", poses.unit},
-                  {"solver", a.method},
-                  {"comparison", comparison},
-                  {"movement_misfit", movements},
-                  {"notes", r.notes}};
-  if (r.pose_rejection.computed)
-    summary["pose_rejection"] = {{"method", "poses without kept movements dropped and left out of Var_sum"},
-                                 {"threshold", r.pose_rejection.threshold},
-                                 {"movements_kept", r.pose_rejection.movements_kept},
-                                 {"rejected_poses", r.pose_rejection.rejected_poses},
-                                 {"var_sum_kept_poses", r.pose_rejection.var_sum_kept},
-                                 {"var_sum_all_poses", r.pose_rejection.var_sum_all},
-                                 {"var_sum_out_of_sample", r.pose_rejection.var_sum_other},
-                                 {"T_flange_camera", MatrixJson(r.pose_rejection.X.Matrix())}};
-  summary["report_kind"] = "experiment-handeye-outliers";
-  summary["sweep"] = json::array();
-  for (const auto& row : r.sweep)
-    if (!row.skipped)
-      summary["sweep"].push_back({{"threshold", row.threshold}, {"movements_kept", row.movements_kept},
-                                  {"var_sum", row.var_sum},
-                                  {"variance", {row.variance.x(), row.variance.y(), row.variance.z()}}});
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(summary, ReportOptions()));
-  outputs.Write(a.out_dir + "/sweep.csv", csv.str());
-  outputs.Write(a.out_dir + "/comparison.md", table.str());
+  outputs.Write(a.out_dir + "/sweep.csv", HandEyeOutliersSweepCsv(r));
+  outputs.Write(a.out_dir + "/comparison.md", table);
   outputs.Write(a.out_dir + "/summary.json", FiniteJsonText(summary) + "\n");
   std::string error;
   WriteLineFigure(&outputs, a.out_dir, "var_sum_vs_threshold", sum, &error, false);
@@ -161,7 +106,7 @@ void Run(const HandEyeOutliersArgs& a) {
   for (size_t k = 0; k < cv.held_out_msd.size(); ++k)
     std::printf("held out (%d-fold): %s: mean %.4f, median %.4f %s^2\n", cv.folds, cv.held_out_msd[k].first.c_str(),
                 cv.held_out_msd[k].second, cv.held_out_median[k].second, poses.unit.c_str());
-  std::printf("%s", table.str().c_str());
+  std::printf("%s", table.c_str());
 }
 
 }  // namespace

@@ -205,6 +205,10 @@ def test_experiment_handeye_outliers_gives_the_cli_numbers(tmp_path):
     sweep = r["sweep"]
     assert len(sweep["threshold"]) == len(open(tmp_path / "heo" / "sweep.csv").read().splitlines()) - 1
     assert [c["method"] for c in r["comparison"]] == [c["method"] for c in cli["comparison"]]
+    # The summary is the CLI's summary.json, key for key (same library code).
+    assert set(r["summary"]) == set(cli)
+    assert len(r["summary"]["sweep"]) == len(cli["sweep"])
+    assert r["summary"]["optimal_threshold"] == pytest.approx(cli["optimal_threshold"], rel=1e-12)
     # The same from arrays.
     r2 = flexvi.handeye_outliers(s["T_base_flange"], s["T_camera_target"])
     assert r2["var_sum_after"] == pytest.approx(r["var_sum_after"], rel=1e-9)

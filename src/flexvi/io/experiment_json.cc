@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/json_values.h"
 
 namespace flexvi {
 
@@ -154,6 +155,81 @@ std::string StereoRepeatabilityRunsCsv(const StereoRepeatabilityResult& r) {
       csv << "\n";
     }
   return csv.str();
+}
+
+json HandEyeOutliersSummaryJson(const HandEyeOutlierResult& r, const std::string& unit, const std::string& solver) {
+  json comparison = json::array();
+  for (const auto& c : r.comparison)
+    comparison.push_back({{"method", c.name}, {"movements_kept", c.movements_kept}, {"var_sum_all_poses", c.var_sum},
+                          {"var_sum_out_of_sample", c.var_sum_other}, {"T_flange_camera", MatrixJson(c.X.Matrix())}});
+  json movements = json::array();
+  for (size_t i = 0; i < r.movement_translation.size(); ++i)
+    movements.push_back({{"translation", r.movement_translation[i]}, {"rotation_deg", r.movement_rotation_deg[i]}});
+  const auto& cv = r.cross_validation;
+  json held_out = json::array();
+  for (size_t k = 0; k < cv.held_out_msd.size(); ++k)
+    held_out.push_back({{"method", cv.held_out_msd[k].first}, {"mean_squared_distance", cv.held_out_msd[k].second},
+                        {"median_squared_distance", cv.held_out_median[k].second}});
+  json summary = {{"var_sum_definition", "sum of the per-axis translation variances (n - 1) of T_base_target = G_i X V_i over every pose"},
+                  {"optimal_threshold", r.optimal_threshold},
+                  {"var_sum_before", r.var_sum_before},
+                  {"var_sum_after", r.var_sum_after},
+                  {"movements_kept", r.kept_movements.size()},
+                  {"poses_without_kept_movements", r.poses_without_movements},
+                  {"T_flange_camera", MatrixJson(r.X_after.Matrix())},
+                  {"T_flange_camera_before", MatrixJson(r.X_before.Matrix())},
+                  {"cross_validation", {{"folds", cv.folds}, {"held_out_poses", cv.held_out_poses},
+                                        {"score", "squared distance of a held-out pose's T_base_target from the training poses' mean"},
+                                        {"methods", held_out}, {"notes", cv.notes}}},
+                  {"unit", unit},
+                  {"solver", solver},
+                  {"comparison", comparison},
+                  {"movement_misfit", movements},
+                  {"notes", r.notes}};
+  if (r.pose_rejection.computed)
+    summary["pose_rejection"] = {{"method", "poses without kept movements dropped and left out of Var_sum"},
+                                 {"threshold", r.pose_rejection.threshold},
+                                 {"movements_kept", r.pose_rejection.movements_kept},
+                                 {"rejected_poses", r.pose_rejection.rejected_poses},
+                                 {"var_sum_kept_poses", r.pose_rejection.var_sum_kept},
+                                 {"var_sum_all_poses", r.pose_rejection.var_sum_all},
+                                 {"var_sum_out_of_sample", r.pose_rejection.var_sum_other},
+                                 {"T_flange_camera", MatrixJson(r.pose_rejection.X.Matrix())}};
+  summary["report_kind"] = "experiment-handeye-outliers";
+  summary["sweep"] = json::array();
+  for (const auto& row : r.sweep)
+    if (!row.skipped)
+      summary["sweep"].push_back({{"threshold", row.threshold}, {"movements_kept", row.movements_kept},
+                                  {"var_sum", row.var_sum},
+                                  {"variance", {row.variance.x(), row.variance.y(), row.variance.z()}}});
+  return summary;
+}
+
+std::string HandEyeOutliersSweepCsv(const HandEyeOutlierResult& r) {
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "threshold,movements_kept,poses_kept,skipped,var_x,var_y,var_z,var_sum,var_sum_kept_poses\n";
+  for (const auto& row : r.sweep)
+    csv << row.threshold << "," << row.movements_kept << "," << row.poses_kept << "," << row.skipped << ","
+        << row.variance.x() << "," << row.variance.y() << "," << row.variance.z() << "," << row.var_sum << ","
+        << row.var_sum_kept << "\n";
+  return csv.str();
+}
+
+std::string HandEyeOutliersComparisonMarkdown(const HandEyeOutlierResult& r, const std::string& unit,
+                                              const std::vector<std::string>& evaluated) {
+  std::ostringstream table;
+  table << "| method | movements kept | Var_sum, all poses (" << unit << "^2)";
+  for (const auto& f : evaluated) table << " | on " << f;
+  table << " |\n|---|---|---|";
+  for (size_t k = 0; k < evaluated.size(); ++k) table << "---|";
+  table << "\n";
+  for (const auto& c : r.comparison) {
+    table << "| " << c.name << " | " << c.movements_kept << " | " << c.var_sum;
+    for (double v : c.var_sum_other) table << " | " << v;
+    table << " |\n";
+  }
+  return table.str();
 }
 
 }  // namespace flexvi

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/experiments/stereo_repeatability.h"
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 
@@ -29,5 +31,16 @@ nlohmann::json StereoRepeatabilitySummaryJson(const StereoRepeatabilityResult& r
                                               const std::string& unit);
 // One row a run: kind (repeatable | plain), run, F11..F33, R11..R33, T1..T3.
 std::string StereoRepeatabilityRunsCsv(const StereoRepeatabilityResult& r);
+
+// `experiment handeye-outliers`'s summary.json (report_kind "experiment-handeye-outliers"):
+// the optimum, Var_sum before and after, the sweep, the methods compared, cross-validation.
+// `solver`: the movement solver's name.
+nlohmann::json HandEyeOutliersSummaryJson(const HandEyeOutlierResult& r, const std::string& unit,
+                                          const std::string& solver);
+// One row a threshold of the sweep.
+std::string HandEyeOutliersSweepCsv(const HandEyeOutlierResult& r);
+// The methods compared as a Markdown table; `evaluated`: the further pose sets' names.
+std::string HandEyeOutliersComparisonMarkdown(const HandEyeOutlierResult& r, const std::string& unit,
+                                              const std::vector<std::string>& evaluated);
 
 }  // namespace flexvi
