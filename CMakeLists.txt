@@ -27,6 +27,7 @@ option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)  # aruco: libopencv-contrib-dev
 find_package(Ceres 2 REQUIRED)
+find_package(apriltag REQUIRED)  # AprilGrid boards: libapriltag-dev
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 QUIET)
 find_package(Threads REQUIRED)

@@ -1,4 +1,4 @@
-// flexvi board: a printable target (ChArUco), PNG at a given resolution or SVG.
+// flexvi board: a printable target (ChArUco, AprilGrid), PNG at a given resolution or SVG.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -10,6 +10,7 @@
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
 
 namespace flexvi::app {
@@ -28,17 +29,37 @@ bool EndsWith(const std::string& s, const std::string& end) {
 
 void Run(const BoardArgs& a) {
   const Pattern pattern = Pattern::Parse(a.pattern);
-  Require(pattern.kind == PatternKind::kCharuco, "flexvi board draws ChArUco boards (charuco:COLSxROWS:SQUARE:MARKER:DICT)");
+  Require(pattern.kind == PatternKind::kCharuco || pattern.kind == PatternKind::kAprilGrid,
+          "flexvi board draws ChArUco boards (charuco:COLSxROWS:SQUARE:MARKER:DICT) and AprilGrids "
+          "(aprilgrid:COLSxROWS:TAG:SPACING)");
+  const bool april = pattern.kind == PatternKind::kAprilGrid;
   const bool svg = EndsWith(a.output, ".svg");
   Require(svg || EndsWith(a.output, ".png"), "the output must be a .png or .svg file: " + Quote(a.output));
   OutputSet outputs;
   outputs.AddFile(a.output);
   const double square_in = pattern.spacing * MetresPerUnit(pattern.unit) / 0.0254;
   if (svg) {
-    outputs.Write(a.output, CharucoBoardSvg(pattern));
+    outputs.Write(a.output, april ? AprilGridSvg(pattern) : CharucoBoardSvg(pattern));
     outputs.Commit();
-    std::printf("written %s: %s, squares %g %s (print at 100%%)\n", a.output.c_str(), pattern.ToString().c_str(),
-                pattern.spacing, pattern.unit.c_str());
+    std::printf("written %s: %s, %s %g %s (print at 100%%)\n", a.output.c_str(), pattern.ToString().c_str(),
+                april ? "tags" : "squares", pattern.spacing, pattern.unit.c_str());
+    return;
+  }
+  if (april) {
+    // A whole number of pixels a module (a tag is 10 modules); the gaps are shaded where
+    // they end inside a pixel.
+    const int px = static_cast<int>(std::lround(square_in * a.dpi / 10));
+    Require(px >= 2, "at " + std::to_string(a.dpi) + " dpi a tag would be " + std::to_string(10 * px) +
+                         " pixels: give a higher --dpi (at least 20 pixels a tag)");
+    const cv::Mat image = DrawAprilGrid(pattern, px, 10 * px);
+    std::vector<uchar> png;
+    cv::imencode(".png", image, png);
+    outputs.Write(a.output, std::string(png.begin(), png.end()));
+    outputs.Commit();
+    const double printed = 10 * px / a.dpi * 0.0254 / MetresPerUnit(pattern.unit);
+    std::printf("written %s: %s, %d x %d pixels, %d pixels a tag = %.4g %s at %g dpi (%.3f%% from %g)\n",
+                a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, 10 * px, printed,
+                pattern.unit.c_str(), a.dpi, 100 * (printed / pattern.spacing - 1), pattern.spacing);
     return;
   }
   // A whole number of pixels a square, so that every square is alike; the printed square
@@ -61,8 +82,8 @@ void Run(const BoardArgs& a) {
 
 void AddBoard(CLI::App* app) {
   auto args = std::make_shared<BoardArgs>();
-  auto* cmd = app->add_subcommand("board", "draw a printable ChArUco board (PNG or SVG)");
-  cmd->add_option("pattern", args->pattern, "charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT")->required();
+  auto* cmd = app->add_subcommand("board", "draw a printable ChArUco board or AprilGrid (PNG or SVG)");
+  cmd->add_option("pattern", args->pattern, "charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT or aprilgrid:COLSxROWS:TAG[unit]:SPACING")->required();
   cmd->add_option("-o,--output", args->output, "board.png or board.svg")->required();
   cmd->add_option("--dpi", args->dpi, "PNG: printer resolution")->check(CLI::Range(10.0, 10000.0))->capture_default_str();
   cmd->callback([args]() { Run(*args); });

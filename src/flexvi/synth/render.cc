@@ -12,6 +12,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
 
 namespace flexvi {
@@ -55,11 +56,14 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
                                 camera.height() * (0.5 + spread * u11(rng)));
     const Eigen::Vector2d xy((pixel.x() - camera.cx()) / camera.fx(),
                              (pixel.y() - camera.cy()) / camera.fy());
-    const Eigen::Matrix3d r =
+    Eigen::Matrix3d r =
         (Eigen::AngleAxisd(u11(rng) * options.max_roll_deg * deg, Eigen::Vector3d::UnitZ()) *
          Eigen::AngleAxisd(u11(rng) * options.max_tilt_deg * deg, Eigen::Vector3d::UnitY()) *
          Eigen::AngleAxisd(u11(rng) * options.max_tilt_deg * deg, Eigen::Vector3d::UnitX()))
             .toRotationMatrix();
+    // A board seen from +z (Kalibr's AprilGrid: y up the print) is turned about its x axis
+    // so that the camera faces its print, upright.
+    if (pattern.FaceTowardsPlusZ()) r = r * Eigen::Vector3d(1, -1, -1).asDiagonal();
     const Eigen::Vector3d target_centre_in_camera(xy.x() * z, xy.y() * z, z);
     const Rigid3 pose(r, target_centre_in_camera - r * centre);
     bool inside = true;
@@ -94,7 +98,10 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
 }
 
 TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
-    : camera_(camera), pattern_(pattern), pixels_per_unit_(kPixelsPerSpacing / pattern.spacing) {
+    : camera_(camera), pattern_(pattern),
+      // AprilGrid: 6 texels a module of its tags, so that every edge falls between texels
+      // where the gap is a whole number of modules (Kalibr's 0.3: 3 modules).
+      pixels_per_unit_((pattern.kind == PatternKind::kAprilGrid ? 60.0 : kPixelsPerSpacing) / pattern.spacing) {
   // The target's face. Texture pixel (u, v) shows the target point
   // ((u + 0.5) / ppu - offset, (v + 0.5) / ppu - offset), so square edges fall between
   // texture pixels and interpolation does not shift them.
@@ -115,7 +122,17 @@ TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
     // The same grey levels as the chessboard's.
     texture_.convertTo(texture_, CV_8U, (kWhite - kBlack) / 255.0, kBlack);
   }
-  for (int v = 0; v < th && pattern.kind != PatternKind::kCharuco; ++v) {
+  if (pattern.kind == PatternKind::kAprilGrid) {
+    // Texture rows follow the board's y (the renderer's homography maps them), so the
+    // texture is the print upside down; edges inside a texel are shaded by coverage.
+    const int in = static_cast<int>(std::lround(offset * pixels_per_unit_));
+    const BoardRect e = AprilGridExtent(pattern);
+    const int w = static_cast<int>(std::ceil(e.x1 * pixels_per_unit_)) + 2 * in;
+    const int h = static_cast<int>(std::ceil(e.y1 * pixels_per_unit_)) + 2 * in;
+    texture_ = cv::Mat(h, w, CV_8U, cv::Scalar(kWhite));
+    FillAprilGrid(pattern, pixels_per_unit_, offset * pixels_per_unit_, offset * pixels_per_unit_, kBlack, &texture_);
+  }
+  for (int v = 0; v < th && pattern.kind != PatternKind::kCharuco && pattern.kind != PatternKind::kAprilGrid; ++v) {
     auto* row = texture_.ptr<uint8_t>(v);
     for (int u = 0; u < tw; ++u) {
       const double x = (u + 0.5) / pixels_per_unit_ - offset;

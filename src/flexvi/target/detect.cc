@@ -1,4 +1,5 @@
 #include "flexvi/target/detect.h"
+#include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
 #include "flexvi/target/symmetric_corner.h"
 
@@ -205,6 +206,7 @@ void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
   if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
+  if (pattern.kind == PatternKind::kAprilGrid) return DetectAprilGrid(grey, pattern, options);
   Detection d;
   d.width = grey.cols;
   d.height = grey.rows;
@@ -228,7 +230,8 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
       found = cv::findCirclesGrid(grey, size, corners, cv::CALIB_CB_ASYMMETRIC_GRID);
       break;
     case PatternKind::kCharuco:
-      break;  // DetectCharuco above
+    case PatternKind::kAprilGrid:
+      break;  // DetectCharuco, DetectAprilGrid above
   }
   if (!found || static_cast<int>(corners.size()) != pattern.NumPoints()) {
     d.reason = "target " + pattern.KindName() + " " + std::to_string(pattern.columns) + "x" +

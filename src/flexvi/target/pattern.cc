@@ -6,6 +6,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
+#include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
 
 namespace flexvi {
@@ -68,6 +69,44 @@ Pattern ParseCharuco(const std::string& text) {
   return p;
 }
 
+Pattern ParseAprilGrid(const std::string& text) {
+  const std::string form = " is not of the form aprilgrid:COLSxROWS:TAG[unit]:SPACING (tags across and down, the "
+                           "tag's side, the gap between tags as a fraction of it, e.g. aprilgrid:6x6:88mm:0.3)";
+  std::vector<std::string> parts;
+  for (size_t start = 0;;) {
+    const size_t colon = text.find(':', start);
+    parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  Require(parts.size() == 4, "pattern " + Quote(text) + form);
+  const size_t x = parts[1].find('x');
+  Require(x != std::string::npos, "pattern " + Quote(text) + form);
+  const std::string cols = parts[1].substr(0, x), rows = parts[1].substr(x + 1);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  long c = 0, r = 0;
+  Require(digits(cols) && digits(rows) && ParseBoundedInt(cols, 0, 100, &c) && ParseBoundedInt(rows, 0, 100, &r),
+          "pattern " + Quote(text) + form + "; at most 100 tags a side");
+  Require(c >= 1 && r >= 1 && c * r >= 2, "pattern " + Quote(text) + ": an AprilGrid needs at least 2 tags");
+  Require(c * r <= kAprilTag36h11Codes, "pattern " + Quote(text) + ": " + std::to_string(c * r) +
+                                            " tags but the family 36h11 has " + std::to_string(kAprilTag36h11Codes));
+  Pattern p;
+  p.kind = PatternKind::kAprilGrid;
+  p.columns = 2 * static_cast<int>(c);
+  p.rows = 2 * static_cast<int>(r);
+  std::string unit, ratio_unit;
+  Require(ParseLength(parts[2], &p.spacing, &unit) && p.spacing > 0,
+          "pattern " + Quote(text) + form + "; the tag size is a positive number up to 1e6");
+  Require(ParseLength(parts[3], &p.tag_spacing, &ratio_unit) && ratio_unit.empty() && p.tag_spacing > 0 &&
+              p.tag_spacing <= 1,
+          "pattern " + Quote(text) + ": the spacing is the gap between tags as a fraction of the tag's side, "
+          "in (0, 1] (Kalibr's tagSpacing, e.g. 0.3)");
+  if (!unit.empty()) p.unit = unit;
+  return p;
+}
+
 }  // namespace
 
 Pattern Pattern::Parse(const std::string& text) {
@@ -75,7 +114,7 @@ Pattern Pattern::Parse(const std::string& text) {
   // the stack on long input), with every number bounded.
   const std::string form =
       " is not of the form kind:COLSxROWS:SPACING[unit] (e.g. chessboard:9x7:20), "
-      "kind one of chessboard, circles, acircles, charuco";
+      "kind one of chessboard, circles, acircles, charuco, aprilgrid";
   Require(text.size() <= 64, "pattern " + Quote(text) + " is too long (" + std::to_string(text.size()) +
                                  " characters, at most 64): give kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20");
   const size_t colon1 = text.find(':');
@@ -83,6 +122,7 @@ Pattern Pattern::Parse(const std::string& text) {
   Require(colon2 != std::string::npos, "pattern " + Quote(text) + form);
   const std::string kind = text.substr(0, colon1);
   if (kind == "charuco") return ParseCharuco(text);
+  if (kind == "aprilgrid") return ParseAprilGrid(text);
   const std::string size = text.substr(colon1 + 1, colon2 - colon1 - 1);
   const std::string rest = text.substr(colon2 + 1);
   Pattern p;
@@ -124,6 +164,7 @@ std::string Pattern::KindName() const {
     case PatternKind::kCirclesSymmetric: return "circles";
     case PatternKind::kCirclesAsymmetric: return "acircles";
     case PatternKind::kCharuco: return "charuco";
+    case PatternKind::kAprilGrid: return "aprilgrid";
   }
   return "?";
 }
@@ -137,6 +178,12 @@ std::string Pattern::ToString() const {
     return "charuco:" + std::to_string(columns + 1) + "x" + std::to_string(rows + 1) + ":" + buf + unit + ":" +
            marker_text + ":" + dictionary;
   }
+  if (kind == PatternKind::kAprilGrid) {
+    char ratio[32];
+    std::snprintf(ratio, sizeof(ratio), "%g", tag_spacing);
+    return "aprilgrid:" + std::to_string(TagColumns()) + "x" + std::to_string(TagRows()) + ":" + buf + unit + ":" +
+           ratio;
+  }
   return KindName() + ":" + std::to_string(columns) + "x" + std::to_string(rows) + ":" + buf +
          unit;
 }
@@ -145,6 +192,9 @@ Eigen::Vector3d Pattern::Point(int index) const {
   const int c = index % columns, r = index / columns;
   if (kind == PatternKind::kCirclesAsymmetric)  // OpenCV's layout for asymmetric grids.
     return Eigen::Vector3d((2 * c + r % 2) * spacing, r * spacing, 0.0);
+  if (kind == PatternKind::kAprilGrid)  // Kalibr's: 2 x 2 corners a tag, tag 0 at the origin.
+    return Eigen::Vector3d(((c / 2) * (1 + tag_spacing) + c % 2) * spacing,
+                           ((r / 2) * (1 + tag_spacing) + r % 2) * spacing, 0.0);
   if (kind == PatternKind::kCharuco)  // OpenCV's frame: origin at the board's outer corner.
     return Eigen::Vector3d((c + 1) * spacing, (r + 1) * spacing, 0.0);
   return Eigen::Vector3d(c * spacing, r * spacing, 0.0);
@@ -159,11 +209,13 @@ std::vector<Eigen::Vector3d> Pattern::Points() const {
 std::vector<std::pair<int, int>> Pattern::NeighbourPairs() const {
   std::vector<std::pair<int, int>> pairs;
   if (kind == PatternKind::kCirclesAsymmetric) return pairs;
+  // AprilGrid: the sides of each tag (the pairs across a gap are farther apart).
+  const int step = kind == PatternKind::kAprilGrid ? 2 : 1;
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < columns; ++c) {
       const int i = r * columns + c;
-      if (c + 1 < columns) pairs.emplace_back(i, i + 1);
-      if (r + 1 < rows) pairs.emplace_back(i, i + columns);
+      if (c + 1 < columns && c % step == 0) pairs.emplace_back(i, i + 1);
+      if (r + 1 < rows && r % step == 0) pairs.emplace_back(i, i + columns);
     }
   return pairs;
 }
