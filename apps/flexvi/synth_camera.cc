@@ -24,7 +24,7 @@ void Run(const SynthCameraArgs& a) {
   const Camera camera = a.camera.empty() ? ExampleCamera() : ReadOpenCVCamera(a.camera);
   const Pattern pattern = Pattern::Parse(a.pattern);
   Require(a.options.poses.min_visible_fraction == 1 || pattern.HasIds(),
-          "--min-visible below 1 needs a board whose corners carry ids (charuco:...): a chessboard cut by the "
+          "--min-visible below 1 needs a board whose corners carry ids (charuco:..., aprilgrid:...): a chessboard cut by the "
           "image border is not detected");
   WriteSyntheticCameraSet(&outputs, a.out_dir, camera, pattern, a.options);
   outputs.Write(a.out_dir + "/true_camera.yaml", CameraToOpenCVYaml(camera));
@@ -49,7 +49,7 @@ void AddSynthCamera(CLI::App* synth) {
   cmd->add_option("--max-distance", args->options.poses.max_distance, "target unit")->capture_default_str();
   cmd->add_option("--max-tilt", args->options.poses.max_tilt_deg, "degrees")->capture_default_str();
   cmd->add_option("--min-visible", args->options.poses.min_visible_fraction,
-                  "below 1 (boards with ids, e.g. charuco:...): views cut by the image border, at least this "
+                  "below 1 (boards with ids: charuco:..., aprilgrid:...): views cut by the image border, at least this "
                   "fraction of the corners inside")
       ->check(CLI::Range(0.05, 1.0))
       ->capture_default_str();

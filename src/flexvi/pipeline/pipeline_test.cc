@@ -1,5 +1,8 @@
 #include <algorithm>
+#include <filesystem>
 #include <random>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <gtest/gtest.h>
 
@@ -10,6 +13,7 @@
 #include "flexvi/pipeline/locate.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
+#include "flexvi/calib/stereo_calibration.h"
 
 namespace flexvi {
 namespace {
@@ -166,6 +170,135 @@ TEST(StereoStartTest, ShiftedPairsAreRefusedAndTruePairsAgree) {
   std::vector<StereoPairObservations> shifted = pairs;
   for (size_t i = 0; i < pairs.size(); ++i) shifted[i].right_points = pairs[(i + 1) % pairs.size()].right_points;
   EXPECT_THROW(StartingCamerasForStereo(shifted, left.width(), left.height(), {}), Error);
+}
+
+// Partial views of boards with ids (AprilGrid; ChArUco goes the same way), end to end on
+// rendered images.
+const Pattern kGrid = Pattern::Parse("aprilgrid:6x6:25mm:0.3");
+
+// CommonPoints pairs the corners both detections hold, by id, whatever else each holds:
+// each triple is the truth's projection of that id's board point in both cameras.
+TEST(PartialViewsTest, CommonPointsMatchById) {
+  const Camera left = ExampleCamera();
+  const Camera right = ExampleCamera();
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.05, 0), Eigen::Vector3d(-120, 0, 0));
+  const Rigid3 pose = RandomTargetPoses(left, kGrid, 1, 9)[0];
+  Detection l, r;
+  for (int id = 0; id < kGrid.NumPoints(); ++id) {
+    // Left: ids below 100, every third skipped; right: ids from 40, every fourth skipped.
+    if (id < 100 && id % 3 != 0) {
+      l.ids.push_back(id);
+      l.points.push_back(left.Project(pose * kGrid.Point(id)));
+    }
+    if (id >= 40 && id % 4 != 0) {
+      r.ids.push_back(id);
+      r.points.push_back(right.Project(T_right_left * pose * kGrid.Point(id)));
+    }
+  }
+  l.found = r.found = true;
+  std::vector<Eigen::Vector3d> object;
+  std::vector<Eigen::Vector2d> pl, pr;
+  CommonPoints(kGrid, l, r, &object, &pl, &pr);
+  int expected = 0;
+  for (int id = 40; id < 100; ++id) expected += id % 3 != 0 && id % 4 != 0;
+  ASSERT_EQ(static_cast<int>(object.size()), expected);
+  for (size_t k = 0; k < object.size(); ++k) {
+    EXPECT_LT((left.Project(pose * object[k]) - pl[k]).norm(), 1e-9);
+    EXPECT_LT((right.Project(T_right_left * pose * object[k]) - pr[k]).norm(), 1e-9);
+  }
+  // Corners in one camera only are not paired.
+  Detection none = r;
+  none.ids = {101, 103};
+  none.points.resize(2);
+  CommonPoints(kGrid, l, none, &object, &pl, &pr);
+  EXPECT_TRUE(object.empty());
+}
+
+// A rig from rendered pairs of partial views: DetectStereoPairs pairs the corners both
+// cameras saw by id and reports pairs with too few; the rig against the truth.
+TEST(PartialViewsTest, RigFromRenderedPartialAprilGridPairs) {
+  const Camera left = ExampleCamera();
+  const Camera right(1360, 1024, DistortionModel::kOpenCV5,
+                     {2590.0, 2589.0, 672.0, 515.0, -0.12, 0.3, -0.0004, 0.0006, -0.8, 0, 0, 0});
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.06, 0.004), Eigen::Vector3d(-80, 1.5, 2));
+  PoseSamplingOptions po;
+  po.min_visible_fraction = 0.4;
+  po.max_tilt_deg = 40;
+  const auto poses = RandomTargetPoses(left, kGrid, 14, 21, po);
+  const TargetRenderer render_left(left, kGrid), render_right(right, kGrid);
+  const std::string dir = testing::TempDir() + "/flexvi_partial_rig";
+  std::filesystem::create_directories(dir);
+  std::vector<std::pair<std::string, std::string>> files;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    files.emplace_back(dir + "/l" + std::to_string(i) + ".png", dir + "/r" + std::to_string(i) + ".png");
+    cv::imwrite(files.back().first, render_left.Render(poses[i], 0.8, 2.0, 10 + i));
+    cv::imwrite(files.back().second, render_right.Render(T_right_left * poses[i], 0.8, 2.0, 50 + i));
+  }
+  DetectorOptions d;
+  d.cache_dir = "";
+  const StereoDetections det = DetectStereoPairs(files, kGrid, d);
+  std::filesystem::remove_all(dir);
+  ASSERT_GE(det.pairs.size(), 10u);
+  int partial = 0;
+  for (const auto& pair : det.pairs) {
+    partial += static_cast<int>(pair.object_points.size()) < kGrid.NumPoints();
+    EXPECT_GE(static_cast<int>(pair.object_points.size()), d.min_corners);
+  }
+  EXPECT_GE(partial, 5);
+  for (const auto& [file, reason] : det.not_found) EXPECT_FALSE(reason.empty()) << file;
+  const StereoStartingCameras start = StartingCamerasForStereo(det.pairs, det.width, det.height, {});
+  StereoCalibrationOptions so;
+  so.mono.compute_std_dev = false;
+  const StereoCalibrationResult rig = CalibrateStereo(det.pairs, start.left, start.right, so);
+  const double angle = AngleDeg(rig.T_right_left, T_right_left);
+  const double shift = (rig.T_right_left.translation() - T_right_left.translation()).norm();
+  std::printf("rig from %zu rendered AprilGrid pairs (%d partial): rms %.4f px, rotation off by %.4f deg, "
+              "translation by %.3f mm (baseline %.3f mm, true %.3f)\n",
+              det.pairs.size(), partial, rig.rms_px, angle, shift, rig.T_right_left.translation().norm(),
+              T_right_left.translation().norm());
+  EXPECT_LT(rig.rms_px, 0.1);
+  EXPECT_LT(angle, 0.02);
+  EXPECT_LT(shift, 0.5);
+  EXPECT_NEAR(rig.left.fx(), left.fx(), 3.0);
+  EXPECT_NEAR(rig.right.fx(), right.fx(), 3.0);
+}
+
+// Hand-eye from rendered images whose board runs out of view: the board (234 mm) is
+// larger than what the camera sees at 500 mm (261 x 197 mm), off centre.
+TEST(PartialViewsTest, HandEyeFromRenderedPartialAprilGridViews) {
+  const Pattern grid = Pattern::Parse("aprilgrid:6x6:30mm:0.3");
+  const Camera camera = ExampleCamera();
+  SynthHandEyeOptions so;
+  so.num_poses = 12;
+  so.rotation_noise_deg = 0;
+  so.translation_noise = 0;
+  const SynthHandEyeSet s = MakeSyntheticHandEye(so);
+  const TargetRenderer renderer(camera, grid);
+  std::vector<Detection> detections;
+  std::vector<Rigid3> robot;
+  int partial = 0;
+  for (int i = 0; i < so.num_poses; ++i) {
+    // The synthetic target frame has z up, towards the camera: the AprilGrid's face.
+    const Rigid3 V = (s.poses.T_base_flange[i] * s.T_flange_camera).Inverse() * s.T_base_target;
+    Detection d = DetectInImage(renderer.Render(V, 0.8, 2.0, 70 + i), grid, {});
+    d.file = "img_" + std::to_string(i) + ".png";
+    if (d.found) partial += static_cast<int>(d.points.size()) < grid.NumPoints();
+    detections.push_back(d);
+    robot.push_back(s.poses.T_base_flange[i]);
+  }
+  const HandEyeImagePoses p = CameraPosesFromImages(camera, grid, detections, robot, "mm", "set");
+  ASSERT_GE(p.poses.T_base_flange.size(), 10u);
+  EXPECT_GE(partial, 8);
+  HandEyeCalibrationOptions o;
+  o.handeye.bootstrap_samples = 20;
+  const HandEyeCalibration c = RunHandEyeCalibration(p.poses, o, &p);
+  const double angle = AngleDeg(c.result.X, s.T_flange_camera);
+  const double shift = (c.result.X.translation() - s.T_flange_camera.translation()).norm();
+  std::printf("hand-eye from %zu rendered AprilGrid views (%d partial): reprojection rms %.4f px, X off by "
+              "%.4f deg and %.3f mm\n", p.poses.T_base_flange.size(), partial, c.reprojection_rms_px, angle, shift);
+  EXPECT_LT(c.reprojection_rms_px, 0.1);
+  EXPECT_LT(angle, 0.02);
+  EXPECT_LT(shift, 0.5);
 }
 
 }  // namespace
