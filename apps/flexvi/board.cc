@@ -46,20 +46,20 @@ void Run(const BoardArgs& a) {
     return;
   }
   if (april) {
-    // A whole number of pixels a module (a tag is 10 modules); the gaps are shaded where
-    // they end inside a pixel.
-    const int px = static_cast<int>(std::lround(square_in * a.dpi / 10));
-    Require(px >= 2, "at " + std::to_string(a.dpi) + " dpi a tag would be " + std::to_string(10 * px) +
-                         " pixels: give a higher --dpi (at least 20 pixels a tag)");
-    const cv::Mat image = DrawAprilGrid(pattern, px, 10 * px);
+    // The scale exact: edges inside a pixel are shaded (a 36h11 module is a tenth of a tag).
+    const double px_per_unit = a.dpi / 0.0254 * MetresPerUnit(pattern.unit);
+    Require(px_per_unit * pattern.spacing >= 40, "at " + std::to_string(a.dpi) + " dpi a tag would be " +
+                                                     std::to_string(px_per_unit * pattern.spacing) +
+                                                     " pixels: give a higher --dpi (at least 40 pixels a tag)");
+    const int margin = static_cast<int>(std::lround(px_per_unit * pattern.spacing));
+    const cv::Mat image = DrawAprilGrid(pattern, px_per_unit, margin);
     std::vector<uchar> png;
     cv::imencode(".png", image, png);
     outputs.Write(a.output, std::string(png.begin(), png.end()));
     outputs.Commit();
-    const double printed = 10 * px / a.dpi * 0.0254 / MetresPerUnit(pattern.unit);
-    std::printf("written %s: %s, %d x %d pixels, %d pixels a tag = %.4g %s at %g dpi (%.3f%% from %g)\n",
-                a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, 10 * px, printed,
-                pattern.unit.c_str(), a.dpi, 100 * (printed / pattern.spacing - 1), pattern.spacing);
+    std::printf("written %s: %s, %d x %d pixels, %.1f pixels a tag (%g %s at %g dpi; print at 100%%)\n",
+                a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, px_per_unit * pattern.spacing,
+                pattern.spacing, pattern.unit.c_str(), a.dpi);
     return;
   }
   // A whole number of pixels a square, so that every square is alike; the printed square

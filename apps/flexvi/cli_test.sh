@@ -290,6 +290,35 @@ for delay in 0.05 0.2 0.4 0.7 1.0; do
   fi
 done
 
+# AprilGrid (Kalibr's board): a printable board, rendered partial views, a calibration
+# against the rendering's true camera (fx 2600, cx 684 px).
+G=aprilgrid:6x6:25mm:0.3
+"$FLEXVI" board $G -o "$T/grid.png" --dpi 300 >/dev/null && "$FLEXVI" board $G -o "$T/grid.svg" >/dev/null \
+  && python3 -c "import struct,sys; d=open(sys.argv[1],'rb').read(24); assert struct.unpack('>II', d[16:24]) == (2982, 2982)" "$T/grid.png" \
+  && grep -q 'width="252.5mm"' "$T/grid.svg" && ok || bad "board aprilgrid png and svg"
+"$FLEXVI" synth camera --out "$T/grid_set" --pattern $G --views 14 --seed 4 --min-visible 0.3 >/dev/null \
+  && "$FLEXVI" calibrate camera --images "$T/grid_set/*.png" --pattern $G -o "$T/grid_cam.yaml" --no-cache --json \
+    >"$T/grid_cam.json" 2>/dev/null && python3 - "$T/grid_cam.json" <<'PY' && ok || bad "calibrate camera from partial AprilGrid views"
+import json, sys
+r = json.load(open(sys.argv[1]))
+k = r["camera_matrix"]
+assert r["rms"] < 0.1, r["rms"]
+assert abs(k[0][0] - 2600) < 3 and abs(k[0][2] - 684) < 3 and abs(k[1][2] - 506) < 3, k
+PY
+# The minimum of corners a view: views below it are left out with the reason.
+"$FLEXVI" calibrate camera --images "$T/grid_set/*.png" --pattern $G -o "$T/grid_cam2.yaml" --no-cache --min-corners 100 \
+  --json >"$T/grid_cam2.json" 2>/dev/null && python3 - "$T/grid_cam.json" "$T/grid_cam2.json" <<'PY' && ok || bad "--min-corners leaves views out with the reason"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+assert len(b["views_used"]) < len(a["views_used"]), (len(a["views_used"]), len(b["views_used"]))
+assert all("at least 100 needed" in v["reason"] for v in b["views_rejected"] if "reason" in v), b["views_rejected"][:2]
+PY
+"$FLEXVI" experiment true-intrinsics --pattern $G --images "$T/grid_set/*.png" --no-cache --out "$T/grid_ti" --runs 8 --size 8 \
+  >/dev/null 2>&1 && python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert abs(s['parameters']['fx']['mean'] - 2600) < 5, s['parameters']['fx']" \
+  "$T/grid_ti/summary.json" && ok || bad "experiment true-intrinsics on AprilGrid views"
+expect_error "board of a chessboard" "$T/b.png" "draws ChArUco boards" "$FLEXVI" board chessboard:9x7:20 -o "$T/b.png"
+expect_error "aprilgrid spacing out of range" "$T/b2.png" "fraction of the tag" "$FLEXVI" board aprilgrid:6x6:25:1.5 -o "$T/b2.png"
+
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   D="$SHARED/stereo-chessboard-9x7"
   "$FLEXVI" calibrate stereo --pattern chessboard:9x7:20 --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" -o "$T/stereo.yaml" \

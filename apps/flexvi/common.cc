@@ -16,7 +16,7 @@ void DetectionArgs::Add(CLI::App* cmd, bool images_required) {
   auto* opt = cmd->add_option("--images", images, "image set: a quoted glob, a folder or a list file (.txt)");
   // No default pattern: a default size would calibrate another board at the wrong scale.
   auto* pattern_opt = cmd->add_option("--pattern", pattern,
-                                      "required: kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20 (mm by default)");
+                                      "required: kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20 (mm by default), charuco:11x8:20:15:DICT_5X5_100, aprilgrid:6x6:25mm:0.3");
   if (images_required) {
     opt->required();
     pattern_opt->required();
@@ -31,6 +31,10 @@ void DetectionArgs::Add(CLI::App* cmd, bool images_required) {
   cmd->add_flag("--opencv-corners", opencv_corners,
                 "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
   cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--min-corners", min_corners,
+                  "boards with ids (charuco, aprilgrid): an image or pair counts with at least this many corners")
+      ->check(CLI::Range(4, 100000))
+      ->capture_default_str();
 }
 
 DetectorOptions DetectionArgs::Options() const {
@@ -38,6 +42,7 @@ DetectorOptions DetectionArgs::Options() const {
   o.sector_based = detector == "sector";
   o.cache_dir = no_cache ? "" : (cache_dir.empty() ? DefaultCacheDir() : cache_dir);
   o.threads = threads;
+  o.min_corners = min_corners;
   if (opencv_corners) {
     o.symmetric_refinement = false;
     o.subpix_blur_sigma_px = 0;
@@ -59,6 +64,10 @@ void StereoImageArgs::Add(CLI::App* cmd) {
   cmd->add_flag("--opencv-corners", detection.opencv_corners,
                 "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
   cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
+  cmd->add_option("--min-corners", detection.min_corners,
+                  "boards with ids (charuco, aprilgrid): a pair counts with at least this many corners seen in both")
+      ->check(CLI::Range(4, 100000))
+      ->capture_default_str();
 }
 
 std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,

@@ -26,6 +26,7 @@ struct DetectionArgs {
   bool no_cache = false;
   bool opencv_corners = false;       // cornerSubPix alone, on the raw image (OpenCV's sample)
   int threads = 0;
+  int min_corners = 8;               // boards with ids: a view needs at least this many corners
   void Add(CLI::App* cmd, bool images_required = true);
   DetectorOptions Options() const;
 };

@@ -137,10 +137,10 @@ void FillAprilGrid(const Pattern& pattern, double pixels_per_unit, double origin
   }
 }
 
-cv::Mat DrawAprilGrid(const Pattern& pattern, int pixels_per_module, int margin_px) {
-  Require(pixels_per_module >= 2 && margin_px >= 0, "a board image needs at least 2 pixels a module");
+cv::Mat DrawAprilGrid(const Pattern& pattern, double pixels_per_unit, int margin_px) {
+  const double ppu = pixels_per_unit;
+  Require(ppu * pattern.spacing >= 2 * kModules && margin_px >= 0, "a board image needs at least 2 pixels a module");
   const BoardRect e = AprilGridExtent(pattern);
-  const double ppu = pixels_per_module * kModules / pattern.spacing;
   const int w = static_cast<int>(std::ceil((e.x1 - e.x0) * ppu)) + 2 * margin_px;
   const int h = static_cast<int>(std::ceil((e.y1 - e.y0) * ppu)) + 2 * margin_px;
   Require(static_cast<double>(w) * h <= 4e8, "the board image would be too large");

@@ -41,10 +41,11 @@ BoardRect AprilGridExtent(const Pattern& pattern);
 // options.min_corners corners.
 Detection DetectAprilGrid(const cv::Mat& grey, const Pattern& pattern, const DetectorOptions& options);
 
-// The board as an 8-bit image as printed (y up: tag 0 bottom left), `pixels_per_module`
-// pixels a module of a tag (a tag is 10 modules), with a white margin of `margin_px`
-// around the black parts. Edges that fall inside a pixel are shaded by the area covered.
-cv::Mat DrawAprilGrid(const Pattern& pattern, int pixels_per_module, int margin_px);
+// The board as an 8-bit image as printed (y up: tag 0 bottom left), `pixels_per_unit`
+// pixels a unit of the pattern, with a white margin of `margin_px` around the black parts.
+// Edges that fall inside a pixel are shaded by the area covered (at 10 pixels a tag's
+// module or more, whole modules are not needed for an exact scale).
+cv::Mat DrawAprilGrid(const Pattern& pattern, double pixels_per_unit, int margin_px);
 
 // The board as SVG, in the pattern's unit (mm, cm, in as such; other units as mm), a
 // margin of one tag.

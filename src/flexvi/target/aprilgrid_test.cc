@@ -164,8 +164,8 @@ TEST(AprilGridTest, CalibrationFromPartialViewsRecoversTheCamera) {
 TEST(AprilGridTest, BoardImageAndSvg) {
   const Pattern p = Pattern::Parse(kGrid);
   const int ppm = 6, margin = 60;  // 60 pixels a tag, gaps of 18
-  const cv::Mat image = DrawAprilGrid(p, ppm, margin);
   const double ppu = ppm * 10 / 25.0, gap = 0.3 * 25;
+  const cv::Mat image = DrawAprilGrid(p, ppu, margin);
   const int w = static_cast<int>(std::lround((6 * 25 + 7 * gap) * ppu)) + 2 * margin;
   ASSERT_EQ(image.cols, w);
   ASSERT_EQ(image.rows, w);
