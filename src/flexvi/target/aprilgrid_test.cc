@@ -8,6 +8,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include <map>
+
+#include <opencv2/aruco.hpp>
+
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/core/error.h"
 #include "flexvi/synth/render.h"
@@ -113,6 +117,50 @@ TEST(AprilGridTest, CornersMatchRenderedTruthOnPartialViews) {
   EXPECT_LT(mean_with, 0.05);
   EXPECT_LT(worst, 0.5);
   EXPECT_LT(mean_with, mean_without);
+}
+
+// The same tags by OpenCV's aruco module (DICT_APRILTAG_36h11, markerBorderBits 2, its
+// cornerSubPix refinement), on the corners both kept, against the rendered truth.
+TEST(AprilGridTest, CornersAgainstOpenCVsArucoOnTheSameImages) {
+  const RenderedSet set = Render(16, 5, 0.3);
+  const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_APRILTAG_36h11);
+  const auto params = cv::aruco::DetectorParameters::create();
+  params->markerBorderBits = 2;
+  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<double> ours, theirs;
+  int tags_cv = 0, tags_ours = 0;
+  for (size_t v = 0; v < set.images.size(); ++v) {
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(set.images[v], dict, corners, ids, params);
+    const Detection d = DetectInImage(set.images[v], set.pattern, {});
+    std::map<int, Eigen::Vector2d> by_id;
+    for (size_t k = 0; k < d.ids.size(); ++k) by_id[d.ids[k]] = d.points[k];
+    tags_ours += static_cast<int>(d.ids.size()) / 4;
+    for (size_t i = 0; i < ids.size(); ++i) {
+      if (ids[i] >= 36) continue;
+      ++tags_cv;
+      // OpenCV's corner 0 is, on these tags, the bottom-right one of the upright tag
+      // (AprilTag's drawing), then clockwise: Kalibr's b + 1, b, b + 12, b + 13.
+      const int b = (ids[i] / 6) * 24 + (ids[i] % 6) * 2;
+      const int id[4] = {b + 1, b, b + 12, b + 13};
+      for (int k = 0; k < 4; ++k) {
+        if (!by_id.count(id[k])) continue;
+        const Eigen::Vector2d& t = set.truth[v][id[k]];
+        theirs.push_back((Eigen::Vector2d(corners[i][k].x, corners[i][k].y) - t).norm());
+        ours.push_back((by_id[id[k]] - t).norm());
+      }
+    }
+  }
+  ASSERT_GT(ours.size(), 1000u);
+  const auto mean = [](const std::vector<double>& e) { double s = 0; for (double x : e) s += x; return s / e.size(); };
+  const auto median = [](std::vector<double> e) { std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end()); return e[e.size() / 2]; };
+  std::printf("AprilGrid tags: OpenCV's aruco found %d, ours %d; on %zu corners both kept, error against truth: "
+              "OpenCV mean %.4f px (median %.4f), ours mean %.4f px (median %.4f)\n",
+              tags_cv, tags_ours, ours.size(), mean(theirs), median(theirs), mean(ours), median(ours));
+  RecordProperty("opencv_px", std::to_string(mean(theirs)));
+  EXPECT_LT(mean(ours), mean(theirs));
+  EXPECT_LT(median(ours), median(theirs));
 }
 
 // A whole board in view: every one of its 144 corners.
