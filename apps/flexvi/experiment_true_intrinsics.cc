@@ -80,9 +80,11 @@ void Run(const TrueIntrinsicsArgs& a) {
   const auto progress = [](size_t d, size_t t) { Progress("subset calibrations", d, t); };
   const TrueIntrinsicsResult r = EstimateTrueIntrinsics(views, w, h, o, progress);
   for (const auto& f : r.failures) Info("failed " + f);
-  // The single calibration on all images, with its analytic uncertainty, for comparison.
+  // The single calibration on all images, with its analytic uncertainty (the covariance:
+  // a bootstrap of every view would cost more than the runs), for comparison.
   MonoCalibrationOptions all_options = o.calibration;
   all_options.compute_std_dev = true;
+  all_options.std_dev_options.method = StdDevMethod::kCovariance;
   all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
   const MonoCalibrationResult all = CalibrateCamera(views, w, h, all_options);
   // The model decides the numbers: on boards that bow, the flat model's focal length and
@@ -91,7 +93,11 @@ void Run(const TrueIntrinsicsArgs& a) {
   const std::string model = a.full_model ? "default (board bow + corner rejection, as calibrate camera)"
                                          : "OpenCV (flat board, no corner rejection: the 2014 method)";
   MonoCalibrationResult default_all;
-  if (!a.full_model) default_all = CalibrateCamera(views, w, h, MonoCalibrationOptions());
+  if (!a.full_model) {
+    MonoCalibrationOptions default_options;
+    default_options.std_dev_options.method = StdDevMethod::kCovariance;
+    default_all = CalibrateCamera(views, w, h, default_options);
+  }
   std::vector<double> mean_std_dev;
   for (int c = 1; c < kTrueIntrinsicsColumns; ++c) mean_std_dev.push_back(r.fits[c].std_of_mean);
   const std::string& std_dev_method = r.std_of_mean_method;
@@ -118,7 +124,8 @@ void Run(const TrueIntrinsicsArgs& a) {
                   {"runs_failed", r.failures.size()},
                   {"rejection_rounds", r.rounds},
                   {"parameters", params},
-                  {"all_images", all_json}};
+                  {"all_images", all_json},
+                  {"all_images_std_dev_method", "covariance at the optimum (sigma^2 (J^T J)^-1)"}};
   if (!a.full_model) {
     json d = json::object();
     for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
