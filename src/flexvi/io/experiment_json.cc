@@ -37,6 +37,7 @@ json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e) {
                   {"rejection_rounds", r.rounds},
                   {"parameters", params},
                   {"all_images", all_json},
+                  {"all_images_std_dev_method", e.all_images.std_dev_method},
                   {"unit", e.pattern.unit}};
   if (e.default_all) {
     json d = json::object();

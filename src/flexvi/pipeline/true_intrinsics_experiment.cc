@@ -69,6 +69,8 @@ TrueIntrinsicsExperiment RunTrueIntrinsicsExperiment(const Pattern& pattern, con
   // The single calibration on all images, with its analytic uncertainty, for comparison.
   MonoCalibrationOptions all_options = o.calibration;
   all_options.compute_std_dev = true;
+  // The bootstrap's std devs, as calibrate camera's: the covariance's are 2-5x too small on
+  // real images (docs/uncertainty.md). They cost about 5 CPU seconds on 120 views.
   all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
   e.all_images = CalibrateCamera(views, width, height, all_options);
   // The model decides the numbers: on boards that bow, the flat model's focal length and
