@@ -17,10 +17,20 @@ struct ClientArgs {
   double timeout_s = 30;
   double wait_s = 0;
   std::string output;
+  std::string server_key;
+  std::string curve_secret;
   std::vector<std::string> fields;
 };
 
 void Run(const ClientArgs& a) {
+  Require(a.server_key.empty() == a.curve_secret.empty(),
+          "--server-key and --curve-secret go together: the service's public key and this client's key pair");
+  std::unique_ptr<ClientCurveKeys> keys;
+  if (!a.server_key.empty()) {
+    keys = std::make_unique<ClientCurveKeys>();
+    keys->server_public_key = ReadCurvePublicFile(a.server_key);
+    keys->client = ReadCurveSecretFile(a.curve_secret);
+  }
   OutputSet outputs;
   if (!a.output.empty()) outputs.AddFile(a.output);
   nlohmann::json request = {{"op", a.op}};
@@ -35,11 +45,11 @@ void Run(const ClientArgs& a) {
       request[f.substr(0, eq)] = f.substr(eq + 1);
     }
   }
-  nlohmann::json reply = ServiceRequest(a.server, request, a.timeout_s);
+  nlohmann::json reply = ServiceRequest(a.server, request, a.timeout_s, keys.get());
   Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));
   if (a.wait_s > 0 && a.op == "calibrate") {
     Info("job " + std::to_string(reply["job"].get<int64_t>()) + " queued; waiting");
-    reply = WaitForJob(a.server, reply["job"].get<int64_t>(), a.wait_s);
+    reply = WaitForJob(a.server, reply["job"].get<int64_t>(), a.wait_s, keys.get());
     Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));
     const std::string state = reply["state"].get<std::string>();
     Require(state == "done", "job " + std::to_string(reply["job"].get<int64_t>()) + " " + state +
@@ -68,6 +78,9 @@ void AddClient(CLI::App* app) {
   cmd->add_option("--wait", args->wait_s, "calibrate: wait up to this many seconds for the job to finish")
       ->check(CLI::Range(0.0, 86400.0));
   cmd->add_option("-o,--output", args->output, "export: write the reply's text to this file");
+  cmd->add_option("--server-key", args->server_key, "CURVE: the service's public key file (its PREFIX.key)");
+  cmd->add_option("--curve-secret", args->curve_secret,
+                  "CURVE: this client's key pair (PREFIX.key_secret; its public key in the service's --authorized-keys)");
   cmd->callback([args]() { Run(*args); });
 }
 

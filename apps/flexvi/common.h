@@ -96,6 +96,7 @@ void AddSynthHandEye(CLI::App* synth);
 void AddDemo(CLI::App* app);
 void AddServe(CLI::App* app);
 void AddClient(CLI::App* app);
+void AddKeygen(CLI::App* app);
 void AddBoard(CLI::App* app);
 void AddReport(CLI::App* app);
 void AddCompare(CLI::App* compare);

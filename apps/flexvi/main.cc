@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddDemo(&app);
   flexvi::app::AddServe(&app);
   flexvi::app::AddClient(&app);
+  flexvi::app::AddKeygen(&app);
   flexvi::app::AddBoard(&app);
   flexvi::app::AddReport(&app);
   auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);

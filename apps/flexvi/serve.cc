@@ -1,10 +1,14 @@
 // flexvi serve: the calibration service (docs/service.md). Parses its flags and prints the
 // log; the service itself is src/flexvi/service.
+#include <csignal>
 #include <atomic>
 #include <cstdio>
+#include <chrono>
 #include <memory>
+#include <thread>
 
 #include "common.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/service/service.h"
 #include "flexvi/target/detect.h"
 
@@ -12,28 +16,61 @@ namespace flexvi::app {
 
 namespace {
 
+std::atomic<int> g_stop_signal{0};
+
+void OnStopSignal(int signal) { g_stop_signal = signal; }
+
 struct ServeArgs {
   ServeOptions options;
   std::string cache_dir;
   bool no_cache = false;
   int64_t max_request_bytes = ServeOptions().max_request_bytes;
+  double shutdown_grace_s = 10;
 };
+
+void Log(const std::string& line) {
+  std::fprintf(stderr, "%s\n", line.c_str());
+  std::fflush(stderr);
+}
 
 void Run(ServeArgs a) {
   a.options.cache_dir = a.no_cache ? "" : (a.cache_dir.empty() ? DefaultCacheDir() : a.cache_dir);
   a.options.max_request_bytes = static_cast<size_t>(a.max_request_bytes);
   Service service(a.options);
-  std::fprintf(stderr, "flexvi: serving %s (registry %s, schema %d; %d unfinished jobs of an earlier run marked interrupted)\n",
-               a.options.bind.c_str(), a.options.db.c_str(), service.registry().SchemaVersion(),
-               service.interrupted_at_start());
-  std::fflush(stderr);
-  // Runs until a signal ends the process (SIGINT, SIGTERM: exit 128 + signal; the registry
-  // stays consistent, and running jobs are reported interrupted at the next start).
+  // SIGTERM (systemd's stop), SIGINT and SIGHUP: stop answering, let running jobs finish for
+  // --shutdown-grace seconds, mark the rest interrupted, exit 0.
+  // (main() blocks these signals in every thread and takes them on one: core/output_set.h.)
+  SetInterruptHandler(OnStopSignal);
+  char line[600];
+  std::snprintf(line, sizeof(line),
+                "flexvi: serving %s (registry %s, schema %d; %d unfinished jobs of an earlier run marked interrupted; %s)",
+                a.options.bind.c_str(), a.options.db.c_str(), service.registry().SchemaVersion(),
+                service.interrupted_at_start(),
+                a.options.curve_secret_file.empty() ? "no encryption: loopback only" : "CURVE, authorized keys only");
+  Log(line);
   std::atomic<bool> stop{false};
-  service.Serve(stop, [](const std::string& line) {
-    std::fprintf(stderr, "%s\n", line.c_str());
-    std::fflush(stderr);
+  std::thread watcher([&] {
+    while (g_stop_signal.load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stop = true;
   });
+  try {
+    service.Serve(stop, Log);
+  } catch (...) {
+    g_stop_signal = -1;
+    watcher.join();
+    throw;
+  }
+  watcher.join();
+  const int signal = g_stop_signal.load();
+  std::snprintf(line, sizeof(line), "flexvi: %s: stopping; running jobs may finish for %g s",
+                signal == SIGTERM ? "SIGTERM" : signal == SIGINT ? "SIGINT" : signal == SIGHUP ? "SIGHUP" : "stop", a.shutdown_grace_s);
+  Log(line);
+  const ShutdownSummary s = service.Shutdown(a.shutdown_grace_s);
+  std::snprintf(line, sizeof(line),
+                "flexvi: stopped: %d running jobs ended in the grace period, %d interrupted, %d queued jobs marked "
+                "interrupted",
+                s.finished, s.interrupted_running, s.interrupted_queued);
+  Log(line);
 }
 
 }  // namespace
@@ -41,7 +78,11 @@ void Run(ServeArgs a) {
 void AddServe(CLI::App* app) {
   auto args = std::make_shared<ServeArgs>();
   auto* cmd = app->add_subcommand("serve", "the calibration service: JSON over ZeroMQ, a registry of versions");
-  cmd->add_option("--bind", args->options.bind, "ZeroMQ address: tcp on loopback, or ipc://PATH")->capture_default_str();
+  cmd->set_config("--config", "", "read options from this file (NAME = VALUE lines, the long option names; "
+                                  "packaging/flexvi-serve.conf)");
+  cmd->add_option("--bind", args->options.bind,
+                  "ZeroMQ address: tcp on loopback, or ipc://PATH; any address with --curve-secret")
+      ->capture_default_str();
   cmd->add_option("--db", args->options.db, "registry (SQLite file; created when absent)")->required();
   cmd->add_option("--image-root", args->options.image_roots,
                   "folder whose files calibrations may read (repeatable); none: no files are read");
@@ -51,6 +92,22 @@ void AddServe(CLI::App* app) {
       ->check(CLI::Range(0, 256))->capture_default_str();
   cmd->add_option("--max-request-bytes", args->max_request_bytes, "larger requests get an error reply")
       ->check(CLI::Range(int64_t{1024}, int64_t{64} << 20))->capture_default_str();
+  cmd->add_option("--curve-secret", args->options.curve_secret_file,
+                  "the service's CURVE key pair (PREFIX.key_secret from flexvi keygen): encrypt, authenticate clients");
+  cmd->add_option("--authorized-keys", args->options.authorized_keys,
+                  "with --curve-secret: the clients' public keys (a file, one a line, or a folder of *.key files)");
+  cmd->add_option("--client-queue", args->options.client_queue,
+                  "requests of one client waiting to be answered; more get a busy reply")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--max-client-jobs", args->options.max_client_jobs,
+                  "calibrations of one client queued or running; more get a busy reply")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--max-queued-jobs", args->options.max_queued_jobs,
+                  "calibrations waiting for a worker, all clients; more get a busy reply")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--shutdown-grace", args->shutdown_grace_s,
+                  "on SIGTERM: seconds running jobs may take to finish before they are interrupted")
+      ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
   cmd->add_option("--cache", args->cache_dir, "detection cache folder (default ~/.cache/flexvi)");
   cmd->add_flag("--no-cache", args->no_cache, "detect every image again");
   cmd->callback([args]() { Run(*args); });

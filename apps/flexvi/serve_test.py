@@ -6,13 +6,17 @@ restart, reports the job interrupted and keeps the finished version; integrity_c
 
 Run: FLEXVI=build/bin/flexvi /usr/bin/python3 -m pytest -q apps/flexvi/serve_test.py
 """
+import importlib.util
 import json
 import os
 import signal
 import socket
 import sqlite3
+import stat
 import subprocess
+import sys
 import tempfile
+import threading
 import time
 
 import pytest
@@ -20,6 +24,19 @@ import zmq
 
 FLEXVI = os.environ.get("FLEXVI", "build/bin/flexvi")
 PATTERN = "chessboard:9x7:20"
+SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def load_source_module(name, relative_path):
+    """A module of the repository by its path (the Python client needs no compiled flexvi)."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(SOURCE, relative_path))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+serve_load = load_source_module("serve_load", "bench/serve_load.py")
+service_client = load_source_module("service_client", "python/flexvi/service_client.py")
 
 
 def free_port():
@@ -66,14 +83,18 @@ class Client:
 
 
 class Server:
-    def __init__(self, tmp, db, port):
+    def __init__(self, tmp, db, port, *extra):
         self.address = "tcp://127.0.0.1:%d" % port
         self.log_path = os.path.join(tmp, "serve_%d.log" % time.monotonic_ns())
         self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen(
             [FLEXVI, "serve", "--bind", self.address, "--db", db, "--image-root", os.path.join(tmp, "root"),
-             "--no-cache", "--workers", "2", "--job-threads", "1"],
+             "--no-cache", "--workers", "2", "--job-threads", "1"] + list(extra),
             stdout=self.log, stderr=subprocess.STDOUT)
+
+    def log_text(self):
+        self.log.flush()
+        return open(self.log_path).read()
 
     def wait_ready(self, client, timeout=30.0):
         deadline = time.monotonic() + timeout
@@ -136,7 +157,7 @@ def test_non_loopback_bind_is_refused(env):
     assert r.returncode == 2, r
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("flexvi: error: --bind tcp://0.0.0.0:"), r.stderr
-    assert "not a loopback address" in lines[0] and "CURVE" in lines[0], r.stderr
+    assert "not a loopback address" in lines[0] and "--curve-secret" in lines[0], r.stderr
     assert not os.path.exists(env["db"] + ".x")
 
 
@@ -261,7 +282,7 @@ def client_cli(*args, timeout=300):
 def test_command_line_client_and_a_flooding_client(env):
     tmp, ctx = env["tmp"], env["ctx"]
     truth = json.load(open(os.path.join(tmp, "root", "set", "ground_truth.json")))
-    server = Server(tmp, os.path.join(tmp, "client.sqlite"), free_port())
+    server = Server(tmp, os.path.join(tmp, "client.sqlite"), free_port(), "--client-queue", "8")
     client = Client(ctx, server.address)
     try:
         server.wait_ready(client)
@@ -284,23 +305,408 @@ def test_command_line_client_and_a_flooding_client(env):
         r = client_cli("ping", "--server", "tcp://127.0.0.1:%d" % free_port(), "--timeout", "1")
         assert r.returncode == 2 and "no reply from" in r.stderr and "within 1 s" in r.stderr, r
 
-        # One client floods (3,000 requests sent without reading a reply); another is still served.
+        # One client floods (3,000 requests sent without reading a reply): beyond its queue of 8
+        # it gets `busy` replies at once; another client is served meanwhile, never busy.
         flood = Client(ctx, server.address)
         n = 3000
         for i in range(n):
             flood.sock.send_multipart([b"", json.dumps({"version": 1, "op": "ping", "id": i}).encode()])
-        t0 = time.monotonic()
-        assert client.call(op="ping", timeout=10)["ok"]
-        other = time.monotonic() - t0
-        got = set()
+        others = []
+        for _ in range(20):
+            t0 = time.monotonic()
+            r = client.call(op="ping", timeout=10)
+            others.append(time.monotonic() - t0)
+            assert r["ok"] is True and "busy" not in r, r
+        replies = {}
         deadline = time.monotonic() + 60
-        while len(got) < n and time.monotonic() < deadline:
+        while len(replies) < n and time.monotonic() < deadline:
             if flood.sock.poll(1000):
-                got.add(json.loads(flood.sock.recv_multipart()[-1])["id"])
+                r = json.loads(flood.sock.recv_multipart()[-1])
+                replies[r["id"]] = r
         flood.close()
-        print("flood: %d of %d answered; another client's ping meanwhile %.1f ms" % (len(got), n, 1000 * other))
-        assert len(got) == n
+        busy = [r for r in replies.values() if r.get("busy")]
+        served = [r for r in replies.values() if r.get("ok") is True]
+        print("flood: %d of %d answered, %d served, %d busy; another client's 20 pings meanwhile: max %.1f ms" % (
+            len(replies), n, len(served), len(busy), 1000 * max(others)))
+        assert len(replies) == n and len(busy) + len(served) == n
+        assert busy and served, (len(busy), len(served))
+        assert all(r["ok"] is False and r["retry_after_ms"] == 200 and
+                   r["error"].startswith("busy: this client has 8 requests waiting") for r in busy), busy[0]
+        assert server.proc.poll() is None
+        assert " op=? ms=" in server.log_text() and " busy\n" in server.log_text()
+    finally:
+        client.close()
+        server.stop()
+
+
+def curve_socket(ctx, address, server_public=None, public=None, secret=None):
+    """A DEALER with CURVE keys (pyzmq's own CURVE client) or, without keys, plain."""
+    sock = ctx.socket(zmq.DEALER)
+    sock.setsockopt(zmq.LINGER, 0)
+    if server_public:
+        sock.curve_serverkey = server_public.encode()
+        sock.curve_publickey = public.encode()
+        sock.curve_secretkey = secret.encode()
+    sock.connect(address)
+    return sock
+
+
+def ping_over(sock, timeout):
+    sock.send_multipart([b"", b'{"version": 1, "op": "ping", "id": "p"}'])
+    if not sock.poll(int(timeout * 1000)):
+        return None
+    return json.loads(sock.recv_multipart()[-1])
+
+
+def key_field(path, field):
+    for line in open(path):
+        if line.startswith(field + " = "):
+            return line.split(" = ", 1)[1].strip()
+    raise AssertionError("no %s in %s" % (field, path))
+
+
+def test_curve_serves_authorized_keys_only(env):
+    tmp, ctx = env["tmp"], env["ctx"]
+    assert zmq.has("curve"), "Debian's libzmq5 has CURVE"
+    keys = os.path.join(tmp, "keys")
+    os.makedirs(os.path.join(keys, "clients"))
+    for name in ("server", "clients/robot1", "intruder"):
+        r = subprocess.run([FLEXVI, "keygen", os.path.join(keys, name)], capture_output=True, text=True)
+        assert r.returncode == 0, r
+    secret = os.path.join(keys, "server.key_secret")
+    assert stat.S_IMODE(os.stat(secret).st_mode) == 0o600
+    assert stat.S_IMODE(os.stat(os.path.join(keys, "server.key")).st_mode) == 0o644
+    before = open(secret).read()
+    r = subprocess.run([FLEXVI, "keygen", os.path.join(keys, "server")], capture_output=True, text=True)
+    assert r.returncode == 2 and "exists: keys are never overwritten" in r.stderr, r
+    assert open(secret).read() == before
+    # The keys are ZeroMQ's: pyzmq derives the same public key from the secret one.
+    assert zmq.curve_public(key_field(secret, "secret-key").encode()).decode() == key_field(secret, "public-key")
+
+    # CURVE forced on a loopback bind (the sandbox's only safe address); a non-loopback bind
+    # with the same keys is accepted by the same check (ServiceTest.ANonLoopbackBindNeedsCurveAndKeys).
+    server = Server(tmp, os.path.join(tmp, "curve.sqlite"), free_port(), "--curve-secret", secret,
+                    "--authorized-keys", os.path.join(keys, "clients"))
+    server_public = key_field(os.path.join(keys, "server.key"), "public-key")
+    robot = os.path.join(keys, "clients", "robot1.key_secret")
+    intruder = os.path.join(keys, "intruder.key_secret")
+    try:
+        good = curve_socket(ctx, server.address, server_public, key_field(robot, "public-key"),
+                            key_field(robot, "secret-key"))
+        deadline = time.monotonic() + 30
+        pong = None
+        while pong is None and time.monotonic() < deadline:
+            assert server.proc.poll() is None, server.log_text()
+            pong = ping_over(good, 1.0)
+        assert pong and pong["ok"] is True, pong
+        # An unknown key, and a client without encryption: no reply, and the service goes on.
+        bad = curve_socket(ctx, server.address, server_public, key_field(intruder, "public-key"),
+                           key_field(intruder, "secret-key"))
+        plain = curve_socket(ctx, server.address)
+        assert ping_over(bad, 2.0) is None
+        assert ping_over(plain, 2.0) is None
+        # A client that has the right public key but a forged secret: refused too.
+        forged = curve_socket(ctx, server.address, server_public, key_field(robot, "public-key"),
+                              zmq.curve_keypair()[1].decode())
+        assert ping_over(forged, 2.0) is None
+        for sock in (bad, plain, forged):
+            sock.close()
+        assert server.proc.poll() is None
+        assert ping_over(good, 5.0)["ok"] is True
+        good.close()
+        log = server.log_text()
+        assert "client=key:robot1 op=ping" in log, log
+        assert "refused: CURVE key %s is not in --authorized-keys" % key_field(intruder, "public-key") in log, log
+
+        # flexvi client with keys, and without.
+        r = client_cli("ping", "--server", server.address, "--server-key", os.path.join(keys, "server.key"),
+                       "--curve-secret", robot)
+        assert r.returncode == 0 and json.loads(r.stdout)["ok"] is True, r
+        r = client_cli("ping", "--server", server.address, "--timeout", "1")
+        assert r.returncode == 2 and "no reply from" in r.stderr and "CURVE" in r.stderr, r
+        # The Python client module with keys.
+        with service_client.Client(server.address, server_key=os.path.join(keys, "server.key"),
+                                   curve_secret=robot) as c:
+            assert c.ping()["ok"] is True
+        with service_client.Client(server.address, timeout=1.0, server_key=os.path.join(keys, "server.key"),
+                                   curve_secret=intruder) as c:
+            with pytest.raises(service_client.ServiceError, match="no reply"):
+                c.ping()
+    finally:
+        server.stop()
+    # Bad key configurations: one line, exit 2, nothing bound or created.
+    os.chmod(secret, 0o644)
+    r = subprocess.run([FLEXVI, "serve", "--db", os.path.join(tmp, "k.sqlite"), "--curve-secret", secret,
+                        "--authorized-keys", os.path.join(keys, "clients")], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        "flexvi: error: the secret key file %s is readable by others (mode 0644): chmod 600 %s" % (secret, secret)], r
+    os.chmod(secret, 0o600)
+    r = subprocess.run([FLEXVI, "serve", "--db", os.path.join(tmp, "k.sqlite"), "--bind", "tcp://0.0.0.0:1",
+                        "--curve-secret", secret], capture_output=True, text=True)
+    assert r.returncode == 2 and "--curve-secret needs --authorized-keys" in r.stderr, r
+
+
+def wait_job(client, job, timeout=300.0):
+    return wait_state(client, job, ("done", "failed", "cancelled", "interrupted"), timeout)
+
+
+def test_load_many_clients_with_calibrations(env):
+    """20 clients, 1,000 requests in all (5 of them send 2 calibrations each), at once: every
+    request answered with ok; every calibration recovers the rendered camera. Timing is
+    bench/serve_load.py's (docs/benchmarks.md), not asserted here."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    truth = json.load(open(os.path.join(tmp, "root", "set", "ground_truth.json")))
+    server = Server(tmp, os.path.join(tmp, "load.sqlite"), free_port())
+    client = Client(ctx, server.address)
+    try:
+        server.wait_ready(client)
+        request = {"op": "calibrate", "kind": "camera", "device": "load/cam", "pattern": PATTERN,
+                   "images": os.path.join(tmp, "root", "set", "*.png"), "options": {"std_dev_method": "covariance"}}
+        r = serve_load.run_load(ctx, server.address, clients=20, requests_per_client=50, calibrate_clients=5,
+                                calibrations_per_client=2, calibrate_request=request, timeout=60)
+        assert r["sent"] == 1000 and r["answered"] == 1000 and r["wrong"] == [], r["wrong"][:5]
+        assert len(r["jobs"]) == 10 and len(set(r["jobs"])) == 10
+        pings = sorted(r["ping_s"])
+        print("load: 1000 requests in %.1f s; %d pings, median %.1f ms, p99 %.1f ms" % (
+            r["seconds"], len(pings), 1000 * serve_load.percentile(pings, 50), 1000 * serve_load.percentile(pings, 99)))
+        for job in r["jobs"]:
+            done = wait_job(client, job)
+            assert done["state"] == "done", done
+            cam = done["calibration"]["result"]["camera"]
+            for k in ("fx", "fy", "cx", "cy"):
+                assert abs(cam[k] - truth["intrinsics"][k]) < 5, (job, k, cam[k])
+        hist = client.call(op="history", device="load/cam")
+        assert len(hist["versions"]) == 10, hist
         assert server.proc.poll() is None
     finally:
         client.close()
         server.stop()
+
+
+def test_sigterm_interrupts_running_jobs_and_exits_0(env):
+    tmp, ctx = env["tmp"], env["ctx"]
+    db = os.path.join(tmp, "term.sqlite")
+    port = free_port()
+    server = Server(tmp, db, port, "--workers", "1", "--shutdown-grace", "1")
+    client = Client(ctx, server.address)
+    try:
+        server.wait_ready(client)
+        quick = client.call(**camera_request(tmp, device="term/cam", std_dev_method="covariance"))["job"]
+        assert wait_job(client, quick)["state"] == "done"
+        long_job = client.call(**camera_request(tmp, device="term/cam", bootstrap_samples=100000))["job"]
+        queued = client.call(**camera_request(tmp, device="term/cam"))["job"]
+        wait_state(client, long_job, ("running",), timeout=60)
+        t0 = time.monotonic()
+        server.proc.send_signal(signal.SIGTERM)
+        rc = server.proc.wait(60)
+        took = time.monotonic() - t0
+        assert rc == 0, (rc, server.log_text())
+        log = server.log_text()
+        assert "flexvi: SIGTERM: stopping; running jobs may finish for 1 s" in log, log
+        assert "0 running jobs ended in the grace period, 1 interrupted, 1 queued jobs marked interrupted" in log, log
+        print("SIGTERM with a job running: exit 0 after %.1f s" % took)
+    finally:
+        server.stop()
+    con = sqlite3.connect(db)
+    states = dict(con.execute("SELECT id, state FROM jobs"))
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    con.close()
+    assert states == {quick: "done", long_job: "interrupted", queued: "interrupted"}, states
+    # The next start has nothing left to mark, and keeps the finished version.
+    server = Server(tmp, db, port)
+    try:
+        server.wait_ready(client)
+        assert "0 unfinished jobs of an earlier run marked interrupted" in server.log_text()
+        assert client.call(op="current", device="term/cam")["calibration"]["job"] == quick
+    finally:
+        client.close()
+        server.stop()
+
+
+@pytest.fixture
+def small_disk(env):
+    """A 3 MiB tmpfs (root only; skipped elsewhere)."""
+    mount_point = os.path.join(env["tmp"], "small_disk")
+    os.makedirs(mount_point, exist_ok=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", mount_point], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here (%s): the full-disk test needs root" % r.stderr.strip())
+    try:
+        yield mount_point
+    finally:
+        subprocess.run(["umount", "-l", mount_point])
+
+
+def fill(path):
+    """Writes to `path` until the disk is full."""
+    with open(path, "wb") as f:
+        try:
+            while True:
+                f.write(b"\0" * 65536)
+                f.flush()
+        except OSError:
+            pass
+
+
+def test_full_disk_and_read_only_registry_give_clear_errors(env, small_disk):
+    tmp, ctx = env["tmp"], env["ctx"]
+    db = os.path.join(small_disk, "cell.sqlite")
+    port = free_port()
+    server = Server(tmp, db, port)
+    client = Client(ctx, server.address)
+    filler = os.path.join(small_disk, "filler")
+    try:
+        server.wait_ready(client)
+        fill(filler)
+        # A request that writes: an error reply naming the full disk; the service goes on.
+        errors = []
+        for _ in range(3):
+            r = client.call(**camera_request(tmp, device="disk/cam", std_dev_method="covariance"))
+            errors.append(r)
+            if not r["ok"]:
+                break
+        assert errors[-1]["ok"] is False, errors
+        assert "the disk holding the registry %s is full" % db in errors[-1]["error"], errors[-1]
+        assert "\n" not in errors[-1]["error"]
+        assert client.call(op="ping")["ok"] is True
+        assert client.call(op="history", device="disk/cam")["ok"] is True
+        # Room again: served as before.
+        os.remove(filler)
+        for r in errors[:-1]:  # jobs accepted before the disk filled up
+            wait_job(client, r["job"])
+        job = client.call(**camera_request(tmp, device="disk/cam", std_dev_method="covariance"))
+        assert job["ok"], job
+        assert wait_job(client, job["job"])["state"] == "done"
+        assert server.proc.poll() is None
+    finally:
+        client.close()
+        server.stop()
+    con = sqlite3.connect(db)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    con.close()
+    # A registry on read-only media: one line, exit 2.
+    r = subprocess.run(["mount", "-o", "remount,ro", small_disk], capture_output=True, text=True)
+    assert r.returncode == 0, r
+    r = subprocess.run([FLEXVI, "serve", "--bind", "tcp://127.0.0.1:%d" % free_port(), "--db", db],
+                       capture_output=True, text=True, timeout=30)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "read-only" in lines[0] and db in lines[0], r
+
+
+def test_python_client_calibration_lands_in_the_registry(env):
+    tmp = env["tmp"]
+    truth = json.load(open(os.path.join(tmp, "root", "set", "ground_truth.json")))
+    db = os.path.join(tmp, "python.sqlite")
+    server = Server(tmp, db, free_port())
+    try:
+        with service_client.Client(server.address, timeout=5.0) as c:
+            deadline = time.monotonic() + 30
+            while True:
+                try:
+                    c.ping()
+                    break
+                except service_client.ServiceError:
+                    assert time.monotonic() < deadline and server.proc.poll() is None, server.log_text()
+            job = c.calibrate(kind="camera", device="py/cam", images=os.path.join(tmp, "root", "set", "*.png"),
+                              pattern=PATTERN, approve=True, options={"std_dev_method": "covariance"})
+            done = c.wait(job, timeout=300)
+            version = done["calibration"]["version"]
+            assert c.current("py/cam")["version"] == version
+            assert "camera_matrix" in c.export("py/cam", "opencv")
+            with pytest.raises(service_client.ServiceError, match="no job 12345"):
+                c.job(12345)
+    finally:
+        server.stop()
+    # In the registry itself (read with sqlite3, not through the service).
+    con = sqlite3.connect(db)
+    row = con.execute("SELECT device, kind, result_json FROM calibrations WHERE id = ?", (version,)).fetchone()
+    current = con.execute("SELECT current_id FROM devices WHERE device = 'py/cam'").fetchone()
+    con.close()
+    assert row[0] == "py/cam" and row[1] == "camera"
+    cam = json.loads(row[2])["camera"]
+    for k in ("fx", "fy", "cx", "cy"):
+        assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
+    assert current == (version,)
+
+
+def test_config_file_and_the_packaged_example(env):
+    tmp, ctx = env["tmp"], env["ctx"]
+    port = free_port()
+    conf = os.path.join(tmp, "serve.conf")
+    with open(conf, "w") as f:
+        f.write('# test\nbind = "tcp://127.0.0.1:%d"\ndb = "%s"\nimage-root = ["%s"]\nno-cache = true\n'
+                'client-queue = 3\nworkers = 1\n' % (port, os.path.join(tmp, "conf.sqlite"), os.path.join(tmp, "root")))
+    log_path = os.path.join(tmp, "conf.log")
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen([FLEXVI, "serve", "--config", conf], stdout=log, stderr=subprocess.STDOUT)
+    client = Client(ctx, "tcp://127.0.0.1:%d" % port)
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            assert proc.poll() is None, open(log_path).read()
+            try:
+                assert client.call(op="ping", timeout=1.0)["ok"]
+                break
+            except AssertionError:
+                assert time.monotonic() < deadline
+        # client-queue = 3 from the file: a burst of 50 gets busy replies.
+        for i in range(50):
+            client.sock.send_multipart([b"", json.dumps({"version": 1, "op": "ping", "id": "b%d" % i}).encode()])
+        replies = [json.loads(client.sock.recv_multipart()[-1]) for _ in range(50) if client.sock.poll(10000)]
+        assert len(replies) == 50 and any(r.get("busy") for r in replies)
+        assert all("waiting, the limit (--client-queue)" in r["error"] for r in replies if r.get("busy"))
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(30) == 0
+    finally:
+        client.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert "flexvi: serving tcp://127.0.0.1:%d (registry %s" % (port, os.path.join(tmp, "conf.sqlite")) in open(
+        log_path).read()
+    # The packaged example parses (its paths overridden by the command line).
+    example = os.path.join(SOURCE, "packaging", "flexvi-serve.conf")
+    port = free_port()
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen([FLEXVI, "serve", "--config", example, "--bind", "tcp://127.0.0.1:%d" % port,
+                                 "--db", os.path.join(tmp, "example.sqlite"), "--image-root", os.path.join(tmp, "root"),
+                                 "--cache", os.path.join(tmp, "cache")], stdout=log, stderr=subprocess.STDOUT)
+    client = Client(ctx, "tcp://127.0.0.1:%d" % port)
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            assert proc.poll() is None, open(log_path).read()
+            try:
+                assert client.call(op="ping", timeout=1.0)["ok"]
+                break
+            except AssertionError:
+                assert time.monotonic() < deadline
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(30) == 0
+    finally:
+        client.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    r = subprocess.run([FLEXVI, "serve", "--config", os.path.join(tmp, "absent.conf")], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and r.stderr.startswith("flexvi: error:") and len(r.stderr.splitlines()) == 1, r
+
+
+def test_systemd_unit_verifies_and_is_hardened(env):
+    analyze = "/usr/bin/systemd-analyze"
+    if not os.path.exists(analyze):
+        pytest.skip("systemd-analyze is not installed (Debian's systemd): the unit is not checked")
+    unit = open(os.path.join(SOURCE, "packaging", "flexvi.service")).read()
+    assert "ExecStart=/usr/local/bin/flexvi serve --config /etc/flexvi/serve.conf" in unit
+    path = os.path.join(env["tmp"], "flexvi.service")
+    with open(path, "w") as f:  # the binary where this build has it
+        f.write(unit.replace("/usr/local/bin/flexvi", os.path.abspath(FLEXVI)))
+    r = subprocess.run([analyze, "verify", path], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stderr.strip() == "", r
+    r = subprocess.run([analyze, "security", "--offline=yes", path], capture_output=True, text=True, timeout=120)
+    level = [line for line in r.stdout.splitlines() if "Overall exposure level" in line]
+    assert level, r
+    exposure = float(level[0].split(":")[1].split()[0])
+    print("systemd-analyze security: " + level[0].strip())
+    assert exposure < 2.0, level[0]  # systemd's scale: 0 (locked down) to 10 (exposed)

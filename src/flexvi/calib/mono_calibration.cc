@@ -226,6 +226,18 @@ std::unique_ptr<ceres::CostFunction> MakeViewCost(const ViewObservations& v,
       ViewReprojectionCost::Create(std::move(obj), std::move(img), warp, extent, aspect));
 }
 
+// Stops a solve at its next iteration when `interrupted` says so.
+class InterruptCallback : public ceres::IterationCallback {
+ public:
+  explicit InterruptCallback(const std::function<bool()>& interrupted) : interrupted_(interrupted) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return interrupted_ && interrupted_() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::function<bool()>& interrupted_;
+};
+
 struct SolveOutcome {
   int iterations = 0;
   bool converged = true;
@@ -266,8 +278,11 @@ SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibra
   so.gradient_tolerance = o.gradient_tolerance;
   so.parameter_tolerance = o.parameter_tolerance;
   so.logging_type = ceres::SILENT;
+  InterruptCallback interrupt(o.interrupted);
+  if (o.interrupted) so.callbacks.push_back(&interrupt);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  if (o.interrupted && o.interrupted()) throw Error("interrupted");
   Require(summary.IsSolutionUsable(),
           "the calibration solver failed (" + summary.message +
               "): check the pattern size and that the images show the target");
@@ -393,6 +408,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   MonoCalibrationOptions resample = ResampleOptions(o);
   std::atomic<size_t> resamples_done{0};
   ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
+    if (o.interrupted && o.interrupted()) return;
     SolverState copy = s;
     try {
       converged[b] = Solve(views, resample, extent, &copy, counts[b]).converged;
@@ -406,6 +422,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
     const size_t finished = ++resamples_done;
     if (so.progress) so.progress(finished, counts.size());
   });
+  if (o.interrupted && o.interrupted()) throw Error("interrupted");
   std::vector<std::vector<double>> good;
   int not_converged = 0;
   for (size_t b = 0; b < counts.size(); ++b) {

@@ -97,6 +97,10 @@ struct MonoCalibrationOptions {
   int threads = 1;
   bool compute_std_dev = true;       // standard deviations (std_dev_options says how)
   StdDevOptions std_dev_options;
+  // Polled at every solver iteration and bootstrap resample (from worker threads); when
+  // it returns true the calibration stops and throws flexvi::Error("interrupted"). Empty:
+  // never (a service's cancel uses it).
+  std::function<bool()> interrupted;
 
   // The settings under which results are comparable to cv::calibrateCamera's.
   static MonoCalibrationOptions OpenCVCompatible();

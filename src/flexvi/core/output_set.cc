@@ -333,6 +333,12 @@ void OutputSet::Discard() {
   }
 }
 
+namespace {
+std::atomic<void (*)(int)> g_stop_handler{nullptr};
+}  // namespace
+
+void SetInterruptHandler(void (*handler)(int)) { g_stop_handler = handler; }
+
 void RemoveTemporariesOnInterrupt() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -345,7 +351,14 @@ void RemoveTemporariesOnInterrupt() {
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
     std::thread([set] {
       int sig = 0;
-      while (sigwait(&set, &sig) != 0) {
+      bool handled = false;
+      for (;;) {
+        while (sigwait(&set, &sig) != 0) {
+        }
+        void (*handler)(int) = g_stop_handler.load();
+        if (!handler || handled) break;
+        handled = true;  // the first signal stops the program cleanly; a second ends it here
+        handler(sig);
       }
       std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
       for (const auto& path : Registry().paths) {

@@ -69,6 +69,12 @@ class OutputSet {
 // line on stderr and end the process with exit code 128 + the signal.
 void RemoveTemporariesOnInterrupt();
 
+// For a program that stops cleanly on a signal (flexvi serve): with a handler set, the
+// first SIGINT, SIGTERM or SIGHUP calls handler(signal) on the signal thread (an ordinary
+// thread, not a signal handler) and the program goes on; a second one ends it as above.
+// nullptr restores the default.
+void SetInterruptHandler(void (*handler)(int));
+
 // Throws flexvi::Error unless `path` may be written as an output file: its folder exists
 // and is writable, and it is absent or a regular file (never a link, FIFO or device).
 void CheckOutputFile(const std::string& path);

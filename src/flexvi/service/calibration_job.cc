@@ -237,6 +237,11 @@ CalibrationRecord RunCamera(const json& request, const ImageRoots& roots, const 
   c.detector.cache_dir = context.cache_dir;
   c.detector.threads = context.threads;
   c.mono.std_dev_options.threads = context.threads;
+  // Cancel and shutdown reach into the solve: its next iteration, its next resample.
+  if (context.cancel) c.mono.interrupted = [cancel = context.cancel] { return cancel->load(); };
+  c.mono.std_dev_options.progress = [&context](size_t done, size_t total) {
+    if (context.progress) context.progress("bootstrap", done, total);
+  };
   roots.RequireInsideLexically(c.images, "images");
   const std::vector<std::string> files = ExpandImageSet(c.images);
   for (const auto& f : files) roots.RequireInside(f, "image");

@@ -15,7 +15,7 @@ using nlohmann::json;
 
 namespace flexvi {
 
-json ServiceRequest(const std::string& server, json request, double timeout_s) {
+json ServiceRequest(const std::string& server, json request, double timeout_s, const ClientCurveKeys* keys) {
   Require(request.is_object(), "a request is a JSON object");
   Require(timeout_s > 0 && timeout_s <= 86400, "the timeout must be in (0, 86400] seconds");
   static std::atomic<int64_t> counter{0};
@@ -25,6 +25,12 @@ json ServiceRequest(const std::string& server, json request, double timeout_s) {
   zmq::context_t context(1);
   zmq::socket_t socket(context, zmq::socket_type::dealer);
   socket.set(zmq::sockopt::linger, 0);
+  if (keys) {
+    RequireZ85Key(keys->server_public_key, "the server key");
+    socket.set(zmq::sockopt::curve_serverkey, keys->server_public_key);
+    socket.set(zmq::sockopt::curve_publickey, keys->client.public_key);
+    socket.set(zmq::sockopt::curve_secretkey, keys->client.secret_key);
+  }
   try {
     socket.connect(server);
   } catch (const zmq::error_t& e) {
@@ -40,7 +46,9 @@ json ServiceRequest(const std::string& server, json request, double timeout_s) {
     if (left.count() <= 0 || zmq::poll(&item, 1, left) == 0) {
       char buf[32];
       std::snprintf(buf, sizeof(buf), "%g", timeout_s);
-      throw Error("no reply from " + server + " within " + buf + " s: is flexvi serve running there?");
+      throw Error("no reply from " + server + " within " + buf + " s: is flexvi serve running there" +
+                  (keys ? ", with this --server-key, and is this client's public key in its --authorized-keys?"
+                        : " (a service with CURVE answers only clients with --server-key and --curve-secret)?"));
     }
     zmq::message_t last;
     for (;;) {
@@ -56,10 +64,10 @@ json ServiceRequest(const std::string& server, json request, double timeout_s) {
   }
 }
 
-json WaitForJob(const std::string& server, int64_t job, double timeout_s) {
+json WaitForJob(const std::string& server, int64_t job, double timeout_s, const ClientCurveKeys* keys) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   for (;;) {
-    json reply = ServiceRequest(server, {{"op", "job"}, {"job", job}});
+    json reply = ServiceRequest(server, {{"op", "job"}, {"job", job}}, 30.0, keys);
     const std::string state = reply.value("state", "");
     if (!reply["ok"].get<bool>() || (state != "queued" && state != "running")) return reply;
     Require(std::chrono::steady_clock::now() < deadline,

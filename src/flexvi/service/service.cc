@@ -1,15 +1,18 @@
 #include "flexvi/service/service.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <new>
 #include <regex>
+#include <thread>
 
 #include <opencv2/core.hpp>
 #include <zmq.hpp>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
+#include "flexvi/service/curve_keys.h"
 
 using nlohmann::json;
 
@@ -80,7 +83,19 @@ void ServeOptions::Check() const {
   Require(job_threads >= 0 && job_threads <= 256, "--job-threads must be in [0, 256]");
   Require(max_request_bytes >= 1024 && static_cast<int64_t>(max_request_bytes) <= max_message_bytes,
           "the request size limit must be at least 1024 bytes and at most the message limit");
-  RequireLocalEndpoint(bind);
+  Require(client_queue >= 1 && client_queue <= 100000, "--client-queue must be in [1, 100000]");
+  Require(max_client_jobs >= 1 && max_client_jobs <= 100000, "--max-client-jobs must be in [1, 100000]");
+  Require(max_queued_jobs >= 1 && max_queued_jobs <= 1000000, "--max-queued-jobs must be in [1, 1000000]");
+  Require(busy_retry_ms >= 1 && busy_retry_ms <= 3600000, "the busy retry hint must be in [1, 3600000] ms");
+  if (curve_secret_file.empty()) {
+    Require(authorized_keys.empty(), "--authorized-keys needs --curve-secret (the service's key pair, flexvi keygen)");
+    RequireLocalEndpoint(bind);
+    return;
+  }
+  Require(!authorized_keys.empty(), "--curve-secret needs --authorized-keys: the public keys of the clients to "
+                                    "serve (a file, one a line, or a folder of *.key files)");
+  Require(CurveAvailable(), "this libzmq was built without CURVE (zmq_has(\"curve\") is false): the service cannot "
+                            "encrypt; bind to loopback without --curve-secret");
 }
 
 void RequireLocalEndpoint(const std::string& endpoint) {
@@ -94,12 +109,18 @@ void RequireLocalEndpoint(const std::string& endpoint) {
   }
   throw Error("--bind " + endpoint.substr(0, 100) +
               " is not a loopback address (tcp://127.0.0.1:PORT, tcp://localhost:PORT, tcp://[::1]:PORT or "
-              "ipc://PATH): other machines could reach the service, which needs CURVE authentication, "
-              "not implemented yet");
+              "ipc://PATH): other machines could reach the service, which needs CURVE encryption and client "
+              "keys: --curve-secret FILE --authorized-keys DIR_OR_FILE (flexvi keygen)");
 }
 
 Service::Service(const ServeOptions& options)
     : options_(Checked(options)), roots_(ImageRoots::FromFolders(options.image_roots)), registry_(options.db) {
+  if (!options_.curve_secret_file.empty()) {
+    const CurveKeyPair keys = ReadCurveSecretFile(options_.curve_secret_file);
+    curve_public_ = keys.public_key;
+    curve_secret_ = keys.secret_key;
+    authorized_keys_ = ReadAuthorizedKeys(options_.authorized_keys);
+  }
   interrupted_at_start_ = registry_.MarkUnfinishedInterrupted();
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
 }
@@ -112,6 +133,19 @@ Service::~Service() {
   }
   queue_cv_.notify_all();
   for (auto& t : workers_) t.join();
+}
+
+void Service::ForgetLiveLocked(int64_t id) {
+  const auto it = live_.find(id);
+  if (it == live_.end()) return;
+  const auto c = client_jobs_.find(it->second->client);
+  if (c != client_jobs_.end() && --c->second <= 0) client_jobs_.erase(c);
+  live_.erase(it);
+}
+
+json Service::BusyReply(const std::string& why) const {
+  return {{"ok", false}, {"busy", true}, {"retry_after_ms", options_.busy_retry_ms},
+          {"error", "busy: " + why + "; retry after " + std::to_string(options_.busy_retry_ms) + " ms"}};
 }
 
 std::shared_ptr<Service::LiveJob> Service::Live(int64_t id) {
@@ -132,9 +166,12 @@ void Service::WorkerLoop() {
       ++running_;
     }
     RunJob(id);
-    std::lock_guard<std::mutex> lock(queue_mutex_);
-    --running_;
-    live_.erase(id);
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      --running_;
+      ForgetLiveLocked(id);
+    }
+    idle_cv_.notify_all();
   }
 }
 
@@ -165,22 +202,26 @@ void Service::RunJob(int64_t id) {
     return;
   } catch (...) {
     const std::string text = FailureText(std::current_exception());
-    const bool cancelled = live->cancel.load();
+    const bool interrupted = live->shutdown.load();
+    const bool cancelled = live->cancel.load() && !interrupted;
+    const char* state = interrupted ? kJobInterrupted : cancelled ? kJobCancelled : kJobFailed;
     try {
-      registry_.SetJobState(id, cancelled ? kJobCancelled : kJobFailed, cancelled ? "" : text);
+      registry_.SetJobState(id, state, interrupted || cancelled ? "" : text);
     } catch (...) {
       // The registry cannot be written (disk full, read-only): the client still learns
       // what happened while this process lives.
       std::lock_guard<std::mutex> lock(live->mutex);
-      live->unrecorded = (cancelled ? std::string("cancelled") : text) + "; the registry could not record it: " +
+      live->unrecorded = (interrupted || cancelled ? std::string(state) : text) + "; the registry could not record it: " +
                          FailureText(std::current_exception());
     }
   }
 }
 
-std::string Service::Handle(const std::string& text, std::string* op, bool* ok) {
+std::string Service::Handle(const std::string& text, std::string* op, bool* ok, const std::string& client,
+                            bool* busy) {
   if (op) *op = "?";
   if (ok) *ok = false;
+  if (busy) *busy = false;
   json request;
   json reply;
   try {
@@ -190,9 +231,13 @@ std::string Service::Handle(const std::string& text, std::string* op, bool* ok) 
     request = json::parse(text, nullptr, false);
     Require(!request.is_discarded(), "the request is not JSON");
     Require(request.is_object(), "the request must be a JSON object");
-    reply = Dispatch(request, op);
-    reply["ok"] = true;
-    if (ok) *ok = true;
+    reply = Dispatch(request, op, client);
+    if (reply.contains("busy")) {
+      if (busy) *busy = true;
+    } else {
+      reply["ok"] = true;
+      if (ok) *ok = true;
+    }
   } catch (...) {
     reply = {{"ok", false}, {"error", FailureText(std::current_exception())}};
   }
@@ -203,7 +248,7 @@ std::string Service::Handle(const std::string& text, std::string* op, bool* ok) 
   return reply.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
-json Service::Dispatch(const json& request, std::string* op_out) {
+json Service::Dispatch(const json& request, std::string* op_out, const std::string& client) {
   Require(request.contains("version"), "'version' is missing (this service speaks protocol version " +
                                            std::to_string(kProtocolVersion) + ")");
   Require(request["version"].is_number_integer() && request["version"].get<int64_t>() == kProtocolVersion,
@@ -218,7 +263,7 @@ json Service::Dispatch(const json& request, std::string* op_out) {
     return {{"version", kProtocolVersion}, {"tool_version", ToolVersion()},
             {"jobs_running", running_}, {"jobs_queued", queue_.size()}};
   }
-  if (op == "calibrate") return OpCalibrate(request);
+  if (op == "calibrate") return OpCalibrate(request, client);
   if (op == "job") return OpJob(request);
   if (op == "cancel") return OpCancel(request);
   if (op == "current") return OpCurrent(request);
@@ -229,13 +274,27 @@ json Service::Dispatch(const json& request, std::string* op_out) {
               "': ping, calibrate, job, cancel, current, history, approve or export");
 }
 
-json Service::OpCalibrate(const json& request) {
+json Service::OpCalibrate(const json& request, const std::string& client) {
   CheckCalibrateRequest(request, roots_);
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    Require(!stopping_, "the service is shutting down: submit the calibration again when it is back");
+    const auto c = client_jobs_.find(client);
+    if (c != client_jobs_.end() && c->second >= options_.max_client_jobs)
+      return BusyReply("this client has " + std::to_string(c->second) +
+                       " calibrations queued or running, the limit (--max-client-jobs)");
+    if (queue_.size() >= static_cast<size_t>(options_.max_queued_jobs))
+      return BusyReply(std::to_string(queue_.size()) + " calibrations are waiting for a worker, the limit "
+                       "(--max-queued-jobs)");
+  }
   const int64_t id = registry_.AddJob(request["kind"].get<std::string>(), request["device"].get<std::string>(),
                                       request.dump());
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
-    live_[id] = std::make_shared<LiveJob>();
+    auto live = std::make_shared<LiveJob>();
+    live->client = client;
+    live_[id] = live;
+    ++client_jobs_[client];
     queue_.push_back(id);
   }
   queue_cv_.notify_one();
@@ -281,13 +340,13 @@ json Service::OpCancel(const json& request) {
     const auto it = std::find(queue_.begin(), queue_.end(), id);
     if (it != queue_.end()) {
       queue_.erase(it);
-      live_.erase(id);
+      ForgetLiveLocked(id);
       registry_.SetJobState(id, kJobCancelled);
       return {{"job", id}, {"state", kJobCancelled}};
     }
   }
-  // Running: it stops at its next progress point (between images, before and after the
-  // solve); the state says cancelled once it has.
+  // Running: it stops at its next progress point (between images, at the solver's next
+  // iteration, between bootstrap resamples); the state says cancelled once it has.
   return {{"job", id}, {"state", kJobRunning}, {"cancel_requested", true}};
 }
 
@@ -344,57 +403,228 @@ json Service::OpExport(const json& request) {
   return reply;
 }
 
-void Service::Serve(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& log) {
+namespace {
+
+std::string Hex(const std::string& bytes, size_t max_bytes = 16) {
+  std::string out;
+  for (size_t i = 0; i < bytes.size() && i < max_bytes; ++i) {
+    char hex[3];
+    std::snprintf(hex, sizeof(hex), "%02x", static_cast<unsigned char>(bytes[i]));
+    out += hex;
+  }
+  return out;
+}
+
+// A request received and not yet answered.
+struct Pending {
+  std::vector<zmq::message_t> envelope;  // routing id (and REQ's empty delimiter)
+  std::string body;
+  std::string client;
+  std::chrono::steady_clock::time_point received;
+};
+
+// ZeroMQ's authentication protocol (ZAP, RFC 27) on inproc://zeromq.zap.01: libzmq asks it
+// about every CURVE handshake; it accepts the listed public keys (user id = the key's
+// name) and refuses the others, whose connections then carry nothing.
+void ZapLoop(zmq::socket_t& zap, const std::atomic<bool>& done, const std::map<std::string, std::string>& keys,
+             const std::function<void(const std::string&)>& log) {
+  while (!done.load()) {
+    zmq::pollitem_t item{static_cast<void*>(zap), 0, ZMQ_POLLIN, 0};
+    try {
+      if (zmq::poll(&item, 1, std::chrono::milliseconds(100)) == 0) continue;
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;
+      return;
+    }
+    std::vector<std::string> frames;
+    for (;;) {
+      zmq::message_t m;
+      if (!zap.recv(m, zmq::recv_flags::dontwait)) break;
+      frames.push_back(m.to_string());
+      if (!m.more()) break;
+    }
+    if (frames.size() < 6) continue;
+    // version, request id, domain, address, routing id, mechanism, credentials...
+    const std::string& request_id = frames[1];
+    const std::string& address = frames[3];
+    const std::string& mechanism = frames[5];
+    std::string status = "400", text = "not an authorized key", user;
+    if (mechanism == "CURVE" && frames.size() >= 7 && frames[6].size() == 32) {
+      char z85[41];
+      zmq_z85_encode(z85, reinterpret_cast<const uint8_t*>(frames[6].data()), 32);
+      const auto it = keys.find(z85);
+      if (it != keys.end()) {
+        status = "200";
+        text = "OK";
+        user = it->second;
+      } else if (log) {
+        log(UtcNow() + " client=" + address.substr(0, 60) + " refused: CURVE key " + std::string(z85) +
+            " is not in --authorized-keys");
+      }
+    } else if (log) {
+      log(UtcNow() + " client=" + address.substr(0, 60) + " refused: mechanism " + mechanism.substr(0, 10) +
+          " (the service requires CURVE)");
+    }
+    const std::string reply[] = {"1.0", request_id, status, text, user, ""};
+    for (int i = 0; i < 6; ++i)
+      zap.send(zmq::buffer(reply[i]), i < 5 ? zmq::send_flags::sndmore : zmq::send_flags::none);
+  }
+}
+
+}  // namespace
+
+void Service::Serve(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& log_line) {
+  std::mutex log_mutex;
+  const std::function<void(const std::string&)> log = [&](const std::string& line) {
+    if (!log_line) return;
+    std::lock_guard<std::mutex> lock(log_mutex);
+    log_line(line);
+  };
   zmq::context_t context(1);
+  const bool curve = !curve_secret_.empty();
+  // The ZAP handler must be bound before the socket it guards.
+  std::atomic<bool> zap_done{false};
+  zmq::socket_t zap(context, zmq::socket_type::rep);
+  std::thread zap_thread;
+  if (curve) {
+    zap.set(zmq::sockopt::linger, 0);
+    zap.bind("inproc://zeromq.zap.01");
+    zap_thread = std::thread([&] { ZapLoop(zap, zap_done, authorized_keys_, log); });
+  }
+  struct ZapStop {
+    std::atomic<bool>& done;
+    std::thread& thread;
+    ~ZapStop() {
+      done = true;
+      if (thread.joinable()) thread.join();
+    }
+  } zap_stop{zap_done, zap_thread};
   zmq::socket_t socket(context, zmq::socket_type::router);
   socket.set(zmq::sockopt::maxmsgsize, options_.max_message_bytes);
   socket.set(zmq::sockopt::linger, 0);
+  if (curve) {
+    socket.set(zmq::sockopt::curve_server, true);
+    socket.set(zmq::sockopt::curve_secretkey, curve_secret_);
+    socket.set(zmq::sockopt::zap_domain, "flexvi");
+  }
   try {
     socket.bind(options_.bind);
   } catch (const zmq::error_t& e) {
     throw Error("cannot bind " + options_.bind + ": " + e.what());
   }
+  std::map<std::string, std::deque<Pending>> queues;  // per client, served in turn
+  size_t waiting = 0;
+  const auto answer = [&](Pending& p, const std::string& reply, const std::string& op, const char* outcome) {
+    for (auto& frame : p.envelope)
+      socket.send(zmq::buffer(frame.data(), frame.size()), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    socket.send(zmq::buffer(reply), zmq::send_flags::dontwait);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p.received).count();
+    char line[200];
+    std::snprintf(line, sizeof(line), " client=%s op=%s ms=%.1f %s", p.client.substr(0, 64).c_str(), op.c_str(), ms,
+                  outcome);
+    log(UtcNow() + line);
+  };
   while (!stop.load()) {
     zmq::pollitem_t item{static_cast<void*>(socket), 0, ZMQ_POLLIN, 0};
     try {
-      zmq::poll(&item, 1, std::chrono::milliseconds(100));
+      zmq::poll(&item, 1, std::chrono::milliseconds(waiting > 0 ? 0 : 100));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;
       throw Error(std::string("the service's socket failed: ") + e.what());
     }
-    if (!(item.revents & ZMQ_POLLIN)) continue;
-    std::vector<zmq::message_t> frames;
-    for (;;) {
-      zmq::message_t m;
-      if (!socket.recv(m, zmq::recv_flags::dontwait)) break;
-      const bool more = m.more();
-      if (frames.size() < 8) frames.push_back(std::move(m));  // a longer envelope is cut
-      if (!more) break;
-    }
-    if (frames.size() < 2) continue;  // no routing id: nothing to answer
-    const auto start = std::chrono::steady_clock::now();
-    std::string op;
-    bool ok = false;
-    const std::string body = frames.back().to_string();
-    const std::string reply = Handle(body, &op, &ok);
-    // The envelope back as it came (routing id, and REQ's empty delimiter), then the reply.
-    for (size_t i = 0; i + 1 < frames.size(); ++i)
-      socket.send(zmq::buffer(frames[i].data(), frames[i].size()), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-    socket.send(zmq::buffer(reply), zmq::send_flags::dontwait);
-    if (log) {
-      const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      std::string client;
-      for (unsigned char ch : frames[0].to_string()) {
-        char hex[3];
-        std::snprintf(hex, sizeof(hex), "%02x", ch);
-        client += hex;
+    // Take in what has arrived (at most a batch, so that answering keeps pace).
+    for (int n = 0; n < 512 && (item.revents & ZMQ_POLLIN); ++n) {
+      std::vector<zmq::message_t> frames;
+      for (;;) {
+        zmq::message_t m;
+        if (!socket.recv(m, zmq::recv_flags::dontwait)) break;
+        const bool more = m.more();
+        if (frames.size() < 8) frames.push_back(std::move(m));  // a longer envelope is cut
+        if (!more) break;
       }
-      char line[160];
-      std::snprintf(line, sizeof(line), " client=%s op=%s ms=%.1f ", client.substr(0, 32).c_str(), op.c_str(), ms);
-      log(UtcNow() + line + (ok ? "ok" : "error"));
+      if (frames.empty()) break;
+      if (frames.size() < 2) continue;  // no routing id: nothing to answer
+      Pending p;
+      p.received = std::chrono::steady_clock::now();
+      if (curve) {
+        const char* user = nullptr;
+        try {
+          user = frames.back().gets("User-Id");
+        } catch (const zmq::error_t&) {
+        }
+        p.client = std::string("key:") + (user ? user : "?");
+      } else {
+        p.client = Hex(frames[0].to_string());
+      }
+      p.body = frames.back().to_string();
+      frames.pop_back();
+      p.envelope = std::move(frames);
+      std::deque<Pending>& q = queues[p.client];
+      if (q.size() >= static_cast<size_t>(options_.client_queue)) {
+        // Refused at once, before any parsing beyond the id.
+        json reply = BusyReply("this client has " + std::to_string(q.size()) +
+                               " requests waiting, the limit (--client-queue)");
+        if (p.body.size() <= options_.max_request_bytes) {
+          const json request = json::parse(p.body, nullptr, false);
+          if (request.is_object() && request.contains("id") &&
+              ((request["id"].is_string() && request["id"].get<std::string>().size() <= 100) ||
+               request["id"].is_number_integer()))
+            reply["id"] = request["id"];
+        }
+        answer(p, reply.dump(-1, ' ', false, json::error_handler_t::replace), "?", "busy");
+        continue;
+      }
+      q.push_back(std::move(p));
+      ++waiting;
+    }
+    // One request of each waiting client.
+    for (auto it = queues.begin(); it != queues.end();) {
+      if (!it->second.empty()) {
+        Pending p = std::move(it->second.front());
+        it->second.pop_front();
+        --waiting;
+        std::string op;
+        bool ok = false, busy = false;
+        const std::string reply = Handle(p.body, &op, &ok, p.client, &busy);
+        answer(p, reply, op, busy ? "busy" : ok ? "ok" : "error");
+      }
+      it = it->second.empty() ? queues.erase(it) : std::next(it);
     }
   }
+}
+
+ShutdownSummary Service::Shutdown(double grace_s) {
+  ShutdownSummary summary;
+  std::vector<int64_t> queued;
+  int running_at_start = 0;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    stopping_ = true;
+    queued.assign(queue_.begin(), queue_.end());
+    queue_.clear();
+    for (const int64_t id : queued) ForgetLiveLocked(id);
+    running_at_start = running_;
+  }
+  queue_cv_.notify_all();
+  for (const int64_t id : queued) {
+    try {
+      registry_.SetJobState(id, kJobInterrupted);
+    } catch (const Error&) {
+      // The registry cannot be written: the next start marks the job interrupted.
+    }
+    ++summary.interrupted_queued;
+  }
+  std::unique_lock<std::mutex> lock(queue_mutex_);
+  idle_cv_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, grace_s)), [this] { return running_ == 0; });
+  summary.interrupted_running = running_;
+  summary.finished = running_at_start - running_;
+  for (auto& [id, live] : live_) {
+    live->shutdown = true;
+    live->cancel = true;
+  }
+  idle_cv_.wait(lock, [this] { return running_ == 0; });
+  return summary;
 }
 
 }  // namespace flexvi

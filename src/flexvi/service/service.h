@@ -28,7 +28,8 @@ namespace flexvi {
 inline constexpr int kProtocolVersion = 1;
 
 struct ServeOptions {
-  std::string bind = "tcp://127.0.0.1:5555";  // loopback (or ipc://) only
+  // Loopback (tcp://127.x.x.x, localhost, [::1]) or ipc:// without CURVE; any address with it.
+  std::string bind = "tcp://127.0.0.1:5555";
   std::string db;                             // the registry file; required
   std::vector<std::string> image_roots;       // calibrate reads files only inside these
   std::string cache_dir;                      // detection cache; empty: none
@@ -38,13 +39,31 @@ struct ServeOptions {
   // Requests larger than this are not even received: ZeroMQ drops the connection
   // (ZMQ_MAXMSGSIZE), so that no client can make the service allocate without bound.
   int64_t max_message_bytes = 64 << 20;
+  // CURVE (docs/service.md, Security): with the service's secret key every connection is
+  // encrypted, and only clients whose public key `authorized_keys` lists are served (the
+  // ZAP handler refuses the others' handshake: they get no reply). Required for a bind
+  // that is not loopback; it may be used on loopback too.
+  std::string curve_secret_file;  // PREFIX.key_secret from flexvi keygen; empty: no CURVE
+  std::string authorized_keys;    // a file of public keys or a folder of *.key files; required with CURVE
+  // Fairness. A client is a CURVE key when CURVE is on, else one connection.
+  int client_queue = 64;          // requests of one client waiting to be answered; more get `busy`
+  int max_client_jobs = 8;        // calibrations of one client queued or running; more get `busy`
+  int max_queued_jobs = 1000;     // calibrations waiting for a worker, all clients; more get `busy`
+  int busy_retry_ms = 200;        // the retry hint of a `busy` reply
   void Check() const;
 };
 
 // Throws flexvi::Error unless `endpoint` is tcp:// on a loopback address (127.0.0.0/8,
-// localhost, [::1]) or ipc://: binding elsewhere needs CURVE authentication, which is not
-// implemented yet.
+// localhost, [::1]) or ipc://: binding elsewhere lets other machines connect, which
+// needs CURVE (ServeOptions::curve_secret_file).
 void RequireLocalEndpoint(const std::string& endpoint);
+
+// What Service::Shutdown did.
+struct ShutdownSummary {
+  int finished = 0;             // running jobs that finished within the grace period
+  int interrupted_running = 0;  // running jobs stopped and marked interrupted
+  int interrupted_queued = 0;   // queued jobs marked interrupted
+};
 
 class Service {
  public:
@@ -61,22 +80,36 @@ class Service {
   // The reply (JSON text) to one request (JSON text). Never throws: every failure is an
   // {"ok": false, "error": ...} reply. `op` receives the operation's name for the log,
   // `ok` the reply's ok.
-  std::string Handle(const std::string& request, std::string* op = nullptr, bool* ok = nullptr);
+  // `client` names the sender for the per-client job limit. `busy` (optional) is set when
+  // the reply is a `busy` refusal.
+  std::string Handle(const std::string& request, std::string* op = nullptr, bool* ok = nullptr,
+                     const std::string& client = "local", bool* busy = nullptr);
 
-  // Binds and answers requests until `stop` becomes true (checked every 100 ms). `log`
-  // receives one line a request (time, client, op, milliseconds, outcome). Throws
-  // flexvi::Error when the address cannot be bound.
+  // Binds and answers requests until `stop` becomes true (checked every 100 ms). Each
+  // client's requests wait in its own queue (ServeOptions::client_queue; beyond it a
+  // `busy` reply at once), and the queues are served in turn, one request each, so that a
+  // flooding client delays the others by at most one request. `log` receives one line a
+  // request (time, client, op, milliseconds, outcome: ok, error or busy) and one a refused
+  // CURVE handshake; it is called from two threads, never at once. Throws flexvi::Error
+  // when the address cannot be bound.
   void Serve(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& log);
+
+  // After Serve has returned (SIGTERM): no job is started any more; running jobs may finish
+  // for `grace_s` seconds, then are stopped at their next solver iteration and marked
+  // interrupted, as are the queued ones. Finished results are all in the registry.
+  ShutdownSummary Shutdown(double grace_s);
 
  private:
   struct LiveJob {
+    std::string client;               // who submitted it (the per-client job limit)
     std::atomic<bool> cancel{false};
+    std::atomic<bool> shutdown{false};  // stopped by Shutdown: interrupted, not cancelled
     std::mutex mutex;
     nlohmann::json progress;  // {"stage", "done", "total"}
     std::string unrecorded;   // an outcome the registry could not store (disk full)
   };
-  nlohmann::json Dispatch(const nlohmann::json& request, std::string* op);
-  nlohmann::json OpCalibrate(const nlohmann::json& request);
+  nlohmann::json Dispatch(const nlohmann::json& request, std::string* op, const std::string& client);
+  nlohmann::json OpCalibrate(const nlohmann::json& request, const std::string& client);
   nlohmann::json OpJob(const nlohmann::json& request);
   nlohmann::json OpCancel(const nlohmann::json& request);
   nlohmann::json OpCurrent(const nlohmann::json& request);
@@ -86,6 +119,8 @@ class Service {
   void WorkerLoop();
   void RunJob(int64_t id);
   std::shared_ptr<LiveJob> Live(int64_t id);
+  void ForgetLiveLocked(int64_t id);  // queue_mutex_ held
+  nlohmann::json BusyReply(const std::string& why) const;
 
   ServeOptions options_;
   ImageRoots roots_;
@@ -95,8 +130,12 @@ class Service {
   std::condition_variable queue_cv_;
   std::deque<int64_t> queue_;
   std::map<int64_t, std::shared_ptr<LiveJob>> live_;
+  std::map<std::string, int> client_jobs_;  // queued or running, per client
+  std::condition_variable idle_cv_;         // a job finished
   int running_ = 0;
   bool stopping_ = false;
+  std::map<std::string, std::string> authorized_keys_;  // public key (Z85) -> name
+  std::string curve_public_, curve_secret_;
   std::vector<std::thread> workers_;
 };
 

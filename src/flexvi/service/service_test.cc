@@ -1,6 +1,7 @@
 #include "flexvi/service/service.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -10,6 +11,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/service/curve_keys.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
 
@@ -287,6 +289,157 @@ TEST_F(ServiceTest, CancelAQueuedJobAndARestartReportsUnfinishedJobsInterrupted)
   EXPECT_EQ(j["state"], "interrupted") << j;
   EXPECT_EQ(Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}})["versions"].size(), 1u);
   EXPECT_EQ(s.registry().IntegrityCheck(), "ok");
+}
+
+// A job that runs until it is stopped: 100,000 bootstrap resamples (minutes of work).
+json LongJob(const json& request) {
+  json r = request;
+  r["options"] = {{"bootstrap_samples", 100000}};
+  return r;
+}
+
+// Polls until the job reports bootstrap progress (at most 120 s).
+json WaitForBootstrap(Service& s, int64_t job) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  for (;;) {
+    json r = json::parse(s.Handle(json{{"version", 1}, {"op", "job"}, {"job", job}}.dump()));
+    if (r.contains("progress") && r["progress"]["stage"] == "bootstrap" && r["progress"]["done"] > 0) return r;
+    if (std::chrono::steady_clock::now() > deadline) return r;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+TEST_F(ServiceTest, CancelStopsARunningJobInTheMiddleOfItsSolve) {
+  Render("set", 6);
+  Service s(options_);
+  const int64_t job = Call(s, LongJob(CameraRequest(P("root/set") + "/*.png")))["job"];
+  const json before = WaitForBootstrap(s, job);
+  ASSERT_EQ(before["progress"]["stage"], "bootstrap") << before;
+  EXPECT_EQ(before["progress"]["total"], 100000) << before;
+  const json reply = Call(s, {{"version", 1}, {"op", "cancel"}, {"job", job}});
+  EXPECT_EQ(reply["cancel_requested"], true) << reply;
+  const json after = Wait(s, job);
+  EXPECT_EQ(after["state"], "cancelled") << after;
+  EXPECT_EQ(after.count("error"), 0u) << after;
+  // Stopped inside the bootstrap (not after its 100,000 resamples), and nothing filed.
+  EXPECT_LT(after["progress"]["done"].get<int>(), 100000) << after;
+  EXPECT_TRUE(Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}})["versions"].empty());
+}
+
+TEST_F(ServiceTest, ShutdownLetsShortJobsFinishAndInterruptsTheRest) {
+  Render("set", 6);
+  options_.workers = 1;
+  {
+    Service s(options_);
+    const int64_t quick = Call(s, CameraRequest(P("root/set") + "/*.png"))["job"];
+    const ShutdownSummary summary = s.Shutdown(240);
+    EXPECT_EQ(summary.finished + summary.interrupted_queued, 1) << summary.finished;
+    EXPECT_EQ(summary.interrupted_running, 0);
+    const std::string state = s.registry().Job(quick)->state;
+    // Queued at the stop (not yet taken by the worker) or finished in the grace period.
+    EXPECT_TRUE(state == kJobDone ? summary.finished == 1 : state == kJobInterrupted) << state;
+  }
+  Service s(options_);
+  const int64_t running = Call(s, LongJob(CameraRequest(P("root/set") + "/*.png")))["job"];
+  const int64_t queued = Call(s, CameraRequest(P("root/set") + "/*.png"))["job"];
+  ASSERT_EQ(WaitForBootstrap(s, running)["progress"]["stage"], "bootstrap");
+  const ShutdownSummary summary = s.Shutdown(0.2);
+  EXPECT_EQ(summary.interrupted_running, 1);
+  EXPECT_EQ(summary.interrupted_queued, 1);
+  EXPECT_EQ(s.registry().Job(running)->state, kJobInterrupted);
+  EXPECT_EQ(s.registry().Job(queued)->state, kJobInterrupted);
+  const json refused = Call(s, CameraRequest(P("root/set") + "/*.png"));
+  EXPECT_NE(refused["error"].get<std::string>().find("shutting down"), std::string::npos) << refused;
+}
+
+TEST_F(ServiceTest, OneClientsJobsAreLimitedWithABusyReplyOthersAreNot) {
+  Render("set", 6);
+  options_.workers = 1;
+  options_.max_client_jobs = 2;
+  options_.busy_retry_ms = 250;
+  Service s(options_);
+  const std::string request = LongJob(CameraRequest(P("root/set") + "/*.png")).dump();
+  std::vector<int64_t> jobs;
+  for (int i = 0; i < 2; ++i) jobs.push_back(json::parse(s.Handle(request, nullptr, nullptr, "flood"))["job"]);
+  bool busy = false;
+  const json third = json::parse(s.Handle(request, nullptr, nullptr, "flood", &busy));
+  EXPECT_TRUE(busy);
+  EXPECT_EQ(third["ok"], false) << third;
+  EXPECT_EQ(third["busy"], true) << third;
+  EXPECT_EQ(third["retry_after_ms"], 250) << third;
+  EXPECT_EQ(third["error"].get<std::string>().rfind("busy: this client has 2 calibrations queued or running", 0), 0u)
+      << third;
+  const json other = json::parse(s.Handle(request, nullptr, nullptr, "other", &busy));
+  EXPECT_FALSE(busy);
+  EXPECT_EQ(other["ok"], true) << other;
+  jobs.push_back(other["job"]);
+  // Cancelling one of the first client's frees its place.
+  Call(s, {{"version", 1}, {"op", "cancel"}, {"job", jobs[1]}});
+  EXPECT_EQ(Wait(s, jobs[1])["state"], "cancelled");
+  const json again = json::parse(s.Handle(request, nullptr, nullptr, "flood", &busy));
+  EXPECT_EQ(again["ok"], true) << again;
+  jobs.push_back(again["job"]);
+  for (const int64_t j : jobs) Call(s, {{"version", 1}, {"op", "cancel"}, {"job", j}});
+}
+
+TEST_F(ServiceTest, CurveKeysAreWrittenOnceSecretOnlyForTheOwnerAndRead) {
+  ASSERT_TRUE(CurveAvailable()) << "Debian's libzmq5 has CURVE (libsodium)";
+  const CurveKeyPair keys = GenerateCurveKeyPair();
+  WriteCurveKeyPair(P("server"), keys);
+  struct stat st {};
+  ASSERT_EQ(::stat(P("server.key_secret").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  ASSERT_EQ(::stat(P("server.key").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0644u);
+  const std::string secret_text = ReadFile(P("server.key_secret"));
+  EXPECT_THROW(WriteCurveKeyPair(P("server"), GenerateCurveKeyPair()), Error);  // never overwritten
+  EXPECT_EQ(ReadFile(P("server.key_secret")), secret_text);
+  const CurveKeyPair read = ReadCurveSecretFile(P("server.key_secret"));
+  EXPECT_EQ(read.public_key, keys.public_key);
+  EXPECT_EQ(read.secret_key, keys.secret_key);
+  EXPECT_EQ(ReadCurvePublicFile(P("server.key")), keys.public_key);
+  EXPECT_EQ(ReadCurvePublicFile(P("server.key_secret")), keys.public_key);
+  // The public key holds no secret.
+  EXPECT_EQ(ReadFile(P("server.key")).find(keys.secret_key), std::string::npos);
+  ::chmod(P("server.key_secret").c_str(), 0644);
+  try {
+    ReadCurveSecretFile(P("server.key_secret"));
+    ADD_FAILURE() << "read a secret key readable by others";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("readable by others (mode 0644): chmod 600"), std::string::npos) << e.what();
+  }
+  // Authorized keys: a folder of *.key files, or a file of keys.
+  fs::create_directories(dir_ / "clients");
+  const CurveKeyPair a = GenerateCurveKeyPair(), b = GenerateCurveKeyPair();
+  WriteCurveKeyPair(P("clients/robot1"), a);
+  WriteCurveKeyPair(P("clients/scorpion"), b);
+  const auto from_folder = ReadAuthorizedKeys(P("clients"));
+  ASSERT_EQ(from_folder.size(), 2u);
+  EXPECT_EQ(from_folder.at(a.public_key), "robot1");
+  EXPECT_EQ(from_folder.at(b.public_key), "scorpion");
+  WriteFileAtomically(P("keys.txt"), "# cell 1\n" + a.public_key + " robot1\n\n" + b.public_key + "\n");
+  const auto from_file = ReadAuthorizedKeys(P("keys.txt"));
+  EXPECT_EQ(from_file.at(a.public_key), "robot1");
+  EXPECT_EQ(from_file.size(), 2u);
+  WriteFileAtomically(P("bad.txt"), "not-a-key robot\n");
+  EXPECT_THROW(ReadAuthorizedKeys(P("bad.txt")), Error);
+  WriteFileAtomically(P("secret.txt"), "secret-key = " + a.secret_key + "\n");
+  EXPECT_THROW(ReadAuthorizedKeys(P("secret.txt")), Error);
+  WriteFileAtomically(P("empty.txt"), "# nobody\n");
+  EXPECT_THROW(ReadAuthorizedKeys(P("empty.txt")), Error);
+}
+
+TEST_F(ServiceTest, ANonLoopbackBindNeedsCurveAndKeys) {
+  options_.bind = "tcp://0.0.0.0:5555";
+  EXPECT_THROW(options_.Check(), Error);
+  options_.curve_secret_file = P("server.key_secret");
+  EXPECT_THROW(options_.Check(), Error);  // no --authorized-keys
+  options_.authorized_keys = P("clients");
+  EXPECT_NO_THROW(options_.Check());
+  ServeOptions keys_alone;
+  keys_alone.db = P("x.sqlite");
+  keys_alone.authorized_keys = P("clients");
+  EXPECT_THROW(keys_alone.Check(), Error);  // authorized keys without the service's own
 }
 
 }  // namespace
