@@ -9,6 +9,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/pipeline/camera_settings.h"
 #include "flexvi/report/report.h"
 
 namespace flexvi::app {
@@ -43,21 +44,20 @@ void Run(const CalibrateCameraArgs& a) {
   const auto detections = DetectAll(a.detection, pattern);
   std::vector<std::pair<std::string, std::string>> skipped;
   const auto views = ViewsFromDetections(pattern, detections, &skipped);
-  MonoCalibrationOptions o = a.opencv_compatible ? MonoCalibrationOptions::OpenCVCompatible()
-                                                 : MonoCalibrationOptions();
-  if (!a.opencv_compatible) {
-    o.outlier_sigmas = a.outlier_sigmas;
-    o.estimate_board_warp = !a.no_board_warp;
-  }
-  o.model = a.rational ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
-  o.fix_principal_point = a.fix_principal_point;
-  o.fix_aspect_ratio = a.fix_aspect_ratio;
-  o.zero_tangential = a.zero_tangential;
-  o.fix_k3 = a.fix_k3;
-  o.std_dev_options.method = a.std_dev_method == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
-  o.std_dev_options.bootstrap_samples = a.bootstrap_samples;
-  o.std_dev_options.seed = a.seed;
-  o.std_dev_options.threads = a.detection.threads;
+  CameraCalibrationSettings settings;  // the mapping the service uses too (pipeline/camera_settings.h)
+  settings.opencv_compatible = a.opencv_compatible;
+  settings.rational = a.rational;
+  settings.fix_principal_point = a.fix_principal_point;
+  settings.fix_aspect_ratio = a.fix_aspect_ratio;
+  settings.zero_tangential = a.zero_tangential;
+  settings.fix_k3 = a.fix_k3;
+  settings.no_board_warp = a.no_board_warp;
+  settings.outlier_sigmas = a.outlier_sigmas;
+  settings.std_dev_method = a.std_dev_method;
+  settings.bootstrap_samples = a.bootstrap_samples;
+  settings.seed = a.seed;
+  settings.threads = a.detection.threads;
+  const MonoCalibrationOptions o = settings.ToOptions();
   Info("calibrating from " + std::to_string(views.size()) + " views (" +
        std::to_string(skipped.size()) + " images without the target)");
   const MonoCalibrationResult r =

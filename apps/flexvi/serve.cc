@@ -3,11 +3,13 @@
 #include <csignal>
 #include <atomic>
 #include <cstdio>
+#include <fstream>
 #include <chrono>
 #include <memory>
 #include <thread>
 
 #include "common.h"
+#include "flexvi/core/error.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/service/service.h"
 #include "flexvi/target/detect.h"
@@ -21,12 +23,45 @@ std::atomic<int> g_stop_signal{0};
 void OnStopSignal(int signal) { g_stop_signal = signal; }
 
 struct ServeArgs {
+  std::string config;
   ServeOptions options;
   std::string cache_dir;
   bool no_cache = false;
   int64_t max_request_bytes = ServeOptions().max_request_bytes;
   double shutdown_grace_s = 10;
 };
+
+// The options of `config` (NAME = VALUE lines, TOML or INI as CLI11 reads them; NAME a
+// long option without its dashes) that the command line did not give.
+void ApplyConfig(CLI::App* cmd, const std::string& path) {
+  std::ifstream in(path);
+  Require(in.good(), "--config " + path + " cannot be read");
+  std::vector<CLI::ConfigItem> items;
+  try {
+    items = CLI::ConfigTOML().from_config(in);
+  } catch (const CLI::Error& e) {
+    throw flexvi::Error("--config " + path + ": " + e.what());
+  }
+  for (const auto& item : items) {
+    if (item.name == "++" || item.name == "--") continue;  // section markers
+    Require(item.parents.empty() || (item.parents.size() == 1 && item.parents[0] == "serve"),
+            "--config " + path + ": unknown section [" + CLI::detail::join(item.parents, ".") + "] (none, or [serve])");
+    CLI::Option* option = nullptr;
+    try {
+      option = item.name == "config" ? nullptr : cmd->get_option("--" + item.name);
+    } catch (const CLI::OptionNotFound&) {
+    }
+    Require(option != nullptr, "--config " + path + ": unknown option '" + item.name +
+                                   "' (the long options of flexvi serve --help, without dashes)");
+    if (option->count() > 0) continue;  // the command line's value wins
+    try {
+      option->add_result(item.inputs);
+      option->run_callback();
+    } catch (const CLI::Error& e) {
+      throw flexvi::Error("--config " + path + ": " + item.name + ": " + e.what());
+    }
+  }
+}
 
 void Log(const std::string& line) {
   std::fprintf(stderr, "%s\n", line.c_str());
@@ -78,12 +113,13 @@ void Run(ServeArgs a) {
 void AddServe(CLI::App* app) {
   auto args = std::make_shared<ServeArgs>();
   auto* cmd = app->add_subcommand("serve", "the calibration service: JSON over ZeroMQ, a registry of versions");
-  cmd->set_config("--config", "", "read options from this file (NAME = VALUE lines, the long option names; "
-                                  "packaging/flexvi-serve.conf)");
+  cmd->add_option("--config", args->config,
+                  "read options from this file (NAME = VALUE lines, the long option names; packaging/flexvi-serve.conf); "
+                  "the command line's override them");
   cmd->add_option("--bind", args->options.bind,
                   "ZeroMQ address: tcp on loopback, or ipc://PATH; any address with --curve-secret")
       ->capture_default_str();
-  cmd->add_option("--db", args->options.db, "registry (SQLite file; created when absent)")->required();
+  cmd->add_option("--db", args->options.db, "required: registry (SQLite file; created when absent)");
   cmd->add_option("--image-root", args->options.image_roots,
                   "folder whose files calibrations may read (repeatable); none: no files are read");
   cmd->add_option("--workers", args->options.workers, "calibrations run at once")
@@ -110,7 +146,10 @@ void AddServe(CLI::App* app) {
       ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
   cmd->add_option("--cache", args->cache_dir, "detection cache folder (default ~/.cache/flexvi)");
   cmd->add_flag("--no-cache", args->no_cache, "detect every image again");
-  cmd->callback([args]() { Run(*args); });
+  cmd->callback([args, cmd]() {
+    if (!args->config.empty()) ApplyConfig(cmd, args->config);
+    Run(*args);
+  });
 }
 
 }  // namespace flexvi::app

@@ -87,9 +87,10 @@ class Server:
         self.address = "tcp://127.0.0.1:%d" % port
         self.log_path = os.path.join(tmp, "serve_%d.log" % time.monotonic_ns())
         self.log = open(self.log_path, "w")
+        defaults = [] if "--workers" in extra else ["--workers", "2"]
         self.proc = subprocess.Popen(
             [FLEXVI, "serve", "--bind", self.address, "--db", db, "--image-root", os.path.join(tmp, "root"),
-             "--no-cache", "--workers", "2", "--job-threads", "1"] + list(extra),
+             "--no-cache", "--job-threads", "1"] + defaults + list(extra),
             stdout=self.log, stderr=subprocess.STDOUT)
 
     def log_text(self):
@@ -297,6 +298,14 @@ def test_command_line_client_and_a_flooding_client(env):
         cam = done["calibration"]["result"]["camera"]
         for k in ("fx", "fy", "cx", "cy"):
             assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
+        # One implementation: `flexvi calibrate camera` with the same settings gives the same camera.
+        r = subprocess.run([FLEXVI, "calibrate", "camera", "--images", os.path.join(tmp, "root", "set", "*.png"),
+                            "--pattern", PATTERN, "--std-dev-method", "covariance", "--no-cache", "--json",
+                            "-o", os.path.join(tmp, "cli_camera.yaml")], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r
+        k = json.loads(r.stdout)["camera_matrix"]
+        for got, want in ((cam["fx"], k[0][0]), (cam["fy"], k[1][1]), (cam["cx"], k[0][2]), (cam["cy"], k[1][2])):
+            assert abs(got - want) < 1e-6 * abs(want), (got, want)
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
@@ -352,7 +361,13 @@ def curve_socket(ctx, address, server_public=None, public=None, secret=None):
 
 
 def ping_over(sock, timeout):
-    sock.send_multipart([b"", b'{"version": 1, "op": "ping", "id": "p"}'])
+    """The reply to a ping, or None when none comes within `timeout` (a refused CURVE
+    handshake leaves the DEALER without a peer: then even the send times out)."""
+    sock.setsockopt(zmq.SNDTIMEO, int(timeout * 1000))
+    try:
+        sock.send_multipart([b"", b'{"version": 1, "op": "ping", "id": "p"}'])
+    except zmq.Again:
+        return None
     if not sock.poll(int(timeout * 1000)):
         return None
     return json.loads(sock.recv_multipart()[-1])

@@ -72,8 +72,14 @@ class Client:
         """Sends one request and returns its reply (a dict), whatever its `ok`."""
         request_id = "py%d-%d" % (os.getpid(), next(Client._ids))
         message = dict(fields, version=PROTOCOL_VERSION, op=op, id=request_id)
-        self._socket.send_multipart([b"", json.dumps(message).encode()])
         timeout = self.timeout if timeout is None else timeout
+        # A DEALER whose handshake was refused (CURVE) has no peer: even the send would wait.
+        self._socket.setsockopt(zmq.SNDTIMEO, max(1, int(timeout * 1000)))
+        try:
+            self._socket.send_multipart([b"", json.dumps(message).encode()])
+        except zmq.Again:
+            raise ServiceError("no reply from %s within %g s: is flexvi serve running there (and, with CURVE, "
+                               "is this client's key authorized)?" % (self.address, timeout))
         deadline = time.monotonic() + timeout
         while True:
             left = deadline - time.monotonic()

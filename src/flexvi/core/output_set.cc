@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -352,12 +353,20 @@ void RemoveTemporariesOnInterrupt() {
     std::thread([set] {
       int sig = 0;
       bool handled = false;
+      std::chrono::steady_clock::time_point first;
       for (;;) {
         while (sigwait(&set, &sig) != 0) {
         }
         void (*handler)(int) = g_stop_handler.load();
-        if (!handler || handled) break;
-        handled = true;  // the first signal stops the program cleanly; a second ends it here
+        if (!handler) break;
+        if (handled) {
+          // A second signal ends the program here; one within a second of the first is the
+          // same stop sent twice (to the process and its group, as `timeout` does).
+          if (std::chrono::steady_clock::now() - first > std::chrono::seconds(1)) break;
+          continue;
+        }
+        handled = true;
+        first = std::chrono::steady_clock::now();
         handler(sig);
       }
       std::lock_guard<std::recursive_mutex> lock(Registry().mutex);

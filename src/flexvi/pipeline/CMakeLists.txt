@@ -1,5 +1,5 @@
 flexvi_area(pipeline
-  SOURCES image_sets.cc handeye_calibration.cc locate.cc remap.cc
+  SOURCES image_sets.cc handeye_calibration.cc locate.cc remap.cc camera_settings.cc
   DEPS flexvi_experiments flexvi_calib flexvi_handeye flexvi_target flexvi_core opencv_calib3d
   TESTS pipeline_test.cc)
 if(TARGET flexvi_pipeline_test)

@@ -11,6 +11,7 @@
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/pipeline/camera_settings.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
 
@@ -125,23 +126,22 @@ CameraRequest ReadCameraRequest(const json& request) {
   c.images = StringField(request, "images", kMaxPathText);
   c.pattern = Pattern::Parse(StringField(request, "pattern", 200));
   const Options o(request, "camera", kCameraOptions);
-  const bool opencv_compatible = o.Bool("opencv_compatible", false);
-  c.mono = opencv_compatible ? MonoCalibrationOptions::OpenCVCompatible() : MonoCalibrationOptions();
-  if (!opencv_compatible) {
-    c.mono.outlier_sigmas = o.Number("outlier_sigmas", c.mono.outlier_sigmas, 0, 1e6);
-    c.mono.estimate_board_warp = !o.Bool("no_board_warp", false);
-  }
-  c.mono.model = o.Bool("rational", false) ? DistortionModel::kRational8 : DistortionModel::kOpenCV5;
-  c.mono.fix_principal_point = o.Bool("fix_principal_point", false);
-  c.mono.fix_aspect_ratio = o.Bool("fix_aspect_ratio", false);
-  c.mono.zero_tangential = o.Bool("zero_tangential", false);
-  c.mono.fix_k3 = o.Bool("fix_k3", false);
-  const std::string method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
-  c.mono.std_dev_options.method = method == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
-  c.mono.std_dev_options.bootstrap_samples =
-      static_cast<int>(o.Integer("bootstrap_samples", c.mono.std_dev_options.bootstrap_samples, 2, 100000));
-  c.mono.std_dev_options.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
-  c.mono.Check();
+  // The request's options as the command line's flags, mapped as the command line maps them.
+  CameraCalibrationSettings s;
+  s.opencv_compatible = o.Bool("opencv_compatible", false);
+  s.outlier_sigmas = o.Number("outlier_sigmas", s.outlier_sigmas, 0, 1e6);
+  s.no_board_warp = o.Bool("no_board_warp", false);
+  s.rational = o.Bool("rational", false);
+  s.fix_principal_point = o.Bool("fix_principal_point", false);
+  s.fix_aspect_ratio = o.Bool("fix_aspect_ratio", false);
+  s.zero_tangential = o.Bool("zero_tangential", false);
+  s.fix_k3 = o.Bool("fix_k3", false);
+  s.std_dev_method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
+  s.bootstrap_samples = static_cast<int>(o.Integer("bootstrap_samples", s.bootstrap_samples, 2, 100000));
+  s.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
+  c.mono = s.ToOptions();
+  const bool opencv_compatible = s.opencv_compatible;
+  const std::string method = s.std_dev_method;
   const std::string detector = o.Choice("detector", "classic", {"classic", "sector"});
   c.detector.sector_based = detector == "sector";
   const bool opencv_corners = o.Bool("opencv_corners", false);

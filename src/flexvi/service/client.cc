@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -37,19 +38,22 @@ json ServiceRequest(const std::string& server, json request, double timeout_s, c
     throw Error("cannot connect to " + server + ": " + e.what());
   }
   const std::string text = request.dump();
-  socket.send(zmq::message_t(), zmq::send_flags::sndmore);
-  socket.send(zmq::buffer(text), zmq::send_flags::none);
+  const auto no_reply = [&] {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", timeout_s);
+    return Error("no reply from " + server + " within " + buf + " s: is flexvi serve running there" +
+                 (keys ? ", with this --server-key, and is this client's public key in its --authorized-keys?"
+                       : " (a service with CURVE answers only clients with --server-key and --curve-secret)?"));
+  };
+  // A DEALER whose handshake was refused (CURVE) has no peer: even the send would wait.
+  socket.set(zmq::sockopt::sndtimeo, static_cast<int>(std::max(1.0, timeout_s * 1000)));
+  if (!socket.send(zmq::message_t(), zmq::send_flags::sndmore) || !socket.send(zmq::buffer(text), zmq::send_flags::none))
+    throw no_reply();
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     zmq::pollitem_t item{static_cast<void*>(socket), 0, ZMQ_POLLIN, 0};
-    if (left.count() <= 0 || zmq::poll(&item, 1, left) == 0) {
-      char buf[32];
-      std::snprintf(buf, sizeof(buf), "%g", timeout_s);
-      throw Error("no reply from " + server + " within " + buf + " s: is flexvi serve running there" +
-                  (keys ? ", with this --server-key, and is this client's public key in its --authorized-keys?"
-                        : " (a service with CURVE answers only clients with --server-key and --curve-secret)?"));
-    }
+    if (left.count() <= 0 || zmq::poll(&item, 1, left) == 0) throw no_reply();
     zmq::message_t last;
     for (;;) {
       zmq::message_t m;
