@@ -109,6 +109,7 @@ def main():
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="flexvi_serve_bench_") as tmp:
         root = os.path.join(tmp, "root")
+        os.makedirs(root)
         subprocess.run([args.flexvi, "synth", "camera", "--out", os.path.join(root, "set"), "--views",
                         str(args.views), "--seed", "3"], check=True, stdout=subprocess.DEVNULL)
         with socket.socket() as s:
