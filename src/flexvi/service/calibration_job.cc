@@ -11,7 +11,7 @@
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
 #include "flexvi/io/camera_yaml.h"
-#include "flexvi/pipeline/camera_settings.h"
+#include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
 
@@ -127,7 +127,7 @@ CameraRequest ReadCameraRequest(const json& request) {
   c.pattern = Pattern::Parse(StringField(request, "pattern", 200));
   const Options o(request, "camera", kCameraOptions);
   // The request's options as the command line's flags, mapped as the command line maps them.
-  CameraCalibrationSettings s;
+  CameraCalibrationChoices s;
   s.opencv_compatible = o.Bool("opencv_compatible", false);
   s.outlier_sigmas = o.Number("outlier_sigmas", s.outlier_sigmas, 0, 1e6);
   s.no_board_warp = o.Bool("no_board_warp", false);

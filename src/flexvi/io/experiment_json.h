@@ -1,0 +1,33 @@
+// What the experiments write: `experiment true-intrinsics`'s summary.json, runs.csv,
+// spread_vs_size.csv and camera.yaml (the Python module returns the same summary).
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "flexvi/experiments/stereo_repeatability.h"
+#include "flexvi/pipeline/true_intrinsics_experiment.h"
+
+namespace flexvi {
+
+// The summary: the fits, the calibration on all images, the spread against the subset
+// size, and the kept runs' values (for the report, report_kind "experiment-true-intrinsics").
+nlohmann::json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e);
+// One row a run (rms fx fy ... k3, kept 0/1); a failed run's values are empty fields.
+std::string TrueIntrinsicsRunsCsv(const TrueIntrinsicsResult& r);
+// size, runs_kept, then each column's std; empty when no sizes were asked for.
+std::string SubsetSizeSpreadCsv(const TrueIntrinsicsExperiment& e);
+// The fitted means as an OpenCV camera file, with the means' std devs.
+std::string TrueIntrinsicsCameraYaml(const TrueIntrinsicsExperiment& e);
+
+// `experiment stereo-repeatability`'s summary.json: the variances of F (F33 = 1), R and T
+// over the runs, repeatable and plain, and F's means (report_kind
+// "experiment-stereo-repeatability"). `pairs_available`: the pairs the runs drew from.
+nlohmann::json StereoRepeatabilitySummaryJson(const StereoRepeatabilityResult& r, int runs,
+                                              const RepeatableStereoOptions& options, size_t pairs_available,
+                                              const std::string& unit);
+// One row a run: kind (repeatable | plain), run, F11..F33, R11..R33, T1..T3.
+std::string StereoRepeatabilityRunsCsv(const StereoRepeatabilityResult& r);
+
+}  // namespace flexvi
