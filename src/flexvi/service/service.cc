@@ -129,7 +129,10 @@ Service::~Service() {
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     stopping_ = true;
-    for (auto& [id, live] : live_) live->cancel = true;
+    for (auto& [id, live] : live_) {
+      live->shutdown = true;  // interrupted, not cancelled: nobody asked for it
+      live->cancel = true;
+    }
   }
   queue_cv_.notify_all();
   for (auto& t : workers_) t.join();

@@ -70,7 +70,7 @@ class Service {
   // Opens the registry and marks the jobs an earlier process left unfinished as
   // interrupted; starts the workers. Throws flexvi::Error.
   explicit Service(const ServeOptions& options);
-  ~Service();  // cancels running jobs and waits for the workers
+  ~Service();  // stops running jobs (marked interrupted) and waits for the workers
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
 
