@@ -312,8 +312,11 @@ json WaitForBootstrap(Service& s, int64_t job) {
 TEST_F(ServiceTest, CancelStopsARunningJobInTheMiddleOfItsSolve) {
   Render("set", 6);
   Service s(options_);
-  const int64_t job = Call(s, LongJob(CameraRequest(P("root/set") + "/*.png")))["job"];
+  const json submitted = Call(s, LongJob(CameraRequest(P("root/set") + "/*.png")));
+  ASSERT_EQ(submitted["ok"], true) << submitted;
+  const int64_t job = submitted["job"];
   const json before = WaitForBootstrap(s, job);
+  ASSERT_TRUE(before.contains("progress") && before["progress"].is_object()) << before;
   ASSERT_EQ(before["progress"]["stage"], "bootstrap") << before;
   EXPECT_EQ(before["progress"]["total"], 100000) << before;
   const json reply = Call(s, {{"version", 1}, {"op", "cancel"}, {"job", job}});
