@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -333,6 +334,12 @@ void OutputSet::Discard() {
   }
 }
 
+namespace {
+std::atomic<void (*)(int)> g_stop_handler{nullptr};
+}  // namespace
+
+void SetInterruptHandler(void (*handler)(int)) { g_stop_handler = handler; }
+
 void RemoveTemporariesOnInterrupt() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -345,7 +352,22 @@ void RemoveTemporariesOnInterrupt() {
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
     std::thread([set] {
       int sig = 0;
-      while (sigwait(&set, &sig) != 0) {
+      bool handled = false;
+      std::chrono::steady_clock::time_point first;
+      for (;;) {
+        while (sigwait(&set, &sig) != 0) {
+        }
+        void (*handler)(int) = g_stop_handler.load();
+        if (!handler) break;
+        if (handled) {
+          // A second signal ends the program here; one within a second of the first is the
+          // same stop sent twice (to the process and its group, as `timeout` does).
+          if (std::chrono::steady_clock::now() - first > std::chrono::seconds(1)) break;
+          continue;
+        }
+        handled = true;
+        first = std::chrono::steady_clock::now();
+        handler(sig);
       }
       std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
       for (const auto& path : Registry().paths) {
