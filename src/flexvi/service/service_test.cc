@@ -321,11 +321,21 @@ TEST_F(ServiceTest, CancelStopsARunningJobInTheMiddleOfItsSolve) {
   EXPECT_EQ(before["progress"]["total"], 100000) << before;
   const json reply = Call(s, {{"version", 1}, {"op", "cancel"}, {"job", job}});
   EXPECT_EQ(reply["cancel_requested"], true) << reply;
-  const json after = Wait(s, job);
+  // Polled to the end, keeping the last progress seen: a finished job's reply need not
+  // carry progress any more (the live entry goes with the job).
+  json after, last_progress = before["progress"];
+  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);;) {
+    after = Call(s, {{"version", 1}, {"op", "job"}, {"job", job}});
+    if (after.contains("progress") && after["progress"].is_object()) last_progress = after["progress"];
+    const std::string state = after.value("state", "");
+    if ((state != "queued" && state != "running") || std::chrono::steady_clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   EXPECT_EQ(after["state"], "cancelled") << after;
   EXPECT_EQ(after.count("error"), 0u) << after;
   // Stopped inside the bootstrap (not after its 100,000 resamples), and nothing filed.
-  EXPECT_LT(after["progress"]["done"].get<int>(), 100000) << after;
+  EXPECT_EQ(last_progress["stage"], "bootstrap") << last_progress;
+  EXPECT_LT(last_progress["done"].get<int>(), 100000) << last_progress;
   EXPECT_TRUE(Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}})["versions"].empty());
 }
 
