@@ -35,6 +35,9 @@ find_package(SQLite3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 find_path(CPPZMQ_INCLUDE_DIR zmq.hpp REQUIRED)
+# flexvi capture: GigE Vision and USB3 Vision cameras through Aravis (libaravis-dev; its
+# pkg-config file also needs libusb-1.0-0-dev).
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 if(FLEXVI_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()

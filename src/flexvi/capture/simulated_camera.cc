@@ -1,0 +1,98 @@
+#include "flexvi/capture/simulated_camera.h"
+
+#include <arv.h>
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+
+#include "flexvi/core/error.h"
+
+namespace flexvi {
+
+struct SimulatedCamera::State {
+  SimulatedCameraOptions options;
+  ArvGvFakeCamera* gv = nullptr;
+  std::atomic<int> filled{0};
+  std::atomic<int> sent{0};
+};
+
+namespace {
+
+void Fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat format) {
+  auto* s = static_cast<SimulatedCamera::State*>(data);
+  const int n = s->filled++;
+  const auto& o = s->options;
+  const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
+  size_t size = 0;
+  // The simulator checked that the buffer holds a whole frame; its size is set after this.
+  auto* pixels = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
+  const cv::Mat* scene = o.scenes.empty() ? nullptr : &o.scenes[n % o.scenes.size()];
+  if (scene && scene->cols == w && scene->rows == h && scene->type() == CV_8UC1) {
+    if (format == ARV_PIXEL_FORMAT_RGB_8_PACKED || format == ARV_PIXEL_FORMAT_BGR_8_PACKED) {
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) std::memset(pixels + 3 * (static_cast<size_t>(y) * w + x), scene->at<uint8_t>(y, x), 3);
+    } else {
+      for (int y = 0; y < h; ++y) std::memcpy(pixels + static_cast<size_t>(y) * w, scene->ptr<uint8_t>(y), w);
+    }
+  } else {
+    const int channels = (format == ARV_PIXEL_FORMAT_RGB_8_PACKED || format == ARV_PIXEL_FORMAT_BGR_8_PACKED) ? 3 : 1;
+    for (size_t i = 0; i < static_cast<size_t>(w) * h * channels; ++i) pixels[i] = static_cast<uint8_t>((i + n) % 251);
+  }
+  const auto late = o.late_ms.find(n);
+  if (late != o.late_ms.end()) {
+    arv_buffer_set_timestamp(buffer, arv_buffer_get_timestamp(buffer) + static_cast<guint64>(late->second * 1e6));
+    g_usleep(static_cast<gulong>(late->second * 1000));
+  }
+  ++s->sent;
+}
+
+}  // namespace
+
+std::string LocalNetworkAddress() {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return "";
+  std::string out;
+  for (ifaddrs* i = list; i && out.empty(); i = i->ifa_next) {
+    if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+    if (!(i->ifa_flags & IFF_UP) || (i->ifa_flags & (IFF_LOOPBACK | IFF_POINTOPOINT))) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    if (inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text)) out = text;
+  }
+  freeifaddrs(list);
+  return out;
+}
+
+SimulatedCamera::SimulatedCamera(const SimulatedCameraOptions& options) : state_(new State) {
+  state_->options = options;
+  Require(options.width > 0 && options.width <= ARV_FAKE_CAMERA_SENSOR_WIDTH && options.height > 0 &&
+              options.height <= ARV_FAKE_CAMERA_SENSOR_HEIGHT,
+          "simulated camera size must be at most 2048 x 2048");
+  state_->gv = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(), nullptr);
+  if (!state_->gv || !arv_gv_fake_camera_is_running(state_->gv)) {
+    if (state_->gv) g_object_unref(state_->gv);
+    state_->gv = nullptr;
+    throw Error("Aravis' GigE Vision camera simulator could not start on " + options.address +
+                " (UDP port 3956 taken, or no interface with that address)");
+  }
+  ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(state_->gv);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, options.width);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, options.height);
+  // The simulator looks for a software trigger at this rate (Aravis' default, 25 Hz, would
+  // serve two cameras' triggers up to 40 ms apart).
+  arv_fake_camera_set_trigger_frequency(fake, 1000.0);
+  arv_fake_camera_set_fill_pattern(fake, Fill, state_.get());
+}
+
+SimulatedCamera::~SimulatedCamera() {
+  if (state_->gv) g_object_unref(state_->gv);
+}
+
+std::string SimulatedCamera::Id() const { return "Aravis-Fake-" + state_->options.serial; }
+int SimulatedCamera::FramesSent() const { return state_->sent; }
+
+}  // namespace flexvi
