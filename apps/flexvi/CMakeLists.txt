@@ -1,8 +1,8 @@
 add_executable(flexvi main.cc common.cc calibrate_camera.cc detect.cc undistort.cc synth_camera.cc demo.cc calibrate_handeye.cc synth_handeye.cc
   calibrate_stereo.cc rectify.cc triangulate.cc check_stereo.cc locate.cc
   experiment_true_intrinsics.cc experiment_handeye_outliers.cc
-  experiment_stereo_repeatability.cc serve.cc client.cc board.cc report.cc compare.cc)
-target_link_libraries(flexvi PRIVATE flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_core
+  experiment_stereo_repeatability.cc serve.cc client.cc board.cc report.cc compare.cc capture.cc)
+target_link_libraries(flexvi PRIVATE flexvi_capture flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_core
   opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json)
 target_compile_options(flexvi PRIVATE -Wall -Wextra)
 set_target_properties(flexvi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -31,4 +31,12 @@ if(FLEXVI_BUILD_TESTS)
   add_test(NAME flexvi_report_browser_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(flexvi_report_browser_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
+endif()
+if(FLEXVI_BUILD_TESTS)
+  # flexvi capture against Aravis' GigE Vision simulator showing rendered boards
+  # (src/flexvi/capture/simulated_cameras_main.cc); exit code 77 when it cannot run here.
+  add_test(NAME flexvi_capture_cli_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture_test.sh $<TARGET_FILE:flexvi> $<TARGET_FILE:flexvi_simulated_cameras>)
+  set_tests_properties(flexvi_capture_cli_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT} SKIP_RETURN_CODE 77
+    RESOURCE_LOCK aravis_simulator)
 endif()

@@ -99,5 +99,6 @@ void AddClient(CLI::App* app);
 void AddBoard(CLI::App* app);
 void AddReport(CLI::App* app);
 void AddCompare(CLI::App* compare);
+void AddCapture(CLI::App* app);
 
 }  // namespace flexvi::app

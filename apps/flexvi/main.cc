@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddClient(&app);
   flexvi::app::AddBoard(&app);
   flexvi::app::AddReport(&app);
+  flexvi::app::AddCapture(&app);
   auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);
   flexvi::app::AddCompare(compare);
   RequireFiniteNumbers(&app);

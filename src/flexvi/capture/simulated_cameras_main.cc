@@ -2,11 +2,14 @@
 // boards rendered through a known camera, for the command-line test of `flexvi capture`
 // (apps/flexvi/capture_test.sh). Test tool, not installed.
 //
-//   flexvi_simulated_cameras --pattern chessboard:9x7:20 --views 15 --truth DIR SERIAL [SERIAL2]
+//   flexvi_simulated_cameras [--pattern chessboard:9x7:20] [--views 15] SERIAL [SERIAL2]
 //
-// One serial: a camera. Two: a stereo rig (the second 80 mm to the right of the first,
-// views where the board is in both). Writes DIR/true_camera.yaml, prints "ready ID [ID2]"
-// on stdout, and runs until its standard input closes.
+// The camera: 640 x 480, fx 700, fy 698, cx 322, cy 236, k1 -0.12, k2 0.08, p1 0.0005,
+// p2 -0.0003. One serial: a camera on 127.0.0.1. Two: a stereo rig, the second camera
+// 80 mm along the first's x axis (views with the board in both), answering on the host's
+// network address (GigE Vision's control port is fixed, one camera an address); when the
+// host has none, only the first. Prints "ready ID [ID2]" on stdout (or "unavailable:
+// REASON" and exits 3), then runs until its standard input closes.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -21,18 +24,17 @@
 
 int main(int argc, char** argv) {
   using namespace flexvi;
-  std::string pattern_text = "chessboard:9x7:20", truth_dir;
+  std::string pattern_text = "chessboard:9x7:20";
   int views = 15;
   std::vector<std::string> serials;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--pattern" && i + 1 < argc) pattern_text = argv[++i];
     else if (a == "--views" && i + 1 < argc) views = std::atoi(argv[++i]);
-    else if (a == "--truth" && i + 1 < argc) truth_dir = argv[++i];
     else serials.push_back(a);
   }
   if (serials.empty() || serials.size() > 2 || views < 1) {
-    std::fprintf(stderr, "usage: flexvi_simulated_cameras [--pattern P] [--views N] [--truth DIR] SERIAL [SERIAL2]\n");
+    std::fprintf(stderr, "usage: flexvi_simulated_cameras [--pattern P] [--views N] SERIAL [SERIAL2]\n");
     return 2;
   }
   try {
@@ -60,16 +62,14 @@ int main(int argc, char** argv) {
         left.push_back(renderer.Render(T, 0.7, 1.0, left.size()));
       }
     }
-    if (!truth_dir.empty()) {
-      FILE* f = std::fopen((truth_dir + "/true_camera.txt").c_str(), "w");
-      if (!f) throw Error("cannot write " + truth_dir + "/true_camera.txt");
-      std::fprintf(f, "700 698 322 236\n");
-      std::fclose(f);
-    }
     std::vector<std::unique_ptr<SimulatedCamera>> sims;
-    for (size_t i = 0; i < serials.size(); ++i) {
+    const std::string second = LocalNetworkAddress();
+    if (serials.size() == 2 && second.empty())
+      std::fprintf(stderr, "flexvi_simulated_cameras: no network interface besides loopback: one camera only\n");
+    for (size_t i = 0; i < serials.size() && (i == 0 || !second.empty()); ++i) {
       SimulatedCameraOptions o;
       o.serial = serials[i];
+      o.address = i == 0 ? "127.0.0.1" : second;
       o.scenes = i == 0 ? left : right;
       sims.push_back(std::make_unique<SimulatedCamera>(o));
     }
