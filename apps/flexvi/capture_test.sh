@@ -121,5 +121,45 @@ expect_error "two modes" "$T/none" "one of --list" \
 expect_error "no --out" "" "--out" "$FLEXVI" capture --camera "$CAM1" --count 2
 expect_error "missing parent folder" "$T/no/such" "" "$FLEXVI" capture --camera "$CAM1" --count 2 --out "$T/no/such"
 
+# Aravis' own simulator program (aravis-tools), after ours has stopped (one GigE Vision
+# control port on 127.0.0.1): its test ramp, and with every packet lost, the timeout.
+exec 3>&-
+wait "$SIM_PID" 2>/dev/null
+SIM_PID=""
+FAKE=$(command -v arv-fake-gv-camera-0.8 || true)
+start_fake() {
+  "$FAKE" -i 127.0.0.1 -s FLEXVITOOL "$@" >"$T/fake.out" 2>&1 &
+  SIM_PID=$!
+  for _ in $(seq 1 50); do
+    "$FLEXVI" capture --list --json 2>/dev/null | grep -q Aravis-Fake-FLEXVITOOL && return 0
+    sleep 0.2
+  done
+  return 1
+}
+stop_fake() { kill "$SIM_PID" 2>/dev/null; wait "$SIM_PID" 2>/dev/null; SIM_PID=""; }
+if [ -z "$FAKE" ]; then
+  echo "note: arv-fake-gv-camera-0.8 (aravis-tools) is not installed: its cases are not run"
+elif start_fake; then
+  "$FLEXVI" capture --camera Aravis-Fake-FLEXVITOOL --count 3 --out "$T/ramp" --pixel-format Mono8 >/dev/null 2>&1 \
+    || bad "capture from arv-fake-gv-camera-0.8 failed"
+  python3 - "$T/ramp" <<'PY' && ok || bad "capture from arv-fake-gv-camera-0.8: frames"
+import json, os, sys
+s = json.load(open(os.path.join(sys.argv[1], "capture.json")))
+ids = [f["frame_id"] for f in s["frames"]]
+assert len(ids) == 3 and all(b in (a + 1, 1) for a, b in zip(ids, ids[1:])), ids
+assert s["settings"]["width"] == 512 and s["camera"]["serial"] == "FLEXVITOOL", s
+PY
+  stop_fake
+  if start_fake --gvsp-lost-ratio 1000; then
+    expect_error "every packet lost" "$T/lost" "sent no frame within 500 ms of trigger 1" \
+      "$FLEXVI" capture --camera Aravis-Fake-FLEXVITOOL --count 2 --out "$T/lost" --timeout 500
+  else
+    bad "arv-fake-gv-camera-0.8 --gvsp-lost-ratio 1000 was not found"
+  fi
+  stop_fake
+else
+  bad "arv-fake-gv-camera-0.8 -i 127.0.0.1 started but was not found: $(cat "$T/fake.out")"
+fi
+
 echo "capture_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -357,5 +357,28 @@ TEST(SimulatorTest, ErrorsNameTheProblem) {
   EXPECT_THROW(CaptureStereo(sim->Id(), sim->Id(), StereoCaptureOptions{}), Error);
 }
 
+TEST(SimulatorTest, AFrameLaterThanTheTimeoutIsAnError) {
+  SimulatedCameraOptions o;
+  o.serial = "FLEXVISLOW";
+  o.late_ms[1] = 800;  // the second frame 800 ms late
+  START_SIMULATOR(sim, o);
+  {
+    // No trigger, no frame: triggered mode does not run free.
+    auto camera = CaptureCamera::Open(sim->Id());
+    camera->StartTriggered(4);
+    EXPECT_FALSE(camera->WaitFrame(300).has_value());
+    camera->Stop();
+  }
+  CaptureOptions c;
+  c.count = 3;
+  c.timeout_ms = 300;
+  try {
+    CaptureFrames(sim->Id(), c);
+    FAIL() << "a frame 800 ms late with a 300 ms timeout was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sent no frame within 300 ms of trigger 2"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace flexvi
