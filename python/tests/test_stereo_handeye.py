@@ -223,6 +223,12 @@ def test_experiment_true_intrinsics_gives_the_cli_numbers(synth_set, tmp_path):
         assert r["fits"][name]["std_dev_of_mean"] == pytest.approx(cli["parameters"][name]["std_dev_of_mean"], rel=1e-6)
     assert abs(r["fits"]["fx"]["mean"] - truth["intrinsics"]["fx"]) < 10
     assert r["runs_kept"] == cli["runs_kept"]
+    # The summary is the command line's summary.json (same library code, same seed).
+    for name in ("fx", "cx"):
+        assert r["summary"]["all_images"][name]["value"] == pytest.approx(cli["all_images"][name]["value"], rel=1e-9)
+        assert r["summary"]["all_images_default_model"][name]["value"] == pytest.approx(
+            cli["all_images_default_model"][name]["value"], rel=1e-9)
+    assert r["all_images"].camera_matrix[0, 0] == pytest.approx(cli["all_images"]["fx"]["value"], rel=1e-9)
 
 
 @pytest.mark.skipif(not os.path.isdir(STEREO), reason="real captures absent (../shared/data)")
@@ -253,3 +259,18 @@ def test_real_stereo_matches_the_cli(tmp_path):
     mine = json.loads(s.to_json())
     for key in ("M1", "D1", "M2", "D2", "R", "T", "F", "pairs", "coverage", "std_dev", "pairs_used"):
         assert mine[key] == cli[key], key
+
+
+def test_real_stereo_repeatability_gives_the_cli_summary(tmp_path):
+    require_real_data()
+    left, right = os.path.join(STEREO, "cam1_0[0-3]*.jpg"), os.path.join(STEREO, "cam2_0[0-3]*.jpg")
+    run_cli("experiment", "stereo-repeatability", "--left", left, "--right", right, "--pattern", PATTERN,
+            "--runs", 2, "--subsets", 3, "--subset-size", 5, "--out", tmp_path / "sr")
+    cli = json.load(open(tmp_path / "sr" / "summary.json"))
+    r = flexvi.stereo_repeatability(left, right, PATTERN, runs=2, subsets=3, subset_size=5)
+    assert r["summary"]["pairs_available"] == cli["pairs_available"] == r["pairs_available"]
+    np.testing.assert_allclose(r["summary"]["T_variance"]["plain"], cli["T_variance"]["plain"], rtol=1e-6)
+    np.testing.assert_allclose(r["T_variance"]["repeatable"], cli["T_variance"]["repeatable"], rtol=1e-6)
+    assert r["repeatable"]["F"].shape == (2, 3, 3)
+    # The runs' baselines: the rig is 53.1 mm wide (docs/tour.md).
+    assert np.all(np.abs(np.linalg.norm(r["plain"]["T"], axis=1) - 53.1) < 2.0)
