@@ -37,7 +37,7 @@ void Run(const ClientArgs& a) {
   }
   nlohmann::json reply = ServiceRequest(a.server, request, a.timeout_s);
   Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));
-  if (a.wait_s > 0 && a.op == "calibrate") {
+  if (a.wait_s > 0 && (a.op == "calibrate" || a.op == "capture")) {
     Info("job " + std::to_string(reply["job"].get<int64_t>()) + " queued; waiting");
     reply = WaitForJob(a.server, reply["job"].get<int64_t>(), a.wait_s);
     Require(reply["ok"].get<bool>(), reply.value("error", std::string("the service refused the request")));

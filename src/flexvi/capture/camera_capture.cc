@@ -122,7 +122,7 @@ CaptureCamera::~CaptureCamera() = default;
 
 std::unique_ptr<CaptureCamera> CaptureCamera::Open(const std::string& id) {
   QuietAravis();
-  Require(!id.empty(), "no camera id given: list the cameras with `flexvi capture --list`");
+  Require(!id.empty(), "no camera id given: give the id of one of the cameras found (ListCameras, `flexvi capture --list`)");
   std::lock_guard<std::mutex> lock(AravisMutex());
   const std::vector<CameraInfo> found = ListLocked();
   const CameraInfo* match = nullptr;
@@ -137,7 +137,7 @@ std::unique_ptr<CaptureCamera> CaptureCamera::Open(const std::string& id) {
                   "it is on this host's subnet, and that no firewall blocks UDP port 3956)");
     std::string ids;
     for (const auto& c : found) ids += (ids.empty() ? "" : ", ") + Quote(c.id);
-    throw Error("no camera " + Quote(id) + ": the cameras found are " + ids + " (flexvi capture --list)");
+    throw Error("no camera " + Quote(id) + ": the cameras found are " + ids);
   }
   std::unique_ptr<CaptureCamera> out(new CaptureCamera);
   GError* error = nullptr;
@@ -249,7 +249,7 @@ void CaptureCamera::StartTriggered(int buffers) {
   ThrowIf(error, impl_->Name() + ": cannot read its pixel format");
   Require(IsSupportedPixelFormat(impl_->pixel_format),
           impl_->Name() + " sends pixel format " + Quote(impl_->pixel_format) +
-              ", which flexvi does not read: set Mono8, a Bayer*8 format or RGB8 (--pixel-format)");
+              ", which flexvi does not read: set the camera to Mono8, a Bayer*8 format or RGB8");
   impl_->stream = arv_camera_create_stream(cam, nullptr, nullptr, &error);
   if (!impl_->stream && !error) error = g_error_new_literal(g_quark_from_static_string("flexvi"), 0, "no stream");
   ThrowIf(error, impl_->Name() + ": cannot open its image stream (for GigE Vision, check that the host's firewall "

@@ -33,8 +33,7 @@ bool IsSupportedPixelFormat(const std::string& name) {
 cv::Mat ConvertFrame(const uint8_t* data, size_t size, int width, int height, const std::string& pixel_format) {
   const std::string format = Canonical(pixel_format);
   Require(IsSupportedPixelFormat(format),
-          "pixel format " + Quote(pixel_format) + " is not supported: set the camera to Mono8, a Bayer*8 format or RGB8 "
-          "(--pixel-format)");
+          "pixel format " + Quote(pixel_format) + " is not supported: set the camera to Mono8, a Bayer*8 format or RGB8");
   Require(width > 0 && height > 0, "the camera sent a frame of " + std::to_string(width) + "x" +
                                        std::to_string(height) + " pixels: check its Width and Height");
   const size_t channels = (format == "RGB8" || format == "BGR8") ? 3 : 1;

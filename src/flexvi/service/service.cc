@@ -1,5 +1,7 @@
 #include "flexvi/service/service.h"
 
+#include "flexvi/service/capture_job.h"
+
 #include <chrono>
 #include <cstdio>
 #include <new>
@@ -159,7 +161,8 @@ void Service::RunJob(int64_t id) {
       live->progress = {{"stage", stage}, {"done", done}, {"total", total}};
     };
     const json request = json::parse(job->request_json);
-    CalibrationRecord record = RunCalibrationJob(request, roots_, context);
+    CalibrationRecord record = request.value("op", "") == "capture" ? RunCaptureJob(request, roots_, context)
+                                                                    : RunCalibrationJob(request, roots_, context);
     record.job_id = id;
     registry_.AddCalibration(record, request.value("approve", false));
     return;
@@ -218,7 +221,7 @@ json Service::Dispatch(const json& request, std::string* op_out) {
     return {{"version", kProtocolVersion}, {"tool_version", ToolVersion()},
             {"jobs_running", running_}, {"jobs_queued", queue_.size()}};
   }
-  if (op == "calibrate") return OpCalibrate(request);
+  if (op == "calibrate" || op == "capture") return OpCalibrate(request);
   if (op == "job") return OpJob(request);
   if (op == "cancel") return OpCancel(request);
   if (op == "current") return OpCurrent(request);
@@ -226,13 +229,16 @@ json Service::Dispatch(const json& request, std::string* op_out) {
   if (op == "approve") return OpApprove(request);
   if (op == "export") return OpExport(request);
   throw Error("unknown op '" + op.substr(0, 40) +
-              "': ping, calibrate, job, cancel, current, history, approve or export");
+              "': ping, calibrate, capture, job, cancel, current, history, approve or export");
 }
 
 json Service::OpCalibrate(const json& request) {
-  CheckCalibrateRequest(request, roots_);
-  const int64_t id = registry_.AddJob(request["kind"].get<std::string>(), request["device"].get<std::string>(),
-                                      request.dump());
+  // `capture` (capture_job.h): views from a camera, then a camera calibration, one job.
+  const bool capture = request["op"] == "capture";
+  if (capture) CheckCaptureRequest(request, roots_);
+  else CheckCalibrateRequest(request, roots_);
+  const int64_t id = registry_.AddJob(capture ? "camera" : request["kind"].get<std::string>(),
+                                      request["device"].get<std::string>(), request.dump());
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     live_[id] = std::make_shared<LiveJob>();
