@@ -65,7 +65,7 @@ void AddClient(CLI::App* app) {
   cmd->add_option("fields", args->fields, "request fields: NAME=TEXT or NAME:=JSON (job:=3, options:='{\"seed\":2}')");
   cmd->add_option("--server", args->server, "the service's address")->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "seconds to wait for a reply")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
-  cmd->add_option("--wait", args->wait_s, "calibrate: wait up to this many seconds for the job to finish")
+  cmd->add_option("--wait", args->wait_s, "calibrate, capture: wait up to this many seconds for the job to finish")
       ->check(CLI::Range(0.0, 86400.0));
   cmd->add_option("-o,--output", args->output, "export: write the reply's text to this file");
   cmd->callback([args]() { Run(*args); });
