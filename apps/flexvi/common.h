@@ -96,5 +96,6 @@ void AddKeygen(CLI::App* app);
 void AddBoard(CLI::App* app);
 void AddReport(CLI::App* app);
 void AddCompare(CLI::App* compare);
+void AddCapture(CLI::App* app);
 
 }  // namespace flexvi::app

@@ -12,6 +12,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
+#include "flexvi/service/capture_job.h"
 #include "flexvi/service/curve_keys.h"
 
 using nlohmann::json;
@@ -199,7 +200,8 @@ void Service::RunJob(int64_t id) {
       live->progress = {{"stage", stage}, {"done", done}, {"total", total}};
     };
     const json request = json::parse(job->request_json);
-    CalibrationRecord record = RunCalibrationJob(request, roots_, context);
+    CalibrationRecord record = request.value("op", "") == "capture" ? RunCaptureJob(request, roots_, context)
+                                                                    : RunCalibrationJob(request, roots_, context);
     record.job_id = id;
     registry_.AddCalibration(record, request.value("approve", false));
     return;
@@ -266,7 +268,7 @@ json Service::Dispatch(const json& request, std::string* op_out, const std::stri
     return {{"version", kProtocolVersion}, {"tool_version", ToolVersion()},
             {"jobs_running", running_}, {"jobs_queued", queue_.size()}};
   }
-  if (op == "calibrate") return OpCalibrate(request, client);
+  if (op == "calibrate" || op == "capture") return OpCalibrate(request, client);
   if (op == "job") return OpJob(request);
   if (op == "cancel") return OpCancel(request);
   if (op == "current") return OpCurrent(request);
@@ -274,11 +276,14 @@ json Service::Dispatch(const json& request, std::string* op_out, const std::stri
   if (op == "approve") return OpApprove(request);
   if (op == "export") return OpExport(request);
   throw Error("unknown op '" + op.substr(0, 40) +
-              "': ping, calibrate, job, cancel, current, history, approve or export");
+              "': ping, calibrate, capture, job, cancel, current, history, approve or export");
 }
 
 json Service::OpCalibrate(const json& request, const std::string& client) {
-  CheckCalibrateRequest(request, roots_);
+  // `capture` (capture_job.h): views from a camera, then a camera calibration, one job.
+  const bool capture = request["op"] == "capture";
+  if (capture) CheckCaptureRequest(request, roots_);
+  else CheckCalibrateRequest(request, roots_);
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     Require(!stopping_, "the service is shutting down: submit the calibration again when it is back");
@@ -290,8 +295,8 @@ json Service::OpCalibrate(const json& request, const std::string& client) {
       return BusyReply(std::to_string(queue_.size()) + " calibrations are waiting for a worker, the limit "
                        "(--max-queued-jobs)");
   }
-  const int64_t id = registry_.AddJob(request["kind"].get<std::string>(), request["device"].get<std::string>(),
-                                      request.dump());
+  const int64_t id = registry_.AddJob(capture ? "camera" : request["kind"].get<std::string>(),
+                                      request["device"].get<std::string>(), request.dump());
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     auto live = std::make_shared<LiveJob>();
