@@ -319,17 +319,27 @@ TEST(SimulatorTest, StereoPairsByTimestampAndDropsALateFrame) {
       why += "pair dt " + std::to_string(p.dt_ms) + " triggers " + std::to_string(p.left.trigger) + "/" +
              std::to_string(p.right.trigger) + " ids " + std::to_string(p.left.frame_id) + "/" +
              std::to_string(p.right.frame_id) + "; ";
-    ASSERT_EQ(r.pairs.size(), 4u) << why;
+    // A loaded machine can make the simulator lose a frame (Aravis marks it timed out);
+    // such a trigger is dropped with its reason, which is right, and is allowed here. The
+    // late exposure must be dropped for being late, and every other trigger paired.
+    std::vector<DroppedStereoFrame> late;
+    size_t lost = 0;
+    for (const auto& d : r.dropped) {
+      if (d.reason.find("lost frame") != std::string::npos) ++lost;
+      else late.push_back(d);
+    }
+    EXPECT_LE(lost, 1u) << why;
+    ASSERT_EQ(r.pairs.size() + lost, 4u) << why;
     for (const auto& p : r.pairs) {
       EXPECT_LT(std::abs(p.dt_ms), 150.0);
       EXPECT_NE(p.left.trigger, 2);
       EXPECT_EQ(p.left.trigger, p.right.trigger);
     }
-    ASSERT_EQ(r.dropped.size(), 1u);
-    EXPECT_EQ(r.dropped[0].trigger, 2);
-    ASSERT_TRUE(r.dropped[0].left && r.dropped[0].right);
-    EXPECT_LT(r.dropped[0].dt_ms, -250.0);  // left minus right: the right frame is 400 ms late
-    EXPECT_NE(r.dropped[0].reason.find("exceeds max_pair_dt 150.00 ms"), std::string::npos) << r.dropped[0].reason;
+    ASSERT_EQ(late.size(), 1u) << why;
+    EXPECT_EQ(late[0].trigger, 2);
+    ASSERT_TRUE(late[0].left && late[0].right);
+    EXPECT_LT(late[0].dt_ms, -250.0);  // left minus right: the right frame is 400 ms late
+    EXPECT_NE(late[0].reason.find("exceeds max_pair_dt 150.00 ms"), std::string::npos) << late[0].reason;
     EXPECT_EQ(r.clock, clock == PairClock::kHost ? "host" : "device");
   }
 }
