@@ -25,9 +25,8 @@ bool ParseLength(const std::string& text, double* value, std::string* unit) {
          ParseFiniteDouble(number, value) && *value <= 1e6;
 }
 
-Pattern ParseCharuco(const std::string& text) {
-  const std::string form = " is not of the form charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT (squares across "
-                           "and down, e.g. charuco:11x8:20:15:DICT_5X5_100)";
+// "a:b:c" -> {"a", "b", "c"} (empty fields kept).
+std::vector<std::string> SplitAtColons(const std::string& text) {
   std::vector<std::string> parts;
   for (size_t start = 0;;) {
     const size_t colon = text.find(':', start);
@@ -35,15 +34,27 @@ Pattern ParseCharuco(const std::string& text) {
     if (colon == std::string::npos) break;
     start = colon + 1;
   }
-  Require(parts.size() == 5, "pattern " + Quote(text) + form);
-  const size_t x = parts[1].find('x');
-  Require(x != std::string::npos, "pattern " + Quote(text) + form);
-  const std::string cols = parts[1].substr(0, x), rows = parts[1].substr(x + 1);
+  return parts;
+}
+
+// "COLSxROWS" of digits only, each at most `max`.
+bool ParseGridSize(const std::string& text, long max, long* columns, long* rows) {
+  const size_t x = text.find('x');
+  if (x == std::string::npos) return false;
+  const std::string c = text.substr(0, x), r = text.substr(x + 1);
   auto digits = [](const std::string& s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
   };
+  return digits(c) && digits(r) && ParseBoundedInt(c, 0, max, columns) && ParseBoundedInt(r, 0, max, rows);
+}
+
+Pattern ParseCharuco(const std::string& text) {
+  const std::string form = " is not of the form charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT (squares across "
+                           "and down, e.g. charuco:11x8:20:15:DICT_5X5_100)";
+  const std::vector<std::string> parts = SplitAtColons(text);
+  Require(parts.size() == 5, "pattern " + Quote(text) + form);
   long c = 0, r = 0;
-  Require(digits(cols) && digits(rows) && ParseBoundedInt(cols, 0, 100, &c) && ParseBoundedInt(rows, 0, 100, &r),
+  Require(ParseGridSize(parts[1], 100, &c, &r),
           "pattern " + Quote(text) + form + "; at most 100 squares a side");
   Require(c >= 3 && r >= 3, "pattern " + Quote(text) + ": a ChArUco board needs at least 3 x 3 squares");
   Pattern p;
@@ -72,22 +83,10 @@ Pattern ParseCharuco(const std::string& text) {
 Pattern ParseAprilGrid(const std::string& text) {
   const std::string form = " is not of the form aprilgrid:COLSxROWS:TAG[unit]:SPACING (tags across and down, the "
                            "tag's side, the gap between tags as a fraction of it, e.g. aprilgrid:6x6:88mm:0.3)";
-  std::vector<std::string> parts;
-  for (size_t start = 0;;) {
-    const size_t colon = text.find(':', start);
-    parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
-    if (colon == std::string::npos) break;
-    start = colon + 1;
-  }
+  const std::vector<std::string> parts = SplitAtColons(text);
   Require(parts.size() == 4, "pattern " + Quote(text) + form);
-  const size_t x = parts[1].find('x');
-  Require(x != std::string::npos, "pattern " + Quote(text) + form);
-  const std::string cols = parts[1].substr(0, x), rows = parts[1].substr(x + 1);
-  auto digits = [](const std::string& s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
-  };
   long c = 0, r = 0;
-  Require(digits(cols) && digits(rows) && ParseBoundedInt(cols, 0, 100, &c) && ParseBoundedInt(rows, 0, 100, &r),
+  Require(ParseGridSize(parts[1], 100, &c, &r),
           "pattern " + Quote(text) + form + "; at most 100 tags a side");
   Require(c >= 1 && r >= 1 && c * r >= 2, "pattern " + Quote(text) + ": an AprilGrid needs at least 2 tags");
   Require(c * r <= kAprilTag36h11Codes, "pattern " + Quote(text) + ": " + std::to_string(c * r) +
