@@ -270,12 +270,6 @@ py::object HandEyeStdDevDict(const HandEyeStdDev& s) {
   return py::dict("translation"_a = s.translation, "rotation_deg"_a = s.rotation_deg, "method"_a = s.method);
 }
 
-StdDevMethod StdDevMethodOf(const std::string& name) {
-  Require(name == "bootstrap" || name == "covariance",
-          "std_dev_method must be bootstrap or covariance, not " + Quote(name));
-  return name == "covariance" ? StdDevMethod::kCovariance : StdDevMethod::kBootstrap;
-}
-
 Camera CameraOf(const py::object& o, const char* what) {
   Require(!o.is_none(), std::string("give ") + what + " (a flexvi.Camera or an OpenCV YAML camera file)");
   if (py::isinstance<Camera>(o)) return o.cast<Camera>();
