@@ -7,3 +7,6 @@ set_target_properties(stereo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 add_executable(detect_bench detect_bench.cc)
 target_link_libraries(detect_bench PRIVATE flexvi_target flexvi_core)
 set_target_properties(detect_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_executable(bootstrap_bench bootstrap_bench.cc)
+target_link_libraries(bootstrap_bench PRIVATE flexvi_calib flexvi_synth flexvi_core)
+set_target_properties(bootstrap_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,10 +1,8 @@
 #include "flexvi/calib/mono_calibration.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <memory>
-#include <random>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -47,6 +45,8 @@ void StdDevOptions::Check() const {
   Require(threads >= 0, "std dev threads must not be negative");
   Require(resample_function_tolerance > 0 && resample_function_tolerance < 1e-3,
           "resample tolerance must be in (0, 1e-3)");
+  Require(resample_trust_region_radius > 0 && resample_trust_region_radius <= 1e16,
+          "resample trust region radius must be in (0, 1e16]");
 }
 
 MonoCalibrationOptions MonoCalibrationOptions::OpenCVCompatible() {
@@ -61,6 +61,8 @@ void MonoCalibrationOptions::Check() const {
   Require(outlier_sigmas == 0 || outlier_sigmas >= 2,
           "outlier threshold must be 0 (off) or at least 2 sigmas");
   Require(max_iterations > 0 && max_outlier_rounds >= 0, "iteration limits must be positive");
+  Require(initial_trust_region_radius > 0 && initial_trust_region_radius <= 1e16,
+          "the initial trust region radius must be in (0, 1e16]");
   Require(function_tolerance > 0 && function_tolerance < 1e-3 && gradient_tolerance > 0 &&
               gradient_tolerance < 1e-3 && parameter_tolerance > 0 && parameter_tolerance < 1e-3,
           "solver tolerances must be in (0, 1e-3)");
@@ -148,31 +150,6 @@ InformationStdDev StdDevFromInformation(const Eigen::MatrixXd& info, double sigm
   return out;
 }
 
-std::vector<std::vector<int>> BootstrapViewCounts(int n, int samples, uint64_t seed, int min_distinct) {
-  std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> pick(0, n - 1);
-  std::vector<std::vector<int>> out;
-  while (static_cast<int>(out.size()) < samples) {
-    std::vector<int> counts(n, 0);
-    for (int k = 0; k < n; ++k) ++counts[pick(rng)];
-    if (std::count_if(counts.begin(), counts.end(), [](int c) { return c > 0; }) >= min_distinct)
-      out.push_back(std::move(counts));
-  }
-  return out;
-}
-
-std::vector<double> ColumnStdDev(const std::vector<std::vector<double>>& rows) {
-  if (rows.empty()) return {};
-  const size_t m = rows.front().size();
-  std::vector<double> mean(m, 0.0), var(m, 0.0);
-  for (const auto& r : rows)
-    for (size_t j = 0; j < m; ++j) mean[j] += r[j] / rows.size();
-  for (const auto& r : rows)
-    for (size_t j = 0; j < m; ++j) var[j] += (r[j] - mean[j]) * (r[j] - mean[j]) / std::max<size_t>(1, rows.size() - 1);
-  for (auto& v : var) v = std::sqrt(v);
-  return var;
-}
-
 std::string DisagreementWarning(const std::vector<std::string>& names, const std::vector<double>& method_sd,
                                 const std::vector<double>& cov_sd, const std::vector<bool>& compare,
                                 double factor) {
@@ -200,7 +177,18 @@ MonoCalibrationOptions ResampleOptions(const MonoCalibrationOptions& o) {
   r.gradient_tolerance = std::max(o.gradient_tolerance, 1e-2 * r.function_tolerance);
   r.parameter_tolerance = std::max(o.parameter_tolerance, r.function_tolerance);
   r.threads = 1;  // the resamples run in parallel
+  r.initial_trust_region_radius = o.std_dev_options.resample_trust_region_radius;
   return r;
+}
+
+BootstrapSettings BootstrapSettingsOf(const StdDevOptions& so, int n) {
+  BootstrapSettings b;
+  b.samples = so.bootstrap_samples;
+  b.seed = so.seed;
+  b.min_distinct = std::min(n, 3);
+  b.threads = so.threads;
+  b.progress = so.progress;
+  return b;
 }
 
 namespace {
@@ -274,6 +262,7 @@ SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibra
   so.linear_solver_ordering.reset(ordering);
   so.num_threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   so.max_num_iterations = o.max_iterations;
+  so.initial_trust_region_radius = o.initial_trust_region_radius;
   so.function_tolerance = o.function_tolerance;
   so.gradient_tolerance = o.gradient_tolerance;
   so.parameter_tolerance = o.parameter_tolerance;
@@ -317,6 +306,74 @@ std::vector<int> FreeIntrinsicIndices(const MonoCalibrationOptions& o) {
   return free_idx;
 }
 
+// One view linearised at a state: its residuals' Jacobian split into the shared parameters
+// (free intrinsics, then the bow) and its pose, as the blocks of the normal equations,
+// U = Jp^T Jp, W = Js^T Jp, V = Js^T Js, gp = Jp^T r, gs = Js^T r. The covariance takes
+// the Schur complement V - W U^-1 W^T at the optimum; a resample's Gauss-Newton step
+// (ResampleGaussNewton) the weighted sum of the same over its views.
+struct ViewLinearisation {
+  Eigen::Matrix<double, 6, 6> U;
+  Eigen::MatrixXd W, V;
+  Eigen::Matrix<double, 6, 1> gp;
+  Eigen::VectorXd gs;
+  double sum_sq = 0;
+};
+
+// The shared parameters' layout: free intrinsic indices (camera.h), and whether the bow is
+// estimated.
+struct SharedColumns {
+  std::vector<int> free_idx;
+  int nw = 0;
+  int size() const { return static_cast<int>(free_idx.size()) + nw; }
+};
+
+// Squared error of one view's residuals at a state (pixels^2), or its linearisation.
+double ViewSumSq(const ceres::CostFunction& cost, const SolverState& s, size_t v) {
+  std::vector<double> r(cost.num_residuals());
+  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
+  cost.Evaluate(params, r.data(), nullptr);
+  double sq = 0;
+  for (double x : r) sq += x * x;
+  return sq;
+}
+
+ViewLinearisation Linearise(const ceres::CostFunction& cost, const SolverState& s, size_t v,
+                            const SharedColumns& cols) {
+  const int m = cost.num_residuals();
+  const int nf = static_cast<int>(cols.free_idx.size()), ns = cols.size();
+  std::vector<double> r(m), ji(m * kNumIntrinsics), jp(m * 6), jw(m * 2);
+  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
+  double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
+  cost.Evaluate(params, r.data(), jac);
+  Eigen::MatrixXd js(m, ns);
+  for (int row = 0; row < m; ++row) {
+    for (int c = 0; c < nf; ++c) js(row, c) = ji[row * kNumIntrinsics + cols.free_idx[c]];
+    for (int c = 0; c < cols.nw; ++c) js(row, nf + c) = jw[row * 2 + c];
+  }
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> jpose(jp.data(), m, 6);
+  const Eigen::Map<const Eigen::VectorXd> res(r.data(), m);
+  ViewLinearisation l;
+  l.U = jpose.transpose() * jpose;
+  l.W = js.transpose() * jpose;
+  l.V = js.transpose() * js;
+  l.gp = jpose.transpose() * res;
+  l.gs = js.transpose() * res;
+  l.sum_sq = res.squaredNorm();
+  return l;
+}
+
+// The views' costs over their points still used (built once: Evaluate is const, so the
+// resamples share them across threads).
+std::vector<std::unique_ptr<ceres::CostFunction>> ViewCosts(const std::vector<ViewObservations>& views,
+                                                            const SolverState& s, const MonoCalibrationOptions& o,
+                                                            const BoardExtent& extent) {
+  const double aspect = o.fix_aspect_ratio ? o.aspect_ratio : 0.0;
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  for (size_t v = 0; v < views.size(); ++v)
+    costs.push_back(MakeViewCost(views[v], s.active[v], o.estimate_board_warp, extent, aspect));
+  return costs;
+}
+
 // Covariance standard deviations from the Schur complement of J^T J on the shared
 // parameters (free intrinsics, then the bow).
 void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
@@ -327,23 +384,11 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const S
   const int nw = o.estimate_board_warp ? 2 : 0;
   const int ns = nf + nw;
   Eigen::MatrixXd schur = Eigen::MatrixXd::Zero(ns, ns);
-  const double aspect = o.fix_aspect_ratio ? o.aspect_ratio : 0.0;
+  const SharedColumns cols{free_idx, nw};
+  const auto costs = ViewCosts(views, s, o, extent);
   for (size_t v = 0; v < views.size(); ++v) {
-    auto cost = MakeViewCost(views[v], s.active[v], o.estimate_board_warp, extent, aspect);
-    const int m = cost->num_residuals();
-    std::vector<double> r(m), ji(m * kNumIntrinsics), jp(m * 6), jw(m * 2);
-    const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
-    double* jac[3] = {ji.data(), jp.data(), jw.data()};
-    cost->Evaluate(params, r.data(), jac);
-    Eigen::MatrixXd js(m, ns);
-    for (int row = 0; row < m; ++row) {
-      for (int c = 0; c < nf; ++c) js(row, c) = ji[row * kNumIntrinsics + free_idx[c]];
-      for (int c = 0; c < nw; ++c) js(row, nf + c) = jw[row * 2 + c];
-    }
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> jpose(jp.data(), m, 6);
-    const Eigen::Matrix<double, 6, 6> vv = jpose.transpose() * jpose;
-    const Eigen::MatrixXd w = js.transpose() * jpose;
-    schur += js.transpose() * js - w * vv.ldlt().solve(w.transpose());
+    const ViewLinearisation l = Linearise(*costs[v], s, v, cols);
+    schur += l.V - l.W * l.U.ldlt().solve(l.W.transpose());
   }
   const int num_params = ns + 6 * static_cast<int>(views.size());
   const double sigma2 = sum_sq / std::max(1, num_residuals - num_params);
@@ -382,6 +427,82 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const S
   }
 }
 
+// A bootstrap resample solved from the full data's optimum `s` (updated in place): views
+// weighted by `weights` (how often each was drawn; 0 leaves a view out), the corners kept
+// as they are. Levenberg-Marquardt on the reduced normal equations of ViewLinearisation
+// (the poses eliminated view by view, as Ceres' Schur solver does), starting undamped: from
+// the optimum its steps are Gauss-Newton steps. Stops when a step changes the cost by less
+// than `function_tolerance` (relative), as Ceres' function tolerance does; returns whether
+// it did within `max_iterations`. Same objective and stopping rule as Solve() with the
+// resample options, checked in MonoCalibrationTest.BootstrapResamplesReachTheirOptimum;
+// about 4x fewer instructions an iteration (docs/benchmarks.md).
+bool ResampleGaussNewton(const std::vector<std::unique_ptr<ceres::CostFunction>>& costs, const SharedColumns& cols,
+                         const std::vector<int>& weights, const MonoCalibrationOptions& o, SolverState* s) {
+  const int ns = cols.size(), nf = static_cast<int>(cols.free_idx.size());
+  const size_t n = costs.size();
+  std::vector<ViewLinearisation> lin(n);
+  auto linearise = [&]() {
+    double cost = 0;
+    for (size_t v = 0; v < n; ++v) {
+      if (weights[v] == 0) continue;
+      lin[v] = Linearise(*costs[v], *s, v, cols);
+      cost += weights[v] * lin[v].sum_sq;
+    }
+    return cost;
+  };
+  double cost = linearise();
+  double lambda = 0;  // damping, relative to the diagonal
+  std::vector<Eigen::Matrix<double, 6, 6>> u_inv(n);
+  std::vector<Eigen::Matrix<double, 6, 1>> dp(n);
+  for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
+    if (o.interrupted && o.interrupted()) throw Error("interrupted");
+    // The damped reduced system (S + lambda diag) ds = -b, then each view's pose step.
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(ns, ns);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(ns);
+    for (size_t v = 0; v < n; ++v) {
+      if (weights[v] == 0) continue;
+      const ViewLinearisation& l = lin[v];
+      Eigen::Matrix<double, 6, 6> u = l.U;
+      Eigen::MatrixXd vv = l.V;
+      if (lambda > 0) {
+        u.diagonal() *= 1 + lambda;
+        vv.diagonal() *= 1 + lambda;
+      }
+      u_inv[v] = u.inverse();
+      const Eigen::MatrixXd wu = l.W * u_inv[v];
+      S += weights[v] * (vv - wu * l.W.transpose());
+      b += weights[v] * (l.gs - wu * l.gp);
+    }
+    // Jacobi scaling: the parameters' scales differ by orders of magnitude (fx, k3).
+    const Eigen::VectorXd d = S.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd scaled = d.asDiagonal() * S * d.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(scaled);
+    Eigen::VectorXd ds = -(d.asDiagonal() * ldlt.solve(d.asDiagonal() * b));
+    SolverState trial = *s;
+    bool finite = ldlt.info() == Eigen::Success && ds.allFinite();
+    for (int c = 0; c < nf && finite; ++c) trial.intrinsics[cols.free_idx[c]] += ds[c];
+    for (int c = 0; c < cols.nw && finite; ++c) trial.warp[c] += ds[nf + c];
+    double trial_cost = 0;
+    for (size_t v = 0; v < n && finite; ++v) {
+      if (weights[v] == 0) continue;
+      dp[v] = -u_inv[v] * (lin[v].gp + lin[v].W.transpose() * ds);
+      for (int k = 0; k < 6; ++k) trial.poses[v][k] += dp[v][k];
+      trial_cost += weights[v] * ViewSumSq(*costs[v], trial, v);
+    }
+    if (!finite || !std::isfinite(trial_cost) || trial_cost >= cost) {
+      lambda = lambda == 0 ? 1e-4 : lambda * 10;  // reject: damp more, same linearisation
+      Require(lambda < 1e12, "a bootstrap resample did not converge (no step lowers its cost)");
+      continue;
+    }
+    const double change = (cost - trial_cost) / cost;
+    *s = trial;
+    lambda = lambda < 1e-6 ? 0 : lambda / 10;
+    if (change < o.function_tolerance) return true;
+    cost = linearise();
+  }
+  return false;
+}
+
 // Both standard deviations: the covariance's, and (when asked) the bootstrap's over views,
 // each resample re-solved from the optimum with the corners kept as they are.
 void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
@@ -402,42 +523,33 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
     return;
   }
   const int n = static_cast<int>(views.size());
-  const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
-  std::vector<std::vector<double>> samples(counts.size());
-  std::vector<char> ok(counts.size(), 0), converged(counts.size(), 0);
-  MonoCalibrationOptions resample = ResampleOptions(o);
-  std::atomic<size_t> resamples_done{0};
-  ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
-    if (o.interrupted && o.interrupted()) return;
+  const MonoCalibrationOptions resample = ResampleOptions(o);
+  BootstrapSettings settings = BootstrapSettingsOf(so, n);
+  settings.interrupted = o.interrupted;
+  // Each resample re-solved from the optimum, its views weighted by how often they were
+  // drawn; its figures: the intrinsics, then the bow.
+  const auto costs = ViewCosts(views, s, o, extent);
+  const SharedColumns cols{FreeIntrinsicIndices(o), o.estimate_board_warp ? 2 : 0};
+  const BootstrapRun run = RunBootstrap(n, settings, [&](const std::vector<int>& counts, std::vector<double>* f) {
     SolverState copy = s;
-    try {
-      converged[b] = Solve(views, resample, extent, &copy, counts[b]).converged;
-    } catch (const Error&) {
-      return;  // a failed resample is counted below
-    }
-    samples[b].assign(copy.intrinsics.begin(), copy.intrinsics.end());
-    samples[b].push_back(copy.warp[0]);
-    samples[b].push_back(copy.warp[1]);
-    ok[b] = 1;
-    const size_t finished = ++resamples_done;
-    if (so.progress) so.progress(finished, counts.size());
+    const bool converged = so.resample_solver == ResampleSolverKind::kCeres
+                               ? Solve(views, resample, extent, &copy, counts).converged
+                               : ResampleGaussNewton(costs, cols, counts, resample, &copy);
+    f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
+    f->push_back(copy.warp[0]);
+    f->push_back(copy.warp[1]);
+    return converged;
   });
-  if (o.interrupted && o.interrupted()) throw Error("interrupted");
-  std::vector<std::vector<double>> good;
-  int not_converged = 0;
-  for (size_t b = 0; b < counts.size(); ++b) {
-    if (ok[b]) good.push_back(samples[b]);
-    not_converged += ok[b] && !converged[b];
-  }
+  const std::vector<std::vector<double>>& good = run.figures;
   char method[160];
   std::snprintf(method, sizeof(method), "bootstrap over views (%zu resamples of %d views, seed %llu)", good.size(), n,
                 static_cast<unsigned long long>(so.seed));
   result->std_dev_method = method;
-  if (good.size() < counts.size())
-    result->warnings.push_back(std::to_string(counts.size() - good.size()) + " of " + std::to_string(counts.size()) +
+  if (run.failed > 0)
+    result->warnings.push_back(std::to_string(run.failed) + " of " + std::to_string(run.drawn) +
                                " bootstrap resamples failed to solve and were left out");
-  if (not_converged > 0)
-    result->warnings.push_back(std::to_string(not_converged) +
+  if (run.not_converged > 0)
+    result->warnings.push_back(std::to_string(run.not_converged) +
                                " bootstrap resamples stopped before converging (max_iterations)");
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include "flexvi/camera/camera.h"
+#include "flexvi/core/bootstrap.h"
 #include "flexvi/geometry/rigid3.h"
 #include "flexvi/target/detect.h"
 
@@ -45,6 +46,17 @@ enum class StdDevStatus {
 };
 const char* StdDevStatusName(StdDevStatus status);
 
+// How a camera's bootstrap resamples are solved (both from the full data's optimum, to the
+// resample tolerance, on the same objective).
+enum class ResampleSolverKind {
+  // Levenberg-Marquardt on the reduced normal equations the covariance uses (the poses
+  // eliminated view by view), undamped while steps succeed: about 4x fewer instructions
+  // than Ceres on these small problems. The default.
+  kGaussNewton,
+  // Ceres, as the main solve (resample_trust_region_radius applies): the reference.
+  kCeres,
+};
+
 // Settings of the standard deviations, shared by the camera and stereo solvers.
 struct StdDevOptions {
   bool compute = true;
@@ -56,6 +68,14 @@ struct StdDevOptions {
   // Resamples start at the optimum and stop at this relative cost change: their scatter,
   // not their last digits, is the figure.
   double resample_function_tolerance = 1e-9;
+  // A camera resample's initial trust region radius when Ceres solves it (kCeres below). It
+  // starts at the full data's optimum, so a wide region (as the stereo solves have it) takes
+  // near Gauss-Newton steps from the first iteration: 4 to 6 iterations a resample on the
+  // real views, where Ceres' default 1e4 (the setting before 2026-12-15) took 9 to 11 to
+  // the same tolerance and figures (MonoCalibrationTest.BootstrapResamplesReachTheirOptimum).
+  double resample_trust_region_radius = 1e8;
+  // How a camera's resamples are solved (the stereo resamples are Ceres').
+  ResampleSolverKind resample_solver = ResampleSolverKind::kGaussNewton;
   // A parameter is reported as over-parameterised when its variance is this many times what
   // it would be were the other parameters known (variance inflation factor): the data
   // determine only a combination of it with others.
@@ -89,6 +109,9 @@ struct MonoCalibrationOptions {
   // Diagnostics: a view is flagged when its RMS exceeds this multiple of the median's.
   double flag_view_factor = 3.0;
   int max_iterations = 100;          // Levenberg-Marquardt iterations a solve
+  // Ceres' initial trust region radius (its default) for the solves from the closed form;
+  // bootstrap resamples take std_dev_options.resample_trust_region_radius.
+  double initial_trust_region_radius = 1e4;
   double function_tolerance = 1e-12; // stop when the cost changes by less (relative)
   double gradient_tolerance = 1e-14; // stop when max |gradient| is below this (relative)
   double parameter_tolerance = 1e-12;// stop when the step is below this fraction of |x|
@@ -200,14 +223,12 @@ InformationStdDev StdDevFromInformation(const Eigen::MatrixXd& information, doub
                                         const std::vector<std::string>& names,
                                         double max_variance_inflation);
 
-// The options a bootstrap resample is solved with: the resample tolerance, one thread.
+// The options a bootstrap resample is solved with: the resample tolerance, one thread, a
+// wide initial trust region (it starts at the full data's optimum).
 MonoCalibrationOptions ResampleOptions(const MonoCalibrationOptions& o);
-// Bootstrap resamples of n views: how many times each view is drawn (n draws with
-// replacement), `samples` of them from `seed` (std::mt19937_64), each with at least
-// `min_distinct` distinct views.
-std::vector<std::vector<int>> BootstrapViewCounts(int n, int samples, uint64_t seed, int min_distinct);
-// Sample standard deviation (n - 1) of each column over the rows.
-std::vector<double> ColumnStdDev(const std::vector<std::vector<double>>& rows);
+// The bootstrap driver's settings (core/bootstrap.h) of these std dev options: at least
+// min(n, 3) distinct views or pairs a resample.
+BootstrapSettings BootstrapSettingsOf(const StdDevOptions& options, int n);
 // The warning when the two methods disagree by more than `factor` on any estimated
 // parameter (empty when they agree).
 std::string DisagreementWarning(const std::vector<std::string>& names, const std::vector<double>& method_sd,

@@ -132,6 +132,50 @@ TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
   EXPECT_NEAR(spread(cy) / predicted_cy, 1.0, 0.15);
 }
 
+// The bootstrap's resamples (Gauss-Newton from the optimum, stopped at the resample
+// tolerance) must give, on the same draws (same seed), the std devs of resamples that Ceres
+// solves to the end (tolerance 1e-14), as the previous implementation's (Ceres from its
+// default trust region, twice the iterations) did; and the same figures for a seed whatever
+// the threads.
+TEST(MonoCalibrationTest, BootstrapResamplesReachTheirOptimum) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 30, 0.3, 5);
+  MonoCalibrationOptions o;  // default model: bow, corner rejection, bootstrap std devs
+  o.std_dev_options.threads = 2;
+  const MonoCalibrationResult fast = CalibrateCamera(views, truth.width(), truth.height(), o);
+  MonoCalibrationOptions previous = o;  // the implementation before: Ceres from its default radius
+  previous.std_dev_options.resample_solver = ResampleSolverKind::kCeres;
+  previous.std_dev_options.resample_trust_region_radius = 1e4;
+  const MonoCalibrationResult before = CalibrateCamera(views, truth.width(), truth.height(), previous);
+  MonoCalibrationOptions exact = o;  // Ceres, solved to the end
+  exact.std_dev_options.resample_solver = ResampleSolverKind::kCeres;
+  exact.std_dev_options.resample_function_tolerance = 1e-14;
+  exact.max_iterations = 500;
+  const MonoCalibrationResult reference = CalibrateCamera(views, truth.width(), truth.height(), exact);
+  o.std_dev_options.threads = 1;
+  const MonoCalibrationResult one_thread = CalibrateCamera(views, truth.width(), truth.height(), o);
+  for (const auto* r : {&fast, &before, &reference}) {
+    EXPECT_EQ(r->std_dev_method, "bootstrap over views (100 resamples of 30 views, seed 1)");
+    for (const auto& w : r->warnings) EXPECT_EQ(w.find("before converging"), std::string::npos) << w;
+  }
+  for (int i = 0; i < 9; ++i) {
+    ASSERT_EQ(fast.std_dev_status[i], StdDevStatus::kEstimated);
+    const double ref = reference.std_dev[i];
+    EXPECT_GT(ref, 0.3 * reference.std_dev_covariance[i]) << IntrinsicNames()[i];
+    EXPECT_NEAR(fast.std_dev[i], ref, 0.005 * ref) << IntrinsicNames()[i];
+    EXPECT_NEAR(before.std_dev[i], ref, 0.005 * ref) << IntrinsicNames()[i];
+    EXPECT_EQ(one_thread.std_dev[i], fast.std_dev[i]) << IntrinsicNames()[i];
+  }
+  for (int c = 0; c < 2; ++c) EXPECT_NEAR(fast.board_warp_std[c], reference.board_warp_std[c], 0.005 * reference.board_warp_std[c]);
+  double worst_fast = 0, worst_before = 0;
+  for (int i = 0; i < 9; ++i) {
+    worst_fast = std::max(worst_fast, std::abs(fast.std_dev[i] / reference.std_dev[i] - 1));
+    worst_before = std::max(worst_before, std::abs(before.std_dev[i] / reference.std_dev[i] - 1));
+  }
+  std::printf("bootstrap std devs against resamples solved to the end: now %.2g, before %.2g (largest relative difference)\n",
+              worst_fast, worst_before);
+}
+
 TEST(MonoCalibrationTest, RejectsPlantedOutliersAndStaysAccurate) {
   const Camera truth = ExampleCamera();
   auto views = SyntheticViews(truth, 20, 0.2, 3);

@@ -1,7 +1,6 @@
 #include "flexvi/calib/stereo_calibration.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -392,49 +391,35 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
     return;
   }
   const int n = static_cast<int>(used.size());
-  const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
-  std::vector<std::vector<double>> samples(counts.size());
-  std::vector<char> not_converged(counts.size(), 0);
   StereoCalibrationOptions resample_options = o;
   resample_options.mono = ResampleOptions(o.mono);
-  std::atomic<size_t> resamples_done{0};
-  ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
-    std::vector<int> resample;
-    for (int k = 0; k < n; ++k)
-      for (int c = 0; c < counts[b][k]; ++c) resample.push_back(used[k]);
-    JointState copy = s;
-    try {
-      SolveJoint(pairs, resample, resample_options, extent, &copy, true);
-    } catch (const Error&) {
-      return;  // counted below
-    }
-    not_converged[b] = !copy.converged;
-    if (metric.applied) {
-      const double scale = 1.0 - metric.mean_error(copy, resample) / metric.slope;
-      if (!std::isfinite(scale)) return;  // counted as failed below
-      for (int k = 0; k < 2; ++k) {
-        copy.left[k] *= scale;
-        copy.right[k] *= scale;
-      }
-    }
-    samples[b] = ReportedFigures(copy);
-    const size_t finished = ++resamples_done;
-    if (so.progress) so.progress(finished, counts.size());
-  });
-  std::vector<std::vector<double>> good;
-  int unconverged = 0;
-  for (size_t b = 0; b < counts.size(); ++b) {
-    if (samples[b].empty()) continue;
-    good.push_back(samples[b]);
-    unconverged += not_converged[b];
-  }
+  const BootstrapRun run =
+      RunBootstrap(n, BootstrapSettingsOf(so, n), [&](const std::vector<int>& counts, std::vector<double>* figures) {
+        std::vector<int> resample;
+        for (int k = 0; k < n; ++k)
+          for (int c = 0; c < counts[k]; ++c) resample.push_back(used[k]);
+        JointState copy = s;
+        SolveJoint(pairs, resample, resample_options, extent, &copy, true);
+        if (metric.applied) {
+          const double scale = 1.0 - metric.mean_error(copy, resample) / metric.slope;
+          Require(std::isfinite(scale), "the resample's metric depth step failed");  // left out
+          for (int k = 0; k < 2; ++k) {
+            copy.left[k] *= scale;
+            copy.right[k] *= scale;
+          }
+        }
+        *figures = ReportedFigures(copy);
+        return copy.converged;
+      });
+  const std::vector<std::vector<double>>& good = run.figures;
+  const int unconverged = run.not_converged;
   char method[200];
   std::snprintf(method, sizeof(method), "bootstrap over pairs (%zu resamples of %d pairs, seed %llu%s)", good.size(), n,
                 static_cast<unsigned long long>(so.seed),
                 metric.applied ? "; each repeats the metric depth step to first order" : "");
   result->std_dev_method = method;
-  if (good.size() < counts.size())
-    result->warnings.push_back(std::to_string(counts.size() - good.size()) + " of " + std::to_string(counts.size()) +
+  if (run.failed > 0)
+    result->warnings.push_back(std::to_string(run.failed) + " of " + std::to_string(run.drawn) +
                                " bootstrap resamples failed to solve and were left out");
   if (unconverged > 0)
     result->warnings.push_back(std::to_string(unconverged) + " bootstrap resamples stopped before converging");
@@ -701,18 +686,34 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   // other parameters re-solved with the focal lengths held.
   MetricResample metric_resample;
   if (metric) {
-    const auto neighbours = TargetNeighbourPairs(work.front().object_points);
+    // Each pair's own neighbours (with ids, pairs hold different corners: partial views),
+    // at the target's spacing, the smallest distance between any pair's points.
+    std::vector<std::vector<std::pair<int, int>>> pair_neighbours(work.size());
+    double spacing = 1e300;
+    for (size_t v = 0; v < work.size(); ++v) {
+      pair_neighbours[v] = TargetNeighbourPairs(work[v].object_points);
+      if (!pair_neighbours[v].empty()) {
+        const auto [a, b] = pair_neighbours[v].front();
+        spacing = std::min(spacing, (work[v].object_points[a] - work[v].object_points[b]).norm());
+      }
+    }
+    for (size_t v = 0; v < work.size(); ++v) {
+      auto& n = pair_neighbours[v];
+      n.erase(std::remove_if(n.begin(), n.end(), [&](const std::pair<int, int>& ab) {
+                return (work[v].object_points[ab.first] - work[v].object_points[ab.second]).norm() > spacing * (1 + 1e-6);
+              }), n.end());
+    }
     // The used pairs' mean neighbour-distance error (NeighbourDistanceErrors, the
     // definition `check stereo` uses), over the neighbours whose four corners are kept,
     // with each pair's board pose from the joint solve.
-    auto mean_distance_error_of = [&, neighbours](const JointState& state, const std::vector<int>& set) {
+    auto mean_distance_error_of = [&, pair_neighbours](const JointState& state, const std::vector<int>& set) {
       const Camera l = Model(left, state.left, o.mono), r = Model(right, state.right, o.mono);
       const Rigid3 rg = FromRotationVectorTranslation(state.rig);
       double sum = 0;
       int count = 0;
       for (int v : set) {
         std::vector<std::pair<int, int>> kept;
-        for (const auto& [a, b] : neighbours)
+        for (const auto& [a, b] : pair_neighbours[v])
           if (state.active_left[v][a] && state.active_left[v][b] && state.active_right[v][a] &&
               state.active_right[v][b])
             kept.emplace_back(a, b);
@@ -743,8 +744,6 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
       return mean_distance_error();
     };
     result.metric_bias_before = mean_distance_error();
-    const double spacing = (work.front().object_points[neighbours.front().second] -
-                            work.front().object_points[neighbours.front().first]).norm();
     const double tolerance = o.metric_tolerance * spacing;  // target unit
     // Probes stop early; the solve at the chosen scale converges tightly.
     double k0 = 1.0, e0 = result.metric_bias_before, k1 = 1.0 + o.metric_scale_step, e1 = solve_at(k1, false);

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <random>
 
 #include <Eigen/Eigenvalues>
 
+#include "flexvi/core/bootstrap.h"
 #include "flexvi/core/error.h"
 #include "flexvi/handeye/andreff.h"
 #include "flexvi/handeye/daniilidis.h"
@@ -154,23 +154,25 @@ HandEyeStdDev BootstrapHandEye(size_t n, const Rigid3& X, const HandEyeOptions& 
     out.reason = "not computed: bootstrap resamples set to 0";
     return out;
   }
-  std::mt19937_64 rng(o.seed);
-  std::uniform_int_distribution<size_t> pick(0, n - 1);
+  // The shared driver (core/bootstrap.h): the same draws as the sorted indices drawn here
+  // before (BootstrapTest.CountsAreTheHandEyeDraws), now solved on all cores.
+  BootstrapSettings settings;
+  settings.samples = o.bootstrap_samples;
+  settings.seed = o.seed;
+  const BootstrapRun run = RunBootstrap(static_cast<int>(n), settings, [&](const std::vector<int>& counts,
+                                                                          std::vector<double>* f) {
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < counts[i]; ++c) idx.push_back(i);
+    const Rigid3 xb = solve(idx);
+    Require(xb.Matrix().allFinite(), "the resample's solution is not finite");  // left out
+    Vector6d e;
+    e << LogSO3(xb.RotationMatrix() * X.RotationMatrix().transpose()), xb.translation() - X.translation();
+    f->assign(e.data(), e.data() + 6);
+    return true;
+  });
   std::vector<Vector6d> d;
-  for (int b = 0; b < o.bootstrap_samples; ++b) {
-    std::vector<size_t> idx(n);
-    for (auto& i : idx) i = pick(rng);
-    std::sort(idx.begin(), idx.end());
-    try {
-      const Rigid3 xb = solve(idx);
-      if (!xb.Matrix().allFinite()) continue;
-      Vector6d e;
-      e << LogSO3(xb.RotationMatrix() * X.RotationMatrix().transpose()), xb.translation() - X.translation();
-      d.push_back(e);
-    } catch (const Error&) {
-      // a degenerate resample: left out, counted below
-    }
-  }
+  for (const auto& f : run.figures) d.push_back(Eigen::Map<const Vector6d>(f.data()));
   const int used = static_cast<int>(d.size()), left_out = o.bootstrap_samples - used;
   if (used < std::max(20, o.bootstrap_samples / 2)) {
     out.reason = "not computed: only " + std::to_string(used) + " of " + std::to_string(o.bootstrap_samples) +
