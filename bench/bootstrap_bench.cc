@@ -5,6 +5,9 @@
 // the bootstrap's, and the bootstrap std devs of fx fy cx cy k1 k2 p1 p2 k3.
 //
 //   build/bin/bootstrap_bench [--shared ../shared/data] [--samples 100] [--threads 0]
+//                             [--solver gauss-newton|ceres] [--radius R]
+// `--solver ceres --radius 1e4` is the implementation before 2026-12-15 (Ceres from its
+// default trust region); `--solver ceres` alone Ceres from the wide radius.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -34,9 +37,14 @@ Times Run(const std::vector<ViewObservations>& views, int w, int h, const MonoCa
           static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC};
 }
 
+ResampleSolverKind g_solver = ResampleSolverKind::kGaussNewton;
+double g_radius = 1e8;
+
 void Set(const std::string& label, const std::vector<ViewObservations>& views, int w, int h, int samples,
          int threads) {
   MonoCalibrationOptions o;
+  o.std_dev_options.resample_solver = g_solver;
+  o.std_dev_options.resample_trust_region_radius = g_radius;
   o.std_dev_options.bootstrap_samples = samples;
   o.std_dev_options.threads = threads;
   MonoCalibrationResult r;
@@ -64,7 +72,12 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--shared")) shared = argv[i + 1];
     if (!std::strcmp(argv[i], "--samples")) samples = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--solver"))
+      g_solver = std::strcmp(argv[i + 1], "ceres") ? ResampleSolverKind::kGaussNewton : ResampleSolverKind::kCeres;
+    if (!std::strcmp(argv[i], "--radius")) g_radius = std::atof(argv[i + 1]);
   }
+  std::printf("resamples solved by %s%s\n", g_solver == ResampleSolverKind::kCeres ? "Ceres" : "Gauss-Newton",
+              g_solver == ResampleSolverKind::kCeres ? (", initial trust region " + std::to_string(g_radius)).c_str() : "");
   std::printf("| set | views | no std dev: cpu / wall s | covariance | bootstrap (%d resamples, %d threads) | bootstrap's own | bootstrap std dev fx fy cx cy k1 k2 p1 p2 k3 |\n",
               samples, threads);
   std::printf("|---|---|---|---|---|---|---|\n");
