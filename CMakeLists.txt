@@ -66,7 +66,13 @@ target_link_libraries(flexvi_library INTERFACE ${_flexvi_areas})
 set_target_properties(flexvi_library PROPERTIES EXPORT_NAME flexvi)
 add_library(flexvi::flexvi ALIAS flexvi_library)
 install(TARGETS flexvi_library EXPORT flexviTargets)
-install(DIRECTORY src/flexvi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+# The public headers speak Eigen and the standard library (cv::Mat only where a caller wants
+# an image). The headers that carry OpenCV or Ceres types between the library's own files,
+# and the test helpers, stay inside.
+install(DIRECTORY src/flexvi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h"
+        PATTERN testing EXCLUDE PATTERN reprojection_cost.h EXCLUDE PATTERN stereo_stages.h EXCLUDE
+        PATTERN opencv_storage.h EXCLUDE PATTERN camera_storage.h EXCLUDE PATTERN symmetric_corner.h EXCLUDE
+        PATTERN report_internal.h EXCLUDE PATTERN pixel_format.h EXCLUDE PATTERN simulated_camera.h EXCLUDE)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/flexviConfig.cmake.in ${PROJECT_BINARY_DIR}/flexviConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexvi)

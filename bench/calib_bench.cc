@@ -18,7 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include "flexvi/calib/mono_calibration.h"
-#include "flexvi/calib/opencv_reference.h"
+#include "flexvi/testing/opencv_reference.h"
 #include "flexvi/core/files.h"
 #include "flexvi/synth/projected_views.h"
 

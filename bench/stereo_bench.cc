@@ -21,7 +21,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
-#include "flexvi/calib/opencv_reference.h"
+#include "flexvi/testing/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/files.h"
 

@@ -13,7 +13,9 @@
 #include <Eigen/LU>
 #include <opencv2/calib3d.hpp>
 
+#include "flexvi/calib/corner_outliers.h"
 #include "flexvi/calib/reprojection_cost.h"
+#include "flexvi/calib/target_pose.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
 
@@ -524,11 +526,11 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
           "or all alike); tilt the target between images");
   s.poses.resize(views.size());
   s.active.resize(views.size());
+  // IPPE alone: the closed-form planar pose is start enough for the solve that follows.
+  const Camera start(width, height, o.model, s.intrinsics);
   for (size_t v = 0; v < views.size(); ++v) {
-    cv::Vec3d rvec, tvec;
-    // IPPE: the closed-form planar pose, much cheaper than the iterative default.
-    cv::solvePnP(obj[v], img[v], k0, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-    s.poses[v] = {rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]};
+    s.poses[v] = ToRotationVectorTranslation(
+        SolveTargetPose(start, views[v].object_points, views[v].image_points, TargetPoseRefinement::kNone));
     s.active[v].assign(views[v].object_points.size(), 1);
   }
 
@@ -542,28 +544,15 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
     ++result.solves;
     residuals = AllResiduals(views, s, o, extent);
     if (o.outlier_sigmas <= 0 || round >= o.max_outlier_rounds) break;
-    // k-sigma on the residuals of the points still used: sigma per coordinate.
-    double sum_sq = 0;
-    int count = 0;
-    for (size_t v = 0; v < views.size(); ++v)
-      for (size_t i = 0; i < residuals[v].size(); ++i)
-        if (s.active[v][i]) { sum_sq += residuals[v][i].squaredNorm(); ++count; }
-    const double sigma = std::sqrt(sum_sq / (2.0 * count));
-    const double limit = std::max(o.outlier_floor_px, o.outlier_sigmas * sigma);
-    int rejected = 0;
+    std::vector<std::vector<double>> norms(views.size());
+    std::vector<std::vector<char>*> active;
     for (size_t v = 0; v < views.size(); ++v) {
-      int active_count = static_cast<int>(std::count(s.active[v].begin(), s.active[v].end(), 1));
-      for (size_t i = 0; i < residuals[v].size(); ++i) {
-        const double e = residuals[v][i].norm();
-        if (s.active[v][i] && e > limit && active_count > 6) {
-          s.active[v][i] = 0;
-          --active_count;
-          ++rejected;
-          result.rejected_points.push_back({static_cast<int>(v), static_cast<int>(i), e});
-        }
-      }
+      for (const auto& r : residuals[v]) norms[v].push_back(r.norm());
+      active.push_back(&s.active[v]);
     }
-    if (rejected == 0) break;
+    const auto rejected = RejectCornerOutliers(norms, active, {o.outlier_sigmas, o.outlier_floor_px, 6});
+    for (const auto& c : rejected) result.rejected_points.push_back({c.group, c.point, c.residual_px});
+    if (rejected.empty()) break;
   }
 
   result.camera = Camera(width, height, o.model, s.intrinsics);

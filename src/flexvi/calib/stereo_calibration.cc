@@ -9,11 +9,12 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
+#include "flexvi/calib/corner_outliers.h"
 #include "flexvi/calib/reprojection_cost.h"
 #include "flexvi/calib/stereo_geometry.h"
+#include "flexvi/calib/stereo_stages.h"
+#include "flexvi/calib/target_pose.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
 
@@ -46,22 +47,6 @@ Eigen::Matrix3d FundamentalMatrix(const Camera& left, const Camera& right, const
   Eigen::Matrix3d f = right.CameraMatrix().inverse().transpose() * EssentialMatrix(T_right_left) *
                       left.CameraMatrix().inverse();
   return f / f(2, 2);
-}
-
-Rigid3 SolveTargetPose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
-                       const std::vector<Eigen::Vector2d>& img) {
-  std::vector<cv::Point3d> o;
-  std::vector<cv::Point2d> u;
-  for (size_t i = 0; i < obj.size(); ++i) {
-    o.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
-    u.emplace_back(img[i].x(), img[i].y());
-  }
-  cv::Mat k;
-  cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  cv::Vec3d rvec, tvec;
-  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-  cv::solvePnP(o, u, k, camera.Distortion(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  return Rigid3::FromAxisAngle(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
 }
 
 double EpipolarRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
@@ -526,261 +511,244 @@ void ErrorStats(const std::vector<double>& e, double* mean, double* mae, double*
   *rms = std::sqrt(sq / n);
 }
 
-// The calibration proper; with the metric step on, `before_metric` (if given) receives the
-// cameras and rig at the reprojection optimum, before the step.
-StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& pairs, const Camera& left,
-                                    const Camera& right, const StereoCalibrationOptions& o, StereoRig* before_metric) {
+// One stereo solve's working state: the pairs (right views renumbered where needed), each
+// pair's rig from its two views alone, the joint parameters, and the result being filled.
+struct StereoSolve {
+  std::vector<StereoPairObservations> work;
+  stereo_stages::PairRigs rigs;
+  BoardExtent extent = BoardExtent::Empty();
+  JointState s;
+  StereoCalibrationResult result;
+};
+
+// The start: rigs per pair, the medoid rig, consistent numbering, and the joint state at
+// the medoid rig with every corner active.
+StereoSolve StartStereoSolve(const std::vector<StereoPairObservations>& pairs, const Camera& left,
+                             const Camera& right, const StereoCalibrationOptions& o) {
   Require(pairs.size() >= 3, "only " + std::to_string(pairs.size()) +
                                  " image pairs show the target in both cameras; stereo calibration needs at least 3");
-  std::vector<StereoPairObservations> work = pairs;
-  const size_t n = work.size();
-  StereoCalibrationResult result;
-  result.pairs.resize(n);
-  // Per-pair target poses in each camera, and the rig each pair implies.
-  std::vector<Rigid3> T_left(n), T_right(n), rig(n);
+  StereoSolve st;
+  st.work = pairs;
+  const size_t n = pairs.size();
+  st.rigs = stereo_stages::RigsFromEachCamera(st.work, left, right);
+  Rigid3 rig0 = stereo_stages::MedoidRig(st.rigs.T_right_left);
+  st.result.pairs.resize(n);
   for (size_t v = 0; v < n; ++v) {
-    result.pairs[v].left_file = work[v].left_file;
-    result.pairs[v].right_file = work[v].right_file;
-    Require(work[v].left_points.size() == work[v].object_points.size() &&
-                work[v].right_points.size() == work[v].object_points.size(),
-            "pair '" + work[v].left_file + "' has mismatched point lists");
-    T_left[v] = SolveTargetPose(left, work[v].object_points, work[v].left_points);
-    T_right[v] = SolveTargetPose(right, work[v].object_points, work[v].right_points);
-    rig[v] = T_right[v] * T_left[v].Inverse();
+    st.result.pairs[v].left_file = pairs[v].left_file;
+    st.result.pairs[v].right_file = pairs[v].right_file;
   }
-  // The rig that agrees best with all others (a medoid): a wrong pair cannot move it.
-  auto medoid = [&]() {
-    double scale = 0;
-    for (const auto& r : rig) scale += r.translation().norm() / n;  // baseline: rad -> unit
-    size_t best = 0;
-    double best_cost = 1e300;
-    for (size_t i = 0; i < n; ++i) {
-      std::vector<double> d;
-      for (size_t j = 0; j < n; ++j)
-        d.push_back(TranslationDistance(rig[i], rig[j]) + scale * RotationAngleBetween(rig[i], rig[j]));
-      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-      if (d[d.size() / 2] < best_cost) { best_cost = d[d.size() / 2]; best = i; }
-    }
-    return rig[best];
-  };
-  Rigid3 rig0 = medoid();
-  // Consistent numbering: a right view numbered from the other end implies a rig turned
-  // by about 180 degrees; renumber it and solve its pose again.
   if (o.reject_inconsistent_pairs) {
-    bool changed = false;
-    for (size_t v = 0; v < n; ++v) {
-      if (RotationAngleBetween(rig[v], rig0) < M_PI / 2) continue;
-      std::reverse(work[v].right_points.begin(), work[v].right_points.end());
-      T_right[v] = SolveTargetPose(right, work[v].object_points, work[v].right_points);
-      rig[v] = T_right[v] * T_left[v].Inverse();
-      result.pairs[v].right_renumbered = true;
-      changed = true;
-    }
-    if (changed) rig0 = medoid();
+    const auto renumbered = stereo_stages::RenumberReversedRightViews(left, right, rig0, &st.work, &st.rigs);
+    for (int v : renumbered) st.result.pairs[v].right_renumbered = true;
+    if (!renumbered.empty()) rig0 = stereo_stages::MedoidRig(st.rigs.T_right_left);
   }
-  JointState s;
-  s.left = left.params();
-  s.right = right.params();
-  s.rig = ToRotationVectorTranslation(rig0);
-  for (size_t v = 0; v < n; ++v) s.poses.push_back(ToRotationVectorTranslation(T_left[v]));
-  s.active_left.assign(n, {});
-  s.active_right.assign(n, {});
+  st.s.left = left.params();
+  st.s.right = right.params();
+  st.s.rig = ToRotationVectorTranslation(rig0);
   for (size_t v = 0; v < n; ++v) {
-    s.active_left[v].assign(work[v].object_points.size(), 1);
-    s.active_right[v].assign(work[v].object_points.size(), 1);
+    st.s.poses.push_back(ToRotationVectorTranslation(st.rigs.T_left_target[v]));
+    st.s.active_left.emplace_back(st.work[v].object_points.size(), 1);
+    st.s.active_right.emplace_back(st.work[v].object_points.size(), 1);
   }
   // Over every pair's points, as the mono calibration's: with partial views (boards with
   // ids) the first pair need not span the board.
-  BoardExtent extent = BoardExtent::Empty();
-  for (const auto& pair : work)
-    for (const auto& p : pair.object_points) extent.Include(p);
+  for (const auto& pair : st.work)
+    for (const auto& p : pair.object_points) st.extent.Include(p);
+  return st;
+}
 
-  // Residual norms of every corner of pair v under the current joint state.
-  auto corner_errors = [&](const Camera& l, const Camera& r, const Rigid3& rg, int v,
-                           std::vector<double>* el, std::vector<double>* er) {
-    const Rigid3 tl = FromRotationVectorTranslation(s.poses[v]);
-    for (size_t i = 0; i < work[v].object_points.size(); ++i) {
-      const Eigen::Vector3d p = extent.Warped(work[v].object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
-      el->push_back((l.Project(tl * p) - work[v].left_points[i]).norm());
-      er->push_back((r.Project(rg * (tl * p)) - work[v].right_points[i]).norm());
-    }
-  };
-  // The gate: how well one board pose explains both views of each pair. Pairs in the
-  // solve already have their best pose; the others get one fitted (RigidPairRms).
-  auto gate = [&](const Camera& l, const Camera& r, const Rigid3& rg, bool solved) {
-    std::vector<double> errors;
-    for (size_t v = 0; v < n; ++v) {
-      auto& rep = result.pairs[v];
-      rep.epipolar_rms_px = EpipolarRms(l, r, rg, work[v].left_points, work[v].right_points);
-      if (solved && rep.used) {
-        std::vector<double> el, er;
-        corner_errors(l, r, rg, static_cast<int>(v), &el, &er);
-        double sq = 0;
-        for (size_t i = 0; i < el.size(); ++i) sq += el[i] * el[i] + er[i] * er[i];
-        rep.rigid_rms_px = std::sqrt(sq / (2.0 * el.size()));
-      } else {
-        rep.rigid_rms_px = RigidPairRms(l, r, rg, work[v].object_points, work[v].left_points, work[v].right_points);
-      }
-      errors.push_back(rep.rigid_rms_px);
-    }
-    std::vector<double> sorted = errors;
-    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-    const double limit = std::max(o.min_gate_px, o.gate_factor * sorted[n / 2]);
-    std::vector<int> used;
-    for (size_t v = 0; v < n; ++v) {
-      auto& rep = result.pairs[v];
-      rep.used = !o.reject_inconsistent_pairs || errors[v] <= limit;
-      rep.reason.clear();
-      if (!rep.used) {
-        char buf[200];
-        std::snprintf(buf, sizeof(buf),
-                      "one board pose fits both views with RMS %.2f px, above the gate %.2f px "
-                      "(epipolar RMS %.2f px): not simultaneous",
-                      errors[v], limit, rep.epipolar_rms_px);
-        rep.reason = buf;
-      } else {
-        used.push_back(static_cast<int>(v));
-      }
-    }
-    return used;
-  };
-  auto solve = [&](const std::vector<int>& set, bool final_solve = false) {
-    Require(set.size() >= 3, "only " + std::to_string(set.size()) +
-                                 " image pairs are consistent (simultaneous); stereo calibration needs at least 3");
-    SolveJoint(work, set, o, extent, &s, final_solve);
-  };
-  auto current = [&]() {
-    return std::make_tuple(Model(left, s.left, o.mono), Model(right, s.right, o.mono), FromRotationVectorTranslation(s.rig));
-  };
+// Residual norms of every corner of pair v under the given cameras and rig, with the
+// pair's board pose and the bow of the joint state.
+void CornerErrors(const StereoSolve& st, const Camera& l, const Camera& r, const Rigid3& rg, int v,
+                  std::vector<double>* el, std::vector<double>* er) {
+  const Rigid3 tl = FromRotationVectorTranslation(st.s.poses[v]);
+  const auto& pair = st.work[v];
+  for (size_t i = 0; i < pair.object_points.size(); ++i) {
+    const Eigen::Vector3d p = st.extent.Warped(pair.object_points[i], Eigen::Vector2d(st.s.warp[0], st.s.warp[1]));
+    el->push_back((l.Project(tl * p) - pair.left_points[i]).norm());
+    er->push_back((r.Project(rg * (tl * p)) - pair.right_points[i]).norm());
+  }
+}
 
-  const bool metric = o.metric_focal_scale && !o.fix_intrinsics;
-  // 1. Which pairs: solve, re-gate with the solved rig, until the set is stable.
-  std::vector<int> used = gate(left, right, rig0, false);
+// How well one board pose explains both views of each pair (and each pair's epipolar RMS,
+// into the reports), then the gate. Pairs in the solve already have their best pose
+// (`solved`); the others get one fitted (RigidPairRms).
+std::vector<int> GatePairs(StereoSolve* st, const Camera& l, const Camera& r, const Rigid3& rg, bool solved,
+                           const StereoCalibrationOptions& o) {
+  std::vector<double> errors;
+  for (size_t v = 0; v < st->work.size(); ++v) {
+    auto& rep = st->result.pairs[v];
+    const auto& pair = st->work[v];
+    rep.epipolar_rms_px = EpipolarRms(l, r, rg, pair.left_points, pair.right_points);
+    if (solved && rep.used) {
+      std::vector<double> el, er;
+      CornerErrors(*st, l, r, rg, static_cast<int>(v), &el, &er);
+      double sq = 0;
+      for (size_t i = 0; i < el.size(); ++i) sq += el[i] * el[i] + er[i] * er[i];
+      rep.rigid_rms_px = std::sqrt(sq / (2.0 * el.size()));
+    } else {
+      rep.rigid_rms_px = RigidPairRms(l, r, rg, pair.object_points, pair.left_points, pair.right_points);
+    }
+    errors.push_back(rep.rigid_rms_px);
+  }
+  return stereo_stages::GateSimultaneousPairs(errors, o, &st->result.pairs);
+}
+
+void SolvePairs(StereoSolve* st, const std::vector<int>& set, const StereoCalibrationOptions& o,
+                bool final_solve = false) {
+  Require(set.size() >= 3, "only " + std::to_string(set.size()) +
+                               " image pairs are consistent (simultaneous); stereo calibration needs at least 3");
+  SolveJoint(st->work, set, o, st->extent, &st->s, final_solve);
+}
+
+std::tuple<Camera, Camera, Rigid3> CurrentRig(const StereoSolve& st, const Camera& left, const Camera& right,
+                                              const StereoCalibrationOptions& o) {
+  return std::make_tuple(Model(left, st.s.left, o.mono), Model(right, st.s.right, o.mono),
+                         FromRotationVectorTranslation(st.s.rig));
+}
+
+// Which pairs: gate at the starting rig, solve, re-gate with the solved rig, until the set
+// is stable (at most 5 rounds).
+std::vector<int> SelectSimultaneousPairs(StereoSolve* st, const Camera& left, const Camera& right,
+                                         const StereoCalibrationOptions& o) {
+  std::vector<int> used = GatePairs(st, left, right, FromRotationVectorTranslation(st->s.rig), false, o);
   for (int round = 0; round < 5; ++round) {
-    solve(used);
-    const auto [l, r, rg] = current();
-    const std::vector<int> again = gate(l, r, rg, true);
+    SolvePairs(st, used, o);
+    const auto [l, r, rg] = CurrentRig(*st, left, right, o);
+    const std::vector<int> again = GatePairs(st, l, r, rg, true, o);
     if (again == used) break;
     used = again;
-    if (round == 4) solve(used);
+    if (round == 4) SolvePairs(st, used, o);
   }
-  // 2. Corner outliers (k sigma over both cameras' corners in the used pairs).
-  for (int round = 0; o.mono.outlier_sigmas > 0 && round < o.mono.max_outlier_rounds; ++round) {
-    const auto [l, r, rg] = current();
-    std::vector<std::vector<double>> el(n), er(n);
-    double sum_sq = 0;
-    int count = 0;
-    for (int v : used) {
-      corner_errors(l, r, rg, v, &el[v], &er[v]);
-      for (size_t i = 0; i < el[v].size(); ++i) {
-        if (s.active_left[v][i]) { sum_sq += el[v][i] * el[v][i]; ++count; }
-        if (s.active_right[v][i]) { sum_sq += er[v][i] * er[v][i]; ++count; }
-      }
-    }
-    const double limit = std::max(o.mono.outlier_floor_px, o.mono.outlier_sigmas * std::sqrt(sum_sq / (2.0 * count)));
-    int rejected = 0;
-    for (int v : used)
-      for (size_t i = 0; i < el[v].size(); ++i) {
-        if (s.active_left[v][i] && el[v][i] > limit) { s.active_left[v][i] = 0; ++rejected; }
-        if (s.active_right[v][i] && er[v][i] > limit) { s.active_right[v][i] = 0; ++rejected; }
-      }
-    result.corners_rejected += rejected;
-    if (rejected == 0) break;
-    solve(used);
-  }
-  {
-    // Final report of every pair under the final rig (the set is kept).
-    const auto [l, r, rg] = current();
-    used = gate(l, r, rg, true);  // also the pairs' reports
-    solve(used, !metric);  // the metric step re-solves tightly
-  }
-  // 3. Metric depth: the reprojection error hardly constrains a common scale of the focal
-  // lengths (the rig's depth against its width), which the triangulated neighbour distances
-  // of the calibration pairs do. Scale both cameras' fx, fy until those distances match the
-  // target's on average (secant steps; the mean error is nearly linear in the scale), the
-  // other parameters re-solved with the focal lengths held.
-  MetricResample metric_resample;
-  if (metric) {
-    const auto neighbours = TargetNeighbourPairs(work.front().object_points);
-    // The used pairs' mean neighbour-distance error (NeighbourDistanceErrors, the
-    // definition `check stereo` uses), over the neighbours whose four corners are kept,
-    // with each pair's board pose from the joint solve.
-    auto mean_distance_error_of = [&, neighbours](const JointState& state, const std::vector<int>& set) {
-      const Camera l = Model(left, state.left, o.mono), r = Model(right, state.right, o.mono);
-      const Rigid3 rg = FromRotationVectorTranslation(state.rig);
-      double sum = 0;
-      int count = 0;
-      for (int v : set) {
-        std::vector<std::pair<int, int>> kept;
-        for (const auto& [a, b] : neighbours)
-          if (state.active_left[v][a] && state.active_left[v][b] && state.active_right[v][a] &&
-              state.active_right[v][b])
-            kept.emplace_back(a, b);
-        for (double e : NeighbourDistanceErrors({l, r, rg}, FromRotationVectorTranslation(state.poses[v]),
-                                                work[v].object_points,
-                                                work[v].left_points, work[v].right_points, kept)) {
-          sum += e;
-          ++count;
-        }
-      }
-      return count > 0 ? sum / count : 0.0;
-    };
-    auto mean_distance_error = [&]() { return mean_distance_error_of(s, used); };
-    const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;
-    if (before_metric) {
-      const auto [l, r, rg] = current();
-      *before_metric = {l, r, rg};
-    }
-    result.metric_computed = true;
-    StereoCalibrationOptions held = o;
-    held.mono.fix_focal_length = true;
-    auto solve_at = [&](double scale, bool final_solve) {
-      for (int k = 0; k < 2; ++k) {
-        s.left[k] = base_left[k] * scale;
-        s.right[k] = base_right[k] * scale;
-      }
-      SolveJoint(work, used, held, extent, &s, final_solve);
-      return mean_distance_error();
-    };
-    result.metric_bias_before = mean_distance_error();
-    const double spacing = (work.front().object_points[neighbours.front().second] -
-                            work.front().object_points[neighbours.front().first]).norm();
-    const double tolerance = o.metric_tolerance * spacing;  // target unit
-    // Probes stop early; the solve at the chosen scale converges tightly.
-    double k0 = 1.0, e0 = result.metric_bias_before, k1 = 1.0 + o.metric_scale_step, e1 = solve_at(k1, false);
-    for (int it = 0; it < 4 && e1 != e0; ++it) {
-      const double k2 = std::clamp(k1 - e1 * (k1 - k0) / (e1 - e0), 1 - o.metric_max_scale, 1 + o.metric_max_scale);
-      k0 = k1;
-      e0 = e1;
-      k1 = k2;
-      e1 = solve_at(k1, true);
-      if (std::abs(e1) <= tolerance) break;
-    }
-    const bool at_limit = std::abs(k1 - 1) >= o.metric_max_scale * (1 - 1e-9);
-    if (std::abs(e1) > 10 * tolerance || at_limit) {
-      // No scale matches the spacing (too little depth in the pairs, or a wrong target
-      // size): keep the reprojection optimum and say so.
-      char buf[200];
-      std::snprintf(buf, sizeof(buf),
-                    "metric depth step not applied: no focal scale within %.0f%% brings the mean "
-                    "neighbour-distance error (%+.4f) to zero",
-                    100 * o.metric_max_scale, result.metric_bias_before);
-      result.metric_note = buf;
-      for (int k = 0; k < 2; ++k) {
-        s.left[k] = base_left[k];
-        s.right[k] = base_right[k];
-      }
-      SolveJoint(work, used, o, extent, &s, true);  // the focal lengths free again
-      e1 = mean_distance_error();
-      k1 = 1.0;
-    }
-    result.focal_scale = k1;
-    result.metric_bias_after = e1;
-    const double slope = k1 != k0 ? (e1 - e0) / (k1 - k0) : 0.0;
-    if (k1 != 1.0 && std::isfinite(slope) && slope != 0.0)
-      metric_resample = {true, slope, mean_distance_error_of};
-  }
+  return used;
+}
 
+// Corner outliers over both cameras' corners in the used pairs (RejectCornerOutliers, the
+// camera solver's rule), re-solving after each round that rejected any.
+void RejectStereoCornerOutliers(StereoSolve* st, const std::vector<int>& used, const Camera& left,
+                                const Camera& right, const StereoCalibrationOptions& o) {
+  for (int round = 0; o.mono.outlier_sigmas > 0 && round < o.mono.max_outlier_rounds; ++round) {
+    const auto [l, r, rg] = CurrentRig(*st, left, right, o);
+    std::vector<std::vector<double>> errors;
+    std::vector<std::vector<char>*> active;
+    for (int v : used) {
+      std::vector<double> el, er;
+      CornerErrors(*st, l, r, rg, v, &el, &er);
+      errors.push_back(std::move(el));
+      errors.push_back(std::move(er));
+      active.push_back(&st->s.active_left[v]);
+      active.push_back(&st->s.active_right[v]);
+    }
+    const auto rejected = RejectCornerOutliers(errors, active, {o.mono.outlier_sigmas, o.mono.outlier_floor_px, 6});
+    st->result.corners_rejected += static_cast<int>(rejected.size());
+    if (rejected.empty()) break;
+    SolvePairs(st, used, o);
+  }
+}
+
+// The used pairs' mean neighbour-distance error (NeighbourDistanceErrors, the definition
+// `check stereo` uses) under a joint state, over the neighbours whose four corners are
+// kept, with each pair's board pose from the joint solve (0 for none).
+double MeanDistanceError(const std::vector<StereoPairObservations>& work, const stereo_stages::PairNeighbours& nb,
+                         const Camera& left, const Camera& right, const StereoCalibrationOptions& o,
+                         const JointState& state, const std::vector<int>& set) {
+  const Camera l = Model(left, state.left, o.mono), r = Model(right, state.right, o.mono);
+  const Rigid3 rg = FromRotationVectorTranslation(state.rig);
+  double sum = 0;
+  int count = 0;
+  for (int v : set) {
+    std::vector<std::pair<int, int>> kept;
+    for (const auto& [a, b] : nb.per_pair[v])
+      if (state.active_left[v][a] && state.active_left[v][b] && state.active_right[v][a] && state.active_right[v][b])
+        kept.emplace_back(a, b);
+    for (double e : NeighbourDistanceErrors({l, r, rg}, FromRotationVectorTranslation(state.poses[v]),
+                                            work[v].object_points, work[v].left_points, work[v].right_points, kept)) {
+      sum += e;
+      ++count;
+    }
+  }
+  return count > 0 ? sum / count : 0.0;
+}
+
+// Metric depth: the reprojection error hardly constrains a common scale of the focal
+// lengths (the rig's depth against its width), which the triangulated neighbour distances
+// of the calibration pairs do. Scale both cameras' fx, fy until those distances match the
+// target's on average (secant steps; the mean error is nearly linear in the scale), the
+// other parameters re-solved with the focal lengths held. Returns what a bootstrap
+// resample needs to repeat the step.
+MetricResample ApplyMetricDepthStep(StereoSolve* st, const std::vector<int>& used, const Camera& left,
+                                    const Camera& right, const StereoCalibrationOptions& o,
+                                    StereoRig* before_metric) {
+  StereoCalibrationResult& result = st->result;
+  JointState& s = st->s;
+  const auto neighbours = std::make_shared<stereo_stages::PairNeighbours>(stereo_stages::NeighboursOfEachPair(st->work));
+  const std::vector<StereoPairObservations>* work = &st->work;
+  auto mean_distance_error_of = [work, neighbours, left, right, o](const JointState& state,
+                                                                   const std::vector<int>& set) {
+    return MeanDistanceError(*work, *neighbours, left, right, o, state, set);
+  };
+  auto mean_distance_error = [&]() { return mean_distance_error_of(s, used); };
+  const std::array<double, kNumIntrinsics> base_left = s.left, base_right = s.right;
+  if (before_metric) {
+    const auto [l, r, rg] = CurrentRig(*st, left, right, o);
+    *before_metric = {l, r, rg};
+  }
+  result.metric_computed = true;
+  StereoCalibrationOptions held = o;
+  held.mono.fix_focal_length = true;
+  auto solve_at = [&](double scale, bool final_solve) {
+    for (int k = 0; k < 2; ++k) {
+      s.left[k] = base_left[k] * scale;
+      s.right[k] = base_right[k] * scale;
+    }
+    SolveJoint(st->work, used, held, st->extent, &s, final_solve);
+    return mean_distance_error();
+  };
+  result.metric_bias_before = mean_distance_error();
+  const double tolerance = o.metric_tolerance * neighbours->spacing;  // target unit
+  // Probes stop early; the solve at the chosen scale converges tightly.
+  double k0 = 1.0, e0 = result.metric_bias_before, k1 = 1.0 + o.metric_scale_step, e1 = solve_at(k1, false);
+  for (int it = 0; it < 4 && e1 != e0; ++it) {
+    const double k2 = std::clamp(k1 - e1 * (k1 - k0) / (e1 - e0), 1 - o.metric_max_scale, 1 + o.metric_max_scale);
+    k0 = k1;
+    e0 = e1;
+    k1 = k2;
+    e1 = solve_at(k1, true);
+    if (std::abs(e1) <= tolerance) break;
+  }
+  const bool at_limit = std::abs(k1 - 1) >= o.metric_max_scale * (1 - 1e-9);
+  if (std::abs(e1) > 10 * tolerance || at_limit) {
+    // No scale matches the spacing (too little depth in the pairs, or a wrong target
+    // size): keep the reprojection optimum and say so.
+    char buf[200];
+    std::snprintf(buf, sizeof(buf),
+                  "metric depth step not applied: no focal scale within %.0f%% brings the mean "
+                  "neighbour-distance error (%+.4f) to zero",
+                  100 * o.metric_max_scale, result.metric_bias_before);
+    result.metric_note = buf;
+    for (int k = 0; k < 2; ++k) {
+      s.left[k] = base_left[k];
+      s.right[k] = base_right[k];
+    }
+    SolveJoint(st->work, used, o, st->extent, &s, true);  // the focal lengths free again
+    e1 = mean_distance_error();
+    k1 = 1.0;
+  }
+  result.focal_scale = k1;
+  result.metric_bias_after = e1;
+  const double slope = k1 != k0 ? (e1 - e0) / (k1 - k0) : 0.0;
+  MetricResample resample;
+  if (k1 != 1.0 && std::isfinite(slope) && slope != 0.0) resample = {true, slope, mean_distance_error_of};
+  return resample;
+}
+
+// The result's cameras, rig, matrices and bow from the joint state, and every pair's
+// reprojection RMS: used pairs under the joint solve's board pose and the rig, the others
+// under their own poses from each camera alone.
+void FinishStereoResult(StereoSolve* st, const Camera& left, const Camera& right,
+                        const StereoCalibrationOptions& o) {
+  StereoCalibrationResult& result = st->result;
+  const JointState& s = st->s;
   result.left = Model(left, s.left, o.mono);
   result.right = Model(right, s.right, o.mono);
   result.T_right_left = FromRotationVectorTranslation(s.rig);
@@ -790,16 +758,17 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   result.board_warp_estimated = o.mono.estimate_board_warp;
   double total = 0;
   int count = 0;
-  for (size_t v = 0; v < n; ++v) {
+  for (size_t v = 0; v < st->work.size(); ++v) {
     auto& rep = result.pairs[v];
-    const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : T_left[v];
-    const Rigid3 tr = rep.used ? result.T_right_left * tl : T_right[v];
+    const auto& pair = st->work[v];
+    const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : st->rigs.T_left_target[v];
+    const Rigid3 tr = rep.used ? result.T_right_left * tl : st->rigs.T_right_target[v];
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;
-    for (size_t i = 0; i < work[v].object_points.size(); ++i) {
-      const Eigen::Vector3d p = extent.Warped(work[v].object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
-      const double dl = (result.left.Project(tl * p) - work[v].left_points[i]).squaredNorm();
-      const double dr = (result.right.Project(tr * p) - work[v].right_points[i]).squaredNorm();
+    for (size_t i = 0; i < pair.object_points.size(); ++i) {
+      const Eigen::Vector3d p = st->extent.Warped(pair.object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
+      const double dl = (result.left.Project(tl * p) - pair.left_points[i]).squaredNorm();
+      const double dr = (result.right.Project(tr * p) - pair.right_points[i]).squaredNorm();
       if (s.active_left[v][i]) { sl += dl; ++nl; }
       if (s.active_right[v][i]) { sr += dr; ++nr; }
     }
@@ -817,35 +786,46 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   if (!result.converged)
     result.warnings.push_back("the stereo solver did not converge (" + result.solver_message +
                               "): the result may be off its optimum; raise max_iterations or check the pairs");
-  if (o.mono.compute_std_dev) ComputeStereoStdDev(work, used, o, extent, s, metric_resample, &result);
-  return result;
 }
 
-}  // namespace
-
-StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations>& pairs,
-                                        const Camera& left, const Camera& right,
-                                        const StereoCalibrationOptions& o) {
-  o.Check();
+// The calibration proper, in its stages; with the metric step on, `before_metric` (if
+// given) receives the cameras and rig at the reprojection optimum, before the step.
+StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& pairs, const Camera& left,
+                                    const Camera& right, const StereoCalibrationOptions& o, StereoRig* before_metric) {
+  StereoSolve st = StartStereoSolve(pairs, left, right, o);
   const bool metric = o.metric_focal_scale && !o.fix_intrinsics;
-  if (!metric || o.metric_cv_folds == 0) return SolveStereo(pairs, left, right, o, nullptr);
-  StereoCalibrationOptions without = o;
-  without.metric_focal_scale = false;
-  const int k = o.metric_cv_folds, n = static_cast<int>(pairs.size());
-  char buf[400];
-  if (n < k * o.metric_min_pairs_per_fold) {
-    StereoCalibrationResult r = SolveStereo(pairs, left, right, without, nullptr);
-    std::snprintf(buf, sizeof(buf),
-                  "metric depth step not applied: %d pairs are too few to cross-validate it (%d folds of at least "
-                  "%d pairs)",
-                  n, k, o.metric_min_pairs_per_fold);
-    r.metric_note = buf;
-    return r;
+  std::vector<int> used = SelectSimultaneousPairs(&st, left, right, o);
+  RejectStereoCornerOutliers(&st, used, left, right, o);
+  {
+    // Every pair's report under the final rig (the set is kept).
+    const auto [l, r, rg] = CurrentRig(st, left, right, o);
+    used = GatePairs(&st, l, r, rg, true, o);
+    SolvePairs(&st, used, o, !metric);  // the metric step re-solves tightly
   }
-  // k-fold cross-validation: contiguous blocks of pairs (captured in sequence, so a fold
-  // is held out like a later session would be). The starting cameras come from all pairs;
-  // every fold's joint solve re-estimates everything from its own pairs.
+  MetricResample metric_resample;
+  if (metric) metric_resample = ApplyMetricDepthStep(&st, used, left, right, o, before_metric);
+  FinishStereoResult(&st, left, right, o);
+  if (o.mono.compute_std_dev)
+    ComputeStereoStdDev(st.work, used, o, st.extent, st.s, metric_resample, &st.result);
+  return st.result;
+}
+
+// The metric depth step's k-fold cross-validation: contiguous blocks of pairs (captured in
+// sequence, so a fold is held out like a later session would be). The starting cameras
+// come from all pairs; every fold's joint solve re-estimates everything from its own
+// pairs, and both rigs, without and with the step, are checked on the same held-out pairs.
+struct MetricCrossValidationRun {
   MetricCrossValidation cv;
+  std::string failures;  // the folds whose solve failed ("fold k: why; ...")
+  bool checked = false;  // some held-out distance was measured with and without the step
+};
+MetricCrossValidationRun CrossValidateMetricStep(const std::vector<StereoPairObservations>& pairs,
+                                                 const Camera& left, const Camera& right,
+                                                 const StereoCalibrationOptions& o) {
+  const int k = o.metric_cv_folds, n = static_cast<int>(pairs.size());
+  MetricCrossValidationRun run;
+  MetricCrossValidation& cv = run.cv;
+  std::string* failures = &run.failures;
   cv.folds.resize(k);
   StereoCalibrationOptions fold_options = o;  // the folds need the rigs, not their std devs
   fold_options.mono.compute_std_dev = false;
@@ -879,9 +859,8 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       failed[f] = e.what();
     }
   });
-  std::string failures;
   for (int f = 0; f < k; ++f)
-    if (!failed[f].empty()) failures += (failures.empty() ? "" : "; ") + ("fold " + std::to_string(f + 1) + ": " + failed[f]);
+    if (!failed[f].empty()) *failures += (failures->empty() ? "" : "; ") + ("fold " + std::to_string(f + 1) + ": " + failed[f]);
   std::vector<double> all_with, all_without;
   for (int f = 0; f < k; ++f) {
     all_with.insert(all_with.end(), with_errors[f].begin(), with_errors[f].end());
@@ -891,13 +870,39 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
   }
   ErrorStats(all_with, &cv.bias_with, &cv.mae_with, &cv.rms_with);
   ErrorStats(all_without, &cv.bias_without, &cv.mae_without, &cv.rms_without);
-  const bool checked = !all_with.empty() && !all_without.empty();
-  cv.helps = failures.empty() && checked && std::abs(cv.bias_with) < std::abs(cv.bias_without) &&
+  run.checked = !all_with.empty() && !all_without.empty();
+  cv.helps = failures->empty() && run.checked && std::abs(cv.bias_with) < std::abs(cv.bias_without) &&
              2 * cv.folds_helped > k;
+  return run;
+}
+
+}  // namespace
+
+StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations>& pairs,
+                                        const Camera& left, const Camera& right,
+                                        const StereoCalibrationOptions& o) {
+  o.Check();
+  const bool metric = o.metric_focal_scale && !o.fix_intrinsics;
+  if (!metric || o.metric_cv_folds == 0) return SolveStereo(pairs, left, right, o, nullptr);
+  StereoCalibrationOptions without = o;
+  without.metric_focal_scale = false;
+  const int k = o.metric_cv_folds, n = static_cast<int>(pairs.size());
+  char buf[400];
+  if (n < k * o.metric_min_pairs_per_fold) {
+    StereoCalibrationResult r = SolveStereo(pairs, left, right, without, nullptr);
+    std::snprintf(buf, sizeof(buf),
+                  "metric depth step not applied: %d pairs are too few to cross-validate it (%d folds of at least "
+                  "%d pairs)",
+                  n, k, o.metric_min_pairs_per_fold);
+    r.metric_note = buf;
+    return r;
+  }
+  const MetricCrossValidationRun run = CrossValidateMetricStep(pairs, left, right, o);
+  const MetricCrossValidation& cv = run.cv;
   StereoCalibrationResult r = SolveStereo(pairs, left, right, cv.helps ? o : without, nullptr);
-  if (!failures.empty()) {
-    r.metric_note = "metric depth step not applied: its cross-validation failed (" + failures + ")";
-  } else if (!checked) {
+  if (!run.failures.empty()) {
+    r.metric_note = "metric depth step not applied: its cross-validation failed (" + run.failures + ")";
+  } else if (!run.checked) {
     r.metric_note = "metric depth step not applied: no held-out pair of the cross-validation is consistent";
   } else if (!cv.helps) {
     std::snprintf(buf, sizeof(buf),

@@ -143,10 +143,6 @@ double RigidPairRms(const Camera& left, const Camera& right, const Rigid3& T_rig
                     const std::vector<Eigen::Vector2d>& left_points,
                     const std::vector<Eigen::Vector2d>& right_points, Rigid3* T_left_target = nullptr);
 
-// A planar target's pose in one camera from its points (IPPE, then iterative PnP).
-Rigid3 SolveTargetPose(const Camera& camera, const std::vector<Eigen::Vector3d>& object_points,
-                       const std::vector<Eigen::Vector2d>& image_points);
-
 // Epipolar RMS (pixels in the right image) of a pair under a rig.
 double EpipolarRms(const Camera& left, const Camera& right, const Rigid3& T_right_left,
                    const std::vector<Eigen::Vector2d>& left_points,

@@ -7,7 +7,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <random>
 
-#include "flexvi/calib/opencv_reference.h"
+#include "flexvi/testing/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"

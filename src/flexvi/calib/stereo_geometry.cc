@@ -1,4 +1,5 @@
 #include "flexvi/calib/stereo_geometry.h"
+#include "flexvi/calib/target_pose.h"
 
 #include <algorithm>
 #include <cmath>
@@ -31,15 +32,31 @@ Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px
   return x.head<3>() / x[3];
 }
 
-std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& points) {
+double SmallestPointDistance(const std::vector<Eigen::Vector3d>& points) {
   double spacing = 1e300;
   for (size_t a = 0; a < points.size(); ++a)
     for (size_t b = a + 1; b < points.size(); ++b) spacing = std::min(spacing, (points[a] - points[b]).norm());
+  return spacing;
+}
+
+std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& points, double spacing) {
   std::vector<std::pair<int, int>> out;
   for (size_t a = 0; a < points.size(); ++a)
     for (size_t b = a + 1; b < points.size(); ++b)
-      if ((points[a] - points[b]).norm() < spacing * (1 + 1e-6)) out.emplace_back(static_cast<int>(a), static_cast<int>(b));
+      if (std::abs((points[a] - points[b]).norm() - spacing) < spacing * 1e-6)
+        out.emplace_back(static_cast<int>(a), static_cast<int>(b));
   return out;
+}
+
+std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& points) {
+  return TargetNeighbourPairs(points, SmallestPointDistance(points));
+}
+
+bool RightNumberingReversed(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                            const StereoPairObservations& pair) {
+  const std::vector<Eigen::Vector2d> reversed(pair.right_points.rbegin(), pair.right_points.rend());
+  return EpipolarRms(left, right, T_right_left, pair.left_points, reversed) <
+         EpipolarRms(left, right, T_right_left, pair.left_points, pair.right_points);
 }
 
 std::vector<double> NeighbourDistanceErrors(const StereoRig& rig, const Rigid3& T_left_target,
@@ -74,10 +91,7 @@ DistanceCheck CheckDistances(const StereoRig& rig, double spacing, const std::ve
   for (const auto& p : pairs) {
     // Numbering may differ between the two cameras: take the order that fits the rig.
     std::vector<Eigen::Vector2d> right = p.right_points;
-    const std::vector<Eigen::Vector2d> reversed(right.rbegin(), right.rend());
-    if (EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, reversed) <
-        EpipolarRms(rig.left, rig.right, rig.T_right_left, p.left_points, right))
-      right = reversed;
+    if (RightNumberingReversed(rig.left, rig.right, rig.T_right_left, p)) std::reverse(right.begin(), right.end());
     Rigid3 T_left_board;  // the one board pose for both views
     const double fit =
         RigidPairRms(rig.left, rig.right, rig.T_right_left, p.object_points, p.left_points, right, &T_left_board);
@@ -88,12 +102,16 @@ DistanceCheck CheckDistances(const StereoRig& rig, double spacing, const std::ve
       c.pairs_skipped.push_back(p.left_file + buf);
       continue;
     }
+    const auto neighbours = TargetNeighbourPairs(p.object_points, spacing);
+    if (neighbours.empty()) {
+      c.pairs_skipped.push_back(p.left_file + ": no two of its points are the target's spacing apart");
+      continue;
+    }
     ++c.pairs_checked;
     PairDistanceCheck pc;
     pc.left_file = p.left_file;
     pc.right_file = p.right_file;
     pc.rigid_rms_px = fit;
-    const auto neighbours = TargetNeighbourPairs(p.object_points);
     for (double e : NeighbourDistanceErrors(rig, T_left_board, p.object_points, p.left_points, right, neighbours)) {
       c.errors.push_back(e);
       pc.mean_error += e / neighbours.size();
@@ -130,9 +148,8 @@ DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const Pattern& patte
 DistanceCheck CheckNeighbourDistances(const StereoRig& rig, const std::vector<StereoPairObservations>& pairs,
                                       double max_pair_rms_px) {
   if (pairs.empty()) return DistanceCheck();
-  const auto& points = pairs.front().object_points;
-  const auto neighbours = TargetNeighbourPairs(points);
-  const double spacing = neighbours.empty() ? 0.0 : (points[neighbours[0].second] - points[neighbours[0].first]).norm();
+  double spacing = 1e300;
+  for (const auto& p : pairs) spacing = std::min(spacing, SmallestPointDistance(p.object_points));
   return CheckDistances(rig, spacing, pairs, max_pair_rms_px);
 }
 

@@ -22,9 +22,21 @@ struct StereoRig {
 Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
                             const Eigen::Vector2d& right_px, double* epipolar_px = nullptr);
 
-// Neighbouring target points: every pair of points the smallest distance apart (for a
-// chessboard or symmetric grid, along its rows and columns).
+// Neighbouring target points: every pair of points `spacing` apart (to 1e-6 of it), or
+// without a spacing the smallest distance apart (for a chessboard or symmetric grid, along
+// its rows and columns; for an AprilGrid, across the gaps between tags). The one
+// implementation of the target's neighbours.
+std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& object_points,
+                                                      double spacing);
 std::vector<std::pair<int, int>> TargetNeighbourPairs(const std::vector<Eigen::Vector3d>& object_points);
+// The smallest distance between two of the points (1e300 for fewer than two).
+double SmallestPointDistance(const std::vector<Eigen::Vector3d>& points);
+
+// Whether the pair's right points, numbered from the other end, fit the rig better
+// (smaller EpipolarRms): symmetric boards may be numbered from opposite ends by the two
+// cameras' detections. The one test of it (CalibrateStereo, CheckNeighbourDistances).
+bool RightNumberingReversed(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                            const StereoPairObservations& pair);
 
 // The stereo neighbour-distance error, the one definition that the metric depth step
 // (CalibrateStereo) and `flexvi check stereo` (CheckNeighbourDistances) use

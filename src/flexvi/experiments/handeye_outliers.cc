@@ -208,6 +208,100 @@ CrossValidationResult CrossValidate(const PoseSet& poses, const HandEyeOutlierOp
 
 }  // namespace
 
+HandEyeOptions OutlierSweepOptions(const HandEyeOutlierOptions& o) {
+  HandEyeOptions he = o.handeye;
+  he.pairs = PairMode::kAll;
+  he.bootstrap_samples = 0;
+  he.check_other_setup = false;
+  return he;
+}
+
+bool SolveMovementSubset(const PoseSet& poses, const std::vector<Movement>& kept, const HandEyeOutlierOptions& o,
+                         Rigid3* X) {
+  const HandEyeOptions he = OutlierSweepOptions(o);
+  if (!MotionDegeneracy(kept, he).empty()) return false;
+  try {
+    *X = SolveHandEye(RobotPoses(poses, he.setup), poses.T_camera_target, kept, o.solver, he.solver);
+  } catch (const Error&) {
+    return false;
+  }
+  return X->Matrix().allFinite();
+}
+
+AlternativeResult EliminateByRobotTranslation(const PoseSet& poses, const std::vector<Movement>& movements,
+                                              const Rigid3& X_all, const HandEyeOutlierOptions& o) {
+  const HandEyeOptions he = OutlierSweepOptions(o);
+  std::vector<double> ta;
+  for (const auto& m : movements) ta.push_back(m.A.translation().norm());
+  std::vector<double> sorted = ta;
+  std::sort(sorted.begin(), sorted.end());
+  AlternativeResult best{"robot translation threshold", static_cast<int>(movements.size()), X_all,
+                         VarSum(poses, he, X_all), {}};
+  for (int k = 0; k < 40; ++k) {
+    if (o.progress) o.progress("robot translation sweep", k + 1, 40);
+    const double t = sorted[std::min(sorted.size() - 1, static_cast<size_t>((0.1 + 0.9 * k / 39.0) * (sorted.size() - 1)))];
+    std::vector<Movement> kept;
+    for (size_t i = 0; i < movements.size(); ++i)
+      if (ta[i] <= t) kept.push_back(movements[i]);
+    Rigid3 X;
+    if (!SolveMovementSubset(poses, kept, o, &X)) continue;
+    const double v = VarSum(poses, he, X);
+    if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, {}};
+  }
+  return best;
+}
+
+AlternativeResult EliminateIteratively(const PoseSet& poses, const std::vector<Movement>& movements,
+                                       const Rigid3& X_all, const HandEyeOutlierOptions& o) {
+  const HandEyeOptions he = OutlierSweepOptions(o);
+  std::vector<Movement> kept = movements;
+  Rigid3 X = X_all;
+  double v = VarSum(poses, he, X_all);
+  while (kept.size() > 3) {
+    if (o.progress) o.progress("iterative removal", movements.size() - kept.size() + 1, movements.size() - 3);
+    const auto d = Misfit(kept, X);
+    const size_t worst = std::max_element(d.begin(), d.end()) - d.begin();
+    std::vector<Movement> trial = kept;
+    trial.erase(trial.begin() + worst);
+    Rigid3 Xt;
+    if (!SolveMovementSubset(poses, trial, o, &Xt)) break;
+    const double vt = VarSum(poses, he, Xt);
+    if (vt >= v) break;
+    kept = trial;
+    X = Xt;
+    v = vt;
+  }
+  return {"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, {}};
+}
+
+AlternativeResult EliminateByRansac(const PoseSet& poses, const std::vector<Movement>& movements,
+                                    const Rigid3& X_all, const HandEyeOutlierOptions& o) {
+  const HandEyeOptions he = OutlierSweepOptions(o);
+  std::vector<double> sorted = Misfit(movements, X_all);
+  std::sort(sorted.begin(), sorted.end());
+  const double inlier = sorted[sorted.size() / 2];
+  std::mt19937_64 rng(o.seed);
+  std::vector<Movement> best_inliers;
+  for (int it = 0; it < o.ransac_iterations; ++it) {
+    if (o.progress) o.progress("RANSAC", it + 1, o.ransac_iterations);
+    std::vector<Movement> sample;
+    for (int k = 0; k < 3; ++k) sample.push_back(movements[rng() % movements.size()]);
+    Rigid3 X;
+    if (!SolveMovementSubset(poses, sample, o, &X)) continue;  // a degenerate sample
+    std::vector<Movement> in;
+    const auto d = Misfit(movements, X);
+    for (size_t i = 0; i < movements.size(); ++i)
+      if (d[i] < inlier) in.push_back(movements[i]);
+    if (in.size() > best_inliers.size()) best_inliers = in;
+  }
+  Rigid3 X = X_all;
+  if (!SolveMovementSubset(poses, best_inliers, o, &X)) {
+    best_inliers = movements;
+    X = X_all;
+  }
+  return {"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X), {}};
+}
+
 HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEyeOutlierOptions& o,
                                               const std::vector<PoseSet>& evaluation) {
   o.Check();
@@ -215,33 +309,15 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
           "the outlier experiment takes at most " + std::to_string(kMaxOutlierExperimentPoses) + " poses (" +
               std::to_string(poses.T_base_flange.size()) +
               " given; its work grows as the square of the movements): give a subset of the poses");
-  const auto progress = [&](const std::string& stage, size_t done, size_t total) {
-    if (o.progress) o.progress(stage, done, total);
-  };
-  HandEyeOptions he = o.handeye;
-  he.pairs = PairMode::kAll;
-  he.bootstrap_samples = 0;
-  he.check_other_setup = false;
+  const HandEyeOptions he = OutlierSweepOptions(o);
   // A normal all-pairs calibration's checks (pose counts, degenerate motions).
   HandEyeOptions check = he;
   check.method = o.solver;
   CalibrateHandEye(poses, check);
-  const auto G = RobotPoses(poses, he.setup);
-  const auto& V = poses.T_camera_target;
   auto other = [&](const Rigid3& X) {
     std::vector<double> v;
     for (const auto& e : evaluation) v.push_back(VarSum(e, he, X));
     return v;
-  };
-  // A solve that may fail on a degenerate subset of movements.
-  auto solve = [&](const std::vector<Movement>& kept, Rigid3* X) {
-    if (!MotionDegeneracy(kept, he).empty()) return false;
-    try {
-      *X = SolveHandEye(G, V, kept, o.solver, he.solver);
-    } catch (const Error&) {
-      return false;
-    }
-    return X->Matrix().allFinite();
   };
 
   const Sweep s = RunSweep(poses, o, he, "threshold sweep");
@@ -260,7 +336,7 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
   r.X_after = s.X;
   r.var_sum_after = s.var_sum;
   r.kept_movements = s.kept;
-  std::vector<char> used(G.size(), 0);
+  std::vector<char> used(poses.T_base_flange.size(), 0);
   for (int k : s.kept) used[movements[k].i] = used[movements[k].j] = 1;
   for (size_t i = 0; i < used.size(); ++i)
     if (!used[i]) r.poses_without_movements.push_back(static_cast<int>(i));
@@ -274,77 +350,10 @@ HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEy
                           r.X_after, r.var_sum_after, other(r.X_after)});
   r.comparison.push_back({"none (all movements)", static_cast<int>(movements.size()), r.X_before, r.var_sum_before,
                           other(r.X_before)});
-
-  // Schmidt et al.: drop movements with large robot translations (the same sweep, over
-  // the robot's translation instead of the misfit).
-  {
-    std::vector<double> ta;
-    for (const auto& m : movements) ta.push_back(m.A.translation().norm());
-    std::vector<double> sorted = ta;
-    std::sort(sorted.begin(), sorted.end());
-    AlternativeResult best{"robot translation threshold", static_cast<int>(movements.size()), r.X_before,
-                           r.var_sum_before, {}};
-    for (int k = 0; k < 40; ++k) {
-      progress("robot translation sweep", k + 1, 40);
-      const double t = sorted[std::min(sorted.size() - 1, static_cast<size_t>((0.1 + 0.9 * k / 39.0) * (sorted.size() - 1)))];
-      std::vector<Movement> kept;
-      for (size_t i = 0; i < movements.size(); ++i)
-        if (ta[i] <= t) kept.push_back(movements[i]);
-      Rigid3 X;
-      if (!solve(kept, &X)) continue;
-      const double v = VarSum(poses, he, X);
-      if (v < best.var_sum) best = {best.name, static_cast<int>(kept.size()), X, v, {}};
-    }
-    best.var_sum_other = other(best.X);
-    r.comparison.push_back(best);
-  }
-  // Iterative removal of the worst movement while Var_sum improves.
-  {
-    std::vector<Movement> kept = movements;
-    Rigid3 X = r.X_before;
-    double v = r.var_sum_before;
-    while (kept.size() > 3) {
-      progress("iterative removal", movements.size() - kept.size() + 1, movements.size() - 3);
-      const auto d = Misfit(kept, X);
-      const size_t worst = std::max_element(d.begin(), d.end()) - d.begin();
-      std::vector<Movement> trial = kept;
-      trial.erase(trial.begin() + worst);
-      Rigid3 Xt;
-      if (!solve(trial, &Xt)) break;
-      const double vt = VarSum(poses, he, Xt);
-      if (vt >= v) break;
-      kept = trial;
-      X = Xt;
-      v = vt;
-    }
-    r.comparison.push_back({"iterative removal of the worst movement", static_cast<int>(kept.size()), X, v, other(X)});
-  }
-  // RANSAC over movements, inliers by the same misfit (below the median of dist_i).
-  {
-    std::vector<double> sorted = r.movement_translation;
-    std::sort(sorted.begin(), sorted.end());
-    const double inlier = sorted[sorted.size() / 2];
-    std::mt19937_64 rng(o.seed);
-    std::vector<Movement> best_inliers;
-    for (int it = 0; it < o.ransac_iterations; ++it) {
-      progress("RANSAC", it + 1, o.ransac_iterations);
-      std::vector<Movement> sample;
-      for (int k = 0; k < 3; ++k) sample.push_back(movements[rng() % movements.size()]);
-      Rigid3 X;
-      if (!solve(sample, &X)) continue;  // a degenerate sample
-      std::vector<Movement> in;
-      const auto d = Misfit(movements, X);
-      for (size_t i = 0; i < movements.size(); ++i)
-        if (d[i] < inlier) in.push_back(movements[i]);
-      if (in.size() > best_inliers.size()) best_inliers = in;
-    }
-    Rigid3 X = r.X_before;
-    if (!solve(best_inliers, &X)) {
-      best_inliers = movements;
-      X = r.X_before;
-    }
-    r.comparison.push_back({"RANSAC over movements", static_cast<int>(best_inliers.size()), X, VarSum(poses, he, X),
-                            other(X)});
+  for (auto method : {EliminateByRobotTranslation, EliminateIteratively, EliminateByRansac}) {
+    AlternativeResult alternative = method(poses, movements, r.X_before, o);
+    alternative.var_sum_other = other(alternative.X);
+    r.comparison.push_back(alternative);
   }
   return r;
 }

@@ -110,6 +110,26 @@ constexpr size_t kMaxOutlierExperimentPoses = 300;
 HandEyeOutlierResult EliminateHandEyeOutliers(const PoseSet& poses, const HandEyeOutlierOptions& options,
                                               const std::vector<PoseSet>& evaluation = {});
 
+// The stages, each callable alone. The hand-eye options every stage solves with: the
+// user's, over all movement pairs, without bootstrap or the other-setup check.
+HandEyeOptions OutlierSweepOptions(const HandEyeOutlierOptions& options);
+// X from a subset of the movements with the options' movement solver; false (X untouched
+// or not finite) when the subset is degenerate or the solver fails.
+bool SolveMovementSubset(const PoseSet& poses, const std::vector<Movement>& kept,
+                         const HandEyeOutlierOptions& options, Rigid3* X);
+// The classic alternatives over the all-pairs `movements` (BuildMovements, PairMode::kAll)
+// and their X (`X_all`), each scored by Var_sum over every pose (var_sum_other left
+// empty): drop movements whose robot translation exceeds a threshold (40 quantiles from
+// the 10%, the best kept); remove the worst movement (largest misfit) while Var_sum
+// improves; RANSAC over samples of 3 movements, inliers below the median misfit under
+// X_all, the largest inlier set re-solved (options.seed, options.ransac_iterations).
+AlternativeResult EliminateByRobotTranslation(const PoseSet& poses, const std::vector<Movement>& movements,
+                                              const Rigid3& X_all, const HandEyeOutlierOptions& options);
+AlternativeResult EliminateIteratively(const PoseSet& poses, const std::vector<Movement>& movements,
+                                       const Rigid3& X_all, const HandEyeOutlierOptions& options);
+AlternativeResult EliminateByRansac(const PoseSet& poses, const std::vector<Movement>& movements,
+                                    const Rigid3& X_all, const HandEyeOutlierOptions& options);
+
 // Var_sum of T_base_target (eye-to-hand: T_flange_target) over `poses` with this X.
 double VarSum(const PoseSet& poses, const HandEyeOptions& options, const Rigid3& X,
               Eigen::Vector3d* variance = nullptr);

@@ -57,6 +57,47 @@ TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
   ASSERT_EQ(r.comparison.size(), 5u);
 }
 
+// The alternatives are stages that run alone: each returns its own choice, scored by
+// Var_sum over every pose with its own X, never worse than all movements (where it starts),
+// and the same as the experiment's comparison rows.
+TEST(HandEyeOutliersTest, EachAlternativeRunsAloneAndNeverWorsensVarSum) {
+  SynthHandEyeOptions so;
+  so.num_outliers = 3;
+  so.outlier_rotation_deg = 1.0;
+  so.outlier_translation = 8.0;
+  so.seed = 5;
+  const auto s = MakeSyntheticHandEye(so);
+  HandEyeOutlierOptions o;
+  const HandEyeOptions he = OutlierSweepOptions(o);
+  EXPECT_EQ(he.pairs, PairMode::kAll);
+  EXPECT_EQ(he.bootstrap_samples, 0);
+  const auto movements = BuildMovements(s.poses.T_base_flange, s.poses.T_camera_target, PairMode::kAll);
+  Rigid3 X_all;
+  ASSERT_TRUE(SolveMovementSubset(s.poses, movements, o, &X_all));
+  const double all = VarSum(s.poses, he, X_all);
+  // One movement is degenerate (a single rotation axis): refused, not thrown.
+  Rigid3 unused;
+  EXPECT_FALSE(SolveMovementSubset(s.poses, {movements[0]}, o, &unused));
+  const HandEyeOutlierResult whole = EliminateHandEyeOutliers(s.poses, o);
+  ASSERT_EQ(whole.comparison.size(), 5u);
+  int k = 2;
+  for (auto method : {EliminateByRobotTranslation, EliminateIteratively, EliminateByRansac}) {
+    const AlternativeResult a = method(s.poses, movements, X_all, o);
+    std::printf("%s: %d of %zu movements, Var_sum %.4f (all movements %.4f) mm^2\n", a.name.c_str(), a.movements_kept,
+                movements.size(), a.var_sum, all);
+    EXPECT_LE(a.var_sum, all * (1 + 1e-12)) << a.name;
+    EXPECT_NEAR(a.var_sum, VarSum(s.poses, he, a.X), 1e-9 * all) << a.name;
+    EXPECT_GE(a.movements_kept, 3) << a.name;
+    EXPECT_LE(a.movements_kept, static_cast<int>(movements.size())) << a.name;
+    EXPECT_EQ(whole.comparison[k].name, a.name);
+    EXPECT_NEAR(whole.comparison[k].var_sum, a.var_sum, 1e-9 * all) << a.name;
+    ++k;
+  }
+  // RANSAC's consensus leaves out most movements that touch a planted outlier pose.
+  const AlternativeResult ransac = EliminateByRansac(s.poses, movements, X_all, o);
+  EXPECT_LT(ransac.var_sum, 0.9 * all);
+}
+
 PoseSet RealPoses() {
   const std::string path = std::string(FLEXVI_SHARED_DATA) + "/handeye/srm-2013-11-14-1210.json";
   if (!std::filesystem::exists(path)) return {};

@@ -8,6 +8,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/io/camera_storage.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
 #include "flexvi/io/opencv_storage.h"

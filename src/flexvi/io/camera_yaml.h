@@ -7,8 +7,6 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core/persistence.hpp>
-
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/camera/camera.h"
 #include "flexvi/target/pattern.h"
@@ -31,14 +29,7 @@ std::string EstimatedCameraToOpenCVYaml(const Camera& camera, const Pattern& pat
 // distortion coefficients, NaN or inf, sizes outside 1..kMaxImageSide (see
 // opencv_storage.h for the limits on the text itself).
 Camera ReadOpenCVCamera(const std::string& path);
-// Writes `key` as a map from the first `count` intrinsics' names to their standard
-// deviations, or to the reason there is none ("fixed", "not determined by the data",
-// "not computed"): never a 0 that was not computed.
-void WriteIntrinsicsStdDev(cv::FileStorage& fs, const std::string& key, const IntrinsicsStdDev& sd, int count);
 Camera ParseOpenCVCamera(const std::string& text, const std::string& source);
-// The camera under keys `k_key` (3x3) and `d_key` of an opened file.
-Camera CameraFromStorage(const cv::FileStorage& fs, const std::string& k_key, const std::string& d_key,
-                         int width, int height, const std::string& source);
 // Largest image width or height a camera file may state.
 constexpr int kMaxImageSide = 100000;
 // ROS sensor_msgs/CameraInfo YAML (camera_calibration_parsers' layout) of a single camera:

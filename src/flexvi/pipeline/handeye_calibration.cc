@@ -6,6 +6,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/pipeline/image_sets.h"
+#include "flexvi/calib/target_pose.h"
 
 namespace flexvi {
 

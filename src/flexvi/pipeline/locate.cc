@@ -7,6 +7,7 @@
 
 #include "flexvi/calib/stereo_calibration.h"
 #include "flexvi/core/error.h"
+#include "flexvi/calib/target_pose.h"
 
 namespace flexvi {
 

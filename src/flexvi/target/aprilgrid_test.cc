@@ -13,6 +13,7 @@
 #include <opencv2/aruco.hpp>
 
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/synth/render.h"
 
@@ -52,9 +53,12 @@ TEST(AprilGridTest, PointsAreKalibrs) {
   EXPECT_TRUE(p.Point(13).isApprox(Eigen::Vector3d(t, t, 0)));
   EXPECT_TRUE(p.Point(24).isApprox(Eigen::Vector3d(0, g, 0)));
   EXPECT_TRUE(p.Point(143).isApprox(Eigen::Vector3d(5 * g + t, 5 * g + t, 0)));
-  // Tag sides only: 36 tags x 4.
-  EXPECT_EQ(p.NeighbourPairs().size(), 144u);
-  for (const auto& [a, b] : p.NeighbourPairs()) EXPECT_NEAR((p.Point(a) - p.Point(b)).norm(), t, 1e-9);
+  // At the tag size, the neighbours are the tags' sides: 36 tags x 4 (the smallest
+  // distance is the gap between tags, 0.3 x 25 mm).
+  const auto sides = TargetNeighbourPairs(p.Points(), t);
+  EXPECT_EQ(sides.size(), 144u);
+  for (const auto& [a, b] : sides) EXPECT_NEAR((p.Point(a) - p.Point(b)).norm(), t, 1e-9);
+  EXPECT_NEAR(SmallestPointDistance(p.Points()), g - t, 1e-9);
 }
 
 struct RenderedSet {

@@ -27,7 +27,6 @@ TEST(PatternTest, ParsesAndRejects) {
   EXPECT_DOUBLE_EQ(p.spacing, 20.0);
   EXPECT_EQ(p.unit, "mm");
   EXPECT_EQ(Pattern::Parse("acircles:4x11:0.015m").unit, "m");
-  EXPECT_EQ(p.NeighbourPairs().size(), static_cast<size_t>(8 * 7 + 9 * 6));
   EXPECT_DOUBLE_EQ(Pattern::Parse("circles:4x11:.5").spacing, 0.5);
   for (const char* bad : {"chessboard:9x7", "chess:9x7:20", "chessboard:1x7:20", "chessboard:9x7:-2",
                           "chessboard:2147483648x2:20", "chessboard:9x7:20.", "chessboard:9x7:1.2.3",

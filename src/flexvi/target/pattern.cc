@@ -205,18 +205,4 @@ std::vector<Eigen::Vector3d> Pattern::Points() const {
   return points;
 }
 
-std::vector<std::pair<int, int>> Pattern::NeighbourPairs() const {
-  std::vector<std::pair<int, int>> pairs;
-  if (kind == PatternKind::kCirclesAsymmetric) return pairs;
-  // AprilGrid: the sides of each tag (the pairs across a gap are farther apart).
-  const int step = kind == PatternKind::kAprilGrid ? 2 : 1;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < columns; ++c) {
-      const int i = r * columns + c;
-      if (c + 1 < columns && c % step == 0) pairs.emplace_back(i, i + 1);
-      if (r + 1 < rows && r % step == 0) pairs.emplace_back(i, i + columns);
-    }
-  return pairs;
-}
-
 }  // namespace flexvi

@@ -59,9 +59,6 @@ struct Pattern {
   // Point i of the pattern in the target frame, in `unit`.
   Eigen::Vector3d Point(int index) const;
   std::vector<Eigen::Vector3d> Points() const;
-  // Indices of neighbouring point pairs (along rows and along columns) whose nominal
-  // distance is `spacing` (for chessboards and symmetric grids).
-  std::vector<std::pair<int, int>> NeighbourPairs() const;
 };
 
 }  // namespace flexvi

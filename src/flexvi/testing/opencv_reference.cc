@@ -1,4 +1,4 @@
-#include "flexvi/calib/opencv_reference.h"
+#include "flexvi/testing/opencv_reference.h"
 
 #include <chrono>
 
