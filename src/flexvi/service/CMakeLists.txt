@@ -9,6 +9,9 @@ target_include_directories(flexvi_service PRIVATE ${CPPZMQ_INCLUDE_DIR})
 target_compile_definitions(flexvi_service PRIVATE FLEXVI_VERSION="${PROJECT_VERSION}")
 if(FLEXVI_BUILD_TESTS)
   target_link_libraries(flexvi_service_test PRIVATE flexvi_synth SQLite::SQLite3)
+  # The stereo and hand-eye jobs are compared with the command line's JSON and files.
+  target_compile_definitions(flexvi_service_test PRIVATE FLEXVI_BIN="$<TARGET_FILE:flexvi>")
+  add_dependencies(flexvi_service_test flexvi)
 endif()
 if(FLEXVI_BUILD_TESTS)
   # The capture op against Aravis' simulator: its own executable, holding the simulator's

@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
+#include <tuple>
 #include <set>
 
 #include "flexvi/calib/mono_calibration.h"
@@ -10,8 +12,14 @@
 #include "flexvi/core/finite_check.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
+#include "flexvi/io/calibration_json.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/handeye_yaml.h"
+#include "flexvi/io/stereo_yaml.h"
 #include "flexvi/pipeline/camera_pipeline.h"
+#include "flexvi/pipeline/handeye_calibration.h"
+#include "flexvi/pipeline/image_sets.h"
+#include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
 
@@ -42,6 +50,7 @@ class Options {
     }
     options_ = o;
   }
+  bool Has(const std::string& key) const { return options_.contains(key); }
   bool Bool(const std::string& key, bool fallback) const {
     if (!options_.contains(key)) return fallback;
     Require(options_[key].is_boolean(), "option '" + key + "' must be true or false");
@@ -87,8 +96,13 @@ class Options {
 const std::set<std::string> kCameraOptions = {
     "rational",      "fix_principal_point", "fix_aspect_ratio", "zero_tangential", "fix_k3",
     "opencv_compatible", "no_board_warp",   "outlier_sigmas",   "std_dev_method",  "bootstrap_samples",
-    "seed",          "detector",            "opencv_corners"};
-const std::set<std::string> kHandEyeOptions = {"method", "pairs", "setup", "bootstrap", "seed", "allow_degenerate"};
+    "seed",          "detector",            "opencv_corners",   "min_corners"};
+const std::set<std::string> kStereoOptions = {
+    "opencv_compatible", "rational", "fix_intrinsics", "no_metric_scale", "repeatable", "subsets", "subset_size",
+    "seed", "std_dev_method", "bootstrap_samples", "detector", "opencv_corners", "min_corners"};
+const std::set<std::string> kHandEyeOptions = {"method",   "pairs",    "setup",          "bootstrap",     "seed",
+                                               "allow_degenerate", "outliers", "detector", "opencv_corners",
+                                               "min_corners"};
 
 std::string StringField(const json& request, const std::string& key, size_t max_size) {
   Require(request.contains(key), "'" + key + "' is missing");
@@ -112,11 +126,31 @@ std::string BeforeWildcards(const std::string& spec) {
   return slash == std::string::npos ? std::string() : spec.substr(0, slash + 1);
 }
 
+// The detector options every kind that reads images shares, mapped as the command line's
+// DetectionArgs maps --detector, --opencv-corners and --min-corners (apps/flexvi/common.cc).
+// The cache and threads come from the service (JobContext).
+DetectorOptions ReadDetectorOptions(const Options& o, json* applied) {
+  DetectorOptions d;
+  const std::string detector = o.Choice("detector", "classic", {"classic", "sector"});
+  d.sector_based = detector == "sector";
+  d.min_corners = static_cast<int>(o.Integer("min_corners", d.min_corners, 1, 100000));
+  const bool opencv_corners = o.Bool("opencv_corners", false);
+  if (opencv_corners) {
+    d.symmetric_refinement = false;
+    d.subpix_blur_sigma_px = 0;
+    d.search_full_resolution = true;
+  }
+  (*applied)["detector"] = detector;
+  (*applied)["opencv_corners"] = opencv_corners;
+  (*applied)["min_corners"] = d.min_corners;
+  return d;
+}
+
 // The camera request as the solver's options (the same settings as `flexvi calibrate camera`).
 struct CameraRequest {
   Pattern pattern;
   std::string images;
-  MonoCalibrationOptions mono;
+  CameraCalibrationChoices choices;  // threads set when the job runs
   DetectorOptions detector;
   json applied;  // the options as applied, for the record
 };
@@ -127,7 +161,7 @@ CameraRequest ReadCameraRequest(const json& request) {
   c.pattern = Pattern::Parse(StringField(request, "pattern", 200));
   const Options o(request, "camera", kCameraOptions);
   // The request's options as the command line's flags, mapped as the command line maps them.
-  CameraCalibrationChoices s;
+  CameraCalibrationChoices& s = c.choices;
   s.opencv_compatible = o.Bool("opencv_compatible", false);
   s.outlier_sigmas = o.Number("outlier_sigmas", s.outlier_sigmas, 0, 1e6);
   s.no_board_warp = o.Bool("no_board_warp", false);
@@ -139,66 +173,165 @@ CameraRequest ReadCameraRequest(const json& request) {
   s.std_dev_method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
   s.bootstrap_samples = static_cast<int>(o.Integer("bootstrap_samples", s.bootstrap_samples, 2, 100000));
   s.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
-  c.mono = s.ToOptions();
-  const bool opencv_compatible = s.opencv_compatible;
-  const std::string method = s.std_dev_method;
-  const std::string detector = o.Choice("detector", "classic", {"classic", "sector"});
-  c.detector.sector_based = detector == "sector";
-  const bool opencv_corners = o.Bool("opencv_corners", false);
-  if (opencv_corners) {
-    c.detector.symmetric_refinement = false;
-    c.detector.subpix_blur_sigma_px = 0;
-  }
+  const MonoCalibrationOptions mono = s.ToOptions();  // checked
   c.applied = {{"pattern", c.pattern.ToString()},
-               {"opencv_compatible", opencv_compatible},
-               {"rational", c.mono.model == DistortionModel::kRational8},
-               {"fix_principal_point", c.mono.fix_principal_point},
-               {"fix_aspect_ratio", c.mono.fix_aspect_ratio},
-               {"zero_tangential", c.mono.zero_tangential},
-               {"fix_k3", c.mono.fix_k3},
-               {"board_warp", c.mono.estimate_board_warp},
-               {"outlier_sigmas", c.mono.outlier_sigmas},
-               {"std_dev_method", method},
-               {"bootstrap_samples", c.mono.std_dev_options.bootstrap_samples},
-               {"seed", c.mono.std_dev_options.seed},
-               {"detector", detector},
-               {"opencv_corners", opencv_corners}};
+               {"opencv_compatible", s.opencv_compatible},
+               {"rational", mono.model == DistortionModel::kRational8},
+               {"fix_principal_point", mono.fix_principal_point},
+               {"fix_aspect_ratio", mono.fix_aspect_ratio},
+               {"zero_tangential", mono.zero_tangential},
+               {"fix_k3", mono.fix_k3},
+               {"board_warp", mono.estimate_board_warp},
+               {"outlier_sigmas", mono.outlier_sigmas},
+               {"std_dev_method", s.std_dev_method},
+               {"bootstrap_samples", mono.std_dev_options.bootstrap_samples},
+               {"seed", mono.std_dev_options.seed}};
+  c.detector = ReadDetectorOptions(o, &c.applied);
   return c;
 }
 
+// A path field, or a JSON document given inline: (path, inline text); one is empty.
+std::pair<std::string, std::string> PathOrInline(const json& request, const std::string& key,
+                                                 const std::string& what) {
+  Require(request.contains(key), "'" + key + "' is missing: " + what);
+  const json& p = request[key];
+  if (p.is_string()) return {StringField(request, key, kMaxPathText), ""};
+  Require(p.is_object() || p.is_array(), "'" + key + "' must be a file path or the JSON itself (object or array)");
+  return {"", p.dump()};
+}
+
+// The stereo request (the same inputs and settings as `flexvi calibrate stereo`): image
+// pairs as `left` and `right` image sets paired by file number, or `pairs`, a pairs list
+// file on the server or the list itself ([[left, right], ...]); with fix_intrinsics the
+// kept cameras `left_camera` and `right_camera` (OpenCV YAML files on the server).
+struct StereoRequest {
+  Pattern pattern;
+  std::string left, right;   // image sets, or
+  std::string pairs_file;    // a pairs list file, or
+  std::vector<std::pair<std::string, std::string>> pairs;  // the list inline
+  std::string left_camera, right_camera;
+  StereoCalibrationChoices choices;  // threads set when the job runs
+  DetectorOptions detector;
+  json applied;
+};
+
+StereoRequest ReadStereoRequest(const json& request) {
+  StereoRequest r;
+  r.pattern = Pattern::Parse(StringField(request, "pattern", 200));
+  const bool sets = request.contains("left") || request.contains("right");
+  Require(sets != request.contains("pairs"),
+          "give either 'left' and 'right' (image sets paired by file number) or 'pairs' (a pairs list file, or "
+          "[[left, right], ...])");
+  if (sets) {
+    r.left = StringField(request, "left", kMaxPathText);
+    r.right = StringField(request, "right", kMaxPathText);
+  } else if (request["pairs"].is_string()) {
+    r.pairs_file = StringField(request, "pairs", kMaxPathText);
+  } else {
+    const json& p = request["pairs"];
+    Require(p.is_array() && !p.empty() && p.size() <= 100000,
+            "'pairs' must be a pairs list file or a non-empty list of [left, right] image paths");
+    for (const json& e : p) {
+      Require(e.is_array() && e.size() == 2 && e[0].is_string() && e[1].is_string(),
+              "every element of 'pairs' must be [left, right], two image paths");
+      const std::string a = e[0].get<std::string>(), b = e[1].get<std::string>();
+      Require(!a.empty() && !b.empty() && a.size() <= kMaxPathText && b.size() <= kMaxPathText,
+              "an image path of 'pairs' is empty or longer than 4096 characters");
+      r.pairs.emplace_back(a, b);
+    }
+  }
+  const Options o(request, "stereo", kStereoOptions);
+  StereoCalibrationChoices& c = r.choices;
+  c.opencv_compatible = o.Bool("opencv_compatible", false);
+  c.rational = o.Bool("rational", false);
+  c.fix_intrinsics = o.Bool("fix_intrinsics", false);
+  c.no_metric_scale = o.Bool("no_metric_scale", false);
+  c.repeatable = o.Bool("repeatable", false);
+  c.subsets = static_cast<int>(o.Integer("subsets", c.subsets, 1, 100000));
+  c.subset_size = static_cast<int>(o.Integer("subset_size", c.subset_size, 1, 100000));
+  c.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
+  c.std_dev_method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
+  c.bootstrap_samples = static_cast<int>(o.Integer("bootstrap_samples", c.bootstrap_samples, 2, 100000));
+  if (request.contains("left_camera") || request.contains("right_camera")) {
+    r.left_camera = StringField(request, "left_camera", kMaxPathText);
+    r.right_camera = StringField(request, "right_camera", kMaxPathText);
+  }
+  // The command line's checks, with its texts.
+  Require(!c.fix_intrinsics || (!r.left_camera.empty() && !r.right_camera.empty()),
+          "option fix_intrinsics needs 'left_camera' and 'right_camera' (OpenCV YAML files)");
+  Require(c.fix_intrinsics || r.left_camera.empty(),
+          "'left_camera' and 'right_camera' are the cameras kept with option fix_intrinsics: set it, or drop them");
+  Require(!c.repeatable || !c.fix_intrinsics, "option repeatable chooses the intrinsics itself: drop fix_intrinsics");
+  c.Check();
+  r.applied = {{"pattern", r.pattern.ToString()},   {"opencv_compatible", c.opencv_compatible},
+               {"rational", c.rational},             {"fix_intrinsics", c.fix_intrinsics},
+               {"no_metric_scale", c.no_metric_scale}, {"repeatable", c.repeatable},
+               {"subsets", c.subsets},               {"subset_size", c.subset_size},
+               {"seed", c.seed},                     {"std_dev_method", c.std_dev_method},
+               {"bootstrap_samples", c.bootstrap_samples}};
+  r.detector = ReadDetectorOptions(o, &r.applied);
+  return r;
+}
+
+// The hand-eye request: `poses` (a pose file on the server or the pose JSON), or, as
+// `flexvi calibrate handeye --images`, `images` of the target with the camera's intrinsics
+// `camera` (an OpenCV YAML file on the server), the robot's poses `robot_poses` (file or
+// JSON, one T_base_flange an image, sorted file order) and the `pattern`.
 struct HandEyeRequest {
-  std::string poses_file;   // or
-  std::string poses_text;   // inline pose JSON
-  HandEyeOptions options;
+  std::string poses_file, poses_text;  // one is set, or neither (images)
+  std::string images, camera;
+  std::string robot_file, robot_text;
+  Pattern pattern;
+  HandEyeCalibrationOptions options;
+  DetectorOptions detector;
   json applied;
 };
 
 HandEyeRequest ReadHandEyeRequest(const json& request) {
   HandEyeRequest h;
-  Require(request.contains("poses"), "'poses' is missing: a pose file's path, or the pose JSON itself");
-  const json& p = request["poses"];
-  if (p.is_string()) {
-    h.poses_file = StringField(request, "poses", kMaxPathText);
+  Require(request.contains("poses") != request.contains("images"),
+          "give either 'poses' (a pose file's path, or the pose JSON itself) or 'images' with 'camera', "
+          "'robot_poses' and 'pattern'");
+  if (request.contains("poses")) {
+    const json& p = request["poses"];
+    Require(p.is_string() || p.is_object() || p.is_array(),
+            "'poses' must be a file path or the pose JSON (object or array)");
+    std::tie(h.poses_file, h.poses_text) = PathOrInline(request, "poses", "");
+    for (const char* key : {"camera", "robot_poses", "pattern"})
+      Require(!request.contains(key), std::string("'") + key + "' goes with 'images', not with 'poses'");
   } else {
-    Require(p.is_object() || p.is_array(), "'poses' must be a file path or the pose JSON (object or array)");
-    h.poses_text = p.dump();
+    h.images = StringField(request, "images", kMaxPathText);
+    Require(request.contains("camera") && request.contains("robot_poses"),
+            "image input needs 'camera' (intrinsics, OpenCV YAML) and 'robot_poses' (JSON with T_base_flange)");
+    h.camera = StringField(request, "camera", kMaxPathText);
+    std::tie(h.robot_file, h.robot_text) = PathOrInline(request, "robot_poses", "");
+    h.pattern = Pattern::Parse(StringField(request, "pattern", 200));
   }
-  Require(!request.contains("images"),
-          "hand-eye from images is not served yet: give the poses (T_base_flange with T_camera_target)");
   const Options o(request, "handeye", kHandEyeOptions);
+  HandEyeOptions& he = h.options.handeye;
   const std::string method = o.Choice(
       "method", "refined", {"refined", "park", "tsai", "horaud", "andreff", "daniilidis", "shah", "li"});
-  h.options.method = ParseHandEyeMethod(method);
+  he.method = ParseHandEyeMethod(method);
   const std::string pairs = o.Choice("pairs", "all", {"all", "consecutive"});
-  h.options.pairs = pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
+  he.pairs = pairs == "all" ? PairMode::kAll : PairMode::kConsecutive;
   const std::string setup = o.Choice("setup", "eye-in-hand", {"eye-in-hand", "eye-to-hand"});
-  h.options.setup = setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
-  h.options.bootstrap_samples = static_cast<int>(o.Integer("bootstrap", h.options.bootstrap_samples, 0, 100000));
-  h.options.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
-  h.options.allow_degenerate = o.Bool("allow_degenerate", false);
+  he.setup = setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
+  // The command line's default (apps/flexvi/calibrate_handeye.cc: --bootstrap 200).
+  he.bootstrap_samples = static_cast<int>(o.Integer("bootstrap", 200, 0, 100000));
+  he.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
+  he.allow_degenerate = o.Bool("allow_degenerate", false);
+  const std::string outliers = o.Choice("outliers", "none", {"none", "precision"});
+  h.options.outliers = outliers == "precision" ? HandEyeOutliers::kPrecision : HandEyeOutliers::kNone;
   h.options.Check();
-  h.applied = {{"method", method}, {"pairs", pairs}, {"setup", setup}, {"bootstrap", h.options.bootstrap_samples},
-               {"seed", h.options.seed}, {"allow_degenerate", h.options.allow_degenerate}};
+  h.applied = {{"method", method},   {"pairs", pairs}, {"setup", setup}, {"bootstrap", he.bootstrap_samples},
+               {"seed", he.seed},    {"allow_degenerate", he.allow_degenerate}, {"outliers", outliers}};
+  if (!h.images.empty()) {
+    h.applied["pattern"] = h.pattern.ToString();
+    h.detector = ReadDetectorOptions(o, &h.applied);
+  } else {
+    for (const char* key : {"detector", "opencv_corners", "min_corners"})
+      Require(!o.Has(key), std::string("option '") + key + "' is for image input ('images')");
+  }
   return h;
 }
 
@@ -207,20 +340,18 @@ json InputJson(const std::string& path) {
   return {{"path", path}, {"fnv1a64", HexString(Fnv1a64(bytes.data(), bytes.size()))}, {"bytes", bytes.size()}};
 }
 
-json StdDevJson(const std::array<double, kNumIntrinsics>& value, const std::array<StdDevStatus, kNumIntrinsics>& status,
-                int count) {
-  json out = json::object();
-  for (int i = 0; i < count; ++i)
-    out[IntrinsicNames()[i]] = status[i] == StdDevStatus::kEstimated ? json(value[i]) : json(StdDevStatusName(status[i]));
-  return out;
+json InlineInputJson(const std::string& what, const std::string& text) {
+  return {{"path", "(inline " + what + ")"},
+          {"fnv1a64", HexString(Fnv1a64(text.data(), text.size()))},
+          {"bytes", text.size()}};
 }
 
-json Vector3Json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-json HandEyeStdDevJson(const HandEyeStdDev& sd) {
-  if (!sd.available) return {{"available", false}, {"reason", sd.reason}};
-  return {{"available", true}, {"method", sd.method}, {"rotation_deg", Vector3Json(sd.rotation_deg)},
-          {"translation", Vector3Json(sd.translation)}};
+// The keys of a result JSON that hold its uncertainty (copied into the version's own field).
+json UncertaintyOf(const json& result, const std::vector<std::string>& keys) {
+  json out = json::object();
+  for (const auto& k : keys)
+    if (result.contains(k)) out[k] = result[k];
+  return out;
 }
 
 void StopIfCancelled(const JobContext& context) {
@@ -232,110 +363,177 @@ void Progress(const JobContext& context, const std::string& stage, size_t done, 
   if (context.progress) context.progress(stage, done, total);
 }
 
+ProgressFn ProgressOf(const JobContext& context) {
+  return [&context](const std::string& stage, size_t done, size_t total) { Progress(context, stage, done, total); };
+}
+
+// Resolves a file input inside the roots and records it.
+void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what, json* inputs) {
+  roots.RequireInsideLexically(path, what);
+  roots.RequireInside(path, what);
+  inputs->push_back(InputJson(path));
+}
+
+CalibrationRecord NewRecord(const json& request, const std::string& kind, const json& inputs, const json& applied) {
+  CalibrationRecord rec;
+  rec.device = request["device"].get<std::string>();
+  rec.kind = kind;
+  rec.inputs_json = FiniteJsonText(inputs);
+  rec.options_json = FiniteJsonText(applied);
+  rec.tool_version = ToolVersion();
+  return rec;
+}
+
+// The images of an image set, each inside the roots, recorded.
+std::vector<std::string> ImageInputs(const ImageRoots& roots, const std::string& spec, json* inputs) {
+  roots.RequireInsideLexically(spec, "images");
+  const std::vector<std::string> files = ExpandImageSet(spec);
+  for (const auto& f : files) roots.RequireInside(f, "image");
+  for (const auto& f : files) inputs->push_back(InputJson(f));
+  return files;
+}
+
 CalibrationRecord RunCamera(const json& request, const ImageRoots& roots, const JobContext& context) {
   CameraRequest c = ReadCameraRequest(request);
   c.detector.cache_dir = context.cache_dir;
   c.detector.threads = context.threads;
-  c.mono.std_dev_options.threads = context.threads;
+  c.choices.threads = context.threads;
+  MonoCalibrationOptions mono = c.choices.ToOptions();
   // Cancel and shutdown reach into the solve: its next iteration, its next resample.
-  if (context.cancel) c.mono.interrupted = [cancel = context.cancel] { return cancel->load(); };
-  c.mono.std_dev_options.progress = [&context](size_t done, size_t total) {
+  if (context.cancel) mono.interrupted = [cancel = context.cancel] { return cancel->load(); };
+  mono.std_dev_options.progress = [&context](size_t done, size_t total) {
     if (context.progress) context.progress("bootstrap", done, total);
   };
-  roots.RequireInsideLexically(c.images, "images");
-  const std::vector<std::string> files = ExpandImageSet(c.images);
-  for (const auto& f : files) roots.RequireInside(f, "image");
   json inputs = json::array();
-  for (const auto& f : files) inputs.push_back(InputJson(f));
+  const std::vector<std::string> files = ImageInputs(roots, c.images, &inputs);
   Progress(context, "detecting", 0, files.size());
-  const auto detections = DetectImageSet(files, c.pattern, c.detector, [&](size_t done, size_t total) {
-    Progress(context, "detecting", done, total);
-  });
-  size_t found = 0;
-  for (const auto& d : detections) found += d.found;
-  Require(found > 0, "the pattern " + c.pattern.ToString() + " was found in none of the " +
-                         std::to_string(files.size()) +
-                         " images: check the pattern (inner corners, e.g. 9x7 for a 10x8-square board)");
-  std::vector<std::pair<std::string, std::string>> skipped;
-  const auto views = ViewsFromDetections(c.pattern, detections, &skipped);
+  const auto detections = DetectImages(files, c.pattern, c.detector, ProgressOf(context));
   Progress(context, "calibrating", 0, 1);
-  const MonoCalibrationResult r = CalibrateCamera(views, detections.front().width, detections.front().height, c.mono);
+  const CameraCalibrationRun run = CalibrateCameraFromDetections(c.pattern, detections, mono);
   StopIfCancelled(context);
-  const int n = 4 + NumDistortionCoefficients(r.camera.model());
-  CalibrationRecord rec;
-  rec.device = request["device"].get<std::string>();
-  rec.kind = "camera";
-  rec.inputs_json = FiniteJsonText(inputs);
-  rec.options_json = FiniteJsonText(c.applied);
-  rec.tool_version = ToolVersion();
-  rec.uncertainty_json = FiniteJsonText(
-      json{{"std_dev_method", r.std_dev_method},
-           {"std_dev", StdDevJson(r.std_dev, r.std_dev_status, n)},
-           {"std_dev_covariance", StdDevJson(r.std_dev_covariance, r.std_dev_covariance_status, n)}});
-  json skipped_json = json::array();
-  for (const auto& [file, reason] : skipped) skipped_json.push_back({{"file", file}, {"reason", reason}});
-  json camera = {{"width", r.camera.width()}, {"height", r.camera.height()},
-                 {"model", DistortionModelName(r.camera.model())}};
-  for (int i = 0; i < n; ++i) camera[IntrinsicNames()[i]] = r.camera.params()[i];
-  camera["distortion"] = r.camera.Distortion();
-  json result = {{"camera", camera},
-                 {"unit", c.pattern.unit},
-                 {"rms_px", r.rms_px},
-                 {"points_used", r.points_used},
-                 {"views", r.views.size()},
-                 {"corners_rejected", r.rejected_points.size()},
-                 {"images_without_target", skipped_json},
-                 {"converged", r.converged},
-                 {"warnings", r.warnings}};
-  if (r.board_warp_estimated) result["board_warp"] = json::array({r.board_warp.x(), r.board_warp.y()});
+  // The result is the command line's JSON (`flexvi calibrate camera --json`, less the
+  // report's data): io/calibration_json.h, one implementation.
+  const json result = CameraCalibrationJson(run);
+  CalibrationRecord rec = NewRecord(request, "camera", inputs, c.applied);
+  rec.uncertainty_json =
+      FiniteJsonText(UncertaintyOf(result, {"std_dev_method", "std_dev", "std_dev_covariance"}));
   rec.result_json = FiniteJsonText(result);
-  rec.opencv_yaml = CameraCalibrationToOpenCVYaml(r, c.pattern);
-  rec.ros_yaml = CameraToRosCameraInfoYaml(r.camera, rec.device);
+  rec.opencv_yaml = CameraCalibrationToOpenCVYaml(run.result, c.pattern);
+  rec.ros_yaml = CameraToRosCameraInfoYaml(run.result.camera, rec.device);
+  return rec;
+}
+
+CalibrationRecord RunStereo(const json& request, const ImageRoots& roots, const JobContext& context) {
+  StereoRequest s = ReadStereoRequest(request);
+  s.detector.cache_dir = context.cache_dir;
+  s.detector.threads = context.threads;
+  s.choices.threads = context.threads;
+  json inputs = json::array();
+  std::vector<std::string> unmatched;
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!s.pairs.empty()) {
+    for (const auto& [l, r] : s.pairs)
+      for (const std::string* f : {&l, &r}) roots.RequireInsideLexically(*f, "image");
+    files = s.pairs;
+  } else {
+    if (!s.pairs_file.empty()) {
+      FileInput(roots, s.pairs_file, "pairs", &inputs);
+    } else {
+      roots.RequireInsideLexically(s.left, "left");
+      roots.RequireInsideLexically(s.right, "right");
+    }
+    files = StereoImagePairs(s.left, s.right, s.pairs_file, &unmatched);
+  }
+  for (const auto& [l, r] : files)
+    for (const std::string* f : {&l, &r}) roots.RequireInside(*f, "image");
+  for (const auto& [l, r] : files) {
+    inputs.push_back(InputJson(l));
+    inputs.push_back(InputJson(r));
+  }
+  std::optional<FixedStereoCameras> fixed;
+  if (s.choices.fix_intrinsics) {
+    FileInput(roots, s.left_camera, "left_camera", &inputs);
+    FileInput(roots, s.right_camera, "right_camera", &inputs);
+    fixed = FixedStereoCameras{ReadOpenCVCamera(s.left_camera), ReadOpenCVCamera(s.right_camera), s.left_camera,
+                               s.right_camera};
+  }
+  Progress(context, "detecting", 0, 2 * files.size());
+  StereoDetections d = DetectStereoPairs(files, s.pattern, s.detector, ProgressOf(context));
+  d.unmatched = unmatched;
+  Progress(context, "calibrating", 0, 1);
+  const StereoCalibrationRun run =
+      CalibrateStereoFromDetections(s.pattern, std::move(d), s.choices, fixed, ProgressOf(context));
+  StopIfCancelled(context);
+  // The command line's JSON (`flexvi calibrate stereo --json`, less the report's data).
+  const json result = StereoCalibrationJson(run);
+  CalibrationRecord rec = NewRecord(request, "stereo", inputs, s.applied);
+  rec.uncertainty_json =
+      FiniteJsonText(UncertaintyOf(result, {"std_dev_method", "std_dev", "std_dev_covariance"}));
+  rec.result_json = FiniteJsonText(result);
+  // The command line's files: -o, --ros-left, --ros-right (camera names left and right).
+  rec.opencv_yaml = StereoToOpenCVYaml(run.result, run.rectification, s.pattern);
+  bool metric = true;
+  try {
+    MetresPerUnit(s.pattern.unit);
+  } catch (const Error&) {
+    metric = false;  // ROS files are in metres: none for a unit that is not a length (export says so)
+  }
+  if (metric) {
+    const StereoRig rig = run.Rig();
+    rec.ros_yaml = StereoToRosCameraInfoYaml(rig, run.rectification, s.pattern.unit, true, "left");
+    rec.ros_right_yaml = StereoToRosCameraInfoYaml(rig, run.rectification, s.pattern.unit, false, "right");
+  }
   return rec;
 }
 
 CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const JobContext& context) {
-  const HandEyeRequest h = ReadHandEyeRequest(request);
+  HandEyeRequest h = ReadHandEyeRequest(request);
   json inputs = json::array();
   PoseSet poses;
+  HandEyeImagePoses from_images;
+  const bool images = !h.images.empty();
   if (!h.poses_file.empty()) {
-    roots.RequireInsideLexically(h.poses_file, "poses");
-    roots.RequireInside(h.poses_file, "poses");
-    inputs.push_back(InputJson(h.poses_file));
+    FileInput(roots, h.poses_file, "poses", &inputs);
     poses = LoadPoseSet(h.poses_file);
-  } else {
-    inputs.push_back({{"path", "(inline)"},
-                      {"fnv1a64", HexString(Fnv1a64(h.poses_text.data(), h.poses_text.size()))},
-                      {"bytes", h.poses_text.size()}});
+  } else if (!h.poses_text.empty()) {
+    inputs.push_back(InlineInputJson("poses", h.poses_text));
     poses = ParsePoseSetJson(h.poses_text, "the request's poses");
+  } else {
+    // As `flexvi calibrate handeye --images --camera --robot-poses` (its PosesFromImages).
+    h.detector.cache_dir = context.cache_dir;
+    h.detector.threads = context.threads;
+    FileInput(roots, h.camera, "camera", &inputs);
+    const Camera camera = ReadOpenCVCamera(h.camera);
+    std::string unit;
+    std::vector<Rigid3> robot;
+    if (!h.robot_file.empty()) {
+      FileInput(roots, h.robot_file, "robot_poses", &inputs);
+      robot = LoadRobotPoses(h.robot_file, &unit);
+    } else {
+      inputs.push_back(InlineInputJson("robot_poses", h.robot_text));
+      robot = ParseRobotPoses(h.robot_text, "the request's robot_poses", &unit);
+    }
+    const std::vector<std::string> files = ImageInputs(roots, h.images, &inputs);
+    Progress(context, "detecting", 0, files.size());
+    const auto detections = DetectImages(files, h.pattern, h.detector, ProgressOf(context));
+    from_images = CameraPosesFromImages(camera, h.pattern, detections, robot, unit, h.images, h.camera);
+    poses = from_images.poses;
   }
   Progress(context, "calibrating", 0, 1);
-  const HandEyeResult r = CalibrateHandEye(poses, h.options);
+  const HandEyeCalibration c = RunHandEyeCalibration(poses, h.options, images ? &from_images : nullptr);
   StopIfCancelled(context);
-  CalibrationRecord rec;
-  rec.device = request["device"].get<std::string>();
-  rec.kind = "handeye";
-  rec.inputs_json = FiniteJsonText(inputs);
-  rec.options_json = FiniteJsonText(h.applied);
-  rec.tool_version = ToolVersion();
-  rec.uncertainty_json = FiniteJsonText(json{{"std_dev", HandEyeStdDevJson(r.std_dev)},
-                                             {"std_dev_covariance", HandEyeStdDevJson(r.std_dev_covariance)}});
-  const Eigen::Matrix4d m = r.X.Matrix();
-  json matrix = json::array();
-  for (int i = 0; i < 4; ++i) matrix.push_back(json::array({m(i, 0), m(i, 1), m(i, 2), m(i, 3)}));
-  const Eigen::Vector4d q = r.X.QuaternionXyzw();
-  json result = {{"name", r.x_name},
-                 {"unit", r.unit},
-                 {"matrix", matrix},
-                 {"translation", Vector3Json(r.X.translation())},
-                 {"quaternion_xyzw", json::array({q[0], q[1], q[2], q[3]})},
-                 {"poses", poses.T_base_flange.size()},
-                 {"translation_variance_sum", r.translation_variance_sum},
-                 {"rotation_spread_deg", r.rotation_spread_deg},
-                 {"converged", r.converged},
-                 {"warnings", r.warnings},
-                 {"notes", r.notes}};
+  // The command line's JSON and YAML (`flexvi calibrate handeye --json`, its -o file).
+  json result = HandEyeJson(c);
+  if (images) {
+    json left_out = json::array();
+    for (const auto& f : from_images.left_out) left_out.push_back(f);
+    result["images_left_out"] = left_out;
+  }
+  CalibrationRecord rec = NewRecord(request, "handeye", inputs, h.applied);
+  rec.uncertainty_json = FiniteJsonText(UncertaintyOf(
+      result, {"std_dev", "std_dev_method", "std_dev_covariance", "std_dev_covariance_method", "std_dev_frame"}));
   rec.result_json = FiniteJsonText(result);
+  rec.opencv_yaml = HandEyeToYaml(c);
   return rec;
 }
 
@@ -386,9 +584,26 @@ void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
   } else if (kind == "handeye") {
     const HandEyeRequest h = ReadHandEyeRequest(request);
     if (!h.poses_file.empty()) roots.RequireInsideLexically(h.poses_file, "poses");
+    if (!h.images.empty()) {
+      roots.RequireInsideLexically(h.images, "images");
+      roots.RequireInsideLexically(h.camera, "camera");
+      if (!h.robot_file.empty()) roots.RequireInsideLexically(h.robot_file, "robot_poses");
+    }
   } else if (kind == "stereo") {
-    throw Error("kind stereo is not served yet (its pipeline still lives in the command line): "
-                "run flexvi calibrate stereo");
+    const StereoRequest s = ReadStereoRequest(request);
+    if (!s.left.empty()) {
+      roots.RequireInsideLexically(s.left, "left");
+      roots.RequireInsideLexically(s.right, "right");
+    }
+    if (!s.pairs_file.empty()) roots.RequireInsideLexically(s.pairs_file, "pairs");
+    for (const auto& [l, r] : s.pairs) {
+      roots.RequireInsideLexically(l, "image");
+      roots.RequireInsideLexically(r, "image");
+    }
+    if (!s.left_camera.empty()) {
+      roots.RequireInsideLexically(s.left_camera, "left_camera");
+      roots.RequireInsideLexically(s.right_camera, "right_camera");
+    }
   } else {
     throw Error("unknown kind '" + kind.substr(0, 20) + "': camera, stereo or handeye");
   }
@@ -398,6 +613,7 @@ CalibrationRecord RunCalibrationJob(const json& request, const ImageRoots& roots
   CheckCalibrateRequest(request, roots);
   const std::string kind = request["kind"].get<std::string>();
   if (kind == "camera") return RunCamera(request, roots, context);
+  if (kind == "stereo") return RunStereo(request, roots, context);
   return RunHandEye(request, roots, context);
 }
 

@@ -1,10 +1,13 @@
 // The calibrations `flexvi serve` runs: a `calibrate` request (JSON, docs/service.md) is
 // checked when it arrives (types, names, the pattern, paths inside the allowed image
 // roots), and run later by a worker through the same library functions the command line
-// calls (ExpandImageSet, DetectImageSet, ViewsFromDetections, CalibrateCamera,
-// LoadPoseSet, CalibrateHandEye, the OpenCV and ROS YAML writers). The result is a
-// registry version: inputs with their content hashes, options as applied, tool version,
-// uncertainty, the result, and for a camera its OpenCV and ROS YAML.
+// calls (pipeline/: DetectImages, CalibrateCameraFromDetections, StereoImagePairs,
+// DetectStereoPairs, CalibrateStereoFromDetections, CameraPosesFromImages,
+// RunHandEyeCalibration; io/: the JSON and YAML writers). The result is a registry
+// version: inputs with their content hashes, options as applied, tool version,
+// uncertainty, the result (the command line's --json object, less the report's data), and
+// the command line's files: a camera's OpenCV and ROS YAML, a stereo rig's OpenCV stereo
+// YAML and both cameras' ROS camera_info, a hand-eye YAML.
 #pragma once
 
 #include <atomic>
@@ -33,7 +36,7 @@ struct ImageRoots {
 };
 
 // Throws flexvi::Error with one line for a request the service cannot run: kind not
-// camera or handeye (stereo: not served yet), device missing, wrong types, unknown
+// camera, stereo or handeye, device missing, wrong types, unknown
 // options, a bad pattern, paths outside the roots.
 void CheckCalibrateRequest(const nlohmann::json& request, const ImageRoots& roots);
 

@@ -59,6 +59,11 @@ INSERT INTO approvals (device, calibration_id, approved_utc)
   SELECT device, current_id, updated_utc FROM devices;
 CREATE INDEX calibrations_by_device ON calibrations (device, id);
 )sql",
+      // 3: a stereo version's second ROS camera_info (the right camera's; ros_yaml holds the
+      // left one's).
+      R"sql(
+ALTER TABLE calibrations ADD COLUMN ros_right_yaml TEXT NOT NULL DEFAULT '';
+)sql",
   };
   return migrations;
 }
@@ -175,7 +180,7 @@ constexpr const char* kJobColumns =
     "SELECT id, kind, device, state, request_json, error, calibration_id, created_utc, updated_utc FROM jobs ";
 constexpr const char* kCalibrationColumns =
     "SELECT id, device, kind, job_id, inputs_json, options_json, tool_version, uncertainty_json, result_json, "
-    "opencv_yaml, ros_yaml, created_utc FROM calibrations ";
+    "opencv_yaml, ros_yaml, created_utc, ros_right_yaml FROM calibrations ";
 
 CalibrationRecord CalibrationFromRow(const Statement& s) {
   CalibrationRecord c;
@@ -191,6 +196,7 @@ CalibrationRecord CalibrationFromRow(const Statement& s) {
   c.opencv_yaml = s.Text(9);
   c.ros_yaml = s.Text(10);
   c.created_utc = s.Text(11);
+  c.ros_right_yaml = s.Text(12);
   return c;
 }
 
@@ -290,6 +296,11 @@ void Registry::Migrate() {
   tx.Commit();
 }
 
+void Registry::SetQueryOnly(bool query_only) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Exec(query_only ? "PRAGMA query_only=1" : "PRAGMA query_only=0");
+}
+
 int Registry::SchemaVersion() {
   std::lock_guard<std::mutex> lock(mutex_);
   Statement s(db_, path_, "SELECT version FROM schema_version");
@@ -358,11 +369,11 @@ int64_t Registry::AddCalibration(CalibrationRecord r, bool make_current) {
   {
     Statement s(db_, path_,
                 "INSERT INTO calibrations (device, kind, job_id, inputs_json, options_json, tool_version, "
-                "uncertainty_json, result_json, opencv_yaml, ros_yaml, created_utc) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                "uncertainty_json, result_json, opencv_yaml, ros_yaml, created_utc, ros_right_yaml) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     s.Bind(1, r.device).Bind(2, r.kind).Bind(3, r.job_id).Bind(4, r.inputs_json).Bind(5, r.options_json);
     s.Bind(6, r.tool_version).Bind(7, r.uncertainty_json).Bind(8, r.result_json).Bind(9, r.opencv_yaml);
-    s.Bind(10, r.ros_yaml).Bind(11, r.created_utc);
+    s.Bind(10, r.ros_yaml).Bind(11, r.created_utc).Bind(12, r.ros_right_yaml);
     s.Step();
   }
   const int64_t id = sqlite3_last_insert_rowid(db_);

@@ -51,14 +51,17 @@ struct CalibrationRecord {
   std::string tool_version;  // e.g. "flexvi 0.1.0"
   std::string uncertainty_json;  // std devs and how they were computed
   std::string result_json;   // the result (protocol view)
-  std::string opencv_yaml;   // camera: OpenCV FileStorage YAML; else empty
-  std::string ros_yaml;      // camera: ROS camera_info YAML; else empty
+  // camera: OpenCV FileStorage YAML; stereo: the OpenCV stereo YAML (M1 D1 ... Q);
+  // handeye: the hand-eye YAML (`flexvi calibrate handeye -o`'s file)
+  std::string opencv_yaml;
+  std::string ros_yaml;        // camera: ROS camera_info YAML; stereo: the left camera's; else empty
+  std::string ros_right_yaml;  // stereo: the right camera's ROS camera_info YAML; else empty
   std::string created_utc;   // set by AddCalibration
 };
 
 class Registry {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   // Opens (creating when absent) and migrates `path`. Throws flexvi::Error when it cannot
   // be opened for writing, is not a flexvi registry, or has a newer schema.
@@ -70,6 +73,10 @@ class Registry {
   const std::string& path() const { return path_; }
   int SchemaVersion();
   std::string JournalMode();  // "wal"
+  // PRAGMA query_only on the connection: every later write fails as on a read-only file
+  // (SQLITE_READONLY, the same error text), reads go on. How the tests make the database
+  // read-only while the service runs (a read-only remount needs privileges).
+  void SetQueryOnly(bool query_only);
   // PRAGMA integrity_check's text ("ok" for a sound file).
   std::string IntegrityCheck();
 

@@ -160,9 +160,10 @@ TEST_F(RegistryTest, MigratesAVersionOneFileKeepingItsData) {
                           "INSERT INTO devices (device, current_id, updated_utc) VALUES ('cam1', 1, 't1');"),
             SQLITE_OK);
   Registry r(path);
-  EXPECT_EQ(r.SchemaVersion(), 2);
+  EXPECT_EQ(r.SchemaVersion(), 3);
   ASSERT_TRUE(r.Current("cam1").has_value());
   EXPECT_EQ(r.Current("cam1")->result_json, "{\"i\":7}");
+  EXPECT_EQ(r.Current("cam1")->ros_right_yaml, "");  // migration 3's column, empty for the old version
   EXPECT_EQ(r.Current("cam1")->tool_version, "flexvi 0.0");
   // Migration 2's approvals log starts with the pointer that was there.
   sqlite3* db = nullptr;
@@ -187,7 +188,7 @@ TEST_F(RegistryTest, RefusesNewerSchemasOtherDatabasesAndNonDatabases) {
     Registry r(newer);
     ADD_FAILURE() << "opened a newer schema";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 99, newer than this flexvi knows (2)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("schema version 99, newer than this flexvi knows (3)"), std::string::npos)
         << e.what();
   }
   const std::string other = P("other.sqlite");

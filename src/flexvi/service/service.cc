@@ -144,6 +144,15 @@ void Service::ForgetLiveLocked(int64_t id) {
   if (it == live_.end()) return;
   const auto c = client_jobs_.find(it->second->client);
   if (c != client_jobs_.end() && --c->second <= 0) client_jobs_.erase(c);
+  {
+    // An outcome the registry could not store stays known while this process lives (the
+    // registry still says running; a restart reports the job interrupted).
+    std::lock_guard<std::mutex> lock(it->second->mutex);
+    if (!it->second->unrecorded.empty()) {
+      if (unrecorded_.size() >= kMaxUnrecorded) unrecorded_.erase(unrecorded_.begin());
+      unrecorded_[id] = it->second->unrecorded;
+    }
+  }
   live_.erase(it);
 }
 
@@ -316,6 +325,14 @@ json Service::OpJob(const json& request) {
   json reply = {{"job", id}, {"kind", job->kind}, {"device", job->device}, {"state", job->state},
                 {"created_utc", job->created_utc}, {"updated_utc", job->updated_utc}};
   if (!job->error.empty()) reply["error"] = job->error;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    const auto u = unrecorded_.find(id);
+    if (u != unrecorded_.end()) {
+      reply["state"] = kJobFailed;
+      reply["error"] = u->second;
+    }
+  }
   if (const auto live = Live(id)) {
     std::lock_guard<std::mutex> lock(live->mutex);
     if (!live->progress.is_null()) reply["progress"] = live->progress;
@@ -399,12 +416,34 @@ json Service::OpExport(const json& request) {
           "'format' is missing: opencv, ros or json");
   const std::string format = request["format"].get<std::string>();
   json reply = {{"device", device}, {"calibration", c->id}, {"format", format}};
+  const std::string version = "version " + std::to_string(c->id);
+  if (request.contains("camera")) {
+    Require(request["camera"].is_string() && (request["camera"] == "left" || request["camera"] == "right"),
+            "'camera' must be \"left\" or \"right\" (a stereo version's ROS camera_info)");
+    Require(c->kind == "stereo" && format == "ros",
+            "'camera' chooses a stereo version's ROS camera_info (format ros); " + version + " is " + c->kind);
+  }
   if (format == "json") {
     reply["text"] = VersionJson(*c, false).dump(1);
-  } else if (format == "opencv" || format == "ros") {
-    Require(c->kind == "camera", "format " + format + " is for camera calibrations; version " +
-                                     std::to_string(c->id) + " is " + c->kind + " (use json)");
-    reply["text"] = format == "opencv" ? c->opencv_yaml : c->ros_yaml;
+  } else if (format == "opencv") {
+    // camera: its OpenCV YAML; stereo: the stereo YAML (M1 D1 M2 D2 R T E F R1 R2 P1 P2 Q);
+    // handeye: the hand-eye YAML. The command line's -o files.
+    Require(!c->opencv_yaml.empty(), version + " (" + c->kind + ") has no OpenCV YAML (use json)");
+    reply["text"] = c->opencv_yaml;
+  } else if (format == "ros") {
+    Require(c->kind == "camera" || c->kind == "stereo",
+            "format ros is for camera and stereo calibrations; " + version + " is " + c->kind + " (use opencv or json)");
+    if (c->kind == "stereo") {
+      Require(request.contains("camera"), "a stereo version has two ROS camera_info files: give 'camera', "
+                                          "\"left\" or \"right\"");
+      const bool left = request["camera"] == "left";
+      reply["camera"] = left ? "left" : "right";
+      reply["text"] = left ? c->ros_yaml : c->ros_right_yaml;
+    } else {
+      reply["text"] = c->ros_yaml;
+    }
+    Require(!reply["text"].get<std::string>().empty(),
+            version + " has no ROS camera_info: its unit is not a length in metres' terms (use opencv or json)");
   } else {
     throw Error("unknown format '" + format.substr(0, 20) + "': opencv, ros or json");
   }

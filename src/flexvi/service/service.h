@@ -131,6 +131,10 @@ class Service {
   std::deque<int64_t> queue_;
   std::map<int64_t, std::shared_ptr<LiveJob>> live_;
   std::map<std::string, int> client_jobs_;  // queued or running, per client
+  // Finished jobs whose outcome the registry could not store (read-only, disk full): id ->
+  // the reply's error, the oldest forgotten beyond kMaxUnrecorded.
+  static constexpr size_t kMaxUnrecorded = 10000;
+  std::map<int64_t, std::string> unrecorded_;
   std::condition_variable idle_cv_;         // a job finished
   int running_ = 0;
   bool stopping_ = false;

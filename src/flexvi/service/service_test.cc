@@ -8,9 +8,13 @@
 #include <filesystem>
 #include <thread>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/process.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/json_values.h"
 #include "flexvi/service/curve_keys.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
@@ -102,7 +106,33 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
       {"{\"version\":1,\"op\":\"current\",\"device\":\"cam9\"}", "device 'cam9' has no current calibration"},
       {"{\"version\":1,\"op\":\"approve\",\"device\":\"cam9\",\"calibration\":3}", "no calibration version 3"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"lidar\",\"device\":\"d\"}", "unknown kind 'lidar'"},
-      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\"}", "kind stereo is not served yet"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\"}", "'pattern' is missing"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\"}",
+       "give either 'left' and 'right'"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\","
+       "\"left\":\"" + P("root") + "/l*.png\"}",
+       "'right' is missing"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\","
+       "\"pairs\":[[\"" + P("root") + "/a.png\"]]}",
+       "every element of 'pairs' must be [left, right]"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\","
+       "\"pairs\":[[\"" + P("root") + "/a.png\",\"/etc/passwd\"]]}",
+       "outside the service's image roots"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\","
+       "\"left\":\"" + P("root") + "/l*.png\",\"right\":\"" + P("root") + "/r*.png\",\"options\":{\"fix_intrinsics\":true}}",
+       "fix_intrinsics needs 'left_camera' and 'right_camera'"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\","
+       "\"left\":\"" + P("root") + "/l*.png\",\"right\":\"" + P("root") + "/r*.png\",\"options\":{\"outliers\":\"precision\"}}",
+       "unknown option 'outliers' for kind stereo"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7:20\"}",
+       "image input needs 'camera'"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"images\":\"" + P("root") +
+           "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"camera\":\"/etc/cam.yaml\",\"robot_poses\":{}}",
+       "camera /etc/cam.yaml is outside the service's image roots"},
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"poses\":{},"
+       "\"options\":{\"outliers\":\"some\"}}",
+       "option 'outliers' must be one of none, precision"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
            "/*.png\",\"pattern\":\"chessboard:9x7\"}",
        "chessboard:9x7"},
@@ -169,17 +199,20 @@ TEST_F(ServiceTest, CameraJobRecoversTheRenderedCameraAndIsAVersion) {
   EXPECT_EQ(c["device"], "cell1/cam1");
   EXPECT_EQ(c["tool_version"], ToolVersion());
   const Camera truth = ExampleCamera();
-  const json& cam = c["result"]["camera"];
+  const json& k = c["result"]["camera_matrix"];
   const json& sd = c["uncertainty"]["std_dev"];
-  for (const char* name : {"fx", "fy", "cx", "cy"}) {
-    const int i = name == std::string("fx") ? 0 : name == std::string("fy") ? 1 : name == std::string("cx") ? 2 : 3;
-    const double error = cam[name].get<double>() - truth.params()[i];
+  EXPECT_EQ(sd, c["result"]["std_dev"]);
+  const std::vector<std::pair<std::string, double>> estimated = {
+      {"fx", k[0][0]}, {"fy", k[1][1]}, {"cx", k[0][2]}, {"cy", k[1][2]}};
+  for (int i = 0; i < 4; ++i) {
+    const auto& [name, value] = estimated[i];
+    const double error = value - truth.params()[i];
     EXPECT_LT(std::abs(error), 5.0) << name;
     ASSERT_TRUE(sd[name].is_number()) << sd;
     EXPECT_LT(std::abs(error), 6 * sd[name].get<double>()) << name << " std dev " << sd[name];
   }
-  EXPECT_LT(c["result"]["rms_px"].get<double>(), 0.2);
-  EXPECT_EQ(c["result"]["views"], 12);
+  EXPECT_LT(c["result"]["rms"].get<double>(), 0.2);
+  EXPECT_EQ(c["result"]["views_used"].size(), 12u);
   EXPECT_EQ(c["options"]["std_dev_method"], "covariance");
   // Inputs: every image with its content hash.
   const auto files = ExpandImageSet(P("root/set") + "/*.png");
@@ -195,7 +228,7 @@ TEST_F(ServiceTest, CameraJobRecoversTheRenderedCameraAndIsAVersion) {
   const json yaml = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "opencv"}});
   ASSERT_EQ(yaml["ok"], true) << yaml;
   const Camera exported = ParseOpenCVCamera(yaml["text"].get<std::string>(), "export");
-  EXPECT_NEAR(exported.fx(), cam["fx"].get<double>(), 1e-6 * exported.fx());
+  EXPECT_NEAR(exported.fx(), k[0][0].get<double>(), 1e-6 * exported.fx());
   EXPECT_EQ(exported.width(), 1360);
   const json ros = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "ros"}});
   EXPECT_NE(ros["text"].get<std::string>().find("camera_name: cell1/cam1"), std::string::npos) << ros["text"];
@@ -226,11 +259,12 @@ TEST_F(ServiceTest, HandEyeJobRecoversXAndApproveMovesCurrent) {
   const json first = Wait(s, Call(s, request)["job"]);
   ASSERT_EQ(first["state"], "done") << first;
   const json& r = first["calibration"]["result"];
-  EXPECT_EQ(r["name"], "T_flange_camera");
+  ASSERT_TRUE(r.contains("T_flange_camera")) << r;
   const Eigen::Vector3d t(r["translation"][0], r["translation"][1], r["translation"][2]);
   EXPECT_LT((t - set.T_flange_camera.translation()).norm(), 2.0) << t.transpose();
   EXPECT_EQ(first["calibration"]["current"], false);  // not approved
-  EXPECT_EQ(first["calibration"]["uncertainty"]["std_dev"]["available"], true);
+  ASSERT_TRUE(first["calibration"]["uncertainty"]["std_dev"].is_object()) << first["calibration"]["uncertainty"];
+  EXPECT_EQ(first["calibration"]["uncertainty"]["std_dev"]["translation"].size(), 3u);
   // A second version, then approve the first, then the second.
   request["options"]["method"] = "tsai";
   const json second = Wait(s, Call(s, request)["job"]);
@@ -246,7 +280,14 @@ TEST_F(ServiceTest, HandEyeJobRecoversXAndApproveMovesCurrent) {
   EXPECT_EQ(history["versions"][0]["options"]["method"], "park");
   EXPECT_EQ(history["versions"][1]["options"]["method"], "tsai");
   const json wrong = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"}, {"format", "ros"}});
-  EXPECT_NE(wrong["error"].get<std::string>().find("for camera calibrations"), std::string::npos) << wrong;
+  EXPECT_NE(wrong["error"].get<std::string>().find("format ros is for camera and stereo calibrations"),
+            std::string::npos)
+      << wrong;
+  // The hand-eye YAML (the command line's -o file) of the current version.
+  const json yaml = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"}, {"format", "opencv"}});
+  ASSERT_EQ(yaml["ok"], true) << yaml;
+  EXPECT_NE(yaml["text"].get<std::string>().find("T_flange_camera"), std::string::npos) << yaml;
+  EXPECT_NE(yaml["text"].get<std::string>().find("method: tsai"), std::string::npos) << yaml;
   const json exported = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"}, {"format", "json"}});
   EXPECT_EQ(json::parse(exported["text"].get<std::string>())["version"], v2);
   // Too few poses: failed, with the library's text.
@@ -393,6 +434,231 @@ TEST_F(ServiceTest, OneClientsJobsAreLimitedWithABusyReplyOthersAreNot) {
   EXPECT_EQ(again["ok"], true) << again;
   jobs.push_back(again["job"]);
   for (const int64_t j : jobs) Call(s, {{"version", 1}, {"op", "cancel"}, {"job", j}});
+}
+
+// The command line's `flexvi ARGS... --json`: its JSON object (the test fails when it fails).
+json CommandLineJson(const std::vector<std::string>& args, const std::string& dir) {
+  std::vector<std::string> argv = {FLEXVI_BIN};
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.push_back("--json");
+  const ProgramRun run = RunProgram(argv, "", dir + "/cli.json", dir + "/cli.err");
+  EXPECT_TRUE(run.Succeeded()) << ReadFile(dir + "/cli.err");
+  if (!run.Succeeded()) return json::object();
+  return json::parse(ReadFile(dir + "/cli.json"));
+}
+
+// Every field of the job's result is the command line's; the command line has only the
+// report's data besides (AddCameraReportData and friends: report_*, movement_axes).
+void ExpectTheCommandLinesResult(const json& job, const json& cli) {
+  ASSERT_TRUE(job.is_object() && cli.is_object());
+  for (const auto& [key, value] : job.items()) {
+    if (key == "images_left_out") continue;  // the service's: the CLI prints these on stderr
+    ASSERT_TRUE(cli.contains(key)) << key;
+    EXPECT_EQ(value, cli[key]) << key;
+  }
+  for (const auto& [key, value] : cli.items())
+    if (!job.contains(key))
+      EXPECT_TRUE(key.rfind("report", 0) == 0 || key == "movement_axes") << key << " is in the CLI's JSON alone";
+}
+
+double AngleDegBetween(const Rigid3& a, const Rigid3& b) { return (a.Inverse() * b).AxisAngle().norm() * 180 / M_PI; }
+
+Rigid3 RigidFromJson(const json& m) {
+  Eigen::Matrix4d x;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) x(i, j) = m[i][j].get<double>();
+  return Rigid3::FromMatrix(x);
+}
+
+TEST_F(ServiceTest, StereoJobIsTheCommandLinesCalibrationAndRecoversTheRig) {
+  // A rig rendered from known cameras and T_right_left: the board in full view of both.
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const Camera left = ExampleCamera();
+  const Camera right(1360, 1024, DistortionModel::kOpenCV5,
+                     {2590.0, 2589.0, 672.0, 515.0, -0.12, 0.3, -0.0004, 0.0006, -0.8, 0, 0, 0});
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.06, 0.004), Eigen::Vector3d(-80, 1.5, 2));
+  const TargetRenderer render_left(left, pattern), render_right(right, pattern);
+  fs::create_directories(dir_ / "root/rig");
+  int n = 0;
+  for (const Rigid3& pose : RandomTargetPoses(left, pattern, 60, 11)) {
+    bool inside = true;
+    for (const auto& p : render_right.TruePoints(T_right_left * pose))
+      inside = inside && p.x() > 20 && p.y() > 20 && p.x() < right.width() - 20 && p.y() < right.height() - 20;
+    if (!inside) continue;
+    char name[64];
+    std::snprintf(name, sizeof(name), "%03d.png", n);
+    cv::imwrite(P("root/rig/left_") + name, render_left.Render(pose, 0.7, 2.0, 100 + n));
+    cv::imwrite(P("root/rig/right_") + name, render_right.Render(T_right_left * pose, 0.7, 2.0, 200 + n));
+    if (++n == 12) break;
+  }
+  ASSERT_EQ(n, 12);
+  Service s(options_);
+  json request = {{"version", 1}, {"op", "calibrate"}, {"kind", "stereo"}, {"device", "cell1/rig"},
+                  {"left", P("root/rig") + "/left_*.png"}, {"right", P("root/rig") + "/right_*.png"},
+                  {"pattern", "chessboard:9x7:20"}, {"approve", true},
+                  {"options", {{"std_dev_method", "covariance"}}}};
+  const json job = Wait(s, Call(s, request)["job"]);
+  ASSERT_EQ(job["state"], "done") << job;
+  const json& c = job["calibration"];
+  EXPECT_EQ(c["kind"], "stereo");
+  EXPECT_EQ(c["current"], true);
+  EXPECT_EQ(c["inputs"].size(), 24u);
+  EXPECT_EQ(c["options"]["std_dev_method"], "covariance");
+  const json& r = c["result"];
+  // The truth.
+  EXPECT_EQ(r["pairs_used"], 12);
+  EXPECT_LT(r["rms"].get<double>(), 0.2);
+  const Eigen::Vector3d t(r["T"][0], r["T"][1], r["T"][2]);
+  EXPECT_LT((t - T_right_left.translation()).norm(), 0.5) << t.transpose();
+  Eigen::Matrix3d R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R(i, j) = r["R"][i][j];
+  EXPECT_LT(Eigen::AngleAxisd(R.transpose() * T_right_left.RotationMatrix()).angle() * 180 / M_PI, 0.05);
+  EXPECT_NEAR(r["M1"][0][0].get<double>(), left.fx(), 5.0);
+  EXPECT_NEAR(r["M2"][0][0].get<double>(), right.fx(), 5.0);
+  ASSERT_TRUE(c["uncertainty"]["std_dev"]["M1_D1"]["fx"].is_number()) << c["uncertainty"];
+  // The command line on the same images, with the same settings.
+  const json cli = CommandLineJson({"calibrate", "stereo", "--pattern", "chessboard:9x7:20", "--left",
+                                    P("root/rig") + "/left_*.png", "--right", P("root/rig") + "/right_*.png", "-o",
+                                    P("cli_stereo.yaml"), "--ros-left", P("cli_left.yaml"), "--ros-right",
+                                    P("cli_right.yaml"), "--std-dev-method", "covariance", "--no-cache", "--threads",
+                                    "1"},
+                                   dir_.string());
+  ExpectTheCommandLinesResult(r, cli);
+  // Export: the command line's three files, byte for byte.
+  auto exported = [&](const json& extra) {
+    json e = {{"version", 1}, {"op", "export"}, {"device", "cell1/rig"}};
+    e.update(extra);
+    const json reply = Call(s, e);
+    EXPECT_EQ(reply["ok"], true) << reply;
+    return reply.value("text", std::string());
+  };
+  EXPECT_EQ(exported({{"format", "opencv"}}), ReadFile(P("cli_stereo.yaml")));
+  EXPECT_EQ(exported({{"format", "ros"}, {"camera", "left"}}), ReadFile(P("cli_left.yaml")));
+  EXPECT_EQ(exported({{"format", "ros"}, {"camera", "right"}}), ReadFile(P("cli_right.yaml")));
+  const json no_camera = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/rig"}, {"format", "ros"}});
+  EXPECT_NE(no_camera.value("error", "").find("give 'camera'"), std::string::npos) << no_camera;
+  // The same rig from a pairs list given inline: the same numbers; history has both.
+  json pairs = json::array();
+  for (int i = 0; i < n; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "%03d.png", i);
+    pairs.push_back({P("root/rig/left_") + name, P("root/rig/right_") + name});
+  }
+  request.erase("left");
+  request.erase("right");
+  request["pairs"] = pairs;
+  request["approve"] = false;
+  const json second = Wait(s, Call(s, request)["job"]);
+  ASSERT_EQ(second["state"], "done") << second;
+  EXPECT_EQ(second["calibration"]["result"]["T"], r["T"]);
+  EXPECT_EQ(second["calibration"]["result"]["M2"], r["M2"]);
+  const json history = Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/rig"}});
+  ASSERT_EQ(history["versions"].size(), 2u);
+  EXPECT_EQ(history["current"], c["version"]);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "approve"}, {"device", "cell1/rig"},
+                     {"calibration", second["calibration"]["version"]}})["ok"],
+            true);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "current"}, {"device", "cell1/rig"}})["calibration"]["version"],
+            second["calibration"]["version"]);
+}
+
+TEST_F(ServiceTest, HandEyeFromImagesWithOutlierEliminationIsTheCommandLinesAndRecoversX) {
+  // A camera on the flange sees a board fixed in the base; the images are rendered.
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const Camera camera = ExampleCamera();
+  SynthHandEyeOptions so;
+  so.num_poses = 14;
+  so.rotation_noise_deg = 0;
+  so.translation_noise = 0;
+  so.camera_distance = 700;
+  so.max_rotation_deg = 15;
+  so.max_translation = 40;
+  const SynthHandEyeSet set = MakeSyntheticHandEye(so);
+  const TargetRenderer renderer(camera, pattern);
+  fs::create_directories(dir_ / "root/he");
+  json robot = json::array();
+  for (int i = 0; i < so.num_poses; ++i) {
+    const Rigid3 V = (set.poses.T_base_flange[i] * set.T_flange_camera).Inverse() * set.T_base_target;
+    char name[64];
+    std::snprintf(name, sizeof(name), "img_%02d.png", i);
+    cv::imwrite(P("root/he/") + name, renderer.Render(V, 0.7, 2.0, 300 + i));
+    robot.push_back({{"T_base_flange", MatrixJson(set.poses.T_base_flange[i].Matrix())}});
+  }
+  WriteFileAtomically(P("root/he/cam.yaml"), CameraToOpenCVYaml(camera));
+  const json robot_doc = {{"units", "mm"}, {"poses", robot}};
+  WriteFileAtomically(P("root/he/robot.json"), robot_doc.dump());
+  Service s(options_);
+  const json request = {{"version", 1},
+                        {"op", "calibrate"},
+                        {"kind", "handeye"},
+                        {"device", "cell1/arm"},
+                        {"images", P("root/he") + "/img_*.png"},
+                        {"pattern", "chessboard:9x7:20"},
+                        {"camera", P("root/he/cam.yaml")},
+                        {"robot_poses", robot_doc},
+                        {"options", {{"method", "park"}, {"outliers", "precision"}, {"bootstrap", 30}}}};
+  const json job = Wait(s, Call(s, request)["job"]);
+  ASSERT_EQ(job["state"], "done") << job;
+  const json& c = job["calibration"];
+  const json& r = c["result"];
+  EXPECT_EQ(c["options"]["outliers"], "precision");
+  EXPECT_EQ(c["inputs"].size(), 2u + so.num_poses);  // camera, robot poses (inline), images
+  ASSERT_TRUE(r.contains("outlier_elimination")) << r;
+  const Rigid3 X = RigidFromJson(r["T_flange_camera"]);
+  const double shift = (X.translation() - set.T_flange_camera.translation()).norm();
+  const double angle = AngleDegBetween(X, set.T_flange_camera);
+  std::printf("hand-eye from %d rendered images, precision elimination (%zu movements kept): X off by %.3f mm, "
+              "%.4f deg\n",
+              so.num_poses, r["outlier_elimination"]["movements_kept"].size(), shift, angle);
+  EXPECT_LT(shift, 1.0);
+  EXPECT_LT(angle, 0.1);
+  EXPECT_GE(r["outlier_elimination"]["movements_kept"].size(), 3u);
+  // The command line on the same files: the same JSON; its -o file is the export.
+  const json cli = CommandLineJson({"calibrate", "handeye", "--images", P("root/he") + "/img_*.png", "--pattern",
+                                    "chessboard:9x7:20", "--camera", P("root/he/cam.yaml"), "--robot-poses",
+                                    P("root/he/robot.json"), "--method", "park", "--outliers", "precision",
+                                    "--bootstrap", "30", "-o", P("cli_he.yaml"), "--no-cache", "--threads", "1"},
+                                   dir_.string());
+  ExpectTheCommandLinesResult(r, cli);
+  const json yaml = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/arm"},
+                             {"calibration", c["version"]}, {"format", "opencv"}});
+  EXPECT_EQ(yaml.value("text", ""), ReadFile(P("cli_he.yaml")));
+}
+
+TEST_F(ServiceTest, ADatabaseMadeReadOnlyWhileServingGivesErrorRepliesAndTheServiceStaysUp) {
+  Render("set", 6);
+  options_.workers = 1;
+  Service s(options_);
+  const json first = Wait(s, Call(s, CameraRequest(P("root/set") + "/*.png"))["job"]);
+  ASSERT_EQ(first["state"], "done") << first;
+  // A job running when the database turns read-only: its result cannot be filed.
+  const json running = Call(s, LongJob(CameraRequest(P("root/set") + "/*.png")));
+  ASSERT_EQ(running["ok"], true) << running;
+  ASSERT_EQ(WaitForBootstrap(s, running["job"])["progress"]["stage"], "bootstrap");
+  s.registry().SetQueryOnly(true);
+  const json refused = Call(s, CameraRequest(P("root/set") + "/*.png"));
+  EXPECT_EQ(refused["ok"], false) << refused;
+  EXPECT_NE(refused.value("error", "").find("is read-only"), std::string::npos) << refused;
+  EXPECT_EQ(refused.value("error", "").find('\n'), std::string::npos) << refused;
+  const json approve = Call(s, {{"version", 1}, {"op", "approve"}, {"device", "cell1/cam1"},
+                                {"calibration", first["calibration"]["version"]}});
+  EXPECT_NE(approve.value("error", "").find("is read-only"), std::string::npos) << approve;
+  Call(s, {{"version", 1}, {"op", "cancel"}, {"job", running["job"]}});
+  const json stopped = Wait(s, running["job"]);
+  EXPECT_EQ(stopped["state"], "failed") << stopped;
+  EXPECT_NE(stopped.value("error", "").find("the registry could not record it"), std::string::npos) << stopped;
+  // Reads go on: ping, job, current, history, export.
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "ping"}})["ok"], true);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "current"}, {"device", "cell1/cam1"}})["calibration"]["version"],
+            first["calibration"]["version"]);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "history"}, {"device", "cell1/cam1"}})["versions"].size(), 1u);
+  EXPECT_EQ(Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "ros"}})["ok"], true);
+  // Writable again: served as before, and the file is sound.
+  s.registry().SetQueryOnly(false);
+  const json again = Wait(s, Call(s, CameraRequest(P("root/set") + "/*.png"))["job"]);
+  EXPECT_EQ(again["state"], "done") << again;
+  EXPECT_EQ(s.registry().IntegrityCheck(), "ok");
 }
 
 TEST_F(ServiceTest, CurveKeysAreWrittenOnceSecretOnlyForTheOwnerAndRead) {
