@@ -39,6 +39,12 @@ serve_load = load_source_module("serve_load", "bench/serve_load.py")
 service_client = load_source_module("service_client", "python/flexvi/service_client.py")
 
 
+def intrinsics(result):
+    """fx, fy, cx, cy of a camera result (the CLI's JSON: camera_matrix)."""
+    k = result["camera_matrix"]
+    return {"fx": k[0][0], "fy": k[1][1], "cx": k[0][2], "cy": k[1][2]}
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -197,13 +203,14 @@ def test_serve_calibrate_hostile_kill_restart(env):
 
         # Against the rendered truth, as cli_test.sh does, and in units of the std devs.
         cal = r["calibration"]
-        cam, sd = cal["result"]["camera"], cal["uncertainty"]["std_dev"]
+        cam, sd = intrinsics(cal["result"]), cal["uncertainty"]["std_dev"]
         for k in ("fx", "fy", "cx", "cy"):
             err = cam[k] - truth["intrinsics"][k]
             assert abs(err) < 5, (k, cam[k], truth["intrinsics"][k])
             assert isinstance(sd[k], float) and abs(err) < 5 * sd[k], (k, err, sd[k])
         assert cal["uncertainty"]["std_dev_method"].startswith("bootstrap over views"), cal["uncertainty"]
-        assert cal["result"]["rms_px"] < 0.2 and cal["result"]["views"] == 14 and cam["width"] == 1360
+        assert cal["result"]["rms"] < 0.2 and len(cal["result"]["views_used"]) == 14
+        assert cal["result"]["image_width"] == 1360
         assert len(cal["inputs"]) == 14 and all(len(i["fnv1a64"]) == 16 for i in cal["inputs"])
         assert cal["current"] is True
         version1 = cal["version"]
@@ -295,17 +302,18 @@ def test_command_line_client_and_a_flooding_client(env):
         assert r.returncode == 0, r
         done = json.loads(r.stdout)
         assert done["state"] == "done", done
-        cam = done["calibration"]["result"]["camera"]
+        cam = intrinsics(done["calibration"]["result"])
         for k in ("fx", "fy", "cx", "cy"):
             assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
-        # One implementation: `flexvi calibrate camera` with the same settings gives the same camera.
+        # One implementation: `flexvi calibrate camera` with the same settings gives the same result.
         r = subprocess.run([FLEXVI, "calibrate", "camera", "--images", os.path.join(tmp, "root", "set", "*.png"),
                             "--pattern", PATTERN, "--std-dev-method", "covariance", "--no-cache", "--json",
                             "-o", os.path.join(tmp, "cli_camera.yaml")], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r
-        k = json.loads(r.stdout)["camera_matrix"]
-        for got, want in ((cam["fx"], k[0][0]), (cam["fy"], k[1][1]), (cam["cx"], k[0][2]), (cam["cy"], k[1][2])):
-            assert abs(got - want) < 1e-6 * abs(want), (got, want)
+        cli = json.loads(r.stdout)
+        for key, value in done["calibration"]["result"].items():
+            assert cli[key] == value, key
+        assert all(key in done["calibration"]["result"] or key.startswith("report") for key in cli), cli.keys()
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
@@ -487,7 +495,7 @@ def test_load_many_clients_with_calibrations(env):
         for job in r["jobs"]:
             done = wait_job(client, job)
             assert done["state"] == "done", done
-            cam = done["calibration"]["result"]["camera"]
+            cam = intrinsics(done["calibration"]["result"])
             for k in ("fx", "fy", "cx", "cy"):
                 assert abs(cam[k] - truth["intrinsics"][k]) < 5, (job, k, cam[k])
         hist = client.call(op="history", device="load/cam")
@@ -638,7 +646,7 @@ def test_python_client_calibration_lands_in_the_registry(env):
     current = con.execute("SELECT current_id FROM devices WHERE device = 'py/cam'").fetchone()
     con.close()
     assert row[0] == "py/cam" and row[1] == "camera"
-    cam = json.loads(row[2])["camera"]
+    cam = intrinsics(json.loads(row[2]))
     for k in ("fx", "fy", "cx", "cy"):
         assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
     assert current == (version,)

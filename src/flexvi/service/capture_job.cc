@@ -43,9 +43,9 @@ CaptureOptions ReadCaptureOptions(const json& request) {
   for (const auto& [key, value] : c.items()) {
     (void)value;
     Require(key == "exposure_us" || key == "gain_db" || key == "interval_s" || key == "timeout_ms" ||
-                key == "pixel_format",
+                key == "pixel_format" || (key == "max_pair_dt_ms" && request.contains("stereo")),
             "unknown capture setting '" + key.substr(0, 40) +
-                "': exposure_us, gain_db, interval_s, timeout_ms or pixel_format");
+                "': exposure_us, gain_db, interval_s, timeout_ms, pixel_format (and max_pair_dt_ms with 'stereo')");
   }
   o.exposure_us = number("exposure_us");
   o.gain_db = number("gain_db");
@@ -59,15 +59,42 @@ CaptureOptions ReadCaptureOptions(const json& request) {
   return o;
 }
 
+bool IsStereo(const json& request) { return request.contains("stereo"); }
+
+// The request's "stereo" cameras [left, right] and its capture settings.
+StereoCaptureOptions ReadStereoCaptureOptions(const json& request) {
+  StereoCaptureOptions s;
+  s.capture = ReadCaptureOptions(request);
+  if (request.contains("capture") && request["capture"].contains("max_pair_dt_ms")) {
+    const json& v = request["capture"]["max_pair_dt_ms"];
+    Require(v.is_number() && std::isfinite(v.get<double>()), "capture 'max_pair_dt_ms' must be a number");
+    s.max_pair_dt_ms = v.get<double>();
+  }
+  s.Check();
+  return s;
+}
+
+std::pair<std::string, std::string> StereoCameras(const json& request) {
+  const json& c = request["stereo"];
+  Require(c.is_array() && c.size() == 2 && c[0].is_string() && c[1].is_string(),
+          "'stereo' must be [left, right], two camera ids (flexvi capture --list)");
+  const std::string l = c[0].get<std::string>(), r = c[1].get<std::string>();
+  Require(!l.empty() && !r.empty() && l.size() <= 200 && r.size() <= 200,
+          "the camera ids of 'stereo' must have 1 to 200 characters");
+  return {l, r};
+}
+
 }  // namespace
 
 json CalibrateRequestOfCapture(const json& request) {
   json c = {{"version", request.value("version", 1)},
             {"op", "calibrate"},
-            {"kind", "camera"},
+            {"kind", IsStereo(request) ? "stereo" : "camera"},
             {"device", request["device"]},
-            {"pattern", request["pattern"]},
-            {"images", Text(request, "out", 4096) + "/frame_*.png"}};
+            {"pattern", request["pattern"]}};
+  // The folder's frames: a camera's frame_*.png, a rig's pairs list (StageStereoCapture).
+  if (IsStereo(request)) c["pairs"] = Text(request, "out", 4096) + "/pairs.txt";
+  else c["images"] = Text(request, "out", 4096) + "/frame_*.png";
   if (request.contains("options")) c["options"] = request["options"];
   if (request.contains("approve")) c["approve"] = request["approve"];
   return c;
@@ -75,7 +102,13 @@ json CalibrateRequestOfCapture(const json& request) {
 
 void CheckCaptureRequest(const json& request, const ImageRoots& roots) {
   Text(request, "device", 200);
-  Text(request, "camera", 200);
+  if (IsStereo(request)) {
+    Require(!request.contains("camera"), "give 'camera' (one camera) or 'stereo' ([left, right]), not both");
+    StereoCameras(request);
+    ReadStereoCaptureOptions(request);
+  } else {
+    Text(request, "camera", 200);
+  }
   Text(request, "pattern", 200);
   const std::string out = Text(request, "out", 4096);
   Require(fs::path(out).is_absolute(), "'out' must be an absolute folder path on the server");
@@ -89,14 +122,43 @@ void CheckCaptureRequest(const json& request, const ImageRoots& roots) {
 }
 
 CalibrationRecord RunCaptureJob(const json& request, const ImageRoots& roots, const JobContext& context) {
-  const CaptureOptions options = ReadCaptureOptions(request);
   const std::string out = fs::path(request["out"].get<std::string>()).lexically_normal().string();
   roots.RequireInsideLexically(out, "out");
-  const CaptureResult captured =
-      CaptureFrames(request["camera"].get<std::string>(), options, [&](const std::string& stage, size_t d, size_t t) {
-        if (context.cancel && context.cancel->load()) throw Error("cancelled");
-        if (context.progress) context.progress(stage, d, t);
-      });
+  const auto progress = [&](const std::string& stage, size_t d, size_t t) {
+    if (context.cancel && context.cancel->load()) throw Error("cancelled");
+    if (context.progress) context.progress(stage, d, t);
+  };
+  if (IsStereo(request)) {
+    // Both cameras triggered together, frames paired by timestamp, then the rig calibrated
+    // on the pairs list (kind stereo), one job.
+    const StereoCaptureOptions options = ReadStereoCaptureOptions(request);
+    const auto [left_id, right_id] = StereoCameras(request);
+    const StereoCaptureResult captured = CaptureStereo(left_id, right_id, options, progress);
+    {
+      OutputSet outputs;
+      outputs.AddFolder(out);
+      StageStereoCapture(&outputs, out, captured, options.max_pair_dt_ms);
+      outputs.Commit();
+    }
+    CalibrationRecord record = RunCalibrationJob(CalibrateRequestOfCapture(request), roots, context);
+    json applied = json::parse(record.options_json.empty() ? "{}" : record.options_json, nullptr, false);
+    if (!applied.is_object()) applied = json::object();
+    json settings = {{"stereo", {captured.left_camera.id, captured.right_camera.id}},
+                     {"count", options.capture.count},
+                     {"out", out},
+                     {"pairs", captured.pairs.size()},
+                     {"pairs_dropped", captured.dropped.size()},
+                     {"max_pair_dt_ms", options.max_pair_dt_ms},
+                     {"clock", captured.clock},
+                     {"pixel_format", captured.left_settings.pixel_format}};
+    if (captured.left_settings.exposure_us) settings["exposure_us"] = *captured.left_settings.exposure_us;
+    if (captured.left_settings.gain_db) settings["gain_db"] = *captured.left_settings.gain_db;
+    applied["capture"] = settings;
+    record.options_json = applied.dump();
+    return record;
+  }
+  const CaptureOptions options = ReadCaptureOptions(request);
+  const CaptureResult captured = CaptureFrames(request["camera"].get<std::string>(), options, progress);
   {
     OutputSet outputs;
     outputs.AddFolder(out);

@@ -11,14 +11,19 @@
 
 namespace flexvi {
 
+// A stereo capture names its two cameras in "stereo" ([left, right]) instead of "camera":
+// both triggered together, frames paired by timestamp (capture setting max_pair_dt_ms),
+// written with a pairs list, then a kind stereo calibration on it.
+//
 // Throws flexvi::Error with one line for a capture request the service cannot run:
-// device, camera, count (1..1000), pattern, out (absolute, inside the image roots, its
+// device, camera (or stereo), count (1..1000), pattern, out (absolute, inside the image roots, its
 // parent an existing folder), "capture" settings (exposure_us, gain_db, interval_s,
 // timeout_ms, pixel_format) of the wrong type or range, and the calibrate options
 // (as for kind camera).
 void CheckCaptureRequest(const nlohmann::json& request, const ImageRoots& roots);
 
-// The calibrate request (kind camera, images out/frame_*.png) a capture request ends in.
+// The calibrate request a capture request ends in: kind camera on out/frame_*.png, or
+// kind stereo on the pairs list out/pairs.txt.
 nlohmann::json CalibrateRequestOfCapture(const nlohmann::json& request);
 
 // Captures, writes the frames, calibrates. Progress stages "capturing", then those of

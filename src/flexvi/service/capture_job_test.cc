@@ -98,6 +98,87 @@ TEST_F(ServiceCaptureTest, CapturesThenCalibratesAsOneJob) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(got.params()[i], truth.params()[i], 1.5) << "intrinsic " << i;
 }
 
+TEST_F(ServiceCaptureTest, StereoCapturesPairsThenCalibratesTheRigAsOneJob) {
+  // GigE Vision's control port is fixed: the second camera answers on the host's network
+  // address (the simulator test's set-up, capture_test.cc).
+  const std::string second = LocalNetworkAddress();
+  if (second.empty()) GTEST_SKIP() << "a second simulated camera needs a network interface besides loopback; none is up";
+  const Camera truth = TrueCamera();
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  const Rigid3 T_right_left(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-80, 0, 0));
+  SimulatedCameraOptions lo, ro;
+  lo.serial = "FLEXVISRVL";
+  ro.serial = "FLEXVISRVR";
+  ro.address = second;
+  PoseSamplingOptions poses;
+  poses.min_distance = 350;
+  poses.max_distance = 600;
+  const TargetRenderer renderer(truth, pattern);
+  for (const Rigid3& T : RandomTargetPoses(truth, pattern, 60, 5, poses)) {
+    bool inside = true;
+    for (const auto& p : renderer.TruePoints(T_right_left * T))
+      inside = inside && p.x() > 15 && p.y() > 15 && p.x() < 625 && p.y() < 465;
+    if (!inside) continue;
+    lo.scenes.push_back(renderer.Render(T, 0.7, 1.0, lo.scenes.size()));
+    ro.scenes.push_back(renderer.Render(T_right_left * T, 0.7, 1.0, 100 + ro.scenes.size()));
+    if (lo.scenes.size() == 12) break;
+  }
+  ASSERT_EQ(lo.scenes.size(), 12u);
+  std::unique_ptr<SimulatedCamera> left, right;
+  try {
+    left = std::make_unique<SimulatedCamera>(lo);
+    right = std::make_unique<SimulatedCamera>(ro);
+  } catch (const Error& e) {
+    GTEST_SKIP() << "Aravis' camera simulator cannot run in this environment: " << e.what();
+  }
+  Service service(options_);
+  const std::string out = (dir_ / "root" / "rig").string();
+  json request = Request("", out);
+  request.erase("camera");
+  request["device"] = "cell1/rig";
+  request["stereo"] = {left->Id(), right->Id()};
+  // Wide: the simulators share a loaded test machine (capture_test.cc). Triggers 0.3 s
+  // apart: with triggers back to back, one run in five here paired frames of different
+  // scenes throughout (the simulator fills frames by its own count, so one frame filled and
+  // not delivered shifts every later scene) and the job failed, as it should, with "only
+  // 0 of 12 pairs agree".
+  request["capture"]["max_pair_dt_ms"] = 150;
+  request["capture"]["interval_s"] = 0.3;
+  const json accepted = Call(service, request);
+  ASSERT_TRUE(accepted["ok"].get<bool>()) << accepted.dump();
+  const json done = Wait(service, accepted["job"].get<int64_t>());
+  ASSERT_EQ(done["state"], "done") << done.dump();
+  EXPECT_EQ(done["kind"], "stereo");
+  EXPECT_TRUE(fs::exists(out + "/pairs.txt"));
+  const json& c = done["calibration"];
+  EXPECT_EQ(c["kind"], "stereo");
+  EXPECT_EQ(c["options"]["capture"]["stereo"], json({left->Id(), right->Id()}));
+  const int pairs = c["options"]["capture"]["pairs"];
+  // A loaded machine may lose a frame (capture_test.cc allows one): at least 11 of 12 pairs.
+  EXPECT_GE(pairs, 11) << c["options"]["capture"];
+  const json& r = c["result"];
+  // The solver's own gate rejects a few captured pairs here (3 of 12 at 1.2 to 2.7 px for one
+  // board pose fitting both views, gate 0.8 px, each with its reason); the rig from the rest.
+  const int used = r["pairs_used"];
+  EXPECT_GE(3 * used, 2 * pairs) << r["pairs"];
+  for (const auto& p : r["pairs"])
+    if (!p["used"].get<bool>()) EXPECT_FALSE(p["reason"].get<std::string>().empty()) << p;
+
+  const Eigen::Vector3d t(r["T"][0], r["T"][1], r["T"][2]);
+  std::printf("stereo capture -> calibrate: %d pairs (%d used), T %.3f %.3f %.3f mm (truth -80 0 0), fx %.2f %.2f (truth 700)\n",
+              pairs, used, t.x(), t.y(), t.z(), r["M1"][0][0].get<double>(), r["M2"][0][0].get<double>());
+  EXPECT_LT((t - T_right_left.translation()).norm(), 1.0) << t.transpose();
+  for (const char* m : {"M1", "M2"})
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(r[m][i][i].get<double>(), truth.params()[i], 2.0) << m;
+  // Exported as the stereo YAML.
+  const json yaml = Call(service, {{"version", 1}, {"op", "export"}, {"device", "cell1/rig"}, {"format", "opencv"}});
+  EXPECT_NE(yaml.value("text", "").find("M2:"), std::string::npos) << yaml.dump().substr(0, 300);
+  // 'camera' and 'stereo' together are refused.
+  request["camera"] = left->Id();
+  const json both = Call(service, request);
+  EXPECT_NE(both.value("error", "").find("not both"), std::string::npos) << both.dump();
+}
+
 TEST_F(ServiceCaptureTest, RefusesBadRequestsAtOnce) {
   Service service(options_);
   const std::string out = (dir_ / "root" / "views").string();

@@ -304,7 +304,8 @@ json Service::OpCalibrate(const json& request, const std::string& client) {
       return BusyReply(std::to_string(queue_.size()) + " calibrations are waiting for a worker, the limit "
                        "(--max-queued-jobs)");
   }
-  const int64_t id = registry_.AddJob(capture ? "camera" : request["kind"].get<std::string>(),
+  const int64_t id = registry_.AddJob(capture ? (request.contains("stereo") ? "stereo" : "camera")
+                                              : request["kind"].get<std::string>(),
                                       request["device"].get<std::string>(), request.dump());
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
