@@ -21,8 +21,10 @@ if(FLEXVI_BUILD_TESTS)
   # flexvi serve end to end (docs/service.md): Debian's python3-zmq and python3-pytest.
   add_test(NAME flexvi_serve_test
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/serve_test.py)
+  # The Python client's capture job runs against Aravis' simulator (flexvi_simulated_cameras).
   set_tests_properties(flexvi_serve_test PROPERTIES LABELS service TIMEOUT 900
-    ENVIRONMENT "FLEXVI=$<TARGET_FILE:flexvi>")
+    ENVIRONMENT "FLEXVI=$<TARGET_FILE:flexvi>;FLEXVI_SIMULATOR=$<TARGET_FILE:flexvi_simulated_cameras>"
+    RESOURCE_LOCK aravis_simulator)
   # A separate CMake project builds against `cmake --install` into a temporary prefix.
   add_test(NAME flexvi_install_test
     COMMAND bash ${PROJECT_SOURCE_DIR}/apps/install_test/install_test.sh ${PROJECT_BINARY_DIR}

@@ -45,6 +45,15 @@ def intrinsics(result):
     return {"fx": k[0][0], "fy": k[1][1], "cx": k[0][2], "cy": k[1][2]}
 
 
+def projected(full, part):
+    """`full` reduced to the fields `part` has (dicts by key, lists element by element)."""
+    if isinstance(full, dict) and isinstance(part, dict):
+        return {k: projected(full[k], v) for k, v in part.items() if k in full}
+    if isinstance(full, list) and isinstance(part, list) and len(full) == len(part):
+        return [projected(f, p) for f, p in zip(full, part)]
+    return full
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -279,7 +288,7 @@ def test_serve_calibrate_hostile_kill_restart(env):
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert con.execute("SELECT version FROM schema_version").fetchone()[0] == 2
+    assert con.execute("SELECT version FROM schema_version").fetchone()[0] == 3
     con.close()
 
 
@@ -311,9 +320,14 @@ def test_command_line_client_and_a_flooding_client(env):
                             "-o", os.path.join(tmp, "cli_camera.yaml")], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r
         cli = json.loads(r.stdout)
-        for key, value in done["calibration"]["result"].items():
-            assert cli[key] == value, key
-        assert all(key in done["calibration"]["result"] or key.startswith("report") for key in cli), cli.keys()
+        result = done["calibration"]["result"]
+        # Every field of the result is the CLI's (whose report data adds fields, e.g. each
+        # view's corners and each rejected corner's pixel).
+        for key, value in result.items():
+            assert projected(cli[key], value) == value, key
+        assert len(result["views_used"]) == 14 and len(result["camera_matrix"]) == 3
+        # What AddCameraReportData adds besides (src/flexvi/report/report.h).
+        assert set(cli) - set(result) <= {"report_kind", "target_extent", "intrinsics_covariance"}, cli.keys()
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
@@ -733,3 +747,63 @@ def test_systemd_unit_verifies_and_is_hardened(env):
     exposure = float(level[0].split(":")[1].split()[0])
     print("systemd-analyze security: " + level[0].strip())
     assert exposure < 2.0, level[0]  # systemd's scale: 0 (locked down) to 10 (exposed)
+
+
+@pytest.fixture
+def simulated_camera():
+    """Aravis' GigE Vision simulator on 127.0.0.1 showing rendered boards (flexvi_simulated_cameras,
+    the camera of capture_test.sh: 640 x 480, fx 700, fy 698, cx 322, cy 236); skipped when it
+    cannot run here."""
+    simulator = os.environ.get("FLEXVI_SIMULATOR")
+    if not simulator:
+        pytest.skip("FLEXVI_SIMULATOR is not set (ctest sets it to flexvi_simulated_cameras)")
+    proc = subprocess.Popen([simulator, "--views", "12", "FLEXVIPY"], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline().strip()
+        if not line.startswith("ready "):
+            pytest.skip("Aravis' camera simulator cannot run here: %s %s" % (line, proc.stderr.read()[:300]))
+        yield line.split()[1]
+    finally:
+        proc.stdin.close()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def test_python_client_capture_job_against_the_simulator(env, simulated_camera):
+    tmp = env["tmp"]
+    db = os.path.join(tmp, "capture.sqlite")
+    server = Server(tmp, db, free_port())
+    out = os.path.join(tmp, "root", "py_capture")
+    try:
+        with service_client.Client(server.address, timeout=5.0) as c:
+            deadline = time.monotonic() + 30
+            while True:
+                try:
+                    c.ping()
+                    break
+                except service_client.ServiceError:
+                    assert time.monotonic() < deadline and server.proc.poll() is None, server.log_text()
+            with pytest.raises(service_client.ServiceError, match="'count' must be in"):
+                c.capture(device="py/sim", camera=simulated_camera, count=0, pattern=PATTERN, out=out)
+            job = c.capture(device="py/sim", camera=simulated_camera, count=12, pattern=PATTERN, out=out,
+                            approve=True, capture={"exposure_us": 5000},
+                            options={"std_dev_method": "covariance"})
+            done = c.wait(job, timeout=300)
+            cal = done["calibration"]
+            assert done["kind"] == "camera" and cal["options"]["capture"]["camera"] == simulated_camera, done
+            assert cal["options"]["capture"]["count"] == 12
+            assert len(cal["inputs"]) == 12 and os.path.exists(os.path.join(out, "capture.json"))
+            cam = intrinsics(cal["result"])
+            # The simulator's rendered camera.
+            for k, want in (("fx", 700.0), ("fy", 698.0), ("cx", 322.0), ("cy", 236.0)):
+                assert abs(cam[k] - want) < 2.0, (k, cam[k])
+            print("python capture job: fx %.2f fy %.2f cx %.2f cy %.2f (truth 700 698 322 236), rms %.3f px" % (
+                cam["fx"], cam["fy"], cam["cx"], cam["cy"], cal["result"]["rms"]))
+            assert c.current("py/sim")["version"] == cal["version"]
+            assert "camera_matrix" in c.export("py/sim", "opencv")
+    finally:
+        server.stop()

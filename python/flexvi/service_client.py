@@ -6,7 +6,10 @@ python3-zmq), not the compiled flexvi module, so a cell's scripts can use it any
         job = c.calibrate(kind="camera", device="cell1/cam1", images="/srv/shots/*.png",
                           pattern="chessboard:9x7:20", approve=True)
         done = c.wait(job)              # the `job` reply once done; ServiceError otherwise
-        print(done["calibration"]["result"]["camera"]["fx"])
+        print(done["calibration"]["result"]["camera_matrix"][0][0])   # fx
+        # Capture 12 views from a GigE Vision camera, then calibrate them, as one job:
+        job = c.capture(device="cell1/cam1", camera="Aravis-Fake-GV01", count=12,
+                        pattern="chessboard:9x7:20", out="/srv/shots/cam1_0001")
 
 With CURVE (a service started with --curve-secret): Client(address, server_key="server.key",
 curve_secret="client.key_secret"). A `busy` reply is retried after its retry hint.
@@ -110,6 +113,12 @@ class Client:
         returns its job id."""
         return self.call("calibrate", **fields)["job"]
 
+    def capture(self, **fields):
+        """Queues a capture, then a calibration of what was captured, as one job (device,
+        camera or stereo=[left, right], count, pattern, out, capture settings, options,
+        approve; docs/service.md); returns its job id."""
+        return self.call("capture", **fields)["job"]
+
     def job(self, job):
         return self.call("job", job=job)
 
@@ -140,8 +149,13 @@ class Client:
     def approve(self, device, calibration):
         return self.call("approve", device=device, calibration=calibration)
 
-    def export(self, device, format, calibration=None):
+    def export(self, device, format, calibration=None, camera=None):
+        """The text of a version (the current one unless `calibration` is given) as format
+        opencv, ros or json; a stereo version's ROS camera_info needs camera "left" or
+        "right"."""
         fields = {"device": device, "format": format}
         if calibration is not None:
             fields["calibration"] = calibration
+        if camera is not None:
+            fields["camera"] = camera
         return self.call("export", **fields)["text"]

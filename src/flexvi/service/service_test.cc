@@ -448,7 +448,8 @@ json CommandLineJson(const std::vector<std::string>& args, const std::string& di
 }
 
 // Every field of the job's result is the command line's; the command line has only the
-// report's data besides (AddCameraReportData and friends: report_*, movement_axes).
+// report's data besides (AddStereoReportData: report_*; AddHandEyeReportData: report_kind,
+// movement_axes).
 void ExpectTheCommandLinesResult(const json& job, const json& cli) {
   ASSERT_TRUE(job.is_object() && cli.is_object());
   for (const auto& [key, value] : job.items()) {
