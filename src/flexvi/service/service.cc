@@ -444,7 +444,8 @@ json Service::OpExport(const json& request) {
       reply["text"] = c->ros_yaml;
     }
     Require(!reply["text"].get<std::string>().empty(),
-            version + " has no ROS camera_info: its unit is not a length in metres' terms (use opencv or json)");
+            version + " has no ROS camera_info: ROS files are in metres, and its pattern's unit is "
+                "not a length (use opencv or json)");
   } else {
     throw Error("unknown format '" + format.substr(0, 20) + "': opencv, ros or json");
   }
