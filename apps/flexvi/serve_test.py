@@ -39,6 +39,21 @@ serve_load = load_source_module("serve_load", "bench/serve_load.py")
 service_client = load_source_module("service_client", "python/flexvi/service_client.py")
 
 
+def intrinsics(result):
+    """fx, fy, cx, cy of a camera result (the CLI's JSON: camera_matrix)."""
+    k = result["camera_matrix"]
+    return {"fx": k[0][0], "fy": k[1][1], "cx": k[0][2], "cy": k[1][2]}
+
+
+def projected(full, part):
+    """`full` reduced to the fields `part` has (dicts by key, lists element by element)."""
+    if isinstance(full, dict) and isinstance(part, dict):
+        return {k: projected(full[k], v) for k, v in part.items() if k in full}
+    if isinstance(full, list) and isinstance(part, list) and len(full) == len(part):
+        return [projected(f, p) for f, p in zip(full, part)]
+    return full
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -197,13 +212,14 @@ def test_serve_calibrate_hostile_kill_restart(env):
 
         # Against the rendered truth, as cli_test.sh does, and in units of the std devs.
         cal = r["calibration"]
-        cam, sd = cal["result"]["camera"], cal["uncertainty"]["std_dev"]
+        cam, sd = intrinsics(cal["result"]), cal["uncertainty"]["std_dev"]
         for k in ("fx", "fy", "cx", "cy"):
             err = cam[k] - truth["intrinsics"][k]
             assert abs(err) < 5, (k, cam[k], truth["intrinsics"][k])
             assert isinstance(sd[k], float) and abs(err) < 5 * sd[k], (k, err, sd[k])
         assert cal["uncertainty"]["std_dev_method"].startswith("bootstrap over views"), cal["uncertainty"]
-        assert cal["result"]["rms_px"] < 0.2 and cal["result"]["views"] == 14 and cam["width"] == 1360
+        assert cal["result"]["rms"] < 0.2 and len(cal["result"]["views_used"]) == 14
+        assert cal["result"]["image_width"] == 1360
         assert len(cal["inputs"]) == 14 and all(len(i["fnv1a64"]) == 16 for i in cal["inputs"])
         assert cal["current"] is True
         version1 = cal["version"]
@@ -272,7 +288,7 @@ def test_serve_calibrate_hostile_kill_restart(env):
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert con.execute("SELECT version FROM schema_version").fetchone()[0] == 2
+    assert con.execute("SELECT version FROM schema_version").fetchone()[0] == 3
     con.close()
 
 
@@ -295,17 +311,23 @@ def test_command_line_client_and_a_flooding_client(env):
         assert r.returncode == 0, r
         done = json.loads(r.stdout)
         assert done["state"] == "done", done
-        cam = done["calibration"]["result"]["camera"]
+        cam = intrinsics(done["calibration"]["result"])
         for k in ("fx", "fy", "cx", "cy"):
             assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
-        # One implementation: `flexvi calibrate camera` with the same settings gives the same camera.
+        # One implementation: `flexvi calibrate camera` with the same settings gives the same result.
         r = subprocess.run([FLEXVI, "calibrate", "camera", "--images", os.path.join(tmp, "root", "set", "*.png"),
                             "--pattern", PATTERN, "--std-dev-method", "covariance", "--no-cache", "--json",
                             "-o", os.path.join(tmp, "cli_camera.yaml")], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r
-        k = json.loads(r.stdout)["camera_matrix"]
-        for got, want in ((cam["fx"], k[0][0]), (cam["fy"], k[1][1]), (cam["cx"], k[0][2]), (cam["cy"], k[1][2])):
-            assert abs(got - want) < 1e-6 * abs(want), (got, want)
+        cli = json.loads(r.stdout)
+        result = done["calibration"]["result"]
+        # Every field of the result is the CLI's (whose report data adds fields, e.g. each
+        # view's corners and each rejected corner's pixel).
+        for key, value in result.items():
+            assert projected(cli[key], value) == value, key
+        assert len(result["views_used"]) == 14 and len(result["camera_matrix"]) == 3
+        # What AddCameraReportData adds besides (src/flexvi/report/report.h).
+        assert set(cli) - set(result) <= {"report_kind", "target_extent", "intrinsics_covariance"}, cli.keys()
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
@@ -487,7 +509,7 @@ def test_load_many_clients_with_calibrations(env):
         for job in r["jobs"]:
             done = wait_job(client, job)
             assert done["state"] == "done", done
-            cam = done["calibration"]["result"]["camera"]
+            cam = intrinsics(done["calibration"]["result"])
             for k in ("fx", "fy", "cx", "cy"):
                 assert abs(cam[k] - truth["intrinsics"][k]) < 5, (job, k, cam[k])
         hist = client.call(op="history", device="load/cam")
@@ -638,7 +660,7 @@ def test_python_client_calibration_lands_in_the_registry(env):
     current = con.execute("SELECT current_id FROM devices WHERE device = 'py/cam'").fetchone()
     con.close()
     assert row[0] == "py/cam" and row[1] == "camera"
-    cam = json.loads(row[2])["camera"]
+    cam = intrinsics(json.loads(row[2]))
     for k in ("fx", "fy", "cx", "cy"):
         assert abs(cam[k] - truth["intrinsics"][k]) < 5, (k, cam[k])
     assert current == (version,)
@@ -725,3 +747,63 @@ def test_systemd_unit_verifies_and_is_hardened(env):
     exposure = float(level[0].split(":")[1].split()[0])
     print("systemd-analyze security: " + level[0].strip())
     assert exposure < 2.0, level[0]  # systemd's scale: 0 (locked down) to 10 (exposed)
+
+
+@pytest.fixture
+def simulated_camera():
+    """Aravis' GigE Vision simulator on 127.0.0.1 showing rendered boards (flexvi_simulated_cameras,
+    the camera of capture_test.sh: 640 x 480, fx 700, fy 698, cx 322, cy 236); skipped when it
+    cannot run here."""
+    simulator = os.environ.get("FLEXVI_SIMULATOR")
+    if not simulator:
+        pytest.skip("FLEXVI_SIMULATOR is not set (ctest sets it to flexvi_simulated_cameras)")
+    proc = subprocess.Popen([simulator, "--views", "12", "FLEXVIPY"], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline().strip()
+        if not line.startswith("ready "):
+            pytest.skip("Aravis' camera simulator cannot run here: %s %s" % (line, proc.stderr.read()[:300]))
+        yield line.split()[1]
+    finally:
+        proc.stdin.close()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def test_python_client_capture_job_against_the_simulator(env, simulated_camera):
+    tmp = env["tmp"]
+    db = os.path.join(tmp, "capture.sqlite")
+    server = Server(tmp, db, free_port())
+    out = os.path.join(tmp, "root", "py_capture")
+    try:
+        with service_client.Client(server.address, timeout=5.0) as c:
+            deadline = time.monotonic() + 30
+            while True:
+                try:
+                    c.ping()
+                    break
+                except service_client.ServiceError:
+                    assert time.monotonic() < deadline and server.proc.poll() is None, server.log_text()
+            with pytest.raises(service_client.ServiceError, match="'count' must be in"):
+                c.capture(device="py/sim", camera=simulated_camera, count=0, pattern=PATTERN, out=out)
+            job = c.capture(device="py/sim", camera=simulated_camera, count=12, pattern=PATTERN, out=out,
+                            approve=True, capture={"exposure_us": 5000},
+                            options={"std_dev_method": "covariance"})
+            done = c.wait(job, timeout=300)
+            cal = done["calibration"]
+            assert done["kind"] == "camera" and cal["options"]["capture"]["camera"] == simulated_camera, done
+            assert cal["options"]["capture"]["count"] == 12
+            assert len(cal["inputs"]) == 12 and os.path.exists(os.path.join(out, "capture.json"))
+            cam = intrinsics(cal["result"])
+            # The simulator's rendered camera.
+            for k, want in (("fx", 700.0), ("fy", 698.0), ("cx", 322.0), ("cy", 236.0)):
+                assert abs(cam[k] - want) < 2.0, (k, cam[k])
+            print("python capture job: fx %.2f fy %.2f cx %.2f cy %.2f (truth 700 698 322 236), rms %.3f px" % (
+                cam["fx"], cam["fy"], cam["cx"], cam["cy"], cal["result"]["rms"]))
+            assert c.current("py/sim")["version"] == cal["version"]
+            assert "camera_matrix" in c.export("py/sim", "opencv")
+    finally:
+        server.stop()
