@@ -23,6 +23,7 @@ struct CalibrateCameraArgs {
   std::string report;
   bool json = false;
   CameraCalibrationChoices choices;
+  std::vector<double> uncertainty_distances;  // besides the boards' median distance and infinity
 };
 
 void Run(const CalibrateCameraArgs& a) {
@@ -30,6 +31,9 @@ void Run(const CalibrateCameraArgs& a) {
   outputs.AddFile(a.output);
   if (!a.ros_output.empty()) outputs.AddFile(a.ros_output);
   if (!a.report.empty()) outputs.AddFile(a.report);
+  ProjectionUncertaintyOptions maps;
+  maps.distances = a.uncertainty_distances;
+  maps.Check();
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
   CameraCalibrationChoices choices = a.choices;
   choices.threads = a.detection.threads;
@@ -43,7 +47,7 @@ void Run(const CalibrateCameraArgs& a) {
   const ImageCoverage& coverage = run.coverage;
   const MixedCamerasCheck& mixed = run.mixed;
   nlohmann::json j = CameraCalibrationJson(run);
-  AddCameraReportData(r, run.views, &j);
+  AddCameraReportData(r, run.views, o, maps, &j);
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
@@ -79,6 +83,7 @@ void Run(const CalibrateCameraArgs& a) {
   if (r.board_warp_estimated)
     std::printf("board bow %.4f %.4f %s\n", r.board_warp.x(), r.board_warp.y(), pattern.unit.c_str());
   PrintCoverage(coverage);
+  PrintProjectionUncertainty(j.at("projection_uncertainty"), pattern.unit);
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -102,6 +107,10 @@ void AddCalibrateCamera(CLI::App* calibrate) {
   cmd->add_flag("--no-board-warp", args->choices.no_board_warp, "assume a flat target");
   cmd->add_option("--outlier-sigmas", args->choices.outlier_sigmas,
                   "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+  cmd->add_option("--uncertainty-distance", args->uncertainty_distances,
+                  "also map the projection uncertainty at these distances from the camera (target unit, "
+                  "comma-separated); the JSON and report always have the boards' median distance and infinity")
+      ->delimiter(',');
   AddStdDevOptions(cmd, &args->choices.std_dev_method, &args->choices.bootstrap_samples, &args->choices.seed);
   cmd->callback([args]() { Run(*args); });
 }

@@ -27,6 +27,7 @@ struct CalibrateStereoArgs {
   std::string left_camera, right_camera;  // with --fix-intrinsics
   bool json = false;
   StereoCalibrationChoices choices;
+  std::vector<double> uncertainty_distances;  // besides the boards' median distance and infinity
 };
 
 // "name value +- std [covariance's]", or the reason there is no std dev.
@@ -85,6 +86,9 @@ void Run(const CalibrateStereoArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
   if (!a.report.empty()) outputs.AddFile(a.report);
+  ProjectionUncertaintyOptions maps;
+  maps.distances = a.uncertainty_distances;
+  maps.Check();
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   for (const auto* f : {&a.ros_left, &a.ros_right})
     if (!f->empty()) {
@@ -114,7 +118,7 @@ void Run(const CalibrateStereoArgs& a) {
     Info("pairs agreeing on the cameras' relative pose: " + std::to_string(run.pairs_agreeing) + " of " +
          std::to_string(run.pairs_compared));
   nlohmann::json j = StereoCalibrationJson(run);
-  AddStereoReportData(r, run.detections.pairs, &j);
+  AddStereoReportData(r, run.detections.pairs, maps, &j);
   // The JSON is built, and checked, before any file is committed.
   const std::string json_text = a.json ? FiniteJsonText(j) : std::string();
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
@@ -145,6 +149,8 @@ void Run(const CalibrateStereoArgs& a) {
   PrintCoverage(run.left_coverage, "left");
   PrintCoverage(run.right_coverage, "right");
   PrintStereoFigures(r, pattern.unit);
+  PrintProjectionUncertainty(j["report_cameras"]["left"]["projection_uncertainty"], pattern.unit, "left");
+  PrintProjectionUncertainty(j["report_cameras"]["right"]["projection_uncertainty"], pattern.unit, "right");
   std::printf("written %s\n", a.output.c_str());
 }
 
@@ -173,6 +179,10 @@ void AddCalibrateStereo(CLI::App* calibrate) {
   cmd->add_option("--subset-size", args->choices.subset_size, "with --repeatable: pairs per subset (n)")->capture_default_str();
   cmd->add_option("--seed", args->choices.seed, "random seed of the bootstrap and of --repeatable's subsets")
       ->capture_default_str();
+  cmd->add_option("--uncertainty-distance", args->uncertainty_distances,
+                  "also map each camera's projection uncertainty at these distances from it (target unit, "
+                  "comma-separated); the JSON and report always have the boards' median distance and infinity")
+      ->delimiter(',');
   AddStdDevOptions(cmd, &args->choices.std_dev_method, &args->choices.bootstrap_samples, nullptr);
   cmd->callback([args]() { Run(*args); });
 }

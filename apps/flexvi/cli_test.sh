@@ -37,6 +37,26 @@ r = json.load(open(sys.argv[1]))
 assert r["std_dev"]["k3"] == "fixed" and r["std_dev_covariance"]["k3"] == "fixed", r["std_dev"]
 assert r["std_dev_method"].startswith("covariance") and r["std_dev"]["fx"] > 0
 PY
+python3 - "$T/cal.json" "$T/cal_k3.json" <<'PY' && ok || bad "projection uncertainty maps in the JSON, by the std dev method"
+import json, sys
+for path, how in zip(sys.argv[1:], ("bootstrap over views", "covariance")):
+    u = json.load(open(path))["projection_uncertainty"]
+    assert u["computed"] and u["method"].startswith(how), u.get("method")
+    labels = [m["label"] for m in u["maps"]]
+    assert labels == ["boards' median distance", "infinity"], labels
+    assert u["maps"][1]["distance"] is None and 200 < u["maps"][0]["distance"] < 2000, u["maps"][0]["distance"]
+    cells = [v for m in u["maps"] for row in m["std_dev_px"] for v in row]
+    assert len(cells) == 2 * 20 * 15 and all(v is None or 0 < v < 5 for v in cells), len(cells)
+PY
+"$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam_d.yaml" --no-cache \
+  --std-dev-method covariance --uncertainty-distance 400,2000 --json >"$T/cal_d.json" 2>/dev/null || bad "--uncertainty-distance"
+python3 - "$T/cal_d.json" <<'PY' && ok || bad "--uncertainty-distance adds its maps"
+import json, sys
+u = json.load(open(sys.argv[1]))["projection_uncertainty"]
+assert [m["distance"] for m in u["maps"]][1:] == [400, 2000, None], [m["distance"] for m in u["maps"]]
+PY
+expect_error "a negative uncertainty distance" "$T/cam_neg.yaml" "must be a positive number" "$FLEXVI" calibrate camera \
+  --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam_neg.yaml" --no-cache --uncertainty-distance=-5
 grep -q "k3: fixed" "$T/cam_k3.yaml" && grep -q "std_dev_method" "$T/cam_k3.yaml" && ok || bad "fixed k3 in the camera YAML"
 grep -q "camera_matrix" "$T/cam.yaml" && grep -q "distortion_model: plumb_bob" "$T/cam_ros.yaml" && ok || bad "output files"
 

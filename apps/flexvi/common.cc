@@ -9,6 +9,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
+#include "flexvi/report/html.h"
 
 namespace flexvi::app {
 
@@ -126,6 +127,28 @@ void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t
       ->capture_default_str();
   cmd->add_option("--bootstrap-samples", *samples, "bootstrap resamples")->check(CLI::Range(10, 100000))->capture_default_str();
   if (seed) cmd->add_option("--seed", *seed, "bootstrap seed: the same seed gives the same std devs")->capture_default_str();
+}
+
+void PrintProjectionUncertainty(const nlohmann::json& u, const std::string& unit, const std::string& camera) {
+  const std::string who = camera.empty() ? "" : camera + " ";
+  if (!u.at("computed").get<bool>()) {
+    std::printf("%sprojection uncertainty: not computed (%s)\n", who.c_str(), u.at("reason").get<std::string>().c_str());
+    return;
+  }
+  for (const auto& m : u.at("maps")) {
+    double lo = 1e300, hi = -1;
+    for (const auto& row : m.at("std_dev_px"))
+      for (const auto& v : row)
+        if (v.is_number()) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
+    const std::string where = m.at("at_infinity").get<bool>()
+                                  ? std::string("infinity")
+                                  : Fmt("%.4g ", m.at("distance").get<double>()) + unit + " (" +
+                                        m.at("label").get<std::string>() + ")";
+    if (hi < 0)
+      std::printf("%sprojection std dev at %s: no cell unprojects\n", who.c_str(), where.c_str());
+    else
+      std::printf("%sprojection std dev at %s: %.4f .. %.4f px\n", who.c_str(), where.c_str(), lo, hi);
+  }
 }
 
 void PrintWarnings(const std::vector<std::string>& warnings) {

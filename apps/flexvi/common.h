@@ -75,6 +75,10 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
 // The corners' coverage of the image: one summary line on stdout.
 void PrintCoverage(const ImageCoverage& c, const std::string& camera = "");
 
+// The projection uncertainty maps ("projection_uncertainty" of a result JSON): one line a
+// map on stdout (least and largest worst-direction std dev), or why there are none.
+void PrintProjectionUncertainty(const nlohmann::json& u, const std::string& unit, const std::string& camera = "");
+
 void AddCalibrateCamera(CLI::App* calibrate);
 void AddDetect(CLI::App* app);
 void AddUndistort(CLI::App* app);

@@ -405,6 +405,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
   std::vector<std::vector<double>> samples(counts.size());
   std::vector<char> ok(counts.size(), 0), converged(counts.size(), 0);
+  std::vector<BootstrapResample> kept(counts.size());
   MonoCalibrationOptions resample = ResampleOptions(o);
   std::atomic<size_t> resamples_done{0};
   ParallelFor(counts.size(), so.threads > 0 ? so.threads : DefaultThreadCount(), [&](size_t b) {
@@ -418,6 +419,12 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
     samples[b].assign(copy.intrinsics.begin(), copy.intrinsics.end());
     samples[b].push_back(copy.warp[0]);
     samples[b].push_back(copy.warp[1]);
+    kept[b].view_counts = counts[b];
+    kept[b].intrinsics = copy.intrinsics;
+    if (o.fix_aspect_ratio) kept[b].intrinsics[0] = o.aspect_ratio * copy.intrinsics[1];
+    for (const auto& p : copy.poses)
+      kept[b].T_camera_target.push_back(
+          Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5])));
     ok[b] = 1;
     const size_t finished = ++resamples_done;
     if (so.progress) so.progress(finished, counts.size());
@@ -427,6 +434,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   int not_converged = 0;
   for (size_t b = 0; b < counts.size(); ++b) {
     if (ok[b]) good.push_back(samples[b]);
+    if (ok[b]) result->bootstrap_resamples.push_back(std::move(kept[b]));
     not_converged += ok[b] && !converged[b];
   }
   char method[160];
@@ -442,6 +450,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
     result->intrinsics_covariance.resize(0, 0);
+    result->bootstrap_resamples.clear();
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);

@@ -135,6 +135,16 @@ struct RejectedPoint {
   double residual_px = 0;    // its error when rejected
 };
 
+// One bootstrap resample that solved: how many times each view was drawn, and the
+// resample's camera parameters (camera.h layout, fx tied to fy as the options tie it) and
+// board poses (one a view, meaningful where drawn). The projection uncertainty maps
+// (calib/projection_uncertainty.h) carry them through the boards to the pixels.
+struct BootstrapResample {
+  std::vector<int> view_counts;
+  std::array<double, kNumIntrinsics> intrinsics{};
+  std::vector<Rigid3> T_camera_target;
+};
+
 struct MonoCalibrationResult {
   Camera camera;
   double rms_px = 0;         // sqrt(mean squared pixel distance), OpenCV's definition
@@ -152,6 +162,8 @@ struct MonoCalibrationResult {
   // rows and columns for parameters held fixed; empty when not computed. The reports
   // propagate it to the projection's uncertainty over the image.
   Eigen::MatrixXd intrinsics_covariance;
+  // The resamples behind a bootstrap std_dev (empty for the covariance method).
+  std::vector<BootstrapResample> bootstrap_resamples;
   IntrinsicsStdDev StdDev() const { return {std_dev, std_dev_status}; }
   IntrinsicsStdDev StdDevCovariance() const { return {std_dev_covariance, std_dev_covariance_status}; }
   bool board_warp_estimated = false;

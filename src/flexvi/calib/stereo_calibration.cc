@@ -395,6 +395,7 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   const auto counts = BootstrapViewCounts(n, so.bootstrap_samples, so.seed, std::min(n, 3));
   std::vector<std::vector<double>> samples(counts.size());
   std::vector<char> not_converged(counts.size(), 0);
+  std::vector<StereoBootstrapResample> kept(counts.size());
   StereoCalibrationOptions resample_options = o;
   resample_options.mono = ResampleOptions(o.mono);
   std::atomic<size_t> resamples_done{0};
@@ -418,6 +419,16 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
       }
     }
     samples[b] = ReportedFigures(copy);
+    kept[b].pair_counts.assign(pairs.size(), 0);
+    for (int k = 0; k < n; ++k) kept[b].pair_counts[used[k]] = counts[b][k];
+    kept[b].left = copy.left;
+    kept[b].right = copy.right;
+    if (o.mono.fix_aspect_ratio) {
+      kept[b].left[0] = o.mono.aspect_ratio * copy.left[1];
+      kept[b].right[0] = o.mono.aspect_ratio * copy.right[1];
+    }
+    kept[b].T_right_left = FromRotationVectorTranslation(copy.rig);
+    for (const auto& p : copy.poses) kept[b].T_left_target.push_back(FromRotationVectorTranslation(p));
     const size_t finished = ++resamples_done;
     if (so.progress) so.progress(finished, counts.size());
   });
@@ -426,6 +437,7 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   for (size_t b = 0; b < counts.size(); ++b) {
     if (samples[b].empty()) continue;
     good.push_back(samples[b]);
+    result->bootstrap_resamples.push_back(std::move(kept[b]));
     unconverged += not_converged[b];
   }
   char method[200];
@@ -441,6 +453,7 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   result->left_std_dev.status = result->right_std_dev.status = base;
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+    result->bootstrap_resamples.clear();
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);
@@ -793,6 +806,7 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   for (size_t v = 0; v < n; ++v) {
     auto& rep = result.pairs[v];
     const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : T_left[v];
+    result.T_left_target.push_back(tl);
     const Rigid3 tr = rep.used ? result.T_right_left * tl : T_right[v];
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;
@@ -800,8 +814,8 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
       const Eigen::Vector3d p = extent.Warped(work[v].object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
       const double dl = (result.left.Project(tl * p) - work[v].left_points[i]).squaredNorm();
       const double dr = (result.right.Project(tr * p) - work[v].right_points[i]).squaredNorm();
-      if (s.active_left[v][i]) { sl += dl; ++nl; }
-      if (s.active_right[v][i]) { sr += dr; ++nr; }
+      if (s.active_left[v][i]) { sl += dl; ++nl; } else if (rep.used) rep.left_rejected.push_back(static_cast<int>(i));
+      if (s.active_right[v][i]) { sr += dr; ++nr; } else if (rep.used) rep.right_rejected.push_back(static_cast<int>(i));
     }
     rep.left_rms_px = std::sqrt(sl / std::max(1, nl));
     rep.right_rms_px = std::sqrt(sr / std::max(1, nr));
@@ -873,6 +887,10 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoPairObservations
       with_errors[f] = cw.errors;
       without_errors[f] = co.errors;
       fold.test_distances = static_cast<int>(co.errors.size());
+      for (size_t i = 0; i < co.pairs.size() && i < cw.pairs.size(); ++i)
+        if (co.pairs[i].left_file == cw.pairs[i].left_file && co.pairs[i].right_file == cw.pairs[i].right_file)
+          fold.pairs.push_back({co.pairs[i].left_file, co.pairs[i].right_file, co.pairs[i].mean_error,
+                                cw.pairs[i].mean_error, co.pairs[i].mean_abs_error, cw.pairs[i].mean_abs_error});
       ErrorStats(cw.errors, &fold.bias_with, &fold.mae_with, &fold.rms_with);
       ErrorStats(co.errors, &fold.bias_without, &fold.mae_without, &fold.rms_without);
     } catch (const Error& e) {

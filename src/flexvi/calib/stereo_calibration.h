@@ -70,6 +70,9 @@ struct StereoPairReport {
   bool used = true;
   bool right_renumbered = false;             // right corners were numbered from the other end
   std::string reason;                        // why rejected
+  // The corners the joint solve rejected (used pairs): indices into the pair's points, the
+  // right's after renumbering (reversed when right_renumbered).
+  std::vector<int> left_rejected, right_rejected;
 };
 
 // One fold of the metric depth step's cross-validation: calibrated on the other folds'
@@ -80,6 +83,13 @@ struct MetricFold {
   double bias_without = 0, bias_with = 0;  // held-out mean neighbour-distance error
   double mae_without = 0, mae_with = 0;    // held-out mean absolute error
   double rms_without = 0, rms_with = 0;    // held-out RMS neighbour-distance error
+  // Each checked held-out pair's neighbour-distance errors under the fold's rig without
+  // and with the step (CheckNeighbourDistances).
+  struct HeldOutPair {
+    std::string left_file, right_file;
+    double bias_without = 0, bias_with = 0, mae_without = 0, mae_with = 0;
+  };
+  std::vector<HeldOutPair> pairs;
 };
 
 struct MetricCrossValidation {
@@ -88,6 +98,18 @@ struct MetricCrossValidation {
   // Over every fold's held-out distances together.
   double bias_without = 0, bias_with = 0, mae_without = 0, mae_with = 0, rms_without = 0, rms_with = 0;
   bool helps = false;             // |bias| smaller with the step, pooled and in most folds
+};
+
+// One bootstrap resample of a stereo calibration that solved: how many times each pair
+// (index into StereoCalibrationResult::pairs; 0 for the pairs not drawn and the unused
+// ones) was drawn, both cameras' parameters (camera.h layout, after the metric step's
+// first-order repeat), the rig and each pair's left board pose (meaningful where drawn).
+// The projection uncertainty maps (calib/projection_uncertainty.h) use them.
+struct StereoBootstrapResample {
+  std::vector<int> pair_counts;
+  std::array<double, kNumIntrinsics> left{}, right{};
+  Rigid3 T_right_left;
+  std::vector<Rigid3> T_left_target;
 };
 
 struct StereoCalibrationResult {
@@ -99,6 +121,10 @@ struct StereoCalibrationResult {
   Eigen::Vector2d board_warp = Eigen::Vector2d::Zero();
   bool board_warp_estimated = false;
   std::vector<StereoPairReport> pairs;
+  // Each pair's board pose in the left camera: the joint solve's for the used pairs.
+  std::vector<Rigid3> T_left_target;
+  // The resamples behind a bootstrap std dev (empty for the covariance method).
+  std::vector<StereoBootstrapResample> bootstrap_resamples;
   int pairs_used = 0;
   int corners_rejected = 0;
   // Metric depth step: the focal-length scale applied (1: none), and, when the step ran

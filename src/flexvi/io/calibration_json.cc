@@ -73,20 +73,33 @@ nlohmann::json CoverageJson(const ImageCoverage& c) {
 nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv) {
   if (cv.folds.empty()) return nullptr;
   nlohmann::json folds = nlohmann::json::array();
-  for (const auto& f : cv.folds)
-    folds.push_back({{"train_pairs", f.train_pairs}, {"test_pairs_checked", f.test_pairs_checked},
-                     {"test_distances", f.test_distances}, {"focal_scale", f.focal_scale},
-                     {"bias_without", f.bias_without}, {"bias_with", f.bias_with},
-                     {"mae_without", f.mae_without}, {"mae_with", f.mae_with},
-                     {"rms_without", f.rms_without}, {"rms_with", f.rms_with}});
+  for (const auto& f : cv.folds) {
+    nlohmann::json held_out = nlohmann::json::array();
+    for (const auto& p : f.pairs)
+      held_out.push_back({{"left", p.left_file}, {"right", p.right_file}, {"bias_without", p.bias_without},
+                          {"bias_with", p.bias_with}, {"mae_without", p.mae_without}, {"mae_with", p.mae_with}});
+    // A fold without held-out distances (failed, or no consistent pair) has no errors.
+    const auto stat = [&](double v) { return f.test_distances > 0 ? nlohmann::json(v) : nlohmann::json(); };
+    nlohmann::json fold = {{"train_pairs", f.train_pairs}, {"test_pairs_checked", f.test_pairs_checked},
+                           {"test_distances", f.test_distances}, {"focal_scale", f.focal_scale},
+                           {"bias_without", stat(f.bias_without)}, {"bias_with", stat(f.bias_with)},
+                           {"mae_without", stat(f.mae_without)}, {"mae_with", stat(f.mae_with)},
+                           {"rms_without", stat(f.rms_without)}, {"rms_with", stat(f.rms_with)},
+                           {"pairs", held_out}};
+    if (f.test_distances == 0) fold["note"] = "no held-out distance (the fold failed, or no held-out pair is consistent)";
+    folds.push_back(fold);
+  }
+  size_t distances = 0;
+  for (const auto& f : cv.folds) distances += f.test_distances;
+  const auto pooled = [&](double v) { return distances > 0 ? nlohmann::json(v) : nlohmann::json(); };
   return {{"folds", folds},
           {"folds_helped", cv.folds_helped},
-          {"bias_without", cv.bias_without},
-          {"bias_with", cv.bias_with},
-          {"mae_without", cv.mae_without},
-          {"mae_with", cv.mae_with},
-          {"rms_without", cv.rms_without},
-          {"rms_with", cv.rms_with},
+          {"bias_without", pooled(cv.bias_without)},
+          {"bias_with", pooled(cv.bias_with)},
+          {"mae_without", pooled(cv.mae_without)},
+          {"mae_with", pooled(cv.mae_with)},
+          {"rms_without", pooled(cv.rms_without)},
+          {"rms_with", pooled(cv.rms_with)},
           {"applied", cv.helps},
           {"criterion", "applied when the held-out |bias| is smaller with the step over all folds' neighbour "
                         "distances together and in most folds"}};

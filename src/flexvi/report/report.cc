@@ -4,7 +4,6 @@
 #include <cmath>
 #include <sstream>
 
-#include <Eigen/Eigenvalues>
 
 #include "flexvi/calib/board_extent.h"
 #include "flexvi/core/error.h"
@@ -86,69 +85,26 @@ std::string Cell(const json& v, const char* format) {
   return v.dump();
 }
 
+std::string NumberCell(const json& o, const std::string& key, const char* format) {
+  if (!o.is_object() || !o.contains(key)) return "not in the result";
+  const json& v = o.at(key);
+  if (v.is_number()) return Fmt(format, v.get<double>());
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return "not computed";
+  return Cell(v, format);
+}
+
+std::string DataNumber(const json& o, const std::string& key) {
+  if (!o.is_object() || !o.contains(key) || !o.at(key).is_number()) return "NaN";
+  return Fmt("%.9g", o.at(key).get<double>());
+}
+
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width, int height) {
   PlotOptions p = o.plot;
   if (width > 0) p.width = width;
   if (height > 0) p.height = height;
   doc->Raw(Plot(commands, data, caption, p).html);
-}
-
-std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& cov, int cols,
-                                                      int rows, bool compensate_rotation) {
-  std::vector<std::vector<double>> out(rows, std::vector<double>(cols, NAN));
-  if (cov.rows() != kNumIntrinsics || cov.cols() != kNumIntrinsics) return out;
-  const int n = 4 + NumDistortionCoefficients(camera.model());
-  // Per grid pixel: d pixel / d intrinsics (J) and d pixel / d small rotation of the ray (K).
-  std::vector<int> cells;
-  std::vector<Eigen::MatrixXd> jacs;
-  std::vector<Eigen::Matrix<double, 2, 3>> rots;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      const Eigen::Vector2d pixel((c + 0.5) * camera.width() / cols, (r + 0.5) * camera.height() / rows);
-      Eigen::Vector2d xy;
-      try {
-        xy = camera.Unproject(pixel);
-      } catch (const Error&) {
-        continue;
-      }
-      const Eigen::Vector3d ray(xy.x(), xy.y(), 1.0);
-      Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(2, kNumIntrinsics);
-      for (int i = 0; i < n; ++i) {
-        const double h = 1e-6 * std::max(1.0, std::abs(camera.params()[i]));
-        auto plus = camera.params(), minus = camera.params();
-        plus[i] += h;
-        minus[i] -= h;
-        jac.col(i) = (Camera(camera.width(), camera.height(), camera.model(), plus).Project(ray) -
-                      Camera(camera.width(), camera.height(), camera.model(), minus).Project(ray)) / (2 * h);
-      }
-      Eigen::Matrix<double, 2, 3> k;
-      for (int a = 0; a < 3; ++a) {
-        const double h = 1e-7;
-        const Eigen::Vector3d w = Eigen::Vector3d::Unit(a) * h;
-        k.col(a) = (camera.Project(ray + w.cross(ray)) - camera.Project(ray - w.cross(ray))) / (2 * h);
-      }
-      cells.push_back(r * cols + c);
-      jacs.push_back(jac);
-      rots.push_back(k);
-    }
-  if (cells.empty()) return out;
-  // The shifts an intrinsics perturbation causes, less the part a rotation of the camera
-  // frame explains (fitted over the whole grid, as the comparison fits it): J_c = (I - K K^+) J.
-  const int m = static_cast<int>(cells.size());
-  Eigen::MatrixXd jall(2 * m, kNumIntrinsics), kall(2 * m, 3);
-  for (int i = 0; i < m; ++i) {
-    jall.middleRows(2 * i, 2) = jacs[i];
-    kall.middleRows(2 * i, 2) = rots[i];
-  }
-  if (compensate_rotation) jall -= kall * (kall.transpose() * kall).ldlt().solve(kall.transpose() * jall);
-  for (int i = 0; i < m; ++i) {
-    const Eigen::MatrixXd ji = jall.middleRows(2 * i, 2);
-    const Eigen::Matrix2d c2 = ji * cov * ji.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(c2);
-    out[cells[i] / cols][cells[i] % cols] = std::sqrt(std::max(0.0, es.eigenvalues().maxCoeff()));
-  }
-  return out;
 }
 
 namespace {
@@ -218,7 +174,7 @@ void ViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, con
   for (size_t i : order) {
     const json& v = views[i];
     rows.push_back({Shorten(v.at("file").get<std::string>(), folder), Fmt("%.4f", v.at("rms_px").get<double>()),
-                    std::to_string(v.value("points_used", 0)), std::to_string(v.value("points_rejected", 0)),
+                    NumberCell(v, "points_used", "%.0f"), NumberCell(v, "points_rejected", "%.0f"),
                     v.value("flag_reason", std::string())});
     marked.push_back(v.value("flagged", false));
   }
@@ -314,6 +270,75 @@ void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id,
     for (const auto& wtext : cam.at("coverage").at("warnings")) doc->Warning(wtext.get<std::string>());
 }
 
+// The projection uncertainty maps the calibration computed (calib/projection_uncertainty.h),
+// one figure a distance; absent with the reason when they were not computed.
+void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera, const std::string& id,
+                        const std::string& hp, const ReportOptions& o) {
+  doc->Section(id + "uncertainty", hp + "Projection uncertainty over the image");
+  if (!cam.contains("projection_uncertainty")) {
+    doc->Note("The result holds no projection uncertainty (written by an older flexvi): run the calibration again.");
+    return;
+  }
+  const json& pu = cam.at("projection_uncertainty");
+  if (!pu.at("computed").get<bool>()) {
+    doc->Note("The projection uncertainty was not computed: " + pu.at("reason").get<std::string>() + ".");
+    return;
+  }
+  const std::string unit = cam.value("unit", std::string());
+  const int w = camera.width(), h = camera.height();
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& m : pu.at("maps")) {
+    const bool inf = m.at("at_infinity").get<bool>();
+    const std::string where =
+        inf ? std::string("points at infinity")
+            : "points " + Fmt("%.4g", m.at("distance").get<double>()) + " " + unit + " from the camera (" +
+                  m.at("label").get<std::string>() + ")";
+    const int cols = m.at("cols").get<int>(), nrows = m.at("rows").get<int>();
+    const json& g = m.at("std_dev_px");
+    Require(g.is_array() && static_cast<int>(g.size()) == nrows, "the uncertainty map has the wrong number of rows");
+    std::ostringstream u;
+    u.precision(8);
+    double lo = 1e300, hi = 0;
+    int missing = 0;
+    for (int r = 0; r < nrows; ++r) {
+      Require(g[r].is_array() && static_cast<int>(g[r].size()) == cols, "an uncertainty map row has the wrong length");
+      for (int c = 0; c < cols; ++c) {
+        if (g[r][c].is_null()) {
+          ++missing;
+          continue;
+        }
+        const double v = g[r][c].get<double>();
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+        u << (c + 0.5) * w / cols << " " << (r + 0.5) * h / nrows << " " << 0.5 * w / cols << " " << 0.5 * h / nrows
+          << " " << v << "\n";
+      }
+    }
+    const json& centre = g[nrows / 2][cols / 2];
+    if (missing == cols * nrows) {
+      doc->Note("No cell of the map for " + where + " could be computed (no pixel unprojects).");
+      continue;
+    }
+    std::ostringstream gu;
+    gu << ImageAxes(w, h) << "set palette defined (0 '#f7fcf5', 0.5 '#74c476', 1 '#00441b')\n"
+       << "set cblabel 'std dev (px)'\nset cbrange [0:*]\n"
+       << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
+    AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
+              "Worst-direction standard deviation of the projection of " + where + ", " + std::to_string(cols) +
+                  " x " + std::to_string(nrows) + " cells" + (missing ? " (blank: the pixel does not unproject)" : ""),
+              o, 0, 480);
+    rows.push_back({inf ? "infinity" : Fmt("%.4g", m.at("distance").get<double>()) + " " + unit,
+                    m.at("label").get<std::string>(), Fmt("%.4f", lo), Fmt("%.4f", hi),
+                    centre.is_null() ? "- (does not unproject)" : Fmt("%.4f", centre.get<double>())});
+  }
+  doc->Table({"distance", "which", "least std dev (px)", "largest (px)", "at the centre (px)"}, rows);
+  doc->Note("How: " + pu.at("method").get<std::string>() + ". As mrcal's show-projection-uncertainty: the camera "
+            "frame is known only through the boards, so the point at the given distance along each cell's ray is "
+            "carried into every board's frame, back through a perturbed calibration's board poses (their mean) "
+            "and projected through its intrinsics; at infinity only the boards' rotations carry the ray. Checked "
+            "against the spread over independent noise draws of a synthetic set (calib/projection_uncertainty_test.cc).");
+}
+
 void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
                    const ReportOptions& o) {
   const Camera camera = CameraFromJson(cam);
@@ -352,48 +377,7 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
                 Fmt("%.1f", max_shift) + " px",
             o);
 
-  doc->Section(id + "uncertainty", hp + "Projection uncertainty over the image");
-  if (!cam.contains("intrinsics_covariance") || cam.at("intrinsics_covariance").is_null()) {
-    doc->Note("The result holds no intrinsics covariance (std devs not computed, or an older flexvi).");
-  } else {
-    const Eigen::MatrixXd cov = MatrixFromJson(cam.at("intrinsics_covariance"));
-    const auto grid = ProjectionStdDevGrid(camera, cov, cols, rows, true);
-    const auto raw = ProjectionStdDevGrid(camera, cov, cols, rows, false);
-    double raw_lo = 1e300, raw_hi = 0;
-    for (const auto& row : raw)
-      for (double v : row)
-        if (std::isfinite(v)) raw_lo = std::min(raw_lo, v), raw_hi = std::max(raw_hi, v);
-    std::ostringstream u;
-    u.precision(8);
-    double lo = 1e300, hi = 0, centre = NAN;
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c) {
-        if (!std::isfinite(grid[r][c])) continue;
-        lo = std::min(lo, grid[r][c]);
-        hi = std::max(hi, grid[r][c]);
-        u << (c + 0.5) * w / cols << " " << (r + 0.5) * h / rows << " " << 0.5 * w / cols << " " << 0.5 * h / rows
-          << " " << grid[r][c] << "\n";
-      }
-    centre = grid[rows / 2][cols / 2];
-    std::ostringstream gu;
-    gu << ImageAxes(w, h) << "set palette defined (0 '#f7fcf5', 0.5 '#74c476', 1 '#00441b')\n"
-       << "set cblabel 'std dev (px)'\nset cbrange [0:*]\n"
-       << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
-    AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
-              "Worst-direction standard deviation of the projection through each cell, from the intrinsics' "
-              "covariance (" + cam.value("std_dev_method", std::string("method not stated")) + "), the part a "
-              "rotation of the camera frame explains removed",
-              o);
-    if (hi > 0)
-      doc->Paragraph("Projection std dev " + Fmt("%.3f", lo) + " .. " + Fmt("%.3f", hi) + " px (centre " +
-                     Fmt("%.3f", centre) + " px); with the rotation not removed " + Fmt("%.3f", raw_lo) + " .. " +
-                     Fmt("%.3f", raw_hi) + " px, mostly the principal point's trade with a turn of the frame.");
-    doc->Note("The map propagates the intrinsics' covariance to the pixels and removes, as compare camera does, the "
-              "shifts that a small rotation of the camera frame explains (fitted over the whole image): a "
-              "principal point that moves with a turn of the frame projects the same. The rays are taken at "
-              "infinity; mrcal's show-projection-uncertainty also carries the uncertainty of the camera's pose "
-              "relative to the boards, which matters for near points and is not modelled here.");
-  }
+  UncertaintySection(doc, cam, camera, id, hp, o);
 }
 
 void RejectedAndPoses(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
@@ -500,7 +484,7 @@ void SummarySection(HtmlDocument* doc, const json& j) {
   doc->Section("summary", "Summary");
   const size_t used = j.at("views_used").size();
   doc->Paragraph("RMS reprojection error " + Fmt("%.4f", j.at("rms").get<double>()) + " px over " +
-                 std::to_string(j.value("points_used", 0)) + " corners in " + std::to_string(used) +
+                 NumberCell(j, "points_used", "%.0f") + " corners in " + std::to_string(used) +
                  " views; " + std::to_string(j.value("rejected_corners", json::array()).size()) +
                  " corners rejected; image " + std::to_string(j.at("image_width").get<int>()) + " x " +
                  std::to_string(j.at("image_height").get<int>()) + " px; model " +
@@ -537,8 +521,31 @@ void ReportOptions::Check() const {
   Require(flag_view_factor > 0, "flag_view_factor must be positive");
 }
 
-void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views, json* j) {
+json ProjectionUncertaintyJson(const ProjectionUncertainty& u) {
+  if (!u.computed) return {{"computed", false}, {"reason", u.reason}};
+  json maps = json::array();
+  for (const auto& m : u.maps) {
+    json grid = json::array();
+    for (int r = 0; r < m.rows; ++r) {
+      json row = json::array();
+      for (int c = 0; c < m.cols; ++c) {
+        const double v = m.std_dev_px[r * m.cols + c];
+        row.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+      }
+      grid.push_back(row);
+    }
+    maps.push_back({{"label", m.label}, {"at_infinity", m.at_infinity},
+                    {"distance", m.at_infinity ? json(nullptr) : json(m.distance)}, {"cols", m.cols},
+                    {"rows", m.rows}, {"std_dev_px", grid}});
+  }
+  return {{"computed", true}, {"method", u.method}, {"maps", maps}};
+}
+
+void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
+                         const MonoCalibrationOptions& options, const ProjectionUncertaintyOptions& map_options,
+                         json* j) {
   Require(r.views.size() == views.size(), "internal: the views do not match the calibration's");
+  (*j)["projection_uncertainty"] = ProjectionUncertaintyJson(CameraProjectionUncertainty(r, views, options, map_options));
   (*j)["report_kind"] = "camera";
   BoardExtent extent = BoardExtent::Empty();  // as the calibration's: over every view's points
   for (const auto& v : views)

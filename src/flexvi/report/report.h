@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/calib/projection_uncertainty.h"
 #include "flexvi/calib/stereo_calibration.h"
 #include "flexvi/report/plot.h"
 
@@ -29,16 +30,24 @@ struct ReportOptions {
 // Adds to `result` (CalibrationJson's object) what the camera report draws: report_kind,
 // each used view's corners (pixel and residual, predicted minus observed, under the
 // solved camera, board pose and bow) and board pose, the rejected corners' pixels and
-// residuals, the target's extent and the intrinsics' covariance. `views` are the views
-// given to CalibrateCamera, in the same order.
+// residuals, the target's extent, the intrinsics' covariance, and the projection
+// uncertainty maps (CameraProjectionUncertainty under `map_options`, computed here).
+// `views` and `options` are those given to CalibrateCamera, in the same order.
 void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
+                         const MonoCalibrationOptions& options, const ProjectionUncertaintyOptions& map_options,
                          nlohmann::json* result);
+
+// "projection_uncertainty" of a result JSON: {computed: true, method, maps: [{label,
+// at_infinity, distance (null at infinity), cols, rows, std_dev_px: rows of cells, null
+// where the pixel does not unproject}]} or {computed: false, reason}.
+nlohmann::json ProjectionUncertaintyJson(const ProjectionUncertainty& u);
 
 // Adds to a stereo result JSON what the stereo report draws: report_kind, and per camera
 // (report_cameras.left/right) the used pairs' corners and residuals under one rigid board
-// pose a pair (RigidPairRms's, without the bow), as for a camera.
+// pose a pair (RigidPairRms's, without the bow), as for a camera, and each camera's
+// projection uncertainty maps (StereoProjectionUncertainty under `map_options`).
 void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
-                         nlohmann::json* result);
+                         const ProjectionUncertaintyOptions& map_options, nlohmann::json* result);
 
 // Adds to a hand-eye result JSON (with its "movements", pose indices i, j) what the
 // hand-eye report draws: report_kind, and each movement's rotation vector (degrees) of

@@ -32,14 +32,14 @@ Camera CameraFromJson(const json& j, const std::string& matrix_key = "camera_mat
                       const std::string& distortion_key = "distortion_coefficients");
 // A value or a status text ("fixed") as a cell.
 std::string Cell(const json& v, const char* format = "%.6g");
+// The number `o[key]` formatted, or why there is none: the status text it holds
+// ("fixed"), "not computed" for null, "not in the result" when absent. Never a 0 that
+// was not computed.
+std::string NumberCell(const json& o, const std::string& key, const char* format = "%.6g");
+// The number `o[key]` for a gnuplot data file, or NaN (gnuplot leaves the point out).
+std::string DataNumber(const json& o, const std::string& key);
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width = 0, int height = 0);
-// The worst-direction standard deviation (pixels) of the projection of the ray through
-// each cell centre of a grid, from the intrinsics' covariance; NaN where not computable.
-// With `compensate_rotation`, the shifts a small rotation of the camera frame explains
-// (least squares over the grid) are removed first.
-std::vector<std::vector<double>> ProjectionStdDevGrid(const Camera& camera, const Eigen::MatrixXd& covariance,
-                                                      int cols, int rows, bool compensate_rotation);
 Eigen::MatrixXd MatrixFromJson(const json& j);
 
 // The camera sections (views, residuals, coverage, distortion, uncertainty, rejected

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <regex>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/process.h"
+#include "flexvi/core/text.h"
 #include "flexvi/report/html.h"
 #include "flexvi/report/report_internal.h"
+#include "flexvi/io/calibration_json.h"
 #include "flexvi/synth/projected_views.h"
 
 namespace flexvi {
@@ -57,6 +60,12 @@ struct Calibrated {
   MonoCalibrationResult result;
 };
 
+MonoCalibrationOptions CalibrationOptions() {
+  MonoCalibrationOptions o;
+  o.std_dev_options.method = StdDevMethod::kCovariance;
+  return o;
+}
+
 const Calibrated& Calibration() {
   static const Calibrated c = [] {
     Calibrated out;
@@ -64,9 +73,7 @@ const Calibrated& Calibration() {
     out.views = ProjectedViews(out.truth, Pattern::Parse("chessboard:9x7:20"), 16, 0.3, 7);
     out.views[3].file = "<img src=x onerror=alert(1)>.png";
     out.views[5].image_points[10] += Eigen::Vector2d(6, -4);  // a corner the solver rejects
-    MonoCalibrationOptions o;
-    o.std_dev_options.method = StdDevMethod::kCovariance;
-    out.result = CalibrateCamera(out.views, 1280, 960, o);
+    out.result = CalibrateCamera(out.views, 1280, 960, CalibrationOptions());
     return out;
   }();
   return c;
@@ -78,7 +85,7 @@ TEST(CameraReport, ResidualsAreTheSolversAndTheReportRenders) {
   const Calibrated& c = Calibration();
   ASSERT_FALSE(c.result.rejected_points.empty());
   json j = BaseJson(c.result);
-  AddCameraReportData(c.result, c.views, &j);
+  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
   double ss = 0;
   int n = 0;
   for (size_t v = 0; v < j["views_used"].size(); ++v) {
@@ -117,41 +124,126 @@ TEST(CameraReport, ResidualsAreTheSolversAndTheReportRenders) {
   if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot is not installed: the figures were not drawn";
   const std::regex svg("<svg");
   const auto count = std::distance(std::sregex_iterator(html.begin(), html.end(), svg), std::sregex_iterator());
-  EXPECT_EQ(count, 9);   // bars, vectors, heat, coverage, distortion, uncertainty, rejected, 3-D, side
+  EXPECT_EQ(count, 10);  // bars, vectors, heat, coverage, distortion, 2 uncertainty maps, rejected, 3-D, side
   EXPECT_EQ(html.find("Figure not drawn"), std::string::npos);
 }
 
-// The projection uncertainty is the covariance propagated: for a pinhole camera with only
-// cx uncertain, every pixel's uncertainty is exactly sigma_cx.
-TEST(CameraReport, ProjectionStdDevIsTheCovariancePropagated) {
-  const Camera cam(640, 480, DistortionModel::kOpenCV5, {500, 500, 320, 240, 0, 0, 0, 0, 0});
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kNumIntrinsics, kNumIntrinsics);
-  cov(2, 2) = 0.25;
-  const auto g = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, false);
-  for (const auto& row : g)
-    for (double v : row) EXPECT_NEAR(v, 0.5, 1e-6);
-  // fx alone: the x error grows with the distance from cx, sigma_fx |x - cx| / fx.
-  cov.setZero();
-  cov(0, 0) = 4.0;
-  const auto f = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, false);
-  EXPECT_NEAR(f[0][0], 2.0 * std::abs(40.0 - 320) / 500, 1e-5);
-  EXPECT_NEAR(f[3][4], 2.0 * std::abs(360.0 - 320) / 500, 1e-5);
-  // cx alone, the frame's rotation removed: a principal-point shift is nearly a turn of the
-  // camera (a turn by theta about y moves x by f theta (1 + (x/f)^2)), so what remains near
-  // the centre is about 0.5 px times the mean (x/f)^2 over the image, 0.5 * 0.14: far below
-  // the 0.5 px without the rotation, and it grows outwards.
-  cov.setZero();
-  cov(2, 2) = 0.25;
-  const auto c = report_internal::ProjectionStdDevGrid(cam, cov, 8, 6, true);
-  EXPECT_LT(c[3][4], 0.1);
-  EXPECT_GT(c[0][0], c[3][4]);
-  EXPECT_LT(c[0][0], 0.5);
+// The uncertainty section draws the maps the result holds and names their method; a map
+// not computed is absent with its reason, never a number.
+TEST(CameraReport, UncertaintyMapsAreTheResultsOrAbsentWithTheReason) {
+  const Calibrated& c = Calibration();
+  json j = BaseJson(c.result);
+  ProjectionUncertaintyOptions mo;
+  mo.distances = {300};
+  AddCameraReportData(c.result, c.views, CalibrationOptions(), mo, &j);
+  const json& pu = j.at("projection_uncertainty");
+  ASSERT_TRUE(pu.at("computed").get<bool>());
+  ASSERT_EQ(pu.at("maps").size(), 3u);  // boards' distance, 300, infinity
+  EXPECT_EQ(pu["maps"][1]["distance"].get<double>(), 300.0);
+  EXPECT_TRUE(pu["maps"][2]["distance"].is_null());
+  // The same numbers as the library's.
+  const auto u = CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), mo);
+  EXPECT_NEAR(pu["maps"][0]["std_dev_px"][3][4].get<double>(), u.maps[0].std_dev_px[3 * u.maps[0].cols + 4], 1e-12);
+  const std::string html = ReportHtml(j, ReportOptions());
+  EXPECT_NE(html.find("covariance (independent corner noise): sigma^2 (J^T J)^-1"), std::string::npos);
+  EXPECT_NE(html.find("points 300 mm from the camera (requested)"), std::string::npos);
+  EXPECT_NE(html.find(Fmt("%.4f", u.maps[1].std_dev_px[(u.maps[1].rows / 2) * u.maps[1].cols + u.maps[1].cols / 2])),
+            std::string::npos);
+
+  j["projection_uncertainty"] = ProjectionUncertaintyJson({false, "std devs not computed", "", {}});
+  const std::string none = ReportHtml(j, ReportOptions());
+  EXPECT_NE(none.find("The projection uncertainty was not computed: std devs not computed."), std::string::npos);
+  EXPECT_EQ(none.find("least std dev (px)"), std::string::npos);
+}
+
+TEST(Report, AbsentNumbersSayWhyNeverZero) {
+  const json o = {{"a", 1.5}, {"b", nullptr}, {"c", "fixed"}};
+  EXPECT_EQ(report_internal::NumberCell(o, "a", "%.2f"), "1.50");
+  EXPECT_EQ(report_internal::NumberCell(o, "b"), "not computed");
+  EXPECT_EQ(report_internal::NumberCell(o, "c"), "fixed");
+  EXPECT_EQ(report_internal::NumberCell(o, "d"), "not in the result");
+  EXPECT_EQ(report_internal::DataNumber(o, "a"), "1.5");
+  EXPECT_EQ(report_internal::DataNumber(o, "b"), "NaN");
+  EXPECT_EQ(report_internal::DataNumber(o, "d"), "NaN");
+}
+
+// A synthetic rig: the stereo report's per-camera data are the joint solve's (per-view RMS
+// from its residuals equals the solver's, a planted bad corner is listed for its camera, a
+// right view numbered from the other end is drawn renumbered), both cameras have their
+// uncertainty maps from the resamples, and every camera section appears for each camera.
+TEST(StereoReport, BothCamerasAreTheSolversAndEverySectionAppearsTwice) {
+  const Pattern board = Pattern::Parse("chessboard:9x7:20");
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[0] = 2610;
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.08, 0.005), Eigen::Vector3d(-120, 2, 5));
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0, 0.1);
+  PoseSamplingOptions po;
+  po.min_distance = 600;
+  StereoCalibrationRun run;
+  run.pattern = board;
+  run.detections.width = left.width();
+  run.detections.height = left.height();
+  for (const auto& pose : RandomTargetPoses(left, board, 22, 6, po)) {
+    const int i = static_cast<int>(run.detections.pairs.size());
+    StereoPairObservations p{"l" + std::to_string(i) + ".png", "r" + std::to_string(i) + ".png", board.Points(), {}, {}};
+    for (const auto& x : p.object_points) {
+      p.left_points.push_back(left.Project(pose * x) + Eigen::Vector2d(noise(rng), noise(rng)));
+      p.right_points.push_back(right.Project(T_right_left * (pose * x)) + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+    run.detections.pairs.push_back(p);
+  }
+  run.detections.pairs[4].right_points[12] += Eigen::Vector2d(5, 3);
+  std::reverse(run.detections.pairs[6].right_points.begin(), run.detections.pairs[6].right_points.end());
+  StereoCalibrationOptions o;
+  o.mono.std_dev_options.bootstrap_samples = 20;
+  run.result = CalibrateStereo(run.detections.pairs, left, right, o);
+  const StereoCalibrationResult& r = run.result;
+  ASSERT_TRUE(r.pairs[6].right_renumbered);
+  json j = StereoCalibrationJson(run);
+  AddStereoReportData(r, run.detections.pairs, ProjectionUncertaintyOptions(), &j);
+  bool planted = false;
+  for (const char* side : {"left", "right"}) {
+    const json& cam = j["report_cameras"][side];
+    ASSERT_EQ(cam["views_used"].size(), static_cast<size_t>(r.pairs_used));
+    for (const auto& v : cam["views_used"]) {
+      double ss = 0;
+      for (const auto& e : v["corners"]) ss += std::pow(e[2].get<double>(), 2) + std::pow(e[3].get<double>(), 2);
+      const auto pr = std::find_if(r.pairs.begin(), r.pairs.end(), [&](const StereoPairReport& p) {
+        return (std::string(side) == "left" ? p.left_file : p.right_file) == v["file"];
+      });
+      ASSERT_NE(pr, r.pairs.end());
+      EXPECT_NEAR(std::sqrt(ss / v["corners"].size()), std::string(side) == "left" ? pr->left_rms_px : pr->right_rms_px,
+                  1e-6) << v["file"];
+    }
+    for (const auto& c : cam["rejected_corners"])
+      if (c["file"] == "r4.png" && c["point"] == 12) {
+        planted = true;
+        EXPECT_NEAR(c["pixel"][0].get<double>(), run.detections.pairs[4].right_points[12].x(), 1e-9);
+        EXPECT_GT(c["residual_px"].get<double>(), 4.0);
+      }
+    const json& pu = cam["projection_uncertainty"];
+    ASSERT_TRUE(pu["computed"].get<bool>()) << pu.dump();
+    EXPECT_EQ(pu["method"].get<std::string>().rfind("bootstrap over pairs: each of the 20 resamples", 0), 0u);
+    EXPECT_EQ(pu["maps"].size(), 2u);
+  }
+  EXPECT_TRUE(planted);
+  EXPECT_EQ(j["neighbour_distances"]["pairs"].size() + j["neighbour_distances"]["skipped"].size(),
+            static_cast<size_t>(r.pairs_used));
+  EXPECT_LT(std::abs(j["neighbour_distances"]["mean_error"].get<double>()), 0.02);
+  const std::string html = ReportHtml(json::parse(j.dump()), ReportOptions());
+  for (const std::string side : {"left-", "right-"})
+    for (const char* id : {"parameters", "views", "residuals", "coverage", "distortion", "uncertainty", "rejected", "poses"})
+      EXPECT_NE(html.find("<section id=\"" + side + id + "\">"), std::string::npos) << side << id;
+  EXPECT_NE(html.find("<section id=\"neighbours\">"), std::string::npos);
+  EXPECT_EQ(html.find("The projection uncertainty was not computed"), std::string::npos);
 }
 
 TEST(Report, WithoutGnuplotTheReportSaysSo) {
   const Calibrated& c = Calibration();
   json j = BaseJson(c.result);
-  AddCameraReportData(c.result, c.views, &j);
+  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
   ReportOptions o;
   o.plot.gnuplot = "flexvi-no-such-gnuplot";
   const std::string html = ReportHtml(j, o);

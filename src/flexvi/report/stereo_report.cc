@@ -1,6 +1,7 @@
 // The stereo report, and the data it draws.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include <Eigen/Core>
@@ -9,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "flexvi/calib/board_extent.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/target/detect.h"
@@ -20,13 +22,13 @@ namespace flexvi {
 using report_internal::json;
 
 void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
-                         json* j) {
+                         const ProjectionUncertaintyOptions& map_options, json* j) {
   (*j)["report_kind"] = "stereo";
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  ProjectionUncertainty left_maps, right_maps;
+  StereoProjectionUncertainty(r, pairs, map_options, &left_maps, &right_maps);
+  BoardExtent target = BoardExtent::Empty();
   for (const auto& p : pairs)
-    for (const auto& q : p.object_points) {
-      x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
-    }
+    for (const auto& q : p.object_points) target.Include(q);
   json cams = json::object();
   for (const bool left : {true, false}) {
     const Camera& c = left ? r.left : r.right;
@@ -49,39 +51,86 @@ void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<Ste
                                      {"image_width", c.width()}, {"image_height", c.height()},
                                      {"std_dev", sdj}, {"std_dev_covariance", covj},
                                      {"std_dev_method", r.std_dev_method}, {"unit", j->value("unit", std::string())},
-                                     {"target_extent", {x0, x1, y0, y1}}, {"views_used", json::array()},
-                                     {"rejected_corners", json::array()}};
+                                     {"target_extent", {target.x_min, target.x_max, target.y_min, target.y_max}}, {"views_used", json::array()},
+                                     {"rejected_corners", json::array()},
+                                     {"projection_uncertainty", ProjectionUncertaintyJson(left ? left_maps : right_maps)}};
   }
-  for (const auto& pr : r.pairs) {
+  const BoardExtent& extent = target;  // as the solver's: over every pair's points
+  for (const char* side : {"left", "right"})
+    if (j->contains("coverage") && (*j)["coverage"].contains(side)) cams[side]["coverage"] = (*j)["coverage"][side];
+  const bool warp = r.board_warp_estimated && extent.Spans();
+  // The used pairs as the solver saw them (right views renumbered where it renumbered them).
+  std::vector<StereoPairObservations> used;
+  for (size_t v = 0; v < r.pairs.size(); ++v) {
+    const StereoPairReport& pr = r.pairs[v];
     if (!pr.used) continue;
     const auto it = std::find_if(pairs.begin(), pairs.end(), [&](const StereoPairObservations& p) {
       return p.left_file == pr.left_file && p.right_file == pr.right_file;
     });
     if (it == pairs.end()) continue;
-    Rigid3 T_left_target;
-    RigidPairRms(r.left, r.right, r.T_right_left, it->object_points, it->left_points, it->right_points, &T_left_target);
+    StereoPairObservations obs = *it;
+    if (pr.right_renumbered) std::reverse(obs.right_points.begin(), obs.right_points.end());
+    used.push_back(obs);
+    // The joint solve's board pose and bow: the residuals are the solver's.
+    const Rigid3 T_left_target = v < r.T_left_target.size() ? r.T_left_target[v] : Rigid3();
     for (const bool left : {true, false}) {
       const Rigid3 T = left ? T_left_target : r.T_right_left * T_left_target;
       const Camera& c = left ? r.left : r.right;
-      const auto& pts = left ? it->left_points : it->right_points;
+      const auto& pts = left ? obs.left_points : obs.right_points;
+      std::vector<char> rejected(pts.size(), 0);
+      for (int k : left ? pr.left_rejected : pr.right_rejected)
+        if (k >= 0 && k < static_cast<int>(pts.size())) rejected[k] = 1;
       json corners = json::array();
-      double ss = 0;
+      json& rc = cams[left ? "left" : "right"]["rejected_corners"];
+      const std::string& file = left ? pr.left_file : pr.right_file;
+      int used_points = 0;
       for (size_t k = 0; k < pts.size(); ++k) {
-        const Eigen::Vector2d e = c.Project(T * it->object_points[k]) - pts[k];
-        ss += e.squaredNorm();
+        const Eigen::Vector3d p = warp ? extent.Warped(obs.object_points[k], r.board_warp) : obs.object_points[k];
+        const Eigen::Vector2d e = c.Project(T * p) - pts[k];
+        if (rejected[k]) {
+          rc.push_back({{"file", file}, {"point", static_cast<int>(k)}, {"residual_px", e.norm()},
+                        {"pixel", {pts[k].x(), pts[k].y()}}, {"residual", {e.x(), e.y()}}});
+          continue;
+        }
+        ++used_points;
         corners.push_back({pts[k].x(), pts[k].y(), e.x(), e.y()});
       }
       const Eigen::Vector3d rv = T.AxisAngle(), t = T.translation();
       cams[left ? "left" : "right"]["views_used"].push_back(
-          {{"file", left ? pr.left_file : pr.right_file},
+          {{"file", file},
            {"rms_px", left ? pr.left_rms_px : pr.right_rms_px},
-           {"points_used", static_cast<int>(pts.size())},
+           {"points_used", used_points},
+           {"points_rejected", static_cast<int>(pts.size()) - used_points},
            {"flagged", false},
            {"corners", corners},
            {"T_camera_target", {{"rotation_vector", {rv.x(), rv.y(), rv.z()}}, {"translation", {t.x(), t.y(), t.z()}}}}});
     }
   }
+  for (const char* side : {"left", "right"})
+    if (warp) cams[side]["board_warp"] = {{"value", {r.board_warp.x(), r.board_warp.y()}}};
   (*j)["report_cameras"] = cams;
+  // Each used pair's neighbour-distance errors under the final rig (as `check stereo`).
+  json nd = {{"definition", "per used pair, the neighbour-distance errors (docs/conventions.md) under the final rig, "
+                            "the pair's board pose fitted rigidly to both views (flexvi check stereo); pairs "
+                            "that pose fits worse than 1 px RMS are skipped"}};
+  if (used.empty()) {
+    nd["reason"] = "no used pair";
+  } else {
+    const DistanceCheck check = CheckNeighbourDistances({r.left, r.right, r.T_right_left}, used);
+    json list = json::array();
+    for (const auto& p : check.pairs)
+      list.push_back({{"left", p.left_file}, {"right", p.right_file}, {"mean_error", p.mean_error},
+                      {"mean_abs_error", p.mean_abs_error}, {"max_abs_error", p.max_abs_error}});
+    nd["pairs"] = list;
+    nd["skipped"] = check.pairs_skipped;
+    nd["distances"] = check.distances;
+    if (check.distances > 0) {
+      nd["mean_error"] = check.mean_error;
+      nd["mean_abs_error"] = check.mean_abs_error;
+      nd["max_abs_error"] = check.max_abs_error;
+    }
+  }
+  (*j)["neighbour_distances"] = nd;
 }
 
 namespace report_internal {
@@ -164,6 +213,76 @@ void RectifiedPairSection(HtmlDocument* doc, const json& j) {
            "lie on one row</figcaption></figure>\n");
 }
 
+// Per pair, the neighbour-distance errors: the used pairs under the final rig, and the
+// held-out pairs of the metric step's cross-validation without and with the step.
+void NeighbourSection(HtmlDocument* doc, const json& j, const ReportOptions& o) {
+  doc->Section("neighbours", "Neighbour-distance errors per pair");
+  const std::string unit = j.value("unit", std::string());
+  if (!j.contains("neighbour_distances")) {
+    doc->Note("The result holds no per-pair neighbour distances (written by an older flexvi).");
+    return;
+  }
+  const json& nd = j.at("neighbour_distances");
+  if (nd.contains("reason")) {
+    doc->Note("No per-pair neighbour distances: " + nd.at("reason").get<std::string>() + ".");
+    return;
+  }
+  // One x position a pair of the result, in its order.
+  std::map<std::string, int> index;
+  const json& pairs = j.at("pairs");
+  for (size_t k = 0; k < pairs.size(); ++k) index[pairs[k].at("left").get<std::string>()] = static_cast<int>(k);
+  std::ostringstream d;
+  d.precision(8);
+  for (const auto& p : nd.at("pairs")) {
+    const auto it = index.find(p.at("left").get<std::string>());
+    if (it == index.end()) continue;
+    d << it->second << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " " << DataNumber(p, "mean_error")
+      << " " << DataNumber(p, "mean_abs_error") << " NaN NaN\n";
+  }
+  int held_out = 0;
+  const json cv = j.value("metric_cross_validation", json());
+  if (cv.is_object())
+    for (const auto& f : cv.at("folds"))
+      for (const auto& p : f.value("pairs", json::array())) {
+        const auto it = index.find(p.at("left").get<std::string>());
+        if (it == index.end()) continue;
+        ++held_out;
+        d << it->second << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " NaN NaN "
+          << DataNumber(p, "bias_without") << " " << DataNumber(p, "bias_with") << "\n";
+      }
+  const int n = static_cast<int>(pairs.size());
+  std::ostringstream gp;
+  gp << "set grid ytics\nset ylabel " << GnuplotString("error (" + unit + ")") << "\nset key outside bottom center horizontal\n"
+     << "set xrange [-0.6:" << n - 0.4 << "]\nset xtics rotate by 90 right font '," << (n > 60 ? 6 : n > 30 ? 8 : 10)
+     << "'\nset style data points\n"
+     << "plot 'nd.dat' using 1:3:xtic(2) pt 7 ps 0.7 lc rgb '#4c72b0' title 'calibration pair: mean error', "
+        "'' using 1:4 pt 6 ps 0.8 lc rgb '#55a868' title 'calibration pair: mean |error|'";
+  if (held_out)
+    gp << ", '' using 1:5 pt 4 ps 0.8 lc rgb '#8172b2' title 'held out: mean error without the step', "
+          "'' using 1:6 pt 8 ps 0.9 lc rgb '#c44e52' title 'held out: mean error with the step'";
+  gp << ", 0 with lines lc rgb '#333333' notitle\n";
+  AddFigure(doc, gp.str(), {{"nd.dat", d.str()}},
+            "Per pair (left file named): the mean and mean absolute neighbour-distance error of the used pairs under "
+            "the final rig" + std::string(held_out ? ", and the mean error of each pair held out in the metric "
+                                                     "step's cross-validation, under its fold's rig without and with "
+                                                     "the step" : "") + " (" + unit + ")",
+            o, 0, n > 40 ? 640 : 540);
+  doc->Paragraph(std::to_string(nd.at("pairs").size()) + " used pairs checked, " +
+                 NumberCell(nd, "distances", "%.0f") + " neighbour distances: mean error " +
+                 NumberCell(nd, "mean_error", "%+.4f") + " " + unit + ", mean |error| " +
+                 NumberCell(nd, "mean_abs_error", "%.4f") + " " + unit + ", largest |error| " +
+                 NumberCell(nd, "max_abs_error", "%.4f") + " " + unit + "; " + std::to_string(held_out) +
+                 " held-out pair checks" + (cv.is_object() ? "" : " (the metric step was not cross-validated)") + ".");
+  const json skipped = nd.value("skipped", json::array());
+  if (!skipped.empty()) {
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& s : skipped) rows.push_back({s.get<std::string>()});
+    doc->Paragraph("Used pairs not checked (one rigid board pose does not fit both views to 1 px):");
+    doc->Table({"pair: reason"}, rows);
+  }
+  doc->Note(nd.value("definition", std::string()) + ".");
+}
+
 }  // namespace
 
 void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
@@ -172,9 +291,9 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   const std::string unit = j.value("unit", std::string());
   const auto t = j.at("T").get<std::vector<double>>();
   doc->Paragraph("RMS reprojection error " + Fmt("%.4f", j.at("rms").get<double>()) + " px over both cameras; " +
-                 std::to_string(j.value("pairs_used", 0)) + " of " + std::to_string(pairs.size()) +
+                 NumberCell(j, "pairs_used", "%.0f") + " of " + std::to_string(pairs.size()) +
                  " pairs used; baseline " + Fmt("%.3f", std::hypot(t.at(0), t.at(1), t.at(2))) + " " + unit + "; " +
-                 std::to_string(j.value("corners_rejected", 0)) + " corners rejected.");
+                 NumberCell(j, "corners_rejected", "%.0f") + " corners rejected.");
   for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
   if (!j.value("metric_note", std::string()).empty()) doc->Note(j["metric_note"].get<std::string>());
 
@@ -182,10 +301,11 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   std::vector<std::vector<std::string>> rig;
   const json sd = j.contains("std_dev") ? j["std_dev"].value("rig", json()) : json();
   const json cov = j.contains("std_dev_covariance") ? j["std_dev_covariance"].value("rig", json()) : json();
-  const auto rv = j.value("R_rotation_vector_deg", std::vector<double>{0, 0, 0});
+  const json rv = j.value("R_rotation_vector_deg", json());
   const char* axes[3] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
-    rig.push_back({std::string("rotation vector ") + axes[k] + " (deg)", Fmt("%.5f", rv.at(k)),
+    rig.push_back({std::string("rotation vector ") + axes[k] + " (deg)",
+                   rv.is_array() && rv.size() == 3 ? Fmt("%.5f", rv[k].get<double>()) : std::string("not in the result"),
                    sd.is_object() ? Cell(sd["rotation_vector_deg"][k]) : Cell(sd),
                    cov.is_object() ? Cell(cov["rotation_vector_deg"][k]) : Cell(cov)});
   }
@@ -210,14 +330,15 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     std::vector<std::vector<std::string>> rows;
     int k = 0;
     for (const auto& f : cv.at("folds"))
-      rows.push_back({std::to_string(++k), std::to_string(f.value("test_distances", 0)),
-                      Fmt("%+.4f", f.value("bias_without", 0.0)), Fmt("%+.4f", f.value("bias_with", 0.0)),
-                      Fmt("%.4f", f.value("mae_without", 0.0)), Fmt("%.4f", f.value("mae_with", 0.0))});
-    rows.push_back({"all", "", Fmt("%+.4f", cv.value("bias_without", 0.0)), Fmt("%+.4f", cv.value("bias_with", 0.0)),
-                    Fmt("%.4f", cv.value("mae_without", 0.0)), Fmt("%.4f", cv.value("mae_with", 0.0))});
+      rows.push_back({std::to_string(++k), NumberCell(f, "test_distances", "%.0f"),
+                      NumberCell(f, "bias_without", "%+.4f"), NumberCell(f, "bias_with", "%+.4f"),
+                      NumberCell(f, "mae_without", "%.4f"), NumberCell(f, "mae_with", "%.4f"),
+                      f.value("note", std::string())});
+    rows.push_back({"all", "", NumberCell(cv, "bias_without", "%+.4f"), NumberCell(cv, "bias_with", "%+.4f"),
+                    NumberCell(cv, "mae_without", "%.4f"), NumberCell(cv, "mae_with", "%.4f"), ""});
     doc->Paragraph("Neighbour-distance errors of held-out pairs (triangulated neighbouring corners against the "
                    "target's spacing, " + unit + "), without and with the metric depth step:");
-    doc->Table({"fold", "distances", "bias without", "bias with", "MAE without", "MAE with"}, rows);
+    doc->Table({"fold", "distances", "bias without", "bias with", "MAE without", "MAE with", "note"}, rows);
   }
 
   doc->Section("pairs", "Pairs: reprojection, epipolar and rigid-fit errors");
@@ -234,12 +355,12 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   int k = 0;
   for (const auto& p : pairs) {
     const bool used = p.value("used", true);
-    d << k++ << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " "
-      << p.value("left_rms_px", 0.0) << " " << p.value("right_rms_px", 0.0) << " " << p.value("epipolar_rms_px", 0.0)
-      << " " << p.value("rigid_rms_px", 0.0) << " " << (used ? 1 : 0) << "\n";
+    d << k++ << " " << DataLabel(BaseName(p.at("left").get<std::string>())) << " " << DataNumber(p, "left_rms_px")
+      << " " << DataNumber(p, "right_rms_px") << " " << DataNumber(p, "epipolar_rms_px") << " "
+      << DataNumber(p, "rigid_rms_px") << " " << (used ? 1 : 0) << "\n";
     rows.push_back({Shorten(p.at("left").get<std::string>(), lf), Shorten(p.at("right").get<std::string>(), rf), used ? "yes" : "no",
-                    Fmt("%.4f", p.value("left_rms_px", 0.0)), Fmt("%.4f", p.value("right_rms_px", 0.0)),
-                    Fmt("%.4f", p.value("epipolar_rms_px", 0.0)), Fmt("%.4f", p.value("rigid_rms_px", 0.0)),
+                    NumberCell(p, "left_rms_px", "%.4f"), NumberCell(p, "right_rms_px", "%.4f"),
+                    NumberCell(p, "epipolar_rms_px", "%.4f"), NumberCell(p, "rigid_rms_px", "%.4f"),
                     p.value("right_renumbered", false) ? "yes" : "", p.value("reason", std::string())});
     marked.push_back(!used);
   }
@@ -268,6 +389,7 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     doc->Table({"image"}, u);
   }
 
+  NeighbourSection(doc, j, o);
   if (!j.contains("report_cameras")) {
     doc->Note("The result holds no per-camera data (written by an older flexvi).");
     return;
@@ -277,8 +399,8 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     json cam = j["report_cameras"].at(side);
     CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o);
   }
-  doc->Note("Per camera, the residuals are those of one rigid board pose a pair fitted under the final rig "
-            "(without the bow, with the corners the solver rejected), so they differ a little from the solver's.");
+  doc->Note("Per camera, the residuals are the joint solve's: each pair's board pose (shared by both cameras "
+            "through the rig) and the bow; the corners it rejected are listed per camera.");
 }
 
 }  // namespace report_internal
