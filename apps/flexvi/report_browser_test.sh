@@ -94,9 +94,13 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
     --cache "$T/cache" --report "$T/real-camera.html" >/dev/null 2>&1 || bad "real calibrate camera failed"
   check real-camera "$T/real-camera.html" $CAMERA_IDS
   "$FLEXVI" calibrate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --pattern chessboard:9x7:20 \
-    -o "$T/real_stereo.yaml" --cache "$T/cache" --std-dev-method covariance --report "$T/real-stereo.html" \
+    -o "$T/real_stereo.yaml" --cache "$T/cache" --report "$T/real-stereo.html" \
     >/dev/null 2>&1 || bad "real calibrate stereo failed"
-  check real-stereo "$T/real-stereo.html" summary rig pairs rectified left-views left-residuals right-coverage right-poses
+  check real-stereo "$T/real-stereo.html" summary rig pairs neighbours rectified \
+    $(for s in left right; do for id in $CAMERA_IDS; do [ "$id" = summary ] || echo "$s-$id"; done; done)
+  # Both cameras' uncertainty maps were computed (from the bootstrap's resamples).
+  if [ "$(grep -c 'least std dev (px)' "$T/real-stereo.html")" -eq 2 ] && ! grep -q 'was not computed' "$T/real-stereo.html"; then ok
+  else bad "real-stereo: an uncertainty map per camera"; fi
   "$FLEXVI" compare stereo "$T/real_stereo.yaml" "$T/real_stereo.yaml" --report "$T/real-compare-stereo.html" \
     >/dev/null || bad "compare stereo failed"
   check real-compare-stereo "$T/real-compare-stereo.html" summary rectification left-difference-map

@@ -191,8 +191,8 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   doc->Paragraph("Method " + j.value("method", std::string("?")) + ", " + j.value("setup", std::string("?")) +
                  ", movement pairs: " + j.value("pairs", std::string("?")) + ". Var_sum (the spread of " +
                  j.value("precision_of", std::string("the fixed frame")) + " over the poses) " +
-                 Fmt("%.5g", j.value("translation_variance_sum", 0.0)) + " " + unit + "^2; rotation spread " +
-                 Fmt("%.4f", j.value("rotation_spread_deg", 0.0)) + " deg.");
+                 NumberCell(j, "translation_variance_sum", "%.5g") + " " + unit + "^2; rotation spread " +
+                 NumberCell(j, "rotation_spread_deg", "%.4f") + " deg.");
   for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
   for (const auto& n : j.value("notes", json::array())) doc->Note(n.get<std::string>());
   doc->Section("result", "The result");
@@ -225,7 +225,7 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   int k = 0;
   for (const auto& m : j.value("movements", json::array())) {
     d << k++ << " " << m.at("translation").get<double>() << " " << m.at("rotation_deg").get<double>() << "\n";
-    mrows.push_back({std::to_string(m.value("i", 0)) + " -> " + std::to_string(m.value("j", 0)),
+    mrows.push_back({NumberCell(m, "i", "%.0f") + " -> " + NumberCell(m, "j", "%.0f"),
                      Fmt("%.4f", m.at("translation").get<double>()), Fmt("%.4f", m.at("rotation_deg").get<double>())});
   }
   std::ostringstream g;
@@ -286,16 +286,16 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
 
 void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   doc->Section("summary", "Summary");
-  doc->Paragraph(std::to_string(j.value("runs_kept", 0)) + " of " + std::to_string(j.value("runs", 0)) +
-                 " subset calibrations of " + std::to_string(j.value("subset_size", 0)) + " images (of " +
-                 std::to_string(j.value("views", 0)) + ") kept; model " + j.value("model", std::string()) + ".");
+  doc->Paragraph(NumberCell(j, "runs_kept", "%.0f") + " of " + NumberCell(j, "runs", "%.0f") +
+                 " subset calibrations of " + NumberCell(j, "subset_size", "%.0f") + " images (of " +
+                 NumberCell(j, "views", "%.0f") + ") kept; model " + j.value("model", std::string()) + ".");
   const json& params = j.at("parameters");
   const json all = j.value("all_images", json::object());
   std::vector<std::vector<std::string>> rows;
   for (const auto& [name, p] : params.items()) {
-    rows.push_back({name, Fmt("%.6f", p.value("mean", 0.0)), Fmt("%.6f", p.value("std", 0.0)),
+    rows.push_back({name, NumberCell(p, "mean", "%.6f"), NumberCell(p, "std", "%.6f"),
                     p.contains("std_dev_of_mean") ? Fmt("%.6f", p["std_dev_of_mean"].get<double>()) : "",
-                    all.contains(name) && all[name].is_object() ? Fmt("%.6f", all[name].value("value", 0.0))
+                    all.contains(name) && all[name].is_object() ? NumberCell(all[name], "value", "%.6f")
                     : all.contains(name) && all[name].is_number() ? Fmt("%.6f", all[name].get<double>()) : "",
                     all.contains(name) && all[name].is_object() ? Cell(all[name].value("std_dev", json())) : ""});
   }
@@ -318,8 +318,9 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
     std::ostringstream d;
     d.precision(12);
     for (int b = 0; b < bins; ++b) d << lo + (b + 0.5) * width << " " << counts[b] << "\n";
-    const double mean = params.contains(name) ? params[name].value("mean", 0.0) : 0;
-    const double sd = params.contains(name) ? params[name].value("std", 0.0) : 0;
+    // The fitted normal needs the subsets' mean and std (a summary without them is refused).
+    const double mean = params.at(name).at("mean").get<double>();
+    const double sd = params.at(name).at("std").get<double>();
     std::ostringstream g;
     g.precision(12);
     g << "set style fill solid 0.5 border -1\nset boxwidth " << width << "\nset grid ytics\nset ylabel 'runs'\n"
@@ -346,8 +347,8 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
   if (j.contains("spread_vs_size")) {
     std::ostringstream d;
     for (const auto& r : j["spread_vs_size"])
-      d << r.at("size").get<int>() << " " << r.value("fx_std", 0.0) << " " << r.value("fy_std", 0.0) << " "
-        << r.value("cx_std", 0.0) << " " << r.value("cy_std", 0.0) << "\n";
+      d << r.at("size").get<int>() << " " << DataNumber(r, "fx_std") << " " << DataNumber(r, "fy_std") << " "
+        << DataNumber(r, "cx_std") << " " << DataNumber(r, "cy_std") << "\n";
     doc->Section("spread-vs-size", "Spread against the subset size");
     AddFigure(doc,
               "set grid\nset logscale y\nset xlabel 'images per subset'\nset ylabel 'std dev (px)'\nplot 's.dat' "
@@ -360,17 +361,17 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
 void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   const std::string unit = j.value("unit", std::string());
   doc->Section("summary", "Summary");
-  doc->Paragraph("Var_sum over all poses " + Fmt("%.5g", j.value("var_sum_before", 0.0)) + " -> " +
-                 Fmt("%.5g", j.value("var_sum_after", 0.0)) + " " + unit + "^2 at the threshold " +
-                 Fmt("%.5g", j.value("optimal_threshold", 0.0)) + " " + unit + " (" +
-                 std::to_string(j.value("movements_kept", 0)) + " movements kept). " +
+  doc->Paragraph("Var_sum over all poses " + NumberCell(j, "var_sum_before", "%.5g") + " -> " +
+                 NumberCell(j, "var_sum_after", "%.5g") + " " + unit + "^2 at the threshold " +
+                 NumberCell(j, "optimal_threshold", "%.5g") + " " + unit + " (" +
+                 NumberCell(j, "movements_kept", "%.0f") + " movements kept). " +
                  j.value("var_sum_definition", std::string()) + ".");
   std::vector<std::vector<std::string>> rows;
   for (const auto& c : j.value("comparison", json::array())) {
     std::string other;
     for (const auto& v : c.value("var_sum_out_of_sample", json::array())) other += (other.empty() ? "" : ", ") + Fmt("%.5g", v.get<double>());
-    rows.push_back({c.value("method", std::string()), std::to_string(c.value("movements_kept", 0)),
-                    Fmt("%.5g", c.value("var_sum_all_poses", 0.0)), other});
+    rows.push_back({c.value("method", std::string()), NumberCell(c, "movements_kept", "%.0f"),
+                    NumberCell(c, "var_sum_all_poses", "%.5g"), other});
   }
   doc->Table({"method", "movements kept", "Var_sum, all poses (" + unit + "^2)", "out of sample"}, rows);
   for (const auto& n : j.value("notes", json::array())) doc->Note(n.get<std::string>());
@@ -384,25 +385,32 @@ void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions
   for (const auto& r : j["sweep"])
     d << r.at("threshold").get<double>() << " " << r.at("var_sum").get<double>() << " " << r.at("variance")[0].get<double>()
       << " " << r.at("variance")[1].get<double>() << " " << r.at("variance")[2].get<double>() << " "
-      << r.value("movements_kept", 0) << "\n";
-  const double t = j.value("optimal_threshold", 0.0);
+      << DataNumber(r, "movements_kept") << "\n";
+  // The chosen threshold and the all-movements line are drawn only when the summary has them.
+  const bool have_t = j.contains("optimal_threshold") && j["optimal_threshold"].is_number();
+  const double t = have_t ? j["optimal_threshold"].get<double>() : 0.0;
   std::ostringstream g;
   g << "set grid\nset xlabel " << GnuplotString("threshold dist_i (" + unit + ")") << "\nset ylabel "
     << GnuplotString("Var_sum (" + unit + "^2)") << "\nset y2label 'movements kept'\nset y2tics\nset ytics nomirror\n"
-    << "set key top right\nset arrow from " << t << ", graph 0 to " << t
-    << ", graph 1 nohead lw 2 dt 2 lc rgb '#c44e52'\n"
-    << "set label 1 " << GnuplotString(Fmt("chosen %.4g", t)) << " at " << t << ", graph 0.95 left offset 0.5,0\n"
-    << "plot 'sweep.dat' using 1:2 with linespoints lw 2 pt 7 lc rgb '#4c72b0' title 'Var_sum', "
-    << j.value("var_sum_before", 0.0) << " with lines dt 2 lc rgb '#333333' title 'all movements', "
-    << "'' using 1:6 axes x1y2 with steps lc rgb '#55a868' title 'movements kept'\n";
+    << "set key top right\n";
+  if (have_t)
+    g << "set arrow from " << t << ", graph 0 to " << t << ", graph 1 nohead lw 2 dt 2 lc rgb '#c44e52'\n"
+      << "set label 1 " << GnuplotString(Fmt("chosen %.4g", t)) << " at " << t << ", graph 0.95 left offset 0.5,0\n";
+  g << "plot 'sweep.dat' using 1:2 with linespoints lw 2 pt 7 lc rgb '#4c72b0' title 'Var_sum', ";
+  if (j.contains("var_sum_before") && j["var_sum_before"].is_number())
+    g << j["var_sum_before"].get<double>() << " with lines dt 2 lc rgb '#333333' title 'all movements', ";
+  g << "'' using 1:6 axes x1y2 with steps lc rgb '#55a868' title 'movements kept'\n";
   AddFigure(doc, g.str(), {{"sweep.dat", d.str()}},
             "Var_sum of T_base_target over every pose against the movement threshold; the chosen threshold "
             "dashed, the movements kept on the right axis",
             o);
   AddFigure(doc,
             "set grid\nset xlabel " + GnuplotString("threshold (" + unit + ")") + "\nset ylabel " +
-                GnuplotString("variance (" + unit + "^2)") + "\nset arrow from " + Fmt("%.12g", t) + ", graph 0 to " +
-                Fmt("%.12g", t) + ", graph 1 nohead lw 2 dt 2 lc rgb '#c44e52'\nplot 'sweep.dat' using 1:3 with "
+                GnuplotString("variance (" + unit + "^2)") + "\n" +
+                (have_t ? "set arrow from " + Fmt("%.12g", t) + ", graph 0 to " + Fmt("%.12g", t) +
+                              ", graph 1 nohead lw 2 dt 2 lc rgb '#c44e52'\n"
+                        : std::string()) +
+                "plot 'sweep.dat' using 1:3 with "
                 "linespoints pt 7 title 'x', '' using 1:4 with linespoints pt 7 title 'y', '' using 1:5 with "
                 "linespoints pt 7 title 'z'\n",
             {{"sweep.dat", d.str()}}, "The components of Var_sum (per axis)", o, 0, 460);
@@ -411,9 +419,9 @@ void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions
 void StereoRepeatabilityReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   const std::string unit = j.value("unit", std::string());
   doc->Section("summary", "Summary");
-  doc->Paragraph(std::to_string(j.value("runs", 0)) + " runs of each kind; repeatable: the best of " +
-                 std::to_string(j.value("subsets", 0)) + " subsets of " + std::to_string(j.value("subset_size", 0)) +
-                 " pairs (of " + std::to_string(j.value("pairs_available", 0)) + ").");
+  doc->Paragraph(NumberCell(j, "runs", "%.0f") + " runs of each kind; repeatable: the best of " +
+                 NumberCell(j, "subsets", "%.0f") + " subsets of " + NumberCell(j, "subset_size", "%.0f") +
+                 " pairs (of " + NumberCell(j, "pairs_available", "%.0f") + ").");
   doc->Section("f-variance", "Variance of F, relative to each element's size");
   const auto vr = j.at("F_variance").at("repeatable").get<std::vector<double>>();
   const auto vp = j.at("F_variance").at("plain").get<std::vector<double>>();

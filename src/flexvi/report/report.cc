@@ -286,6 +286,8 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
   }
   const std::string unit = cam.value("unit", std::string());
   const int w = camera.width(), h = camera.height();
+  const std::string method = pu.at("method").get<std::string>();
+  const std::string method_name = method.substr(0, method.find(':'));  // "bootstrap over views"
   std::vector<std::vector<std::string>> rows;
   for (const auto& m : pu.at("maps")) {
     const bool inf = m.at("at_infinity").get<bool>();
@@ -325,7 +327,8 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
        << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
     AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
               "Worst-direction standard deviation of the projection of " + where + ", " + std::to_string(cols) +
-                  " x " + std::to_string(nrows) + " cells" + (missing ? " (blank: the pixel does not unproject)" : ""),
+                  " x " + std::to_string(nrows) + " cells, by the " + method_name +
+                  (missing ? " (blank: the pixel does not unproject)" : ""),
               o, 0, 480);
     rows.push_back({inf ? "infinity" : Fmt("%.4g", m.at("distance").get<double>()) + " " + unit,
                     m.at("label").get<std::string>(), Fmt("%.4f", lo), Fmt("%.4f", hi),
@@ -335,8 +338,10 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
   doc->Note("How: " + pu.at("method").get<std::string>() + ". As mrcal's show-projection-uncertainty: the camera "
             "frame is known only through the boards, so the point at the given distance along each cell's ray is "
             "carried into every board's frame, back through a perturbed calibration's board poses (their mean) "
-            "and projected through its intrinsics; at infinity only the boards' rotations carry the ray. Checked "
-            "against the spread over independent noise draws of a synthetic set (calib/projection_uncertainty_test.cc).");
+            "and projected through its intrinsics; at infinity only the boards' rotations carry the ray. A camera's "
+            "maps are checked against the spread over independent noise draws of a synthetic set "
+            "(calib/projection_uncertainty_test.cc: the covariance's within 13% in every cell, the bootstrap's "
+            "within 12% on average and 0.72-1.37 by cell); a rig's use the same code on its resamples.");
 }
 
 void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,

@@ -110,7 +110,7 @@ void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<Ste
     if (warp) cams[side]["board_warp"] = {{"value", {r.board_warp.x(), r.board_warp.y()}}};
   (*j)["report_cameras"] = cams;
   // Each used pair's neighbour-distance errors under the final rig (as `check stereo`).
-  json nd = {{"definition", "per used pair, the neighbour-distance errors (docs/conventions.md) under the final rig, "
+  json nd = {{"definition", "Per used pair, the neighbour-distance errors (docs/conventions.md) under the final rig, "
                             "the pair's board pose fitted rigidly to both views (flexvi check stereo); pairs "
                             "that pose fits worse than 1 px RMS are skipped"}};
   if (used.empty()) {
