@@ -529,19 +529,30 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   BootstrapSettings settings = BootstrapSettingsOf(so, n);
   settings.interrupted = o.interrupted;
   // Each resample re-solved from the optimum, its views weighted by how often they were
-  // drawn; its figures: the intrinsics, then the bow.
+  // drawn; its figures: the intrinsics, then the bow. Each resample's camera and poses are
+  // kept too (the projection uncertainty carries them).
   const auto costs = ViewCosts(views, s, o, extent);
   const SharedColumns cols{FreeIntrinsicIndices(o), o.estimate_board_warp ? 2 : 0};
-  const BootstrapRun run = RunBootstrap(n, settings, [&](const std::vector<int>& counts, std::vector<double>* f) {
-    SolverState copy = s;
-    const bool converged = so.resample_solver == ResampleSolverKind::kCeres
-                               ? Solve(views, resample, extent, &copy, counts).converged
-                               : ResampleGaussNewton(costs, cols, counts, resample, &copy);
-    f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
-    f->push_back(copy.warp[0]);
-    f->push_back(copy.warp[1]);
-    return converged;
-  });
+  std::vector<BootstrapResample> kept(settings.samples);
+  const BootstrapRun run =
+      RunBootstrap(n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* f) {
+        SolverState copy = s;
+        const bool converged = so.resample_solver == ResampleSolverKind::kCeres
+                                   ? Solve(views, resample, extent, &copy, counts).converged
+                                   : ResampleGaussNewton(costs, cols, counts, resample, &copy);
+        f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
+        f->push_back(copy.warp[0]);
+        f->push_back(copy.warp[1]);
+        BootstrapResample& k = kept[draw];
+        k.view_counts = counts;
+        k.intrinsics = copy.intrinsics;
+        if (o.fix_aspect_ratio) k.intrinsics[0] = o.aspect_ratio * copy.intrinsics[1];
+        for (const auto& p : copy.poses)
+          k.T_camera_target.push_back(
+              Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5])));
+        return converged;
+      });
+  for (size_t draw : run.solved_draws) result->bootstrap_resamples.push_back(std::move(kept[draw]));
   const std::vector<std::vector<double>>& good = run.figures;
   char method[160];
   std::snprintf(method, sizeof(method), "bootstrap over views (%zu resamples of %d views, seed %llu)", good.size(), n,
@@ -556,6 +567,7 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
     result->intrinsics_covariance.resize(0, 0);
+    result->bootstrap_resamples.clear();
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);

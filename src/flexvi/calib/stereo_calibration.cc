@@ -378,8 +378,11 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   const int n = static_cast<int>(used.size());
   StereoCalibrationOptions resample_options = o;
   resample_options.mono = ResampleOptions(o.mono);
-  const BootstrapRun run =
-      RunBootstrap(n, BootstrapSettingsOf(so, n), [&](const std::vector<int>& counts, std::vector<double>* figures) {
+  // Each resample's cameras, rig and board poses are kept too (the projection uncertainty
+  // carries them).
+  std::vector<StereoBootstrapResample> kept(BootstrapSettingsOf(so, n).samples);
+  const BootstrapRun run = RunBootstrap(
+      n, BootstrapSettingsOf(so, n), [&](size_t draw, const std::vector<int>& counts, std::vector<double>* figures) {
         std::vector<int> resample;
         for (int k = 0; k < n; ++k)
           for (int c = 0; c < counts[k]; ++c) resample.push_back(used[k]);
@@ -394,8 +397,20 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
           }
         }
         *figures = ReportedFigures(copy);
+        StereoBootstrapResample& k = kept[draw];
+        k.pair_counts.assign(pairs.size(), 0);
+        for (int i = 0; i < n; ++i) k.pair_counts[used[i]] = counts[i];
+        k.left = copy.left;
+        k.right = copy.right;
+        if (o.mono.fix_aspect_ratio) {
+          k.left[0] = o.mono.aspect_ratio * copy.left[1];
+          k.right[0] = o.mono.aspect_ratio * copy.right[1];
+        }
+        k.T_right_left = FromRotationVectorTranslation(copy.rig);
+        for (const auto& p : copy.poses) k.T_left_target.push_back(FromRotationVectorTranslation(p));
         return copy.converged;
       });
+  for (size_t draw : run.solved_draws) result->bootstrap_resamples.push_back(std::move(kept[draw]));
   const std::vector<std::vector<double>>& good = run.figures;
   const int unconverged = run.not_converged;
   char method[200];
@@ -411,6 +426,7 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   result->left_std_dev.status = result->right_std_dev.status = base;
   if (good.size() < 10) {
     result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+    result->bootstrap_resamples.clear();
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);
@@ -747,6 +763,7 @@ void FinishStereoResult(StereoSolve* st, const Camera& left, const Camera& right
     auto& rep = result.pairs[v];
     const auto& pair = st->work[v];
     const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : st->rigs.T_left_target[v];
+    result.T_left_target.push_back(tl);
     const Rigid3 tr = rep.used ? result.T_right_left * tl : st->rigs.T_right_target[v];
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;
@@ -754,8 +771,8 @@ void FinishStereoResult(StereoSolve* st, const Camera& left, const Camera& right
       const Eigen::Vector3d p = st->extent.Warped(pair.object_points[i], Eigen::Vector2d(s.warp[0], s.warp[1]));
       const double dl = (result.left.Project(tl * p) - pair.left_points[i]).squaredNorm();
       const double dr = (result.right.Project(tr * p) - pair.right_points[i]).squaredNorm();
-      if (s.active_left[v][i]) { sl += dl; ++nl; }
-      if (s.active_right[v][i]) { sr += dr; ++nr; }
+      if (s.active_left[v][i]) { sl += dl; ++nl; } else if (rep.used) rep.left_rejected.push_back(static_cast<int>(i));
+      if (s.active_right[v][i]) { sr += dr; ++nr; } else if (rep.used) rep.right_rejected.push_back(static_cast<int>(i));
     }
     rep.left_rms_px = std::sqrt(sl / std::max(1, nl));
     rep.right_rms_px = std::sqrt(sr / std::max(1, nr));
@@ -838,6 +855,10 @@ MetricCrossValidationRun CrossValidateMetricStep(const std::vector<StereoPairObs
       with_errors[f] = cw.errors;
       without_errors[f] = co.errors;
       fold.test_distances = static_cast<int>(co.errors.size());
+      for (size_t i = 0; i < co.pairs.size() && i < cw.pairs.size(); ++i)
+        if (co.pairs[i].left_file == cw.pairs[i].left_file && co.pairs[i].right_file == cw.pairs[i].right_file)
+          fold.pairs.push_back({co.pairs[i].left_file, co.pairs[i].right_file, co.pairs[i].mean_error,
+                                cw.pairs[i].mean_error, co.pairs[i].mean_abs_error, cw.pairs[i].mean_abs_error});
       ErrorStats(cw.errors, &fold.bias_with, &fold.mae_with, &fold.rms_with);
       ErrorStats(co.errors, &fold.bias_without, &fold.mae_without, &fold.rms_without);
     } catch (const Error& e) {

@@ -45,7 +45,7 @@ BootstrapRun RunBootstrap(int n, const BootstrapSettings& s, const ResampleSolve
   ParallelFor(counts.size(), s.threads > 0 ? s.threads : DefaultThreadCount(), [&](size_t b) {
     if (s.interrupted && s.interrupted()) return;
     try {
-      converged[b] = solve(counts[b], &figures[b]);
+      converged[b] = solve(b, counts[b], &figures[b]);
     } catch (const Error&) {
       return;  // a resample that cannot be solved: counted below
     }
@@ -62,6 +62,7 @@ BootstrapRun RunBootstrap(int n, const BootstrapSettings& s, const ResampleSolve
       continue;
     }
     run.figures.push_back(std::move(figures[b]));
+    run.solved_draws.push_back(b);
     run.not_converged += !converged[b];
   }
   return run;

@@ -33,12 +33,15 @@ struct BootstrapSettings {
   std::function<bool()> interrupted;
 };
 
-// One resample: `counts` (how many times each item was drawn) to its figures. Returns
+// One resample: its draw index (0 .. samples - 1, for a caller that keeps more than the
+// figures) and `counts` (how many times each item was drawn) to its figures. Returns
 // whether its solve converged; throws flexvi::Error when it cannot be solved (left out).
-using ResampleSolver = std::function<bool(const std::vector<int>& counts, std::vector<double>* figures)>;
+using ResampleSolver =
+    std::function<bool(size_t draw, const std::vector<int>& counts, std::vector<double>* figures)>;
 
 struct BootstrapRun {
   std::vector<std::vector<double>> figures;  // of the resamples that solved, in draw order
+  std::vector<size_t> solved_draws;          // the draw index of each row of `figures`
   int drawn = 0;                             // resamples drawn
   int failed = 0;                            // drawn but not solved (left out)
   int not_converged = 0;                     // solved, but stopped before converging

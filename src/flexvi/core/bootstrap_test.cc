@@ -57,7 +57,7 @@ TEST(BootstrapTest, StdDevOfAMeanIsItsStandardError) {
   for (double v : x) var += (v - mean) * (v - mean) / n;
   BootstrapSettings s;
   s.samples = 4000;
-  const BootstrapRun run = RunBootstrap(n, s, [&](const std::vector<int>& counts, std::vector<double>* f) {
+  const BootstrapRun run = RunBootstrap(n, s, [&](size_t, const std::vector<int>& counts, std::vector<double>* f) {
     double m = 0;
     for (int i = 0; i < n; ++i) m += counts[i] * x[i] / n;
     f->assign(1, m);
@@ -72,7 +72,7 @@ TEST(BootstrapTest, StdDevOfAMeanIsItsStandardError) {
 // Same seed, same figures in the same order, whatever the threads; failures are left out
 // and counted; an interrupt throws.
 TEST(BootstrapTest, DeterministicAndCountsFailures) {
-  auto solve = [](const std::vector<int>& counts, std::vector<double>* f) {
+  auto solve = [](size_t, const std::vector<int>& counts, std::vector<double>* f) {
     double s = 0;
     for (size_t i = 0; i < counts.size(); ++i) s += counts[i] * std::sqrt(1.0 + i);
     if (counts[0] == 0 && counts[1] == 0) throw Error("degenerate");
@@ -87,6 +87,11 @@ TEST(BootstrapTest, DeterministicAndCountsFailures) {
   s.threads = 2;
   const BootstrapRun two = RunBootstrap(6, s, solve);
   EXPECT_EQ(one.figures, two.figures);
+  EXPECT_EQ(one.solved_draws, two.solved_draws);
+  ASSERT_EQ(one.solved_draws.size(), one.figures.size());
+  const auto draws = BootstrapCounts(6, 300, 42, 1);
+  for (size_t r = 0; r < one.figures.size(); ++r)
+    EXPECT_EQ(one.figures[r][1], draws[one.solved_draws[r]][0]);  // each row is its draw's
   EXPECT_EQ(one.drawn, 300);
   // Expected failures: P(neither item 0 nor 1 drawn in 6 draws) = (4/6)^6 = 0.088.
   EXPECT_GT(one.failed, 10);

@@ -159,7 +159,7 @@ HandEyeStdDev BootstrapHandEye(size_t n, const Rigid3& X, const HandEyeOptions& 
   BootstrapSettings settings;
   settings.samples = o.bootstrap_samples;
   settings.seed = o.seed;
-  const BootstrapRun run = RunBootstrap(static_cast<int>(n), settings, [&](const std::vector<int>& counts,
+  const BootstrapRun run = RunBootstrap(static_cast<int>(n), settings, [&](size_t, const std::vector<int>& counts,
                                                                           std::vector<double>* f) {
     std::vector<size_t> idx;
     for (size_t i = 0; i < n; ++i)
