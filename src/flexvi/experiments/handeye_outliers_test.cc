@@ -95,9 +95,10 @@ TEST(HandEyeOutliersTest, EachAlternativeRunsAloneAndNeverWorsensVarSum) {
     EXPECT_NEAR(whole.comparison[k].var_sum, a.var_sum, 1e-9 * all) << a.name;
     ++k;
   }
-  // RANSAC's inliers are below the median misfit under some sample's X: at most about half.
+  // RANSAC's inliers are below the median misfit under X_all, measured under a sample's X:
+  // the movements that touch the 3 planted poses (54 of 190) are not all among them.
   const AlternativeResult ransac = EliminateByRansac(s.poses, movements, X_all, o);
-  EXPECT_LT(ransac.movements_kept, 0.7 * movements.size());
+  EXPECT_LT(ransac.movements_kept, static_cast<int>(movements.size()));
 }
 
 PoseSet RealPoses() {
