@@ -448,8 +448,8 @@ json CommandLineJson(const std::vector<std::string>& args, const std::string& di
 }
 
 // Every field of the job's result is the command line's; the command line has only the
-// report's data besides (AddStereoReportData: report_*; AddHandEyeReportData: report_kind,
-// movement_axes).
+// report's data besides (AddStereoReportData: report_*, neighbour_distances;
+// AddHandEyeReportData: report_kind, movement_axes).
 void ExpectTheCommandLinesResult(const json& job, const json& cli) {
   ASSERT_TRUE(job.is_object() && cli.is_object());
   for (const auto& [key, value] : job.items()) {
@@ -459,7 +459,8 @@ void ExpectTheCommandLinesResult(const json& job, const json& cli) {
   }
   for (const auto& [key, value] : cli.items())
     if (!job.contains(key))
-      EXPECT_TRUE(key.rfind("report", 0) == 0 || key == "movement_axes") << key << " is in the CLI's JSON alone";
+      EXPECT_TRUE(key.rfind("report", 0) == 0 || key == "movement_axes" || key == "neighbour_distances")
+          << key << " is in the CLI's JSON alone";
 }
 
 double AngleDegBetween(const Rigid3& a, const Rigid3& b) { return (a.Inverse() * b).AxisAngle().norm() * 180 / M_PI; }
