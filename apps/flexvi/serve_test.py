@@ -327,7 +327,8 @@ def test_command_line_client_and_a_flooding_client(env):
             assert projected(cli[key], value) == value, key
         assert len(result["views_used"]) == 14 and len(result["camera_matrix"]) == 3
         # What AddCameraReportData adds besides (src/flexvi/report/report.h).
-        assert set(cli) - set(result) <= {"report_kind", "target_extent", "intrinsics_covariance"}, cli.keys()
+        assert set(cli) - set(result) <= {"report_kind", "target_extent", "intrinsics_covariance",
+                                          "projection_uncertainty"}, set(cli) - set(result)
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r
