@@ -380,9 +380,10 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
   resample_options.mono = ResampleOptions(o.mono);
   // Each resample's cameras, rig and board poses are kept too (the projection uncertainty
   // carries them).
-  std::vector<StereoBootstrapResample> kept(BootstrapSettingsOf(so, n).samples);
+  const BootstrapSettings settings = BootstrapSettingsOf(so, n);
+  std::vector<StereoBootstrapResample> kept(settings.samples);
   const BootstrapRun run = RunBootstrap(
-      n, BootstrapSettingsOf(so, n), [&](size_t draw, const std::vector<int>& counts, std::vector<double>* figures) {
+      n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* figures) {
         std::vector<int> resample;
         for (int k = 0; k < n; ++k)
           for (int c = 0; c < counts[k]; ++c) resample.push_back(used[k]);

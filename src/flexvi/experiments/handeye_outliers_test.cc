@@ -9,17 +9,22 @@
 namespace flexvi {
 namespace {
 
-// Planted outlier poses. Var_sum over every pose (the thesis's headline) counts the outlier
-// poses whatever X is, so its minimum need not move X towards the truth (measured here: it
-// moves it away); pose rejection (the option) drops the movements they spoil, names the
-// planted poses, brings X closer to the truth, and places held-out poses better.
-TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
+// 20 poses, 3 of them off by 1 degree and 8 mm.
+SynthHandEyeSet PlantedOutliers() {
   SynthHandEyeOptions so;
   so.num_outliers = 3;
   so.outlier_rotation_deg = 1.0;
   so.outlier_translation = 8.0;
   so.seed = 5;
-  const auto s = MakeSyntheticHandEye(so);
+  return MakeSyntheticHandEye(so);
+}
+
+// Planted outlier poses. Var_sum over every pose (the thesis's headline) counts the outlier
+// poses whatever X is, so its minimum need not move X towards the truth (measured here: it
+// moves it away); pose rejection (the option) drops the movements they spoil, names the
+// planted poses, brings X closer to the truth, and places held-out poses better.
+TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
+  const auto s = PlantedOutliers();
   HandEyeOutlierOptions o;
   o.reject_poses = true;
   const auto r = EliminateHandEyeOutliers(s.poses, o);
@@ -63,12 +68,7 @@ TEST(HandEyeOutliersTest, FindsPlantedOutliers) {
 // movements; RANSAC keeps the largest consensus, whatever its Var_sum (here 23.7 against
 // 23.3 mm^2 for all movements).
 TEST(HandEyeOutliersTest, EachAlternativeRunsAloneAndNeverWorsensVarSum) {
-  SynthHandEyeOptions so;
-  so.num_outliers = 3;
-  so.outlier_rotation_deg = 1.0;
-  so.outlier_translation = 8.0;
-  so.seed = 5;
-  const auto s = MakeSyntheticHandEye(so);
+  const auto s = PlantedOutliers();
   HandEyeOutlierOptions o;
   const HandEyeOptions he = OutlierSweepOptions(o);
   EXPECT_EQ(he.pairs, PairMode::kAll);
