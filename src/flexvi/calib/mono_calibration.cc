@@ -234,9 +234,9 @@ struct SolveOutcome {
   std::string message;
 };
 
-// `weights` (empty: all 1) multiply each view's squared errors; 0 leaves a view out (the
-// bootstrap's counts).
-SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
+// Ceres' solve. `weights` (empty: all 1) multiply each view's squared errors; 0 leaves a
+// view out (the bootstrap's counts).
+SolveOutcome SolveWithCeres(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
                    const BoardExtent& extent, SolverState* s, const std::vector<int>& weights = {}) {
   ceres::Problem::Options po;
   ceres::Problem problem(po);
@@ -378,20 +378,17 @@ std::vector<std::unique_ptr<ceres::CostFunction>> ViewCosts(const std::vector<Vi
 
 // Covariance standard deviations from the Schur complement of J^T J on the shared
 // parameters (free intrinsics, then the bow).
-void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const SolverState& s,
-                             const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
-                             int num_residuals, MonoCalibrationResult* result) {
+// `at_optimum`: each view linearised at the optimum (Linearise, SharedColumns of `o`).
+void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views,
+                             const std::vector<ViewLinearisation>& at_optimum,
+                             const MonoCalibrationOptions& o, double sum_sq, int num_residuals,
+                             MonoCalibrationResult* result) {
   const std::vector<int> free_idx = FreeIntrinsicIndices(o);
   const int nf = static_cast<int>(free_idx.size());
   const int nw = o.estimate_board_warp ? 2 : 0;
   const int ns = nf + nw;
   Eigen::MatrixXd schur = Eigen::MatrixXd::Zero(ns, ns);
-  const SharedColumns cols{free_idx, nw};
-  const auto costs = ViewCosts(views, s, o, extent);
-  for (size_t v = 0; v < views.size(); ++v) {
-    const ViewLinearisation l = Linearise(*costs[v], s, v, cols);
-    schur += l.V - l.W * l.U.ldlt().solve(l.W.transpose());
-  }
+  for (const ViewLinearisation& l : at_optimum) schur += l.V - l.W * l.U.ldlt().solve(l.W.transpose());
   const int num_params = ns + 6 * static_cast<int>(views.size());
   const double sigma2 = sum_sq / std::max(1, num_residuals - num_params);
   std::vector<std::string> names;
@@ -429,80 +426,123 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views, const S
   }
 }
 
-// A bootstrap resample solved from the full data's optimum `s` (updated in place): views
-// weighted by `weights` (how often each was drawn; 0 leaves a view out), the corners kept
-// as they are. Levenberg-Marquardt on the reduced normal equations of ViewLinearisation
-// (the poses eliminated view by view, as Ceres' Schur solver does), starting undamped: from
-// the optimum its steps are Gauss-Newton steps. Stops when a step changes the cost by less
-// than `function_tolerance` (relative), as Ceres' function tolerance does; returns whether
-// it did within `max_iterations`. Same objective and stopping rule as Solve() with the
-// resample options, checked in MonoCalibrationTest.BootstrapResamplesReachTheirOptimum;
-// about 4x fewer instructions an iteration (docs/benchmarks.md).
-bool ResampleGaussNewton(const std::vector<std::unique_ptr<ceres::CostFunction>>& costs, const SharedColumns& cols,
-                         const std::vector<int>& weights, const MonoCalibrationOptions& o, SolverState* s) {
+// Levenberg-Marquardt on the reduced normal equations of ViewLinearisation: the poses are
+// eliminated view by view, as Ceres' Schur solver does, so a step costs one small dense
+// solve on the shared parameters. Views are weighted by `weights` (empty: all 1; 0 leaves a
+// view out: the bootstrap's counts). `at_start` (may be null): each view already
+// linearised at *s. The damping is Ceres': lambda times the normal equations' diagonal,
+// starting at 1 / initial_trust_region_radius and updated by the gain ratio (Nielsen).
+// Stops, converged, when a step changes the cost by less than `function_tolerance`
+// (relative, as Ceres' function tolerance), or when the linear model predicts less than
+// that (at the optimum already). About 4x fewer instructions an iteration than Ceres on
+// these small problems; the same optimum (MonoCalibrationTest.OwnSolverReachesCeresOptimum).
+SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
+                                    const SharedColumns& cols, const std::vector<ViewLinearisation>* at_start,
+                                    const std::vector<int>& weights, const MonoCalibrationOptions& o,
+                                    SolverState* s) {
   const int ns = cols.size(), nf = static_cast<int>(cols.free_idx.size());
   const size_t n = costs.size();
+  auto weight = [&weights](size_t v) { return weights.empty() ? 1 : weights[v]; };
   std::vector<ViewLinearisation> lin(n);
-  auto linearise = [&]() {
-    double cost = 0;
-    for (size_t v = 0; v < n; ++v) {
-      if (weights[v] == 0) continue;
-      lin[v] = Linearise(*costs[v], *s, v, cols);
-      cost += weights[v] * lin[v].sum_sq;
-    }
-    return cost;
-  };
-  double cost = linearise();
-  double lambda = 0;  // damping, relative to the diagonal
+  double cost = 0;
+  for (size_t v = 0; v < n; ++v) {
+    if (weight(v) == 0) continue;
+    lin[v] = at_start ? (*at_start)[v] : Linearise(*costs[v], *s, v, cols);
+    cost += weight(v) * lin[v].sum_sq;
+  }
+  Require(std::isfinite(cost), "the calibration solver failed (the starting point's errors are not finite): "
+                               "check the pattern size and that the images show the target");
+  double lambda = 1.0 / o.initial_trust_region_radius;
+  double nu = 2;
+  SolveOutcome out;
+  out.converged = false;
   std::vector<Eigen::Matrix<double, 6, 6>> u_inv(n);
   std::vector<Eigen::Matrix<double, 6, 1>> dp(n);
+  char message[160];
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     if (o.interrupted && o.interrupted()) throw Error("interrupted");
+    ++out.iterations;
     // The damped reduced system (S + lambda diag) ds = -b, then each view's pose step.
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(ns, ns);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(ns);
     for (size_t v = 0; v < n; ++v) {
-      if (weights[v] == 0) continue;
+      if (weight(v) == 0) continue;
       const ViewLinearisation& l = lin[v];
       Eigen::Matrix<double, 6, 6> u = l.U;
       Eigen::MatrixXd vv = l.V;
-      if (lambda > 0) {
-        u.diagonal() *= 1 + lambda;
-        vv.diagonal() *= 1 + lambda;
-      }
+      u.diagonal() *= 1 + lambda;
+      vv.diagonal() *= 1 + lambda;
       u_inv[v] = u.inverse();
       const Eigen::MatrixXd wu = l.W * u_inv[v];
-      S += weights[v] * (vv - wu * l.W.transpose());
-      b += weights[v] * (l.gs - wu * l.gp);
+      S += weight(v) * (vv - wu * l.W.transpose());
+      b += weight(v) * (l.gs - wu * l.gp);
     }
     // Jacobi scaling: the parameters' scales differ by orders of magnitude (fx, k3).
     const Eigen::VectorXd d = S.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
     const Eigen::MatrixXd scaled = d.asDiagonal() * S * d.asDiagonal();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(scaled);
-    Eigen::VectorXd ds = -(d.asDiagonal() * ldlt.solve(d.asDiagonal() * b));
-    SolverState trial = *s;
+    const Eigen::VectorXd ds = -(d.asDiagonal() * ldlt.solve(d.asDiagonal() * b));
     bool finite = ldlt.info() == Eigen::Success && ds.allFinite();
+    SolverState trial = *s;
     for (int c = 0; c < nf && finite; ++c) trial.intrinsics[cols.free_idx[c]] += ds[c];
     for (int c = 0; c < cols.nw && finite; ++c) trial.warp[c] += ds[nf + c];
-    double trial_cost = 0;
+    // The linear model's decrease, -(2 step' g + step' H step), with H = J' J undamped.
+    double predicted = 0, trial_cost = 0;
     for (size_t v = 0; v < n && finite; ++v) {
-      if (weights[v] == 0) continue;
-      dp[v] = -u_inv[v] * (lin[v].gp + lin[v].W.transpose() * ds);
+      if (weight(v) == 0) continue;
+      const ViewLinearisation& l = lin[v];
+      dp[v] = -u_inv[v] * (l.gp + l.W.transpose() * ds);
+      const Eigen::VectorXd w_dp = l.W * dp[v];
+      const double step_g = ds.dot(l.gs) + dp[v].dot(l.gp);
+      const double step_h_step = dp[v].dot(l.U * dp[v]) + 2 * ds.dot(w_dp) + ds.dot(l.V * ds);
+      predicted -= weight(v) * (2 * step_g + step_h_step);
       for (int k = 0; k < 6; ++k) trial.poses[v][k] += dp[v][k];
-      trial_cost += weights[v] * ViewSumSq(*costs[v], trial, v);
+      trial_cost += weight(v) * ViewSumSq(*costs[v], trial, v);
     }
     if (!finite || !std::isfinite(trial_cost) || trial_cost >= cost) {
-      lambda = lambda == 0 ? 1e-4 : lambda * 10;  // reject: damp more, same linearisation
-      Require(lambda < 1e12, "a bootstrap resample did not converge (no step lowers its cost)");
+      if (finite && predicted <= o.function_tolerance * cost) {  // nothing left to gain
+        std::snprintf(message, sizeof(message), "converged: the model predicts a relative decrease of %.2g < %.2g",
+                      predicted / cost, o.function_tolerance);
+        out.converged = true;
+        out.message = message;
+        return out;
+      }
+      lambda *= nu;
+      nu *= 2;
+      Require(lambda < 1e16, "the calibration solver failed (no step lowers the cost): check the pattern "
+                             "size and that the images show the target");
       continue;
     }
     const double change = (cost - trial_cost) / cost;
+    const double rho = predicted > 0 ? (cost - trial_cost) / predicted : 1;
+    lambda *= std::max(1.0 / 3, 1 - std::pow(2 * rho - 1, 3));
+    nu = 2;
     *s = trial;
-    lambda = lambda < 1e-6 ? 0 : lambda / 10;
-    if (change < o.function_tolerance) return true;
-    cost = linearise();
+    if (change < o.function_tolerance) {
+      std::snprintf(message, sizeof(message), "converged: relative cost change %.2g < %.2g", change,
+                    o.function_tolerance);
+      out.converged = true;
+      out.message = message;
+      return out;
+    }
+    cost = 0;
+    for (size_t v = 0; v < n; ++v) {
+      if (weight(v) == 0) continue;
+      lin[v] = Linearise(*costs[v], *s, v, cols);
+      cost += weight(v) * lin[v].sum_sq;
+    }
   }
-  return false;
+  out.message = "stopped after " + std::to_string(o.max_iterations) + " iterations (max_iterations)";
+  return out;
+}
+
+// One solve from *s, by the solver the options name.
+SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
+                   const BoardExtent& extent, SolverState* s, const std::vector<int>& weights = {}) {
+  if (o.solver == MonoSolverKind::kCeres) return SolveWithCeres(views, o, extent, s, weights);
+  const auto costs = ViewCosts(views, *s, o, extent);
+  const SharedColumns cols{FreeIntrinsicIndices(o), o.estimate_board_warp ? 2 : 0};
+  return SolveOnNormalEquations(costs, cols, nullptr, weights, o, s);
 }
 
 // Both standard deviations: the covariance's, and (when asked) the bootstrap's over views,
@@ -516,7 +556,13 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
     result->std_dev_covariance_status[i] = StdDevStatus::kFixed;
   }
   if (o.fix_aspect_ratio && !o.fix_focal_length) result->std_dev_status[0] = result->std_dev_covariance_status[0] = StdDevStatus::kNotComputed;
-  ComputeCovarianceStdDev(views, s, o, extent, sum_sq, num_residuals, result);
+  // Every view linearised once at the optimum: the covariance and each resample's first
+  // step use the same blocks.
+  const auto costs = ViewCosts(views, s, o, extent);
+  const SharedColumns cols{FreeIntrinsicIndices(o), o.estimate_board_warp ? 2 : 0};
+  std::vector<ViewLinearisation> at_optimum(views.size());
+  for (size_t v = 0; v < views.size(); ++v) at_optimum[v] = Linearise(*costs[v], s, v, cols);
+  ComputeCovarianceStdDev(views, at_optimum, o, sum_sq, num_residuals, result);
   if (so.method == StdDevMethod::kCovariance) {
     result->std_dev = result->std_dev_covariance;
     result->std_dev_status = result->std_dev_covariance_status;
@@ -531,15 +577,13 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   // Each resample re-solved from the optimum, its views weighted by how often they were
   // drawn; its figures: the intrinsics, then the bow. Each resample's camera and poses are
   // kept too (the projection uncertainty carries them).
-  const auto costs = ViewCosts(views, s, o, extent);
-  const SharedColumns cols{FreeIntrinsicIndices(o), o.estimate_board_warp ? 2 : 0};
   std::vector<BootstrapResample> kept(settings.samples);
   const BootstrapRun run =
       RunBootstrap(n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* f) {
         SolverState copy = s;
         const bool converged = so.resample_solver == ResampleSolverKind::kCeres
-                                   ? Solve(views, resample, extent, &copy, counts).converged
-                                   : ResampleGaussNewton(costs, cols, counts, resample, &copy);
+                                   ? SolveWithCeres(views, resample, extent, &copy, counts).converged
+                                   : SolveOnNormalEquations(costs, cols, &at_optimum, counts, resample, &copy).converged;
         f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
         f->push_back(copy.warp[0]);
         f->push_back(copy.warp[1]);

@@ -93,6 +93,17 @@ struct IntrinsicsStdDev {
   std::array<StdDevStatus, kNumIntrinsics> status{};
 };
 
+// How a camera calibration's solves run (from the closed form, and after each round of
+// corner rejection). Both minimise the same objective to the same tolerances.
+enum class MonoSolverKind {
+  // Levenberg-Marquardt on the reduced normal equations (the poses eliminated view by view,
+  // Ceres' damping rule), as the bootstrap resamples: 2-4x fewer instructions than Ceres on
+  // these problems (docs/benchmarks.md). The default.
+  kNormalEquations,
+  // Ceres' DENSE_SCHUR Levenberg-Marquardt: the reference.
+  kCeres,
+};
+
 struct MonoCalibrationOptions {
   DistortionModel model = DistortionModel::kOpenCV5;  // kRational8 adds k4..k6
   bool fix_principal_point = false;  // keep cx, cy at the initial image centre
@@ -109,6 +120,7 @@ struct MonoCalibrationOptions {
   // Diagnostics: a view is flagged when its RMS exceeds this multiple of the median's.
   double flag_view_factor = 3.0;
   int max_iterations = 100;          // Levenberg-Marquardt iterations a solve
+  MonoSolverKind solver = MonoSolverKind::kNormalEquations;
   // Ceres' initial trust region radius (its default) for the solves from the closed form;
   // bootstrap resamples take std_dev_options.resample_trust_region_radius.
   double initial_trust_region_radius = 1e4;

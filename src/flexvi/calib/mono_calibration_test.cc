@@ -176,6 +176,65 @@ TEST(MonoCalibrationTest, BootstrapResamplesReachTheirOptimum) {
               worst_fast, worst_before);
 }
 
+// Our Levenberg-Marquardt (the default) and Ceres' reach the same optimum: every free
+// parameter within a thousandth of its standard deviation, the same RMS, the same corners
+// rejected. `views` under `o`.
+void ExpectSolversAgree(const std::vector<ViewObservations>& views, int w, int h, MonoCalibrationOptions o,
+                        const std::string& label) {
+  o.std_dev_options.method = StdDevMethod::kCovariance;
+  o.solver = MonoSolverKind::kNormalEquations;
+  const MonoCalibrationResult ours = CalibrateCamera(views, w, h, o);
+  o.solver = MonoSolverKind::kCeres;
+  const MonoCalibrationResult ceres = CalibrateCamera(views, w, h, o);
+  EXPECT_TRUE(ours.converged) << label << ": " << ours.solver_message;
+  EXPECT_NEAR(ours.rms_px, ceres.rms_px, 1e-6 * ceres.rms_px) << label;
+  EXPECT_EQ(ours.rejected_points.size(), ceres.rejected_points.size()) << label;
+  for (int i = 0; i < kNumIntrinsics; ++i) {
+    // Where the views do not determine a parameter (the rational model's k1..k6 here, and
+    // then no std dev is computed) the optimum is a valley: the RMS above is the comparison.
+    if (ceres.std_dev_covariance_status[i] == StdDevStatus::kUndetermined ||
+        ceres.std_dev_covariance_status[i] == StdDevStatus::kNotComputed)
+      continue;
+    if (ceres.std_dev_covariance_status[i] == StdDevStatus::kFixed) {
+      EXPECT_NEAR(ours.camera.params()[i], ceres.camera.params()[i], 1e-9 * (1 + std::abs(ceres.camera.params()[i])))
+          << label << " " << IntrinsicNames()[i];
+      continue;
+    }
+    EXPECT_LT(std::abs(ours.camera.params()[i] - ceres.camera.params()[i]), 1e-3 * ceres.std_dev_covariance[i])
+        << label << " " << IntrinsicNames()[i];
+  }
+  if (o.estimate_board_warp && ceres.board_warp_std_covariance.minCoeff() > 0)
+    for (int c = 0; c < 2; ++c)
+      EXPECT_LT(std::abs(ours.board_warp[c] - ceres.board_warp[c]), 1e-3 * ceres.board_warp_std_covariance[c]) << label;
+}
+
+TEST(MonoCalibrationTest, OwnSolverReachesCeresOptimum) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 30, 0.3, 11);
+  ExpectSolversAgree(views, truth.width(), truth.height(), {}, "default");
+  ExpectSolversAgree(views, truth.width(), truth.height(), MonoCalibrationOptions::OpenCVCompatible(), "opencv");
+  MonoCalibrationOptions o = MonoCalibrationOptions::OpenCVCompatible();
+  o.fix_aspect_ratio = true;
+  o.zero_tangential = true;
+  ExpectSolversAgree(views, truth.width(), truth.height(), o, "aspect, no tangential");
+  o = {};
+  o.model = DistortionModel::kRational8;
+  ExpectSolversAgree(views, truth.width(), truth.height(), o, "rational");
+  // The true-intrinsics experiment's subsets: 12 views, from the closed form.
+  o = MonoCalibrationOptions::OpenCVCompatible();
+  o.function_tolerance = 1e-9;
+  for (int k = 0; k < 10; ++k) {
+    const auto subset = SyntheticViews(truth, 12, 0.3, 100 + k);
+    ExpectSolversAgree(subset, truth.width(), truth.height(), o, "12 views, seed " + std::to_string(100 + k));
+  }
+  // Noise-free: the cost falls to rounding; the solve must still stop, converged, at the truth.
+  MonoCalibrationOptions exact = MonoCalibrationOptions::OpenCVCompatible();
+  exact.compute_std_dev = false;
+  const MonoCalibrationResult r = CalibrateCamera(SyntheticViews(truth, 10, 0.0, 3), truth.width(), truth.height(), exact);
+  EXPECT_TRUE(r.converged) << r.solver_message;
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.camera.params()[i], truth.params()[i], 1e-6) << IntrinsicNames()[i];
+}
+
 TEST(MonoCalibrationTest, RejectsPlantedOutliersAndStaysAccurate) {
   const Camera truth = ExampleCamera();
   auto views = SyntheticViews(truth, 20, 0.2, 3);
@@ -238,6 +297,9 @@ TEST(MonoCalibrationRealTest, MatchesOpenCVOnRealImages) {
   ASSERT_GE(views.size(), 20u);
   ExpectSameAsOpenCV(views, detections[0].width, detections[0].height,
                      MonoCalibrationOptions::OpenCVCompatible(), "real");
+  ExpectSolversAgree(views, detections[0].width, detections[0].height, {}, "real, default");
+  ExpectSolversAgree(views, detections[0].width, detections[0].height, MonoCalibrationOptions::OpenCVCompatible(),
+                     "real, opencv");
   // A physical fact: the board's bow is a fraction of a millimetre, not more.
   const auto r = CalibrateCamera(views, detections[0].width, detections[0].height, {});
   EXPECT_LT(r.board_warp.norm(), 1.5);
