@@ -10,6 +10,7 @@
 #include "flexvi/calib/board_extent.h"
 #include "flexvi/calib/reprojection_cost.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/parallel.h"
 
 namespace flexvi {
 
@@ -77,7 +78,10 @@ ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThrough
   m.cols = cols;
   m.rows = rows;
   m.std_dev_px.assign(cols * rows, NAN);
-  for (int r = 0; r < rows; ++r)
+  // Rows in parallel: each cell carries its point through every resample (10% of a
+  // camera calibration's instructions, serial before).
+  ParallelFor(rows, DefaultThreadCount(), [&](size_t row) {
+    const int r = static_cast<int>(row);
     for (int c = 0; c < cols; ++c) {
       Eigen::Vector3d p;
       if (!CellPoint(base.camera, c, r, cols, rows, distance, at_infinity, &p)) continue;
@@ -93,6 +97,7 @@ ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThrough
       cov /= static_cast<double>(q.size() - 1);
       if (cov.allFinite()) m.std_dev_px[r * cols + c] = WorstStdDev(cov);
     }
+  });
   return m;
 }
 

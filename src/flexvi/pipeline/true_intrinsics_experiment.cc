@@ -1,5 +1,6 @@
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 
+#include <future>
 #include <sstream>
 
 #include "flexvi/core/error.h"
@@ -65,17 +66,26 @@ TrueIntrinsicsExperiment RunTrueIntrinsicsExperiment(const Pattern& pattern, con
     if (!progress) return nullptr;
     return [progress, name](size_t done, size_t total) { progress(name, done, total); };
   };
-  e.result = EstimateTrueIntrinsics(views, width, height, o, stage("subset calibrations"));
-  // The single calibration on all images, with its analytic uncertainty, for comparison.
-  MonoCalibrationOptions all_options = o.calibration;
-  all_options.compute_std_dev = true;
-  // The bootstrap's std devs, as calibrate camera's: the covariance's are 2-5x too small on
-  // real images (docs/uncertainty.md). They cost about 5 CPU seconds on 120 views.
-  all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
-  e.all_images = CalibrateCamera(views, width, height, all_options);
-  // The model decides the numbers: on boards that bow, the flat model's focal length and
-  // principal point sit tens of pixels from the default model's.
-  if (!choices.full_model) e.default_all = CalibrateCamera(views, width, height, MonoCalibrationOptions());
+  // The single calibrations on all images, for comparison, run beside the subsets: their
+  // solves are serial, and the subsets keep the other core busy meanwhile.
+  auto whole_set = std::async(std::launch::async, [&] {
+    // With its bootstrap std devs, as calibrate camera's: the covariance's are 2-5x too
+    // small on real images (docs/uncertainty.md). They cost about 5 CPU seconds on 120 views.
+    MonoCalibrationOptions all_options = o.calibration;
+    all_options.compute_std_dev = true;
+    all_options.function_tolerance = MonoCalibrationOptions().function_tolerance;
+    e.all_images = CalibrateCamera(views, width, height, all_options);
+    // The model decides the numbers: on boards that bow, the flat model's focal length and
+    // principal point sit tens of pixels from the default model's.
+    if (!choices.full_model) e.default_all = CalibrateCamera(views, width, height, MonoCalibrationOptions());
+  });
+  try {
+    e.result = EstimateTrueIntrinsics(views, width, height, o, stage("subset calibrations"));
+  } catch (...) {
+    whole_set.wait();  // it reads `views` and writes `e`
+    throw;
+  }
+  whole_set.get();
   for (int n : choices.sizes) {
     TrueIntrinsicsOptions on = o;
     on.subset_size = n;
