@@ -1,7 +1,7 @@
 #include "flexvi/target/detect.h"
 #include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
-#include "flexvi/target/symmetric_corner.h"
+#include "flexvi/target/detect_stages.h"
 
 #include <algorithm>
 #include <atomic>
@@ -80,41 +80,6 @@ void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* poi
 
 namespace {
 
-// OpenCV's search, gated by a search at a reduced scale (DetectorOptions::max_search_side_px).
-bool FindChessboard(const cv::Mat& grey, const cv::Size& size, const DetectorOptions& options,
-                    std::vector<cv::Point2f>* corners) {
-  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
-  const int side = std::max(grey.cols, grey.rows);
-  if (options.max_search_side_px == 0 || side <= options.max_search_side_px)
-    return cv::findChessboardCorners(grey, size, *corners, flags);
-  // Corners found at 1 / scale of the image size, in full-image pixels (pixel centres:
-  // x_full = (x_small + 0.5) * scale - 0.5).
-  const auto to_full = [](std::vector<cv::Point2f>* c, double scale) {
-    for (auto& p : *c)
-      p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
-  };
-  if (!options.search_full_resolution) {
-    // An integer reduction (pixel blocks averaged: cv::resize's fast path, 0.3 ms) to at
-    // most max_search_side_px; cornerSubPix then starts from these corners.
-    const int factor = (side + options.max_search_side_px - 1) / options.max_search_side_px;
-    cv::Mat small;
-    cv::resize(grey, small, cv::Size(), 1.0 / factor, 1.0 / factor, cv::INTER_AREA);
-    if (cv::findChessboardCorners(small, size, *corners, flags)) {
-      to_full(corners, factor);
-      return true;
-    }
-  }
-  // The search at max_search_side_px exactly, then at full size where that found the board.
-  const double scale = static_cast<double>(options.max_search_side_px) / side;
-  cv::Mat small;
-  cv::resize(grey, small, cv::Size(), scale, scale, cv::INTER_AREA);
-  std::vector<cv::Point2f> coarse;
-  if (!cv::findChessboardCorners(small, size, coarse, flags)) return false;
-  to_full(&coarse, 1.0 / scale);
-  if (!cv::findChessboardCorners(grey, size, *corners, flags)) *corners = coarse;
-  return true;
-}
-
 // Makes OpenCV's own parallel loops serial while it lives (when `on`); restores them.
 class SerialOpenCV {
  public:
@@ -128,55 +93,6 @@ class SerialOpenCV {
  private:
   int saved_;
 };
-
-// cornerSubPix (on a smoothed copy), then the point-symmetry refinement.
-void RefineChessboardCorners(const cv::Mat& grey, const cv::Size& size, const DetectorOptions& options,
-                             std::vector<cv::Point2f>* corners_io) {
-  auto& corners = *corners_io;
-  const int w = options.subpix_half_window;
-  cv::Mat refine_on = grey;
-  if (options.subpix_blur_sigma_px > 0) {
-    // Smoothed only where the refinements read: the corners' bounding box with a margin
-    // wider than either window. Isolated, for OpenCV's bit-exact 8-bit smoothing (a
-    // submatrix gets another implementation, whose rounding differs by a grey level in
-    // places): more than the kernel's radius inside the box, the pixels are the whole
-    // image's smoothing.
-    float x0 = corners[0].x, y0 = corners[0].y, x1 = x0, y1 = y0;
-    for (const auto& c : corners) {
-      x0 = std::min(x0, c.x); x1 = std::max(x1, c.x);
-      y0 = std::min(y0, c.y); y1 = std::max(y1, c.y);
-    }
-    const int margin = std::max(w, options.symmetric_max_half_window) + 16;
-    const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(x0) - margin, static_cast<int>(y0) - margin),
-                                  cv::Point(static_cast<int>(x1) + margin + 1, static_cast<int>(y1) + margin + 1)) &
-                         cv::Rect(0, 0, grey.cols, grey.rows);
-    refine_on = grey.clone();
-    cv::Mat out = refine_on(box);
-    cv::GaussianBlur(grey(box), out, cv::Size(), options.subpix_blur_sigma_px, 0,
-                     cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
-  }
-  const cv::TermCriteria stop(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, options.subpix_max_iterations,
-                              options.subpix_epsilon_px);
-  cv::cornerSubPix(refine_on, corners, cv::Size(w, w), cv::Size(-1, -1), stop);
-  if (!options.symmetric_refinement) return;
-  // Each corner's window from its nearest grid neighbour, so that it stays near the four
-  // squares around the corner on small, far or slanted boards.
-  const SymmetricCornerRefiner refiner(refine_on, {});
-  const std::vector<cv::Point2f> start = corners;
-  for (int r = 0; r < size.height; ++r)
-    for (int c = 0; c < size.width; ++c) {
-      const int i = r * size.width + c;
-      double nearest = 1e9;
-      for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-        const int cc = c + dc, rr = r + dr;
-        if (cc < 0 || rr < 0 || cc >= size.width || rr >= size.height) continue;
-        nearest = std::min(nearest, cv::norm(start[i] - start[rr * size.width + cc]));
-      }
-      const int half = std::min(options.symmetric_max_half_window,
-                                static_cast<int>(options.symmetric_window_fraction * nearest));
-      refiner.Refine(&corners[i], half);
-    }
-}
 
 }  // namespace
 
@@ -207,9 +123,6 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
   if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
   if (pattern.kind == PatternKind::kAprilGrid) return DetectAprilGrid(grey, pattern, options);
-  Detection d;
-  d.width = grey.cols;
-  d.height = grey.rows;
   const cv::Size size(pattern.columns, pattern.rows);
   std::vector<cv::Point2f> corners;
   bool found = false;
@@ -219,8 +132,8 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
         found = cv::findChessboardCornersSB(grey, size, corners,
                                             cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
       } else {
-        found = FindChessboard(grey, size, options, &corners);
-        if (found) RefineChessboardCorners(grey, size, options, &corners);
+        found = detect_stages::FindChessboard(grey, size, options, &corners);
+        if (found) detect_stages::RefineChessboardCorners(grey, size, options, &corners);
       }
       break;
     case PatternKind::kCirclesSymmetric:
@@ -233,15 +146,7 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
     case PatternKind::kAprilGrid:
       break;  // DetectCharuco, DetectAprilGrid above
   }
-  if (!found || static_cast<int>(corners.size()) != pattern.NumPoints()) {
-    d.reason = "target " + pattern.KindName() + " " + std::to_string(pattern.columns) + "x" +
-               std::to_string(pattern.rows) + " not found";
-    return d;
-  }
-  d.found = true;
-  for (const auto& c : corners) d.points.emplace_back(c.x, c.y);
-  CanonicaliseOrder(pattern, &d.points);
-  return d;
+  return detect_stages::FinishDetection(pattern, grey.size(), found, corners);
 }
 
 namespace {
