@@ -9,11 +9,10 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <opencv2/calib3d.hpp>
 
 #include "flexvi/calib/corner_outliers.h"
+#include "flexvi/calib/mono_stages.h"
 #include "flexvi/calib/reprojection_cost.h"
-#include "flexvi/calib/target_pose.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
 
@@ -195,12 +194,7 @@ BootstrapSettings BootstrapSettingsOf(const StdDevOptions& so, int n) {
 
 namespace {
 
-struct SolverState {
-  std::array<double, kNumIntrinsics> intrinsics{};
-  std::vector<std::array<double, 6>> poses;
-  std::array<double, 2> warp{0, 0};
-  std::vector<std::vector<char>> active;  // per view, per point
-};
+using mono_stages::SolverState;  // mono_stages.h
 
 std::unique_ptr<ceres::CostFunction> MakeViewCost(const ViewObservations& v,
                                                   const std::vector<char>& active, bool warp,
@@ -608,119 +602,53 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
 
 }  // namespace
 
-MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
-                                      int height, const MonoCalibrationOptions& o) {
-  o.Check();
-  Require(width > 0 && height > 0, "image size is unknown or zero");
-  Require(views.size() >= 3, "only " + std::to_string(views.size()) +
-                                 " views with the target found; calibration needs at least 3 "
-                                 "(take more images showing the whole target)");
-  for (const auto& v : views) {
-    Require(v.object_points.size() == v.image_points.size() && v.object_points.size() >= 4,
-            "view '" + v.file + "' has fewer than 4 points or mismatched point lists");
-    for (const auto& p : v.image_points)
-      Require(p.allFinite(), "view '" + v.file + "' has a NaN or infinite image point");
-  }
+namespace mono_stages {
 
-  // Zhang's closed form for the camera matrix, then one PnP pose per view.
-  std::vector<std::vector<cv::Point3f>> obj(views.size());
-  std::vector<std::vector<cv::Point2f>> img(views.size());
-  BoardExtent extent = BoardExtent::Empty();
-  for (size_t v = 0; v < views.size(); ++v) {
-    for (size_t i = 0; i < views[v].object_points.size(); ++i) {
-      const auto& p = views[v].object_points[i];
-      Require(std::abs(p.z()) < 1e-9, "target points must be planar (z = 0)");
-      obj[v].emplace_back(p.x(), p.y(), 0.f);
-      img[v].emplace_back(views[v].image_points[i].x(), views[v].image_points[i].y());
-      extent.Include(p);
-    }
-  }
-  Require(extent.Spans(), "target points are collinear: check the pattern");
-  cv::Mat k0 = cv::initCameraMatrix2D(obj, img, cv::Size(width, height),
-                                      o.fix_aspect_ratio ? o.aspect_ratio : 0.0);
-  SolverState s;
-  s.intrinsics.fill(0.0);
-  s.intrinsics[0] = k0.at<double>(0, 0);
-  s.intrinsics[1] = k0.at<double>(1, 1);
-  s.intrinsics[2] = k0.at<double>(0, 2);
-  s.intrinsics[3] = k0.at<double>(1, 2);
-  if (o.fix_aspect_ratio) s.intrinsics[0] = o.aspect_ratio * s.intrinsics[1];
-  Require(std::isfinite(s.intrinsics[0]) && s.intrinsics[0] > 0 && s.intrinsics[1] > 0,
-          "cannot initialise the focal length: the views are degenerate (all fronto-parallel "
-          "or all alike); tilt the target between images");
-  s.poses.resize(views.size());
-  s.active.resize(views.size());
-  // IPPE alone: the closed-form planar pose is start enough for the solve that follows.
-  const Camera start(width, height, o.model, s.intrinsics);
-  for (size_t v = 0; v < views.size(); ++v) {
-    s.poses[v] = ToRotationVectorTranslation(
-        SolveTargetPose(start, views[v].object_points, views[v].image_points, TargetPoseRefinement::kNone));
-    s.active[v].assign(views[v].object_points.size(), 1);
-  }
-
-  MonoCalibrationResult result;
+std::vector<std::vector<Eigen::Vector2d>> SolveAndRejectCorners(const std::vector<ViewObservations>& views,
+                                                                const MonoCalibrationOptions& o,
+                                                                const BoardExtent& extent, SolverState* s,
+                                                                MonoCalibrationResult* result) {
   std::vector<std::vector<Eigen::Vector2d>> residuals;
   for (int round = 0;; ++round) {
-    const SolveOutcome outcome = Solve(views, o, extent, &s);
-    result.iterations += outcome.iterations;
-    result.converged = outcome.converged;  // the last solve's is the result's
-    result.solver_message = outcome.message;
-    ++result.solves;
-    residuals = AllResiduals(views, s, o, extent);
+    const SolveOutcome outcome = Solve(views, o, extent, s);
+    result->iterations += outcome.iterations;
+    result->converged = outcome.converged;  // the last solve's is the result's
+    result->solver_message = outcome.message;
+    ++result->solves;
+    residuals = AllResiduals(views, *s, o, extent);
     if (o.outlier_sigmas <= 0 || round >= o.max_outlier_rounds) break;
     std::vector<std::vector<double>> norms(views.size());
     std::vector<std::vector<char>*> active;
     for (size_t v = 0; v < views.size(); ++v) {
       for (const auto& r : residuals[v]) norms[v].push_back(r.norm());
-      active.push_back(&s.active[v]);
+      active.push_back(&s->active[v]);
     }
     const auto rejected = RejectCornerOutliers(norms, active, {o.outlier_sigmas, o.outlier_floor_px, 6});
-    for (const auto& c : rejected) result.rejected_points.push_back({c.group, c.point, c.residual_px});
+    for (const auto& c : rejected) result->rejected_points.push_back({c.group, c.point, c.residual_px});
     if (rejected.empty()) break;
   }
+  return residuals;
+}
 
+}  // namespace mono_stages
+
+MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
+                                      int height, const MonoCalibrationOptions& o) {
+  o.Check();
+  const BoardExtent extent = mono_stages::CheckViews(views, width, height);
+  SolverState s = mono_stages::ClosedFormStart(views, width, height, o);
+  MonoCalibrationResult result;
+  const auto residuals = mono_stages::SolveAndRejectCorners(views, o, extent, &s, &result);
   result.camera = Camera(width, height, o.model, s.intrinsics);
   if (o.fix_aspect_ratio) result.camera.mutable_params()[0] = o.aspect_ratio * s.intrinsics[1];
   result.board_warp_estimated = o.estimate_board_warp;
   result.board_warp = Eigen::Vector2d(s.warp[0], s.warp[1]);
-  double total_sq = 0;
-  int total_points = 0;
-  std::vector<double> view_rms;
-  for (size_t v = 0; v < views.size(); ++v) {
-    ViewReport report;
-    report.file = views[v].file;
-    double sq = 0;
-    for (size_t i = 0; i < residuals[v].size(); ++i) {
-      if (!s.active[v][i]) { ++report.points_rejected; continue; }
-      sq += residuals[v][i].squaredNorm();
-      ++report.points_used;
-    }
-    report.rms_px = std::sqrt(sq / std::max(1, report.points_used));
-    const auto& p = s.poses[v];
-    report.T_camera_target = Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]),
-                                                   Eigen::Vector3d(p[3], p[4], p[5]));
-    total_sq += sq;
-    total_points += report.points_used;
-    view_rms.push_back(report.rms_px);
-    result.views.push_back(report);
-  }
-  result.rms_px = std::sqrt(total_sq / total_points);
-  result.points_used = total_points;
-  std::nth_element(view_rms.begin(), view_rms.begin() + view_rms.size() / 2, view_rms.end());
-  const double median = view_rms[view_rms.size() / 2];
-  for (auto& r : result.views) {
-    if (r.rms_px > o.flag_view_factor * median) {
-      r.flagged = true;
-      char buf[160];
-      std::snprintf(buf, sizeof(buf), "RMS %.3f px is %.1fx the median view's %.3f px", r.rms_px,
-                    r.rms_px / median, median);
-      r.flag_reason = buf;
-    }
-  }
+  const double total_sq = mono_stages::ReportViews(views, s, residuals, &result);
+  mono_stages::FlagViews(o.flag_view_factor, &result.views);
   if (!result.converged)
     result.warnings.push_back("the solver did not converge (" + result.solver_message +
                               "): the result may be off its optimum; raise max_iterations or check the views");
-  if (o.compute_std_dev) ComputeStdDev(views, s, o, extent, total_sq, 2 * total_points, &result);
+  if (o.compute_std_dev) ComputeStdDev(views, s, o, extent, total_sq, 2 * result.points_used, &result);
   return result;
 }
 
