@@ -12,7 +12,12 @@
 namespace flexvi {
 namespace {
 
-using namespace mono_stages;
+using mono_stages::CheckViews;
+using mono_stages::ClosedFormStart;
+using mono_stages::FlagViews;
+using mono_stages::ReportViews;
+using mono_stages::SolveAndRejectCorners;
+using mono_stages::SolverState;
 
 const Pattern kBoard = Pattern::Parse("chessboard:9x7:20");
 

@@ -15,7 +15,18 @@
 namespace flexvi {
 namespace {
 
-using namespace detect_stages;
+using detect_stages::CornersBox;
+using detect_stages::FindChessboard;
+using detect_stages::FinishDetection;
+using detect_stages::ReductionFactor;
+using detect_stages::RefineChessboardCorners;
+using detect_stages::SearchGatedFullSize;
+using detect_stages::SearchReducedScale;
+using detect_stages::SmoothAroundCorners;
+using detect_stages::SubPixRefine;
+using detect_stages::SymmetricHalfWindows;
+using detect_stages::SymmetricRefine;
+using detect_stages::ToFullImagePixels;
 
 const Pattern kBoard = Pattern::Parse("chessboard:9x7:20");
 const cv::Size kSize(9, 7);
