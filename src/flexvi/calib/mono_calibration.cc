@@ -676,11 +676,12 @@ std::vector<std::vector<Eigen::Vector2d>> SolveAndRejectCorners(const std::vecto
 
 }  // namespace mono_stages
 
-MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
-                                      int height, const MonoCalibrationOptions& o) {
-  o.Check();
-  const BoardExtent extent = mono_stages::CheckViews(views, width, height);
-  SolverState s = mono_stages::ClosedFormStart(views, width, height, o);
+namespace {
+
+// The stages after the start: solve and reject corners, report, flag, std devs.
+MonoCalibrationResult CalibrateFromState(const std::vector<ViewObservations>& views, int width, int height,
+                                         const MonoCalibrationOptions& o, const BoardExtent& extent,
+                                         SolverState s) {
   MonoCalibrationResult result;
   const auto residuals = mono_stages::SolveAndRejectCorners(views, o, extent, &s, &result);
   result.camera = Camera(width, height, o.model, s.intrinsics);
@@ -694,6 +695,28 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
                               "): the result may be off its optimum; raise max_iterations or check the views");
   if (o.compute_std_dev) ComputeStdDev(views, s, o, extent, total_sq, 2 * result.points_used, &result);
   return result;
+}
+
+}  // namespace
+
+MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
+                                      int height, const MonoCalibrationOptions& o) {
+  o.Check();
+  const BoardExtent extent = mono_stages::CheckViews(views, width, height);
+  return CalibrateFromState(views, width, height, o, extent, mono_stages::ClosedFormStart(views, width, height, o));
+}
+
+MonoCalibrationResult CalibrateCameraFrom(const Camera& start, const std::vector<ViewObservations>& views,
+                                          const MonoCalibrationOptions& o) {
+  o.Check();
+  Require(start.model() == o.model, "the starting camera's distortion model is not the options' model");
+  MonoCalibrationOptions nothing_fixed;
+  nothing_fixed.model = o.model;
+  Require(ConstantIntrinsicIndices(o) == ConstantIntrinsicIndices(nothing_fixed),
+          "a calibration from a starting camera holds no parameter fixed: use CalibrateCamera");
+  for (double p : start.params()) Require(std::isfinite(p), "the starting camera has a NaN or infinite parameter");
+  const BoardExtent extent = mono_stages::CheckViews(views, start.width(), start.height());
+  return CalibrateFromState(views, start.width(), start.height(), o, extent, mono_stages::StartFromCamera(start, views));
 }
 
 }  // namespace flexvi

@@ -223,6 +223,15 @@ struct MonoCalibrationResult {
 MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int image_width,
                                       int image_height, const MonoCalibrationOptions& options);
 
+// The same calibration from `start`'s intrinsics instead of Zhang's closed form: it reaches
+// the same optimum where the closed form does, in fewer iterations from a nearby camera
+// (the true-intrinsics experiment starts its subsets at the whole set's calibration;
+// MonoCalibrationTest.StartingCameraReachesTheClosedFormsOptimum). `start` has the options'
+// model and the images' size; the options hold no parameter fixed (their fixed values come
+// from the closed form).
+MonoCalibrationResult CalibrateCameraFrom(const Camera& start, const std::vector<ViewObservations>& views,
+                                          const MonoCalibrationOptions& o);
+
 // Indices (camera.h layout) of the intrinsics the options hold constant.
 std::vector<int> ConstantIntrinsicIndices(const MonoCalibrationOptions& options);
 

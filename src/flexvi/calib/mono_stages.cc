@@ -68,6 +68,19 @@ SolverState ClosedFormStart(const std::vector<ViewObservations>& views, int widt
   return s;
 }
 
+SolverState StartFromCamera(const Camera& start, const std::vector<ViewObservations>& views) {
+  SolverState s;
+  s.intrinsics = start.params();
+  s.poses.resize(views.size());
+  s.active.resize(views.size());
+  for (size_t v = 0; v < views.size(); ++v) {
+    s.poses[v] = ToRotationVectorTranslation(
+        SolveTargetPose(start, views[v].object_points, views[v].image_points, TargetPoseRefinement::kNone));
+    s.active[v].assign(views[v].object_points.size(), 1);
+  }
+  return s;
+}
+
 double ReportViews(const std::vector<ViewObservations>& views, const SolverState& s,
                    const std::vector<std::vector<Eigen::Vector2d>>& residuals, MonoCalibrationResult* result) {
   double total_sq = 0;

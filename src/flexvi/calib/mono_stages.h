@@ -33,6 +33,11 @@ BoardExtent CheckViews(const std::vector<ViewObservations>& views, int width, in
 SolverState ClosedFormStart(const std::vector<ViewObservations>& views, int width, int height,
                             const MonoCalibrationOptions& o);
 
+// The start from a known camera instead of the closed form (CalibrateCameraFrom): its
+// intrinsics, no bow, each view's pose by IPPE through it (distortion included), every point
+// active.
+SolverState StartFromCamera(const Camera& start, const std::vector<ViewObservations>& views);
+
 // The solve from `s`, then rounds of corner rejection (RejectCornerOutliers: beyond
 // outlier_sigmas sigmas and outlier_floor_px, at least 6 corners kept a view) each followed
 // by a solve, until a round rejects nothing or max_outlier_rounds rounds have run (none with

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -83,13 +84,28 @@ TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>&
   std::vector<std::string> errors(m);
   MonoCalibrationOptions co = o.calibration;
   co.threads = 1;
+  MonoCalibrationOptions nothing_fixed;
+  nothing_fixed.model = co.model;
+  std::optional<Camera> start;
+  if (o.start_from_all_views && ConstantIntrinsicIndices(co) == ConstantIntrinsicIndices(nothing_fixed)) {
+    MonoCalibrationOptions all = co;
+    all.compute_std_dev = false;
+    all.threads = 0;
+    try {
+      start = CalibrateCamera(views, width, height, all).camera;
+    } catch (const Error&) {
+      // All views together fail to calibrate: each subset starts from its closed form.
+    }
+  }
+  r.subset_start = start ? "the calibration of all " + std::to_string(views.size()) + " views"
+                         : "Zhang's closed form";
   std::atomic<size_t> done{0};
   ParallelFor(m, o.threads > 0 ? o.threads : DefaultThreadCount(), [&](size_t i) {
     std::vector<ViewObservations> subset;
     for (int k : r.subsets[i]) subset.push_back(views[k]);
     auto& row = r.runs[i];
     try {
-      const auto c = CalibrateCamera(subset, width, height, co);
+      const auto c = start ? CalibrateCameraFrom(*start, subset, co) : CalibrateCamera(subset, width, height, co);
       row[0] = c.rms_px;
       for (int k = 0; k < 9; ++k) row[1 + k] = c.camera.params()[k];
     } catch (const Error& e) {

@@ -27,6 +27,11 @@ struct TrueIntrinsicsOptions {
   // peers' bootstrap), one thread a run; the runs go in parallel.
   MonoCalibrationOptions calibration = MonoCalibrationOptions::OpenCVCompatible();
   int threads = 0;            // 0: all cores
+  // Each subset's solve starts at the calibration of all the views (CalibrateCameraFrom)
+  // instead of Zhang's closed form: the same optimum (TrueIntrinsicsRealTest.
+  // SubsetsFromTheWholeSetEqualSubsetsFromTheClosedForm), about 2x fewer instructions. Only
+  // where the calibration options hold no parameter fixed; else the closed form.
+  bool start_from_all_views = true;
   void Check() const;
 };
 
@@ -45,6 +50,7 @@ struct TrueIntrinsicsResult {
   std::array<ParameterFit, kTrueIntrinsicsColumns> fits;
   int runs_kept = 0, runs_dropped = 0, rounds = 0;
   Camera camera;                                                 // the fitted means
+  std::string subset_start;                                      // where each subset's solve started
   std::string std_of_mean_method;                                // how std_of_mean is computed
 };
 

@@ -51,6 +51,45 @@ TEST(TrueIntrinsicsTest, MeansBeatASingleSubsetCalibration) {
   const auto again = EstimateTrueIntrinsics(views, truth.width(), truth.height(), o);
   EXPECT_EQ(again.fits[1].mean, r.fits[1].mean);
   EXPECT_EQ(again.runs_kept, r.runs_kept);
+  EXPECT_EQ(r.subset_start, "the calibration of all 60 views");
+}
+
+// Each subset's solve from the whole set's calibration reaches the optimum its closed form
+// reaches: every run's parameters within 1e-3 of the runs' spread, on `views`.
+void ExpectWarmStartsReachTheClosedFormsOptimum(const std::vector<ViewObservations>& views, int width, int height,
+                                                TrueIntrinsicsOptions o) {
+  o.start_from_all_views = true;
+  const auto warm = EstimateTrueIntrinsics(views, width, height, o);
+  o.start_from_all_views = false;
+  const auto cold = EstimateTrueIntrinsics(views, width, height, o);
+  EXPECT_EQ(cold.subset_start, "Zhang's closed form");
+  ASSERT_EQ(warm.runs.size(), cold.runs.size());
+  EXPECT_EQ(warm.failures.size(), cold.failures.size());
+  double worst = 0;
+  for (size_t i = 0; i < warm.runs.size(); ++i)
+    for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+      const double spread = cold.fits[c].std;
+      ASSERT_GT(spread, 0);
+      worst = std::max(worst, std::abs(warm.runs[i][c] - cold.runs[i][c]) / spread);
+    }
+  std::printf("%zu subsets: largest difference of a run's parameter, warm against closed-form start: %.2g spreads\n",
+              warm.runs.size(), worst);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_EQ(warm.runs_kept, cold.runs_kept);
+}
+
+TEST(TrueIntrinsicsTest, SubsetsFromTheWholeSetEqualSubsetsFromTheClosedForm) {
+  const Camera truth = ExampleCamera();
+  const auto views = ProjectedViews(truth, Pattern::Parse("chessboard:9x7:20"), 40, 0.3, 5);
+  TrueIntrinsicsOptions o;
+  o.num_subsets = 60;
+  ExpectWarmStartsReachTheClosedFormsOptimum(views, truth.width(), truth.height(), o);
+  o.calibration = MonoCalibrationOptions();  // the default model: bow, corner rejection
+  o.calibration.compute_std_dev = false;
+  ExpectWarmStartsReachTheClosedFormsOptimum(views, truth.width(), truth.height(), o);
+  // Options that hold a parameter fixed start from the closed form.
+  o.calibration.fix_k3 = true;
+  EXPECT_EQ(EstimateTrueIntrinsics(views, truth.width(), truth.height(), o).subset_start, "Zhang's closed form");
 }
 
 }  // namespace
@@ -66,6 +105,20 @@ namespace {
 // partitions 0.82-0.90); the scatter of the 4 sets' means against the RMS of
 // their predicted std devs, pooled over the partitions, for fx, fy, cx and cy: within a
 // factor 1.5 either way.
+// The same on camera 1's real views, as the command runs it (12-view subsets, OpenCV's
+// model, function tolerance 1e-9).
+TEST(TrueIntrinsicsRealTest, SubsetsFromTheWholeSetEqualSubsetsFromTheClosedForm) {
+  const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  const Pattern board = Pattern::Parse("chessboard:9x7:20");
+  const auto detections = DetectImageSet(ExpandImageSet(dir + "/cam1_*.jpg"), board, DetectorOptions());
+  const auto views = ViewsFromDetections(board, detections);
+  TrueIntrinsicsOptions o;
+  o.num_subsets = 200;
+  o.calibration.function_tolerance = 1e-9;
+  ExpectWarmStartsReachTheClosedFormsOptimum(views, detections[0].width, detections[0].height, o);
+}
+
 TEST(TrueIntrinsicsRealTest, StdOfMeanPredictsScatterOfDisjointSets) {
   const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";

@@ -29,6 +29,7 @@ json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e) {
                   {"seed", e.choices.seed},
                   {"model", e.choices.ModelName()},
                   {"std_dev_of_mean_method", r.std_of_mean_method},
+                  {"subset_start", r.subset_start},
                   {"views", e.views},
                   {"runs_kept", r.runs_kept},
                   {"runs_dropped", r.runs_dropped},
