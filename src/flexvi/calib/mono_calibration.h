@@ -66,8 +66,11 @@ struct StdDevOptions {
   int threads = 0;                    // resamples solved in parallel; 0: all cores
   double disagreement_factor = 2.0;   // warn when bootstrap and covariance differ by more
   // Resamples start at the optimum and stop at this relative cost change: their scatter,
-  // not their last digits, is the figure.
-  double resample_function_tolerance = 1e-9;
+  // not their last digits, is the figure. 1e-8 (1e-9 before 2026-12-15, 12% more work in
+  // calibrate camera): std devs within 3e-4 (relative) of resamples solved to 1e-14
+  // (MonoCalibrationTest.BootstrapResamplesReachTheirOptimum), against the bootstrap's own
+  // ~7% at 100 resamples.
+  double resample_function_tolerance = 1e-8;
   // A camera resample's initial trust region radius when Ceres solves it (kCeres below). It
   // starts at the full data's optimum, so a wide region (as the stereo solves have it) takes
   // near Gauss-Newton steps from the first iteration: 4 to 6 iterations a resample on the
