@@ -25,7 +25,10 @@ option(FLEXVI_BUILD_BENCH "Build benchmarks" ON)
 option(FLEXVI_FUZZ "Build the fuzz targets in fuzz/" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# imgcodecs: not linked by flexvi's libraries and programs (src/flexvi/image loads it on
+# first use), only by the tests; its SONAME is taken from here.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)  # aruco: libopencv-contrib-dev
+find_package(JPEG REQUIRED)  # libjpeg62-turbo-dev: JPEGs decoded without OpenCV's imgcodecs
 find_package(Ceres 2 REQUIRED)
 find_package(apriltag REQUIRED)  # AprilGrid boards: libapriltag-dev
 find_package(nlohmann_json 3 REQUIRED)
@@ -86,6 +89,30 @@ if(FLEXVI_PYTHON)
 endif()
 if(FLEXVI_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(FLEXVI_BUILD_TESTS)
+  # No production binary needs OpenCV's imgcodecs, and flexvi reading JPEGs never loads it
+  # (src/flexvi/image/linked_libraries_test.cc): the libraries (when shared), the program
+  # and the Python module.
+  set(_production flexvi)
+  if(FLEXVI_SHARED)
+    list(APPEND _production ${_flexvi_areas})
+  endif()
+  if(FLEXVI_PYTHON)
+    list(APPEND _production flexvi_python)
+  endif()
+  set(_production_files "")
+  foreach(_target ${_production})
+    list(APPEND _production_files "$<TARGET_FILE:${_target}>")
+  endforeach()
+  string(JOIN ":" _production_files ${_production_files})
+  add_executable(flexvi_linked_libraries_test src/flexvi/image/linked_libraries_test.cc)
+  target_link_libraries(flexvi_linked_libraries_test PRIVATE flexvi_core opencv_imgcodecs GTest::gtest_main)
+  target_compile_definitions(flexvi_linked_libraries_test PRIVATE
+    FLEXVI_PRODUCTION_BINARIES="${_production_files}" FLEXVI_BIN="$<TARGET_FILE:flexvi>")
+  add_dependencies(flexvi_linked_libraries_test ${_production})
+  gtest_discover_tests(flexvi_linked_libraries_test DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS unit TIMEOUT ${FLEXVI_UNIT_TIMEOUT})
 endif()
 if(FLEXVI_FUZZ)
   add_subdirectory(fuzz)

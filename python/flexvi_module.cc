@@ -20,7 +20,6 @@
 #include <pybind11/stl.h>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/calib/image_set_checks.h"
@@ -37,6 +36,7 @@
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
 #include "flexvi/core/finite_check.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/io/calibration_json.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/experiment_json.h"
@@ -1199,7 +1199,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
           }
           if (!path.is_none()) {
             std::vector<uchar> png;
-            cv::imencode(".png", image, png);
+            EncodeImage(".png", image, &png);
             WriteText(path, std::string(png.begin(), png.end()));
           }
           py::array_t<uint8_t> out({static_cast<py::ssize_t>(image.rows), static_cast<py::ssize_t>(image.cols)});

@@ -3,12 +3,12 @@
 #include <cstdio>
 #include <memory>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
@@ -54,7 +54,7 @@ void Run(const BoardArgs& a) {
     const int margin = static_cast<int>(std::lround(px_per_unit * pattern.spacing));
     const cv::Mat image = DrawAprilGrid(pattern, px_per_unit, margin);
     std::vector<uchar> png;
-    cv::imencode(".png", image, png);
+    EncodeImage(".png", image, &png);
     outputs.Write(a.output, std::string(png.begin(), png.end()));
     outputs.Commit();
     std::printf("written %s: %s, %d x %d pixels, %.1f pixels a tag (%g %s at %g dpi; print at 100%%)\n",
@@ -69,7 +69,7 @@ void Run(const BoardArgs& a) {
                        " pixels: give a higher --dpi (at least 8 pixels a square)");
   const cv::Mat image = DrawCharucoBoard(pattern, px, px);
   std::vector<uchar> png;
-  cv::imencode(".png", image, png);
+  EncodeImage(".png", image, &png);
   outputs.Write(a.output, std::string(png.begin(), png.end()));
   outputs.Commit();
   const double printed = px / a.dpi * 0.0254 / MetresPerUnit(pattern.unit);

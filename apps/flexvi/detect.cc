@@ -4,13 +4,14 @@
 #include <memory>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ flags only (image/image_codec.h decodes and encodes)
 #include <opencv2/imgproc.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/image/image_codec.h"
 
 namespace flexvi::app {
 
@@ -53,7 +54,7 @@ void Run(const DetectArgs& a) {
       }
     }
     std::vector<uchar> png;
-    cv::imencode(".png", image, png);
+    EncodeImage(".png", image, &png);
     outputs.Write(a.draw_dir + "/" + std::filesystem::path(d.file).stem().string() + ".png",
                   std::string(png.begin(), png.end()));
   }

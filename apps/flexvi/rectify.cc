@@ -6,13 +6,14 @@
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ flags only (image/image_codec.h decodes and encodes)
 #include <opencv2/imgproc.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/pipeline/remap.h"
 
@@ -59,7 +60,7 @@ void Run(const RectifyArgs& a) {
       cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
     }
     std::vector<uchar> png;
-    cv::imencode(".png", both, png);
+    EncodeImage(".png", both, &png);
     outputs.Write(a.out_dir + "/" + std::filesystem::path(files[i].first).stem().string() + "_rectified.png",
                   std::string(png.begin(), png.end()));
     if (files.size() >= 20) Progress("rectifying", i + 1, files.size());

@@ -5,13 +5,14 @@
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ flags only (image/image_codec.h decodes and encodes)
 #include <opencv2/imgproc.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/pipeline/remap.h"
 
@@ -42,7 +43,7 @@ void Run(const UndistortArgs& a) {
     cv::Mat out;
     cv::remap(image, out, map1, map2, cv::INTER_LINEAR);
     std::vector<uchar> png;
-    cv::imencode(".png", out, png);
+    EncodeImage(".png", out, &png);
     outputs.Write(a.out_dir + "/" + std::filesystem::path(files[i]).stem().string() + ".png",
                   std::string(png.begin(), png.end()));
     if (files.size() >= 20) Progress("undistorting", i + 1, files.size());

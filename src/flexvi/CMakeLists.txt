@@ -1,4 +1,5 @@
 add_subdirectory(core)
+add_subdirectory(image)
 add_subdirectory(geometry)
 add_subdirectory(camera)
 add_subdirectory(target)

@@ -2,7 +2,7 @@
 # is private and an installed flexvi does not make its users find it.
 flexvi_area(capture
   SOURCES camera_capture.cc capture_files.cc frame_pairing.cc pixel_format.cc
-  DEPS flexvi_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  DEPS flexvi_image flexvi_core opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
 target_link_libraries(flexvi_capture PRIVATE PkgConfig::ARAVIS)
 if(FLEXVI_BUILD_TESTS)
   # Aravis' camera simulator inside a test process (simulated_camera.h), and a program

@@ -4,9 +4,9 @@
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/image/image_codec.h"
 
 namespace flexvi {
 
@@ -48,7 +48,7 @@ std::string Numbered(const std::string& prefix, int n) {
 
 std::string Png(const cv::Mat& image) {
   std::vector<uchar> png;
-  Require(cv::imencode(".png", image, png), "could not encode a frame as PNG");
+  Require(EncodeImage(".png", image, &png), "could not encode a frame as PNG");
   return std::string(png.begin(), png.end());
 }
 

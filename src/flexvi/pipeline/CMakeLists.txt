@@ -3,5 +3,5 @@ flexvi_area(pipeline
   DEPS flexvi_experiments flexvi_calib flexvi_handeye flexvi_target flexvi_core opencv_calib3d
   TESTS pipeline_test.cc)
 if(TARGET flexvi_pipeline_test)
-  target_link_libraries(flexvi_pipeline_test PRIVATE flexvi_synth)
+  target_link_libraries(flexvi_pipeline_test PRIVATE flexvi_synth opencv_imgcodecs)
 endif()

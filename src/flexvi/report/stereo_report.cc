@@ -7,12 +7,13 @@
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ flags only (image/image_codec.h decodes and encodes)
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/calib/board_extent.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/report/figures.h"
 #include "flexvi/report/report_internal.h"
@@ -205,7 +206,7 @@ void RectifiedPairSection(HtmlDocument* doc, const json& j) {
     cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
   }
   std::vector<uchar> jpeg;
-  cv::imencode(".jpg", both, jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+  EncodeImage(".jpg", both, &jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
   doc->Raw("<figure><img style=\"max-width:100%\" alt=\"rectified pair\" src=\"data:image/jpeg;base64," + Base64(jpeg) +
            "\"><figcaption>" + HtmlEscape(BaseName(pair->at("left").get<std::string>()) + " and " +
                                            BaseName(pair->at("right").get<std::string>())) +

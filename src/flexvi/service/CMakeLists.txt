@@ -8,7 +8,7 @@ target_link_libraries(flexvi_service PRIVATE SQLite::SQLite3 PkgConfig::ZMQ)
 target_include_directories(flexvi_service PRIVATE ${CPPZMQ_INCLUDE_DIR})
 target_compile_definitions(flexvi_service PRIVATE FLEXVI_VERSION="${PROJECT_VERSION}")
 if(FLEXVI_BUILD_TESTS)
-  target_link_libraries(flexvi_service_test PRIVATE flexvi_synth SQLite::SQLite3)
+  target_link_libraries(flexvi_service_test PRIVATE flexvi_synth SQLite::SQLite3 opencv_imgcodecs)
   # The stereo and hand-eye jobs are compared with the command line's JSON and files.
   target_compile_definitions(flexvi_service_test PRIVATE FLEXVI_BIN="$<TARGET_FILE:flexvi>")
   add_dependencies(flexvi_service_test flexvi)

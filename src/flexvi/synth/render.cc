@@ -7,11 +7,11 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
 
@@ -240,7 +240,7 @@ void WriteSyntheticCameraSet(OutputSet* outputs, const std::string& folder, cons
     const cv::Mat image =
         renderer.Render(poses[i], options.blur_sigma_px, options.noise_sigma, options.seed * 1000 + i);
     std::vector<uchar> png;
-    cv::imencode(".png", image, png);
+    EncodeImage(".png", image, &png);
     outputs->Write(folder + "/" + name, std::string(png.begin(), png.end()));
     nlohmann::json m = nlohmann::json::array();
     const Eigen::Matrix4d t = poses[i].Matrix();

@@ -7,18 +7,16 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
-#include <limits>
 #include <mutex>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only (image/image_codec.h decodes)
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/files.h"
-#include "flexvi/core/image_header.h"
 #include "flexvi/core/parallel.h"
 #include "flexvi/core/text.h"
 
@@ -311,40 +309,6 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
   *out = d;
   return true;
 }
-
-void CheckImageComplete(const std::string& bytes, const std::string& file) {
-  const auto byte = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
-  if (bytes.size() >= 4 && byte(0) == 0xFF && byte(1) == 0xD8) {
-    // JPEG: the last scan (after the last start-of-scan marker FF DA) must be followed by
-    // the end-of-image marker FF D9; entropy-coded data never holds FF DA or FF D9.
-    size_t last_sos = std::string::npos;
-    for (size_t i = 2; i + 1 < bytes.size(); ++i)
-      if (byte(i) == 0xFF && byte(i + 1) == 0xDA) last_sos = i;
-    bool end = false;
-    for (size_t i = last_sos == std::string::npos ? bytes.size() : last_sos; i + 1 < bytes.size() && !end; ++i)
-      end = byte(i) == 0xFF && byte(i + 1) == 0xD9;
-    Require(end, "image " + Quote(file) + " is a truncated JPEG (no end-of-image marker): copy it again or remove it");
-  } else if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
-    Require(bytes.rfind("IEND") != std::string::npos,
-            "image " + Quote(file) + " is a truncated PNG (no IEND chunk): copy it again or remove it");
-  }
-}
-
-cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags) {
-  RequireImageSizeWithinLimit(path, bytes);
-  CheckImageComplete(bytes, path);
-  cv::Mat image;
-  if (bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
-    try {
-      image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);
-    } catch (const cv::Exception&) {
-    }
-  }
-  Require(!image.empty(), "cannot decode image '" + path + "' (corrupt or not an image): remove it from the set");
-  return image;
-}
-
-cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadFile(path), flags); }
 
 std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
                                       const Pattern& pattern, const DetectorOptions& options,

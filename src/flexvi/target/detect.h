@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "flexvi/image/image_codec.h"  // ReadImage, DecodeImage: the images detection reads
 #include "flexvi/target/pattern.h"
 
 namespace cv {
@@ -110,22 +111,11 @@ std::vector<Detection> DetectImageSet(
     const std::vector<std::string>& files, const Pattern& pattern, const DetectorOptions& options,
     const std::function<void(size_t, size_t)>& progress = nullptr);
 
-// Reads and decodes the image file `path` with cv::imread's `flags` (cv::IMREAD_*); the
-// size its header states is checked against kMaxImagePixels (core/image_header.h) before
-// decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too large.
-cv::Mat ReadImage(const std::string& path, int flags);
-// The same for the bytes of a file already read.
-cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
 // One detection cache entry (DetectionToJson's object for one image) for `pattern`:
 // false, and *out untouched, for anything but well-typed JSON whose "found" entry has
 // every pattern point, finite and inside the image (and a not-found entry none); for a
 // pattern with ids, at least `min_corners` points with distinct, ascending, valid ids.
 bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection* out, int min_corners = 8);
-
-// Throws flexvi::Error naming `file` when its bytes are a JPEG without its end-of-image
-// marker or a PNG without its IEND chunk (a truncated copy that decoders would fill
-// with grey and only warn about).
-void CheckImageComplete(const std::string& bytes, const std::string& file);
 
 // JSON text of detections ({"pattern": ..., "images": [...]}).
 std::string DetectionsToJson(const Pattern& pattern, const std::vector<Detection>& detections);

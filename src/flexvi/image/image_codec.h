@@ -1,0 +1,56 @@
+// Reading and writing image files without loading OpenCV's image codecs at start-up.
+//
+// libopencv_imgcodecs and the ~140 libraries it needs (GDAL, gdcm, OpenEXR, libheif...)
+// take 0.13 s to load and initialise, which every flexvi command paid before it did
+// anything. Here JPEGs, the common case, are decoded with libjpeg directly, to the same
+// pixels as cv::imdecode; everything else (PNG, TIFF, BMP, PGM, ..., and all encoding)
+// goes through OpenCV's imgcodecs, loaded with dlopen the first time it is needed. No
+// flexvi library or program links libopencv_imgcodecs.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+namespace flexvi {
+
+// Reads and decodes the image file `path` with cv::imread's `flags` (cv::IMREAD_*); the
+// size its header states is checked against kMaxImagePixels (core/image_header.h) before
+// decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too large.
+cv::Mat ReadImage(const std::string& path, int flags);
+// The same for the bytes of a file already read (`path` names it in messages).
+cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
+
+// Throws flexvi::Error naming `file` when its bytes are a JPEG without its end-of-image
+// marker or a PNG without its IEND chunk (a truncated copy that decoders would fill
+// with grey and only warn about).
+void CheckImageComplete(const std::string& bytes, const std::string& file);
+
+// cv::imdecode(bytes, flags), pixel for pixel: an empty Mat where cv::imdecode returns
+// one, and cv::Exception where it throws. JPEGs read with IMREAD_GRAYSCALE or IMREAD_COLOR
+// are decoded by DecodeJpegDirectly; everything else by OpenCV (loaded on first use).
+cv::Mat DecodeImageBytes(const std::string& bytes, int flags);
+
+// The direct JPEG decoder: true, with *out (CV_8UC1 for IMREAD_GRAYSCALE, CV_8UC3 BGR for
+// IMREAD_COLOR) identical to cv::imdecode's, when `bytes` is a JPEG that libjpeg decodes
+// without an error, a warning or running out of data, with 1 or 3 components, its own
+// Huffman tables and no APP1 (Exif) segment. False, *out untouched, for anything else
+// (other flags, other formats, CMYK, Exif orientation, corrupt data): cv::imdecode's
+// job, since its answer (rotated pixels, warnings on stderr, an empty image) is the one
+// flexvi gives. Never throws, prints nothing, thread-safe.
+bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out);
+
+// cv::imencode(ext, image, *buf, params), through OpenCV's imgcodecs loaded on first use:
+// the same bytes, the same return value and the same cv::Exception.
+bool EncodeImage(const std::string& ext, const cv::Mat& image, std::vector<unsigned char>* buf,
+                 const std::vector<int>& params = {});
+
+// True once OpenCV's imgcodecs has been loaded by this module (for tests: reading JPEGs
+// does not load it).
+bool ImageCodecsLoaded();
+
+// The file name OpenCV's imgcodecs is loaded by (its SONAME, from the build).
+const char* ImageCodecsLibrary();
+
+}  // namespace flexvi
