@@ -27,9 +27,18 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
   output.Commit();
 }
 
-std::string ReadFile(const std::string& path) {
+namespace {
+
+std::ifstream OpenForReading(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   Require(in.good(), "cannot read '" + path + "': check that the file exists");
+  return in;
+}
+
+}  // namespace
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in = OpenForReading(path);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -147,13 +156,32 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
 }
 
 void RequireDistinctImages(const std::vector<std::string>& paths) {
+  // Identical contents need equal sizes: only files that share their size with another
+  // are read and hashed. The others are only opened, so that an unreadable file is
+  // refused here, with the same message, as when every file was read.
+  std::vector<uintmax_t> sizes(paths.size(), 0);
+  std::vector<bool> sized(paths.size(), false);
+  std::map<uintmax_t, size_t> files_of_size;
+  for (size_t i = 0; i < paths.size(); ++i) {
+    std::error_code ec;
+    const uintmax_t size = fs::file_size(paths[i], ec);  // an error (not a regular file): read it
+    if (ec) continue;
+    sizes[i] = size;
+    sized[i] = true;
+    ++files_of_size[size];
+  }
   std::map<std::string, const std::string*> by_path;
   std::map<std::pair<uint64_t, size_t>, const std::string*> by_content;
-  for (const auto& p : paths) {
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const std::string& p = paths[i];
     std::error_code ec;
     const fs::path canonical = fs::weakly_canonical(p, ec);
     const auto [it, fresh] = by_path.emplace(ec ? p : canonical.string(), &p);
     Require(fresh, "'" + *it->second + "' and '" + p + "' are the same file: name each image once");
+    if (sized[i] && files_of_size[sizes[i]] == 1) {
+      OpenForReading(p);
+      continue;
+    }
     const std::string bytes = ReadFile(p);
     const auto [same, fresh_content] = by_content.emplace(
         std::make_pair(Fnv1a64(bytes.data(), bytes.size()), bytes.size()), &p);

@@ -61,6 +61,33 @@ TEST_F(FilesTest, RefusesAnImageGivenTwiceByPathOrByContent) {
   EXPECT_THROW(ExpandImageSet((dir_ / "*.png").string()), Error);
 }
 
+// Only files of equal size can be equal; the messages are those of comparing every file.
+TEST_F(FilesTest, CopiesFoundAmongFilesOfManySizes) {
+  std::vector<std::string> paths;
+  for (int k = 0; k < 40; ++k) {
+    paths.push_back((dir_ / ("v" + std::to_string(k) + ".png")).string());
+    // Sizes 100..104 shared (k < 5 and k >= 20), 105..119 each a file's own.
+    WriteFileAtomically(paths.back(), std::string(99 + (k < 20 ? k : k % 5), 'x') + static_cast<char>('A' + k));
+  }
+  EXPECT_NO_THROW(RequireDistinctImages(paths));  // equal sizes, different bytes
+  paths.push_back((dir_ / "copy.png").string());
+  WriteFileAtomically(paths.back(), std::string(99 + 17, 'x') + static_cast<char>('A' + 17));
+  try {
+    RequireDistinctImages(paths);
+    ADD_FAILURE() << "the copy of v17 was not found";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "'" + paths[17] + "' and '" + paths.back() +
+                                         "' hold the same image (identical files): remove the copy");
+  }
+  paths.back() = (dir_ / "missing.png").string();
+  try {
+    RequireDistinctImages(paths);
+    ADD_FAILURE() << "a missing file passed";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot read '" + paths.back() + "': check that the file exists");
+  }
+}
+
 TEST_F(FilesTest, BadSpecsGiveErrors) {
   EXPECT_THROW(ExpandImageSet((dir_ / "*.jpg").string()), Error);
   EXPECT_THROW(ExpandImageSet("/nonexistent_flexvi/*.png"), Error);
