@@ -2,8 +2,9 @@
 //
 //   build/bin/detect_bench [--images GLOB] [--first 96] [--repeat 3]
 //
-// For each image (file bytes in memory, one thread): the decode alone (cv::imdecode,
-// IMREAD_GRAYSCALE), then DetectInImage with the default refinement and with
+// For each image (file bytes in memory, one thread): the decode alone (flexvi's
+// DecodeImage, IMREAD_GRAYSCALE, against cv::imdecode on the same bytes, and both in
+// colour), then DetectInImage with the default refinement and with
 // --opencv-corners' settings. Then DetectImageSet (read + decode + detect, no cache) on
 // 1 and 2 threads. Times are wall milliseconds, the median over `repeat` passes.
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexvi/core/files.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/target/detect.h"
 
 namespace {
@@ -51,15 +53,26 @@ int main(int argc, char** argv) {
     flexvi::DetectorOptions opencv_corners;
     opencv_corners.symmetric_refinement = false;
     opencv_corners.subpix_blur_sigma_px = 0;
-    std::vector<double> decode, detect_default, detect_opencv;
+    std::vector<double> decode, detect_default, detect_opencv, opencv_grey, ours_colour, opencv_colour;
     int found = 0;
     for (int r = 0; r < repeat; ++r) {
-      double t_decode = 0, t_default = 0, t_opencv = 0;
+      double t_decode = 0, t_default = 0, t_opencv = 0, t_opencv_grey = 0, t_ours_colour = 0, t_opencv_colour = 0;
       found = 0;
       for (size_t i = 0; i < files.size(); ++i) {
         double t = Now();
         const cv::Mat grey = flexvi::DecodeImage(files[i], bytes[i], cv::IMREAD_GRAYSCALE);
         t_decode += Now() - t;
+        const cv::Mat bytes_mat(1, static_cast<int>(bytes[i].size()), CV_8U, const_cast<char*>(bytes[i].data()));
+        t = Now();
+        const cv::Mat opencv = cv::imdecode(bytes_mat, cv::IMREAD_GRAYSCALE);
+        t_opencv_grey += Now() - t;
+        t = Now();
+        flexvi::DecodeImage(files[i], bytes[i], cv::IMREAD_COLOR);
+        t_ours_colour += Now() - t;
+        t = Now();
+        cv::imdecode(bytes_mat, cv::IMREAD_COLOR);
+        t_opencv_colour += Now() - t;
+        if (cv::norm(opencv, grey, cv::NORM_INF) != 0) std::fprintf(stderr, "detect_bench: %s decodes differently\n", files[i].c_str());
         t = Now();
         found += flexvi::DetectInImage(grey, pattern, defaults).found;
         t_default += Now() - t;
@@ -68,12 +81,18 @@ int main(int argc, char** argv) {
         t_opencv += Now() - t;
       }
       decode.push_back(1e3 * t_decode / files.size());
+      opencv_grey.push_back(1e3 * t_opencv_grey / files.size());
+      ours_colour.push_back(1e3 * t_ours_colour / files.size());
+      opencv_colour.push_back(1e3 * t_opencv_colour / files.size());
       detect_default.push_back(1e3 * t_default / files.size());
       detect_opencv.push_back(1e3 * t_opencv / files.size());
     }
     std::printf("%zu images (%s), target found in %d; one thread, ms per image (median of %d):\n", files.size(),
                 images.c_str(), found, repeat);
-    std::printf("  decode (imdecode, grey)           %7.2f\n", Median(decode));
+    std::printf("  decode (flexvi DecodeImage, grey) %7.2f\n", Median(decode));
+    std::printf("  decode (cv::imdecode, grey)       %7.2f\n", Median(opencv_grey));
+    std::printf("  decode (flexvi, colour)           %7.2f\n", Median(ours_colour));
+    std::printf("  decode (cv::imdecode, colour)     %7.2f\n", Median(opencv_colour));
     std::printf("  detect, default refinement        %7.2f  (%.2fx the decode)\n", Median(detect_default),
                 Median(detect_default) / Median(decode));
     std::printf("  detect, --opencv-corners          %7.2f\n", Median(detect_opencv));
