@@ -2,6 +2,7 @@
 # Detection end to end, side by side with the peer (issue 13): the first 96 images of
 # camera 1 (sorted by name, as the peer takes them), no detection cache on our side.
 #   bash bench/detect_peer_bench.sh build/bin/flexvi ../shared [runs]
+#   ROWS="1 3" bash bench/detect_peer_bench.sh ...   # only those rows (numbered from 1)
 # Prints wall and CPU (user + system) seconds (the run of median wall time of `runs`,
 # default 3) and the peer / ours ratios; the peer is run as often. On a loaded machine the
 # wall times mislead (ours runs 2 threads, the peer 1): compare the CPU columns too. `nproc`, the load average and the commands are printed with the numbers.
@@ -20,7 +21,11 @@ wall() {  # "wall cpu" seconds of one command (its output discarded; cpu = user 
   awk '{printf "%s %.2f\n", $1, $2 + $3}' "$T/time"
 }
 median() { sort -g | awk '{a[NR] = $0} END {print a[int((NR + 1) / 2)]}'; }  # by wall time
+ROWS=${ROWS:-1 2 3 4 5}
+ROW=0
 row() {  # label, ours command..., --, peer command...
+  ROW=$((ROW + 1))
+  case " $ROWS " in *" $ROW "*) ;; *) return 0 ;; esac
   local label=$1; shift
   local ours=() peer=()
   while [ "$1" != "--" ]; do ours+=("$1"); shift; done
