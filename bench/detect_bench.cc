@@ -3,8 +3,8 @@
 //   build/bin/detect_bench [--images GLOB] [--first 96] [--repeat 3]
 //
 // For each image (file bytes in memory, one thread): the decode alone (flexvi's
-// DecodeImage, IMREAD_GRAYSCALE, against cv::imdecode on the same bytes, and both in
-// colour), then DetectInImage with the default refinement and with
+// DecodeImage with its checks of the file, and its JPEG decoder alone against cv::imdecode
+// on the same bytes, IMREAD_GRAYSCALE), then DetectInImage with the default refinement and with
 // --opencv-corners' settings. Then DetectImageSet (read + decode + detect, no cache) on
 // 1 and 2 threads. Times are wall milliseconds, the median over `repeat` passes.
 #include <algorithm>
@@ -53,10 +53,10 @@ int main(int argc, char** argv) {
     flexvi::DetectorOptions opencv_corners;
     opencv_corners.symmetric_refinement = false;
     opencv_corners.subpix_blur_sigma_px = 0;
-    std::vector<double> decode, detect_default, detect_opencv, opencv_grey, ours_colour, opencv_colour;
+    std::vector<double> decode, direct_grey, detect_default, detect_opencv, opencv_grey;
     int found = 0;
     for (int r = 0; r < repeat; ++r) {
-      double t_decode = 0, t_default = 0, t_opencv = 0, t_opencv_grey = 0, t_ours_colour = 0, t_opencv_colour = 0;
+      double t_decode = 0, t_direct = 0, t_default = 0, t_opencv = 0, t_opencv_grey = 0;
       found = 0;
       for (size_t i = 0; i < files.size(); ++i) {
         double t = Now();
@@ -64,14 +64,12 @@ int main(int argc, char** argv) {
         t_decode += Now() - t;
         const cv::Mat bytes_mat(1, static_cast<int>(bytes[i].size()), CV_8U, const_cast<char*>(bytes[i].data()));
         t = Now();
+        cv::Mat direct;
+        flexvi::DecodeJpegDirectly(bytes[i], cv::IMREAD_GRAYSCALE, &direct);
+        t_direct += Now() - t;
+        t = Now();
         const cv::Mat opencv = cv::imdecode(bytes_mat, cv::IMREAD_GRAYSCALE);
         t_opencv_grey += Now() - t;
-        t = Now();
-        flexvi::DecodeImage(files[i], bytes[i], cv::IMREAD_COLOR);
-        t_ours_colour += Now() - t;
-        t = Now();
-        cv::imdecode(bytes_mat, cv::IMREAD_COLOR);
-        t_opencv_colour += Now() - t;
         if (cv::norm(opencv, grey, cv::NORM_INF) != 0) std::fprintf(stderr, "detect_bench: %s decodes differently\n", files[i].c_str());
         t = Now();
         found += flexvi::DetectInImage(grey, pattern, defaults).found;
@@ -81,18 +79,17 @@ int main(int argc, char** argv) {
         t_opencv += Now() - t;
       }
       decode.push_back(1e3 * t_decode / files.size());
+      direct_grey.push_back(1e3 * t_direct / files.size());
       opencv_grey.push_back(1e3 * t_opencv_grey / files.size());
-      ours_colour.push_back(1e3 * t_ours_colour / files.size());
-      opencv_colour.push_back(1e3 * t_opencv_colour / files.size());
+
       detect_default.push_back(1e3 * t_default / files.size());
       detect_opencv.push_back(1e3 * t_opencv / files.size());
     }
     std::printf("%zu images (%s), target found in %d; one thread, ms per image (median of %d):\n", files.size(),
                 images.c_str(), found, repeat);
-    std::printf("  decode (flexvi DecodeImage, grey) %7.2f\n", Median(decode));
+    std::printf("  decode (flexvi DecodeImage, grey) %7.2f  (with its checks of the file)\n", Median(decode));
+    std::printf("  decode (DecodeJpegDirectly, grey) %7.2f\n", Median(direct_grey));
     std::printf("  decode (cv::imdecode, grey)       %7.2f\n", Median(opencv_grey));
-    std::printf("  decode (flexvi, colour)           %7.2f\n", Median(ours_colour));
-    std::printf("  decode (cv::imdecode, colour)     %7.2f\n", Median(opencv_colour));
     std::printf("  detect, default refinement        %7.2f  (%.2fx the decode)\n", Median(detect_default),
                 Median(detect_default) / Median(decode));
     std::printf("  detect, --opencv-corners          %7.2f\n", Median(detect_opencv));

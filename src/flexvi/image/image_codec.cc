@@ -231,12 +231,9 @@ void CheckImageComplete(const std::string& bytes, const std::string& file) {
   if (bytes.size() >= 4 && byte(0) == 0xFF && byte(1) == 0xD8) {
     // JPEG: the last scan (after the last start-of-scan marker FF DA) must be followed by
     // the end-of-image marker FF D9; entropy-coded data never holds FF DA or FF D9.
-    size_t last_sos = std::string::npos;
-    for (size_t i = 2; i + 1 < bytes.size(); ++i)
-      if (byte(i) == 0xFF && byte(i + 1) == 0xDA) last_sos = i;
-    bool end = false;
-    for (size_t i = last_sos == std::string::npos ? bytes.size() : last_sos; i + 1 < bytes.size() && !end; ++i)
-      end = byte(i) == 0xFF && byte(i + 1) == 0xD9;
+    // (FF DA cannot start at 0 or 1, which hold FF D8.)
+    const size_t last_sos = bytes.rfind("\xFF\xDA");
+    const bool end = last_sos != std::string::npos && bytes.find("\xFF\xD9", last_sos) != std::string::npos;
     Require(end, "image " + Quote(file) + " is a truncated JPEG (no end-of-image marker): copy it again or remove it");
   } else if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
     Require(bytes.rfind("IEND") != std::string::npos,
