@@ -341,19 +341,24 @@ ViewLinearisation Linearise(const ceres::CostFunction& cost, const SolverState& 
   const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
   double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
   cost.Evaluate(params, r.data(), jac);
-  Eigen::MatrixXd js(m, ns);
+  // One Jacobian, shared columns then pose, and one symmetric rank update for all three
+  // blocks (a quarter fewer instructions than three products).
+  Eigen::MatrixXd j(m, ns + 6);
   for (int row = 0; row < m; ++row) {
-    for (int c = 0; c < nf; ++c) js(row, c) = ji[row * kNumIntrinsics + cols.free_idx[c]];
-    for (int c = 0; c < cols.nw; ++c) js(row, nf + c) = jw[row * 2 + c];
+    for (int c = 0; c < nf; ++c) j(row, c) = ji[row * kNumIntrinsics + cols.free_idx[c]];
+    for (int c = 0; c < cols.nw; ++c) j(row, nf + c) = jw[row * 2 + c];
+    for (int c = 0; c < 6; ++c) j(row, ns + c) = jp[row * 6 + c];
   }
-  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> jpose(jp.data(), m, 6);
   const Eigen::Map<const Eigen::VectorXd> res(r.data(), m);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(ns + 6, ns + 6);
+  normal.selfadjointView<Eigen::Lower>().rankUpdate(j.transpose());
+  const Eigen::VectorXd g = j.transpose() * res;
   ViewLinearisation l;
-  l.U = jpose.transpose() * jpose;
-  l.W = js.transpose() * jpose;
-  l.V = js.transpose() * js;
-  l.gp = jpose.transpose() * res;
-  l.gs = js.transpose() * res;
+  l.V = normal.topLeftCorner(ns, ns).selfadjointView<Eigen::Lower>();
+  l.U = normal.bottomRightCorner(6, 6).selfadjointView<Eigen::Lower>();
+  l.W = normal.bottomLeftCorner(6, ns).transpose();
+  l.gs = g.head(ns);
+  l.gp = g.tail(6);
   l.sum_sq = res.squaredNorm();
   return l;
 }
@@ -676,11 +681,12 @@ std::vector<std::vector<Eigen::Vector2d>> SolveAndRejectCorners(const std::vecto
 
 }  // namespace mono_stages
 
-MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
-                                      int height, const MonoCalibrationOptions& o) {
-  o.Check();
-  const BoardExtent extent = mono_stages::CheckViews(views, width, height);
-  SolverState s = mono_stages::ClosedFormStart(views, width, height, o);
+namespace {
+
+// The stages after the start: solve and reject corners, report, flag, std devs.
+MonoCalibrationResult CalibrateFromState(const std::vector<ViewObservations>& views, int width, int height,
+                                         const MonoCalibrationOptions& o, const BoardExtent& extent,
+                                         SolverState s) {
   MonoCalibrationResult result;
   const auto residuals = mono_stages::SolveAndRejectCorners(views, o, extent, &s, &result);
   result.camera = Camera(width, height, o.model, s.intrinsics);
@@ -694,6 +700,28 @@ MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views
                               "): the result may be off its optimum; raise max_iterations or check the views");
   if (o.compute_std_dev) ComputeStdDev(views, s, o, extent, total_sq, 2 * result.points_used, &result);
   return result;
+}
+
+}  // namespace
+
+MonoCalibrationResult CalibrateCamera(const std::vector<ViewObservations>& views, int width,
+                                      int height, const MonoCalibrationOptions& o) {
+  o.Check();
+  const BoardExtent extent = mono_stages::CheckViews(views, width, height);
+  return CalibrateFromState(views, width, height, o, extent, mono_stages::ClosedFormStart(views, width, height, o));
+}
+
+MonoCalibrationResult CalibrateCameraFrom(const Camera& start, const std::vector<ViewObservations>& views,
+                                          const MonoCalibrationOptions& o) {
+  o.Check();
+  Require(start.model() == o.model, "the starting camera's distortion model is not the options' model");
+  MonoCalibrationOptions nothing_fixed;
+  nothing_fixed.model = o.model;
+  Require(ConstantIntrinsicIndices(o) == ConstantIntrinsicIndices(nothing_fixed),
+          "a calibration from a starting camera holds no parameter fixed: use CalibrateCamera");
+  for (double p : start.params()) Require(std::isfinite(p), "the starting camera has a NaN or infinite parameter");
+  const BoardExtent extent = mono_stages::CheckViews(views, start.width(), start.height());
+  return CalibrateFromState(views, start.width(), start.height(), o, extent, mono_stages::StartFromCamera(start, views));
 }
 
 }  // namespace flexvi
