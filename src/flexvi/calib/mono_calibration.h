@@ -1,7 +1,8 @@
 // Single-camera calibration from views of a planar target: OpenCV's model and
-// objective (sum of squared pixel reprojection errors), solved with Ceres on the
-// problem's sparse structure (each view's pose touches only itself and the shared
-// intrinsics; the poses are eliminated by the Schur complement). Initialised the
+// objective (sum of squared pixel reprojection errors), solved by Levenberg-Marquardt on
+// the problem's sparse structure (each view's pose touches only itself and the shared
+// intrinsics; the poses are eliminated by the Schur complement): by default on the reduced
+// normal equations directly, or by Ceres' DENSE_SCHUR (MonoSolverKind). Initialised the
 // standard way: Zhang's homography-based closed form (cv::initCameraMatrix2D), then a
 // PnP pose per view. Optionally beyond OpenCV, as mrcal does: a two-parameter bow of the
 // target and iterated k-sigma rejection of individual corner outliers.
