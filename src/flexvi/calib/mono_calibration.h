@@ -129,6 +129,8 @@ struct MonoCalibrationOptions {
   // bootstrap resamples take std_dev_options.resample_trust_region_radius.
   double initial_trust_region_radius = 1e4;
   double function_tolerance = 1e-12; // stop when the cost changes by less (relative)
+  // Ceres' other two stopping rules, used by MonoSolverKind::kCeres only (the default solver
+  // stops on the function tolerance, or when its model predicts a smaller relative decrease):
   double gradient_tolerance = 1e-14; // stop when max |gradient| is below this (relative)
   double parameter_tolerance = 1e-12;// stop when the step is below this fraction of |x|
   // Solver threads. 1 is fastest here: each view is small, and thread hand-offs cost

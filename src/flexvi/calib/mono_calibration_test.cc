@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -233,6 +234,37 @@ TEST(MonoCalibrationTest, OwnSolverReachesCeresOptimum) {
   const MonoCalibrationResult r = CalibrateCamera(SyntheticViews(truth, 10, 0.0, 3), truth.width(), truth.height(), exact);
   EXPECT_TRUE(r.converged) << r.solver_message;
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.camera.params()[i], truth.params()[i], 1e-6) << IntrinsicNames()[i];
+}
+
+// From a starting camera (CalibrateCameraFrom) to the closed form's optimum; bad starts and
+// fixed parameters are one-line errors.
+TEST(MonoCalibrationTest, StartingCameraReachesTheClosedFormsOptimum) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 20, 0.3, 21);
+  for (const MonoCalibrationOptions& base : {MonoCalibrationOptions(), MonoCalibrationOptions::OpenCVCompatible()}) {
+    MonoCalibrationOptions o = base;
+    o.std_dev_options.method = StdDevMethod::kCovariance;
+    const MonoCalibrationResult closed = CalibrateCamera(views, truth.width(), truth.height(), o);
+    Camera start = truth;  // a nearby camera: the truth, moved by tens of std devs
+    start.mutable_params()[0] += 30;
+    start.mutable_params()[3] -= 20;
+    start.mutable_params()[4] += 0.05;
+    const MonoCalibrationResult warm = CalibrateCameraFrom(start, views, o);
+    EXPECT_NEAR(warm.rms_px, closed.rms_px, 1e-6 * closed.rms_px);
+    EXPECT_EQ(warm.rejected_points.size(), closed.rejected_points.size());
+    for (int i = 0; i < 9; ++i)
+      EXPECT_LT(std::abs(warm.camera.params()[i] - closed.camera.params()[i]), 1e-3 * closed.std_dev_covariance[i])
+          << IntrinsicNames()[i];
+  }
+  MonoCalibrationOptions fixed;
+  fixed.fix_k3 = true;
+  EXPECT_THROW(CalibrateCameraFrom(truth, views, fixed), Error);
+  MonoCalibrationOptions rational;
+  rational.model = DistortionModel::kRational8;
+  EXPECT_THROW(CalibrateCameraFrom(truth, views, rational), Error);
+  Camera nan_start = truth;
+  nan_start.mutable_params()[0] = std::nan("");
+  EXPECT_THROW(CalibrateCameraFrom(nan_start, views, {}), Error);
 }
 
 TEST(MonoCalibrationTest, RejectsPlantedOutliersAndStaysAccurate) {

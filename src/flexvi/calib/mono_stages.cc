@@ -71,6 +71,8 @@ SolverState ClosedFormStart(const std::vector<ViewObservations>& views, int widt
 SolverState StartFromCamera(const Camera& start, const std::vector<ViewObservations>& views) {
   SolverState s;
   s.intrinsics = start.params();
+  // OpenCV's 5-parameter model has no k4..k6: held at 0, as the closed form starts them.
+  if (start.model() == DistortionModel::kOpenCV5) s.intrinsics[9] = s.intrinsics[10] = s.intrinsics[11] = 0;
   s.poses.resize(views.size());
   s.active.resize(views.size());
   for (size_t v = 0; v < views.size(); ++v) {

@@ -90,10 +90,10 @@ TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>&
   if (o.start_from_all_views && ConstantIntrinsicIndices(co) == ConstantIntrinsicIndices(nothing_fixed)) {
     MonoCalibrationOptions all = co;
     all.compute_std_dev = false;
-    all.threads = 0;
     try {
       start = CalibrateCamera(views, width, height, all).camera;
     } catch (const Error&) {
+      if (co.interrupted && co.interrupted()) throw;
       // All views together fail to calibrate: each subset starts from its closed form.
     }
   }

@@ -60,6 +60,7 @@ void ExpectWarmStartsReachTheClosedFormsOptimum(const std::vector<ViewObservatio
                                                 TrueIntrinsicsOptions o) {
   o.start_from_all_views = true;
   const auto warm = EstimateTrueIntrinsics(views, width, height, o);
+  EXPECT_EQ(warm.subset_start, "the calibration of all " + std::to_string(views.size()) + " views");
   o.start_from_all_views = false;
   const auto cold = EstimateTrueIntrinsics(views, width, height, o);
   EXPECT_EQ(cold.subset_start, "Zhang's closed form");
@@ -68,6 +69,8 @@ void ExpectWarmStartsReachTheClosedFormsOptimum(const std::vector<ViewObservatio
   double worst = 0;
   for (size_t i = 0; i < warm.runs.size(); ++i)
     for (int c = 0; c < kTrueIntrinsicsColumns; ++c) {
+      ASSERT_EQ(std::isnan(warm.runs[i][c]), std::isnan(cold.runs[i][c])) << "subset " << i;
+      if (std::isnan(cold.runs[i][c])) continue;
       const double spread = cold.fits[c].std;
       ASSERT_GT(spread, 0);
       worst = std::max(worst, std::abs(warm.runs[i][c] - cold.runs[i][c]) / spread);
