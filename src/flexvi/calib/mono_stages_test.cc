@@ -8,6 +8,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/synth/projected_views.h"
+#include "flexvi/testing/error_of.h"
 
 namespace flexvi {
 namespace {
@@ -44,14 +45,7 @@ Synthetic UniformNoiseViews(int count, double half_width_px, const std::vector<d
   return s;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using testing::ErrorOf;
 
 // Each bad input gives one line, the one CalibrateCamera gives.
 TEST(MonoStagesTest, CheckViewsGivesOneLineErrors) {

@@ -68,16 +68,27 @@ Eigen::Vector2d ProjectThroughBoards(const CalibrationThroughBoards& base, const
   return perturbed.camera.Project(sum / total);
 }
 
-ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThroughBoards& base,
-                                                        const std::vector<CalibrationThroughBoards>& samples,
-                                                        double distance, bool at_infinity, int cols, int rows) {
-  Require(samples.size() >= 2, "internal: an empirical map needs at least 2 perturbed calibrations");
+namespace {
+
+// A map of `cols` x `rows` cells for points at `distance` (or at infinity), every cell NaN
+// until computed.
+ProjectionUncertaintyMap UncomputedMap(double distance, bool at_infinity, int cols, int rows) {
   ProjectionUncertaintyMap m;
   m.at_infinity = at_infinity;
   m.distance = distance;
   m.cols = cols;
   m.rows = rows;
   m.std_dev_px.assign(cols * rows, NAN);
+  return m;
+}
+
+}  // namespace
+
+ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThroughBoards& base,
+                                                        const std::vector<CalibrationThroughBoards>& samples,
+                                                        double distance, bool at_infinity, int cols, int rows) {
+  Require(samples.size() >= 2, "internal: an empirical map needs at least 2 perturbed calibrations");
+  ProjectionUncertaintyMap m = UncomputedMap(distance, at_infinity, cols, rows);
   // Rows in parallel: each cell carries its point through every resample (10% of a
   // camera calibration's instructions, serial before).
   ParallelFor(rows, DefaultThreadCount(), [&](size_t row) {
@@ -202,12 +213,7 @@ bool BuildJointInformation(const MonoCalibrationResult& r, const std::vector<Vie
 ProjectionUncertaintyMap CovarianceMap(const MonoCalibrationResult& r, const MonoCalibrationOptions& o,
                                        const JointInformation& ji, double distance, bool at_infinity, int cols,
                                        int rows) {
-  ProjectionUncertaintyMap m;
-  m.at_infinity = at_infinity;
-  m.distance = distance;
-  m.cols = cols;
-  m.rows = rows;
-  m.std_dev_px.assign(cols * rows, NAN);
+  ProjectionUncertaintyMap m = UncomputedMap(distance, at_infinity, cols, rows);
   const size_t n = r.views.size();
   std::vector<Rigid3> poses;
   std::vector<Eigen::Matrix<double, 6, 1>> pose_params;

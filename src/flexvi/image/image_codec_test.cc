@@ -24,6 +24,7 @@ extern "C" {
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/testing/error_of.h"
 
 namespace flexvi {
 namespace {
@@ -188,14 +189,7 @@ void ExpectOpenCvDecodes(const std::string& bytes, int flags, const std::string&
   if (!reference.empty()) EXPECT_TRUE(Identical(ours, reference)) << what;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using testing::ErrorOf;
 
 TEST(ImageCodecTest, SyntheticJpegsAsOpenCvDecodesThem) {
   for (int channels : {1, 3})

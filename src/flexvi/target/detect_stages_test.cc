@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flexvi/synth/render.h"
+#include "flexvi/testing/target_poses.h"
 
 namespace flexvi {
 namespace {
@@ -250,9 +251,7 @@ TEST(DetectStagesTest, FinishingNumbersATurnedBoardCanonically) {
   const Camera camera = ExampleCamera();
   const TargetRenderer renderer(camera, kBoard);
   const Rigid3 upright = RandomTargetPoses(camera, kBoard, 1, 5)[0];
-  const Eigen::Vector3d centre(4 * 20.0, 3 * 20.0, 0);
-  const Rigid3 turn = Rigid3(Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())), centre) *
-                      Rigid3(Eigen::Matrix3d::Identity(), -centre);
+  const Rigid3 turn = testing::TargetTurnedHalfwayRound(kBoard);
   for (bool turned : {false, true}) {
     const Rigid3 pose = turned ? upright * turn : upright;
     const cv::Mat image = renderer.Render(pose, 0.7, 2.0, 11);

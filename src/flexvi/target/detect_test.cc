@@ -8,6 +8,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/synth/render.h"
+#include "flexvi/testing/target_poses.h"
 
 namespace fs = std::filesystem;
 
@@ -90,9 +91,7 @@ TEST(DetectTest, ChessboardCornersMatchTruthInCanonicalOrder) {
   const TargetRenderer renderer(camera, pattern);
   const Rigid3 upright = RandomTargetPoses(camera, pattern, 1, 5)[0];
   // The same board turned by 180 degrees about its centre (in its own plane).
-  const Eigen::Vector3d centre(4 * 20.0, 3 * 20.0, 0);
-  const Rigid3 turn = Rigid3(Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())), centre) *
-                      Rigid3(Eigen::Matrix3d::Identity(), -centre);
+  const Rigid3 turn = testing::TargetTurnedHalfwayRound(pattern);
   for (bool turned : {false, true}) {
     const Rigid3 pose = turned ? upright * turn : upright;
     const cv::Mat image = renderer.Render(pose, 0.7, 2.0, 11);
