@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <new>
 
+#include <malloc.h>
+
 #include <glog/logging.h>
 #include <opencv2/core.hpp>
 
@@ -39,6 +41,12 @@ void RequireFiniteNumbers(CLI::App* app) {
 int main(int argc, char** argv) {
   // First, before any thread: an interrupt removes staged outputs (core/output_set.h).
   flexvi::RemoveTemporariesOnInterrupt();
+  // Freed images stay with the process for the next image: with glibc's defaults each
+  // 1.4 MB image buffer is a fresh mmap, page-faulted in and copied into. Detecting 96
+  // images took 15 000-30 000 page faults and 0.13-0.35 s of system time; now 4 500 and
+  // 0.05 s, for 4 MB more peak memory (docs/benchmarks.md, "Freed memory kept").
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
   // Ceres logs through glog: its INFO and WARNING lines are not for the user (results and
   // problems are reported by flexvi itself).
   google::InitGoogleLogging(argv[0]);
