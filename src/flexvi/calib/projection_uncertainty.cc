@@ -49,23 +49,40 @@ bool CellPoint(const Camera& camera, int c, int r, int cols, int rows, double di
 
 }  // namespace
 
-Eigen::Vector2d ProjectThroughBoards(const CalibrationThroughBoards& base, const CalibrationThroughBoards& perturbed,
-                                     const Eigen::Vector3d& p, bool at_infinity) {
+MeanBoardMotion MeanMotionThroughBoards(const CalibrationThroughBoards& base,
+                                        const CalibrationThroughBoards& perturbed) {
   Require(base.T_camera_board.size() == perturbed.T_camera_board.size(),
           "internal: the perturbed calibration has another number of boards");
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  // Sum of w (R_q R_b^T p + t_q - R_q R_b^T t_b): linear in p, so summed once for all
+  // points (each map cell took a pass over every board before, 19% of a calibration).
+  MeanBoardMotion m{Eigen::Matrix3d::Zero(), Eigen::Vector3d::Zero()};
   double total = 0;
   for (size_t i = 0; i < base.T_camera_board.size(); ++i) {
     const double w = perturbed.weights.empty() ? 1.0 : perturbed.weights[i];
     if (w == 0) continue;
     const Rigid3& b = base.T_camera_board[i];
     const Rigid3& q = perturbed.T_camera_board[i];
-    sum += w * (at_infinity ? Eigen::Vector3d(q.RotationMatrix() * (b.RotationMatrix().transpose() * p))
-                            : Eigen::Vector3d(q * (b.Inverse() * p)));
+    const Eigen::Matrix3d r = q.RotationMatrix() * b.RotationMatrix().transpose();
+    m.linear += w * r;
+    m.offset += w * (q.translation() - r * b.translation());
     total += w;
   }
   Require(total > 0, "internal: a perturbed calibration without boards");
-  return perturbed.camera.Project(sum / total);
+  m.linear /= total;
+  m.offset /= total;
+  return m;
+}
+
+Eigen::Vector2d ProjectThroughBoards(const Camera& perturbed, const MeanBoardMotion& motion,
+                                     const Eigen::Vector3d& p, bool at_infinity) {
+  const Eigen::Vector3d carried = at_infinity ? Eigen::Vector3d(motion.linear * p)
+                                              : Eigen::Vector3d(motion.linear * p + motion.offset);
+  return perturbed.Project(carried);
+}
+
+Eigen::Vector2d ProjectThroughBoards(const CalibrationThroughBoards& base, const CalibrationThroughBoards& perturbed,
+                                     const Eigen::Vector3d& p, bool at_infinity) {
+  return ProjectThroughBoards(perturbed.camera, MeanMotionThroughBoards(base, perturbed), p, at_infinity);
 }
 
 namespace {
@@ -89,8 +106,9 @@ ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThrough
                                                         double distance, bool at_infinity, int cols, int rows) {
   Require(samples.size() >= 2, "internal: an empirical map needs at least 2 perturbed calibrations");
   ProjectionUncertaintyMap m = UncomputedMap(distance, at_infinity, cols, rows);
-  // Rows in parallel: each cell carries its point through every resample (10% of a
-  // camera calibration's instructions, serial before).
+  std::vector<MeanBoardMotion> motions;
+  for (const auto& s : samples) motions.push_back(MeanMotionThroughBoards(base, s));
+  // Rows in parallel: each cell carries its point through every resample.
   ParallelFor(rows, DefaultThreadCount(), [&](size_t row) {
     const int r = static_cast<int>(row);
     for (int c = 0; c < cols; ++c) {
@@ -98,8 +116,8 @@ ProjectionUncertaintyMap EmpiricalProjectionUncertainty(const CalibrationThrough
       if (!CellPoint(base.camera, c, r, cols, rows, distance, at_infinity, &p)) continue;
       std::vector<Eigen::Vector2d> q;
       Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-      for (const auto& s : samples) {
-        q.push_back(ProjectThroughBoards(base, s, p, at_infinity));
+      for (size_t s = 0; s < samples.size(); ++s) {
+        q.push_back(ProjectThroughBoards(samples[s].camera, motions[s], p, at_infinity));
         mean += q.back();
       }
       mean /= static_cast<double>(q.size());

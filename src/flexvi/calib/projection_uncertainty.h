@@ -57,9 +57,22 @@ struct CalibrationThroughBoards {
   std::vector<double> weights;  // empty: all 1
 };
 
+// How a perturbed calibration's boards carry a point of the base calibration's camera
+// frame: the weighted mean over the boards present in `perturbed` of
+// T_perturbed_board * T_base_board^-1, an affine map (not a rigid motion: a mean of them).
+// A point p goes to `linear * p + offset`, a direction only through `linear`.
+struct MeanBoardMotion {
+  Eigen::Matrix3d linear;
+  Eigen::Vector3d offset;
+};
+MeanBoardMotion MeanMotionThroughBoards(const CalibrationThroughBoards& base,
+                                        const CalibrationThroughBoards& perturbed);
+
 // The pixel a perturbed calibration projects the point `p_camera` of the calibration `base`
 // to, carried through the boards (mean over the boards present in `perturbed`, weighted);
 // with `at_infinity` p_camera is a direction and only the rotations carry it.
+Eigen::Vector2d ProjectThroughBoards(const Camera& perturbed, const MeanBoardMotion& motion,
+                                     const Eigen::Vector3d& p_camera, bool at_infinity);
 Eigen::Vector2d ProjectThroughBoards(const CalibrationThroughBoards& base, const CalibrationThroughBoards& perturbed,
                                      const Eigen::Vector3d& p_camera, bool at_infinity);
 

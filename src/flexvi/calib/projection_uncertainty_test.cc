@@ -38,6 +38,38 @@ TEST(ProjectionUncertainty, PrincipalPointShiftAlone) {
   EXPECT_NEAR((q - cam.Project({10, 20, 600})).y(), 0.0, 1e-9);
 }
 
+// The mean motion summed once over the boards carries points and directions as the mean
+// of each board's motion applied to the point (the definition, board by board), weights
+// and absent boards included.
+TEST(ProjectionUncertainty, MeanMotionEqualsTheMeanOverBoards) {
+  const Camera cam = ExampleCamera();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Rigid3> base_poses, perturbed_poses;
+  std::vector<double> weights;
+  for (int i = 0; i < 12; ++i) {
+    base_poses.push_back(Rigid3::FromAxisAngle({0.4 * u(rng), 0.4 * u(rng), 0.4 * u(rng)},
+                                               {100 * u(rng), 100 * u(rng), 600 + 100 * u(rng)}));
+    perturbed_poses.push_back(Rigid3::FromAxisAngle({0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)}, {u(rng), u(rng), u(rng)}) *
+                              base_poses.back());
+    weights.push_back(i % 4 == 0 ? 0.0 : 1.0 + (i % 3));
+  }
+  const CalibrationThroughBoards base{cam, base_poses, {}};
+  const CalibrationThroughBoards perturbed{cam, perturbed_poses, weights};
+  for (const bool inf : {false, true})
+    for (const Eigen::Vector3d p : {Eigen::Vector3d(10, 20, 600), Eigen::Vector3d(-150, 90, 1500)}) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      double total = 0;
+      for (size_t i = 0; i < base_poses.size(); ++i) {
+        const Rigid3 motion = perturbed_poses[i] * base_poses[i].Inverse();
+        sum += weights[i] * (inf ? Eigen::Vector3d(motion.RotationMatrix() * p) : Eigen::Vector3d(motion * p));
+        total += weights[i];
+      }
+      const Eigen::Vector2d expected = cam.Project(sum / total);
+      EXPECT_LT((ProjectThroughBoards(base, perturbed, p, inf) - expected).norm(), 1e-9) << inf;
+    }
+}
+
 // Held-out truth: the same boards (true poses) re-drawn with independent corner noise many
 // times, each draw calibrated; the actual spread of the pixel a draw projects a fixed point
 // to (the point at distance d along a cell's ray of the true camera, carried through the
