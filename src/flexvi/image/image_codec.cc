@@ -231,9 +231,16 @@ void CheckImageComplete(const std::string& bytes, const std::string& file) {
   if (bytes.size() >= 4 && byte(0) == 0xFF && byte(1) == 0xD8) {
     // JPEG: the last scan (after the last start-of-scan marker FF DA) must be followed by
     // the end-of-image marker FF D9; entropy-coded data never holds FF DA or FF D9.
-    // (FF DA cannot start at 0 or 1, which hold FF D8.)
-    const size_t last_sos = bytes.rfind("\xFF\xDA");
-    const bool end = last_sos != std::string::npos && bytes.find("\xFF\xD9", last_sos) != std::string::npos;
+    // (FF DA cannot start at 0 or 1, which hold FF D8.) That is: the last of the two
+    // markers is FF D9, and there is an FF DA. Searched from the end, where a complete
+    // file has its FF D9 (rfind of FF DA read the whole scan back to front, byte by byte:
+    // 4% of detecting an image).
+    size_t i = bytes.size() - 1;
+    while (i > 0 && !(byte(i - 1) == 0xFF && (byte(i) == 0xD9 || byte(i) == 0xDA))) {
+      const void* ff = memrchr(bytes.data(), 0xFF, i - 1);  // an FF before i - 1
+      i = ff ? static_cast<size_t>(static_cast<const char*>(ff) - bytes.data()) + 1 : 0;
+    }
+    const bool end = i > 0 && byte(i) == 0xD9 && bytes.find("\xFF\xDA") != std::string::npos;
     Require(end, "image " + Quote(file) + " is a truncated JPEG (no end-of-image marker): copy it again or remove it");
   } else if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
     Require(bytes.rfind("IEND") != std::string::npos,

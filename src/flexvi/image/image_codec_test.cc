@@ -371,6 +371,27 @@ TEST(ImageCodecTest, TruncatedAndCorruptJpegs) {
             "cannot decode image 'e.jpg' (corrupt or not an image): remove it from the set");
 }
 
+// The completeness check searched from the end says what its definition says (an FF D9
+// after the last FF DA) on strings dense in FF, D9 and DA: fill bytes, markers at either
+// end, overlapping pairs.
+TEST(ImageCodecTest, CompletenessCheckIsItsDefinition) {
+  std::mt19937 rng(11);
+  const char alphabet[] = {'\xFF', '\xD9', '\xDA', '\x00', 'a'};
+  int complete = 0, truncated = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    std::string bytes = "\xFF\xD8";
+    const int n = 2 + static_cast<int>(rng() % 12);
+    for (int i = 0; i < n; ++i) bytes += alphabet[rng() % 5];
+    const size_t last_sos = bytes.rfind("\xFF\xDA");
+    const bool expected = last_sos != std::string::npos && bytes.find("\xFF\xD9", last_sos) != std::string::npos;
+    const std::string error = ErrorOf([&] { CheckImageComplete(bytes, "r.jpg"); });
+    EXPECT_EQ(error == "(no error)", expected) << ::testing::PrintToString(bytes) << error;
+    ++(expected ? complete : truncated);
+  }
+  EXPECT_GT(complete, 300);
+  EXPECT_GT(truncated, 1000);
+}
+
 // Reading JPEGs does not load OpenCV's imgcodecs; reading a PNG does. In a fresh process
 // (a death test re-runs this program), whatever other tests loaded before.
 TEST(ImageCodecTest, JpegsDoNotLoadOpenCvsCodecs) {
