@@ -62,8 +62,9 @@ void MonoCalibrationOptions::Check() const {
   Require(outlier_sigmas == 0 || outlier_sigmas >= 2,
           "outlier threshold must be 0 (off) or at least 2 sigmas");
   Require(max_iterations > 0 && max_outlier_rounds >= 0, "iteration limits must be positive");
-  Require(initial_trust_region_radius > 0 && initial_trust_region_radius <= 1e16,
-          "the initial trust region radius must be in (0, 1e16]");
+  Require(initial_trust_region_radius > 0 && initial_trust_region_radius <= 1e16 &&
+              resolve_trust_region_radius > 0 && resolve_trust_region_radius <= 1e16,
+          "the initial trust region radii must be in (0, 1e16]");
   Require(function_tolerance > 0 && function_tolerance < 1e-3 && gradient_tolerance > 0 &&
               gradient_tolerance < 1e-3 && parameter_tolerance > 0 && parameter_tolerance < 1e-3,
           "solver tolerances must be in (0, 1e-3)");
@@ -336,31 +337,78 @@ double ViewSumSq(const ceres::CostFunction& cost, const SolverState& s, size_t v
 ViewLinearisation Linearise(const ceres::CostFunction& cost, const SolverState& s, size_t v,
                             const SharedColumns& cols) {
   const int m = cost.num_residuals();
-  const int nf = static_cast<int>(cols.free_idx.size()), ns = cols.size();
-  std::vector<double> r(m), ji(m * kNumIntrinsics), jp(m * 6), jw(m * 2);
+  const int nf = static_cast<int>(cols.free_idx.size()), ns = cols.size(), n = ns + 6;
+  // The thread's buffers, kept between calls (allocating and zeroing them per view cost
+  // more than the Jacobian).
+  thread_local std::vector<double> r, ji, jp, jw;
+  thread_local Eigen::MatrixXd j;
+  r.resize(m);
+  ji.resize(m * kNumIntrinsics);
+  jp.resize(m * 6);
+  jw.resize(m * 2);
   const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
   double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
   cost.Evaluate(params, r.data(), jac);
-  // One Jacobian, shared columns then pose, and one symmetric rank update for all three
-  // blocks (a quarter fewer instructions than three products).
-  Eigen::MatrixXd j(m, ns + 6);
+  // One Jacobian, shared columns then pose, column by column; J^T J as dot products of
+  // its columns (Eigen's blocked rank update spent ten times the Jacobian's instructions
+  // on these 126 x 17 matrices).
+  j.resize(m, n);
   for (int row = 0; row < m; ++row) {
     for (int c = 0; c < nf; ++c) j(row, c) = ji[row * kNumIntrinsics + cols.free_idx[c]];
     for (int c = 0; c < cols.nw; ++c) j(row, nf + c) = jw[row * 2 + c];
     for (int c = 0; c < 6; ++c) j(row, ns + c) = jp[row * 6 + c];
   }
   const Eigen::Map<const Eigen::VectorXd> res(r.data(), m);
-  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(ns + 6, ns + 6);
-  normal.selfadjointView<Eigen::Lower>().rankUpdate(j.transpose());
-  const Eigen::VectorXd g = j.transpose() * res;
   ViewLinearisation l;
-  l.V = normal.topLeftCorner(ns, ns).selfadjointView<Eigen::Lower>();
-  l.U = normal.bottomRightCorner(6, 6).selfadjointView<Eigen::Lower>();
-  l.W = normal.bottomLeftCorner(6, ns).transpose();
-  l.gs = g.head(ns);
-  l.gp = g.tail(6);
+  l.V.resize(ns, ns);
+  l.W.resize(ns, 6);
+  l.gs.resize(ns);
+  for (int a = 0; a < ns; ++a) {
+    for (int b = 0; b <= a; ++b) l.V(a, b) = l.V(b, a) = j.col(a).dot(j.col(b));
+    for (int b = 0; b < 6; ++b) l.W(a, b) = j.col(a).dot(j.col(ns + b));
+    l.gs[a] = j.col(a).dot(res);
+  }
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b <= a; ++b) l.U(a, b) = l.U(b, a) = j.col(ns + a).dot(j.col(ns + b));
+    l.gp[a] = j.col(ns + a).dot(res);
+  }
   l.sum_sq = res.squaredNorm();
   return l;
+}
+
+// Only the gradient and the squared error of a view at a state (SolveByChord). The buffers are the thread's, kept between calls
+// (allocating and zeroing them was a third of the work).
+struct ViewGradient {
+  Eigen::VectorXd gs;
+  Eigen::Matrix<double, 6, 1> gp;
+  double sum_sq = 0;
+};
+
+void UpdateGradient(const ceres::CostFunction& cost, const SolverState& s, size_t v, const SharedColumns& cols,
+                    ViewGradient* l) {
+  const int m = cost.num_residuals();
+  const int nf = static_cast<int>(cols.free_idx.size());
+  thread_local std::vector<double> r, ji, jp, jw;
+  r.resize(m);
+  ji.resize(m * kNumIntrinsics);
+  jp.resize(m * 6);
+  jw.resize(m * 2);
+  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
+  double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
+  cost.Evaluate(params, r.data(), jac);
+  // In local sums (stores through `l` might alias the Jacobians: 3x the instructions).
+  double gi[kNumIntrinsics] = {}, gw[2] = {}, gp[6] = {}, sum_sq = 0;
+  for (int row = 0; row < m; ++row) {
+    const double e = r[row];
+    for (int c = 0; c < kNumIntrinsics; ++c) gi[c] += ji[row * kNumIntrinsics + c] * e;
+    for (int c = 0; c < 2; ++c) gw[c] += jw[row * 2 + c] * e;
+    for (int c = 0; c < 6; ++c) gp[c] += jp[row * 6 + c] * e;
+    sum_sq += e * e;
+  }
+  for (int c = 0; c < nf; ++c) l->gs[c] = gi[cols.free_idx[c]];
+  for (int c = 0; c < cols.nw; ++c) l->gs[nf + c] = gw[c];
+  for (int c = 0; c < 6; ++c) l->gp[c] = gp[c];
+  l->sum_sq = sum_sq;
 }
 
 // The views' costs over their points still used (built once: Evaluate is const, so the
@@ -425,6 +473,14 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views,
   }
 }
 
+// The parameters of a state, not its corner flags (a trial step's state, without
+// reallocating them).
+void CopyParameters(const SolverState& from, SolverState* to) {
+  to->intrinsics = from.intrinsics;
+  to->poses = from.poses;
+  to->warp = from.warp;
+}
+
 // Levenberg-Marquardt on the reduced normal equations of ViewLinearisation: the poses are
 // eliminated view by view, as Ceres' Schur solver does, so a step costs one small dense
 // solve on the shared parameters. Views are weighted by `weights` (empty: all 1; 0 leaves a
@@ -457,6 +513,7 @@ SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::Cos
   out.converged = false;
   std::vector<Eigen::Matrix<double, 6, 6>> u_inv(n);
   std::vector<Eigen::Matrix<double, 6, 1>> dp(n);
+  SolverState trial = *s;
   char message[160];
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     if (o.interrupted && o.interrupted()) throw Error("interrupted");
@@ -482,7 +539,7 @@ SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::Cos
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(scaled);
     const Eigen::VectorXd ds = -(d.asDiagonal() * ldlt.solve(d.asDiagonal() * b));
     bool finite = ldlt.info() == Eigen::Success && ds.allFinite();
-    SolverState trial = *s;
+    CopyParameters(*s, &trial);
     for (int c = 0; c < nf && finite; ++c) trial.intrinsics[cols.free_idx[c]] += ds[c];
     for (int c = 0; c < cols.nw && finite; ++c) trial.warp[c] += ds[nf + c];
     // The linear model's decrease, -(2 step' g + step' H step), with H = J' J undamped.
@@ -516,7 +573,7 @@ SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::Cos
     const double rho = predicted > 0 ? (cost - trial_cost) / predicted : 1;
     lambda *= std::max(1.0 / 3, 1 - std::pow(2 * rho - 1, 3));
     nu = 2;
-    *s = trial;
+    CopyParameters(trial, s);
     if (change < o.function_tolerance) {
       std::snprintf(message, sizeof(message), "converged: relative cost change %.2g < %.2g", change,
                     o.function_tolerance);
@@ -529,6 +586,113 @@ SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::Cos
       if (weight(v) == 0) continue;
       lin[v] = Linearise(*costs[v], *s, v, cols);
       cost += weight(v) * lin[v].sum_sq;
+    }
+  }
+  out.message = "stopped after " + std::to_string(o.max_iterations) + " iterations (max_iterations)";
+  return out;
+}
+
+// Each view's pose eliminated from its blocks at the optimum, once for all resamples:
+// U^-1, W U^-1 and the view's Schur term V - W U^-1 W^T.
+struct ChordBlocks {
+  Eigen::Matrix<double, 6, 6> u_inv;
+  Eigen::MatrixXd wu_inv, schur;
+};
+
+std::vector<ChordBlocks> ChordBlocksOf(const std::vector<ViewLinearisation>& at_optimum) {
+  std::vector<ChordBlocks> blocks(at_optimum.size());
+  for (size_t v = 0; v < at_optimum.size(); ++v) {
+    const ViewLinearisation& l = at_optimum[v];
+    blocks[v].u_inv = l.U.inverse();
+    blocks[v].wu_inv = l.W * blocks[v].u_inv;
+    blocks[v].schur = l.V - blocks[v].wu_inv * l.W.transpose();
+  }
+  return blocks;
+}
+
+// A bootstrap resample solved by chord (simplified Gauss-Newton) steps from the optimum:
+// every step takes the normal equations of the optimum, `at_optimum` (weighted by the
+// resample's `weights`), and the exact gradient at the current state. The same optimum
+// as Gauss-Newton's (where the gradient is zero), at about its rate from within a few std
+// devs of the optimum, where J^T J barely changes; a step then costs a Jacobian and a
+// gradient, not the normal equations (three Jacobians' instructions), and the reduced
+// system is factored once. The same stopping rules as SolveOnNormalEquations; a step that
+// does not lower the cost hands over to it, from where the chord stopped.
+SolveOutcome SolveByChord(const std::vector<std::unique_ptr<ceres::CostFunction>>& costs, const SharedColumns& cols,
+                          const std::vector<ViewLinearisation>& at_optimum, const std::vector<ChordBlocks>& blocks,
+                          const std::vector<int>& weights, const MonoCalibrationOptions& o, SolverState* s) {
+  const int ns = cols.size(), nf = static_cast<int>(cols.free_idx.size());
+  const size_t n = costs.size();
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(ns, ns);
+  double cost = 0;
+  std::vector<ViewGradient> lin(n), at_trial(n);  // at the state, at the trial step
+  for (size_t v = 0; v < n; ++v) {
+    if (weights[v] == 0) continue;
+    S += weights[v] * blocks[v].schur;
+    lin[v] = {at_optimum[v].gs, at_optimum[v].gp, at_optimum[v].sum_sq};
+    at_trial[v].gs.resize(ns);
+    cost += weights[v] * lin[v].sum_sq;
+  }
+  const Eigen::VectorXd d = S.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(d.asDiagonal() * S * d.asDiagonal());
+  SolveOutcome out;
+  out.converged = false;
+  std::vector<Eigen::Matrix<double, 6, 1>> dp(n);
+  SolverState trial = *s;
+  char message[160];
+  for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
+    if (o.interrupted && o.interrupted()) throw Error("interrupted");
+    ++out.iterations;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(ns);
+    for (size_t v = 0; v < n; ++v)
+      if (weights[v] != 0) b += weights[v] * (lin[v].gs - blocks[v].wu_inv * lin[v].gp);
+    const Eigen::VectorXd ds = -(d.asDiagonal() * ldlt.solve(d.asDiagonal() * b));
+    bool finite = ldlt.info() == Eigen::Success && ds.allFinite();
+    CopyParameters(*s, &trial);
+    for (int c = 0; c < nf && finite; ++c) trial.intrinsics[cols.free_idx[c]] += ds[c];
+    for (int c = 0; c < cols.nw && finite; ++c) trial.warp[c] += ds[nf + c];
+    // The trial's cost and gradient together: a step is nearly always taken.
+    double trial_cost = 0;
+    for (size_t v = 0; v < n && finite; ++v) {
+      if (weights[v] == 0) continue;
+      dp[v] = -blocks[v].u_inv * (lin[v].gp + at_optimum[v].W.transpose() * ds);
+      for (int k = 0; k < 6; ++k) trial.poses[v][k] += dp[v][k];
+      UpdateGradient(*costs[v], trial, v, cols, &at_trial[v]);
+      trial_cost += weights[v] * at_trial[v].sum_sq;
+    }
+    if (!finite || !std::isfinite(trial_cost) || trial_cost >= cost) {
+      // The linear model's decrease (as SolveOnNormalEquations'), with the chord's blocks.
+      double predicted = 0;
+      for (size_t v = 0; v < n && finite; ++v) {
+        if (weights[v] == 0) continue;
+        const ViewLinearisation& l = at_optimum[v];
+        const double step_g = ds.dot(lin[v].gs) + dp[v].dot(lin[v].gp);
+        const double step_h_step = dp[v].dot(l.U * dp[v]) + 2 * ds.dot(l.W * dp[v]) + ds.dot(l.V * ds);
+        predicted -= weights[v] * (2 * step_g + step_h_step);
+      }
+      if (finite && predicted <= o.function_tolerance * cost) {  // nothing left to gain
+        std::snprintf(message, sizeof(message), "converged: the model predicts a relative decrease of %.2g < %.2g",
+                      predicted / cost, o.function_tolerance);
+        out.converged = true;
+        out.message = message;
+        return out;
+      }
+      const SolveOutcome rest = SolveOnNormalEquations(costs, cols, nullptr, weights, o, s);
+      out.iterations += rest.iterations;
+      out.converged = rest.converged;
+      out.message = rest.message;
+      return out;
+    }
+    const double change = (cost - trial_cost) / cost;
+    CopyParameters(trial, s);
+    lin.swap(at_trial);
+    cost = trial_cost;
+    if (change < o.function_tolerance) {
+      std::snprintf(message, sizeof(message), "converged: relative cost change %.2g < %.2g", change,
+                    o.function_tolerance);
+      out.converged = true;
+      out.message = message;
+      return out;
     }
   }
   out.message = "stopped after " + std::to_string(o.max_iterations) + " iterations (max_iterations)";
@@ -577,12 +741,13 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   // drawn; its figures: the intrinsics, then the bow. Each resample's camera and poses are
   // kept too (the projection uncertainty carries them).
   std::vector<BootstrapResample> kept(settings.samples);
+  const std::vector<ChordBlocks> chord = ChordBlocksOf(at_optimum);
   const BootstrapRun run =
       RunBootstrap(n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* f) {
         SolverState copy = s;
         const bool converged = so.resample_solver == ResampleSolverKind::kCeres
                                    ? SolveWithCeres(views, resample, extent, &copy, counts).converged
-                                   : SolveOnNormalEquations(costs, cols, &at_optimum, counts, resample, &copy).converged;
+: SolveByChord(costs, cols, at_optimum, chord, counts, resample, &copy).converged;
         f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
         f->push_back(copy.warp[0]);
         f->push_back(copy.warp[1]);
@@ -658,8 +823,10 @@ std::vector<std::vector<Eigen::Vector2d>> SolveAndRejectCorners(const std::vecto
                                                                 const BoardExtent& extent, SolverState* s,
                                                                 MonoCalibrationResult* result) {
   std::vector<std::vector<Eigen::Vector2d>> residuals;
+  MonoCalibrationOptions resolve = o;  // after a rejection: from the previous optimum
+  resolve.initial_trust_region_radius = o.resolve_trust_region_radius;
   for (int round = 0;; ++round) {
-    const SolveOutcome outcome = Solve(views, o, extent, s);
+    const SolveOutcome outcome = Solve(views, round == 0 ? o : resolve, extent, s);
     result->iterations += outcome.iterations;
     result->converged = outcome.converged;  // the last solve's is the result's
     result->solver_message = outcome.message;

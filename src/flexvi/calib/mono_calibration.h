@@ -50,9 +50,12 @@ const char* StdDevStatusName(StdDevStatus status);
 // How a camera's bootstrap resamples are solved (both from the full data's optimum, to the
 // resample tolerance, on the same objective).
 enum class ResampleSolverKind {
-  // Levenberg-Marquardt on the reduced normal equations the covariance uses (the poses
-  // eliminated view by view), undamped while steps succeed: about 4x fewer instructions
-  // than Ceres on these small problems. The default.
+  // Chord (simplified Gauss-Newton) steps on the reduced normal equations the covariance
+  // uses (the poses eliminated view by view): the optimum's normal equations for every
+  // step, the exact gradient at each, so the same optimum (std devs equal to 1.5e-6 of
+  // Gauss-Newton's solved to 1e-13 on the real views); Levenberg-Marquardt takes over if a
+  // step fails. A step costs one Jacobian: 3x fewer instructions than Gauss-Newton's, about
+  // 10x fewer than Ceres'. The default.
   kGaussNewton,
   // Ceres, as the main solve (resample_trust_region_radius applies): the reference.
   kCeres,
@@ -68,9 +71,9 @@ struct StdDevOptions {
   double disagreement_factor = 2.0;   // warn when bootstrap and covariance differ by more
   // Resamples start at the optimum and stop at this relative cost change: their scatter,
   // not their last digits, is the figure. 1e-8 (1e-9 before 2026-12-15, 12% more work in
-  // calibrate camera): std devs within 3e-4 (relative) of resamples solved to 1e-14
-  // (MonoCalibrationTest.BootstrapResamplesReachTheirOptimum), against the bootstrap's own
-  // ~7% at 100 resamples.
+  // calibrate camera): std devs within 1e-3 (relative) of resamples solved to 1e-14
+  // (MonoCalibrationTest.BootstrapResamplesReachTheirOptimum, 30 synthetic views; 2.3e-4
+  // on the 95 real views), against the bootstrap's own ~7% at 100 resamples.
   double resample_function_tolerance = 1e-8;
   // A camera resample's initial trust region radius when Ceres solves it (kCeres below). It
   // starts at the full data's optimum, so a wide region (as the stereo solves have it) takes
@@ -128,6 +131,10 @@ struct MonoCalibrationOptions {
   // Ceres' initial trust region radius (its default) for the solves from the closed form;
   // bootstrap resamples take std_dev_options.resample_trust_region_radius.
   double initial_trust_region_radius = 1e4;
+  // The radius of the solves after corners were rejected, which start at the previous
+  // optimum: 1e4 damped their first 5 or 6 steps to a crawl (11-13 iterations a round on
+  // the real views, 6-8 now, to the same optimum and the same corners).
+  double resolve_trust_region_radius = 1e8;
   double function_tolerance = 1e-12; // stop when the cost changes by less (relative)
   // Ceres' other two stopping rules, used by MonoSolverKind::kCeres only (the default solver
   // stops on the function tolerance, or when its model predicts a smaller relative decrease):
