@@ -44,7 +44,9 @@ int main(int argc, char** argv) {
   // Freed images stay with the process for the next image: with glibc's defaults each
   // 1.4 MB image buffer is a fresh mmap, page-faulted in and copied into. Detecting 96
   // images took 15 000-30 000 page faults and 0.13-0.35 s of system time; now 4 500 and
-  // 0.05 s, for 4 MB more peak memory (docs/benchmarks.md, "Freed memory kept").
+  // 0.05 s, for 4 MB more peak memory (docs/benchmarks.md, "Freed memory kept"). A
+  // long-running `flexvi serve` keeps up to 128 MB freed per heap for its next job. If
+  // glibc refuses a setting, only the speed is lost.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 128 << 20);
   // Ceres logs through glog: its INFO and WARNING lines are not for the user (results and

@@ -226,6 +226,7 @@ class InterruptCallback : public ceres::IterationCallback {
 struct SolveOutcome {
   int iterations = 0;
   bool converged = true;
+  bool handed_over = false;  // SolveByChord: Levenberg-Marquardt finished the solve
   std::string message;
 };
 
@@ -272,7 +273,7 @@ SolveOutcome SolveWithCeres(const std::vector<ViewObservations>& views, const Mo
   Require(summary.IsSolutionUsable(),
           "the calibration solver failed (" + summary.message +
               "): check the pattern size and that the images show the target");
-  return {static_cast<int>(summary.iterations.size()), summary.termination_type == ceres::CONVERGENCE,
+  return {static_cast<int>(summary.iterations.size()), summary.termination_type == ceres::CONVERGENCE, false,
           summary.message};
 }
 
@@ -306,8 +307,8 @@ std::vector<int> FreeIntrinsicIndices(const MonoCalibrationOptions& o) {
 // One view linearised at a state: its residuals' Jacobian split into the shared parameters
 // (free intrinsics, then the bow) and its pose, as the blocks of the normal equations,
 // U = Jp^T Jp, W = Js^T Jp, V = Js^T Js, gp = Jp^T r, gs = Js^T r. The covariance takes
-// the Schur complement V - W U^-1 W^T at the optimum; a resample's Gauss-Newton step
-// (ResampleGaussNewton) the weighted sum of the same over its views.
+// the Schur complement V - W U^-1 W^T at the optimum; a resample's chord steps
+// (SolveByChord) the weighted sum of the same over its views.
 struct ViewLinearisation {
   Eigen::Matrix<double, 6, 6> U;
   Eigen::MatrixXd W, V;
@@ -401,7 +402,8 @@ void UpdateGradient(const ceres::CostFunction& cost, const SolverState& s, size_
   for (int row = 0; row < m; ++row) {
     const double e = r[row];
     for (int c = 0; c < kNumIntrinsics; ++c) gi[c] += ji[row * kNumIntrinsics + c] * e;
-    for (int c = 0; c < 2; ++c) gw[c] += jw[row * 2 + c] * e;
+    if (cols.nw)  // else jw is not written
+      for (int c = 0; c < 2; ++c) gw[c] += jw[row * 2 + c] * e;
     for (int c = 0; c < 6; ++c) gp[c] += jp[row * 6 + c] * e;
     sum_sq += e * e;
   }
@@ -639,6 +641,7 @@ SolveOutcome SolveByChord(const std::vector<std::unique_ptr<ceres::CostFunction>
   out.converged = false;
   std::vector<Eigen::Matrix<double, 6, 1>> dp(n);
   SolverState trial = *s;
+  double previous_change = 0;
   char message[160];
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     if (o.interrupted && o.interrupted()) throw Error("interrupted");
@@ -677,9 +680,12 @@ SolveOutcome SolveByChord(const std::vector<std::unique_ptr<ceres::CostFunction>
         out.message = message;
         return out;
       }
-      const SolveOutcome rest = SolveOnNormalEquations(costs, cols, nullptr, weights, o, s);
+      MonoCalibrationOptions rest_options = o;  // the iterations left
+      rest_options.max_iterations = std::max(1, o.max_iterations - out.iterations);
+      const SolveOutcome rest = SolveOnNormalEquations(costs, cols, nullptr, weights, rest_options, s);
       out.iterations += rest.iterations;
       out.converged = rest.converged;
+      out.handed_over = true;
       out.message = rest.message;
       return out;
     }
@@ -687,7 +693,13 @@ SolveOutcome SolveByChord(const std::vector<std::unique_ptr<ceres::CostFunction>
     CopyParameters(trial, s);
     lin.swap(at_trial);
     cost = trial_cost;
-    if (change < o.function_tolerance) {
+    // Chord steps converge linearly, at a rate the last two changes tell: the decrease still
+    // to come is about change * rate / (1 - rate), which must be below the tolerance too
+    // (a slow chord, far from the optimum, stopped 1% of a std dev short on its change alone).
+    const double rate = previous_change > 0 ? change / previous_change : 0;
+    const double to_come = rate < 1 ? change * rate / (1 - rate) : HUGE_VAL;
+    previous_change = change;
+    if (change < o.function_tolerance && to_come < o.function_tolerance) {
       std::snprintf(message, sizeof(message), "converged: relative cost change %.2g < %.2g", change,
                     o.function_tolerance);
       out.converged = true;
@@ -745,20 +757,22 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   const BootstrapRun run =
       RunBootstrap(n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* f) {
         SolverState copy = s;
-        const bool converged = so.resample_solver == ResampleSolverKind::kCeres
-                                   ? SolveWithCeres(views, resample, extent, &copy, counts).converged
-: SolveByChord(costs, cols, at_optimum, chord, counts, resample, &copy).converged;
+        const SolveOutcome outcome = so.resample_solver == ResampleSolverKind::kCeres
+                                         ? SolveWithCeres(views, resample, extent, &copy, counts)
+                                         : SolveByChord(costs, cols, at_optimum, chord, counts, resample, &copy);
         f->assign(copy.intrinsics.begin(), copy.intrinsics.end());
         f->push_back(copy.warp[0]);
         f->push_back(copy.warp[1]);
         BootstrapResample& k = kept[draw];
         k.view_counts = counts;
+        k.iterations = outcome.iterations;
+        k.handed_over = outcome.handed_over;
         k.intrinsics = copy.intrinsics;
         if (o.fix_aspect_ratio) k.intrinsics[0] = o.aspect_ratio * copy.intrinsics[1];
         for (const auto& p : copy.poses)
           k.T_camera_target.push_back(
               Rigid3::FromAxisAngle(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(p[3], p[4], p[5])));
-        return converged;
+        return outcome.converged;
       });
   for (size_t draw : run.solved_draws) result->bootstrap_resamples.push_back(std::move(kept[draw]));
   const std::vector<std::vector<double>>& good = run.figures;

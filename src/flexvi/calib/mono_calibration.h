@@ -75,7 +75,8 @@ struct StdDevOptions {
   // (MonoCalibrationTest.BootstrapResamplesReachTheirOptimum, 30 synthetic views; 2.3e-4
   // on the 95 real views), against the bootstrap's own ~7% at 100 resamples.
   double resample_function_tolerance = 1e-8;
-  // A camera resample's initial trust region radius when Ceres solves it (kCeres below). It
+  // A camera resample's initial trust region radius when Ceres solves it (kCeres below), or
+  // Levenberg-Marquardt finishes it (a chord step failed: kGaussNewton). It
   // starts at the full data's optimum, so a wide region (as the stereo solves have it) takes
   // near Gauss-Newton steps from the first iteration: 4 to 6 iterations a resample on the
   // real views, where Ceres' default 1e4 (the setting before 2026-12-15) took 9 to 11 to
@@ -191,6 +192,8 @@ struct BootstrapResample {
   std::vector<int> view_counts;
   std::array<double, kNumIntrinsics> intrinsics{};
   std::vector<Rigid3> T_camera_target;
+  int iterations = 0;         // solver steps
+  bool handed_over = false;   // a chord step failed: Levenberg-Marquardt finished it
 };
 
 struct MonoCalibrationResult {

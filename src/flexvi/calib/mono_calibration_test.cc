@@ -133,7 +133,7 @@ TEST(MonoCalibrationTest, StdDevMatchesMonteCarloSpread) {
   EXPECT_NEAR(spread(cy) / predicted_cy, 1.0, 0.15);
 }
 
-// The bootstrap's resamples (Gauss-Newton from the optimum, stopped at the resample
+// The bootstrap's resamples (chord steps from the optimum, stopped at the resample
 // tolerance) must give, on the same draws (same seed), the std devs of resamples that Ceres
 // solves to the end (tolerance 1e-14), as the previous implementation's (Ceres from its
 // default trust region, twice the iterations) did; and the same figures for a seed whatever
@@ -163,7 +163,7 @@ TEST(MonoCalibrationTest, BootstrapResamplesReachTheirOptimum) {
     ASSERT_EQ(fast.std_dev_status[i], StdDevStatus::kEstimated);
     const double ref = reference.std_dev[i];
     EXPECT_GT(ref, 0.3 * reference.std_dev_covariance[i]) << IntrinsicNames()[i];
-    EXPECT_NEAR(fast.std_dev[i], ref, 0.005 * ref) << IntrinsicNames()[i];
+    EXPECT_NEAR(fast.std_dev[i], ref, 0.002 * ref) << IntrinsicNames()[i];
     EXPECT_NEAR(before.std_dev[i], ref, 0.005 * ref) << IntrinsicNames()[i];
     EXPECT_EQ(one_thread.std_dev[i], fast.std_dev[i]) << IntrinsicNames()[i];
   }
@@ -175,6 +175,42 @@ TEST(MonoCalibrationTest, BootstrapResamplesReachTheirOptimum) {
   }
   std::printf("bootstrap std devs against resamples solved to the end: now %.2g, before %.2g (largest relative difference)\n",
               worst_fast, worst_before);
+}
+
+// Few views and large noise (15 views, 0.5 px): resamples far from the whole set's
+// optimum, where a chord step can raise the cost and Levenberg-Marquardt finishes the solve
+// (33 of the 60 here; none of the 100 on the 95 real views). Every resample, handed over
+// or not, reaches the optimum Ceres reaches on the same draw when solved to the end (to 1%
+// of a std dev).
+TEST(MonoCalibrationTest, ResamplesHandedOverReachTheirOptimum) {
+  const Camera truth = ExampleCamera();
+  const auto views = SyntheticViews(truth, 15, 0.5, 7);
+  MonoCalibrationOptions o;
+  o.outlier_sigmas = 0;  // the same points in both solves
+  o.std_dev_options.bootstrap_samples = 60;
+  const MonoCalibrationResult chord = CalibrateCamera(views, truth.width(), truth.height(), o);
+  MonoCalibrationOptions exact = o;
+  exact.std_dev_options.resample_solver = ResampleSolverKind::kCeres;
+  exact.std_dev_options.resample_function_tolerance = 1e-14;
+  exact.max_iterations = 500;
+  const MonoCalibrationResult reference = CalibrateCamera(views, truth.width(), truth.height(), exact);
+  // The same draws (the same seed) in both: each resample compared with its twin.
+  ASSERT_EQ(chord.bootstrap_resamples.size(), reference.bootstrap_resamples.size());
+  int handed_over = 0;
+  for (size_t b = 0; b < chord.bootstrap_resamples.size(); ++b) {
+    const BootstrapResample& r = chord.bootstrap_resamples[b];
+    const BootstrapResample& twin = reference.bootstrap_resamples[b];
+    ASSERT_EQ(r.view_counts, twin.view_counts);
+    handed_over += r.handed_over;
+    EXPECT_LE(r.iterations, o.max_iterations);
+    for (int i = 0; i < 9; ++i)
+      EXPECT_NEAR(r.intrinsics[i], twin.intrinsics[i], 0.01 * reference.std_dev[i])
+          << "resample " << b << " " << IntrinsicNames()[i] << (r.handed_over ? " (handed over)" : "");
+  }
+  std::printf("%d of %zu resamples handed over to Levenberg-Marquardt\n", handed_over, chord.bootstrap_resamples.size());
+  EXPECT_GT(handed_over, 5);
+  EXPECT_LT(handed_over, static_cast<int>(chord.bootstrap_resamples.size()));  // some chords converge
+  for (const auto& w : chord.warnings) EXPECT_EQ(w.find("before converging"), std::string::npos) << w;
 }
 
 // Our Levenberg-Marquardt (the default) and Ceres' reach the same optimum: every free
