@@ -260,8 +260,9 @@ def test_serve_calibrate_hostile_kill_restart(env):
         assert server.proc.poll() is None
         assert client.call(op="ping")["ok"]
 
-        # kill -9 during a job (2,000 resamples: it runs for a while).
-        sub2 = client.call(**camera_request(tmp, bootstrap_samples=2000))
+        # kill -9 during a job (100,000 resamples: it runs for seconds; 2,000 took under the
+        # half second below once the resamples took chord steps).
+        sub2 = client.call(**camera_request(tmp, bootstrap_samples=100000))
         assert sub2["ok"], sub2
         running = wait_state(client, sub2["job"], ("running",), timeout=60)
         time.sleep(0.5)
