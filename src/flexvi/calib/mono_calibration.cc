@@ -335,21 +335,37 @@ double ViewSumSq(const ceres::CostFunction& cost, const SolverState& s, size_t v
   return sq;
 }
 
+// A view's residuals and Jacobians (row-major: intrinsics, pose, bow) at a state, in the
+// calling thread's buffers, kept between calls (allocating and zeroing them per view cost
+// more than the Jacobian). Valid until the thread's next call; jw only with the bow.
+struct ViewJacobians {
+  std::vector<double> r, ji, jp, jw;
+};
+
+const ViewJacobians& EvaluateView(const ceres::CostFunction& cost, const SolverState& s, size_t v,
+                                  const SharedColumns& cols) {
+  thread_local ViewJacobians b;
+  const int m = cost.num_residuals();
+  b.r.resize(m);
+  b.ji.resize(m * kNumIntrinsics);
+  b.jp.resize(m * 6);
+  b.jw.resize(m * 2);
+  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
+  double* jac[3] = {b.ji.data(), b.jp.data(), cols.nw ? b.jw.data() : nullptr};
+  cost.Evaluate(params, b.r.data(), jac);
+  return b;
+}
+
 ViewLinearisation Linearise(const ceres::CostFunction& cost, const SolverState& s, size_t v,
                             const SharedColumns& cols) {
   const int m = cost.num_residuals();
   const int nf = static_cast<int>(cols.free_idx.size()), ns = cols.size(), n = ns + 6;
-  // The thread's buffers, kept between calls (allocating and zeroing them per view cost
-  // more than the Jacobian).
-  thread_local std::vector<double> r, ji, jp, jw;
+  const ViewJacobians& e = EvaluateView(cost, s, v, cols);
+  const std::vector<double>& r = e.r;
+  const std::vector<double>& ji = e.ji;
+  const std::vector<double>& jp = e.jp;
+  const std::vector<double>& jw = e.jw;
   thread_local Eigen::MatrixXd j;
-  r.resize(m);
-  ji.resize(m * kNumIntrinsics);
-  jp.resize(m * 6);
-  jw.resize(m * 2);
-  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
-  double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
-  cost.Evaluate(params, r.data(), jac);
   // One Jacobian, shared columns then pose, column by column; J^T J as dot products of
   // its columns (Eigen's blocked rank update spent ten times the Jacobian's instructions
   // on these 126 x 17 matrices).
@@ -377,8 +393,7 @@ ViewLinearisation Linearise(const ceres::CostFunction& cost, const SolverState& 
   return l;
 }
 
-// Only the gradient and the squared error of a view at a state (SolveByChord). The buffers are the thread's, kept between calls
-// (allocating and zeroing them was a third of the work).
+// Only the gradient and the squared error of a view at a state (SolveByChord).
 struct ViewGradient {
   Eigen::VectorXd gs;
   Eigen::Matrix<double, 6, 1> gp;
@@ -389,14 +404,11 @@ void UpdateGradient(const ceres::CostFunction& cost, const SolverState& s, size_
                     ViewGradient* l) {
   const int m = cost.num_residuals();
   const int nf = static_cast<int>(cols.free_idx.size());
-  thread_local std::vector<double> r, ji, jp, jw;
-  r.resize(m);
-  ji.resize(m * kNumIntrinsics);
-  jp.resize(m * 6);
-  jw.resize(m * 2);
-  const double* params[3] = {s.intrinsics.data(), s.poses[v].data(), s.warp.data()};
-  double* jac[3] = {ji.data(), jp.data(), cols.nw ? jw.data() : nullptr};
-  cost.Evaluate(params, r.data(), jac);
+  const ViewJacobians& b = EvaluateView(cost, s, v, cols);
+  const std::vector<double>& r = b.r;
+  const std::vector<double>& ji = b.ji;
+  const std::vector<double>& jp = b.jp;
+  const std::vector<double>& jw = b.jw;
   // In local sums (stores through `l` might alias the Jacobians: 3x the instructions).
   double gi[kNumIntrinsics] = {}, gw[2] = {}, gp[6] = {}, sum_sq = 0;
   for (int row = 0; row < m; ++row) {
@@ -475,6 +487,16 @@ void ComputeCovarianceStdDev(const std::vector<ViewObservations>& views,
   }
 }
 
+// One view's part of the linear model's decrease for a step (ds shared, dp its pose):
+// -(2 step' g + step' H step), H = J' J from `blocks` (undamped), g = (gs, gp).
+double PredictedDecrease(const ViewLinearisation& blocks, const Eigen::VectorXd& gs,
+                         const Eigen::Matrix<double, 6, 1>& gp, const Eigen::VectorXd& ds,
+                         const Eigen::Matrix<double, 6, 1>& dp) {
+  const double step_g = ds.dot(gs) + dp.dot(gp);
+  const double step_h_step = dp.dot(blocks.U * dp) + 2 * ds.dot(blocks.W * dp) + ds.dot(blocks.V * ds);
+  return -(2 * step_g + step_h_step);
+}
+
 // The parameters of a state, not its corner flags (a trial step's state, without
 // reallocating them).
 void CopyParameters(const SolverState& from, SolverState* to) {
@@ -544,16 +566,12 @@ SolveOutcome SolveOnNormalEquations(const std::vector<std::unique_ptr<ceres::Cos
     CopyParameters(*s, &trial);
     for (int c = 0; c < nf && finite; ++c) trial.intrinsics[cols.free_idx[c]] += ds[c];
     for (int c = 0; c < cols.nw && finite; ++c) trial.warp[c] += ds[nf + c];
-    // The linear model's decrease, -(2 step' g + step' H step), with H = J' J undamped.
-    double predicted = 0, trial_cost = 0;
+    double predicted = 0, trial_cost = 0;  // the linear model's decrease; the trial's cost
     for (size_t v = 0; v < n && finite; ++v) {
       if (weight(v) == 0) continue;
       const ViewLinearisation& l = lin[v];
       dp[v] = -u_inv[v] * (l.gp + l.W.transpose() * ds);
-      const Eigen::VectorXd w_dp = l.W * dp[v];
-      const double step_g = ds.dot(l.gs) + dp[v].dot(l.gp);
-      const double step_h_step = dp[v].dot(l.U * dp[v]) + 2 * ds.dot(w_dp) + ds.dot(l.V * ds);
-      predicted -= weight(v) * (2 * step_g + step_h_step);
+      predicted += weight(v) * PredictedDecrease(l, l.gs, l.gp, ds, dp[v]);
       for (int k = 0; k < 6; ++k) trial.poses[v][k] += dp[v][k];
       trial_cost += weight(v) * ViewSumSq(*costs[v], trial, v);
     }
@@ -668,10 +686,7 @@ SolveOutcome SolveByChord(const std::vector<std::unique_ptr<ceres::CostFunction>
       double predicted = 0;
       for (size_t v = 0; v < n && finite; ++v) {
         if (weights[v] == 0) continue;
-        const ViewLinearisation& l = at_optimum[v];
-        const double step_g = ds.dot(lin[v].gs) + dp[v].dot(lin[v].gp);
-        const double step_h_step = dp[v].dot(l.U * dp[v]) + 2 * ds.dot(l.W * dp[v]) + ds.dot(l.V * ds);
-        predicted -= weights[v] * (2 * step_g + step_h_step);
+        predicted += weights[v] * PredictedDecrease(at_optimum[v], lin[v].gs, lin[v].gp, ds, dp[v]);
       }
       if (finite && predicted <= o.function_tolerance * cost) {  // nothing left to gain
         std::snprintf(message, sizeof(message), "converged: the model predicts a relative decrease of %.2g < %.2g",
@@ -753,7 +768,8 @@ void ComputeStdDev(const std::vector<ViewObservations>& views, const SolverState
   // drawn; its figures: the intrinsics, then the bow. Each resample's camera and poses are
   // kept too (the projection uncertainty carries them).
   std::vector<BootstrapResample> kept(settings.samples);
-  const std::vector<ChordBlocks> chord = ChordBlocksOf(at_optimum);
+  const std::vector<ChordBlocks> chord =
+      so.resample_solver == ResampleSolverKind::kCeres ? std::vector<ChordBlocks>() : ChordBlocksOf(at_optimum);
   const BootstrapRun run =
       RunBootstrap(n, settings, [&](size_t draw, const std::vector<int>& counts, std::vector<double>* f) {
         SolverState copy = s;
