@@ -1318,7 +1318,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("read_detections",
         [](const py::object& path) {
           Pattern p;
-          auto d = DetectionsFromJson(ReadFile(PathText(path)), &p);
+          auto d = DetectionsFromJson(ReadFile(PathText(path), kDetectionsFile), &p);
           return py::make_tuple(p, d);
         },
         "path"_a, "(Pattern, [Detection]) from a detections JSON (flexvi detect -o).");
@@ -1330,7 +1330,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("read_point_pairs",
         [](const py::object& path) {
           const std::string p = PathText(path);
-          const auto pairs = ParsePointPairsCsv(ReadFile(p), p);
+          const auto pairs = ParsePointPairsCsv(ReadFile(p, kPointFile), p);
           std::vector<Eigen::Vector2d> l, r;
           for (const auto& [a, b] : pairs) l.push_back(a), r.push_back(b);
           return py::make_tuple(PointsArray<2>(l), PointsArray<2>(r));

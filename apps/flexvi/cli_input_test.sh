@@ -15,6 +15,25 @@ source "$(dirname "$0")/cli_lib.sh"
 CAM="$T/set/true_camera.yaml"
 "$FLEXVI" synth handeye -o "$T/he.json" --seed 3 >/dev/null 2>&1 || bad "synth handeye"
 
+# --- Only regular files, bounded before reading (issue 24) --------------------------------
+# A FIFO would block the reader for good, /dev/zero never ends, a sparse 3 GiB camera file
+# would be read whole: each is refused at once, by what it is or by its size (fstat).
+mkfifo "$T/fifo.json" "$T/fifo.yaml" "$T/fifo.csv" "$T/fifo.txt"
+truncate -s 3G "$T/huge.yaml"
+expect_error "a FIFO as --poses" "$T/h.yaml" "is a FIFO, not a regular file" timeout 20 "$FLEXVI" calibrate handeye --poses "$T/fifo.json" -o "$T/h.yaml"
+expect_error "a FIFO as --camera" "$T/uf" "is a FIFO, not a regular file" timeout 20 "$FLEXVI" undistort --camera "$T/fifo.yaml" --images "$T/set/img_000.png" --out-dir "$T/uf"
+expect_error "a FIFO as --points" "" "is a FIFO, not a regular file" timeout 20 "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/fifo.yaml" --points "$T/fifo.csv"
+expect_error "a FIFO as an image list" "$T/cf.yaml" "is a FIFO" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/fifo.txt" -o "$T/cf.yaml"
+expect_error "a FIFO as a report's input" "$T/rf.html" "is a FIFO, not a regular file" timeout 20 "$FLEXVI" report "$T/fifo.json" -o "$T/rf.html"
+expect_error "/dev/zero as --poses" "$T/h.yaml" "is a character device, not a regular file" timeout 20 "$FLEXVI" calibrate handeye --poses /dev/zero -o "$T/h.yaml"
+expect_error "/dev/zero as --camera" "$T/uz" "is a character device" timeout 20 "$FLEXVI" undistort --camera /dev/zero --images "$T/set/img_000.png" --out-dir "$T/uz"
+expect_error "a sparse 3 GiB camera file" "$T/uh" "holds 3.0 GiB, more than the 1.0 MiB allowed" timeout 20 "$FLEXVI" undistort --camera "$T/huge.yaml" --images "$T/set/img_000.png" --out-dir "$T/uh"
+expect_error "a sparse 3 GiB pose file" "$T/h.yaml" "more than the 64.0 MiB allowed for a pose file" timeout 20 "$FLEXVI" calibrate handeye --poses "$T/huge.yaml" -o "$T/h.yaml"
+expect_error "a sparse 3 GiB result for report" "$T/rh.html" "more than the 512.0 MiB allowed for a result JSON" timeout 20 "$FLEXVI" report "$T/huge.yaml" -o "$T/rh.html"
+cp "$T/set/img_000.png" "$T/fifo_set_a.png"
+mkfifo "$T/fifo_set_b.png"
+expect_error "a FIFO in an image glob" "$T/cg.yaml" "is a FIFO" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/fifo_set_b.png" -o "$T/cg.yaml"
+
 # --- Crashes ---------------------------------------------------------------------------
 expect_error "27,000-character --pattern" "$T/c1.yaml" "is too long" \
   "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern "chessboard:9x7:$(printf '1%.0s' $(seq 27000))" -o "$T/c1.yaml"

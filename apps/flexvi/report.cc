@@ -21,7 +21,7 @@ void Run(const ReportArgs& a) {
   outputs.AddFile(a.output);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ReadFile(a.input));
+    j = nlohmann::json::parse(ReadFile(a.input, kResultFile));
   } catch (const nlohmann::json::exception& e) {
     throw Error(Quote(a.input) + " is not JSON: " + ShortReason(e.what()));
   }

@@ -3,13 +3,15 @@
 #include <csignal>
 #include <atomic>
 #include <cstdio>
-#include <fstream>
+#include <cstdlib>
+#include <sstream>
 #include <chrono>
 #include <memory>
 #include <thread>
 
 #include "common.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/service/service.h"
 #include "flexvi/target/detect.h"
@@ -34,8 +36,7 @@ struct ServeArgs {
 // The options of `config` (NAME = VALUE lines, TOML or INI as CLI11 reads them; NAME a
 // long option without its dashes) that the command line did not give.
 void ApplyConfig(CLI::App* cmd, const std::string& path) {
-  std::ifstream in(path);
-  Require(in.good(), "--config " + path + " cannot be read");
+  std::istringstream in(ReadFile(path, ReadLimit{1 << 20, "a --config file"}));
   std::vector<CLI::ConfigItem> items;
   try {
     items = CLI::ConfigTOML().from_config(in);
@@ -106,6 +107,14 @@ void Run(ServeArgs a) {
                 "interrupted",
                 s.finished, s.interrupted_running, s.interrupted_queued);
   Log(line);
+  if (s.abandoned > 0) {
+    std::snprintf(line, sizeof(line),
+                  "flexvi: %d jobs did not stop within the grace period: exiting without them (the next start marks them "
+                  "interrupted)",
+                  s.abandoned);
+    Log(line);
+    std::_Exit(0);  // their threads still hold the Service: no destructor may run
+  }
 }
 
 }  // namespace

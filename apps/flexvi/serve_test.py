@@ -809,3 +809,140 @@ def test_python_client_capture_job_against_the_simulator(env, simulated_camera):
             assert "camera_matrix" in c.export("py/sim", "opencv")
     finally:
         server.stop()
+
+
+def test_image_roots_hold_against_links_globs_lists_fifos(env):
+    """Issue 24: nothing outside --image-root is read or named, however a request's path
+    reaches it (a link, a glob through '..', a list's line), and a FIFO or device never
+    holds a worker: it is refused at once and later jobs run."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    root, outside = os.path.join(tmp, "root"), os.path.join(tmp, "outside")
+    hostile = os.path.join(root, "hostile")
+    os.makedirs(hostile, exist_ok=True)
+    secret = "SECRET-CONTENT root:x:0:0:root:/root:/bin/bash"
+    with open(os.path.join(outside, "passwd"), "w") as f:
+        f.write(secret + "\n")
+    with open(os.path.join(outside, "x.png"), "w") as f:
+        f.write(secret)
+    os.symlink(os.path.join(outside, "passwd"), os.path.join(hostile, "list.txt"))
+    os.symlink("/proc/self/environ", os.path.join(hostile, "environ.txt"))
+    os.symlink(os.path.join(outside, "passwd"), os.path.join(hostile, "poses.json"))
+    os.symlink(outside, os.path.join(hostile, "elsewhere"))
+    os.symlink("/dev/zero", os.path.join(hostile, "zero.json"))
+    os.mkfifo(os.path.join(hostile, "fifo.json"))
+    os.mkfifo(os.path.join(hostile, "fifo.txt"))
+    with open(os.path.join(hostile, "up.txt"), "w") as f:
+        f.write("../../outside/x.png\n")
+    with open(os.path.join(hostile, "absolute.txt"), "w") as f:
+        f.write(os.path.join(outside, "x.png") + "\n")
+    with open(os.path.join(hostile, "pairs.txt"), "w") as f:
+        f.write("%s,%s\n" % (os.path.join(outside, "x.png"), os.path.join(root, "set", "view_000.png")))
+        f.write("relative.png,%s\n" % os.path.join(root, "set", "view_001.png"))
+    db = os.path.join(tmp, "roots.sqlite")
+    server = Server(tmp, db, free_port())
+    client = Client(ctx, server.address)
+    env_marker = "PATH="  # what /proc/self/environ would show
+
+    def refused(reply_or_job, expected, echoes_the_request=False):
+        """`expected` in the reply; no content of a refused file, nothing outside the
+        roots named (but what the request itself said)."""
+        text = json.dumps(reply_or_job)
+        assert expected in text, (expected, text)
+        for leak in ("SECRET", env_marker, "/etc/", "/proc/"):
+            assert leak not in text, (leak, text)
+        if not echoes_the_request:
+            assert outside not in text, text
+
+    try:
+        server.wait_ready(client)
+        t0 = time.monotonic()
+        jobs = []
+        cases = [
+            (dict(kind="camera", images=os.path.join(hostile, "list.txt"), pattern=PATTERN),
+             "lies outside the image roots"),
+            (dict(kind="camera", images=os.path.join(hostile, "environ.txt"), pattern=PATTERN),
+             "lies outside the image roots"),
+            (dict(kind="camera", images=os.path.join(hostile, "up.txt"), pattern=PATTERN),
+             "names a file outside the image roots"),
+            (dict(kind="camera", images=os.path.join(hostile, "absolute.txt"), pattern=PATTERN),
+             "names a file outside the image roots"),
+            (dict(kind="camera", images=os.path.join(hostile, "elsewhere", "*.png"), pattern=PATTERN),
+             "outside the image roots"),
+            (dict(kind="camera", images=os.path.join(hostile, "fifo.txt"), pattern=PATTERN), "is a FIFO"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "zero.json")), "is a character device"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "poses.json")), "lies outside the image roots"),
+            (dict(kind="stereo", pairs=os.path.join(hostile, "pairs.txt"), pattern=PATTERN),
+             "names a file outside the image roots"),
+        ]
+        for request, expected in cases:
+            sub = client.call(op="calibrate", device="roots/dev", **request)
+            if not sub["ok"]:
+                refused(sub, expected)
+                continue
+            jobs.append((sub["job"], expected))
+        # Refused at arrival: a '..' anywhere, relative paths.
+        for images in (root + "/*/../../outside/pass*", root + "/set/../../outside/x.png", "set/*.png"):
+            sub = client.call(op="calibrate", device="roots/dev", kind="camera", images=images, pattern=PATTERN)
+            assert not sub["ok"], sub
+            refused(sub, "image", echoes_the_request=True)
+        # After the FIFOs, both workers still run a real job.
+        good = client.call(**camera_request(tmp, device="roots/good", std_dev_method="covariance"))["job"]
+        for job, expected in jobs:
+            r = wait_job(client, job, timeout=60)
+            assert r["state"] == "failed", r
+            refused(r, expected)
+        assert wait_job(client, good, timeout=120)["state"] == "done"
+        print("hostile paths: %d jobs failed without a leak, a good one done, in %.1f s" % (
+            len(jobs), time.monotonic() - t0))
+        history = client.call(op="history", device="roots/dev")
+        refused(history, "")
+    finally:
+        client.close()
+        server.stop()
+    # The registry holds no secret either.
+    con = sqlite3.connect(db)
+    dump = "\n".join(con.iterdump())
+    con.close()
+    assert "SECRET" not in dump and env_marker not in dump
+
+
+def test_sigterm_exits_within_the_grace_period_with_a_stuck_worker(env):
+    """Issue 24: a worker that never returns (here: its registry write waits on a lock that
+    another program holds) does not keep the service alive past --shutdown-grace; the next
+    start marks its job interrupted."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    db = os.path.join(tmp, "stuck.sqlite")
+    port = free_port()
+    server = Server(tmp, db, port, "--workers", "1", "--shutdown-grace", "2")
+    client = Client(ctx, server.address)
+    holder = None
+    try:
+        server.wait_ready(client)
+        job = client.call(**camera_request(tmp, device="stuck/cam", bootstrap_samples=100000))["job"]
+        wait_state(client, job, ("running",), timeout=60)
+        holder = sqlite3.connect(db, timeout=30, isolation_level=None)
+        holder.execute("BEGIN EXCLUSIVE")  # every registry write of the service now waits
+        t0 = time.monotonic()
+        server.proc.send_signal(signal.SIGTERM)
+        rc = server.proc.wait(30)
+        took = time.monotonic() - t0
+        log = server.log_text()
+        assert rc == 0, (rc, log)
+        assert took < 2 + 1.5, "exited %.1f s after SIGTERM with --shutdown-grace 2: %s" % (took, log)
+        assert "1 jobs did not stop within the grace period: exiting without them" in log, log
+        print("SIGTERM with a stuck worker: exit 0 after %.1f s (grace 2 s)" % took)
+    finally:
+        if holder is not None:
+            holder.execute("ROLLBACK")
+            holder.close()
+        server.stop()
+    server = Server(tmp, db, port)
+    try:
+        server.wait_ready(client)
+        assert "1 unfinished jobs of an earlier run marked interrupted" in server.log_text()
+        assert client.call(op="job", job=job)["state"] == "interrupted"
+    finally:
+        client.close()
+        server.stop()

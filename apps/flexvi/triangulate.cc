@@ -25,7 +25,7 @@ void Run(const TriangulateArgs& a) {
   const StereoRig rig = ReadStereoRig(a.stereo, &unit);
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
   if (!a.points.empty()) {
-    pairs = ParsePointPairsCsv(ReadFile(a.points), a.points);
+    pairs = ParsePointPairsCsv(ReadFile(a.points, kPointFile), a.points);
   } else {
     const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
     const DetectedPairs d = DetectStereoPairs(a.images, pattern);

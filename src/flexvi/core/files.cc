@@ -1,5 +1,6 @@
 #include "flexvi/core/files.h"
 
+#include <fcntl.h>
 #include <glob.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -8,7 +9,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <cctype>
-#include <fstream>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <map>
 #include <sstream>
 
@@ -29,19 +32,151 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
 
 namespace {
 
-std::ifstream OpenForReading(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  Require(in.good(), "cannot read '" + path + "': check that the file exists");
-  return in;
+thread_local const std::vector<std::string>* t_read_roots = nullptr;
+
+std::string FormatBytes(uint64_t n) {
+  char buf[32];
+  if (n >= (uint64_t{1} << 30)) {
+    std::snprintf(buf, sizeof(buf), "%.1f GiB", n / double(uint64_t{1} << 30));
+  } else if (n >= (uint64_t{1} << 20)) {
+    std::snprintf(buf, sizeof(buf), "%.1f MiB", n / double(uint64_t{1} << 20));
+  } else {
+    std::snprintf(buf, sizeof(buf), "%llu bytes", static_cast<unsigned long long>(n));
+  }
+  return buf;
+}
+
+const char* KindOfFile(mode_t mode) {
+  if (S_ISDIR(mode)) return "a folder";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  return "not a regular file";
+}
+
+bool LexicallyInside(const fs::path& p, const std::string& root) {
+  const fs::path rel = p.lexically_relative(root);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
+bool InsideAnyRoot(const std::string& resolved, const std::vector<std::string>& roots) {
+  for (const auto& r : roots)
+    if (LexicallyInside(fs::path(resolved), r)) return true;
+  return false;
+}
+
+// An open file descriptor, closed when it goes.
+class Fd {
+ public:
+  explicit Fd(int fd) : fd_(fd) {}
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  int get() const { return fd_; }
+
+ private:
+  int fd_;
+};
+
+// Opens `path` for reading, refusing what ReadFile refuses (docs in files.h). The file is
+// first opened with O_PATH, which reads nothing and has no effect on a FIFO or device; only
+// a regular file, inside the roots when there are any, is then opened for reading, and
+// must be the same file (device and inode) as the one checked.
+int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool own, struct stat* st) {
+  const std::vector<std::string>* roots = own ? nullptr : t_read_roots;
+  if (roots) RequireLexicallyInside(*roots, path, limit.what);
+  Fd probe(::open(path.c_str(), O_PATH | O_CLOEXEC));
+  if (probe.get() < 0) {
+    if (errno == ENOENT || errno == ENOTDIR) throw Error("cannot read " + Quote(path) + ": check that the file exists");
+    throw Error("cannot read " + Quote(path) + " (" + std::strerror(errno) + "): check that the file exists");
+  }
+  struct stat checked;
+  Require(::fstat(probe.get(), &checked) == 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+  Require(S_ISREG(checked.st_mode), Quote(path) + " is " + KindOfFile(checked.st_mode) + ", not a regular file: give " +
+                                        limit.what + " as a file");
+  const uint64_t size = static_cast<uint64_t>(checked.st_size);
+  Require(size <= limit.max_bytes, Quote(path) + " holds " + FormatBytes(size) + ", more than the " +
+                                       FormatBytes(limit.max_bytes) + " allowed for " + limit.what +
+                                       ": check that it is the right file");
+  if (roots) {
+    // The file checked, links resolved: realpath names it only if it still is that file.
+    char* resolved = ::realpath(path.c_str(), nullptr);
+    struct stat there;
+    const bool inside = resolved && ::stat(resolved, &there) == 0 && there.st_dev == checked.st_dev &&
+                        there.st_ino == checked.st_ino && InsideAnyRoot(resolved, *roots);
+    std::free(resolved);
+    Require(inside, Quote(path) + " lies outside the image roots (--image-root) once links are resolved: "
+                                  "give a file inside them");
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  Require(fd >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+  if (::fstat(fd, st) != 0 || st->st_dev != checked.st_dev || st->st_ino != checked.st_ino ||
+      !S_ISREG(st->st_mode)) {
+    ::close(fd);
+    throw Error(Quote(path) + " changed while it was being opened: try again");
+  }
+  return fd;
+}
+
+std::string ReadChecked(const std::string& path, const ReadLimit& limit, bool own) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, limit, own, &st));
+  std::string out;
+  out.resize(static_cast<size_t>(st.st_size));
+  size_t got = 0;
+  for (;;) {
+    if (got == out.size()) {
+      // A file that grew since fstat: read on, but never past the limit.
+      if (out.size() > limit.max_bytes) break;
+      out.resize(std::min<uint64_t>(limit.max_bytes + 1, out.size() + (uint64_t{1} << 16)));
+    }
+    const ssize_t n = ::read(fd.get(), &out[got], out.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  out.resize(got);
+  Require(got <= limit.max_bytes, Quote(path) + " holds more than the " + FormatBytes(limit.max_bytes) +
+                                      " allowed for " + limit.what + ": check that it is the right file");
+  return out;
 }
 
 }  // namespace
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in = OpenForReading(path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+std::string ReadFile(const std::string& path, const ReadLimit& limit) { return ReadChecked(path, limit, false); }
+
+std::string ReadOwnFile(const std::string& path, const ReadLimit& limit) { return ReadChecked(path, limit, true); }
+
+void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, limit, false, &st));
+}
+
+ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots) : previous_(t_read_roots) {
+  t_read_roots = roots;
+}
+ScopedReadRoots::~ScopedReadRoots() { t_read_roots = previous_; }
+
+const std::vector<std::string>* CurrentReadRoots() { return t_read_roots; }
+
+void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path, const std::string& what) {
+  Require(!roots.empty(), "the service was started without --image-root: it reads no files");
+  Require(!path.empty() && path[0] == '/',
+          what + " " + Quote(path) + " must be an absolute path on the server (inside --image-root)");
+  for (const auto& part : fs::path(path))
+    Require(part != "..", what + " " + Quote(path) + " must not hold '..': give the path inside --image-root");
+  // A glob is judged by its part before the first wildcard.
+  const size_t w = path.find_first_of("*?[");
+  std::string fixed = path;
+  if (w != std::string::npos) fixed = path.substr(0, path.rfind('/', w) + 1);
+  const fs::path p = fs::path(fixed).lexically_normal();
+  for (const auto& r : roots)
+    if (LexicallyInside(p, r)) return;
+  throw Error(what + " " + Quote(path) + " is outside the image roots (--image-root)");
 }
 
 bool FileExists(const std::string& path) {
@@ -96,11 +231,36 @@ std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::strin
   return out;
 }
 
+namespace {
+
+// Throws unless `path`, an existing entry named by a list or found by a glob or in a folder,
+// resolves inside the read roots (when there are any). The message names neither the
+// entry's target nor anything outside the roots.
+void RequireResolvedInsideRoots(const std::string& path, const std::string& what) {
+  const std::vector<std::string>* roots = t_read_roots;
+  if (!roots) return;
+  char* resolved = ::realpath(path.c_str(), nullptr);
+  const bool inside = resolved && InsideAnyRoot(resolved, *roots);
+  std::free(resolved);
+  Require(inside, what);
+}
+
+}  // namespace
+
 std::vector<std::string> ExpandImageSet(const std::string& spec) {
   Require(!spec.empty(), "no images given: pass a glob, a folder or a list file");
+  const std::vector<std::string>* roots = t_read_roots;
+  if (roots) RequireLexicallyInside(*roots, spec, "images");
   std::vector<std::string> paths;
   std::error_code ec;
-  if (fs::is_directory(spec, ec)) {
+  struct stat spec_stat;
+  const bool spec_exists = ::stat(spec.c_str(), &spec_stat) == 0;
+  if (spec_exists && !S_ISDIR(spec_stat.st_mode) && !S_ISREG(spec_stat.st_mode))
+    throw Error(Quote(spec) + " is " + KindOfFile(spec_stat.st_mode) +
+                ", not an image set: give a glob, a folder or a list file");
+  if (spec_exists && S_ISDIR(spec_stat.st_mode)) {
+    RequireResolvedInsideRoots(spec, "folder " + Quote(spec) + " lies outside the image roots (--image-root) "
+                                     "once links are resolved: give a folder inside them");
     fs::directory_iterator it(spec, ec), end;
     Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
     for (; it != end; it.increment(ec)) {
@@ -117,18 +277,33 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
     Require(!paths.empty(), "folder " + Quote(spec) + " holds no images (.png, .jpg, ...)");
   } else {
     const std::string ext = fs::path(spec).extension().string();
-    if ((ext == ".txt" || ext == ".lst") && fs::is_regular_file(spec, ec)) {
-      std::istringstream list(ReadFile(spec));
+    if ((ext == ".txt" || ext == ".lst") && spec_exists) {
+      // ReadFile checks the list itself against the roots before reading a byte of it.
+      std::istringstream list(ReadFile(spec, kListFile));
       const fs::path base = fs::path(spec).parent_path();
       std::string line;
+      int line_number = 0;
       while (std::getline(list, line)) {
+        ++line_number;
         while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
         if (line.empty() || line[0] == '#') continue;
         fs::path p(line);
         if (p.is_relative()) p = base / p;
-        Require(FileExists(p.string()), "image list " + Quote(spec) + " names " + Quote(line) +
-                                            ", which does not exist: fix the list");
+        const std::string where = "image list " + Quote(spec) + " line " + std::to_string(line_number);
         RequireUtf8FileName(p.string());
+        // Judged before the file is looked at: nothing outside the roots is touched.
+        if (roots) {
+          try {
+            RequireLexicallyInside(*roots, p.string(), "image");
+          } catch (const Error&) {
+            throw Error(where + " names a file outside the image roots (--image-root): give paths inside them, "
+                                "without '..'");
+          }
+        }
+        struct stat entry;
+        Require(::stat(p.c_str(), &entry) == 0, where + " names " + Quote(line) + ", which does not exist: fix the list");
+        Require(S_ISREG(entry.st_mode), where + " names " + Quote(line) + ", which is " + KindOfFile(entry.st_mode) +
+                                            ", not a regular file: fix the list");
         paths.push_back(p.string());
       }
       Require(!paths.empty(), "image list " + Quote(spec) + " names no images");
@@ -137,15 +312,30 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
     }
     glob_t g{};
     const int rc = ::glob(spec.c_str(), 0, nullptr, &g);
+    size_t outside = 0;
     if (rc == 0) {
-      for (size_t i = 0; i < g.gl_pathc; ++i)
-        if (FileExists(g.gl_pathv[i])) paths.push_back(g.gl_pathv[i]);
+      for (size_t i = 0; i < g.gl_pathc; ++i) {
+        if (!FileExists(g.gl_pathv[i])) continue;
+        if (roots) {
+          char* resolved = ::realpath(g.gl_pathv[i], nullptr);
+          const bool inside = resolved && InsideAnyRoot(resolved, *roots);
+          std::free(resolved);
+          if (!inside) {
+            ++outside;
+            continue;
+          }
+        }
+        paths.push_back(g.gl_pathv[i]);
+      }
     }
     globfree(&g);
+    Require(outside == 0, Quote(spec) + " matches " + std::to_string(outside) + (outside == 1 ? " file" : " files") +
+                              " outside the image roots (--image-root) once links are resolved: "
+                              "give a glob inside them");
     if (paths.empty()) {
       const fs::path parent = fs::path(spec).parent_path();
       if (!parent.empty() && !fs::exists(parent, ec))
-        throw Error("folder '" + parent.string() + "' does not exist: check the image path");
+        throw Error("folder " + Quote(parent.string()) + " does not exist: check the image path");
       throw Error(Quote(spec) + " matches no image files: check the glob (quote it)");
     }
   }
@@ -179,13 +369,13 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
     const auto [it, fresh] = by_path.emplace(ec ? p : canonical.string(), &p);
     Require(fresh, "'" + *it->second + "' and '" + p + "' are the same file: name each image once");
     if (sized[i] && files_of_size[sizes[i]] == 1) {
-      OpenForReading(p);
+      RequireReadableFile(p, kImageFile);
       continue;
     }
-    const std::string bytes = ReadFile(p);
+    const std::string bytes = ReadFile(p, kImageFile);
     const auto [same, fresh_content] = by_content.emplace(
         std::make_pair(Fnv1a64(bytes.data(), bytes.size()), bytes.size()), &p);
-    Require(fresh_content || ReadFile(*same->second) != bytes,
+    Require(fresh_content || ReadFile(*same->second, kImageFile) != bytes,
             "'" + *same->second + "' and '" + p + "' hold the same image (identical files): remove the copy");
   }
 }

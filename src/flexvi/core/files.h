@@ -13,9 +13,63 @@ namespace flexvi {
 // OutputSet (output_set.h): links, FIFOs and devices are refused, not replaced.
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
-// Reads a whole file; throws flexvi::Error when it cannot be read.
-std::string ReadFile(const std::string& path);
+// What a file read is for and the most it may hold, checked with fstat before a byte is
+// read (docs/bad-input.md, "Stated limits").
+struct ReadLimit {
+  uint64_t max_bytes;
+  const char* what;  // "a camera file": named in the messages
+};
+inline constexpr ReadLimit kImageFile{uint64_t{1} << 30, "an image"};  // 150 MP as 16-bit RGB PNM is 900 MB
+inline constexpr ReadLimit kCalibrationFile{uint64_t{1} << 20, "a camera, stereo or hand-eye file"};
+inline constexpr ReadLimit kPoseFile{uint64_t{64} << 20, "a pose file"};
+inline constexpr ReadLimit kListFile{uint64_t{16} << 20, "an image or pairs list"};
+inline constexpr ReadLimit kPointFile{uint64_t{256} << 20, "a point CSV"};
+inline constexpr ReadLimit kResultFile{uint64_t{512} << 20, "a result JSON"};
+inline constexpr ReadLimit kDetectionsFile{uint64_t{512} << 20, "a detections JSON"};
+// flexvi's own files (detection cache entries, key files, gnuplot's output).
+inline constexpr ReadLimit kOwnFile{uint64_t{1} << 30, "a file of flexvi's own"};
+// Any other file (tests, tools).
+inline constexpr ReadLimit kAnyFile{uint64_t{1} << 30, "a file"};
 
+// Reads a whole regular file of at most `limit.max_bytes`. FIFOs, devices, sockets and
+// folders are refused at once, without being opened for reading (a FIFO would block, a
+// device never end), as are files over the limit. Inside a ScopedReadRoots the file, links
+// resolved, must lie in one of the roots, checked on the file opened (no gap between the
+// check and the read). Throws flexvi::Error with one line naming `path` and `limit.what`;
+// the message never quotes the contents of a refused file nor names where a link leads.
+std::string ReadFile(const std::string& path, const ReadLimit& limit = kAnyFile);
+
+// ReadFile for flexvi's own files (its cache, its temporary folders), which lie outside
+// any read roots.
+std::string ReadOwnFile(const std::string& path, const ReadLimit& limit = kOwnFile);
+
+// Throws what ReadFile would throw for `path`, without reading it.
+void RequireReadableFile(const std::string& path, const ReadLimit& limit);
+
+// Limits what the calling thread (and the ParallelFor workers it starts, core/parallel.h)
+// may read while it lives: ReadFile, ExpandImageSet and RequireDistinctImages then take only
+// absolute paths without ".." components, lexically inside one of `roots`, and open only
+// files whose resolved path lies in one of them. `roots` (canonical absolute folders) must
+// outlive the scope; nullptr lifts the limit. The service's workers run inside one (its
+// --image-root folders), so that no path of a request reaches a file outside them.
+class ScopedReadRoots {
+ public:
+  explicit ScopedReadRoots(const std::vector<std::string>* roots);
+  ~ScopedReadRoots();
+  ScopedReadRoots(const ScopedReadRoots&) = delete;
+  ScopedReadRoots& operator=(const ScopedReadRoots&) = delete;
+
+ private:
+  const std::vector<std::string>* previous_;
+};
+// The calling thread's read roots, or nullptr.
+const std::vector<std::string>* CurrentReadRoots();
+// Throws flexvi::Error unless `path` is absolute, has no ".." component and lies lexically
+// in one of `roots` (the part before the first wildcard, for a glob). `what` names it.
+void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path,
+                            const std::string& what);
+
+// A regular file (links followed).
 bool FileExists(const std::string& path);
 
 // Throws flexvi::Error unless `path` can be written (its folder exists, it is absent or a
@@ -23,7 +77,9 @@ bool FileExists(const std::string& path);
 // a whole run. The same check as OutputSet::AddFile.
 void RequireWritableOutput(const std::string& path);
 
-// Expands an image-set specification into sorted, existing file paths:
+// Expands an image-set specification into sorted, existing file paths (inside the read
+// roots, when a ScopedReadRoots is active: a match outside them is refused without being
+// named):
 //  - a folder: every *.png, *.jpg, *.jpeg, *.bmp, *.tif(f), *.pgm in it;
 //  - a list file (ending in .txt or .lst): one path a line, relative to the file;
 //  - otherwise a shell glob ("images/left_*.png").

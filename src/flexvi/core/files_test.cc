@@ -2,8 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <functional>
+#include <future>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
@@ -126,6 +133,124 @@ TEST_F(FilesTest, HostileImageFoldersAndListsAreErrors) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("names no pairs"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// A FIFO, a device, a socket or a folder is refused at once: a FIFO would block the reader
+// for good, /dev/zero would never end.
+TEST_F(FilesTest, OnlyRegularFilesAreRead) {
+  const std::string fifo = (dir_ / "poses.json").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto refused = std::async(std::launch::async, [&] {
+    try {
+      ReadFile(fifo, kPoseFile);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("read");
+  });
+  if (refused.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+    ADD_FAILURE() << "reading a FIFO blocks";
+    const int unblock = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);  // lets the reader go
+    if (unblock >= 0) ::close(unblock);
+  }
+  EXPECT_EQ(refused.get(), "'" + fifo + "' is a FIFO, not a regular file: give a pose file as a file");
+  EXPECT_THROW(ExpandImageSet(fifo), Error);
+  for (const std::string& path : {std::string("/dev/zero"), std::string("/dev/null"), dir_.string()}) {
+    try {
+      ReadFile(path, kImageFile);
+      ADD_FAILURE() << path << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The size is checked before anything is read: a sparse 3 GiB file is refused at once.
+TEST_F(FilesTest, SizeLimitsHoldBeforeReading) {
+  const std::string big = (dir_ / "camera.yaml").string();
+  {
+    const int fd = ::open(big.c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, off_t{3} << 30), 0);
+    ::close(fd);
+  }
+  for (const ReadLimit& limit : {kCalibrationFile, kImageFile, kResultFile}) {
+    try {
+      ReadFile(big, limit);
+      ADD_FAILURE() << "read past " << limit.max_bytes;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("holds 3.0 GiB, more than the"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(limit.what), std::string::npos) << e.what();
+    }
+  }
+  WriteFileAtomically(big, std::string(kCalibrationFile.max_bytes, 'x'));
+  EXPECT_EQ(ReadFile(big, kCalibrationFile).size(), kCalibrationFile.max_bytes);  // the limit itself is allowed
+  WriteFileAtomically(big, std::string(kCalibrationFile.max_bytes + 1, 'x'));
+  EXPECT_THROW(ReadFile(big, kCalibrationFile), Error);
+}
+
+// Inside read roots (the service), nothing outside them is read, listed through or named,
+// however the path reaches it: a link, a link to a folder, "..", a list's line, a glob, a
+// worker thread.
+TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
+  const fs::path root = dir_ / "root", outside = dir_ / "outside";
+  fs::create_directories(root / "shots");
+  fs::create_directories(outside);
+  const std::string secret = "SECRET-LINE root:x:0:0";
+  WriteFileAtomically((outside / "secret.txt").string(), secret + "\n");
+  WriteFileAtomically((outside / "x.png").string(), secret);
+  WriteFileAtomically((root / "shots" / "a.png").string(), "a");
+  WriteFileAtomically((root / "shots" / "b.png").string(), "b");
+  fs::create_symlink(outside / "secret.txt", root / "list.txt");
+  fs::create_symlink(outside / "x.png", root / "shots" / "link.png");
+  fs::create_symlink(outside, root / "elsewhere");
+  WriteFileAtomically((root / "up.txt").string(), "../outside/x.png\n");
+  WriteFileAtomically((root / "absolute.txt").string(), (outside / "x.png").string() + "\n");
+  WriteFileAtomically((root / "good.txt").string(), "shots/a.png\nshots/b.png\n");
+  const std::vector<std::string> roots = {fs::canonical(root).string()};
+  const std::string r = roots[0];
+  const ScopedReadRoots scope(&roots);
+
+  auto refused = [&](const std::function<void()>& f, const std::string& expected, bool named_by_caller = false) {
+    try {
+      f();
+      ADD_FAILURE() << "not refused: " << expected;
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(expected), std::string::npos) << m;
+      EXPECT_EQ(m.find("SECRET"), std::string::npos) << m;          // no content of a refused file
+      if (!named_by_caller) EXPECT_EQ(m.find(outside.string()), std::string::npos) << m;  // nothing outside named
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    }
+  };
+  refused([&] { ReadFile(r + "/list.txt", kListFile); }, "lies outside the image roots");
+  refused([&] { ExpandImageSet(r + "/list.txt"); }, "lies outside the image roots");
+  refused([&] { ExpandImageSet(r + "/up.txt"); }, "line 1 names a file outside the image roots");
+  refused([&] { ExpandImageSet(r + "/absolute.txt"); }, "line 1 names a file outside the image roots");
+  refused([&] { ExpandImageSet(r + "/*/../../outside/*.png"); }, "must not hold '..'");
+  refused([&] { ExpandImageSet(r + "/elsewhere/*.png"); }, "matches 1 file outside");
+  refused([&] { ExpandImageSet(r + "/elsewhere"); }, "lies outside the image roots");
+  refused([&] { ExpandImageSet(r + "/shots"); }, "'" + r + "/shots/link.png' lies outside");
+  refused([&] { ExpandImageSet(r + "/shots/*.png"); }, "matches 1 file outside");
+  refused([&] { ReadFile("shots/a.png", kImageFile); }, "must be an absolute path");
+  refused([&] { ReadFile((outside / "x.png").string(), kImageFile); }, "is outside the image roots", true);
+  refused([&] {
+    ParallelFor(2, 2, [&](size_t i) { ReadFile(i == 0 ? r + "/shots/a.png" : r + "/shots/link.png", kImageFile); });
+  }, "lies outside the image roots");
+  // What lies inside is read, by this thread and by workers.
+  EXPECT_EQ(ExpandImageSet(r + "/good.txt").size(), 2u);
+  EXPECT_EQ(ExpandImageSet(r + "/shots/?.png").size(), 2u);
+  std::vector<std::string> read(2);
+  ParallelFor(2, 2, [&](size_t i) { read[i] = ReadFile(r + (i == 0 ? "/shots/a.png" : "/shots/b.png"), kImageFile); });
+  EXPECT_EQ(read[0] + read[1], "ab");
+  // flexvi's own files (its cache) are read wherever they are.
+  EXPECT_EQ(ReadOwnFile((outside / "x.png").string()), secret);
 }
 
 }  // namespace

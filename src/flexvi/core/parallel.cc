@@ -1,5 +1,7 @@
 #include "flexvi/core/parallel.h"
 
+#include "flexvi/core/files.h"
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -22,7 +24,10 @@ void ParallelFor(size_t count, int threads, const std::function<void(size_t)>& f
   std::atomic<size_t> next{0};
   std::exception_ptr first_error;
   std::mutex error_mutex;
+  // The workers read what the caller may read (the service's image roots).
+  const std::vector<std::string>* roots = CurrentReadRoots();
   auto work = [&]() {
+    const ScopedReadRoots scope(roots);
     for (size_t i = next++; i < count; i = next++) {
       try {
         fn(i);

@@ -251,11 +251,11 @@ std::vector<Rigid3> ParseRobotPoses(const std::string& text, const std::string& 
 }
 
 std::vector<Rigid3> LoadRobotPoses(const std::string& path, std::string* unit) {
-  return ParseRobotPoses(ReadFile(path), path, unit);
+  return ParseRobotPoses(ReadFile(path, kPoseFile), path, unit);
 }
 
 PoseSet LoadPoseSet(const std::string& path) {
-  const std::string text = ReadFile(path);
+  const std::string text = ReadFile(path, kPoseFile);
   if (path.size() > 4 && path.substr(path.size() - 4) == ".csv") return ParsePoseSetCsv(text, path);
   return ParsePoseSetJson(text, path);
 }

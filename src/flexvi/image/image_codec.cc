@@ -263,6 +263,6 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
   return image;
 }
 
-cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadFile(path), flags); }
+cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadFile(path, kImageFile), flags); }
 
 }  // namespace flexvi

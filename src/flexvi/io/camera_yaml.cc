@@ -153,7 +153,7 @@ Camera ParseOpenCVCamera(const std::string& text, const std::string& source) {
 
 Camera ReadOpenCVCamera(const std::string& path) {
   Require(FileExists(path), "camera file " + Quote(path) + " does not exist");
-  return ParseOpenCVCamera(ReadFile(path), path);
+  return ParseOpenCVCamera(ReadFile(path, kCalibrationFile), path);
 }
 
 std::string CameraToRosCameraInfoYaml(const Camera& c, const std::string& name) {

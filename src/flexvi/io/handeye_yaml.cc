@@ -167,6 +167,6 @@ HandEyeFile ParseHandEyeYaml(const std::string& text, const std::string& source)
   return out;
 }
 
-HandEyeFile ReadHandEyeYaml(const std::string& path) { return ParseHandEyeYaml(ReadFile(path), path); }
+HandEyeFile ReadHandEyeYaml(const std::string& path) { return ParseHandEyeYaml(ReadFile(path, kCalibrationFile), path); }
 
 }  // namespace flexvi

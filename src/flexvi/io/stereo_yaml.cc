@@ -146,7 +146,7 @@ StereoRig ParseStereoRig(const std::string& text, const std::string& source, std
 
 StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
   Require(FileExists(path), "stereo file " + Quote(path) + " does not exist");
-  return ParseStereoRig(ReadFile(path), path, unit);
+  return ParseStereoRig(ReadFile(path, kCalibrationFile), path, unit);
 }
 
 }  // namespace flexvi

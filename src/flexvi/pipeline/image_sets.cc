@@ -34,10 +34,21 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
                                                                   std::vector<std::string>* unmatched) {
   std::vector<std::pair<std::string, std::string>> files;
   if (!pairs_file.empty()) {
-    files = ParsePairsList(ReadFile(pairs_file), pairs_file);
-    for (const auto& [l, r] : files)
+    files = ParsePairsList(ReadFile(pairs_file, kListFile), pairs_file);
+    for (const auto& [l, r] : files) {
+      // Inside read roots (the service), a name is judged before the file is looked at.
+      if (const auto* roots = CurrentReadRoots()) {
+        try {
+          for (const std::string* f : {&l, &r}) RequireLexicallyInside(*roots, *f, "image");
+        } catch (const Error&) {
+          throw Error("pairs list " + Quote(pairs_file) +
+                      " names a file outside the image roots (--image-root): give absolute paths inside them, "
+                      "without '..'");
+        }
+      }
       Require(FileExists(l) && FileExists(r),
               "pairs list " + Quote(pairs_file) + " names a missing file in " + Quote(l + "," + r));
+    }
   } else {
     Require(!left.empty() && !right.empty(), "give both the left and the right image set (or a pairs list)");
     std::vector<std::string> none;

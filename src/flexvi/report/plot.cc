@@ -93,7 +93,7 @@ PlotResult Plot(const std::string& commands, const std::map<std::string, std::st
   if (!run.Succeeded()) {
     std::string log;
     try {
-      log = ReadFile(dir.path() + "/gnuplot.log");
+      log = ReadOwnFile(dir.path() + "/gnuplot.log");
     } catch (const Error&) {
     }
     if (log.size() > 400) log = log.substr(log.size() - 400);
@@ -101,7 +101,7 @@ PlotResult Plot(const std::string& commands, const std::map<std::string, std::st
   }
   std::string svg;
   try {
-    svg = ReadFile(dir.path() + "/figure.svg");
+    svg = ReadOwnFile(dir.path() + "/figure.svg");
   } catch (const Error&) {
     return fail("gnuplot wrote no figure");
   }

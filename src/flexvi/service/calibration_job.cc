@@ -1,5 +1,7 @@
 #include "flexvi/service/calibration_job.h"
 
+#include <climits>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -10,6 +12,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/finite_check.h"
+#include "flexvi/core/text.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 #include "flexvi/handeye/pose_set.h"
 #include "flexvi/io/calibration_json.h"
@@ -116,14 +119,6 @@ std::string StringField(const json& request, const std::string& key, size_t max_
 bool InsideOf(const fs::path& p, const fs::path& root) {
   const fs::path rel = p.lexically_relative(root);
   return !rel.empty() && *rel.begin() != "..";
-}
-
-// The part of an image-set specification before its first wildcard.
-std::string BeforeWildcards(const std::string& spec) {
-  const size_t w = spec.find_first_of("*?[");
-  if (w == std::string::npos) return spec;
-  const size_t slash = spec.rfind('/', w);
-  return slash == std::string::npos ? std::string() : spec.substr(0, slash + 1);
 }
 
 // The detector options every kind that reads images shares, mapped as the command line's
@@ -336,7 +331,7 @@ HandEyeRequest ReadHandEyeRequest(const json& request) {
 }
 
 json InputJson(const std::string& path) {
-  const std::string bytes = ReadFile(path);
+  const std::string bytes = ReadFile(path, kImageFile);
   return {{"path", path}, {"fnv1a64", HexString(Fnv1a64(bytes.data(), bytes.size()))}, {"bytes", bytes.size()}};
 }
 
@@ -367,10 +362,9 @@ ProgressFn ProgressOf(const JobContext& context) {
   return [&context](const std::string& stage, size_t done, size_t total) { Progress(context, stage, done, total); };
 }
 
-// Resolves a file input inside the roots and records it.
+// Records a file input; ReadFile refuses it outside the roots (the job's ScopedReadRoots).
 void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what, json* inputs) {
   roots.RequireInsideLexically(path, what);
-  roots.RequireInside(path, what);
   inputs->push_back(InputJson(path));
 }
 
@@ -553,23 +547,19 @@ ImageRoots ImageRoots::FromFolders(const std::vector<std::string>& folders) {
 }
 
 void ImageRoots::RequireInsideLexically(const std::string& path, const std::string& what) const {
-  Require(!roots.empty(), "the service was started without --image-root: it reads no files");
-  Require(!path.empty() && path[0] == '/', what + " must be given as an absolute path on the server");
-  const fs::path p = fs::path(BeforeWildcards(path)).lexically_normal();
-  for (const auto& r : roots)
-    if (InsideOf(p, r)) return;
-  throw Error(what + " " + path.substr(0, 200) + " is outside the service's image roots (--image-root)");
+  RequireLexicallyInside(roots, path, what);
 }
 
 void ImageRoots::RequireInside(const std::string& path, const std::string& what) const {
-  Require(!roots.empty(), "the service was started without --image-root: it reads no files");
-  std::error_code ec;
-  const fs::path p = fs::canonical(path, ec);
-  Require(!ec, what + " " + path.substr(0, 200) + " cannot be resolved (" + ec.message() + ")");
-  for (const auto& r : roots)
-    if (InsideOf(p, r)) return;
-  throw Error(what + " " + path.substr(0, 200) + " resolves to " + p.string().substr(0, 200) +
-              ", outside the service's image roots (--image-root)");
+  RequireLexicallyInside(roots, path, what);
+  // Neither the link's target nor the reason it cannot be resolved is named: both would
+  // tell what lies outside the roots.
+  char* resolved = ::realpath(path.c_str(), nullptr);
+  bool inside = false;
+  if (resolved)
+    for (const auto& r : roots) inside = inside || InsideOf(fs::path(resolved), r);
+  std::free(resolved);
+  Require(inside, what + " " + Quote(path) + " does not exist inside the image roots (--image-root), links resolved");
 }
 
 void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
@@ -611,6 +601,9 @@ void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
 
 CalibrationRecord RunCalibrationJob(const json& request, const ImageRoots& roots, const JobContext& context) {
   CheckCalibrateRequest(request, roots);
+  // Every file the job opens, by whatever library function, is checked against the roots
+  // on the file opened (core/files.h).
+  const ScopedReadRoots scope(&roots.roots);
   const std::string kind = request["kind"].get<std::string>();
   if (kind == "camera") return RunCamera(request, roots, context);
   if (kind == "stereo") return RunStereo(request, roots, context);

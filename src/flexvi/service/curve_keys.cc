@@ -50,7 +50,7 @@ std::string ReadKeyText(const std::string& path) {
   std::error_code ec;
   Require(fs::is_regular_file(path, ec), "the key file " + path + " does not exist or is not a regular file");
   Require(fs::file_size(path, ec) < 65536, "the key file " + path + " is too large to be a key file");
-  return ReadFile(path);
+  return ReadOwnFile(path, ReadLimit{1 << 16, "a key file"});
 }
 
 void WriteExclusive(const std::string& path, const std::string& text, mode_t mode) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <new>
 #include <regex>
@@ -11,6 +12,7 @@
 #include <zmq.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
 #include "flexvi/service/capture_job.h"
 #include "flexvi/service/curve_keys.h"
@@ -136,7 +138,12 @@ Service::~Service() {
     }
   }
   queue_cv_.notify_all();
-  for (auto& t : workers_) t.join();
+  for (auto& t : workers_) {
+    if (abandoned_)
+      t.detach();  // stuck past the grace period: the process exits without them (Shutdown)
+    else
+      t.join();
+  }
 }
 
 void Service::ForgetLiveLocked(int64_t id) {
@@ -209,6 +216,8 @@ void Service::RunJob(int64_t id) {
       live->progress = {{"stage", stage}, {"done", done}, {"total", total}};
     };
     const json request = json::parse(job->request_json);
+    // Whatever the job opens is checked against the image roots (core/files.h).
+    const ScopedReadRoots read_roots(&roots_.roots);
     CalibrationRecord record = request.value("op", "") == "capture" ? RunCaptureJob(request, roots_, context)
                                                                     : RunCalibrationJob(request, roots_, context);
     record.job_id = id;
@@ -664,15 +673,30 @@ ShutdownSummary Service::Shutdown(double grace_s) {
     }
     ++summary.interrupted_queued;
   }
+  // Jobs may finish until shortly before the end of the grace period; then they are told to
+  // stop and have the rest of it to reach their next progress point.
+  const double grace = std::isfinite(grace_s) ? std::max(0.0, grace_s) : 0.0;
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(grace));
+  const auto stop_at = deadline - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(std::min(1.0, grace / 2)));
   std::unique_lock<std::mutex> lock(queue_mutex_);
-  idle_cv_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, grace_s)), [this] { return running_ == 0; });
+  idle_cv_.wait_until(lock, stop_at, [this] { return running_ == 0; });
   summary.interrupted_running = running_;
   summary.finished = running_at_start - running_;
   for (auto& [id, live] : live_) {
     live->shutdown = true;
     live->cancel = true;
   }
-  idle_cv_.wait(lock, [this] { return running_ == 0; });
+  idle_cv_.wait_until(lock, deadline, [this] { return running_ == 0; });
+  if (running_ == 0) return summary;
+  // A worker that does not stop (a read that never returns, a registry write that waits on
+  // a lock, a solver that never reaches a progress point) must not keep the process alive.
+  // Its job stays `running` in the registry, which the stuck worker may hold; the next start
+  // marks it interrupted, as after kill -9.
+  summary.abandoned = running_;
+  abandoned_ = true;
   return summary;
 }
 

@@ -63,6 +63,10 @@ struct ShutdownSummary {
   int finished = 0;             // running jobs that finished within the grace period
   int interrupted_running = 0;  // running jobs stopped and marked interrupted
   int interrupted_queued = 0;   // queued jobs marked interrupted
+  // Running jobs that had not stopped when the grace period ended (among interrupted_running):
+  // left behind, `running` in the registry until the next start marks them interrupted; the
+  // process must exit without destroying the Service.
+  int abandoned = 0;
 };
 
 class Service {
@@ -95,8 +99,11 @@ class Service {
   void Serve(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& log);
 
   // After Serve has returned (SIGTERM): no job is started any more; running jobs may finish
-  // for `grace_s` seconds, then are stopped at their next solver iteration and marked
-  // interrupted, as are the queued ones. Finished results are all in the registry.
+  // for `grace_s` seconds (less the last second, at most half of it), then are stopped at
+  // their next solver iteration and marked interrupted, as are the queued ones. Returns
+  // within `grace_s` whatever the workers do: a job still running then is counted in
+  // `abandoned`, and the caller must exit the process at once (std::_Exit).
+  // Finished results are all in the registry.
   ShutdownSummary Shutdown(double grace_s);
 
  private:
@@ -138,6 +145,7 @@ class Service {
   std::condition_variable idle_cv_;         // a job finished
   int running_ = 0;
   bool stopping_ = false;
+  bool abandoned_ = false;  // Shutdown left workers running: the destructor does not wait for them
   std::map<std::string, std::string> authorized_keys_;  // public key (Z85) -> name
   std::string curve_public_, curve_secret_;
   std::vector<std::thread> workers_;

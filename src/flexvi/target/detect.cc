@@ -232,7 +232,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
   // in Debian's build) would contend with ours for the same cores (docs/benchmarks.md).
   const SerialOpenCV serial_opencv(threads > 1 && files.size() > 1);
   ParallelFor(files.size(), threads, [&](size_t i) {
-    const std::string bytes = ReadFile(files[i]);
+    const std::string bytes = ReadFile(files[i], kImageFile);
     const std::string cache_file =
         options.cache_dir.empty()
             ? ""
@@ -240,7 +240,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
                   HexString(Fnv1a64(bytes.data(), bytes.size(), key_hash)) + ".json";
     if (!cache_file.empty() && FileExists(cache_file)) {
       // A corrupt or inconsistent cache entry is detected again (and rewritten).
-      if (ParseCacheEntry(ReadFile(cache_file), pattern, &out[i], options.min_corners)) {
+      if (ParseCacheEntry(ReadOwnFile(cache_file), pattern, &out[i], options.min_corners)) {
         out[i].file = files[i];
         out[i].from_cache = true;
       } else {
