@@ -245,7 +245,7 @@ def test_serve_calibrate_hostile_kill_restart(env):
              "outside the service's image roots"),
             (json.dumps(dict(version=1, **camera_request(tmp, images=os.path.join(tmp, "root", "..", "outside",
                                                                                   "*.png")))).encode(),
-             "outside the service's image roots"),
+             "must not hold '..'"),
             (json.dumps(dict(version=1, **camera_request(tmp, rational="yes"))).encode(),
              "option 'rational' must be true or false"),
         ]
@@ -859,22 +859,22 @@ def test_image_roots_hold_against_links_globs_lists_fifos(env):
         jobs = []
         cases = [
             (dict(kind="camera", images=os.path.join(hostile, "list.txt"), pattern=PATTERN),
-             "lies outside the image roots"),
+             "lies outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "environ.txt"), pattern=PATTERN),
-             "lies outside the image roots"),
+             "lies outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "up.txt"), pattern=PATTERN),
-             "names a file outside the image roots"),
+             "names a file outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "absolute.txt"), pattern=PATTERN),
-             "names a file outside the image roots"),
+             "names a file outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "elsewhere", "*.png"), pattern=PATTERN),
-             "outside the image roots"),
+             "outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "fifo.txt"), pattern=PATTERN), "is a FIFO"),
             (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
             (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
             (dict(kind="handeye", poses=os.path.join(hostile, "zero.json")), "is a character device"),
-            (dict(kind="handeye", poses=os.path.join(hostile, "poses.json")), "lies outside the image roots"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "poses.json")), "lies outside the service's image roots"),
             (dict(kind="stereo", pairs=os.path.join(hostile, "pairs.txt"), pattern=PATTERN),
-             "names a file outside the image roots"),
+             "names a file outside the service's image roots"),
         ]
         for request, expected in cases:
             sub = client.call(op="calibrate", device="roots/dev", **request)

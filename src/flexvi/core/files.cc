@@ -108,7 +108,7 @@ int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool 
     const bool inside = resolved && ::stat(resolved, &there) == 0 && there.st_dev == checked.st_dev &&
                         there.st_ino == checked.st_ino && InsideAnyRoot(resolved, *roots);
     std::free(resolved);
-    Require(inside, Quote(path) + " lies outside the image roots (--image-root) once links are resolved: "
+    Require(inside, Quote(path) + " lies outside the service's image roots (--image-root) once links are resolved: "
                                   "give a file inside them");
   }
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
@@ -176,7 +176,7 @@ void RequireLexicallyInside(const std::vector<std::string>& roots, const std::st
   const fs::path p = fs::path(fixed).lexically_normal();
   for (const auto& r : roots)
     if (LexicallyInside(p, r)) return;
-  throw Error(what + " " + Quote(path) + " is outside the image roots (--image-root)");
+  throw Error(what + " " + Quote(path) + " is outside the service's image roots (--image-root)");
 }
 
 bool FileExists(const std::string& path) {
@@ -259,7 +259,7 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
     throw Error(Quote(spec) + " is " + KindOfFile(spec_stat.st_mode) +
                 ", not an image set: give a glob, a folder or a list file");
   if (spec_exists && S_ISDIR(spec_stat.st_mode)) {
-    RequireResolvedInsideRoots(spec, "folder " + Quote(spec) + " lies outside the image roots (--image-root) "
+    RequireResolvedInsideRoots(spec, "folder " + Quote(spec) + " lies outside the service's image roots (--image-root) "
                                      "once links are resolved: give a folder inside them");
     fs::directory_iterator it(spec, ec), end;
     Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
@@ -296,7 +296,7 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
           try {
             RequireLexicallyInside(*roots, p.string(), "image");
           } catch (const Error&) {
-            throw Error(where + " names a file outside the image roots (--image-root): give paths inside them, "
+            throw Error(where + " names a file outside the service's image roots (--image-root): give paths inside them, "
                                 "without '..'");
           }
         }
@@ -330,7 +330,7 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
     }
     globfree(&g);
     Require(outside == 0, Quote(spec) + " matches " + std::to_string(outside) + (outside == 1 ? " file" : " files") +
-                              " outside the image roots (--image-root) once links are resolved: "
+                              " outside the service's image roots (--image-root) once links are resolved: "
                               "give a glob inside them");
     if (paths.empty()) {
       const fs::path parent = fs::path(spec).parent_path();

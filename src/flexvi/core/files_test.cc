@@ -229,20 +229,20 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
       EXPECT_EQ(m.find('\n'), std::string::npos) << m;
     }
   };
-  refused([&] { ReadFile(r + "/list.txt", kListFile); }, "lies outside the image roots");
-  refused([&] { ExpandImageSet(r + "/list.txt"); }, "lies outside the image roots");
-  refused([&] { ExpandImageSet(r + "/up.txt"); }, "line 1 names a file outside the image roots");
-  refused([&] { ExpandImageSet(r + "/absolute.txt"); }, "line 1 names a file outside the image roots");
+  refused([&] { ReadFile(r + "/list.txt", kListFile); }, "lies outside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/list.txt"); }, "lies outside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/up.txt"); }, "line 1 names a file outside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/absolute.txt"); }, "line 1 names a file outside the service's image roots");
   refused([&] { ExpandImageSet(r + "/*/../../outside/*.png"); }, "must not hold '..'");
   refused([&] { ExpandImageSet(r + "/elsewhere/*.png"); }, "matches 1 file outside");
-  refused([&] { ExpandImageSet(r + "/elsewhere"); }, "lies outside the image roots");
+  refused([&] { ExpandImageSet(r + "/elsewhere"); }, "lies outside the service's image roots");
   refused([&] { ExpandImageSet(r + "/shots"); }, "'" + r + "/shots/link.png' lies outside");
   refused([&] { ExpandImageSet(r + "/shots/*.png"); }, "matches 1 file outside");
   refused([&] { ReadFile("shots/a.png", kImageFile); }, "must be an absolute path");
-  refused([&] { ReadFile((outside / "x.png").string(), kImageFile); }, "is outside the image roots", true);
+  refused([&] { ReadFile((outside / "x.png").string(), kImageFile); }, "is outside the service's image roots", true);
   refused([&] {
     ParallelFor(2, 2, [&](size_t i) { ReadFile(i == 0 ? r + "/shots/a.png" : r + "/shots/link.png", kImageFile); });
-  }, "lies outside the image roots");
+  }, "lies outside the service's image roots");
   // What lies inside is read, by this thread and by workers.
   EXPECT_EQ(ExpandImageSet(r + "/good.txt").size(), 2u);
   EXPECT_EQ(ExpandImageSet(r + "/shots/?.png").size(), 2u);

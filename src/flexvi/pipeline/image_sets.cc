@@ -42,7 +42,7 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
           for (const std::string* f : {&l, &r}) RequireLexicallyInside(*roots, *f, "image");
         } catch (const Error&) {
           throw Error("pairs list " + Quote(pairs_file) +
-                      " names a file outside the image roots (--image-root): give absolute paths inside them, "
+                      " names a file outside the service's image roots (--image-root): give absolute paths inside them, "
                       "without '..'");
         }
       }

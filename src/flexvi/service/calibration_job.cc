@@ -559,7 +559,7 @@ void ImageRoots::RequireInside(const std::string& path, const std::string& what)
   if (resolved)
     for (const auto& r : roots) inside = inside || InsideOf(fs::path(resolved), r);
   std::free(resolved);
-  Require(inside, what + " " + Quote(path) + " does not exist inside the image roots (--image-root), links resolved");
+  Require(inside, what + " " + Quote(path) + " does not exist inside the service's image roots (--image-root), links resolved");
 }
 
 void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {

@@ -129,7 +129,7 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
        "image input needs 'camera'"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"images\":\"" + P("root") +
            "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"camera\":\"/etc/cam.yaml\",\"robot_poses\":{}}",
-       "camera /etc/cam.yaml is outside the service's image roots"},
+       "camera '/etc/cam.yaml' is outside the service's image roots"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"poses\":{},"
        "\"options\":{\"outliers\":\"some\"}}",
        "option 'outliers' must be one of none, precision"},
@@ -141,7 +141,7 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
        "outside the service's image roots"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
            "/../outside/*.png\",\"pattern\":\"chessboard:9x7:20\"}",
-       "outside the service's image roots"},
+       "must not hold '..'"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"set/*.png\","
        "\"pattern\":\"chessboard:9x7:20\"}",
        "absolute path"},
