@@ -71,6 +71,8 @@ void RequireLexicallyInside(const std::vector<std::string>& roots, const std::st
 
 // A regular file (links followed).
 bool FileExists(const std::string& path);
+// Anything at `path` (links followed): a FIFO or a device too, which ReadFile then refuses by name.
+bool PathExists(const std::string& path);
 
 // Throws flexvi::Error unless `path` can be written (its folder exists, it is absent or a
 // regular file): checked before long work, so that a typo in an output path does not cost

@@ -152,7 +152,7 @@ Camera ParseOpenCVCamera(const std::string& text, const std::string& source) {
 }
 
 Camera ReadOpenCVCamera(const std::string& path) {
-  Require(FileExists(path), "camera file " + Quote(path) + " does not exist");
+  Require(PathExists(path), "camera file " + Quote(path) + " does not exist");
   return ParseOpenCVCamera(ReadFile(path, kCalibrationFile), path);
 }
 

@@ -145,7 +145,7 @@ StereoRig ParseStereoRig(const std::string& text, const std::string& source, std
 }
 
 StereoRig ReadStereoRig(const std::string& path, std::string* unit) {
-  Require(FileExists(path), "stereo file " + Quote(path) + " does not exist");
+  Require(PathExists(path), "stereo file " + Quote(path) + " does not exist");
   return ParseStereoRig(ReadFile(path, kCalibrationFile), path, unit);
 }
 
