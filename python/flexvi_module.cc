@@ -3,7 +3,11 @@
 // thread while the calling thread watches for Ctrl-C (PyErr_CheckSignals under the GIL);
 // progress callbacks are Python callables, called with the GIL held, one at a time.
 // Errors are flexvi.Error (a ValueError) with the command line's text.
+#include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <chrono>
 #include <condition_variable>
@@ -28,6 +32,7 @@
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/image_header.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 #include "flexvi/experiments/handeye_outliers.h"
@@ -71,7 +76,11 @@ struct Aborted {};
 
 class LongCall {
  public:
-  explicit LongCall(py::object progress) : progress_(std::move(progress)) {}
+  explicit LongCall(py::object progress) : progress_(std::move(progress)) {
+    if (!progress_.is_none() && !PyCallable_Check(progress_.ptr()))
+      throw py::type_error(std::string("argument 'progress' must be callable(stage, done, total) or None, not ") +
+                           Py_TYPE(progress_.ptr())->tp_name);
+  }
 
   // The progress function handed to the library. Aborts (throws) once Ctrl-C was pressed
   // or the Python callback raised.
@@ -148,28 +157,79 @@ class LongCall {
 };
 
 // ---------------------------------------------------------------------------------------
-// Conversions.
+// Conversions. An argument of the wrong type is a TypeError naming it and the types it
+// takes ("argument 'pattern' must be str or flexvi.Pattern, not int"); flexvi/_arguments.py
+// puts the function's name first.
 
-std::string PathText(const py::handle& h) { return py::str(py::module_::import("os").attr("fspath")(h)); }
+std::string TypeNameOf(const py::handle& h) {
+  std::string name = Py_TYPE(h.ptr())->tp_name;
+  if (name.rfind("flexvi._flexvi.", 0) == 0) name = "flexvi." + name.substr(15);
+  return name;
+}
 
-// An image set: a glob, folder or list file (as the CLI's --images), or a sequence of paths.
+[[noreturn]] void WrongType(const std::string& name, const std::string& expected, const py::handle& h) {
+  throw py::type_error("argument '" + name + "' must be " + expected + ", not " + TypeNameOf(h));
+}
+
+bool IsPath(const py::handle& h) {
+  return py::isinstance<py::str>(h) || py::isinstance<py::bytes>(h) || py::hasattr(h, "__fspath__");
+}
+
+std::string PathText(const py::handle& h, const std::string& name) {
+  if (!IsPath(h)) WrongType(name, "str or os.PathLike", h);
+  return py::str(py::module_::import("os").attr("fsdecode")(h));
+}
+
+// The bound named in the message: "views must be in 1..10000 (as the command line's
+// --views), not 1000000".
+std::string Num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), "%.15g", v);
+  return buf;
+}
+
+void RequireIn(const std::string& name, double value, double lo, double hi, const std::string& cli = "") {
+  Require(value >= lo && value <= hi, name + " must be in " + Num(lo) + ".." + Num(hi) +
+                                          (cli.empty() ? "" : " (as the command line's " + cli + ")") + ", not " +
+                                          Num(value));
+}
+
+void RequireFinite(const std::string& name, double value) {
+  Require(std::isfinite(value), name + " must be a finite number, not " + Num(value));
+}
+
+// A unit as pose files state it: a short word of letters (it reaches files and scripts).
+void RequireUnitWord(const std::string& unit, const std::string& name) {
+  bool word = !unit.empty() && unit.size() <= 16;
+  for (char c : unit) word = word && std::isalpha(static_cast<unsigned char>(c));
+  Require(word, name + " " + Quote(unit) + " is not a unit name (letters, e.g. mm)");
+}
+
+// An image set: a glob, folder or list file (as the CLI's --images), or a sequence of paths,
+// each image once (as the command line: core/files.h RequireDistinctImages).
 std::vector<std::string> ImageFiles(const py::object& images, const char* what = "images") {
   Require(!images.is_none(), std::string("give ") + what + " (a glob, folder, list file or a list of paths)");
-  if (py::isinstance<py::str>(images) || py::hasattr(images, "__fspath__")) return ExpandImageSet(PathText(images));
+  if (IsPath(images)) return ExpandImageSet(PathText(images, what));
+  if (!py::isinstance<py::iterable>(images) || py::isinstance<py::dict>(images))
+    WrongType(what, "a glob, folder or list file (str or os.PathLike) or a list of paths", images);
   std::vector<std::string> out;
-  for (const py::handle& h : images) {
-    const std::string p = PathText(h);
+  for (const py::handle& h : images) out.push_back(PathText(h, std::string(what) + "[" + std::to_string(out.size()) + "]"));
+  for (const auto& p : out) {
     Require(FileExists(p), "image " + Quote(p) + " does not exist");
-    out.push_back(p);
+    RequireUtf8FileName(p);
   }
   Require(!out.empty(), std::string("the list of ") + what + " is empty");
+  RequireDistinctImages(out);
   return out;
 }
+
+std::string OptionalPath(const py::object& o, const std::string& name) { return o.is_none() ? "" : PathText(o, name); }
 
 Pattern PatternOf(const py::object& pattern) {
   Require(!pattern.is_none(), "give pattern, e.g. 'chessboard:9x7:20' (there is no default board)");
   if (py::isinstance<Pattern>(pattern)) return pattern.cast<Pattern>();
-  return Pattern::Parse(py::str(pattern));
+  if (!py::isinstance<py::str>(pattern)) WrongType("pattern", "str or flexvi.Pattern", pattern);
+  return Pattern::Parse(pattern.cast<std::string>());
 }
 
 DetectorOptions DetectorOf(const std::string& detector, const py::object& cache, bool no_cache, bool opencv_corners,
@@ -178,7 +238,7 @@ DetectorOptions DetectorOf(const std::string& detector, const py::object& cache,
   Require(threads >= 0, "threads must be 0 (all cores) or more");
   DetectorOptions o;
   o.sector_based = detector == "sector";
-  o.cache_dir = no_cache ? "" : (cache.is_none() ? DefaultCacheDir() : PathText(cache));
+  o.cache_dir = no_cache ? "" : (cache.is_none() ? DefaultCacheDir() : PathText(cache, "cache"));
   o.threads = threads;
   if (opencv_corners) {
     o.symmetric_refinement = false;
@@ -204,6 +264,9 @@ std::vector<Rigid3> PosesOf(const py::object& poses, const char* name) {
     } catch (const Error& e) {
       throw Error(std::string(name) + "[" + std::to_string(i) + "]: " + e.what());
     }
+    // As a pose file's (handeye/pose_set.cc): a translation over 1e9 is a unit or layout mistake.
+    Require(out.back().translation().cwiseAbs().maxCoeff() <= 1e9,
+            std::string(name) + "[" + std::to_string(i) + "]: a translation over 1e9: check the units and the layout");
   }
   return out;
 }
@@ -238,6 +301,8 @@ std::vector<Eigen::Matrix<double, D, 1>> PointsOf(const py::handle& h, const std
 template <int D>
 std::vector<std::vector<Eigen::Matrix<double, D, 1>>> PointSetsOf(const py::object& o, const std::string& name) {
   Require(!o.is_none(), "give " + name);
+  if (!py::isinstance<py::iterable>(o) || IsPath(o))
+    WrongType(name, "a list of (N, " + std::to_string(D) + ") arrays or one (V, N, " + std::to_string(D) + ") array", o);
   std::vector<std::vector<Eigen::Matrix<double, D, 1>>> out;
   int i = 0;
   for (const py::handle& h : o) out.push_back(PointsOf<D>(h, name + "[" + std::to_string(i++) + "]"));
@@ -270,22 +335,64 @@ py::object HandEyeStdDevDict(const HandEyeStdDev& s) {
   return py::dict("translation"_a = s.translation, "rotation_deg"_a = s.rotation_deg, "method"_a = s.method);
 }
 
+// A camera given in Python, checked as a camera file is (io/camera_yaml.cc): image sizes in
+// 1..kMaxImageSide, a camera matrix [[fx 0 cx] [0 fy cy] [0 0 1]] with 0 < f < 1e7 and
+// |c| < 1e7, distortion coefficients under 1e6, all finite.
+Camera CheckedCamera(const Eigen::Matrix3d& k, const std::vector<double>& d, int width, int height) {
+  Require(width >= 1 && height >= 1 && width <= kMaxImageSide && height <= kMaxImageSide,
+          "width and height must be in 1.." + std::to_string(kMaxImageSide) + ", not " + std::to_string(width) + " x " +
+              std::to_string(height));
+  Require(k.allFinite(), "camera_matrix holds NaN or infinity");
+  Require(k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1,
+          "camera_matrix is not a camera matrix (its last row must be 0 0 1, below the diagonal 0)");
+  Require(std::abs(k(0, 1)) <= 1e-6 * std::abs(k(0, 0)), "camera_matrix has a skew (row 0, column 1); flexvi's camera model has none");
+  Require(k(0, 0) > 0 && k(1, 1) > 0 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 2)) < 1e7 && std::abs(k(1, 2)) < 1e7,
+          "camera_matrix has a focal length that is not positive or entries over 1e7 pixels");
+  Require(d.size() == 4 || d.size() == 5 || d.size() == 8, "dist_coeffs must have 4, 5 or 8 entries");
+  for (double c : d) Require(std::isfinite(c) && std::abs(c) < 1e6, "dist_coeffs must be finite numbers under 1e6");
+  return Camera::FromOpenCV(width, height, k, d);
+}
+
 Camera CameraOf(const py::object& o, const char* what) {
   Require(!o.is_none(), std::string("give ") + what + " (a flexvi.Camera or an OpenCV YAML camera file)");
   if (py::isinstance<Camera>(o)) return o.cast<Camera>();
-  return ReadOpenCVCamera(PathText(o));
+  if (py::isinstance<CameraCalibrationRun>(o)) return o.cast<const CameraCalibrationRun&>().result.camera;
+  if (!IsPath(o)) WrongType(what, "flexvi.Camera, flexvi.CameraCalibration or a camera file (str or os.PathLike)", o);
+  return ReadOpenCVCamera(PathText(o, what));
+}
+
+// A ROS camera_name goes into YAML unquoted: a plain name only.
+void RequireRosName(const std::string& name) {
+  bool plain = !name.empty() && name.size() <= 64;
+  for (char c : name) plain = plain && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '/' || c == '.');
+  Require(plain, "camera_name " + Quote(name) + " must be 1..64 letters, digits, '_', '-', '/' or '.'");
+}
+
+// Maps and rendered images are the camera's size: at most an image's (kMaxImagePixels, the
+// largest image flexvi reads), so that a camera of 100000 x 100000 does not allocate 80 GB.
+void RequireMapSize(const Camera& c) {
+  Require(int64_t{c.width()} * c.height() <= kMaxImagePixels,
+          "the camera's image size " + std::to_string(c.width()) + " x " + std::to_string(c.height()) +
+              " is over 150 megapixels, the largest image flexvi reads");
+}
+
+// A rig's baseline as the stereo file's (io/stereo_yaml.cc): finite, not zero, under 1e9.
+void RequireBaseline(const Eigen::Vector3d& t) {
+  Require(t.allFinite() && t.norm() > 0 && t.norm() < 1e9,
+          "T (the baseline) must be finite, not zero and under 1e9: a stereo rig needs two cameras apart");
 }
 
 StereoRig RigOf(const py::object& o, std::string* unit = nullptr) {
   Require(!o.is_none(), "give stereo (a flexvi.StereoRig, a stereo calibration or a stereo YAML file)");
   if (py::isinstance<StereoRig>(o)) return o.cast<StereoRig>();
-  if (py::hasattr(o, "rig")) return o.attr("rig").cast<StereoRig>();
-  return ReadStereoRig(PathText(o), unit);
+  if (py::isinstance<StereoCalibrationRun>(o)) return o.cast<const StereoCalibrationRun&>().Rig();
+  if (!IsPath(o)) WrongType("stereo", "flexvi.StereoRig, flexvi.StereoCalibration or a stereo file (str or os.PathLike)", o);
+  return ReadStereoRig(PathText(o, "stereo"), unit);
 }
 
 void WriteText(const py::object& path, const std::string& text) {
   OutputSet outputs;
-  const std::string p = PathText(path);
+  const std::string p = PathText(path, "path");
   outputs.AddFile(p);
   outputs.Write(p, text);
   outputs.Commit();
@@ -315,6 +422,29 @@ py::dict CoverageDict(const ImageCoverage& c) {
                   "corners_y"_a = py::make_tuple(c.min_y, c.max_y), "warnings"_a = c.warnings);
 }
 
+// Every warning of a result, as the command line prints them (apps/flexvi/calibrate_*.cc):
+// the corners' coverage, two cameras' images in one set, then the calibration's own; each
+// once. flexvi/_arguments.py issues each through warnings.warn (flexvi.Warning).
+void AddWarning(std::vector<std::string>* out, const std::string& w) {
+  if (std::find(out->begin(), out->end(), w) == out->end()) out->push_back(w);
+}
+
+std::vector<std::string> AllWarnings(const CameraCalibration& c) {
+  std::vector<std::string> out;
+  for (const auto& w : c.coverage.warnings) AddWarning(&out, w);
+  if (c.mixed.looks_mixed) AddWarning(&out, c.mixed.warning);
+  for (const auto& w : c.result.warnings) AddWarning(&out, w);
+  return out;
+}
+
+std::vector<std::string> AllWarnings(const StereoCalibration& s) {
+  std::vector<std::string> out;
+  for (const auto& w : s.left_coverage.warnings) AddWarning(&out, "left camera: " + w);
+  for (const auto& w : s.right_coverage.warnings) AddWarning(&out, "right camera: " + w);
+  for (const auto& w : s.result.warnings) AddWarning(&out, w);
+  return out;
+}
+
 CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int width, int height,
                                  const MonoCalibrationOptions& o, const Pattern& pattern, LongCall* call) {
   MonoCalibrationOptions options = o;
@@ -324,7 +454,12 @@ CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int
 
 std::pair<int, int> ImageSizeOf(const py::object& size) {
   Require(!size.is_none(), "give image_size=(width, height) with point arrays");
-  const auto wh = size.cast<std::pair<int, int>>();
+  std::pair<int, int> wh;
+  try {
+    wh = size.cast<std::pair<int, int>>();
+  } catch (const py::cast_error&) {
+    WrongType("image_size", "(width, height), two ints", size);
+  }
   Require(wh.first > 0 && wh.second > 0 && wh.first <= kMaxImageSide && wh.second <= kMaxImageSide,
           "image_size must be two positive sizes (width, height)");
   return wh;
@@ -389,11 +524,7 @@ PYBIND11_MODULE(_flexvi, m) {
 
   // --- Camera --------------------------------------------------------------------------
   py::class_<Camera>(m, "Camera", "Pinhole camera with OpenCV's distortion model (docs/conventions.md).")
-      .def(py::init([](const Eigen::Matrix3d& k, const std::vector<double>& d, int width, int height) {
-             Require(width > 0 && height > 0, "width and height must be positive");
-             Require(d.size() == 4 || d.size() == 5 || d.size() == 8, "dist_coeffs must have 4, 5 or 8 entries");
-             return Camera::FromOpenCV(width, height, k, d);
-           }),
+      .def(py::init(&CheckedCamera),
            "camera_matrix"_a, "dist_coeffs"_a, "width"_a, "height"_a,
            "From a 3x3 camera matrix, OpenCV's distortion vector (4, 5 or 8) and the image size.")
       .def_property_readonly("camera_matrix", &Camera::CameraMatrix, "3x3 ndarray [[fx 0 cx] [0 fy cy] [0 0 1]]")
@@ -412,12 +543,16 @@ PYBIND11_MODULE(_flexvi, m) {
              for (const auto& p : PointsOf<3>(points, "points")) {
                Require(p.z() > 0, "points must lie in front of the camera (z > 0)");
                out.push_back(c.Project(p));
+               Require(out.back().allFinite(), "points[" + std::to_string(out.size() - 1) + "] projects to no finite pixel");
              }
              return PointsArray<2>(out);
            }, "points"_a, "Pixels (N, 2) of camera-frame points (N, 3), as cv::projectPoints.")
       .def("unproject", [](const Camera& c, const py::object& pixels) {
              std::vector<Eigen::Vector2d> out;
-             for (const auto& p : PointsOf<2>(pixels, "pixels")) out.push_back(c.Unproject(p));
+             for (const auto& p : PointsOf<2>(pixels, "pixels")) {
+               out.push_back(c.Unproject(p));
+               Require(out.back().allFinite(), "pixels[" + std::to_string(out.size() - 1) + "] has no finite undistorted point");
+             }
              return PointsArray<2>(out);
            }, "pixels"_a, "Normalised image points (x, y) at z = 1 of pixels (N, 2): distortion removed.")
       .def("__repr__", [](const Camera& c) {
@@ -486,7 +621,8 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
       }, "w0, w1 of the board's bow (pattern unit), None when not modelled")
       .def_property_readonly("points_used", [](const CameraCalibration& c) { return c.result.points_used; })
       .def_property_readonly("converged", [](const CameraCalibration& c) { return c.result.converged; })
-      .def_property_readonly("warnings", [](const CameraCalibration& c) { return c.result.warnings; })
+      .def_property_readonly("warnings", [](const CameraCalibration& c) { return AllWarnings(c); },
+                             "every warning, as the command line prints them: coverage, mixed cameras, the calibration's")
       .def_property_readonly("coverage", [](const CameraCalibration& c) { return CoverageDict(c.coverage); })
       .def_property_readonly("pattern", [](const CameraCalibration& c) { return c.pattern; })
       .def("to_yaml", [](const CameraCalibration& c) { return CameraCalibrationToOpenCVYaml(c.result, c.pattern); },
@@ -576,6 +712,7 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
   // --- Stereo --------------------------------------------------------------------------
   py::class_<StereoRig>(m, "StereoRig", "Two cameras and their relative pose: x_right = R x_left + T.")
       .def(py::init([](const Camera& l, const Camera& r, const Eigen::Matrix3d& R, const Eigen::Vector3d& T) {
+             RequireBaseline(T);
              return StereoRig{l, r, Rigid3::FromMatrix((Eigen::Matrix4d() << R, T, 0, 0, 0, 1).finished())};
            }),
            "left"_a, "right"_a, "R"_a, "T"_a)
@@ -631,7 +768,8 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
                         "M2_D2"_a = StdDevDict(r.right_std_dev_covariance, n), "rig"_a = rig);
       })
       .def_property_readonly("converged", [](const StereoCalibration& s) { return s.result.converged; })
-      .def_property_readonly("warnings", [](const StereoCalibration& s) { return s.result.warnings; })
+      .def_property_readonly("warnings", [](const StereoCalibration& s) { return AllWarnings(s); },
+                             "every warning, as the command line prints them: each camera's coverage, the calibration's")
       .def_property_readonly("image_size", [](const StereoCalibration& s) { return py::make_tuple(s.result.left.width(), s.result.left.height()); })
       .def_property_readonly("unmatched_images", [](const StereoCalibration& s) { return s.detections.unmatched; })
       .def_property_readonly("target_not_found", [](const StereoCalibration& s) { return s.detections.not_found; })
@@ -652,6 +790,22 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
            bool repeatable, int subsets, int subset_size, uint64_t seed, const std::string& std_dev_method,
            int bootstrap_samples, const std::string& detector, const py::object& cache, bool no_cache,
            bool opencv_corners, int threads, py::object progress) {
+          StereoCalibrationChoices choices;
+          choices.opencv_compatible = opencv_compatible;
+          choices.rational = rational;
+          choices.fix_intrinsics = fix_intrinsics;
+          choices.no_metric_scale = no_metric_scale;
+          choices.repeatable = repeatable;
+          choices.subsets = subsets;
+          choices.subset_size = subset_size;
+          choices.seed = seed;
+          choices.std_dev_method = std_dev_method;
+          choices.bootstrap_samples = bootstrap_samples;
+          choices.threads = threads;
+          choices.Check();  // before any work
+          // As experiment stereo-repeatability's --subsets and --subset-size.
+          RequireIn("subsets", subsets, 1, 100000, "--subsets of experiment stereo-repeatability");
+          RequireIn("subset_size", subset_size, 3, 100000, "--subset-size of experiment stereo-repeatability");
           StereoCalibration s;
           LongCall call(progress);
           if (left.is_none() && pairs.is_none()) {
@@ -674,14 +828,21 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
             s.pattern = PatternOf(pattern);
             std::vector<std::pair<std::string, std::string>> files;
             if (!pairs.is_none() && !py::isinstance<py::str>(pairs) && !py::hasattr(pairs, "__fspath__")) {
+              if (!py::isinstance<py::iterable>(pairs)) WrongType("pairs", "a pairs list file or a list of (left, right)", pairs);
               for (const py::handle& h : pairs) {
-                const auto lr = h.cast<std::pair<py::object, py::object>>();
-                files.emplace_back(PathText(lr.first), PathText(lr.second));
+                const std::string name = "pairs[" + std::to_string(files.size()) + "]";
+                if (IsPath(h) || !py::isinstance<py::sequence>(h) || py::len(h) != 2)
+                  WrongType(name, "a (left, right) pair of paths", h);
+                const py::sequence lr = py::reinterpret_borrow<py::sequence>(h);
+                files.emplace_back(PathText(lr[0], name + "[0]"), PathText(lr[1], name + "[1]"));
+                for (const auto& f : {files.back().first, files.back().second})
+                  Require(FileExists(f), "image " + Quote(f) + " does not exist");
               }
+              Require(!files.empty(), "the list of pairs is empty");
             } else {
               std::vector<std::string> unmatched;
-              files = StereoImagePairs(left.is_none() ? "" : PathText(left), right.is_none() ? "" : PathText(right),
-                                       pairs.is_none() ? "" : PathText(pairs), &unmatched);
+              files = StereoImagePairs(OptionalPath(left, "left"), OptionalPath(right, "right"),
+                                       OptionalPath(pairs, "pairs"), &unmatched);
               s.detections.unmatched = unmatched;
             }
             const DetectorOptions d = DetectorOf(detector, cache, no_cache, opencv_corners, threads);
@@ -690,26 +851,13 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
             s.detections = call.Run([&] { return DetectStereoPairs(files, s.pattern, d, pf); });
             s.detections.unmatched = unmatched;
           }
-          StereoCalibrationChoices choices;
-          choices.opencv_compatible = opencv_compatible;
-          choices.rational = rational;
-          choices.fix_intrinsics = fix_intrinsics;
-          choices.no_metric_scale = no_metric_scale;
-          choices.repeatable = repeatable;
-          choices.subsets = subsets;
-          choices.subset_size = subset_size;
-          choices.seed = seed;
-          choices.std_dev_method = std_dev_method;
-          choices.bootstrap_samples = bootstrap_samples;
-          choices.threads = threads;
-          choices.Check();
           Require(!fix_intrinsics || (!left_camera.is_none() && !right_camera.is_none()),
                   "fix_intrinsics needs left_camera and right_camera");
           std::optional<FixedStereoCameras> fixed;
           if (fix_intrinsics) {
             fixed = FixedStereoCameras{CameraOf(left_camera, "left_camera"), CameraOf(right_camera, "right_camera"),
-                                       py::isinstance<Camera>(left_camera) ? "left_camera" : PathText(left_camera),
-                                       py::isinstance<Camera>(right_camera) ? "right_camera" : PathText(right_camera)};
+                                       IsPath(left_camera) ? PathText(left_camera, "left_camera") : "left_camera",
+                                       IsPath(right_camera) ? PathText(right_camera, "right_camera") : "right_camera"};
           }
           auto pf = call.Progress();
           return call.Run([&] { return CalibrateStereoFromDetections(s.pattern, std::move(s.detections), choices, fixed, pf); });
@@ -743,6 +891,9 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
           for (size_t i = 0; i < l.size(); ++i) {
             double e = 0;
             p.push_back(Triangulate(rig, l[i], r[i], &e));
+            Require(p.back().allFinite() && std::isfinite(e),
+                    "left_points[" + std::to_string(i) + "] and right_points[" + std::to_string(i) +
+                        "] give rays that do not meet (parallel: a point at infinity)");
             w(i) = e;
           }
           return py::make_tuple(PointsArray<3>(p), epi);
@@ -754,6 +905,8 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
   m.def("rectify",
         [](const py::object& stereo, double alpha) {
           const StereoRig rig = RigOf(stereo);
+          RequireIn("alpha", alpha, 0, 1, "--alpha");
+          RequireMapSize(rig.left);
           RectifyMaps maps = MakeRectifyMaps(rig, alpha);
           const auto& r = maps.rectification;
           return py::dict("R1"_a = r.R1, "R2"_a = r.R2, "P1"_a = r.P1, "P2"_a = r.P2, "Q"_a = r.Q,
@@ -765,8 +918,11 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
         "both cameras, as `flexvi rectify --maps` writes them.");
 
   m.def("undistort_maps",
-        [](const py::object& camera, double alpha) {
-          UndistortMaps maps = MakeUndistortMaps(CameraOf(camera, "camera"), alpha);
+        [](const py::object& camera_arg, double alpha) {
+          const Camera camera = CameraOf(camera_arg, "camera");
+          RequireIn("alpha", alpha, 0, 1, "--alpha");
+          RequireMapSize(camera);
+          UndistortMaps maps = MakeUndistortMaps(camera, alpha);
           return py::dict("map_x"_a = maps.map_x, "map_y"_a = maps.map_y, "new_camera_matrix"_a = maps.new_camera_matrix);
         },
         "camera"_a, py::kw_only(), "alpha"_a = 0.0,
@@ -775,6 +931,7 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
   m.def("undistort",
         [](const py::object& camera_arg, py::array image, double alpha) {
           const Camera camera = CameraOf(camera_arg, "camera");
+          RequireIn("alpha", alpha, 0, 1, "--alpha");
           Require(image.ndim() == 2 || (image.ndim() == 3 && image.shape(2) <= 4),
                   "image must be an (H, W) or (H, W, C) array");
           Require(image.shape(0) == camera.height() && image.shape(1) == camera.width(),
@@ -810,8 +967,8 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
           const StereoRig rig = RigOf(stereo);
           const Pattern p = PatternOf(pattern);
           std::vector<std::string> unmatched;
-          const auto files = StereoImagePairs(left.is_none() ? "" : PathText(left), right.is_none() ? "" : PathText(right),
-                                              pairs.is_none() ? "" : PathText(pairs), &unmatched);
+          const auto files = StereoImagePairs(OptionalPath(left, "left"), OptionalPath(right, "right"),
+                                              OptionalPath(pairs, "pairs"), &unmatched);
           const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
           LongCall call(progress);
           auto pf = call.Progress();
@@ -942,19 +1099,20 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
             std::string robot_unit = unit;
             std::vector<Rigid3> robot;
             if (py::isinstance<py::str>(robot_poses) || py::hasattr(robot_poses, "__fspath__")) {
-              robot = LoadRobotPoses(PathText(robot_poses), &robot_unit);
+              robot = LoadRobotPoses(PathText(robot_poses, "robot_poses"), &robot_unit);
             } else {
+              RequireUnitWord(unit, "unit");
               robot = PosesOf(robot_poses, "robot_poses");
             }
             const auto files = ImageFiles(images);
             const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
             auto pf = call.Progress();
             const auto det = call.Run([&] { return DetectImages(files, p, d, pf); });
-            const std::string camera_file = py::isinstance<Camera>(camera) ? "camera" : PathText(camera);
+            const std::string camera_file = IsPath(camera) ? PathText(camera, "camera") : "camera";
             from_images = CameraPosesFromImages(cam, p, det, robot, robot_unit, "images", camera_file);
             set = from_images.poses;
           } else if (!poses.is_none()) {
-            set = LoadPoseSet(PathText(poses));
+            set = LoadPoseSet(PathText(poses, "poses"));
           } else {
             Require(!T_camera_target.is_none(), "give T_camera_target with T_base_flange");
             set.T_base_flange = PosesOf(T_base_flange, "T_base_flange");
@@ -962,6 +1120,7 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
             Require(set.T_base_flange.size() == set.T_camera_target.size(),
                     std::to_string(set.T_base_flange.size()) + " robot poses but " +
                         std::to_string(set.T_camera_target.size()) + " camera poses: they must match one to one");
+            RequireUnitWord(unit, "unit");
             set.unit = unit;
             set.source = "arrays";
           }
@@ -987,8 +1146,6 @@ T_flange_camera (or T_base_camera) and the diagnostics.)");
   m.def("true_intrinsics",
         [](const py::object& images, const py::object& pattern, int runs, int size, const std::vector<int>& sizes,
            uint64_t seed, bool full_model, const py::object& cache, bool no_cache, int threads, py::object progress) {
-          const Pattern p = PatternOf(pattern);
-          const auto files = ImageFiles(images);
           TrueIntrinsicsChoices choices;
           choices.runs = runs;
           choices.size = size;
@@ -996,7 +1153,9 @@ T_flange_camera (or T_base_camera) and the diagnostics.)");
           choices.seed = seed;
           choices.full_model = full_model;
           choices.threads = threads;
-          choices.Check();
+          choices.Check();  // before any work
+          const Pattern p = PatternOf(pattern);
+          const auto files = ImageFiles(images);
           const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
           LongCall call(progress);
           auto pf = call.Progress();
@@ -1041,19 +1200,28 @@ command line's summary.json: also the spread at each of `sizes`, e.g. sizes=[8, 
         [](const py::object& T_base_flange, const py::object& T_camera_target, const py::object& poses,
            const std::vector<py::object>& evaluate, const std::vector<double>& thresholds, const std::string& setup,
            const std::string& method, uint64_t seed, bool reject_poses, const std::string& unit, py::object progress) {
+          // As the command line's --thresholds, before any work: each threshold is a hand-eye solve.
+          Require(thresholds.size() <= 1000, "thresholds holds " + std::to_string(thresholds.size()) +
+                                                 " values; the limit is 1000 (each one is a hand-eye solve, as the "
+                                                 "command line's --thresholds)");
+          for (size_t k = 0; k < thresholds.size(); ++k) RequireFinite("thresholds[" + std::to_string(k) + "]", thresholds[k]);
+          std::vector<std::string> evaluate_files;
+          for (size_t k = 0; k < evaluate.size(); ++k)
+            evaluate_files.push_back(PathText(evaluate[k], "evaluate[" + std::to_string(k) + "]"));
           PoseSet set;
           if (!poses.is_none()) {
-            set = LoadPoseSet(PathText(poses));
+            set = LoadPoseSet(PathText(poses, "poses"));
           } else {
             Require(!T_base_flange.is_none() && !T_camera_target.is_none(),
                     "give T_base_flange and T_camera_target arrays, or poses (a pose file)");
             set.T_base_flange = PosesOf(T_base_flange, "T_base_flange");
             set.T_camera_target = PosesOf(T_camera_target, "T_camera_target");
             Require(set.T_base_flange.size() == set.T_camera_target.size(), "T_base_flange and T_camera_target differ in length");
+            RequireUnitWord(unit, "unit");
             set.unit = unit;
           }
           std::vector<PoseSet> others;
-          for (const auto& f : evaluate) others.push_back(LoadPoseSet(PathText(f)));
+          for (const auto& f : evaluate_files) others.push_back(LoadPoseSet(f));
           Require(setup == "eye-in-hand" || setup == "eye-to-hand", "setup must be eye-in-hand or eye-to-hand");
           HandEyeOutlierOptions o;
           o.handeye.setup = setup == "eye-in-hand" ? HandEyeSetup::kEyeInHand : HandEyeSetup::kEyeToHand;
@@ -1115,10 +1283,15 @@ thresholds: a list (empty: automatic); evaluate: further pose files of the same 
         [](const py::object& left, const py::object& right, const py::object& pattern, const py::object& pairs,
            int runs, int subsets, int subset_size, uint64_t seed, const py::object& cache, bool no_cache, int threads,
            py::object progress) {
+          // The command line's ranges (experiment stereo-repeatability), before any work.
+          RequireIn("runs", runs, 2, 100000, "--runs");
+          RequireIn("subsets", subsets, 1, 100000, "--subsets");
+          RequireIn("subset_size", subset_size, 3, 100000, "--subset-size");
+          Require(threads >= 0, "threads must be 0 (all cores) or more");
           const Pattern p = PatternOf(pattern);
           std::vector<std::string> unmatched;
-          const auto files = StereoImagePairs(left.is_none() ? "" : PathText(left), right.is_none() ? "" : PathText(right),
-                                              pairs.is_none() ? "" : PathText(pairs), &unmatched);
+          const auto files = StereoImagePairs(OptionalPath(left, "left"), OptionalPath(right, "right"),
+                                              OptionalPath(pairs, "pairs"), &unmatched);
           const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
           LongCall call(progress);
           auto pf = call.Progress();
@@ -1163,14 +1336,19 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("synth_camera",
         [](const py::object& out, int views, double blur, double noise, uint64_t seed, const py::object& pattern,
            const py::object& camera) {
+          // The command line's ranges (synth camera), before any work.
+          RequireIn("views", views, 1, 10000, "--views");
+          RequireIn("blur", blur, 0, 20, "--blur");
+          RequireIn("noise", noise, 0, 100, "--noise");
           const Camera cam = camera.is_none() ? ExampleCamera() : CameraOf(camera, "camera");
+          RequireMapSize(cam);
           const Pattern p = pattern.is_none() ? Pattern::Parse("chessboard:9x7:20") : PatternOf(pattern);
           SynthSetOptions o;
           o.num_views = views;
           o.blur_sigma_px = blur;
           o.noise_sigma = noise;
           o.seed = seed;
-          const std::string folder = PathText(out);
+          const std::string folder = PathText(out, "out");
           OutputSet outputs;
           outputs.AddFolder(folder);
           {
@@ -1189,7 +1367,10 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("render_target",
         [](const Eigen::Matrix4d& T_camera_target, const py::object& camera, const py::object& pattern, double blur,
            double noise, uint64_t seed, const py::object& path) -> py::object {
+          RequireIn("blur", blur, 0, 20, "--blur of synth camera");
+          RequireIn("noise", noise, 0, 100, "--noise of synth camera");
           const Camera cam = camera.is_none() ? ExampleCamera() : CameraOf(camera, "camera");
+          RequireMapSize(cam);
           const Pattern p = pattern.is_none() ? Pattern::Parse("chessboard:9x7:20") : PatternOf(pattern);
           const Rigid3 T = Rigid3::FromMatrix(T_camera_target);
           cv::Mat image;
@@ -1213,7 +1394,16 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
 
   m.def("project_views",
         [](const py::object& camera, const py::object& pattern, int count, double noise_px, uint64_t seed) {
-          const auto views = ProjectedViews(CameraOf(camera, "camera"), PatternOf(pattern), count, noise_px, seed);
+          // No command line does this; the bounds are synth camera's (10,000 views) and a
+          // total that Python's lists hold in well under a gigabyte.
+          RequireIn("count", count, 1, 10000, "--views of synth camera");
+          RequireIn("noise_px", noise_px, 0, 100);
+          const Camera cam = CameraOf(camera, "camera");
+          const Pattern p = PatternOf(pattern);
+          Require(double(count) * double(p.Points().size()) <= 1e7,
+                  "count x the pattern's points is " + Num(double(count) * double(p.Points().size())) +
+                      "; the limit is 10,000,000 correspondences");
+          const auto views = ProjectedViews(cam, p, count, noise_px, seed);
           py::list obj, img;
           for (const auto& v : views) {
             obj.append(PointsArray<3>(v.object_points));
@@ -1227,6 +1417,10 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
 
   m.def("synth_handeye",
         [](int poses, double rotation_noise, double translation_noise, int outliers, uint64_t seed) {
+          RequireIn("poses", poses, 3, 100000, "--poses");
+          RequireIn("rotation_noise", rotation_noise, 0, 180);
+          RequireIn("translation_noise", translation_noise, 0, 1e6);
+          RequireIn("outliers", outliers, 0, poses - 1);
           SynthHandEyeOptions o;
           o.num_poses = poses;
           o.rotation_noise_deg = rotation_noise;
@@ -1245,7 +1439,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
         "truth (T_flange_camera, T_base_target, the planted outliers).");
 
   // --- Files ---------------------------------------------------------------------------
-  m.def("read_camera", [](const py::object& path) { return ReadOpenCVCamera(PathText(path)); }, "path"_a,
+  m.def("read_camera", [](const py::object& path) { return ReadOpenCVCamera(PathText(path, "path")); }, "path"_a,
         "A camera from an OpenCV YAML/XML camera file (or M1/D1 of a stereo file).");
   m.def("write_camera",
         [](const py::object& path, const py::object& what) {
@@ -1253,21 +1447,24 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
             const auto& c = what.cast<const CameraCalibration&>();
             WriteText(path, CameraCalibrationToOpenCVYaml(c.result, c.pattern));
           } else {
+            if (!py::isinstance<Camera>(what)) WrongType("camera", "flexvi.Camera or flexvi.CameraCalibration", what);
             WriteText(path, CameraToOpenCVYaml(what.cast<Camera>()));
           }
         },
         "path"_a, "camera"_a, "Writes a CameraCalibration (with its std devs) or a Camera as OpenCV YAML.");
   m.def("write_ros_camera_info",
         [](const py::object& path, const py::object& camera, const std::string& name) {
-          const Camera c = py::isinstance<CameraCalibration>(camera) ? camera.cast<const CameraCalibration&>().result.camera
-                                                                     : camera.cast<Camera>();
+          if (!py::isinstance<CameraCalibration>(camera) && !py::isinstance<Camera>(camera))
+            WrongType("camera", "flexvi.Camera or flexvi.CameraCalibration", camera);
+          const Camera c = CameraOf(camera, "camera");
+          RequireRosName(name);
           WriteText(path, CameraToRosCameraInfoYaml(c, name));
         },
         "path"_a, "camera"_a, py::kw_only(), "camera_name"_a = "camera", "A ROS camera_info YAML (as --ros).");
   m.def("read_stereo",
         [](const py::object& path) {
           std::string unit;
-          const StereoRig rig = ReadStereoRig(PathText(path), &unit);
+          const StereoRig rig = ReadStereoRig(PathText(path, "path"), &unit);
           return py::make_tuple(rig, unit);
         },
         "path"_a, "(StereoRig, unit) from a stereo YAML (M1 D1 M2 D2 R T).");
@@ -1276,13 +1473,14 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
         "path"_a, "stereo"_a, "Writes a StereoCalibration as the stereo YAML of `calibrate stereo -o`.");
   m.def("write_ros_stereo_camera_info",
         [](const py::object& path, const StereoCalibration& s, bool left, const std::string& name) {
+          RequireRosName(name);
           WriteText(path, StereoToRosCameraInfoYaml(s.Rig(), s.rectification, s.pattern.unit, left, name));
         },
         "path"_a, "stereo"_a, py::kw_only(), "left"_a = true, "camera_name"_a = "left",
         "One camera's ROS camera_info YAML of a rig (as --ros-left / --ros-right).");
   m.def("read_poses",
         [](const py::object& path) {
-          const PoseSet s = LoadPoseSet(PathText(path));
+          const PoseSet s = LoadPoseSet(PathText(path, "path"));
           return py::dict("T_base_flange"_a = PosesArray(s.T_base_flange), "T_camera_target"_a = PosesArray(s.T_camera_target),
                           "unit"_a = s.unit);
         },
@@ -1294,6 +1492,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
           s.T_base_flange = PosesOf(T_base_flange, "T_base_flange");
           s.T_camera_target = PosesOf(T_camera_target, "T_camera_target");
           Require(s.T_base_flange.size() == s.T_camera_target.size(), "T_base_flange and T_camera_target differ in length");
+          RequireUnitWord(unit, "unit");
           s.unit = unit;
           WriteText(path, PoseSetToJson(s));
         },
@@ -1302,13 +1501,13 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("read_robot_poses",
         [](const py::object& path) {
           std::string unit;
-          const auto poses = LoadRobotPoses(PathText(path), &unit);
+          const auto poses = LoadRobotPoses(PathText(path, "path"), &unit);
           return py::make_tuple(PosesArray(poses), unit);
         },
         "path"_a, "(T_base_flange (N, 4, 4), unit) from a robot pose JSON.");
   m.def("read_handeye",
         [](const py::object& path) {
-          const HandEyeFile f = ReadHandEyeYaml(PathText(path));
+          const HandEyeFile f = ReadHandEyeYaml(PathText(path, "path"));
           return py::dict("X"_a = f.X.Matrix(), "x_name"_a = f.x_name, "unit"_a = f.unit, "method"_a = f.method,
                           "setup"_a = f.setup);
         },
@@ -1318,7 +1517,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
   m.def("read_detections",
         [](const py::object& path) {
           Pattern p;
-          auto d = DetectionsFromJson(ReadFile(PathText(path)), &p);
+          auto d = DetectionsFromJson(ReadFile(PathText(path, "path")), &p);
           return py::make_tuple(p, d);
         },
         "path"_a, "(Pattern, [Detection]) from a detections JSON (flexvi detect -o).");
@@ -1329,7 +1528,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
         "path"_a, "pattern"_a, "detections"_a, "Writes detections as `flexvi detect -o` does.");
   m.def("read_point_pairs",
         [](const py::object& path) {
-          const std::string p = PathText(path);
+          const std::string p = PathText(path, "path");
           const auto pairs = ParsePointPairsCsv(ReadFile(p), p);
           std::vector<Eigen::Vector2d> l, r;
           for (const auto& [a, b] : pairs) l.push_back(a), r.push_back(b);
@@ -1340,6 +1539,10 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
         [](const py::object& path, const py::object& left, const py::object& right) {
           const auto l = PointsOf<2>(left, "left"), r = PointsOf<2>(right, "right");
           Require(l.size() == r.size(), "left and right differ in length");
+          // As the reader (io/point_csv.h): pixels of 1e7 or more are refused.
+          for (size_t i = 0; i < l.size(); ++i)
+            Require(l[i].cwiseAbs().maxCoeff() < 1e7 && r[i].cwiseAbs().maxCoeff() < 1e7,
+                    "point pair " + std::to_string(i) + " has a coordinate of 1e7 pixels or more");
           std::string text = "xl,yl,xr,yr\n";
           char buf[128];
           for (size_t i = 0; i < l.size(); ++i) {

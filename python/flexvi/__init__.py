@@ -10,7 +10,9 @@ The C++ library's pipeline with numpy arrays in and out (docs/python.md):
 
 Keyword arguments are named as the command line's options ('--no-cache' is no_cache).
 Long calls release the GIL and stop on Ctrl-C; `progress` is a callable(stage, done,
-total). Errors raise flexvi.Error, a ValueError, with the command line's text.
+total). Errors raise flexvi.Error, a ValueError, with the command line's text; a wrong
+type or keyword raises a one-line TypeError naming the argument. The warnings of a result
+are also issued through warnings.warn, with the category flexvi.Warning.
 """
 import os as _os
 import sys as _sys
@@ -23,7 +25,21 @@ except ImportError:  # an interpreter without numpy of its own (pyenv): Debian's
         _sys.path.append(_debian)
     import numpy as _numpy  # noqa: F401
 
+from . import _flexvi
+from ._arguments import wrap_module as _wrap_module
 from ._flexvi import *  # noqa: F401,F403
 from ._flexvi import Error, __doc__ as _native_doc  # noqa: F401
+
+
+class Warning(UserWarning):  # noqa: A001  (flexvi.Warning, as flexvi.Error)
+    """A warning of a result (its `warnings`), issued through warnings.warn: the
+    calibration ran but something about it needs a look (coverage, setup, convergence)."""
+
+
+# Every function checks its arguments against its signature first (flexvi/_arguments.py).
+_wrap_module(globals(), _flexvi, Error, Warning)
+
+# `from flexvi import *` does not shadow the builtin Warning.
+__all__ = [k for k in dir(_flexvi) if not k.startswith("_")]
 
 __version__ = "0.1.0"
