@@ -163,6 +163,13 @@ def _check_value(ptype, value, name, classes, unsigned=False):
     if m:
         if isinstance(value, (str, bytes)) or not hasattr(type(value), "__len__") or not hasattr(type(value), "__getitem__"):
             raise _Refused("%s must be a list of %s, not %s" % (what, _describe(m.group(1)), _type_name(value)), TypeError)
+        if m.group(1) == "float":  # at numpy's speed when every item is a finite number
+            try:
+                a = _np.asarray(value)
+                if a.ndim == 1 and a.dtype.kind in "biuf" and _np.all(_np.isfinite(a)):
+                    return
+            except (TypeError, ValueError):
+                pass
         for i, item in enumerate(value):
             _check_value(m.group(1), item, "%s[%d]" % (name, i), classes, unsigned)
         return
