@@ -21,7 +21,8 @@ mkfifo "$T/sim_in"
 "$SIMULATOR" --views 12 FLEXVICLI1 FLEXVICLI2 <"$T/sim_in" >"$T/sim_out" 2>"$T/sim_err" &
 SIM_PID=$!
 exec 3>"$T/sim_in"
-for _ in $(seq 1 300); do
+# Up to 5 minutes: the simulator waits while another process runs one (simulated_camera.h).
+for _ in $(seq 1 3000); do
   grep -qE '^(ready|unavailable)' "$T/sim_out" 2>/dev/null && break
   sleep 0.1
 done
@@ -111,6 +112,8 @@ else
 fi
 
 # Refused input: one line, exit code 2, no output folder.
+expect_error "stereo one camera by its id and its address" "$T/none" "one camera ('$CAM1', given as '$CAM1' and '127.0.0.1')" \
+  "$FLEXVI" capture --stereo "$CAM1" 127.0.0.1 --count 2 --out "$T/none"
 expect_error "unknown camera" "$T/none" "no camera 'nope'" "$FLEXVI" capture --camera nope --count 2 --out "$T/none"
 expect_error "exposure out of range" "$T/none" "outside" \
   "$FLEXVI" capture --camera "$CAM1" --count 2 --out "$T/none" --exposure 1e9
@@ -127,6 +130,10 @@ exec 3>&-
 wait "$SIM_PID" 2>/dev/null
 SIM_PID=""
 FAKE=$(command -v arv-fake-gv-camera-0.8 || true)
+# Aravis' program takes no lock of its own: this script holds flexvi's simulator lock for it
+# (another process's simulator on 127.0.0.1 would start as well and answer in turn).
+exec 9>>"${TMPDIR:-/tmp}/flexvi-aravis-simulator.lock"
+flock -w 300 9 || echo "note: the simulator lock stayed taken for 300 s; going on without it"
 start_fake() {
   "$FAKE" -i 127.0.0.1 -s FLEXVITOOL "$@" >"$T/fake.out" 2>&1 &
   SIM_PID=$!
@@ -161,5 +168,6 @@ else
   bad "arv-fake-gv-camera-0.8 -i 127.0.0.1 started but was not found: $(cat "$T/fake.out")"
 fi
 
+exec 9>&-
 echo "capture_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -71,7 +71,9 @@ void Run(const ClientArgs& a) {
 void AddClient(CLI::App* app) {
   auto args = std::make_shared<ClientArgs>();
   auto* cmd = app->add_subcommand("client", "send one request to flexvi serve (docs/service.md)");
-  cmd->add_option("op", args->op, "ping, calibrate, capture, job, cancel, current, history, approve or export")->required();
+  cmd->add_option("op", args->op,
+                  "ping, calibrate, capture, job, jobs, cancel, devices, current, history, version, approve or export")
+      ->required();
   cmd->add_option("fields", args->fields, "request fields: NAME=TEXT or NAME:=JSON (job:=3, options:='{\"seed\":2}')");
   cmd->add_option("--server", args->server, "the service's address")->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "seconds to wait for a reply")->check(CLI::Range(0.1, 86400.0))->capture_default_str();

@@ -809,3 +809,135 @@ def test_python_client_capture_job_against_the_simulator(env, simulated_camera):
             assert "camera_matrix" in c.export("py/sim", "opencv")
     finally:
         server.stop()
+
+
+def test_devices_jobs_history_in_brief_and_option_names(env):
+    """What the registry holds (`devices`, `jobs`), a misspelt device named as an error with
+    the nearest known ones, `history` in brief and `version` whole, another kind's option
+    name applied with a note and an unknown one listing the valid names."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    db = os.path.join(tmp, "listing.sqlite")
+    server = Server(tmp, db, free_port())
+    client = Client(ctx, server.address)
+    try:
+        server.wait_ready(client)
+        empty = client.call(op="history", device="cell1/cam1")
+        assert empty["ok"] is False and "no device 'cell1/cam1' in the registry: it holds no device yet" \
+            in empty["error"], empty
+        assert client.call(op="devices") == {"ok": True, "devices": [], "id": Client.counter}
+
+        # Another kind's name for the bootstrap's resamples: applied, with a note in the
+        # reply and in the job's.
+        sub = client.call(**camera_request(tmp, bootstrap=20, seed=2))
+        assert sub["ok"], sub
+        assert sub["notes"] == ["option 'bootstrap' is named 'bootstrap_samples' for kind camera (as "
+                                "--bootstrap-samples): applied as 'bootstrap_samples'"], sub
+        both = client.call(**camera_request(tmp, bootstrap=20, bootstrap_samples=20))
+        assert both["ok"] is False and "are one option for kind camera: give 'bootstrap_samples' only" \
+            in both["error"], both
+        unknown = client.call(**camera_request(tmp, bootstrap_sample=20))
+        assert unknown["ok"] is False, unknown
+        assert "unknown option 'bootstrap_sample' for kind camera (did you mean 'bootstrap_samples'?)" \
+            in unknown["error"], unknown
+        for name in ("bootstrap_samples", "fix_k3", "outlier_sigmas", "std_dev_method", "detector"):
+            assert name in unknown["error"], (name, unknown)
+        # Hand-eye's name is `bootstrap`; `bootstrap_samples` is taken with a note. (Its
+        # pose file is missing: the job fails when it runs, a failed job for `jobs`.)
+        he = client.call(op="calibrate", kind="handeye", device="cell1/arm",
+                         poses=os.path.join(tmp, "root", "no_poses.json"), options={"bootstrap_samples": 50})
+        assert he["ok"] and he["notes"] == ["option 'bootstrap_samples' is named 'bootstrap' for kind handeye "
+                                            "(as --bootstrap): applied as 'bootstrap'"], he
+        he_unknown = client.call(op="calibrate", kind="handeye", device="cell1/arm",
+                                 poses=os.path.join(tmp, "root", "no_poses.json"), options={"bootstrapp": 5})
+        assert "unknown option 'bootstrapp' for kind handeye (did you mean 'bootstrap'?)" in he_unknown["error"]
+        assert "allow_degenerate" in he_unknown["error"] and "method" in he_unknown["error"], he_unknown
+        second = client.call(**dict(camera_request(tmp, device="cell1/cam2", std_dev_method="covariance"),
+                                    approve=False))
+        assert second["ok"] and "notes" not in second, second
+        done = wait_state(client, sub["job"], ("done", "failed"))
+        assert done["state"] == "done", done
+        assert done["notes"] == sub["notes"], done
+        assert done["calibration"]["options"]["bootstrap_samples"] == 20, done["calibration"]["options"]
+        assert "bootstrap" not in done["calibration"]["options"]
+        assert wait_state(client, he["job"], ("done", "failed"))["state"] == "failed"
+        done2 = wait_state(client, second["job"], ("done", "failed"))
+        assert done2["state"] == "done", done2
+        v1, v2 = done["calibration"]["calibration"], done2["calibration"]["calibration"]
+        # The registry's number is `calibration`; `version` repeats it for older clients.
+        assert done["calibration"]["version"] == v1 and v1 != v2
+
+        devices = client.call(op="devices")["devices"]
+        assert devices == [
+            {"device": "cell1/arm", "kind": "handeye", "current": None, "calibrations": 0, "latest": None, "jobs": 1},
+            {"device": "cell1/cam1", "kind": "camera", "current": v1, "calibrations": 1, "latest": v1, "jobs": 1},
+            {"device": "cell1/cam2", "kind": "camera", "current": None, "calibrations": 1, "latest": v2, "jobs": 1},
+        ], devices
+
+        jobs = client.call(op="jobs")
+        assert jobs["ok"] and jobs["more"] is False and jobs["limit"] == 100, jobs
+        assert [j["job"] for j in jobs["jobs"]] == [second["job"], he["job"], sub["job"]], jobs  # newest first
+        by_id = {j["job"]: j for j in jobs["jobs"]}
+        assert by_id[sub["job"]]["state"] == "done" and by_id[sub["job"]]["calibration"] == v1
+        assert by_id[he["job"]]["state"] == "failed" and "no_poses.json" in by_id[he["job"]]["error"], by_id
+        assert [j["job"] for j in client.call(op="jobs", state="failed")["jobs"]] == [he["job"]]
+        assert [j["job"] for j in client.call(op="jobs", device="cell1/cam1")["jobs"]] == [sub["job"]]
+        assert client.call(op="jobs", device="cell1/cam1", state="failed")["jobs"] == []
+        page = client.call(op="jobs", limit=2)
+        assert [j["job"] for j in page["jobs"]] == [second["job"], he["job"]] and page["more"] is True, page
+        rest = client.call(op="jobs", limit=2, before=page["before"])
+        assert [j["job"] for j in rest["jobs"]] == [sub["job"]] and rest["more"] is False, rest
+        for bad, expected in [({"state": "finished"}, "unknown job state 'finished': queued, running, done, failed"),
+                              ({"limit": 0}, "'limit' must be an integer in [1, 1000]"),
+                              ({"limit": 1001}, "'limit' must be an integer in [1, 1000]"),
+                              ({"device": "cell1/cma1"}, "no device 'cell1/cma1' in the registry")]:
+            r = client.call(op="jobs", **bad)
+            assert r["ok"] is False and expected in r["error"], (bad, r)
+
+        # A misspelt device: an error naming the nearest known ones, for every op that
+        # reads a device's versions.
+        for op, fields in [("history", {}), ("current", {}), ("export", {"format": "json"}),
+                           ("approve", {"calibration": v1})]:
+            r = client.call(op=op, device="cell1/cma1", **fields)
+            assert r["ok"] is False, (op, r)
+            assert r["error"] == ("no device 'cell1/cma1' in the registry; the nearest known: 'cell1/cam1', "
+                                  "'cell1/cam2', 'cell1/arm'; `devices` lists all 3"), (op, r)
+        # A known device without versions is no error: an empty history.
+        arm = client.call(op="history", device="cell1/arm")
+        assert arm["ok"] and arm["versions"] == [] and arm["current"] is None, arm
+
+        # history: each version in brief; current and version: whole.
+        hist = client.call(op="history", device="cell1/cam1")
+        whole = client.call(op="current", device="cell1/cam1")["calibration"]
+        assert len(hist["versions"]) == 1, hist
+        brief = hist["versions"][0]
+        assert brief["calibration"] == brief["version"] == v1 and brief["current"] is True, brief
+        assert brief["options"] == whole["options"]
+        assert brief["inputs"] == {"count": 14, "bytes": sum(i["bytes"] for i in whole["inputs"])}, brief["inputs"]
+        for key in ("rms", "camera_matrix", "distortion_coefficients", "image_width", "warnings"):
+            assert brief["result"][key] == whole["result"][key], key
+        assert brief["result"]["counts"] == {"views_used": 14, "views_rejected": 0}, brief["result"]
+        brief_bytes, whole_bytes = (len(json.dumps(v, separators=(",", ":"))) for v in (brief, whole))
+        print("one camera version: %d bytes in history, %d whole" % (brief_bytes, whole_bytes))
+        assert brief_bytes < 3000 and whole_bytes > 4 * brief_bytes, (brief_bytes, whole_bytes)
+        version = client.call(op="version", calibration=v2)
+        assert version["ok"] and version["device"] == "cell1/cam2", version
+        assert version["calibration"] == done2["calibration"], version
+        assert client.call(op="version", calibration=v1, device="cell1/cam1")["calibration"] == whole
+        wrong = client.call(op="version", calibration=v2, device="cell1/cam1")
+        assert wrong["ok"] is False and "is of device 'cell1/cam2', not 'cell1/cam1'" in wrong["error"], wrong
+        missing = client.call(op="version", calibration=v2 + 100)
+        assert missing["ok"] is False and "no calibration version %d" % (v2 + 100) in missing["error"], missing
+        assert "'calibration' is missing" in client.call(op="version")["error"]
+        unknown_op = client.call(op="versions")
+        assert "devices, current, history, version, approve or export" in unknown_op["error"], unknown_op
+
+        # flexvi client: the new ops from a shell.
+        out = client_cli("devices", "--server", server.address)
+        assert out.returncode == 0 and [d["device"] for d in json.loads(out.stdout)["devices"]] == \
+            ["cell1/arm", "cell1/cam1", "cell1/cam2"], out
+        out = client_cli("history", "device=cell1/cma1", "--server", server.address)
+        assert out.returncode == 2 and out.stderr.strip().startswith(
+            "flexvi: error: no device 'cell1/cma1' in the registry; the nearest known: 'cell1/cam1'"), out
+    finally:
+        client.close()
+        server.stop()

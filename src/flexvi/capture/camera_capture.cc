@@ -120,14 +120,31 @@ struct CaptureCamera::Impl {
 CaptureCamera::CaptureCamera() : impl_(new Impl) {}
 CaptureCamera::~CaptureCamera() = default;
 
+std::optional<CameraInfo> FindCamera(const std::vector<CameraInfo>& found, const std::string& name) {
+  for (const auto& c : found)
+    if (c.id == name) return c;
+  // An id that looks like an address is still an id: ids first.
+  for (const auto& c : found)
+    if (!c.address.empty() && c.address == name) return c;
+  return std::nullopt;
+}
+
 std::unique_ptr<CaptureCamera> CaptureCamera::Open(const std::string& id) {
+  QuietAravis();
+  std::vector<CameraInfo> found;
+  {
+    std::lock_guard<std::mutex> lock(AravisMutex());
+    found = ListLocked();
+  }
+  return Open(id, found);
+}
+
+std::unique_ptr<CaptureCamera> CaptureCamera::Open(const std::string& id, const std::vector<CameraInfo>& found) {
   QuietAravis();
   Require(!id.empty(), "no camera id given: give the id of one of the cameras found (ListCameras, `flexvi capture --list`)");
   std::lock_guard<std::mutex> lock(AravisMutex());
-  const std::vector<CameraInfo> found = ListLocked();
-  const CameraInfo* match = nullptr;
-  for (const auto& c : found)
-    if (c.id == id) match = &c;
+  const std::optional<CameraInfo> found_match = FindCamera(found, id);
+  const CameraInfo* match = found_match ? &*found_match : nullptr;
   GInetAddress* ip = g_inet_address_new_from_string(id.c_str());
   const bool is_address = ip != nullptr;
   if (ip) g_object_unref(ip);
@@ -369,8 +386,20 @@ StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string&
   options.Check();
   Require(left_id != right_id, "the left and right camera are one camera (" + Quote(left_id) + "): give two ids");
   const CaptureOptions& o = options.capture;
-  auto left = CaptureCamera::Open(left_id);
-  auto right = CaptureCamera::Open(right_id);
+  // One camera named twice (by its id and by its address) is refused before it is opened:
+  // opened twice, the second open waits for control of the camera until a register timeout.
+  const std::vector<CameraInfo> found = ListCameras();
+  const auto one_camera = [&](const std::string& id) {
+    throw Error("the left and right camera are one camera (" + Quote(id) + ", given as " + Quote(left_id) +
+                " and " + Quote(right_id) + "): give two cameras");
+  };
+  const std::optional<CameraInfo> left_found = FindCamera(found, left_id), right_found = FindCamera(found, right_id);
+  if (left_found && right_found && left_found->id == right_found->id) one_camera(left_found->id);
+  auto left = CaptureCamera::Open(left_id, found);
+  // A camera the discovery missed (another subnet) is known once opened: by its address.
+  if (FindCamera({left->Info()}, right_id)) one_camera(left->Info().id);
+  auto right = CaptureCamera::Open(right_id, found);
+  if (FindCamera({right->Info()}, left_id) || left->Info().id == right->Info().id) one_camera(right->Info().id);
   Configure(left.get(), o);
   Configure(right.get(), o);
   StereoCaptureResult out;

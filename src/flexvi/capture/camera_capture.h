@@ -34,6 +34,10 @@ struct CameraInfo {
 // itself fails; no camera is an empty list.
 std::vector<CameraInfo> ListCameras();
 
+// The camera of `found` that `name` names: its id, or a GigE Vision camera's IP address;
+// nullopt when none does.
+std::optional<CameraInfo> FindCamera(const std::vector<CameraInfo>& found, const std::string& name);
+
 // (stage, done, total), e.g. ("capturing", 3, 20). May throw to abort the capture (the
 // exception reaches the caller; acquisition is stopped first).
 using CaptureProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
@@ -72,6 +76,8 @@ class CaptureCamera {
   // Opens the camera `id` (an id from ListCameras; an IP address works for GigE Vision).
   // Throws flexvi::Error naming the cameras found when there is no such camera.
   static std::unique_ptr<CaptureCamera> Open(const std::string& id);
+  // The same with the cameras a discovery just found (ListCameras): no discovery of its own.
+  static std::unique_ptr<CaptureCamera> Open(const std::string& id, const std::vector<CameraInfo>& found);
   ~CaptureCamera();
   CaptureCamera(const CaptureCamera&) = delete;
   CaptureCamera& operator=(const CaptureCamera&) = delete;
@@ -150,8 +156,9 @@ struct StereoCaptureResult {
 
 // Opens both cameras, triggers them back to back options.capture.count times, collects
 // every frame each delivers (a trigger without a frame within the timeout is recorded),
-// and pairs them with PairByTimestamp. Throws flexvi::Error for a missing camera, one id
-// twice, or when no pair is left.
+// and pairs them with PairByTimestamp. Throws flexvi::Error for a missing camera, one
+// camera twice (named alike, or once by its id and once by its address: refused before
+// either is opened), or when no pair is left.
 StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string& right_id,
                                   const StereoCaptureOptions& options, const CaptureProgressFn& progress = nullptr);
 

@@ -367,6 +367,33 @@ TEST(SimulatorTest, ErrorsNameTheProblem) {
   EXPECT_THROW(CaptureStereo(sim->Id(), sim->Id(), StereoCaptureOptions{}), Error);
 }
 
+TEST(SimulatorTest, OneCameraByItsIdAndByItsAddressIsOneCamera) {
+  SimulatedCameraOptions o;
+  o.serial = "FLEXVITWICE";
+  START_SIMULATOR(sim, o);
+  const auto found = ListCameras();
+  const auto by_id = FindCamera(found, sim->Id());
+  const auto by_address = FindCamera(found, "127.0.0.1");
+  ASSERT_TRUE(by_id && by_address) << "the simulator on 127.0.0.1 was not discovered";
+  EXPECT_EQ(by_address->id, sim->Id());
+  EXPECT_FALSE(FindCamera(found, "no-such-camera").has_value());
+  // Refused before either camera is opened, in both orders (opened twice, the second open
+  // failed with a register timeout instead); the message names both spellings.
+  for (const auto& [left, right] : {std::pair<std::string, std::string>{sim->Id(), "127.0.0.1"},
+                                    std::pair<std::string, std::string>{"127.0.0.1", sim->Id()}}) {
+    try {
+      CaptureStereo(left, right, StereoCaptureOptions{});
+      FAIL() << "one camera named by its id and its address was taken as two";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("the left and right camera are one camera ('" + sim->Id() + "'"), std::string::npos) << m;
+      EXPECT_NE(m.find("'127.0.0.1'"), std::string::npos) << m;
+      EXPECT_EQ(m.find("timeout"), std::string::npos) << m;
+    }
+  }
+  EXPECT_EQ(sim->FramesSent(), 0);
+}
+
 TEST(SimulatorTest, AFrameLaterThanTheTimeoutIsAnError) {
   SimulatedCameraOptions o;
   o.serial = "FLEXVISLOW";

@@ -6,9 +6,19 @@
 #include <net/if.h>
 #include <netinet/in.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <thread>
 
 #include "flexvi/core/error.h"
 
@@ -19,9 +29,69 @@ struct SimulatedCamera::State {
   ArvGvFakeCamera* gv = nullptr;
   std::atomic<int> filled{0};
   std::atomic<int> sent{0};
+  bool locked = false;  // holds a share of the host's simulator lock
 };
 
 namespace {
+
+// One lock for every simulator on this host, held by the processes running one (a file in
+// the temp folder, flock; shared by the simulators of one process). Aravis' simulator binds
+// GigE Vision's fixed control port shared (SO_REUSEADDR), so a second process's simulator
+// on the same address starts as well, and a test then talks to whichever camera answers
+// (measured: another process's simulators up, the stereo test paired the wrong camera's
+// frames). ctest's RESOURCE_LOCK keeps one ctest's tests apart, not two ctest runs.
+constexpr double kLockWaitS = 240;   // another process's tests hold it for seconds at a time
+constexpr double kPortWaitS = 30;    // a simulator not taking the lock (arv-fake-gv-camera-0.8)
+std::mutex lock_mutex;
+int lock_fd = -1;
+int lock_users = 0;
+
+std::string LockPath() {
+  return (std::filesystem::temp_directory_path() / "flexvi-aravis-simulator.lock").string();
+}
+
+void AcquireHostLock() {
+  std::lock_guard<std::mutex> guard(lock_mutex);
+  if (lock_users++ > 0) return;
+  const std::string path = LockPath();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    --lock_users;
+    throw Error("cannot open the simulator lock " + path + ": " + std::strerror(errno));
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kLockWaitS);
+  while (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::close(fd);
+      --lock_users;
+      throw Error("another process ran Aravis' simulator for " + std::to_string(static_cast<int>(kLockWaitS)) +
+                  " s (lock " + path + ")");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  lock_fd = fd;
+}
+
+void ReleaseHostLock() {
+  std::lock_guard<std::mutex> guard(lock_mutex);
+  if (--lock_users > 0) return;
+  ::close(lock_fd);  // releases the flock
+  lock_fd = -1;
+}
+
+// Whether GigE Vision's control port on `address` is free: a bind without SO_REUSEADDR
+// fails while any other socket holds it, shared or not.
+bool ControlPortFree(const std::string& address) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(3956);
+  const bool parsed = ::inet_pton(AF_INET, address.c_str(), &a.sin_addr) == 1;
+  const bool free = parsed && ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  ::close(fd);
+  return free || !parsed;  // an address that is not IPv4 is the simulator's to refuse
+}
 
 void Fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat format) {
   auto* s = static_cast<SimulatedCamera::State*>(data);
@@ -72,13 +142,32 @@ SimulatedCamera::SimulatedCamera(const SimulatedCameraOptions& options) : state_
   Require(options.width > 0 && options.width <= ARV_FAKE_CAMERA_SENSOR_WIDTH && options.height > 0 &&
               options.height <= ARV_FAKE_CAMERA_SENSOR_HEIGHT,
           "simulated camera size must be at most 2048 x 2048");
+  AcquireHostLock();
+  state_->locked = true;
+  struct Unlock {  // on a failure below
+    State* s;
+    ~Unlock() {
+      if (s && s->locked) {
+        if (s->gv) g_object_unref(s->gv);
+        s->gv = nullptr;
+        ReleaseHostLock();
+        s->locked = false;
+      }
+    }
+  } unlock{state_.get()};
+  // The lock keeps flexvi's simulators apart; a simulator of another program holding the
+  // port (arv-fake-gv-camera-0.8 in capture_test.sh) is waited for.
+  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kPortWaitS);
+       !ControlPortFree(options.address);) {
+    if (std::chrono::steady_clock::now() > deadline)
+      throw Error("GigE Vision's control port 3956 on " + options.address + " stayed taken by another program for " +
+                  std::to_string(static_cast<int>(kPortWaitS)) + " s");
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   state_->gv = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(), nullptr);
-  if (!state_->gv || !arv_gv_fake_camera_is_running(state_->gv)) {
-    if (state_->gv) g_object_unref(state_->gv);
-    state_->gv = nullptr;
+  if (!state_->gv || !arv_gv_fake_camera_is_running(state_->gv))
     throw Error("Aravis' GigE Vision camera simulator could not start on " + options.address +
                 " (UDP port 3956 taken, or no interface with that address)");
-  }
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(state_->gv);
   arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, options.width);
   arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, options.height);
@@ -86,10 +175,12 @@ SimulatedCamera::SimulatedCamera(const SimulatedCameraOptions& options) : state_
   // serve two cameras' triggers up to 40 ms apart).
   arv_fake_camera_set_trigger_frequency(fake, 1000.0);
   arv_fake_camera_set_fill_pattern(fake, Fill, state_.get());
+  unlock.s = nullptr;  // running: the destructor releases
 }
 
 SimulatedCamera::~SimulatedCamera() {
   if (state_->gv) g_object_unref(state_->gv);
+  if (state_->locked) ReleaseHostLock();
 }
 
 std::string SimulatedCamera::Id() const { return "Aravis-Fake-" + state_->options.serial; }

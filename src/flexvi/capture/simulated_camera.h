@@ -36,7 +36,10 @@ std::string LocalNetworkAddress();
 class SimulatedCamera {
  public:
   // Starts the simulator; throws flexvi::Error when it cannot run here (no such address,
-  // GigE Vision's UDP port 3956 taken).
+  // GigE Vision's UDP port 3956 taken). Waits first, up to minutes, while another process
+  // runs simulators (a host-wide lock file, flexvi-aravis-simulator.lock in the temp
+  // folder) and while another program holds the port: two simulators on one address
+  // would both start and answer in turn.
   explicit SimulatedCamera(const SimulatedCameraOptions& options);
   ~SimulatedCamera();
   SimulatedCamera(const SimulatedCamera&) = delete;

@@ -37,19 +37,42 @@ namespace {
 constexpr size_t kMaxDeviceName = 200;
 constexpr size_t kMaxPathText = 4096;
 
-// The request's "options" object, read with types checked and unknown names refused.
+// Another kind's name for one of a kind's options -> (the kind's own name, the CLI flag).
+using OptionAliases = std::map<std::string, std::pair<std::string, std::string>>;
+
+// The request's "options" object, read with types checked and unknown names refused (the
+// error lists the kind's names). A name in `aliases` is read as the kind's own name, with
+// a note (notes()).
 class Options {
  public:
-  Options(const json& request, const std::string& kind, const std::set<std::string>& known) {
+  Options(const json& request, const std::string& kind, const std::set<std::string>& known,
+          const OptionAliases& aliases = {}) {
     if (!request.contains("options")) return;
     const json& o = request.at("options");
     Require(o.is_object(), "'options' must be an object");
     for (const auto& [key, value] : o.items()) {
-      Require(known.count(key) > 0, "unknown option '" + key + "' for kind " + kind);
-      (void)value;
+      const auto alias = aliases.find(key);
+      if (alias != aliases.end()) {
+        const std::string& own = alias->second.first;
+        Require(!o.contains(own), "options '" + key + "' and '" + own + "' are one option for kind " + kind +
+                                      ": give '" + own + "' only");
+        options_[own] = value;
+        notes_.push_back("option '" + key + "' is named '" + own + "' for kind " + kind + " (as " +
+                         alias->second.second + "): applied as '" + own + "'");
+        continue;
+      }
+      if (known.count(key) == 0) {
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        const std::vector<std::string> near = NearestNames(key, {known.begin(), known.end()}, 1);
+        throw Error("unknown option '" + key.substr(0, 60) + "' for kind " + kind +
+                    (near.empty() ? std::string() : " (did you mean '" + near[0] + "'?)") + "; its options: " + list);
+      }
+      options_[key] = value;
     }
-    options_ = o;
   }
+  // What was read otherwise than named (another kind's name for an option).
+  const std::vector<std::string>& notes() const { return notes_; }
   bool Has(const std::string& key) const { return options_.contains(key); }
   bool Bool(const std::string& key, bool fallback) const {
     if (!options_.contains(key)) return fallback;
@@ -91,6 +114,7 @@ class Options {
     return buf;
   }
   json options_ = json::object();
+  std::vector<std::string> notes_;
 };
 
 const std::set<std::string> kCameraOptions = {
@@ -103,6 +127,10 @@ const std::set<std::string> kStereoOptions = {
 const std::set<std::string> kHandEyeOptions = {"method",   "pairs",    "setup",          "bootstrap",     "seed",
                                                "allow_degenerate", "outliers", "detector", "opencv_corners",
                                                "min_corners"};
+// The bootstrap's resamples are --bootstrap-samples for cameras and rigs and --bootstrap for
+// hand-eye (the command line's flags): each kind takes the other's name too, with a note.
+const OptionAliases kCameraAliases = {{"bootstrap", {"bootstrap_samples", "--bootstrap-samples"}}};
+const OptionAliases kHandEyeAliases = {{"bootstrap_samples", {"bootstrap", "--bootstrap"}}};
 
 std::string StringField(const json& request, const std::string& key, size_t max_size) {
   Require(request.contains(key), "'" + key + "' is missing");
@@ -159,7 +187,7 @@ CameraRequest ReadCameraRequest(const json& request) {
   CameraRequest c;
   c.images = StringField(request, "images", kMaxPathText);
   c.pattern = Pattern::Parse(StringField(request, "pattern", 200));
-  const Options o(request, "camera", kCameraOptions);
+  const Options o(request, "camera", kCameraOptions, kCameraAliases);
   // The request's options as the command line's flags, mapped as the command line maps them.
   CameraCalibrationChoices& s = c.choices;
   s.opencv_compatible = o.Bool("opencv_compatible", false);
@@ -240,7 +268,7 @@ StereoRequest ReadStereoRequest(const json& request) {
       r.pairs.emplace_back(a, b);
     }
   }
-  const Options o(request, "stereo", kStereoOptions);
+  const Options o(request, "stereo", kStereoOptions, kCameraAliases);
   StereoCalibrationChoices& c = r.choices;
   c.opencv_compatible = o.Bool("opencv_compatible", false);
   c.rational = o.Bool("rational", false);
@@ -307,7 +335,7 @@ HandEyeRequest ReadHandEyeRequest(const json& request) {
     std::tie(h.robot_file, h.robot_text) = PathOrInline(request, "robot_poses", "");
     h.pattern = Pattern::Parse(StringField(request, "pattern", 200));
   }
-  const Options o(request, "handeye", kHandEyeOptions);
+  const Options o(request, "handeye", kHandEyeOptions, kHandEyeAliases);
   HandEyeOptions& he = h.options.handeye;
   const std::string method = o.Choice(
       "method", "refined", {"refined", "park", "tsai", "horaud", "andreff", "daniilidis", "shah", "li"});
@@ -538,6 +566,15 @@ CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const
 }
 
 }  // namespace
+
+std::vector<std::string> CalibrateRequestNotes(const json& request) {
+  if (!request.is_object() || !request.contains("kind") || !request["kind"].is_string()) return {};
+  const std::string kind = request["kind"].get<std::string>();
+  if (kind == "camera") return Options(request, kind, kCameraOptions, kCameraAliases).notes();
+  if (kind == "stereo") return Options(request, kind, kStereoOptions, kCameraAliases).notes();
+  if (kind == "handeye") return Options(request, kind, kHandEyeOptions, kHandEyeAliases).notes();
+  return {};
+}
 
 std::string ToolVersion() { return std::string("flexvi ") + FLEXVI_VERSION; }
 

@@ -40,6 +40,11 @@ struct ImageRoots {
 // options, a bad pattern, paths outside the roots.
 void CheckCalibrateRequest(const nlohmann::json& request, const ImageRoots& roots);
 
+// The notes on how a checked request's options were read: another kind's name for an
+// option (`bootstrap` for a camera, `bootstrap_samples` for hand-eye) applied as the kind's
+// own. Empty when every name was the kind's.
+std::vector<std::string> CalibrateRequestNotes(const nlohmann::json& request);
+
 // Progress of a job: (stage, done, total). May throw to stop the job.
 using JobProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <utility>
@@ -202,6 +203,37 @@ CalibrationRecord CalibrationFromRow(const Statement& s) {
 
 }  // namespace
 
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+std::vector<std::string> NearestNames(const std::string& name, const std::vector<std::string>& names,
+                                      size_t max_count) {
+  std::vector<std::pair<size_t, std::string>> scored;
+  for (const auto& n : names) {
+    const size_t d = EditDistance(name, n);
+    if (2 * d <= std::max(name.size(), n.size())) scored.emplace_back(d, n);
+  }
+  std::sort(scored.begin(), scored.end());
+  std::vector<std::string> out;
+  for (const auto& [d, n] : scored) {
+    if (out.size() >= max_count) break;
+    if (out.empty() || out.back() != n) out.push_back(n);
+  }
+  return out;
+}
+
 std::string UtcNow() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
@@ -348,6 +380,23 @@ std::optional<JobRecord> Registry::Job(int64_t job_id) {
   return JobFromRow(s);
 }
 
+std::vector<JobRecord> Registry::Jobs(const JobQuery& q, bool* more) {
+  Require(q.limit >= 1, "a job listing needs a limit of at least 1");
+  std::lock_guard<std::mutex> lock(mutex_);
+  // Unset filters match everything, so that one statement serves every combination.
+  Statement s(db_, path_,
+              (std::string(kJobColumns) +
+               "WHERE (?1 = '' OR device = ?1) AND (?2 = '' OR state = ?2) AND (?3 <= 0 OR id < ?3) "
+               "ORDER BY id DESC LIMIT ?4").c_str());
+  s.Bind(1, q.device).Bind(2, q.state).Bind(3, q.before_id).Bind(4, static_cast<int64_t>(q.limit) + 1);
+  std::vector<JobRecord> out;
+  while (s.Step()) out.push_back(JobFromRow(s));
+  const bool left_out = out.size() > static_cast<size_t>(q.limit);
+  if (left_out) out.pop_back();
+  if (more) *more = left_out;
+  return out;
+}
+
 int Registry::MarkUnfinishedInterrupted() {
   std::lock_guard<std::mutex> lock(mutex_);
   Statement s(db_, path_,
@@ -422,6 +471,40 @@ std::vector<CalibrationRecord> Registry::History(const std::string& device) {
   std::vector<CalibrationRecord> out;
   while (s.Step()) out.push_back(CalibrationFromRow(s));
   return out;
+}
+
+std::vector<DeviceRecord> Registry::Devices() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Statement s(db_, path_,
+              "SELECT d.device, "
+              "COALESCE((SELECT kind FROM calibrations c WHERE c.device = d.device ORDER BY id DESC LIMIT 1), "
+              "         (SELECT kind FROM jobs j WHERE j.device = d.device ORDER BY id DESC LIMIT 1), ''), "
+              "COALESCE((SELECT current_id FROM devices p WHERE p.device = d.device), 0), "
+              "(SELECT COUNT(*) FROM calibrations c WHERE c.device = d.device), "
+              "COALESCE((SELECT MAX(id) FROM calibrations c WHERE c.device = d.device), 0), "
+              "(SELECT COUNT(*) FROM jobs j WHERE j.device = d.device) "
+              "FROM (SELECT device FROM calibrations UNION SELECT device FROM jobs) d ORDER BY d.device");
+  std::vector<DeviceRecord> out;
+  while (s.Step()) {
+    DeviceRecord d;
+    d.device = s.Text(0);
+    d.kind = s.Text(1);
+    d.current_id = s.Int(2);
+    d.calibrations = s.Int(3);
+    d.latest_id = s.Int(4);
+    d.jobs = s.Int(5);
+    out.push_back(d);
+  }
+  return out;
+}
+
+bool Registry::HasDevice(const std::string& device) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Statement s(db_, path_,
+              "SELECT EXISTS (SELECT 1 FROM calibrations WHERE device = ?1) OR "
+              "EXISTS (SELECT 1 FROM jobs WHERE device = ?1)");
+  s.Bind(1, device);
+  return s.Step() && s.Int(0) != 0;
 }
 
 void Registry::Approve(const std::string& device, int64_t calibration_id) {

@@ -59,6 +59,24 @@ struct CalibrationRecord {
   std::string created_utc;   // set by AddCalibration
 };
 
+// One device the registry knows (it has a version or a job), for the `devices` op.
+struct DeviceRecord {
+  std::string device;
+  std::string kind;            // its newest version's kind, else its newest job's
+  int64_t current_id = 0;      // the version in force; 0: none approved
+  int64_t calibrations = 0;    // versions filed
+  int64_t latest_id = 0;       // its newest version; 0: none
+  int64_t jobs = 0;            // jobs submitted for it
+};
+
+// Which jobs Registry::Jobs returns.
+struct JobQuery {
+  std::string device;          // empty: every device
+  std::string state;           // empty: every state (else a kJob* name)
+  int64_t before_id = 0;       // > 0: only jobs older than this one (paging)
+  int limit = 100;             // at most this many, newest first
+};
+
 class Registry {
  public:
   static constexpr int kSchemaVersion = 3;
@@ -84,6 +102,9 @@ class Registry {
   // Moves a job to `state` with `error` (failed). Throws flexvi::Error for no such job.
   void SetJobState(int64_t job_id, const std::string& state, const std::string& error = "");
   std::optional<JobRecord> Job(int64_t job_id);
+  // Jobs matching `query`, newest first; `*more` (optional) says whether older ones
+  // matching it were left out by the limit.
+  std::vector<JobRecord> Jobs(const JobQuery& query, bool* more = nullptr);
   // At start-up: every job left queued or running by an earlier process becomes
   // interrupted. Returns how many.
   int MarkUnfinishedInterrupted();
@@ -97,6 +118,10 @@ class Registry {
   std::optional<CalibrationRecord> Current(const std::string& device);
   // Every version of `device`, oldest first.
   std::vector<CalibrationRecord> History(const std::string& device);
+  // Every device with a version or a job, by name.
+  std::vector<DeviceRecord> Devices();
+  // Whether `device` has a version or a job.
+  bool HasDevice(const std::string& device);
   // Makes version `calibration_id` current for its device. Throws flexvi::Error for no
   // such version or one of another device than `device`.
   void Approve(const std::string& device, int64_t calibration_id);
@@ -112,6 +137,13 @@ class Registry {
 // The schema's migrations: element i takes the schema from version i to i + 1 (SQL text).
 // Never edit one that has shipped: add another.
 const std::vector<std::string>& RegistryMigrations();
+
+// The Levenshtein distance of two strings (bytes): what a misspelt name is nearest to.
+size_t EditDistance(const std::string& a, const std::string& b);
+// Up to `max_count` of `names` nearest to `name` by EditDistance (ties by name), only those
+// within half of the longer name's length (farther ones are no hint).
+std::vector<std::string> NearestNames(const std::string& name, const std::vector<std::string>& names,
+                                      size_t max_count = 3);
 
 // The current UTC time as ISO 8601 with milliseconds ("2026-12-15T02:10:00.123Z").
 std::string UtcNow();

@@ -118,6 +118,84 @@ TEST_F(RegistryTest, ApproveMovesTheCurrentPointer) {
   }
 }
 
+TEST_F(RegistryTest, DevicesAndJobsListWhatTheRegistryHolds) {
+  Registry r(P("cell.sqlite"));
+  EXPECT_TRUE(r.Devices().empty());
+  EXPECT_FALSE(r.HasDevice("cam1"));
+  // cam1: two versions, the first approved; arm: a hand-eye job that failed, no version.
+  const int64_t j1 = r.AddJob("camera", "cam1", "{}");
+  CalibrationRecord v = Version("cam1", 1);
+  v.job_id = j1;
+  const int64_t c1 = r.AddCalibration(v, true);
+  const int64_t j2 = r.AddJob("handeye", "arm", "{}");
+  r.SetJobState(j2, kJobFailed, "no poses");
+  const int64_t c2 = r.AddCalibration(Version("cam1", 2), false);
+  const int64_t j3 = r.AddJob("camera", "cam1", "{}");
+
+  const std::vector<DeviceRecord> d = r.Devices();
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(d[0].device, "arm");  // by name
+  EXPECT_EQ(d[0].kind, "handeye");
+  EXPECT_EQ(d[0].current_id, 0);
+  EXPECT_EQ(d[0].calibrations, 0);
+  EXPECT_EQ(d[0].latest_id, 0);
+  EXPECT_EQ(d[0].jobs, 1);
+  EXPECT_EQ(d[1].device, "cam1");
+  EXPECT_EQ(d[1].kind, "camera");
+  EXPECT_EQ(d[1].current_id, c1);
+  EXPECT_EQ(d[1].calibrations, 2);
+  EXPECT_EQ(d[1].latest_id, c2);
+  EXPECT_EQ(d[1].jobs, 2);
+  EXPECT_TRUE(r.HasDevice("arm"));
+  EXPECT_TRUE(r.HasDevice("cam1"));
+  EXPECT_FALSE(r.HasDevice("cam"));
+
+  const auto ids = [](const std::vector<JobRecord>& jobs) {
+    std::vector<int64_t> out;
+    for (const auto& j : jobs) out.push_back(j.id);
+    return out;
+  };
+  bool more = true;
+  EXPECT_EQ(ids(r.Jobs({}, &more)), (std::vector<int64_t>{j3, j2, j1}));  // newest first
+  EXPECT_FALSE(more);
+  JobQuery q;
+  q.device = "cam1";
+  EXPECT_EQ(ids(r.Jobs(q)), (std::vector<int64_t>{j3, j1}));
+  q.state = kJobDone;
+  const auto done = r.Jobs(q);
+  ASSERT_EQ(ids(done), (std::vector<int64_t>{j1}));
+  EXPECT_EQ(done[0].calibration_id, c1);
+  q = {};
+  q.state = kJobFailed;
+  const auto failed = r.Jobs(q);
+  ASSERT_EQ(ids(failed), (std::vector<int64_t>{j2}));
+  EXPECT_EQ(failed[0].error, "no poses");
+  // Bounded: the limit, and the next page from the last id.
+  q = {};
+  q.limit = 2;
+  EXPECT_EQ(ids(r.Jobs(q, &more)), (std::vector<int64_t>{j3, j2}));
+  EXPECT_TRUE(more);
+  q.before_id = j2;
+  EXPECT_EQ(ids(r.Jobs(q, &more)), (std::vector<int64_t>{j1}));
+  EXPECT_FALSE(more);
+  q.limit = 0;
+  EXPECT_THROW(r.Jobs(q), Error);
+}
+
+TEST(NearestNamesTest, EditDistanceAndTheNearestNames) {
+  EXPECT_EQ(EditDistance("", ""), 0u);
+  EXPECT_EQ(EditDistance("abc", ""), 3u);
+  EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);  // the textbook case
+  EXPECT_EQ(EditDistance("cell1/cam1", "cell1/cma1"), 2u);  // a swap: two substitutions
+  EXPECT_EQ(EditDistance("bootstrap", "bootstrap_samples"), 8u);
+  const std::vector<std::string> devices = {"cell1/cam1", "cell1/cam2", "cell2/cam1", "cell1/arm", "lab/rig"};
+  EXPECT_EQ(NearestNames("cell1/cma1", devices), (std::vector<std::string>{"cell1/cam1", "cell1/cam2", "cell2/cam1"}));
+  EXPECT_EQ(NearestNames("cell1/cam2", devices, 1), (std::vector<std::string>{"cell1/cam2"}));
+  EXPECT_EQ(NearestNames("lab/rigg", devices, 1), (std::vector<std::string>{"lab/rig"}));
+  EXPECT_TRUE(NearestNames("something else entirely", devices).empty());  // no hint beats a wrong one
+  EXPECT_TRUE(NearestNames("x", {}).empty());
+}
+
 TEST_F(RegistryTest, UnfinishedJobsBecomeInterruptedFinishedOnesStay) {
   const std::string path = P("cell.sqlite");
   int64_t running = 0, queued = 0, done = 0, failed = 0, version = 0;

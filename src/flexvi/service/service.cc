@@ -45,8 +45,12 @@ json ParseStored(const std::string& text) {
   return j.is_discarded() ? json(text) : j;
 }
 
+// A version whole (current, version, job, export json). Its number is `calibration`, the
+// name requests use for it; `version` repeats it for the clients written before (the word
+// also names the protocol's version in every request: docs/service.md, Messages).
 json VersionJson(const CalibrationRecord& c, bool is_current) {
-  return {{"version", c.id},
+  return {{"calibration", c.id},
+          {"version", c.id},
           {"device", c.device},
           {"kind", c.kind},
           {"job", c.job_id},
@@ -57,6 +61,56 @@ json VersionJson(const CalibrationRecord& c, bool is_current) {
           {"options", ParseStored(c.options_json)},
           {"uncertainty", ParseStored(c.uncertainty_json)},
           {"result", ParseStored(c.result_json)}};
+}
+
+// The result's fields a history entry keeps: the figures one reads to tell versions apart.
+// Lists of views, pairs or movements become their lengths (`counts`).
+json ResultSummary(const json& result) {
+  json out = json::object();
+  if (!result.is_object()) return out;
+  for (const char* key : {"rms", "reprojection_rms_px", "image_width", "image_height", "camera_matrix",
+                          "distortion_model", "distortion_coefficients", "M1", "D1", "M2", "D2", "R", "T",
+                          "focal_scale", "translation", "quaternion_xyzw", "method", "setup",
+                          "translation_variance_sum", "converged", "warnings"})
+    if (result.contains(key)) out[key] = result[key];
+  json counts = json::object();
+  for (const char* key : {"views_used", "views_rejected", "pairs", "pairs_used", "movements", "images_left_out"})
+    if (result.contains(key) && result[key].is_array()) counts[key] = result[key].size();
+  if (!counts.empty()) out["counts"] = counts;
+  return out;
+}
+
+// A version in brief, for `history`: what it is, when and from what, its options and its
+// main figures; `version` (the op) or `current` gives it whole.
+json VersionSummaryJson(const CalibrationRecord& c, bool is_current) {
+  const json inputs = ParseStored(c.inputs_json);
+  int64_t input_bytes = 0;
+  if (inputs.is_array())
+    for (const json& i : inputs)
+      if (i.is_object() && i.contains("bytes") && i["bytes"].is_number_integer()) input_bytes += i["bytes"].get<int64_t>();
+  return {{"calibration", c.id},
+          {"version", c.id},
+          {"device", c.device},
+          {"kind", c.kind},
+          {"job", c.job_id},
+          {"created_utc", c.created_utc},
+          {"tool_version", c.tool_version},
+          {"current", is_current},
+          {"inputs", {{"count", inputs.is_array() ? inputs.size() : 0}, {"bytes", input_bytes}}},
+          {"options", ParseStored(c.options_json)},
+          {"result", ResultSummary(ParseStored(c.result_json))}};
+}
+
+// How a calibrate or capture request's options were read (calibration_job.h).
+std::vector<std::string> RequestNotes(const json& request) {
+  if (request.value("op", "") == "capture") return CalibrateRequestNotes(CalibrateRequestOfCapture(request));
+  return CalibrateRequestNotes(request);
+}
+
+std::string QuotedList(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "'" : ", '") + n.substr(0, 200) + "'";
+  return out;
 }
 
 // The CLI's texts for what is not a flexvi::Error (apps/flexvi/main.cc).
@@ -279,13 +333,16 @@ json Service::Dispatch(const json& request, std::string* op_out, const std::stri
   }
   if (op == "calibrate" || op == "capture") return OpCalibrate(request, client);
   if (op == "job") return OpJob(request);
+  if (op == "jobs") return OpJobs(request);
+  if (op == "devices") return OpDevices(request);
+  if (op == "version") return OpVersion(request);
   if (op == "cancel") return OpCancel(request);
   if (op == "current") return OpCurrent(request);
   if (op == "history") return OpHistory(request);
   if (op == "approve") return OpApprove(request);
   if (op == "export") return OpExport(request);
   throw Error("unknown op '" + op.substr(0, 40) +
-              "': ping, calibrate, capture, job, cancel, current, history, approve or export");
+              "': ping, calibrate, capture, job, jobs, cancel, devices, current, history, version, approve or export");
 }
 
 json Service::OpCalibrate(const json& request, const std::string& client) {
@@ -316,7 +373,10 @@ json Service::OpCalibrate(const json& request, const std::string& client) {
     queue_.push_back(id);
   }
   queue_cv_.notify_one();
-  return {{"job", id}, {"state", kJobQueued}};
+  json reply = {{"job", id}, {"state", kJobQueued}};
+  const std::vector<std::string> notes = RequestNotes(request);
+  if (!notes.empty()) reply["notes"] = notes;
+  return reply;
 }
 
 json Service::OpJob(const json& request) {
@@ -326,6 +386,17 @@ json Service::OpJob(const json& request) {
   json reply = {{"job", id}, {"kind", job->kind}, {"device", job->device}, {"state", job->state},
                 {"created_utc", job->created_utc}, {"updated_utc", job->updated_utc}};
   if (!job->error.empty()) reply["error"] = job->error;
+  // What the request's options were applied as (another kind's option name, say): the
+  // calibrate reply's notes, again from the request as recorded.
+  const json recorded = json::parse(job->request_json, nullptr, false);
+  if (recorded.is_object()) {
+    try {
+      const std::vector<std::string> notes = RequestNotes(recorded);
+      if (!notes.empty()) reply["notes"] = notes;
+    } catch (const Error&) {
+      // A request of an older build that this one reads otherwise: no notes.
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     const auto u = unrecorded_.find(id);
@@ -376,8 +447,103 @@ json Service::OpCancel(const json& request) {
   return {{"job", id}, {"state", kJobRunning}, {"cancel_requested", true}};
 }
 
+json Service::OpJobs(const json& request) {
+  JobQuery q;
+  if (request.contains("device")) {
+    q.device = DeviceField(request);
+    RequireKnownDevice(q.device);
+  }
+  if (request.contains("state")) {
+    static const std::vector<std::string> states = {kJobQueued, kJobRunning,   kJobDone,
+                                                    kJobFailed, kJobCancelled, kJobInterrupted};
+    std::string list;
+    for (const auto& st : states) list += (list.empty() ? "" : ", ") + st;
+    Require(request["state"].is_string(), "'state' must be a string: " + list);
+    q.state = request["state"].get<std::string>();
+    Require(std::find(states.begin(), states.end(), q.state) != states.end(),
+            "unknown job state '" + q.state.substr(0, 40) + "': " + list);
+  }
+  if (request.contains("before")) {
+    Require(request["before"].is_number_integer() && request["before"].get<int64_t>() >= 1,
+            "'before' must be a job id (an integer >= 1): the jobs older than it");
+    q.before_id = request["before"].get<int64_t>();
+  }
+  q.limit = kDefaultJobsListed;
+  if (request.contains("limit")) {
+    Require(request["limit"].is_number_integer() && request["limit"].get<int64_t>() >= 1 &&
+                request["limit"].get<int64_t>() <= kMaxJobsListed,
+            "'limit' must be an integer in [1, " + std::to_string(kMaxJobsListed) + "]");
+    q.limit = static_cast<int>(request["limit"].get<int64_t>());
+  }
+  bool more = false;
+  const std::vector<JobRecord> found = registry_.Jobs(q, &more);
+  json jobs = json::array();
+  for (const JobRecord& j : found) {
+    json e = {{"job", j.id}, {"kind", j.kind}, {"device", j.device}, {"state", j.state},
+              {"created_utc", j.created_utc}, {"updated_utc", j.updated_utc}};
+    if (!j.error.empty()) e["error"] = j.error;
+    if (j.state == kJobDone && j.calibration_id != 0) e["calibration"] = j.calibration_id;
+    jobs.push_back(e);
+  }
+  {
+    // As `job` says: an outcome the registry could not store.
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    for (json& e : jobs) {
+      const auto u = unrecorded_.find(e["job"].get<int64_t>());
+      if (u != unrecorded_.end()) {
+        e["state"] = kJobFailed;
+        e["error"] = u->second;
+      }
+    }
+  }
+  json reply = {{"jobs", jobs}, {"limit", q.limit}, {"more", more}};
+  if (more) reply["before"] = found.back().id;  // the next page: the same request with this
+  return reply;
+}
+
+json Service::OpDevices(const json& request) {
+  (void)request;
+  json devices = json::array();
+  for (const DeviceRecord& d : registry_.Devices())
+    devices.push_back({{"device", d.device},
+                       {"kind", d.kind},
+                       {"current", d.current_id ? json(d.current_id) : json(nullptr)},
+                       {"calibrations", d.calibrations},
+                       {"latest", d.latest_id ? json(d.latest_id) : json(nullptr)},
+                       {"jobs", d.jobs}});
+  return {{"devices", devices}};
+}
+
+json Service::OpVersion(const json& request) {
+  Require(request.contains("calibration"), "'calibration' is missing: the version number (history lists them)");
+  Require(request["calibration"].is_number_integer(), "'calibration' must be an integer (a version number)");
+  const int64_t id = request["calibration"].get<int64_t>();
+  const auto c = registry_.Calibration(id);
+  Require(c.has_value(), "no calibration version " + std::to_string(id) + " in the registry (history lists them)");
+  if (request.contains("device")) {
+    const std::string device = DeviceField(request);
+    Require(c->device == device, "calibration version " + std::to_string(id) + " is of device '" + c->device +
+                                     "', not '" + device + "'");
+  }
+  const auto current = registry_.Current(c->device);
+  return {{"device", c->device}, {"calibration", VersionJson(*c, current && current->id == c->id)}};
+}
+
+void Service::RequireKnownDevice(const std::string& device) {
+  if (registry_.HasDevice(device)) return;
+  std::vector<std::string> names;
+  for (const DeviceRecord& d : registry_.Devices()) names.push_back(d.device);
+  if (names.empty()) throw Error("no device '" + device + "' in the registry: it holds no device yet");
+  const std::vector<std::string> near = NearestNames(device, names);
+  throw Error("no device '" + device + "' in the registry" +
+              (near.empty() ? std::string(" (no known device is near that name)")
+                            : "; the nearest known: " + QuotedList(near)) +
+              "; `devices` lists all " + std::to_string(names.size()));
+}
+
 json Service::OpCurrent(const json& request) {
   const std::string device = DeviceField(request);
+  RequireKnownDevice(device);
   const auto c = registry_.Current(device);
   Require(c.has_value(), "device '" + device + "' has no current calibration (approve a version; history lists them)");
   return {{"device", device}, {"calibration", VersionJson(*c, true)}};
@@ -385,14 +551,17 @@ json Service::OpCurrent(const json& request) {
 
 json Service::OpHistory(const json& request) {
   const std::string device = DeviceField(request);
+  RequireKnownDevice(device);
   const auto current = registry_.Current(device);
   json versions = json::array();
-  for (const auto& c : registry_.History(device)) versions.push_back(VersionJson(c, current && current->id == c.id));
+  for (const auto& c : registry_.History(device))
+    versions.push_back(VersionSummaryJson(c, current && current->id == c.id));
   return {{"device", device}, {"current", current ? json(current->id) : json(nullptr)}, {"versions", versions}};
 }
 
 json Service::OpApprove(const json& request) {
   const std::string device = DeviceField(request);
+  RequireKnownDevice(device);
   Require(request.contains("calibration"), "'calibration' is missing: the version number to approve");
   Require(request["calibration"].is_number_integer(), "'calibration' must be an integer (a version number)");
   const int64_t id = request["calibration"].get<int64_t>();
@@ -402,6 +571,7 @@ json Service::OpApprove(const json& request) {
 
 json Service::OpExport(const json& request) {
   const std::string device = DeviceField(request);
+  RequireKnownDevice(device);
   std::optional<CalibrationRecord> c;
   if (request.contains("calibration")) {
     Require(request["calibration"].is_number_integer(), "'calibration' must be an integer (a version number)");

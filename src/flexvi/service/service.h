@@ -26,6 +26,10 @@ namespace flexvi {
 
 // The protocol version this build speaks (the requests' "version").
 inline constexpr int kProtocolVersion = 1;
+// `jobs` lists this many jobs unless its request's `limit` says otherwise, and at most
+// kMaxJobsListed (a reply stays well under a megabyte: a job's entry is about 250 bytes).
+inline constexpr int kDefaultJobsListed = 100;
+inline constexpr int kMaxJobsListed = 1000;
 
 struct ServeOptions {
   // Loopback (tcp://127.x.x.x, localhost, [::1]) or ipc:// without CURVE; any address with it.
@@ -111,6 +115,11 @@ class Service {
   nlohmann::json Dispatch(const nlohmann::json& request, std::string* op, const std::string& client);
   nlohmann::json OpCalibrate(const nlohmann::json& request, const std::string& client);
   nlohmann::json OpJob(const nlohmann::json& request);
+  nlohmann::json OpJobs(const nlohmann::json& request);
+  nlohmann::json OpDevices(const nlohmann::json& request);
+  nlohmann::json OpVersion(const nlohmann::json& request);
+  // Throws flexvi::Error naming the nearest known devices unless `device` has a version or a job.
+  void RequireKnownDevice(const std::string& device);
   nlohmann::json OpCancel(const nlohmann::json& request);
   nlohmann::json OpCurrent(const nlohmann::json& request);
   nlohmann::json OpHistory(const nlohmann::json& request);
