@@ -103,8 +103,8 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
       {"{\"version\":1,\"op\":\"job\",\"job\":\"1\"}", "'job' must be an integer"},
       {"{\"version\":1,\"op\":\"job\",\"job\":42}", "no job 42"},
       {"{\"version\":1,\"op\":\"current\",\"device\":[]}", "'device' must be a string"},
-      {"{\"version\":1,\"op\":\"current\",\"device\":\"cam9\"}", "device 'cam9' has no current calibration"},
-      {"{\"version\":1,\"op\":\"approve\",\"device\":\"cam9\",\"calibration\":3}", "no calibration version 3"},
+      {"{\"version\":1,\"op\":\"current\",\"device\":\"cam9\"}", "no device 'cam9' in the registry: it holds no device yet"},
+      {"{\"version\":1,\"op\":\"approve\",\"device\":\"cam9\",\"calibration\":3}", "no device 'cam9' in the registry"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"lidar\",\"device\":\"d\"}", "unknown kind 'lidar'"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\"}", "'pattern' is missing"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\"}",
@@ -158,7 +158,7 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
        "'device' is empty"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"poses\":5}",
        "'poses' must be a file path or the pose JSON"},
-      {"{\"version\":1,\"op\":\"export\",\"device\":\"d\",\"format\":\"xml\"}", "has no current calibration"},
+      {"{\"version\":1,\"op\":\"export\",\"device\":\"d\",\"format\":\"xml\"}", "no device 'd' in the registry"},
       {big, "over the limit of 1048576"},
   };
   for (const auto& [request, expected] : cases) {
