@@ -501,6 +501,10 @@ def test_load_many_clients_with_calibrations(env):
         server.wait_ready(client)
         request = {"op": "calibrate", "kind": "camera", "device": "load/cam", "pattern": PATTERN,
                    "images": os.path.join(tmp, "root", "set", "*.png"), "options": {"std_dev_method": "covariance"}}
+        # The device known before the load (a job, cancelled: no version), so that the
+        # load's history requests read it: an unknown device's history is an error.
+        known = client.call(**dict(request, approve=False))
+        assert known["ok"] and client.call(op="cancel", job=known["job"])["ok"], known
         r = serve_load.run_load(ctx, server.address, clients=20, requests_per_client=50, calibrate_clients=5,
                                 calibrations_per_client=2, calibrate_request=request, timeout=60)
         assert r["sent"] == 1000 and r["answered"] == 1000 and r["wrong"] == [], r["wrong"][:5]
@@ -608,7 +612,8 @@ def test_full_disk_and_read_only_registry_give_clear_errors(env, small_disk):
         assert "the disk holding the registry %s is full" % db in errors[-1]["error"], errors[-1]
         assert "\n" not in errors[-1]["error"]
         assert client.call(op="ping")["ok"] is True
-        assert client.call(op="history", device="disk/cam")["ok"] is True
+        # Reads go on (`devices`: the device of a refused calibrate may not be in the registry).
+        assert client.call(op="devices")["ok"] is True
         # Room again: served as before.
         os.remove(filler)
         for r in errors[:-1]:  # jobs accepted before the disk filled up
