@@ -393,7 +393,7 @@ json Service::OpJob(const json& request) {
     try {
       const std::vector<std::string> notes = RequestNotes(recorded);
       if (!notes.empty()) reply["notes"] = notes;
-    } catch (const Error&) {
+    } catch (const std::exception&) {
       // A request of an older build that this one reads otherwise: no notes.
     }
   }
