@@ -27,7 +27,8 @@ namespace flexvi {
 // The protocol version this build speaks (the requests' "version").
 inline constexpr int kProtocolVersion = 1;
 // `jobs` lists this many jobs unless its request's `limit` says otherwise, and at most
-// kMaxJobsListed (a reply stays well under a megabyte: a job's entry is about 250 bytes).
+// kMaxJobsListed (a reply stays well under a megabyte: a job's entry is about 160 bytes, a
+// failed one's more with its one-line error).
 inline constexpr int kDefaultJobsListed = 100;
 inline constexpr int kMaxJobsListed = 1000;
 
