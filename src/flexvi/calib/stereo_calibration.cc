@@ -744,9 +744,34 @@ MetricResample ApplyMetricDepthStep(StereoSolve* st, const std::vector<int>& use
   return resample;
 }
 
+// The board pose that fits one view best under a camera and the bow (both held), from the
+// view's PnP pose: a rejected pair's views each have their own, under the final cameras.
+Rigid3 BestViewPose(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
+                    const std::vector<Eigen::Vector2d>& img, const BoardExtent& extent,
+                    std::array<double, 2> warp, bool with_warp) {
+  std::array<double, 6> pose = ToRotationVectorTranslation(SolveTargetPose(camera, obj, img));
+  std::array<double, kNumIntrinsics> intrinsics = camera.params();
+  ceres::Problem problem;
+  std::vector<double*> blocks = {intrinsics.data(), pose.data()};
+  if (with_warp) blocks.push_back(warp.data());
+  problem.AddResidualBlock(ViewReprojectionCost::Create(obj, img, with_warp, extent, 0.0), nullptr, blocks);
+  problem.SetParameterBlockConstant(intrinsics.data());
+  if (with_warp) problem.SetParameterBlockConstant(warp.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.logging_type = ceres::SILENT;
+  so.max_num_iterations = 50;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  return FromRotationVectorTranslation(pose);
+}
+
 // The result's cameras, rig, matrices and bow from the joint state, and every pair's
-// reprojection RMS: used pairs under the joint solve's board pose and the rig, the others
-// under their own poses from each camera alone.
+// reprojection RMS under the final cameras: used pairs under the joint solve's board pose
+// and the rig (the errors rms_px is made of), rejected pairs with each view under its own
+// best board pose (BestViewPose; no rig joins them).
 void FinishStereoResult(StereoSolve* st, const Camera& left, const Camera& right,
                         const StereoCalibrationOptions& o) {
   StereoCalibrationResult& result = st->result;
@@ -763,9 +788,18 @@ void FinishStereoResult(StereoSolve* st, const Camera& left, const Camera& right
   for (size_t v = 0; v < st->work.size(); ++v) {
     auto& rep = result.pairs[v];
     const auto& pair = st->work[v];
-    const Rigid3 tl = rep.used ? FromRotationVectorTranslation(s.poses[v]) : st->rigs.T_left_target[v];
+    Rigid3 tl, tr;
+    if (rep.used) {
+      tl = FromRotationVectorTranslation(s.poses[v]);
+      tr = result.T_right_left * tl;
+    } else {
+      // Not the poses the pairs started from: those belong to the starting cameras.
+      tl = BestViewPose(result.left, pair.object_points, pair.left_points, st->extent, s.warp,
+                        o.mono.estimate_board_warp);
+      tr = BestViewPose(result.right, pair.object_points, pair.right_points, st->extent, s.warp,
+                        o.mono.estimate_board_warp);
+    }
     result.T_left_target.push_back(tl);
-    const Rigid3 tr = rep.used ? result.T_right_left * tl : st->rigs.T_right_target[v];
     double sl = 0, sr = 0;
     int nl = 0, nr = 0;
     for (size_t i = 0; i < pair.object_points.size(); ++i) {

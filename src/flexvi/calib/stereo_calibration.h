@@ -64,7 +64,10 @@ struct StereoCalibrationOptions {
 
 struct StereoPairReport {
   std::string left_file, right_file;
-  double left_rms_px = 0, right_rms_px = 0;  // reprojection (used pairs)
+  // Each view's reprojection RMS under the final cameras (and bow): a used pair's under the
+  // joint solve's board pose and the rig, a rejected pair's views each under its own best
+  // board pose (what a PnP of that view with the final camera gives).
+  double left_rms_px = 0, right_rms_px = 0;
   double epipolar_rms_px = 0;                // distance of right points to their epipolar lines
   double rigid_rms_px = 0;                   // one board pose for both views (RigidPairRms)
   bool used = true;
@@ -121,7 +124,8 @@ struct StereoCalibrationResult {
   Eigen::Vector2d board_warp = Eigen::Vector2d::Zero();
   bool board_warp_estimated = false;
   std::vector<StereoPairReport> pairs;
-  // Each pair's board pose in the left camera: the joint solve's for the used pairs.
+  // Each pair's board pose in the left camera: the joint solve's for the used pairs, the
+  // left view's own best pose under the final left camera for the others.
   std::vector<Rigid3> T_left_target;
   // The resamples behind a bootstrap std dev (empty for the covariance method).
   std::vector<StereoBootstrapResample> bootstrap_resamples;

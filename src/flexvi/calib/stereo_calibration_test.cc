@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -361,6 +362,135 @@ TEST(StereoRealTest, StdDevPredictsDisjointHalves) {
   const double rms_z = std::sqrt(sum_z2 / figures.size());
   std::printf("RMS difference in std devs: %.2f (%s; %s)\n", rms_z, r[0].std_dev_method.c_str(), r[1].std_dev_method.c_str());
   EXPECT_GT(rms_z, 0.3);
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// One view's RMS reprojection error under a camera with the pose cv::solvePnP finds for
+// it (independent of flexvi's solvers): the board's points bowed by `warp` as the
+// calibration's model has it (z = w0 (1 - xn^2) + w1 (1 - yn^2) over the board's extent),
+// the pose by IPPE on the flat board, refined by SOLVEPNP_ITERATIVE on the bowed one.
+double SolvePnPViewRms(const Camera& camera, const std::vector<Eigen::Vector3d>& obj,
+                       const std::vector<Eigen::Vector2d>& img, const Eigen::Vector2d& warp) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& p : obj) x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x()), y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
+  std::vector<cv::Point3d> flat, bowed;
+  std::vector<cv::Point2d> pixels;
+  for (size_t i = 0; i < obj.size(); ++i) {
+    const double xn = 2 * (obj[i].x() - x0) / (x1 - x0) - 1, yn = 2 * (obj[i].y() - y0) / (y1 - y0) - 1;
+    flat.emplace_back(obj[i].x(), obj[i].y(), obj[i].z());
+    bowed.emplace_back(obj[i].x(), obj[i].y(), obj[i].z() + warp.x() * (1 - xn * xn) + warp.y() * (1 - yn * yn));
+    pixels.emplace_back(img[i].x(), img[i].y());
+  }
+  cv::Mat k, rvec, tvec;
+  cv::eigen2cv(camera.CameraMatrix(), k);
+  const cv::Mat d(camera.Distortion(), true);
+  cv::solvePnP(flat, pixels, k, d, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+  cv::solvePnP(bowed, pixels, k, d, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  std::vector<cv::Point2d> projected;
+  cv::projectPoints(bowed, rvec, tvec, k, d, projected);
+  double sq = 0;
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const cv::Point2d e = projected[i] - pixels[i];
+    sq += e.dot(e);
+  }
+  return std::sqrt(sq / pixels.size());
+}
+
+// Every rejected pair's and used pair's RMS against solvePnP under the result's cameras:
+// a rejected view's RMS is solvePnP's (its own best pose, to the solvers' tolerance), a
+// used view's at least solvePnP's (one pose for both views and the rig cannot fit a view
+// better than its own best pose). Returns the rejected pairs' count.
+int ExpectPairRmsAgreesWithSolvePnP(const StereoCalibrationResult& r, const std::vector<StereoPairObservations>& pairs,
+                                    double tolerance_px) {
+  int rejected = 0;
+  for (size_t v = 0; v < pairs.size(); ++v) {
+    const auto& rep = r.pairs[v];
+    const auto& p = pairs[v];
+    std::vector<Eigen::Vector2d> right = p.right_points;
+    if (rep.right_renumbered) std::reverse(right.begin(), right.end());
+    const double cv_left = SolvePnPViewRms(r.left, p.object_points, p.left_points, r.board_warp);
+    const double cv_right = SolvePnPViewRms(r.right, p.object_points, right, r.board_warp);
+    if (rep.used) {
+      if (rep.left_rejected.empty()) EXPECT_GE(rep.left_rms_px, cv_left - tolerance_px) << p.left_file;
+      if (rep.right_rejected.empty()) EXPECT_GE(rep.right_rms_px, cv_right - tolerance_px) << p.right_file;
+      continue;
+    }
+    ++rejected;
+    EXPECT_NEAR(rep.left_rms_px, cv_left, tolerance_px) << p.left_file;
+    EXPECT_NEAR(rep.right_rms_px, cv_right, tolerance_px) << p.right_file;
+    std::printf("rejected %s / %s: left %.4f px (solvePnP %.4f), right %.4f px (solvePnP %.4f)\n",
+                p.left_file.c_str(), p.right_file.c_str(), rep.left_rms_px, cv_left, rep.right_rms_px, cv_right);
+  }
+  return rejected;
+}
+
+// Issue 23: rejected pairs were given RMS figures of 64-75 px, their views projected with
+// board poses from the starting cameras through the final ones. Starting cameras 3% off
+// in fx and 15 px off in cx make such poses wrong by far more than the noise.
+TEST(StereoSyntheticTest, RejectedPairsRmsIsEachViewsOwnUnderTheFinalCameras) {
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[2] = 700;
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.08, 0.005), Eigen::Vector3d(-120, 2, 5));
+  std::mt19937 rng(23);
+  std::normal_distribution<double> noise(0, 0.1);
+  PoseSamplingOptions po;
+  po.min_distance = 600;
+  const auto poses = RandomTargetPoses(left, kBoard, 24, 23, po);
+  std::vector<StereoPairObservations> pairs;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
+    // Pairs 2 and 9: the board moved 6 mm and turned between the exposures.
+    const Rigid3 moved = (i == 2 || i == 9) ? Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.02, 0), Eigen::Vector3d(6, 0, 0)) * poses[i]
+                                            : poses[i];
+    for (const auto& x : p.object_points) {
+      p.left_points.push_back(left.Project(poses[i] * x) + Eigen::Vector2d(noise(rng), noise(rng)));
+      p.right_points.push_back(right.Project(T_right_left * (moved * x)) + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+    pairs.push_back(p);
+  }
+  Camera left0 = left, right0 = right;
+  left0.mutable_params()[0] *= 1.03, left0.mutable_params()[1] *= 1.03, left0.mutable_params()[2] += 15;
+  right0.mutable_params()[0] *= 0.97, right0.mutable_params()[1] *= 0.97, right0.mutable_params()[3] -= 15;
+  StereoCalibrationOptions o;
+  o.mono.compute_std_dev = false;
+  const auto r = CalibrateStereo(pairs, left0, right0, o);
+  ASSERT_FALSE(r.pairs[2].used);
+  ASSERT_FALSE(r.pairs[9].used);
+  EXPECT_EQ(ExpectPairRmsAgreesWithSolvePnP(r, pairs, 1e-3), 2);
+  // Under its own pose each view is fitted to the noise (0.1 px a coordinate: 0.14 px).
+  for (int v : {2, 9}) {
+    EXPECT_LT(r.pairs[v].left_rms_px, 0.2);
+    EXPECT_LT(r.pairs[v].right_rms_px, 0.2);
+  }
+  // The pose kept for a rejected pair is its left view's own under the final left camera.
+  EXPECT_LT((r.left.Project(r.T_left_target[2] * pairs[2].object_points[0]) - pairs[2].left_points[0]).norm(), 0.5);
+}
+
+// The same on the real captures (issue 23 measured 63.9-67.9 and 71.4-75.5 px for the
+// rejected pairs; a solvePnP with the rig's M1/D1 0.17 and 0.19 px).
+TEST(StereoRealTest, RejectedPairsRmsAgreesWithSolvePnP) {
+  const RealStereoData* data = LoadReal();
+  if (!data) GTEST_SKIP() << "no ../shared/data (real images); skipped";
+  const std::vector<StereoPairObservations> pairs(data->pairs.begin(), data->pairs.begin() + 40);
+  StereoCalibrationOptions o;
+  o.mono.compute_std_dev = false;
+  o.metric_cv_folds = 0;  // the RMS figures do not depend on how the step was decided
+  const auto left = CalibrateCamera(Views(pairs, true), data->width, data->height, o.mono);
+  const auto right = CalibrateCamera(Views(pairs, false), data->width, data->height, o.mono);
+  const auto r = CalibrateStereo(pairs, left.camera, right.camera, o);
+  const int rejected = ExpectPairRmsAgreesWithSolvePnP(r, pairs, 2e-3);
+  EXPECT_GE(rejected, 3);  // about a third of these captures are not simultaneous
+  for (const auto& p : r.pairs)
+    if (!p.used) {
+      EXPECT_LT(p.left_rms_px, 0.5) << p.left_file;
+      EXPECT_LT(p.right_rms_px, 0.5) << p.right_file;
+    }
 }
 
 }  // namespace
