@@ -16,6 +16,12 @@ if(FLEXVI_BUILD_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_input_test.sh $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(flexvi_cli_input_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT})
 endif()
+if(FLEXVI_BUILD_TESTS)
+  # Every command line of README.md as documented (exit code 77 without ../shared/data).
+  add_test(NAME flexvi_readme_cli_test
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_cli_test.py $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(flexvi_readme_cli_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT} SKIP_RETURN_CODE 77)
+endif()
 install(TARGETS flexvi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(FLEXVI_BUILD_TESTS)
   # flexvi serve end to end (docs/service.md): Debian's python3-zmq and python3-pytest.

@@ -1,4 +1,5 @@
-// flexvi board: a printable target (ChArUco, AprilGrid), PNG at a given resolution or SVG.
+// flexvi board: a printable target (chessboard, ChArUco, AprilGrid), PNG at a given
+// resolution (stored in the file) or SVG.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -9,6 +10,7 @@
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 #include "flexvi/image/image_codec.h"
+#include "flexvi/io/printable_board.h"
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
@@ -27,11 +29,38 @@ bool EndsWith(const std::string& s, const std::string& end) {
   return s.size() >= end.size() && s.compare(s.size() - end.size(), end.size(), end) == 0;
 }
 
+// A chessboard: the squares at their exact size (PNG: shaded edges, its dpi in pHYs; SVG in mm).
+void RunChessboard(const BoardArgs& a, const Pattern& pattern) {
+  const bool svg = EndsWith(a.output, ".svg");
+  Require(svg || EndsWith(a.output, ".png"), "the output must be a .png or .svg file: " + Quote(a.output));
+  OutputSet outputs;
+  outputs.AddFile(a.output);
+  const double mm = pattern.spacing * MillimetresPerUnit(pattern);
+  const std::string squares = std::to_string(pattern.columns + 1) + " x " + std::to_string(pattern.rows + 1);
+  if (svg) {
+    outputs.Write(a.output, ChessboardSvg(pattern));
+    outputs.Commit();
+    std::printf("written %s: %s, %s squares of %g mm (print at 100%%)\n", a.output.c_str(),
+                pattern.ToString().c_str(), squares.c_str(), mm);
+    return;
+  }
+  const double px = mm / 25.4 * a.dpi;
+  const cv::Mat image = DrawChessboard(pattern, px / pattern.spacing);
+  std::vector<uchar> png;
+  EncodeImage(".png", image, &png);
+  outputs.Write(a.output, PngWithDpi(std::string(png.begin(), png.end()), a.dpi));
+  outputs.Commit();
+  std::printf("written %s: %s, %s squares, %d x %d pixels, %.2f pixels a square = %g mm at %g dpi (print at 100%%)\n",
+              a.output.c_str(), pattern.ToString().c_str(), squares.c_str(), image.cols, image.rows, px, mm, a.dpi);
+}
+
 void Run(const BoardArgs& a) {
   const Pattern pattern = Pattern::Parse(a.pattern);
-  Require(pattern.kind == PatternKind::kCharuco || pattern.kind == PatternKind::kAprilGrid,
-          "flexvi board draws ChArUco boards (charuco:COLSxROWS:SQUARE:MARKER:DICT) and AprilGrids "
-          "(aprilgrid:COLSxROWS:TAG:SPACING)");
+  Require(pattern.kind == PatternKind::kCharuco || pattern.kind == PatternKind::kAprilGrid ||
+              pattern.kind == PatternKind::kChessboard,
+          "flexvi board draws chessboards (chessboard:COLSxROWS:SQUARE, inner corners), ChArUco boards "
+          "(charuco:COLSxROWS:SQUARE:MARKER:DICT) and AprilGrids (aprilgrid:COLSxROWS:TAG:SPACING)");
+  if (pattern.kind == PatternKind::kChessboard) return RunChessboard(a, pattern);
   const bool april = pattern.kind == PatternKind::kAprilGrid;
   const bool svg = EndsWith(a.output, ".svg");
   Require(svg || EndsWith(a.output, ".png"), "the output must be a .png or .svg file: " + Quote(a.output));
@@ -55,7 +84,7 @@ void Run(const BoardArgs& a) {
     const cv::Mat image = DrawAprilGrid(pattern, px_per_unit, margin);
     std::vector<uchar> png;
     EncodeImage(".png", image, &png);
-    outputs.Write(a.output, std::string(png.begin(), png.end()));
+    outputs.Write(a.output, PngWithDpi(std::string(png.begin(), png.end()), a.dpi));
     outputs.Commit();
     std::printf("written %s: %s, %d x %d pixels, %.1f pixels a tag (%g %s at %g dpi; print at 100%%)\n",
                 a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, px_per_unit * pattern.spacing,
@@ -70,7 +99,7 @@ void Run(const BoardArgs& a) {
   const cv::Mat image = DrawCharucoBoard(pattern, px, px);
   std::vector<uchar> png;
   EncodeImage(".png", image, &png);
-  outputs.Write(a.output, std::string(png.begin(), png.end()));
+  outputs.Write(a.output, PngWithDpi(std::string(png.begin(), png.end()), a.dpi));
   outputs.Commit();
   const double printed = px / a.dpi * 0.0254 / MetresPerUnit(pattern.unit);
   std::printf("written %s: %s, %d x %d pixels, %d pixels a square = %.4g %s at %g dpi (%.3f%% from %g)\n",
@@ -82,10 +111,10 @@ void Run(const BoardArgs& a) {
 
 void AddBoard(CLI::App* app) {
   auto args = std::make_shared<BoardArgs>();
-  auto* cmd = app->add_subcommand("board", "draw a printable ChArUco board or AprilGrid (PNG or SVG)");
-  cmd->add_option("pattern", args->pattern, "charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT or aprilgrid:COLSxROWS:TAG[unit]:SPACING")->required();
+  auto* cmd = app->add_subcommand("board", "draw a printable chessboard, ChArUco board or AprilGrid (PNG or SVG)");
+  cmd->add_option("pattern", args->pattern, "chessboard:COLSxROWS:SQUARE[unit], charuco:COLSxROWS:SQUARE[unit]:MARKER[unit]:DICT or aprilgrid:COLSxROWS:TAG[unit]:SPACING")->required();
   cmd->add_option("-o,--output", args->output, "board.png or board.svg")->required();
-  cmd->add_option("--dpi", args->dpi, "PNG: printer resolution")->check(CLI::Range(10.0, 10000.0))->capture_default_str();
+  cmd->add_option("--dpi", args->dpi, "PNG: printer resolution (written into the PNG)")->check(CLI::Range(10.0, 10000.0))->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

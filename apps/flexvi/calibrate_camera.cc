@@ -45,7 +45,6 @@ void Run(const CalibrateCameraArgs& a) {
   const CameraCalibrationRun run = CalibrateCameraFromDetections(pattern, detections, o);
   const MonoCalibrationResult& r = run.result;
   const ImageCoverage& coverage = run.coverage;
-  const MixedCamerasCheck& mixed = run.mixed;
   nlohmann::json j = CameraCalibrationJson(run);
   AddCameraReportData(r, run.views, o, maps, &j);
   // Outputs are written only once everything succeeded, together.
@@ -57,9 +56,7 @@ void Run(const CalibrateCameraArgs& a) {
   outputs.Commit();
   for (const auto& v : r.views)
     if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
-  for (const auto& w : coverage.warnings) Info("warning: " + w);
-  if (mixed.looks_mixed) Info("warning: " + mixed.warning);
-  PrintWarnings(r.warnings);
+  PrintWarnings(CameraRunWarnings(run));
   if (a.json) {
     std::cout << json_text << "\n";
     return;

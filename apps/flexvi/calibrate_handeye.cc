@@ -86,7 +86,7 @@ void Run(const HandEyeArgs& a) {
   const HandEyeResult& r = c.result;
   const HandEyeOutlierSelection& elim = c.elimination;
   for (const auto& n : c.notes) Info(n);
-  for (const auto& w : r.warnings) Info("warning: " + w);
+  PrintWarnings(HandEyeWarnings(c));
   outputs.Write(a.output, HandEyeToYaml(c));
   nlohmann::json j = HandEyeJson(c);
   AddHandEyeReportData(poses.T_base_flange, &j);

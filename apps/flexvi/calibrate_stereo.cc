@@ -131,10 +131,8 @@ void Run(const CalibrateStereoArgs& a) {
   outputs.Commit();
   for (const auto& p : r.pairs)
     if (!p.used) Info("rejected pair " + p.left_file + " / " + p.right_file + ": " + p.reason);
-  for (const auto& w : run.left_coverage.warnings) Info("warning: left camera: " + w);
-  for (const auto& w : run.right_coverage.warnings) Info("warning: right camera: " + w);
   if (!r.metric_note.empty()) Info(r.metric_note);
-  PrintWarnings(r.warnings);
+  PrintWarnings(StereoRunWarnings(run));
   if (a.json) {
     std::cout << json_text << "\n";
     return;

@@ -207,6 +207,23 @@ wait "$pid" 2>/dev/null
   --bootstrap-samples 20 >/dev/null 2>&1 && [ "$(ls -A "$T/intr")" = "cam.yaml" ] && ok \
   || bad "temporaries of a SIGKILLed run are not removed by the next run: $(ls -A "$T/intr" | tr '\n' ' ')"
 
+# --- Issue 23: what a new user typed ----------------------------------------------------
+# An unquoted glob: the shell gives flexvi many files where one argument was expected.
+expect_error "unquoted glob" "$T/g.yaml" "the shell expanded an unquoted glob; quote it" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images $T/set/img_00*.png -o "$T/g.yaml"
+expect_error "extra arguments that are not files" "$T/g.yaml" "not expected" "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/set/*.png" -o "$T/g.yaml" stray words
+# `flexvi report` of a calibration YAML: what it reads instead, no parser text.
+printf '%%YAML:1.0\n---\nimage_width: 10\n' >"$T/cam_for_report.yaml"
+expect_error "report of a YAML file" "$T/r.html" "is a YAML file: flexvi report reads a result JSON" "$FLEXVI" report "$T/cam_for_report.yaml" -o "$T/r.html"
+expect_error "report of a YAML file says how to get a result" "$T/r.html" "summary.json" "$FLEXVI" report "$T/cam_for_report.yaml" -o "$T/r.html"
+printf '[1, 2]\n' >"$T/array.json"
+expect_error "report of a JSON array" "$T/r.html" "is not a JSON object" "$FLEXVI" report "$T/array.json" -o "$T/r.html"
+# triangulate: --pattern only with images; points or images, not both nor neither.
+printf 'xl,yl,xr,yr\n700,500,650,500\n' >"$T/px.csv"
+expect_error "triangulate images without --pattern" "" "requires --pattern" "$FLEXVI" triangulate --stereo "$T/none.yaml" --left "$T/set/img_000.png" --right "$T/set/img_001.png"
+expect_error "triangulate without points or images" "" "give --points FILE" "$FLEXVI" triangulate --stereo "$T/none.yaml"
+expect_error "triangulate with points and images" "" "not both" "$FLEXVI" triangulate --stereo "$T/none.yaml" --points "$T/px.csv" --left "$T/set/img_000.png" --right "$T/set/img_001.png" --pattern chessboard:9x7:20
+expect_error "triangulate --points reads the stereo file, no --pattern" "" "none.yaml" "$FLEXVI" triangulate --stereo "$T/none.yaml" --points "$T/px.csv"
+
 # --- Real data: stereo pairs shifted by one number --------------------------------------
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   D="$SHARED/stereo-chessboard-9x7"

@@ -336,7 +336,25 @@ PY
 "$FLEXVI" experiment true-intrinsics --pattern $G --images "$T/grid_set/*.png" --no-cache --out "$T/grid_ti" --runs 8 --size 8 \
   >/dev/null 2>&1 && python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert abs(s['parameters']['fx']['mean'] - 2600) < 5, s['parameters']['fx']" \
   "$T/grid_ti/summary.json" && ok || bad "experiment true-intrinsics on AprilGrid views"
-expect_error "board of a chessboard" "$T/b.png" "draws ChArUco boards" "$FLEXVI" board chessboard:9x7:20 -o "$T/b.png"
+# A chessboard to print (issue 23): the PNG carries its dpi (pHYs, its CRC checked by zlib),
+# its squares are 20 mm at 300 dpi = 236.22 px (12 x 10 squares with the margin: 2835 x 2362
+# px); the SVG is in millimetres (240 x 200 mm).
+"$FLEXVI" board chessboard:9x7:20 -o "$T/chess.png" --dpi 300 >"$T/chess.out" && "$FLEXVI" board chessboard:9x7:20 -o "$T/chess.svg" >/dev/null \
+  && grep -q "236.22 pixels a square = 20 mm at 300 dpi" "$T/chess.out" \
+  && grep -q 'width="240mm" height="200mm" viewBox="0 0 240 200"' "$T/chess.svg" \
+  && python3 - "$T/chess.png" <<'PY' && ok || bad "board chessboard png (pHYs) and svg (mm)"
+import struct, sys, zlib
+d = open(sys.argv[1], "rb").read()
+assert struct.unpack(">II", d[16:24]) == (2835, 2362), struct.unpack(">II", d[16:24])
+i = d.index(b"pHYs")
+n, = struct.unpack(">I", d[i - 4:i])
+x, y, unit = struct.unpack(">IIB", d[i + 4:i + 13])
+crc, = struct.unpack(">I", d[i + 4 + n:i + 8 + n])
+assert n == 9 and unit == 1 and x == y == round(300 / 0.0254), (n, x, y, unit)
+assert crc == zlib.crc32(d[i:i + 4 + n]), "pHYs CRC"
+assert abs(x * 0.0254 - 300) < 0.01
+PY
+expect_error "board of a circle grid" "$T/b.png" "draws chessboards" "$FLEXVI" board circles:4x11:15 -o "$T/b.png"
 expect_error "aprilgrid spacing out of range" "$T/b2.png" "fraction of the tag" "$FLEXVI" board aprilgrid:6x6:25:1.5 -o "$T/b2.png"
 
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
@@ -466,9 +484,71 @@ assert r["rms"] < 0.5, r["rms"]
 assert abs(r["board_warp"]["value"][0]) < 1.5 and abs(r["board_warp"]["value"][1]) < 1.5
 assert len(r["views_used"]) >= 25
 PY
+  # Issue 23: each rejected pair's RMS is its views' own under the final cameras (it was
+  # 46-54 px, from poses of the starting cameras; a solvePnP with M1/D1 gives 0.1-0.3 px),
+  # and the coverage warnings are among the result's top-level warnings.
+  python3 - "$T/stereo.json" <<'PY' && ok || bad "calibrate stereo: rejected pairs' RMS and top-level warnings"
+import json, sys
+r = json.load(open(sys.argv[1]))
+rejected = [p for p in r["pairs"] if not p["used"]]
+assert len(rejected) >= 10, len(rejected)
+worst = max(max(p["left_rms_px"], p["right_rms_px"]) for p in rejected)
+assert worst < 1.0, worst
+for side in ("left", "right"):
+    for w in r["coverage"][side]["warnings"]:
+        assert side + " camera: " + w in r["warnings"], (w, r["warnings"])
+assert any(w.startswith("left camera: ") for w in r["warnings"]), r["warnings"]
+PY
+  # The triangulated CSV as python's csv and numpy read it (a comment in the header row
+  # made five fields of it).
+  "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" \
+    --cache "$T/cache" >"$T/tri.csv" 2>/dev/null
+  python3 - "$T/tri.csv" <<'PY' && ok || bad "triangulate CSV read by csv and numpy"
+import csv, sys
+import numpy
+rows = list(csv.reader(open(sys.argv[1])))
+assert rows[0] == ["x_mm", "y_mm", "z_mm", "epipolar_px"], rows[0]
+assert len(rows) == 64 and all(len(r) == 4 for r in rows)
+a = numpy.genfromtxt(sys.argv[1], delimiter=",", names=True)
+assert a.dtype.names == ("x_mm", "y_mm", "z_mm", "epipolar_px") and len(a) == 63
+# Neighbouring corners of the 20 mm board triangulate 20 mm apart.
+d = numpy.hypot(numpy.hypot(a["x_mm"][1:9] - a["x_mm"][:8], a["y_mm"][1:9] - a["y_mm"][:8]), a["z_mm"][1:9] - a["z_mm"][:8])
+assert abs(d.mean() - 20) < 0.1 and (a["z_mm"] > 0).all(), d
+try:
+    import pandas
+    f = pandas.read_csv(sys.argv[1])
+    assert list(f.columns) == ["x_mm", "y_mm", "z_mm", "epipolar_px"] and len(f) == 63
+except ImportError:
+    pass
+PY
+  python3 - "$T/both.json" "$T/both.err" <<'PY' && ok || bad "camera: coverage and mixed-set warnings at the top level and on stderr"
+import json, sys
+r = json.load(open(sys.argv[1]))
+err = open(sys.argv[2]).read()
+expected = r["coverage"]["warnings"] + [r["mixed_cameras"]["warning"]]
+assert expected and all(w in r["warnings"] for w in expected), (expected, r["warnings"])
+assert all("flexvi: warning: " + w in err for w in r["warnings"]), err
+PY
 else
   echo "SKIP: ../shared/data not found; real-image CLI checks skipped"
 fi
+
+# Hand-eye outlier experiment (issue 23): a pose left without a kept movement is a warning
+# in summary.json, on stdout and stderr, and in the report's Summary.
+"$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/heo_w" --report "$T/heo_w.html" >"$T/heo_w.out" 2>"$T/heo_w.err"
+python3 - "$T/heo_w/summary.json" "$T/heo_w.out" "$T/heo_w.err" "$T/heo_w.html" <<'PY' && ok || bad "handeye-outliers: poses without a kept movement warned"
+import html, json, sys
+s = json.load(open(sys.argv[1]))
+out, err, page = (open(f).read() for f in sys.argv[2:5])
+poses = s["poses_without_kept_movements"]
+assert poses, "the planted outliers leave poses without a kept movement"
+assert len(s["warnings"]) == 1 and "left without any kept movement" in s["warnings"][0], s["warnings"]
+assert all(str(p) in s["warnings"][0] for p in poses), (poses, s["warnings"])
+w = s["warnings"][0]
+assert "warning: " + w in out and "flexvi: warning: " + w in err
+summary = page.split('<section id="summary">', 1)[1].split("</section>", 1)[0]
+assert '<p class="warning">' in summary and "left without any kept movement" in html.unescape(summary), summary[:2000]
+PY
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -52,12 +52,19 @@ DetectorOptions DetectionArgs::Options() const {
   return o;
 }
 
-void StereoImageArgs::Add(CLI::App* cmd) {
-  cmd->add_option("--left", left, "left camera's images: quoted glob, folder or list file");
-  cmd->add_option("--right", right, "right camera's images");
-  cmd->add_option("--pairs", pairs_file, "pairs list instead: one 'left,right' line per pair");
-  cmd->add_option("--pattern", detection.pattern, "required: kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20")
-      ->required();
+void StereoImageArgs::Add(CLI::App* cmd, bool images_required) {
+  auto* left_opt = cmd->add_option("--left", left, "left camera's images: quoted glob, folder or list file");
+  auto* right_opt = cmd->add_option("--right", right, "right camera's images");
+  auto* pairs_opt = cmd->add_option("--pairs", pairs_file, "pairs list instead: one 'left,right' line per pair");
+  auto* pattern_opt = cmd->add_option(
+      "--pattern", detection.pattern,
+      std::string(images_required ? "required" : "with images") + ": kind:COLSxROWS:SPACING[unit], e.g. chessboard:9x7:20");
+  // The pattern is needed exactly where images are detected.
+  if (images_required) {
+    pattern_opt->required();
+  } else {
+    for (auto* opt : {left_opt, right_opt, pairs_opt}) opt->needs(pattern_opt);
+  }
   cmd->add_option("--detector", detection.detector, "classic | sector")
       ->check(CLI::IsMember({"classic", "sector"}))->capture_default_str();
   cmd->add_option("--cache", detection.cache_dir, "detection cache folder (default ~/.cache/flexvi)");

@@ -41,7 +41,9 @@ struct StereoImageArgs {
   std::string right;
   std::string pairs_file;
   DetectionArgs detection;  // pattern, detector, cache (its --images is unused)
-  void Add(CLI::App* cmd);
+  // Without `images_required` the images are optional, and --pattern is needed with them.
+  void Add(CLI::App* cmd, bool images_required = true);
+  bool HasImages() const { return !left.empty() || !right.empty() || !pairs_file.empty(); }
 };
 
 // The image pairs of `a` (pipeline/image_sets.h StereoImagePairs): its pairs list (every

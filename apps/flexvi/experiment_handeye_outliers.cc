@@ -99,6 +99,9 @@ void Run(const HandEyeOutliersArgs& a) {
   std::printf("Var_sum over all %zu poses %.4f -> %.4f %s^2 at threshold %.4g %s (%zu of %zu movements kept)\n",
               poses.T_base_flange.size(), r.var_sum_before, r.var_sum_after, poses.unit.c_str(), r.optimal_threshold,
               poses.unit.c_str(), r.kept_movements.size(), r.movement_pairs.size());
+  // On stdout beside the figure it qualifies, and on stderr with every warning.
+  const std::vector<std::string> warnings = HandEyeOutliersWarnings(r);
+  for (const auto& w : warnings) std::printf("warning: %s\n", w.c_str());
   if (r.pose_rejection.computed)
     std::printf("pose rejection (a separate method): %zu poses dropped, Var_sum %.4f over the %zu kept, %.4f over all\n",
                 r.pose_rejection.rejected_poses.size(), r.pose_rejection.var_sum_kept,
@@ -107,6 +110,7 @@ void Run(const HandEyeOutliersArgs& a) {
     std::printf("held out (%d-fold): %s: mean %.4f, median %.4f %s^2\n", cv.folds, cv.held_out_msd[k].first.c_str(),
                 cv.held_out_msd[k].second, cv.held_out_median[k].second, poses.unit.c_str());
   std::printf("%s", table.c_str());
+  PrintWarnings(warnings);
 }
 
 }  // namespace

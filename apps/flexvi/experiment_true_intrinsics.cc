@@ -113,6 +113,7 @@ void Run(const TrueIntrinsicsArgs& a) {
                 e.default_all->board_warp.y(), pattern.unit.c_str());
   std::printf("%d runs kept, %d dropped, %zu failed; written %s (runs.csv, summary.json, camera.yaml, figures)\n",
               r.runs_kept, r.runs_dropped, r.failures.size(), a.out_dir.c_str());
+  PrintWarnings(TrueIntrinsicsWarnings(e));
 }
 
 }  // namespace

@@ -36,6 +36,23 @@ void RequireFiniteNumbers(CLI::App* app) {
   for (CLI::App* sub : app->get_subcommands([](CLI::App*) { return true; })) RequireFiniteNumbers(sub);
 }
 
+// The arguments no option took, when they are existing files: what an unquoted glob
+// becomes (the shell expands it into many arguments, the option takes the first).
+// Empty when some extra argument is not a file.
+std::string ExtraFiles(const CLI::App& app) {
+  const std::vector<std::string> extras = app.remaining(true);
+  if (extras.empty()) return "";
+  for (const auto& f : extras) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(f, ec)) return "";
+  }
+  std::string out = std::to_string(extras.size()) + (extras.size() > 1 ? " files were" : " file was") +
+                    " given where one argument was expected (" + flexvi::Quote(extras[0]);
+  if (extras.size() > 1) out += ", " + flexvi::Quote(extras[1]);
+  out += extras.size() > 2 ? ", ...)" : ")";
+  return out + ": the shell expanded an unquoted glob";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,6 +110,15 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::ExtrasError& e) {
+    const std::string files = ExtraFiles(app);
+    if (!files.empty()) {
+      std::fprintf(stderr, "flexvi: error: %s; quote it (--images 'shots/*.jpg', --left 'cam1_*.jpg') so "
+                           "that flexvi expands it, not the shell\n", files.c_str());
+    } else {
+      std::fprintf(stderr, "flexvi: error: %s (see --help)\n", flexvi::ShortReason(e.what(), 200).c_str());
+    }
+    return 2;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "flexvi: error: %s (see --help)\n", flexvi::ShortReason(e.what(), 200).c_str());
     return 2;

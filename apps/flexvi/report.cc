@@ -19,12 +19,15 @@ struct ReportArgs {
 void Run(const ReportArgs& a) {
   OutputSet outputs;
   outputs.AddFile(a.output);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(a.input));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(Quote(a.input) + " is not JSON: " + ShortReason(e.what()));
-  }
+  const std::string text = ReadFile(a.input);
+  // Parsed without exceptions: nlohmann's parse text ("last read: ...") says nothing to a user.
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  const bool yaml = first != std::string::npos && (text.compare(first, 5, "%YAML") == 0 || text.compare(first, 3, "---") == 0);
+  Require(!j.is_discarded() && j.is_object(),
+          Quote(a.input) + (yaml ? " is a YAML file" : " is not a JSON object") +
+              ": flexvi report reads a result JSON, the --json output of a calibrate command (flexvi calibrate "
+              "camera ... --json > result.json) or an experiment's summary.json");
   outputs.Write(a.output, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   std::printf("written %s\n", a.output.c_str());

@@ -1,5 +1,7 @@
 // flexvi triangulate: 3D points (left camera frame) from pixel pairs in a CSV file
-// (xl,yl,xr,yr per line), or of the target's points in one image pair.
+// (xl,yl,xr,yr per line), or of the target's points in image pairs; a CSV on stdout
+// (x_UNIT,y_UNIT,z_UNIT,epipolar_px).
+#include <cctype>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -20,7 +22,20 @@ struct TriangulateArgs {
   StereoImageArgs images;
 };
 
+// The CSV's names carry the units: a plain header row that csv, numpy's genfromtxt
+// (names=True) and pandas read as is (a comment line before it would be read as the names).
+std::string CsvHeader(const std::string& unit) {
+  std::string u = unit;
+  for (char& c : u)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return "x_" + u + ",y_" + u + ",z_" + u + ",epipolar_px";
+}
+
 void Run(const TriangulateArgs& a) {
+  Require(a.points.empty() == a.images.HasImages(),
+          a.points.empty() ? "give --points FILE (a CSV of xl,yl,xr,yr pixels) or image pairs (--left and --right, or "
+                             "--pairs) with --pattern"
+                           : "give either --points or image pairs (--left/--right/--pairs), not both");
   std::string unit;
   const StereoRig rig = ReadStereoRig(a.stereo, &unit);
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
@@ -34,7 +49,9 @@ void Run(const TriangulateArgs& a) {
       for (size_t i = 0; i < p.left_points.size(); ++i) pairs.emplace_back(p.left_points[i], p.right_points[i]);
   }
   Require(!pairs.empty(), "no point pairs to triangulate");
-  std::printf("x,y,z,epipolar_px  # left camera frame, %s\n", unit.c_str());
+  Info("points in the left camera's frame (" + unit + "); epipolar_px: the right pixel's distance from its "
+       "epipolar line");
+  std::printf("%s\n", CsvHeader(unit).c_str());
   for (const auto& [l, r] : pairs) {
     double epi = 0;
     const Eigen::Vector3d p = Triangulate(rig, l, r, &epi);
@@ -48,8 +65,8 @@ void AddTriangulate(CLI::App* app) {
   auto args = std::make_shared<TriangulateArgs>();
   auto* cmd = app->add_subcommand("triangulate", "3D points from pixel pairs, with their epipolar error");
   cmd->add_option("--stereo", args->stereo, "stereo YAML")->required();
-  cmd->add_option("--points", args->points, "CSV of xl,yl,xr,yr (pixels)");
-  args->images.Add(cmd);
+  cmd->add_option("--points", args->points, "CSV of xl,yl,xr,yr (pixels); or image pairs of the target");
+  args->images.Add(cmd, false);
   cmd->callback([args]() { Run(*args); });
 }
 

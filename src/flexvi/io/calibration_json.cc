@@ -132,8 +132,23 @@ nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r) {
 }
 
 
+std::vector<std::string> CameraRunWarnings(const CameraCalibrationRun& run) {
+  std::vector<std::string> w = run.result.warnings;
+  w.insert(w.end(), run.coverage.warnings.begin(), run.coverage.warnings.end());
+  if (run.mixed.looks_mixed && !run.mixed.warning.empty()) w.push_back(run.mixed.warning);
+  return w;
+}
+
+std::vector<std::string> StereoRunWarnings(const StereoCalibrationRun& run) {
+  std::vector<std::string> w = run.result.warnings;
+  for (const auto& x : run.left_coverage.warnings) w.push_back("left camera: " + x);
+  for (const auto& x : run.right_coverage.warnings) w.push_back("right camera: " + x);
+  return w;
+}
+
 nlohmann::json CameraCalibrationJson(const CameraCalibrationRun& run) {
   nlohmann::json j = MonoCalibrationJson(run.result, run.pattern, run.skipped);
+  j["warnings"] = CameraRunWarnings(run);
   j["coverage"] = CoverageJson(run.coverage);
   const MixedCamerasCheck& mixed = run.mixed;
   j["mixed_cameras"] = {{"checked", mixed.checked}, {"groups", mixed.groups}, {"looks_mixed", mixed.looks_mixed},
@@ -183,6 +198,7 @@ nlohmann::json StereoCalibrationJson(const StereoCalibrationRun& run) {
                       {"unmatched_images", d.unmatched},
                       {"target_not_found", not_found}};
   j.update(StereoStdDevJson(r));
+  j["warnings"] = StereoRunWarnings(run);
   return j;
 }
 

@@ -23,6 +23,13 @@ nlohmann::json MetricCrossValidationJson(const MetricCrossValidation& cv);
 // of a stereo result.
 nlohmann::json StereoStdDevJson(const StereoCalibrationResult& r);
 
+// Every warning of a result in one list: the JSON's top-level `warnings`, what the CLI
+// prints on stderr and the report's Summary lists. A camera's: the solver's (std devs,
+// convergence), the corners' coverage of the image and the mixed-cameras check's.
+std::vector<std::string> CameraRunWarnings(const CameraCalibrationRun& run);
+// A stereo rig's: the solver's, then each camera's coverage ("left camera: ...").
+std::vector<std::string> StereoRunWarnings(const StereoCalibrationRun& run);
+
 // A camera calibration: intrinsics, std devs, views used and rejected, rejected corners,
 // board warp, coverage and the mixed-cameras check.
 nlohmann::json CameraCalibrationJson(const CameraCalibrationRun& run);

@@ -1,6 +1,7 @@
 #include "flexvi/io/experiment_json.h"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <vector>
 
@@ -10,6 +11,37 @@
 namespace flexvi {
 
 using nlohmann::json;
+
+std::vector<std::string> TrueIntrinsicsWarnings(const TrueIntrinsicsExperiment& e) {
+  std::vector<std::string> w;
+  for (const auto& x : e.all_images.warnings) w.push_back("all images: " + x);
+  const TrueIntrinsicsResult& r = e.result;
+  if (!r.failures.empty())
+    w.push_back(std::to_string(r.failures.size()) + " of " + std::to_string(r.runs.size()) +
+                " subset calibrations failed and are left out (summary.json's failures say why)");
+  return w;
+}
+
+std::string PosesWithoutMovementsText(const std::vector<int>& poses) {
+  if (poses.empty()) return "";
+  std::string list;
+  for (size_t k = 0; k < poses.size(); ++k)
+    list += (k == 0 ? "" : k + 1 == poses.size() ? " and " : ", ") + std::to_string(poses[k]);
+  return (poses.size() == 1 ? "pose " + list + " is" : "poses " + list + " are") +
+         " left without any kept movement";
+}
+
+std::vector<std::string> HandEyeOutliersWarnings(const HandEyeOutlierResult& r) {
+  std::vector<std::string> w;
+  if (!r.poses_without_movements.empty()) {
+    char buf[120];
+    std::snprintf(buf, sizeof(buf), " at the threshold %.4g", r.optimal_threshold);
+    w.push_back(PosesWithoutMovementsText(r.poses_without_movements) + buf +
+                ": X does not rest on them, yet they count in Var_sum over all poses" +
+                (r.pose_rejection.computed ? " (pose rejection drops them)" : " (--reject-poses drops them)"));
+  }
+  return w;
+}
 
 json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e) {
   const TrueIntrinsicsResult& r = e.result;
@@ -39,7 +71,8 @@ json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e) {
                   {"parameters", params},
                   {"all_images", all_json},
                   {"all_images_std_dev_method", e.all_images.std_dev_method},
-                  {"unit", e.pattern.unit}};
+                  {"unit", e.pattern.unit},
+                  {"warnings", TrueIntrinsicsWarnings(e)}};
   if (e.default_all) {
     json d = json::object();
     for (int c = 1; c < kTrueIntrinsicsColumns; ++c)
@@ -130,7 +163,8 @@ json StereoRepeatabilitySummaryJson(const StereoRepeatabilityResult& r, int runs
       {"R_variance", {{"repeatable", Array(r.R_variance_repeatable)}, {"plain", Array(r.R_variance_plain)}}},
       {"T_variance", {{"repeatable", Array(r.T_variance_repeatable)}, {"plain", Array(r.T_variance_plain)}}},
       {"F_normalisation", "F33 = 1; elements row-major"},
-      {"unit", unit}};
+      {"unit", unit},
+      {"warnings", json::array()}};  // none of its own (failed runs fail the experiment)
   summary["report_kind"] = "experiment-stereo-repeatability";
   for (const auto* set : {&r.repeatable, &r.plain}) {
     std::vector<double> mean(9, 0.0);
@@ -187,7 +221,8 @@ json HandEyeOutliersSummaryJson(const HandEyeOutlierResult& r, const std::string
                   {"solver", solver},
                   {"comparison", comparison},
                   {"movement_misfit", movements},
-                  {"notes", r.notes}};
+                  {"notes", r.notes},
+                  {"warnings", HandEyeOutliersWarnings(r)}};
   if (r.pose_rejection.computed)
     summary["pose_rejection"] = {{"method", "poses without kept movements dropped and left out of Var_sum"},
                                  {"threshold", r.pose_rejection.threshold},

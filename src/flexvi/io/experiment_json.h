@@ -13,6 +13,16 @@
 
 namespace flexvi {
 
+// Each experiment's warnings: its summary's top-level `warnings`, printed on stderr by the
+// CLI and listed in the report's Summary. True intrinsics: the calibration on all images'
+// own ("all images: ...") and the failed subset calibrations.
+std::vector<std::string> TrueIntrinsicsWarnings(const TrueIntrinsicsExperiment& e);
+// Hand-eye outliers: the poses left without any kept movement at the optimum (and, with
+// pose rejection, dropped).
+std::vector<std::string> HandEyeOutliersWarnings(const HandEyeOutlierResult& r);
+// "pose 3 is" / "poses 3, 7 and 12 are" left without any kept movement, or "" for none.
+std::string PosesWithoutMovementsText(const std::vector<int>& poses);
+
 // The summary: the fits, the calibration on all images, the spread against the subset
 // size, and the kept runs' values (for the report, report_kind "experiment-true-intrinsics").
 nlohmann::json TrueIntrinsicsSummaryJson(const TrueIntrinsicsExperiment& e);

@@ -9,6 +9,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/text.h"
+#include "flexvi/io/experiment_json.h"
 #include "flexvi/io/json_values.h"
 #include "flexvi/io/opencv_storage.h"
 
@@ -75,9 +76,18 @@ std::string HandEyeToYaml(const HandEyeCalibration& c) {
     fs << "outlier_elimination_var_sum_before" << e.var_sum_before;
   }
   fs << "warnings" << "[";
-  for (const auto& w : r.warnings) fs << w;
+  for (const auto& w : HandEyeWarnings(c)) fs << w;
   fs << "]";
   return fs.releaseAndGetString();
+}
+
+std::vector<std::string> HandEyeWarnings(const HandEyeCalibration& c) {
+  std::vector<std::string> w = c.result.warnings;
+  const HandEyeOutlierSelection& e = c.elimination;
+  if (e.done && !e.poses_without_movements.empty())
+    w.push_back(PosesWithoutMovementsText(e.poses_without_movements) +
+                " by the outlier elimination: X does not rest on them, yet they count in Var_sum");
+  return w;
 }
 
 nlohmann::json HandEyeJson(const HandEyeCalibration& c) {
@@ -118,7 +128,7 @@ nlohmann::json HandEyeJson(const HandEyeCalibration& c) {
             {"near_half_turn_movements", r.near_half_turn_movements},
             {"movements", movements},
             {"per_pose_" + r.fixed_name, per_pose},
-            {"warnings", r.warnings},
+            {"warnings", HandEyeWarnings(c)},
             {"notes", r.notes}};
   if (!r.std_dev.available) j["std_dev_reason"] = r.std_dev.reason;
   if (!r.std_dev_covariance.available) j["std_dev_covariance_reason"] = r.std_dev_covariance.reason;

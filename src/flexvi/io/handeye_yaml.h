@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -14,6 +15,9 @@
 namespace flexvi {
 
 std::string HandEyeToYaml(const HandEyeCalibration& calibration);
+// Every warning of the calibration: the result's, and with outlier elimination the poses it
+// left without any kept movement. The YAML's and JSON's `warnings`, printed by the CLI.
+std::vector<std::string> HandEyeWarnings(const HandEyeCalibration& calibration);
 // One JSON object (indented by one space), as `calibrate handeye --json` prints it; throws
 // flexvi::Error for a NaN or infinite number in it (FiniteJsonText).
 std::string HandEyeToJson(const HandEyeCalibration& calibration);

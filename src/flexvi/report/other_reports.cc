@@ -286,6 +286,7 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
 
 void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   doc->Section("summary", "Summary");
+  for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
   doc->Paragraph(NumberCell(j, "runs_kept", "%.0f") + " of " + NumberCell(j, "runs", "%.0f") +
                  " subset calibrations of " + NumberCell(j, "subset_size", "%.0f") + " images (of " +
                  NumberCell(j, "views", "%.0f") + ") kept; model " + j.value("model", std::string()) + ".");
@@ -361,6 +362,7 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
 void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   const std::string unit = j.value("unit", std::string());
   doc->Section("summary", "Summary");
+  for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
   doc->Paragraph("Var_sum over all poses " + NumberCell(j, "var_sum_before", "%.5g") + " -> " +
                  NumberCell(j, "var_sum_after", "%.5g") + " " + unit + "^2 at the threshold " +
                  NumberCell(j, "optimal_threshold", "%.5g") + " " + unit + " (" +
@@ -419,6 +421,7 @@ void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions
 void StereoRepeatabilityReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   const std::string unit = j.value("unit", std::string());
   doc->Section("summary", "Summary");
+  for (const auto& w : j.value("warnings", json::array())) doc->Warning(w.get<std::string>());
   doc->Paragraph(NumberCell(j, "runs", "%.0f") + " runs of each kind; repeatable: the best of " +
                  NumberCell(j, "subsets", "%.0f") + " subsets of " + NumberCell(j, "subset_size", "%.0f") +
                  " pairs (of " + NumberCell(j, "pairs_available", "%.0f") + ").");
