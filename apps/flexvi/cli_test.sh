@@ -66,7 +66,7 @@ expect_error "report into a missing folder" "$T/cam_rep.yaml" "does not exist (c
   --pattern chessboard:9x7:20 -o "$T/cam_rep.yaml" --no-cache --report "$T/no_such_folder/r.html"
 echo '{"rms": 1}' >"$T/not_a_result.json"
 expect_error "report of a JSON that is no result" "$T/not_a_result.html" "has no report_kind" "$FLEXVI" report "$T/not_a_result.json" -o "$T/not_a_result.html"
-expect_error "report of a file that is not JSON" "$T/garbage.html" "is not JSON" "$FLEXVI" report "$T/cam.yaml" -o "$T/garbage.html"
+expect_error "report of a file that is not JSON" "$T/garbage.html" "is a YAML file: flexvi report reads a result JSON" "$FLEXVI" report "$T/cam.yaml" -o "$T/garbage.html"
 expect_error "compare with a missing camera" "$T/cmp_missing.html" "does not exist" "$FLEXVI" compare camera "$T/cam.yaml" \
   "$T/no_such.yaml" --report "$T/cmp_missing.html"
 "$FLEXVI" compare camera "$T/cam.yaml" "$T/cam.yaml" --json >"$T/cmp_same.json" || bad "compare camera"
@@ -503,7 +503,10 @@ PY
   # made five fields of it).
   "$FLEXVI" triangulate --pattern chessboard:9x7:20 --stereo "$T/stereo.yaml" --left "$D/cam1_014.jpg" --right "$D/cam2_014.jpg" \
     --cache "$T/cache" >"$T/tri.csv" 2>/dev/null
-  python3 - "$T/tri.csv" <<'PY' && ok || bad "triangulate CSV read by csv and numpy"
+  # Debian's python3 (numpy is python3-numpy), as readme_cli_test.py.
+  PY3=/usr/bin/python3
+  [ -x "$PY3" ] || PY3=python3
+  "$PY3" - "$T/tri.csv" <<'PY' && ok || bad "triangulate CSV read by csv and numpy"
 import csv, sys
 import numpy
 rows = list(csv.reader(open(sys.argv[1])))
@@ -535,7 +538,9 @@ fi
 
 # Hand-eye outlier experiment (issue 23): a pose left without a kept movement is a warning
 # in summary.json, on stdout and stderr, and in the report's Summary.
-"$FLEXVI" experiment handeye-outliers --poses "$T/heo.json" --out "$T/heo_w" --report "$T/heo_w.html" >"$T/heo_w.out" 2>"$T/heo_w.err"
+# (Seed 3's planted outliers leave poses 1 and 6 without one.)
+"$FLEXVI" synth handeye -o "$T/heo3.json" --outliers 3 --seed 3 >/dev/null
+"$FLEXVI" experiment handeye-outliers --poses "$T/heo3.json" --out "$T/heo_w" --report "$T/heo_w.html" >"$T/heo_w.out" 2>"$T/heo_w.err"
 python3 - "$T/heo_w/summary.json" "$T/heo_w.out" "$T/heo_w.err" "$T/heo_w.html" <<'PY' && ok || bad "handeye-outliers: poses without a kept movement warned"
 import html, json, sys
 s = json.load(open(sys.argv[1]))
