@@ -532,6 +532,13 @@ expected = r["coverage"]["warnings"] + [r["mixed_cameras"]["warning"]]
 assert expected and all(w in r["warnings"] for w in expected), (expected, r["warnings"])
 assert all("flexvi: warning: " + w in err for w in r["warnings"]), err
 PY
+  "$FLEXVI" report "$T/both.json" -o "$T/both.html" >/dev/null 2>&1
+  python3 - "$T/both.json" "$T/both.html" <<'PY' && ok || bad "camera report: every warning once in its Summary"
+import html, json, sys
+r = json.load(open(sys.argv[1]))
+summary = html.unescape(open(sys.argv[2]).read().split('<section id="summary">', 1)[1].split("</section>", 1)[0])
+assert all(summary.count(w) == 1 for w in r["warnings"]), [(w[:40], summary.count(w)) for w in r["warnings"]]
+PY
 else
   echo "SKIP: ../shared/data not found; real-image CLI checks skipped"
 fi

@@ -500,12 +500,14 @@ void SummarySection(HtmlDocument* doc, const json& j) {
                    Fmt("%.4f", j["board_warp"]["value"][1].get<double>()) + " " + j.value("unit", std::string()) +
                    ".");
   if (!j.value("converged", true)) doc->Warning("The solver did not converge: " + j.value("solver_message", std::string()));
-  const json warnings = j.value("warnings", json::array());
-  for (const auto& w : warnings) doc->Warning(w.get<std::string>());
+  bool mixed_listed = false;
+  const std::string mixed = j.contains("mixed_cameras") ? j["mixed_cameras"].value("warning", std::string()) : "";
+  for (const auto& w : j.value("warnings", json::array())) {
+    doc->Warning(w.get<std::string>());
+    mixed_listed = mixed_listed || w.get<std::string>() == mixed;
+  }
   // Results before the top-level list held every warning (issue 23) had this one apart.
-  if (j.contains("mixed_cameras") && j["mixed_cameras"].value("looks_mixed", false) &&
-      std::find(warnings.begin(), warnings.end(), j["mixed_cameras"].value("warning", std::string())) == warnings.end())
-    doc->Warning(j["mixed_cameras"].value("warning", std::string()));
+  if (!mixed_listed && j.contains("mixed_cameras") && j["mixed_cameras"].value("looks_mixed", false)) doc->Warning(mixed);
 }
 
 }  // namespace
