@@ -422,28 +422,10 @@ py::dict CoverageDict(const ImageCoverage& c) {
                   "corners_y"_a = py::make_tuple(c.min_y, c.max_y), "warnings"_a = c.warnings);
 }
 
-// Every warning of a result, as the command line prints them (apps/flexvi/calibrate_*.cc):
-// the corners' coverage, two cameras' images in one set, then the calibration's own; each
-// once. flexvi/_arguments.py issues each through warnings.warn (flexvi.Warning).
-void AddWarning(std::vector<std::string>* out, const std::string& w) {
-  if (std::find(out->begin(), out->end(), w) == out->end()) out->push_back(w);
-}
-
-std::vector<std::string> AllWarnings(const CameraCalibration& c) {
-  std::vector<std::string> out;
-  for (const auto& w : c.coverage.warnings) AddWarning(&out, w);
-  if (c.mixed.looks_mixed) AddWarning(&out, c.mixed.warning);
-  for (const auto& w : c.result.warnings) AddWarning(&out, w);
-  return out;
-}
-
-std::vector<std::string> AllWarnings(const StereoCalibration& s) {
-  std::vector<std::string> out;
-  for (const auto& w : s.left_coverage.warnings) AddWarning(&out, "left camera: " + w);
-  for (const auto& w : s.right_coverage.warnings) AddWarning(&out, "right camera: " + w);
-  for (const auto& w : s.result.warnings) AddWarning(&out, w);
-  return out;
-}
+// Every warning of a result is the command line's list (io/calibration_json.h: its JSON's
+// `warnings`); flexvi/_arguments.py issues each through warnings.warn (flexvi.Warning).
+std::vector<std::string> AllWarnings(const CameraCalibration& c) { return CameraRunWarnings(c); }
+std::vector<std::string> AllWarnings(const StereoCalibration& s) { return StereoRunWarnings(s); }
 
 CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int width, int height,
                                  const MonoCalibrationOptions& o, const Pattern& pattern, LongCall* call) {
@@ -1056,7 +1038,7 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
                         "poses_without_kept_movements"_a = e.poses_without_movements,
                         "var_sum_before"_a = e.var_sum_before, "var_sum_after"_a = c.result.translation_variance_sum);
       })
-      .def_property_readonly("warnings", [](const HandEyeCalibration& c) { return c.result.warnings; })
+      .def_property_readonly("warnings", [](const HandEyeCalibration& c) { return HandEyeWarnings(c); })
       .def_property_readonly("notes", [](const HandEyeCalibration& c) {
         std::vector<std::string> n = c.result.notes;
         n.insert(n.end(), c.notes.begin(), c.notes.end());
