@@ -50,19 +50,21 @@ json ParseStored(const std::string& text) {
 // A version whole (current, version, job, export json). Its number is `calibration`, the
 // name requests use for it; `version` repeats it for the clients written before (the word
 // also names the protocol's version in every request: docs/service.md, Messages).
+// What a version is, when and from what tool: the fields a whole version and its summary share.
+json VersionHeaderJson(const CalibrationRecord& c, bool is_current) {
+  return {{"calibration", c.id},   {"version", c.id},
+          {"device", c.device},    {"kind", c.kind},
+          {"job", c.job_id},       {"created_utc", c.created_utc},
+          {"tool_version", c.tool_version}, {"current", is_current},
+          {"options", ParseStored(c.options_json)}};
+}
+
 json VersionJson(const CalibrationRecord& c, bool is_current) {
-  return {{"calibration", c.id},
-          {"version", c.id},
-          {"device", c.device},
-          {"kind", c.kind},
-          {"job", c.job_id},
-          {"created_utc", c.created_utc},
-          {"tool_version", c.tool_version},
-          {"current", is_current},
-          {"inputs", ParseStored(c.inputs_json)},
-          {"options", ParseStored(c.options_json)},
-          {"uncertainty", ParseStored(c.uncertainty_json)},
-          {"result", ParseStored(c.result_json)}};
+  json out = VersionHeaderJson(c, is_current);
+  out["inputs"] = ParseStored(c.inputs_json);
+  out["uncertainty"] = ParseStored(c.uncertainty_json);
+  out["result"] = ParseStored(c.result_json);
+  return out;
 }
 
 // The result's fields a history entry keeps: the figures one reads to tell versions apart.
@@ -90,17 +92,10 @@ json VersionSummaryJson(const CalibrationRecord& c, bool is_current) {
   if (inputs.is_array())
     for (const json& i : inputs)
       if (i.is_object() && i.contains("bytes") && i["bytes"].is_number_integer()) input_bytes += i["bytes"].get<int64_t>();
-  return {{"calibration", c.id},
-          {"version", c.id},
-          {"device", c.device},
-          {"kind", c.kind},
-          {"job", c.job_id},
-          {"created_utc", c.created_utc},
-          {"tool_version", c.tool_version},
-          {"current", is_current},
-          {"inputs", {{"count", inputs.is_array() ? inputs.size() : 0}, {"bytes", input_bytes}}},
-          {"options", ParseStored(c.options_json)},
-          {"result", ResultSummary(ParseStored(c.result_json))}};
+  json out = VersionHeaderJson(c, is_current);
+  out["inputs"] = {{"count", inputs.is_array() ? inputs.size() : 0}, {"bytes", input_bytes}};
+  out["result"] = ResultSummary(ParseStored(c.result_json));
+  return out;
 }
 
 // How a calibrate or capture request's options were read (calibration_job.h).
