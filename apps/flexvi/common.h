@@ -101,5 +101,6 @@ void AddBoard(CLI::App* app);
 void AddReport(CLI::App* app);
 void AddCompare(CLI::App* compare);
 void AddCapture(CLI::App* app);
+void AddValidate(CLI::App* app);
 
 }  // namespace flexvi::app

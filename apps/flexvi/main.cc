@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   flexvi::app::AddCapture(&app);
   auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);
   flexvi::app::AddCompare(compare);
+  flexvi::app::AddValidate(&app);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);

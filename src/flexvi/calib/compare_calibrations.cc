@@ -52,26 +52,41 @@ ProjectionDifference CompareCameras(const Camera& a, const Camera& b, const Came
           "the cameras have different image sizes (" + std::to_string(a.width()) + "x" + std::to_string(a.height()) +
               " and " + std::to_string(b.width()) + "x" + std::to_string(b.height()) +
               "): compare calibrations of one camera");
+  const int cols = o.grid_columns;
+  const int rows = std::max(2, static_cast<int>(std::lround(o.grid_columns * double(a.height()) / a.width())));
+  std::vector<Eigen::Vector2d> pixels;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      pixels.emplace_back((c + 0.5) * a.width() / cols, (r + 0.5) * a.height() / rows);
+  ProjectionDifference out = CompareCamerasAt(a, b, pixels, o, R_b_a_given);
+  out.cols = cols;
+  out.rows = rows;
+  return out;
+}
+
+ProjectionDifference CompareCamerasAt(const Camera& a, const Camera& b, const std::vector<Eigen::Vector2d>& pixels,
+                                      const CameraCompareOptions& o, const Eigen::Matrix3d& R_b_a_given) {
+  o.Check();
+  Require(a.width() == b.width() && a.height() == b.height(),
+          "the cameras have different image sizes (" + std::to_string(a.width()) + "x" + std::to_string(a.height()) +
+              " and " + std::to_string(b.width()) + "x" + std::to_string(b.height()) +
+              "): compare calibrations of one camera");
   ProjectionDifference out;
-  out.cols = o.grid_columns;
-  out.rows = std::max(2, static_cast<int>(std::lround(o.grid_columns * double(a.height()) / a.width())));
-  const int n = out.cols * out.rows;
+  out.pixels = pixels;
+  const int n = static_cast<int>(pixels.size());
   std::vector<Eigen::Vector3d> ra(n), rb(n);
   std::vector<char> ok(n, 0);
   std::vector<Eigen::Vector3d> fit_a, fit_b;
   const Eigen::Vector2d centre(a.width() / 2.0, a.height() / 2.0);
-  for (int r = 0; r < out.rows; ++r)
-    for (int c = 0; c < out.cols; ++c) {
-      const Eigen::Vector2d q((c + 0.5) * a.width() / out.cols, (r + 0.5) * a.height() / out.rows);
-      out.pixels.push_back(q);
-      const int i = r * out.cols + c;
-      ok[i] = UnitRay(a, q, &ra[i]) && UnitRay(b, q, &rb[i]);
-      if (ok[i] && (o.fit_radius_px == 0 || (q - centre).norm() <= o.fit_radius_px)) {
-        fit_a.push_back(R_b_a_given * ra[i]);
-        fit_b.push_back(rb[i]);
-      }
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d& q = pixels[i];
+    ok[i] = UnitRay(a, q, &ra[i]) && UnitRay(b, q, &rb[i]);
+    if (ok[i] && (o.fit_radius_px == 0 || (q - centre).norm() <= o.fit_radius_px)) {
+      fit_a.push_back(R_b_a_given * ra[i]);
+      fit_b.push_back(rb[i]);
     }
-  Require(fit_a.size() >= 3, "fewer than 3 pixels of the grid unproject with both cameras (within the fit "
+  }
+  Require(fit_a.size() >= 3, "fewer than 3 pixels compared unproject with both cameras (within the fit "
                              "radius): the cameras cannot be compared");
   const Eigen::Matrix3d extra = o.fit_rotation ? FitRotation(fit_a, fit_b) : Eigen::Matrix3d::Identity();
   out.R_b_a = extra * R_b_a_given;

@@ -53,6 +53,12 @@ struct ProjectionDifference {
 // it. Throws flexvi::Error when the image sizes differ or too few pixels unproject.
 ProjectionDifference CompareCameras(const Camera& a, const Camera& b, const CameraCompareOptions& options,
                                     const Eigen::Matrix3d& R_b_a_given = Eigen::Matrix3d::Identity());
+// The same at the given pixels instead of the grid (e.g. the corners two calibrations both
+// observed: calib/cross_validation.h); the rotation is fitted on them (within the fit
+// radius), `cols` and `rows` are 0. grid_columns is not used.
+ProjectionDifference CompareCamerasAt(const Camera& a, const Camera& b, const std::vector<Eigen::Vector2d>& pixels,
+                                      const CameraCompareOptions& options,
+                                      const Eigen::Matrix3d& R_b_a_given = Eigen::Matrix3d::Identity());
 
 struct StereoDifference {
   double baseline_a = 0, baseline_b = 0;   // |T| (the rigs' unit)
