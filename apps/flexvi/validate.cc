@@ -2,6 +2,7 @@
 // reference (calib/cross_validation.h, docs/validation.md): do the parts of the image set
 // disagree by more than corner noise explains?
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -20,6 +21,7 @@ struct ValidateCameraArgs {
   CameraCalibrationChoices choices;
   std::string split = "capture-order";
   int runs = CrossValidationOptions().max_runs;
+  int min_runs = 0;  // 0: the library's minimum, or --runs if fewer
   uint64_t seed = 1;
   bool json = false;
 };
@@ -46,6 +48,8 @@ void ParseSplit(const std::string& text, CrossValidationOptions* o) {
   }
 }
 
+std::string BaseName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+
 nlohmann::json PairJson(const CrossValidationPair& p) {
   nlohmann::json j = {{"observed_px", p.observed_px},         {"noise_only_px", p.noise_only_px},
                       {"noise_only_sd_px", p.noise_only_sd_px}, {"ratio", p.ratio},
@@ -66,7 +70,9 @@ void Run(const ValidateCameraArgs& a) {
   CrossValidationOptions o;
   ParseSplit(a.split, &o);
   o.max_runs = a.runs;
-  o.min_runs = std::min(o.min_runs, a.runs);
+  Require(a.min_runs <= a.runs, "--min-runs " + std::to_string(a.min_runs) + " is above --runs " +
+                                    std::to_string(a.runs) + ": give --min-runs at most --runs");
+  o.min_runs = a.min_runs > 0 ? a.min_runs : std::min(o.min_runs, a.runs);
   o.seed = a.seed;
   o.threads = a.detection.threads;
   CameraCalibrationChoices choices = a.choices;
@@ -115,7 +121,7 @@ void Run(const ValidateCameraArgs& a) {
   for (size_t p = 0; p < r.parts.size(); ++p) {
     const auto& part = r.parts[p];
     std::printf("part %zu: %zu views (%s .. %s), rms %.4f px, simulated noise %.4f px a coordinate\n", p + 1,
-                part.views.size(), views[part.views.front()].file.c_str(), views[part.views.back()].file.c_str(),
+                part.views.size(), BaseName(views[part.views.front()].file).c_str(), BaseName(views[part.views.back()].file).c_str(),
                 part.rms_px, part.noise_sigma_px);
   }
   for (const auto& p : r.pairs)
@@ -147,6 +153,8 @@ void AddValidate(CLI::App* app) {
   cmd->add_option("--runs", args->runs,
                   "noise-only runs at most (fewer once the mean's standard error is below 5%)")
       ->check(CLI::Range(2, 100000))->capture_default_str();
+  cmd->add_option("--min-runs", args->min_runs, "noise-only runs at least (default: 20, or --runs if fewer; --runs N --min-runs N: exactly N)")
+      ->check(CLI::Range(2, 100000));
   cmd->add_option("--seed", args->seed, "seed of the simulated noise")->capture_default_str();
   cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
                 "no board bow, no corner rejection: cv::calibrateCamera's problem");
