@@ -222,5 +222,26 @@ else
   echo "SKIP: ../shared/data not found; the shifted-pairs check is skipped"
 fi
 
+# flexvi validate camera (docs/validation.md): too few views a part, bad --split, runs.
+expect_error "validate: 5 views in 2 parts" "" "cannot be split into 2 parts of at least 4 views" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --cache "$T/cache"
+expect_error "validate: --split foo" "" "--split foo is not a split" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --split foo
+expect_error "validate: --split 1" "" "number of parts must be a whole number from 2" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --split interleaved:1
+expect_error "validate: --min-runs above --runs" "" "--min-runs 50 is above --runs 10" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --runs 10 --min-runs 50
+"$FLEXVI" synth camera --out "$T/set16" --views 16 --seed 6 >/dev/null 2>&1 || bad "synth camera (16 views)"
+if "$FLEXVI" validate camera --images "$T/set16/*.png" --pattern chessboard:9x7:20 --split interleaved --runs 10 --json >"$T/validate.json" 2>"$T/validate.err"; then
+  /usr/bin/python3 - "$T/validate.json" <<'PY' && ok || bad "validate --json: keys or values"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+for k in ("observed_px", "noise_only_px", "ratio", "ratio_se", "model_error_px"):
+    assert math.isfinite(j[k]) and j[k] >= 0, k
+assert j["runs"] == 10 and isinstance(j["verdict"], str) and j["verdict"]
+assert len(j["pairs"]) == 1 and j["pairs"][0]["parts"] == [1, 2]
+# the model error is the excess in quadrature
+assert abs(j["model_error_px"] - math.sqrt(max(0, j["observed_px"] ** 2 - j["noise_only_px"] ** 2))) < 1e-9
+PY
+else
+  bad "validate camera on 16 rendered views: $(tail -1 "$T/validate.err")"
+fi
+
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

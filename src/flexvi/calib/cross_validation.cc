@@ -144,8 +144,10 @@ std::vector<std::vector<int>> SplitViews(int n, const CrossValidationOptions& o)
   o.Check();
   Require(n >= o.parts * o.min_views_per_part,
           std::to_string(n) + " views cannot be split into " + std::to_string(o.parts) + " parts of at least " +
-              std::to_string(o.min_views_per_part) + " views: use fewer parts (at most " +
-              std::to_string(std::max(0, n / o.min_views_per_part)) + ") or more images");
+              std::to_string(o.min_views_per_part) + " views: " +
+              (n / o.min_views_per_part >= 2
+                   ? "use fewer parts (at most " + std::to_string(n / o.min_views_per_part) + ") or more images"
+                   : "take at least " + std::to_string(2 * o.min_views_per_part) + " images showing the target"));
   std::vector<std::vector<int>> parts(o.parts);
   for (int i = 0; i < n; ++i) {
     const int p = o.split == ViewSplit::kInterleaved ? i % o.parts : static_cast<int>(int64_t(i) * o.parts / n);
