@@ -242,6 +242,15 @@ PY
 else
   bad "validate camera on 16 rendered views: $(tail -1 "$T/validate.err")"
 fi
+# compare camera gives no scale, and says why, for files without uncertainty (bare cameras).
+if "$FLEXVI" compare camera "$T/set/true_camera.yaml" "$T/set16/true_camera.yaml" >"$T/cmp.txt" 2>&1 &&
+   grep -q "^scale: none: A carries no uncertainty" "$T/cmp.txt" &&
+   "$FLEXVI" compare camera "$T/set/true_camera.yaml" "$T/set16/true_camera.yaml" --json |
+     /usr/bin/python3 -c 'import json,sys; j=json.load(sys.stdin); assert j["scale"] is None and "no uncertainty" in j["scale_absent_reason"]'; then
+  ok
+else
+  bad "compare camera: no scale line for files without uncertainty: $(cat "$T/cmp.txt")"
+fi
 
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -7,7 +7,9 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/files.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/io/opencv_storage.h"
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/report/report.h"
 
@@ -28,12 +30,40 @@ void PrintDifference(const char* name, const ProjectionDifference& d) {
               d.max_px_uncompensated);
 }
 
+// What a camera file holds of its uncertainty: "covariance" (the intrinsics' covariance),
+// "std devs" (each parameter's alone: flexvi's files, OpenCV's sample's) or "none".
+std::string UncertaintyIn(const std::string& path) {
+  const cv::FileStorage fs = OpenStorage(ReadFile(path), path);
+  if (!fs["intrinsics_covariance"].empty()) return "covariance";
+  if (!fs["std_dev"].empty() || !fs["intrinsics_std_dev"].empty()) return "std devs";
+  return "none";
+}
+
+// The difference in units of the predicted difference needs, from both files, the
+// intrinsics' covariance (std devs alone drop the correlations of fx with k1, cx with p1,
+// which set the projection's uncertainty) and the region each observed. No file holds
+// both today: the reason instead of a number.
+std::string ScaleAbsentReason(const CompareArgs& a) {
+  const std::string ua = UncertaintyIn(a.a), ub = UncertaintyIn(a.b);
+  if (ua == "none" || ub == "none")
+    return std::string(ua == "none" ? "A" : "B") + " carries no uncertainty: the difference has no scale";
+  if (ua == "covariance" && ub == "covariance")
+    return "the files carry the intrinsics' covariance but not the region each calibration observed, which the "
+           "predicted difference needs; `flexvi validate camera` on the images gives the scale (docs/validation.md)";
+  return "the files carry the intrinsics' std devs, but neither their covariance nor the region each calibration "
+         "observed, which the predicted difference needs; `flexvi validate camera` on the images gives the scale "
+         "(docs/validation.md)";
+}
+
 void RunCamera(const CompareArgs& a) {
   OutputSet outputs;
   if (!a.report.empty()) outputs.AddFile(a.report);
   const Camera ca = ReadOpenCVCamera(a.a), cb = ReadOpenCVCamera(a.b);
   const ProjectionDifference d = CompareCameras(ca, cb, a.options);
-  const nlohmann::json j = CameraDifferenceJson(d, ca, a.a, a.b);
+  const std::string no_scale = ScaleAbsentReason(a);
+  nlohmann::json j = CameraDifferenceJson(d, ca, a.a, a.b);
+  j["scale"] = nullptr;  // the difference in units of the predicted difference: absent
+  j["scale_absent_reason"] = no_scale;
   if (!a.report.empty()) outputs.Write(a.report, ReportHtml(j, ReportOptions()));
   outputs.Commit();
   if (a.json) {
@@ -41,6 +71,7 @@ void RunCamera(const CompareArgs& a) {
     return;
   }
   PrintDifference("", d);
+  std::printf("scale: none: %s\n", no_scale.c_str());
 }
 
 void RunStereo(const CompareArgs& a) {
