@@ -131,8 +131,9 @@ TEST(CrossValidationTest, SplitsAsAsked) {
 
 // Camera 1 of the real stereo captures, split in capture order into two halves: the ratio
 // is recorded in docs/validation.md. The issue measured about 3 on other captures of the
-// same kind; the test asserts what is physical: a difference larger than noise alone
-// cannot be smaller than it by much, and the noise level is the fit's.
+// same kind, with OpenCV's solvers and mrcal (an independent measurement of the same
+// model error): the halves disagree beyond 2 standard errors of noise. The simulated noise
+// is the fit's level a coordinate (RMS / sqrt 2, a little more for the dof).
 TEST(CrossValidationRealTest, CaptureOrderHalvesOfCameraOne) {
   const std::string dir = std::string(FLEXVI_SHARED_DATA) + "/stereo-chessboard-9x7";
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no ../shared/data (real images); skipped";
@@ -146,7 +147,7 @@ TEST(CrossValidationRealTest, CaptureOrderHalvesOfCameraOne) {
               r.overall.observed_px, r.overall.noise_only_px, r.overall.ratio, r.overall.ratio_se,
               r.overall.model_error_px, r.runs, r.verdict.c_str());
   for (const auto& p : r.parts) EXPECT_NEAR(p.noise_sigma_px, p.rms_px / std::sqrt(2.0), 0.2 * p.rms_px);
-  EXPECT_GT(r.overall.ratio, 0.5);
+  EXPECT_GT(r.overall.ratio, 1 + 2 * r.overall.ratio_se);
   EXPECT_TRUE(r.noise_only_relative_se < 0.05 || r.runs == o.max_runs) << r.noise_only_relative_se;
 }
 
