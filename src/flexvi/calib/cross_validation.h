@@ -5,11 +5,13 @@
 // rotation (calib/compare_calibrations.h, as `flexvi compare`). Two calibrations from
 // different views never agree exactly: corner noise alone moves them apart. How far it
 // moves them depends on the geometry (views, board poses, coverage) and the noise level,
-// so the reference is a simulation of exactly that: each part's own fitted board poses,
-// camera and bow, its corners projected and perturbed by Gaussian noise at the part's
-// fitted residual level, recalibrated and compared the same way, over many runs. Were the
-// model right, the observed difference would be one more draw of the noise-only one
-// (ratio 1); a model that does not fit (lens, board shape, biased corners) fits each
+// so the reference is a simulation of exactly that: every corner of each part's views
+// projected through the calibration of all the views (one camera and bow for all parts,
+// each view's fitted pose), perturbed by Gaussian noise at the part's fitted residual
+// level, recalibrated and compared the same way, over many runs. (Each part's own camera
+// as the truth would carry the observed difference into the reference: docs/validation.md.)
+// Were the model right, the observed difference would be one more draw of the noise-only
+// one (ratio 1); a model that does not fit (lens, board shape, biased corners) fits each
 // part's views differently, and the parts disagree by more.
 #pragma once
 
