@@ -17,11 +17,20 @@ namespace flexvi::app {
 
 namespace {
 
+// The largest board image drawn (400 megapixels: an A0 poster at 600 dpi is 560).
+constexpr double kMaxBoardPixels = 4e8;
+
 struct BoardArgs {
   std::string pattern;
   std::string output;
   double dpi = 300;
 };
+
+std::string Num(const char* format, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, value);
+  return buf;
+}
 
 bool EndsWith(const std::string& s, const std::string& end) {
   return s.size() >= end.size() && s.compare(s.size() - end.size(), end.size(), end) == 0;
@@ -45,28 +54,42 @@ void Run(const BoardArgs& a) {
                 april ? "tags" : "squares", pattern.spacing, pattern.unit.c_str());
     return;
   }
+  // Sizes in pixels are worked out in double and checked before any is made an int (a
+  // 100 x 100-square board of 1e6 mm squares at 10000 dpi is 4e10 pixels a side).
+  const auto require_image_size = [&](double width, double height) {
+    Require(width * height <= kMaxBoardPixels,
+            "at " + Num("%g", a.dpi) + " dpi the board would be " + Num("%.0f", width) + " x " + Num("%.0f", height) + " pixels (" +
+                Num("%.0f", width * height / 1e6) + " megapixels, at most " + Num("%.0f", kMaxBoardPixels / 1e6) +
+                "): give a lower --dpi, or write an SVG (-o board.svg), which prints at any size");
+  };
   if (april) {
     // The scale exact: edges inside a pixel are shaded (a 36h11 module is a tenth of a tag).
     const double px_per_unit = a.dpi / 0.0254 * MetresPerUnit(pattern.unit);
-    Require(px_per_unit * pattern.spacing >= 40, "at " + std::to_string(a.dpi) + " dpi a tag would be " +
-                                                     std::to_string(px_per_unit * pattern.spacing) +
-                                                     " pixels: give a higher --dpi (at least 40 pixels a tag)");
-    const int margin = static_cast<int>(std::lround(px_per_unit * pattern.spacing));
+    const double tag_px = px_per_unit * pattern.spacing;
+    Require(tag_px >= 40, "at " + Num("%g", a.dpi) + " dpi a tag would be " + Num("%.1f", tag_px) +
+                              " pixels: give a higher --dpi (at least 40 pixels a tag)");
+    const BoardRect e = AprilGridExtent(pattern);
+    require_image_size((e.x1 - e.x0) * px_per_unit + 2 * tag_px, (e.y1 - e.y0) * px_per_unit + 2 * tag_px);
+    const int margin = static_cast<int>(std::lround(tag_px));
     const cv::Mat image = DrawAprilGrid(pattern, px_per_unit, margin);
     std::vector<uchar> png;
     EncodeImage(".png", image, &png);
     outputs.Write(a.output, std::string(png.begin(), png.end()));
     outputs.Commit();
     std::printf("written %s: %s, %d x %d pixels, %.1f pixels a tag (%g %s at %g dpi; print at 100%%)\n",
-                a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, px_per_unit * pattern.spacing,
-                pattern.spacing, pattern.unit.c_str(), a.dpi);
+                a.output.c_str(), pattern.ToString().c_str(), image.cols, image.rows, tag_px, pattern.spacing,
+                pattern.unit.c_str(), a.dpi);
     return;
   }
   // A whole number of pixels a square, so that every square is alike; the printed square
   // is that many pixels at the given dpi.
-  const int px = static_cast<int>(std::lround(square_in * a.dpi));
-  Require(px >= 8, "at " + std::to_string(a.dpi) + " dpi a square would be " + std::to_string(px) +
-                       " pixels: give a higher --dpi (at least 8 pixels a square)");
+  const double square_px = square_in * a.dpi;
+  require_image_size((pattern.columns + 1) * square_px, (pattern.rows + 1) * square_px);
+  const int px = static_cast<int>(std::lround(square_px));
+  const int least = MinCharucoPixelsPerSquare(pattern);
+  Require(px >= least, "at " + Num("%g", a.dpi) + " dpi a square would be " + std::to_string(px) + " pixels and a marker " +
+                           Num("%.1f", px * pattern.marker / pattern.spacing) + ": give a higher --dpi (at least " +
+                           std::to_string(least) + " pixels a square, for 8 a square and a pixel a marker module)");
   const cv::Mat image = DrawCharucoBoard(pattern, px, px);
   std::vector<uchar> png;
   EncodeImage(".png", image, &png);

@@ -11,6 +11,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/pipeline/locate.h"
 
@@ -32,7 +33,13 @@ void Run(const LocateArgs& a) {
   const Pattern pattern = Pattern::Parse(a.detection.pattern);
   const auto detections = DetectAll(a.detection, pattern);
   Require(detections.size() == 1, "give one image (the glob matches " + std::to_string(detections.size()) + ")");
-  const TargetLocation loc = LocateTarget(camera, pattern, detections[0]);
+  TargetLocation loc;
+  try {
+    loc = LocateTarget(camera, pattern, detections[0]);
+  } catch (const Error& e) {
+    throw Error("cannot locate the target in " + Quote(detections[0].file) + " with camera file " + Quote(a.camera) +
+                ": " + e.what());
+  }
   const Rigid3& T = loc.T_camera_target;
   const double rms = loc.rms_px;
   const Eigen::Matrix3d& he = loc.homography_target_to_undistorted_px;

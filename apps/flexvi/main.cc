@@ -5,12 +5,14 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <iostream>
 #include <new>
 
 #include <malloc.h>
 
 #include <glog/logging.h>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "common.h"
 #include "flexvi/core/error.h"
@@ -54,6 +56,12 @@ int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_minloglevel = google::GLOG_ERROR;
   FLAGS_logtostderr = true;
+  // OpenCV's warnings ("[ WARN:0@0.5] ... TIFFRGBAImageOK: Sorry, can not handle images
+  // with 32-bit samples") and the texts its image decoders write to std::cerr ("imdecode_
+  // (''): can't read data: OpenCV(4.6.0) ...") are not for the user either: flexvi says
+  // what went wrong in its own one line. flexvi itself never writes to std::cerr.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  std::cerr.setstate(std::ios_base::badbit);
   CLI::App app{"flexvi: calibration of cameras, stereo rigs and hand-eye setups"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "flexvi 0.1.0");

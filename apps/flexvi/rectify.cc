@@ -13,6 +13,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/pipeline/remap.h"
@@ -30,27 +31,38 @@ struct RectifyArgs {
   bool maps = false;
 };
 
+std::string SizeText(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+
 void Run(const RectifyArgs& a) {
   OutputSet outputs;  // every pair or none; the folder appears at the end
   outputs.AddFolder(a.out_dir);
   const StereoRig rig = ReadStereoRig(a.stereo);
-  RectifyMaps maps = MakeRectifyMaps(rig, a.alpha);
   const cv::Size size(rig.left.width(), rig.left.height());
-  const cv::Mat lx(size, CV_32F, maps.left_x.data()), ly(size, CV_32F, maps.left_y.data());
-  const cv::Mat rx(size, CV_32F, maps.right_x.data()), ry(size, CV_32F, maps.right_y.data());
-  if (a.maps) {
-    cv::FileStorage fs(".yml.gz", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-    fs << "left_map_x" << lx << "left_map_y" << ly << "right_map_x" << rx << "right_map_y" << ry;
-    outputs.Write(a.out_dir + "/rectify_maps.yml.gz", fs.releaseAndGetString());
-  }
+  Require(rig.right.width() == size.width && rig.right.height() == size.height,
+          "stereo file " + Quote(a.stereo) + " gives the left camera " + SizeText(size) + " images and the right one " +
+              SizeText(cv::Size(rig.right.width(), rig.right.height())) + ": rectify needs one image size");
   std::vector<std::pair<std::string, std::string>> files;
   std::vector<std::string> unmatched;
   if (!a.images.left.empty() || !a.images.right.empty() || !a.images.pairs_file.empty())
     files = ListStereoPairs(a.images, &unmatched);
   for (const auto& f : unmatched) Info("no partner for " + f);
+  // The maps are the size the stereo file states (up to 100000 x 100000): with images,
+  // they are built only once the first pair was decoded at that size (image sizes are
+  // bounded); without, MakeRectifyMaps refuses a size over the image limit.
+  RectifyMaps maps;
+  cv::Mat lx, ly, rx, ry;
+  const auto make_maps = [&] {
+    maps = MakeRectifyMaps(rig, a.alpha);
+    lx = cv::Mat(size, CV_32F, maps.left_x.data()), ly = cv::Mat(size, CV_32F, maps.left_y.data());
+    rx = cv::Mat(size, CV_32F, maps.right_x.data()), ry = cv::Mat(size, CV_32F, maps.right_y.data());
+  };
   for (size_t i = 0; i < files.size(); ++i) {
     const cv::Mat l = ReadImage(files[i].first, cv::IMREAD_COLOR), r = ReadImage(files[i].second, cv::IMREAD_COLOR);
-    Require(l.size() == size && r.size() == size, "images of '" + files[i].first + "' are not the rig's size");
+    for (const auto& [file, image] : {std::pair{files[i].first, l}, std::pair{files[i].second, r}})
+      Require(image.size() == size, "image " + Quote(file) + " is " + SizeText(image.size()) + " but stereo file " +
+                                        Quote(a.stereo) + " is for " + SizeText(size) +
+                                        " images: give the stereo file of the rig that took them");
+    if (lx.empty()) make_maps();
     cv::Mat lr, rr, both;
     cv::remap(l, lr, lx, ly, cv::INTER_LINEAR);
     cv::remap(r, rr, rx, ry, cv::INTER_LINEAR);
@@ -64,6 +76,12 @@ void Run(const RectifyArgs& a) {
     outputs.Write(a.out_dir + "/" + std::filesystem::path(files[i].first).stem().string() + "_rectified.png",
                   std::string(png.begin(), png.end()));
     if (files.size() >= 20) Progress("rectifying", i + 1, files.size());
+  }
+  if (a.maps) {
+    if (lx.empty()) make_maps();
+    cv::FileStorage fs(".yml.gz", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    fs << "left_map_x" << lx << "left_map_y" << ly << "right_map_x" << rx << "right_map_y" << ry;
+    outputs.Write(a.out_dir + "/rectify_maps.yml.gz", fs.releaseAndGetString());
   }
   outputs.Commit();
   std::printf("rectified %zu pairs into %s%s\n", files.size(), a.out_dir.c_str(), a.maps ? " (with rectify_maps.yml.gz)" : "");

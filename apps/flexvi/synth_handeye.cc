@@ -40,17 +40,18 @@ void AddSynthHandEye(CLI::App* synth) {
   auto& o = args->options;
   cmd->add_option("-o,--output", args->output, "JSON pose file to write")->required();
   cmd->add_option("--poses", o.num_poses, "number of poses")->check(CLI::Range(3, 100000))->capture_default_str();
-  cmd->add_option("--distance", o.camera_distance, "camera to target, mm")->capture_default_str();
-  cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->capture_default_str();
-  cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->capture_default_str();
-  cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->capture_default_str();
+  cmd->add_option("--distance", o.camera_distance, "camera to target, mm")->check(CLI::Range(1e-3, 1e6))->capture_default_str();
+  cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->check(CLI::Range(0.0, 180.0))->capture_default_str();
+  cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->check(CLI::Range(0.0, 180.0))->capture_default_str();
+  cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->check(CLI::Range(0.0, 1e6))->capture_default_str();
   cmd->add_option("--half-turns", o.num_half_turns,
                   "extra poses: earlier ones with the camera turned by --half-turn-deg about its optical axis")
       ->check(CLI::Range(0, 100000))->capture_default_str();
-  cmd->add_option("--half-turn-deg", o.half_turn_deg, "degrees, for --half-turns")->capture_default_str();
+  cmd->add_option("--half-turn-deg", o.half_turn_deg, "degrees, for --half-turns")->check(CLI::Range(-360.0, 360.0))->capture_default_str();
   cmd->add_option("--x-rotation-deg", args->x_rotation_deg,
-                  "turn the true T_flange_camera by this angle about its default axis (default: its own, 75.6 degrees)");
-  cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->capture_default_str();
+                  "turn the true T_flange_camera by this angle about its default axis (default: its own, 75.6 degrees)")
+      ->check(CLI::Range(0.0, 360.0));
+  cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->check(CLI::Range(0, 99999))->capture_default_str();
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }

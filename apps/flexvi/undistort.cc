@@ -12,6 +12,7 @@
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/pipeline/remap.h"
@@ -27,19 +28,28 @@ struct UndistortArgs {
   double alpha = 0.0;
 };
 
+std::string SizeText(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
+
 void Run(const UndistortArgs& a) {
   OutputSet outputs;  // every image or none; the folder appears at the end
   outputs.AddFolder(a.out_dir);
   const Camera camera = ReadOpenCVCamera(a.camera);
   const auto files = ExpandImageSet(a.images);
-  UndistortMaps maps = MakeUndistortMaps(camera, a.alpha);
-  const cv::Mat map1(camera.height(), camera.width(), CV_32F, maps.map_x.data());
-  const cv::Mat map2(camera.height(), camera.width(), CV_32F, maps.map_y.data());
+  // The maps are the camera's size, which its file states (up to 100000 x 100000): they
+  // are built only once an image of that size was decoded (image sizes are bounded).
+  UndistortMaps maps;
+  cv::Mat map1, map2;
   for (size_t i = 0; i < files.size(); ++i) {
     const cv::Mat image = ReadImage(files[i], cv::IMREAD_UNCHANGED);
     Require(image.cols == camera.width() && image.rows == camera.height(),
-            "image '" + files[i] + "' is not " + std::to_string(camera.width()) + "x" +
-                std::to_string(camera.height()) + " like the camera file");
+            "image " + Quote(files[i]) + " is " + SizeText(image.cols, image.rows) + " but camera file " +
+                Quote(a.camera) + " is for " + SizeText(camera.width(), camera.height()) +
+                " images: give the camera file of the camera that took them");
+    if (map1.empty()) {
+      maps = MakeUndistortMaps(camera, a.alpha);
+      map1 = cv::Mat(camera.height(), camera.width(), CV_32F, maps.map_x.data());
+      map2 = cv::Mat(camera.height(), camera.width(), CV_32F, maps.map_y.data());
+    }
     cv::Mat out;
     cv::remap(image, out, map1, map2, cv::INTER_LINEAR);
     std::vector<uchar> png;

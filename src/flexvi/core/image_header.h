@@ -12,12 +12,23 @@ namespace flexvi {
 // the largest machine-vision sensors (151 MP), far below OpenCV's own limit (2^30).
 constexpr int64_t kMaxImagePixels = 150'000'000;
 
-// Width and height stated by the header of a PNG, JPEG, BMP, TIFF or PNM (PGM, PPM) file
-// held in `bytes`; false for other formats and for headers too short to tell.
+// The formats whose headers flexvi reads (every other format is refused before decoding).
+constexpr char kReadableImageFormats[] = "PNG, JPEG, TIFF, BMP, WebP, PNM (PBM, PGM, PPM), PAM, PFM or Sun raster";
+
+// Width and height stated by the header of a PNG, JPEG, BMP, TIFF (BigTIFF too), PNM
+// (P1-P6), PAM (P7), PFM, WebP or Sun raster file held in `bytes`, recognised by the
+// signature OpenCV's decoders recognise it by; false for other formats and for headers
+// that are malformed or too short to tell.
 bool ImageSizeFromHeader(const std::string& bytes, int64_t* width, int64_t* height);
 
-// Throws flexvi::Error when the header of `bytes` (the file `path`) states an image of
-// more than kMaxImagePixels pixels.
+// The name of a format OpenCV 4.6 decodes but flexvi refuses (its size is not read from
+// its header): "OpenEXR", "Radiance HDR", "JPEG 2000", "DICOM"; empty for any other bytes.
+std::string UnreadImageFormat(const std::string& bytes);
+
+// Throws flexvi::Error unless the header of `bytes` (the file `path`) states the size of
+// an image of at most kMaxImagePixels pixels: a file whose header cannot be read (another
+// format, a corrupt or truncated header) is never handed to a decoder, since OpenCV's
+// decoders allocate whatever their header says (up to 2^30 pixels).
 void RequireImageSizeWithinLimit(const std::string& path, const std::string& bytes);
 
 }  // namespace flexvi

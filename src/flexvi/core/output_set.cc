@@ -119,9 +119,11 @@ std::string TemporaryName(const std::string& target) {
       .string();
 }
 
-void WriteNewFile(const std::string& tmp, const std::string& target, const std::string& contents) {
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-  Require(fd >= 0, "cannot write '" + target + "': " + std::strerror(errno) +
+// Writes `contents` into the new file `fd` (created by the caller), closes it, and
+// removes `tmp` on failure.
+void WriteNewFile(int fd, int open_error, const std::string& tmp, const std::string& target,
+                  const std::string& contents) {
+  Require(fd >= 0, "cannot write '" + target + "': " + std::strerror(open_error) +
                        " (check that its folder exists and is writable)");
   size_t done = 0;
   int error = 0;
@@ -139,6 +141,13 @@ void WriteNewFile(const std::string& tmp, const std::string& target, const std::
     ::unlink(tmp.c_str());
     throw Error("writing '" + target + "' failed (" + std::strerror(error) + "; disk full?): nothing was written");
   }
+}
+
+// A new file (never an existing one); *error is errno when it cannot be created.
+int CreateNewFile(const std::string& tmp, int* error) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  *error = fd < 0 ? errno : 0;
+  return fd;
 }
 
 void MakeFolder(const std::string& path) {
@@ -220,6 +229,7 @@ std::string OutputSet::StagingFolder(const std::string& given) {
   if (f.staging.empty()) {
     // Inside an existing folder (the renames stay on its file system), else beside it.
     const std::string name = f.existed ? TemporaryName(path + "/staging") : TemporaryName(path);
+    const std::lock_guard<std::recursive_mutex> lock(Registry().mutex);  // see Write()
     Register(name);
     MakeFolder(name);
     f.staging = name;
@@ -233,9 +243,17 @@ void OutputSet::Write(const std::string& path, const std::string& contents) {
   if (file != files_.end()) {
     Require(file->second.empty(), "'" + path + "' would be written twice: give each output its own name");
     const std::string tmp = TemporaryName(path);
-    Register(tmp);
+    int fd = -1, error = 0;
+    {
+      // Created under the registry's lock, so that an interrupt removes it (it waits for
+      // the lock, or holds it and the file is never created). The contents are written
+      // after: an interrupt then unlinks a file still being written, which leaves nothing.
+      const std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+      Register(tmp);
+      fd = CreateNewFile(tmp, &error);
+    }
     try {
-      WriteNewFile(tmp, path, contents);
+      WriteNewFile(fd, error, tmp, path, contents);
     } catch (...) {
       Unregister(tmp);
       throw;
@@ -249,12 +267,20 @@ void OutputSet::Write(const std::string& path, const std::string& contents) {
     if (key.compare(0, prefix.size(), prefix) != 0) continue;
     const std::string relative = key.substr(prefix.size());
     const fs::path staged = fs::path(StagingFolder(folder)) / relative;
-    std::error_code ec;
-    fs::create_directories(staged.parent_path(), ec);
-    Require(!ec, "cannot write '" + path + "': " + ec.message());
-    Require(!fs::exists(staged, ec), "'" + path + "' would be written twice (two inputs with the same file name?): "
-                                     "give inputs distinct names");
-    WriteNewFile(staged.string(), path, contents);
+    int fd = -1, error = 0;
+    {
+      // Subfolders and the file are created under the registry's lock: an interrupt that
+      // removed the staging folder would otherwise see it created again (or a file
+      // appear in it while it is being removed) and leave it behind.
+      const std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+      std::error_code ec;
+      fs::create_directories(staged.parent_path(), ec);
+      Require(!ec, "cannot write '" + path + "': " + ec.message());
+      Require(!fs::exists(staged, ec), "'" + path + "' would be written twice (two inputs with the same file name?): "
+                                       "give inputs distinct names");
+      fd = CreateNewFile(staged.string(), &error);
+    }
+    WriteNewFile(fd, error, staged.string(), path, contents);
     return;
   }
   throw Error("internal: output '" + path + "' was not declared");

@@ -259,7 +259,14 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
     } catch (const cv::Exception&) {
     }
   }
-  Require(!image.empty(), "cannot decode image '" + path + "' (corrupt or not an image): remove it from the set");
+  if (image.empty() && (bytes.compare(0, 4, std::string("II*\0", 4)) == 0 || bytes.compare(0, 4, std::string("MM\0*", 4)) == 0 ||
+                        bytes.compare(0, 4, std::string("II+\0", 4)) == 0 || bytes.compare(0, 4, std::string("MM\0+", 4)) == 0))
+    // OpenCV converts a TIFF to grey or colour through libtiff's RGBA reader, which
+    // refuses 32- and 64-bit samples (floating-point TIFFs among them).
+    throw Error("cannot decode TIFF image " + Quote(path) +
+                ": corrupt, or samples of more than 16 bits (floating-point, 32-bit), which OpenCV does not convert; "
+                "save it as an 8- or 16-bit integer image");
+  Require(!image.empty(), "cannot decode image " + Quote(path) + " (corrupt or not an image): remove it from the set");
   return image;
 }
 

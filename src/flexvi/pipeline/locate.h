@@ -21,7 +21,13 @@ struct TargetLocation {
   std::string image;
 };
 
-// Throws flexvi::Error when the target was not found or the image is not the camera's size.
+// A located target's reprojection RMS is at most this: real images with their camera's
+// calibration give 0.2-0.4 px, another camera's intrinsics tens to 1e13.
+constexpr double kMaxLocateRmsPx = 10.0;
+
+// Throws flexvi::Error when the target was not found, the image is not the camera's size,
+// the camera's principal point is far outside its image, or the points do not fit the
+// camera (RMS over kMaxLocateRmsPx).
 TargetLocation LocateTarget(const Camera& camera, const Pattern& pattern, const Detection& detection);
 
 }  // namespace flexvi

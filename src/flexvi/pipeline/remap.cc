@@ -4,10 +4,23 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/image_header.h"
 
 namespace flexvi {
 
 namespace {
+
+// Maps are as large as the camera's image (two floats a pixel, and OpenCV's own two
+// while they are built): a camera file may declare any size up to 100000 x 100000, so
+// no map is larger than the largest image flexvi decodes.
+void RequireMapSizeWithinLimit(const Camera& camera, const std::string& what) {
+  Require(camera.width() > 0 && camera.height() > 0, "the camera has no image size");
+  const double pixels = static_cast<double>(camera.width()) * camera.height();
+  Require(pixels <= static_cast<double>(kMaxImagePixels),
+          what + "'s image size " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) + " (" +
+              std::to_string(static_cast<int64_t>(pixels / 1e6)) + " megapixels) is over flexvi's limit of " +
+              std::to_string(kMaxImagePixels / 1000000) + " megapixels an image: check its image_width and image_height");
+}
 
 PixelMap ToMap(const cv::Mat& m) {
   PixelMap out(m.rows, m.cols);
@@ -31,7 +44,7 @@ void Maps(const Camera& camera, const Eigen::Matrix3d& R, const Eigen::MatrixXd&
 
 UndistortMaps MakeUndistortMaps(const Camera& camera, double alpha) {
   Require(alpha >= 0 && alpha <= 1, "alpha must be in [0, 1], not " + std::to_string(alpha));
-  Require(camera.width() > 0 && camera.height() > 0, "the camera has no image size");
+  RequireMapSizeWithinLimit(camera, "the camera");
   cv::Mat k;
   cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
   const cv::Size size(camera.width(), camera.height());
@@ -44,6 +57,8 @@ UndistortMaps MakeUndistortMaps(const Camera& camera, double alpha) {
 
 RectifyMaps MakeRectifyMaps(const StereoRig& rig, double alpha) {
   Require(alpha >= 0 && alpha <= 1, "alpha must be in [0, 1], not " + std::to_string(alpha));
+  RequireMapSizeWithinLimit(rig.left, "the left camera");
+  RequireMapSizeWithinLimit(rig.right, "the right camera");
   RectifyMaps out;
   out.rectification = Rectify(rig, alpha);
   Maps(rig.left, out.rectification.R1, out.rectification.P1, &out.left_x, &out.left_y);

@@ -12,8 +12,21 @@ namespace flexvi {
 void SynthHandEyeOptions::Check() const {
   Require(num_poses >= 3, "synthetic hand-eye sets need at least 3 poses");
   Require(num_outliers >= 0 && num_outliers < num_poses, "outliers must be fewer than poses");
-  Require(rotation_noise_deg >= 0 && translation_noise >= 0, "noise must not be negative");
-  Require(num_half_turns >= 0, "the number of half turns must not be negative");
+  Require(num_poses <= 100000 && num_half_turns >= 0 && num_half_turns <= 100000,
+          "synthetic hand-eye sets hold at most 100000 poses and 100000 half turns");
+  // Bounds that keep every pose a rotation and every translation far below the pose
+  // reader's 1e9 (NaN fails every comparison, so it is refused too).
+  const auto within = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+  Require(within(camera_distance, 1e-3, 1e6), "the camera's distance to the target must be in [0.001, 1e6] (mm)");
+  Require(within(max_rotation_deg, 0, 180), "the largest flange rotation must be in [0, 180] degrees");
+  Require(within(max_translation, 0, 1e6), "the flange position spread must be in [0, 1e6] (mm)");
+  Require(within(rotation_noise_deg, 0, 180), "the rotation noise must be in [0, 180] degrees");
+  Require(within(translation_noise, 0, 1e6), "the translation noise must be in [0, 1e6] (mm)");
+  Require(within(half_turn_deg, -360, 360), "the half turn must be in [-360, 360] degrees");
+  Require(within(outlier_rotation_deg, 0, 180) && within(outlier_translation, 0, 1e6),
+          "outlier errors must be in [0, 180] degrees and [0, 1e6] (mm)");
+  Require(x_rotation_vector.allFinite() && x_rotation_vector.norm() <= 2 * M_PI,
+          "the true T_flange_camera's rotation vector must be finite, at most 2 pi long");
 }
 
 SynthHandEyeSet MakeSyntheticHandEye(const SynthHandEyeOptions& o) {

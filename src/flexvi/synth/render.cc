@@ -1,6 +1,7 @@
 #include "flexvi/synth/render.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
@@ -11,6 +12,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/finite_check.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/target/aprilgrid.h"
 #include "flexvi/target/charuco.h"
@@ -21,13 +23,34 @@ namespace {
 constexpr double kPixelsPerSpacing = 48.0;
 constexpr double kMarginSpacings = 1.5;  // white border around the pattern
 constexpr int kBlack = 30, kWhite = 220, kBackground = 90;
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.4g", v);
+  return buf;
+}
 }  // namespace
 
 void PoseSamplingOptions::Check() const {
   Require(min_distance > 0 && max_distance >= min_distance, "pose distances must be 0 < min <= max");
-  Require(max_tilt_deg >= 0 && max_tilt_deg < 80, "tilt must be within 0..80 degrees");
+  Require(max_tilt_deg >= 0 && max_tilt_deg < 80, "tilt must be in [0, 80) degrees");
   Require(max_roll_deg >= 0 && max_roll_deg < 45, "roll must be within 0..45 degrees");
   Require(min_visible_fraction > 0 && min_visible_fraction <= 1, "the visible fraction must be in (0, 1]");
+  Require(max_distance <= 1e6, "pose distances must be at most 1e6 (target unit)");
+  Require(margin_px >= 0 && margin_px <= 1e4, "the margin must be in [0, 1e4] pixels");
+}
+
+void RequireRenderableCamera(const Camera& camera) {
+  const double pixels = static_cast<double>(camera.width()) * camera.height();
+  Require(camera.width() >= 32 && camera.height() >= 32 && pixels <= kMaxRenderPixels,
+          "cannot render through a camera of " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) +
+              " pixels: synthetic images are 32x32 to " + std::to_string(static_cast<int>(kMaxRenderPixels / 1e6)) +
+              " megapixels");
+  // A focal length under a pixel sees the target as a dot at any distance (and
+  // projections overflow: 1e-100 px gave null coordinates in the ground truth).
+  Require(camera.fx() >= 1 && camera.fy() >= 1,
+          "cannot render through a camera with focal lengths fx = " + Num(camera.fx()) + ", fy = " + Num(camera.fy()) +
+              " pixels: they must be at least 1 pixel");
 }
 
 Camera ExampleCamera() {
@@ -38,6 +61,7 @@ Camera ExampleCamera() {
 std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& pattern, int count,
                                       uint64_t seed, const PoseSamplingOptions& options) {
   options.Check();
+  RequireRenderableCamera(camera);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0, 1), u11(-1, 1);
   const auto points = pattern.Points();
@@ -74,7 +98,8 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
         if (pc.z() <= 0) { inside = false; break; }
         const Eigen::Vector2d px = camera.Project(pc);
         const double m = options.margin_px;
-        visible += px.x() >= m && px.y() >= m && px.x() <= camera.width() - 1 - m && px.y() <= camera.height() - 1 - m;
+        visible += px.allFinite() && px.x() >= m && px.y() >= m && px.x() <= camera.width() - 1 - m &&
+                   px.y() <= camera.height() - 1 - m;
       }
       if (inside && visible >= options.min_visible_fraction * pattern.NumPoints()) poses.push_back(pose);
       continue;
@@ -87,8 +112,9 @@ std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& patte
           if (pc.z() <= 0) { inside = false; break; }
           const Eigen::Vector2d px = camera.Project(pc);
           const double m = options.margin_px;
-          if (px.x() < m || px.y() < m || px.x() > camera.width() - 1 - m ||
-              px.y() > camera.height() - 1 - m)
+          // Written so that NaN (a projection that overflowed) is outside.
+          if (!(px.allFinite() && px.x() >= m && px.y() >= m && px.x() <= camera.width() - 1 - m &&
+                px.y() <= camera.height() - 1 - m))
             inside = false;
         }
     }
@@ -102,6 +128,7 @@ TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
       // AprilGrid: 6 texels a module of its tags, so that every edge falls between texels
       // where the gap is a whole number of modules (Kalibr's 0.3: 3 modules).
       pixels_per_unit_((pattern.kind == PatternKind::kAprilGrid ? 60.0 : kPixelsPerSpacing) / pattern.spacing) {
+  RequireRenderableCamera(camera);
   // The target's face. Texture pixel (u, v) shows the target point
   // ((u + 0.5) / ppu - offset, (v + 0.5) / ppu - offset), so square edges fall between
   // texture pixels and interpolation does not shift them.
@@ -155,23 +182,24 @@ TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
       }
     }
   }
-  // For every output (distorted) pixel, the ideal pinhole pixel it sees.
-  std::vector<cv::Point2d> pixels;
-  pixels.reserve(static_cast<size_t>(camera.width()) * camera.height());
-  for (int y = 0; y < camera.height(); ++y)
-    for (int x = 0; x < camera.width(); ++x) pixels.emplace_back(x, y);
+  // For every output (distorted) pixel, the ideal pinhole pixel it sees; a row at a time
+  // (the points of a whole large image would be 32 bytes a pixel).
   cv::Mat k;
   cv::eigen2cv(Eigen::Matrix3d(camera.CameraMatrix()), k);
-  std::vector<cv::Point2d> ideal;
-  cv::undistortPoints(pixels, ideal, k, camera.Distortion(), cv::noArray(), k,
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-10));
   ideal_x_.create(camera.height(), camera.width(), CV_32F);
   ideal_y_.create(camera.height(), camera.width(), CV_32F);
-  for (int y = 0, i = 0; y < camera.height(); ++y)
-    for (int x = 0; x < camera.width(); ++x, ++i) {
-      ideal_x_.at<float>(y, x) = static_cast<float>(ideal[i].x);
-      ideal_y_.at<float>(y, x) = static_cast<float>(ideal[i].y);
+  std::vector<cv::Point2d> pixels(camera.width()), ideal;
+  for (int y = 0; y < camera.height(); ++y) {
+    for (int x = 0; x < camera.width(); ++x) pixels[x] = cv::Point2d(x, y);
+    cv::undistortPoints(pixels, ideal, k, camera.Distortion(), cv::noArray(), k,
+                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-10));
+    for (int x = 0; x < camera.width(); ++x) {
+      // A pixel the model cannot undistort sees the background.
+      const bool finite = std::isfinite(ideal[x].x) && std::isfinite(ideal[x].y);
+      ideal_x_.at<float>(y, x) = finite ? static_cast<float>(ideal[x].x) : -1e6f;
+      ideal_y_.at<float>(y, x) = finite ? static_cast<float>(ideal[x].y) : -1e6f;
     }
+  }
 }
 
 std::vector<Eigen::Vector2d> TargetRenderer::TruePoints(const Rigid3& T_camera_target) const {
@@ -246,7 +274,13 @@ void WriteSyntheticCameraSet(OutputSet* outputs, const std::string& folder, cons
     const Eigen::Matrix4d t = poses[i].Matrix();
     for (int r = 0; r < 4; ++r) m.push_back({t(r, 0), t(r, 1), t(r, 2), t(r, 3)});
     nlohmann::json pts = nlohmann::json::array();
-    for (const auto& p : renderer.TruePoints(poses[i])) pts.push_back({p.x(), p.y()});
+    for (const auto& p : renderer.TruePoints(poses[i])) {
+      // Poses are kept only with their points inside the image, so this holds; were it
+      // not to, ground_truth.json would hold null (nlohmann's NaN).
+      Require(p.allFinite() && t.allFinite(), "the camera does not project view " + std::to_string(i) +
+                                                  " of the target to finite pixels: check its intrinsics");
+      pts.push_back({p.x(), p.y()});
+    }
     views.push_back({{"file", name}, {"T_camera_target", m}, {"points", pts}});
   }
   const auto& p = camera.params();
@@ -262,7 +296,7 @@ void WriteSyntheticCameraSet(OutputSet* outputs, const std::string& folder, cons
       {"noise_sigma", options.noise_sigma},
       {"seed", options.seed},
       {"views", views}};
-  outputs->Write(folder + "/ground_truth.json", truth.dump(1));
+  outputs->Write(folder + "/ground_truth.json", FiniteJsonText(truth));
 }
 
 }  // namespace flexvi

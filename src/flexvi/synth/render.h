@@ -29,6 +29,13 @@ struct PoseSamplingOptions {
   void Check() const;
 };
 
+// The largest synthetic image, in pixels (rendering takes about 40 bytes a pixel).
+constexpr double kMaxRenderPixels = 50e6;
+
+// Throws flexvi::Error for a camera synthetic images cannot be rendered through: images
+// outside 32x32 .. kMaxRenderPixels, focal lengths under a pixel.
+void RequireRenderableCamera(const Camera& camera);
+
 // `count` poses T_camera_target with the target in view (see min_visible_fraction),
 // deterministic for `seed`.
 std::vector<Rigid3> RandomTargetPoses(const Camera& camera, const Pattern& pattern, int count,

@@ -26,9 +26,14 @@ int ArucoDictionarySize(const std::string& name);
 // white margins. Found when at least options.min_corners corners, not all on one line.
 Detection DetectCharuco(const cv::Mat& grey, const Pattern& pattern, const DetectorOptions& options);
 
+// The fewest pixels a square DrawCharucoBoard draws `pattern` with: 8, and more where
+// its markers would otherwise get less than a pixel a module (OpenCV's drawing asserts).
+int MinCharucoPixelsPerSquare(const Pattern& pattern);
+
 // The board as an 8-bit image, `pixels_per_square` pixels a square (its side must be a
 // whole number of pixels), and a white margin of `margin_px` around it: OpenCV's drawing
-// (CharucoBoard::draw), the board frame's origin at the top-left pixel's corner.
+// (CharucoBoard::draw), the board frame's origin at the top-left pixel's corner. Throws
+// flexvi::Error below MinCharucoPixelsPerSquare or over 4e8 pixels.
 cv::Mat DrawCharucoBoard(const Pattern& pattern, int pixels_per_square, int margin_px);
 
 // The board as SVG, in the pattern's unit (mm, cm, m, in are given as such; other units

@@ -119,6 +119,16 @@ void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b
 
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
+  if (grey.cols < kMinDetectionImageSide || grey.rows < kMinDetectionImageSide) {
+    // OpenCV's detectors assert on tiny images (a 14 x 14 image gives the chessboard
+    // detector an adaptive threshold block of 1 pixel).
+    Detection d;
+    d.width = grey.cols;
+    d.height = grey.rows;
+    d.reason = "the image is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+               " pixels, too small to show a target (at least " + std::to_string(kMinDetectionImageSide) + " a side)";
+    return d;
+  }
   if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
   if (pattern.kind == PatternKind::kAprilGrid) return DetectAprilGrid(grey, pattern, options);
   const cv::Size size(pattern.columns, pattern.rows);
@@ -249,6 +259,10 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
     }
     if (!out[i].from_cache) {
       const cv::Mat grey = DecodeImage(files[i], bytes, cv::IMREAD_GRAYSCALE);
+      Require(grey.cols >= kMinDetectionImageSide && grey.rows >= kMinDetectionImageSide,
+              "image " + Quote(files[i]) + " is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                  " pixels, too small to show a target (at least " + std::to_string(kMinDetectionImageSide) +
+                  " a side): remove it from the set");
       out[i] = DetectInImage(grey, pattern, options);
       out[i].file = files[i];
       if (!cache_file.empty()) {

@@ -98,6 +98,10 @@ void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b
                   std::vector<Eigen::Vector3d>* object_points, std::vector<Eigen::Vector2d>* points_a,
                   std::vector<Eigen::Vector2d>* points_b);
 
+// Images with a side below this many pixels show no target: detection refuses them
+// (DetectImageSet throws naming the file; DetectInImage returns not found with the reason).
+constexpr int kMinDetectionImageSide = 32;
+
 // Detects the pattern in one greyscale image; never throws for a target not found.
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern, const DetectorOptions& options);
 

@@ -153,6 +153,9 @@ Pattern Pattern::Parse(const std::string& text) {
           "pattern " + Quote(text) + ": the spacing must be a number up to 1e6");
   if (!unit.empty()) p.unit = unit;
   Require(p.columns >= 2 && p.rows >= 2, "pattern " + Quote(text) + " needs at least 2 x 2 points");
+  // OpenCV's chessboard detectors (classic and sector-based) refuse fewer.
+  Require(p.kind != PatternKind::kChessboard || (p.columns >= 3 && p.rows >= 3),
+          "pattern " + Quote(text) + ": a chessboard needs at least 3 x 3 inner corners (a 4 x 4-square board)");
   Require(p.spacing > 0, "pattern " + Quote(text) + " needs a positive spacing");
   return p;
 }
