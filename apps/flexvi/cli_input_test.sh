@@ -222,5 +222,100 @@ else
   echo "SKIP: ../shared/data not found; the shifted-pairs check is skipped"
 fi
 
+# --- Issue 24: memory, time, leftovers; one line, no library text --------------------------
+# Images written without OpenCV: a grey PNG, a float32 TIFF, a PAM whose header claims 301 MP.
+python3 - "$T" <<'PY'
+import struct, sys, zlib
+t = sys.argv[1]
+def png(path, w, h):
+    def chunk(k, d): return struct.pack('>I', len(d)) + k + d + struct.pack('>I', zlib.crc32(k + d) & 0xffffffff)
+    raw = b''.join(b'\0' + bytes([128]) * w for _ in range(h))
+    open(path, 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 8, 0, 0, 0, 0)) +
+                           chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+png(t + '/one.png', 1, 1)
+w = h = 64
+data = struct.pack('<%df' % (w * h), *([0.5] * (w * h)))
+tags = [(256, 3, w), (257, 3, h), (258, 3, 32), (259, 3, 1), (262, 3, 1), (273, 4, 8 + 2 + 12 * 10 + 4),
+        (277, 3, 1), (278, 3, h), (279, 4, len(data)), (339, 3, 3)]
+ifd = struct.pack('<H', len(tags)) + b''.join(struct.pack('<HHII', k, ty, 1, v) if ty == 4 else struct.pack('<HHIHH', k, ty, 1, v, 0)
+                                              for k, ty, v in tags) + struct.pack('<I', 0)
+open(t + '/f32.tif', 'wb').write(b'II*\0' + struct.pack('<I', 8) + ifd + data)
+open(t + '/big.pam', 'wb').write(b'P7\nWIDTH 20000\nHEIGHT 15050\nDEPTH 1\nMAXVAL 255\nENDHDR\n' + bytes(4096))
+PY
+one_line() {  # the last expect_error's stderr held one line only (no [ WARN ] or decoder text before it)
+  [ "$(wc -l <"$T/stderr")" -eq 1 ] && ok || bad "$1: more than one line on stderr: $(head -c 400 "$T/stderr")"
+}
+# Maps sized from the camera file: 20000 x 20000 took 3 GB; with 1.5 GB of address space
+# the refusal must come from the size check, not from running out of memory.
+sed 's/image_width: [0-9]*/image_width: 20000/; s/image_height: [0-9]*/image_height: 20000/' "$CAM" >"$T/cam20k.yaml"
+expect_error "undistort: camera file for 20000x20000 images" "$T/u24" "is 1360x1024 but camera file" \
+  bash -c 'ulimit -v 1500000; exec "$@"' _ "$FLEXVI" undistort --camera "$T/cam20k.yaml" --images "$T/set/img_00[01].png" --out-dir "$T/u24"
+grep -q "20000x20000" "$T/stderr" && ok || bad "undistort names the camera's size: $(cat "$T/stderr")"
+sed 's/image_width: [0-9]*/image_width: 20000/; s/image_height: [0-9]*/image_height: 20000/' "$T/rig.yaml" >"$T/rig20k.yaml"
+echo "$T/set/img_000.png,$T/set/img_001.png" >"$T/pair24.txt"
+expect_error "rectify: stereo file for 20000x20000 images" "$T/r24" "is for 20000x20000 images" \
+  bash -c 'ulimit -v 1500000; exec "$@"' _ "$FLEXVI" rectify --stereo "$T/rig20k.yaml" --pairs "$T/pair24.txt" --out-dir "$T/r24"
+expect_error "rectify --maps without images: 400 MP maps" "$T/r25" "over flexvi's limit of 150 megapixels" \
+  bash -c 'ulimit -v 1500000; exec "$@"' _ "$FLEXVI" rectify --stereo "$T/rig20k.yaml" --maps --out-dir "$T/r25"
+expect_error "PAM header of 301 megapixels" "$T/c24.yaml" "301 megapixels" \
+  bash -c 'ulimit -v 1500000; exec "$@"' _ "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/big.pam" --no-cache -o "$T/c24.yaml"
+one_line "PAM header of 301 megapixels"
+expect_error "float32 TIFF: no [ WARN ] line" "$T/c25.json" "samples of more than 16 bits" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/f32.tif" --no-cache -o "$T/c25.json"
+one_line "float32 TIFF"
+expect_error "1x1 PNG" "$T/c26.json" "is 1x1 pixels, too small to show a target" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/one.png" --no-cache -o "$T/c26.json"
+expect_error "chessboard:2x2" "$T/c27.json" "at least 3 x 3 inner corners" "$FLEXVI" detect --pattern chessboard:2x2:20 --images "$T/set/img_000.png" --no-cache -o "$T/c27.json"
+expect_error "board --dpi 10 (markers under a pixel a module)" "$T/b24.png" "give a higher --dpi" "$FLEXVI" board charuco:11x8:20:15:DICT_5X5_100 -o "$T/b24.png" --dpi 10
+expect_error "board of 4e10 x 4e10 pixels (int overflow)" "$T/b25.png" "give a lower --dpi" "$FLEXVI" board charuco:40x25:1000000:999999:DICT_4X4_1000 -o "$T/b25.png" --dpi 10000
+expect_error "aprilgrid board of 1e6 mm tags" "$T/b26.png" "give a lower --dpi" "$FLEXVI" board aprilgrid:6x6:1000000:0.3 -o "$T/b26.png" --dpi 10000
+# A camera with fx = 1e-100 (positive, legal in a camera file) wrote null coordinates.
+sed 's/data: \[ [0-9.e+]*, 0\., \([0-9.e+]*\), 0\., [0-9.e+]*,/data: [ 1.0e-100, 0., \1, 0., 2598.,/' "$CAM" >"$T/fx_tiny.yaml"
+grep -q '1.0e-100' "$T/fx_tiny.yaml" || bad "test setup: fx unchanged"
+expect_error "synth camera with fx = 1e-100" "$T/s24" "must be at least 1 pixel" "$FLEXVI" synth camera --out "$T/s24" --views 2 --camera "$T/fx_tiny.yaml"
+sed 's/data: \[ \([0-9.e+]*\), 0\., [0-9.e+]*,/data: [ \1, 0., -1.0e+06,/' "$CAM" >"$T/cx_far.yaml"
+grep -q -- '-1.0e+06' "$T/cx_far.yaml" || bad "test setup: cx unchanged"
+expect_error "locate with cx = -1e6" "$T/l24.json" "principal point (-1e+06, 506) is far outside" "$FLEXVI" locate --camera "$T/cx_far.yaml" --pattern chessboard:9x7:20 --images "$T/set/img_000.png" --no-cache -o "$T/l24.json"
+for o in "--distance 1e308" "--rotation-noise 1e300" "--max-rotation 1e300" "--max-rotation -1e300" "--translation-noise 1e300" "--half-turn-deg 1e300"; do
+  expect_error "synth handeye $o" "$T/h24.json" "${o%% *}: must be in" "$FLEXVI" synth handeye -o "$T/h24.json" $o
+done
+# SIGTERM at several moments of a long synth: nothing left (a staging folder was left in
+# 2 of 3 tries: the interrupt removed it while the synth created it again).
+mkdir -p "$T/term"
+for delay in 0.2 0.6 1.0 1.5 2.5; do
+  "$FLEXVI" synth camera --out "$T/term/syn" --views 500 >/dev/null 2>&1 &
+  pid=$!
+  sleep "$delay"
+  kill -TERM "$pid"
+  wait "$pid"
+  rc=$?
+  [ "$rc" -eq 143 ] && [ -z "$(ls -A "$T/term")" ] && ok || bad "SIGTERM after ${delay}s of synth camera: exit $rc, left: $(ls -A "$T/term" | tr '\n' ' ')"
+done
+# ChArUco sizes that do not fit the board (exit 0 and an RMS near 200 px before).
+"$FLEXVI" synth camera --out "$T/charuco" --views 4 --seed 2 --pattern charuco:11x8:20:15:DICT_5X5_100 >/dev/null 2>&1 || bad "synth camera (ChArUco)"
+"$FLEXVI" calibrate camera --pattern charuco:11x8:20:15:DICT_5X5_100 --images "$T/charuco/*.png" --no-cache -o "$T/ch_ok.yaml" --bootstrap-samples 10 >/dev/null 2>&1 && ok || bad "calibrate the ChArUco set with its size"
+expect_error "ChArUco 8x11 for an 11x8 board" "$T/ch1.yaml" "the markers fit charuco:11x8, the size transposed" "$FLEXVI" calibrate camera --pattern charuco:8x11:20:15:DICT_5X5_100 --images "$T/charuco/*.png" --no-cache -o "$T/ch1.yaml"
+expect_error "ChArUco 12x9 for an 11x8 board" "$T/ch2.yaml" "are not where charuco:12x9 places them" "$FLEXVI" calibrate camera --pattern charuco:12x9:20:15:DICT_5X5_100 --images "$T/charuco/*.png" --no-cache -o "$T/ch2.yaml"
+expect_error "ChArUco 10x7 for an 11x8 board" "$T/ch3.yaml" "ids up to 43, but charuco:10x7 has 35 markers" "$FLEXVI" calibrate camera --pattern charuco:10x7:20:15:DICT_5X5_100 --images "$T/charuco/*.png" --no-cache -o "$T/ch3.yaml"
+grep -q "11 squares across" "$T/stderr" && ok || bad "the board's width is named: $(cat "$T/stderr")"
+# Hostile numbers in every numeric option of synth, board, locate, undistort and rectify:
+# done, or one error line with exit code 2 (never 1, a crash, or library text).
+for v in 1e308 -1e308 1e-320 -1 0 nan 2147483648 -2147483649; do
+  for cmd in "synth camera --out $T/hx --views 1 --blur $v" "synth camera --out $T/hx --views 1 --noise $v" \
+             "synth camera --out $T/hx --views $v" "synth camera --out $T/hx --views 1 --min-distance $v" \
+             "synth camera --out $T/hx --views 1 --max-distance $v" "synth camera --out $T/hx --views 1 --max-tilt $v" \
+             "synth handeye -o $T/hx.json --poses $v" "synth handeye -o $T/hx.json --half-turns $v" \
+             "synth handeye -o $T/hx.json --x-rotation-deg $v" "synth handeye -o $T/hx.json --outliers $v" \
+             "board charuco:11x8:20:15:DICT_5X5_100 -o $T/hx.png --dpi $v" "board aprilgrid:6x6:25mm:0.3 -o $T/hx.png --dpi $v" \
+             "undistort --camera $CAM --images $T/set/img_000.png --out-dir $T/hx --alpha $v" \
+             "rectify --stereo $T/rig.yaml --pairs $T/pair24.txt --out-dir $T/hx --lines $v" \
+             "locate --camera $CAM --pattern chessboard:9x7:20 --images $T/set/img_000.png --no-cache --min-corners $v"; do
+    # shellcheck disable=SC2086
+    "$FLEXVI" $cmd >/dev/null 2>"$T/stderr"
+    rc=$?
+    { [ "$rc" -eq 0 ] || { [ "$rc" -eq 2 ] && [ "$(wc -l <"$T/stderr")" -eq 1 ] && grep -q '^flexvi: error: ' "$T/stderr" &&
+      ! grep -qE 'internal error|OpenCV\(|WARN|Assertion' "$T/stderr"; }; } && ok || bad "flexvi $cmd: exit $rc, $(head -c 300 "$T/stderr")"
+    rm -rf "$T/hx" "$T/hx.json" "$T/hx.png"
+  done
+done
+
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

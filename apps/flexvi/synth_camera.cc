@@ -1,4 +1,7 @@
 // flexvi synth camera: rendered target images with their ground truth.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "common.h"
@@ -10,6 +13,21 @@
 namespace flexvi::app {
 
 namespace {
+
+// CLI::Range that leaves NaN and infinity to main's finite-number check (its message
+// says so), and says the range in plain numbers.
+CLI::Validator InRange(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || (v >= lo && v <= hi)) return "";
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "must be in [%g, %g], not %s", lo, hi, value.substr(0, 24).c_str());
+        return buf;
+      },
+      "", "RANGE");
+}
 
 struct SynthCameraArgs {
   std::string out_dir;
@@ -42,16 +60,16 @@ void AddSynthCamera(CLI::App* synth) {
   cmd->add_option("--pattern", args->pattern, "target")->capture_default_str();
   cmd->add_option("--camera", args->camera, "true camera (OpenCV YAML); default: a 1360x1024 example");
   cmd->add_option("--views", args->options.num_views, "number of images")->check(CLI::Range(1, 10000))->capture_default_str();
-  cmd->add_option("--blur", args->options.blur_sigma_px, "Gaussian blur sigma, pixels")->check(CLI::Range(0.0, 20.0))->capture_default_str();
-  cmd->add_option("--noise", args->options.noise_sigma, "Gaussian noise sigma, grey levels")->check(CLI::Range(0.0, 100.0))->capture_default_str();
+  cmd->add_option("--blur", args->options.blur_sigma_px, "Gaussian blur sigma, pixels")->check(InRange(0.0, 20.0))->capture_default_str();
+  cmd->add_option("--noise", args->options.noise_sigma, "Gaussian noise sigma, grey levels")->check(InRange(0.0, 100.0))->capture_default_str();
   cmd->add_option("--seed", args->options.seed, "random seed (poses and noise)")->capture_default_str();
-  cmd->add_option("--min-distance", args->options.poses.min_distance, "target unit")->check(CLI::Range(1e-3, 1e6))->capture_default_str();
-  cmd->add_option("--max-distance", args->options.poses.max_distance, "target unit")->check(CLI::Range(1e-3, 1e6))->capture_default_str();
-  cmd->add_option("--max-tilt", args->options.poses.max_tilt_deg, "degrees, below 80")->check(CLI::Range(0.0, 80.0))->capture_default_str();
+  cmd->add_option("--min-distance", args->options.poses.min_distance, "target unit")->check(InRange(1e-3, 1e6))->capture_default_str();
+  cmd->add_option("--max-distance", args->options.poses.max_distance, "target unit")->check(InRange(1e-3, 1e6))->capture_default_str();
+  cmd->add_option("--max-tilt", args->options.poses.max_tilt_deg, "degrees, below 80")->check(InRange(0.0, 80.0))->capture_default_str();
   cmd->add_option("--min-visible", args->options.poses.min_visible_fraction,
                   "below 1 (boards with ids: charuco:..., aprilgrid:...): views cut by the image border, at least this "
                   "fraction of the corners inside")
-      ->check(CLI::Range(0.05, 1.0))
+      ->check(InRange(0.05, 1.0))
       ->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }

@@ -1,4 +1,7 @@
 // flexvi synth handeye: a pose set for a known T_flange_camera, with noise and outliers.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "common.h"
@@ -9,6 +12,21 @@
 namespace flexvi::app {
 
 namespace {
+
+// CLI::Range that leaves NaN and infinity to main's finite-number check (its message
+// says so), and says the range in plain numbers.
+CLI::Validator InRange(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || (v >= lo && v <= hi)) return "";
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "must be in [%g, %g], not %s", lo, hi, value.substr(0, 24).c_str());
+        return buf;
+      },
+      "", "RANGE");
+}
 
 struct SynthHandEyeArgs {
   std::string output;
@@ -40,17 +58,17 @@ void AddSynthHandEye(CLI::App* synth) {
   auto& o = args->options;
   cmd->add_option("-o,--output", args->output, "JSON pose file to write")->required();
   cmd->add_option("--poses", o.num_poses, "number of poses")->check(CLI::Range(3, 100000))->capture_default_str();
-  cmd->add_option("--distance", o.camera_distance, "camera to target, mm")->check(CLI::Range(1e-3, 1e6))->capture_default_str();
-  cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->check(CLI::Range(0.0, 180.0))->capture_default_str();
-  cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->check(CLI::Range(0.0, 180.0))->capture_default_str();
-  cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->check(CLI::Range(0.0, 1e6))->capture_default_str();
+  cmd->add_option("--distance", o.camera_distance, "camera to target, mm")->check(InRange(1e-3, 1e6))->capture_default_str();
+  cmd->add_option("--max-rotation", o.max_rotation_deg, "flange rotations up to, degrees")->check(InRange(0.0, 180.0))->capture_default_str();
+  cmd->add_option("--rotation-noise", o.rotation_noise_deg, "degrees, on every pose")->check(InRange(0.0, 180.0))->capture_default_str();
+  cmd->add_option("--translation-noise", o.translation_noise, "mm, on every pose")->check(InRange(0.0, 1e6))->capture_default_str();
   cmd->add_option("--half-turns", o.num_half_turns,
                   "extra poses: earlier ones with the camera turned by --half-turn-deg about its optical axis")
       ->check(CLI::Range(0, 100000))->capture_default_str();
-  cmd->add_option("--half-turn-deg", o.half_turn_deg, "degrees, for --half-turns")->check(CLI::Range(-360.0, 360.0))->capture_default_str();
+  cmd->add_option("--half-turn-deg", o.half_turn_deg, "degrees, for --half-turns")->check(InRange(-360.0, 360.0))->capture_default_str();
   cmd->add_option("--x-rotation-deg", args->x_rotation_deg,
                   "turn the true T_flange_camera by this angle about its default axis (default: its own, 75.6 degrees)")
-      ->check(CLI::Range(0.0, 360.0));
+      ->check(InRange(0.0, 360.0));
   cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->check(CLI::Range(0, 99999))->capture_default_str();
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->callback([args]() { Run(*args); });

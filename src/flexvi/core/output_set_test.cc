@@ -224,5 +224,35 @@ TEST_F(OutputSetTest, StaleTemporariesOfDeadProcessesAreRemoved) {
   EXPECT_TRUE(fs::exists(P(live)));
 }
 
+// SIGTERM while a folder of outputs is being written, at moments spread over the writes:
+// nothing is left. Before, the interrupt removed the staging folder while the writer
+// created it again, or added a file to it during the removal (a synth of 500 views left
+// its staging folder in 2 of 3 tries).
+TEST_F(OutputSetTest, InterruptDuringWritesLeavesNothing) {
+  for (int round = 0; round < 12; ++round) {
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      RemoveTemporariesOnInterrupt();
+      OutputSet out;
+      out.AddFolder(P("set"));
+      out.AddFile(P("a.json"));
+      out.Write(P("a.json"), "{}");
+      const std::string contents(20000, 'x');
+      for (int i = 0;; ++i) out.Write(P("set/sub" + std::to_string(i % 7) + "/" + std::to_string(i) + ".png"), contents);
+    }
+    ::usleep(2000 + 1500 * round);
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    const std::vector<std::string> left = Entries();
+    EXPECT_TRUE(left.empty()) << "round " << round << ": " << left.size() << " entries left, e.g. " << left.front();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+}
+
 }  // namespace
 }  // namespace flexvi

@@ -229,5 +229,58 @@ TEST(CharucoTest, BoardImageAndSvg) {
   EXPECT_NE(svg.find("<svg"), std::string::npos);
 }
 
+// A board given with the wrong size (exit 0 and an RMS near 200 px before): the markers
+// found do not fit its layout, and the message says which size does. Views rendered of
+// an 11x8 board, partial ones among them; the right size passes on every view.
+TEST(CharucoTest, WrongBoardSizeIsRefusedAndTheFittingSizeNamed) {
+  const RenderedSet set = Render(6, 3);
+  const auto error_of = [&](const std::string& board) {
+    std::string message;
+    for (const cv::Mat& image : set.images) {
+      try {
+        DetectInImage(image, Pattern::Parse(board), DetectorOptions());
+      } catch (const Error& e) {
+        message = e.what();
+      }
+    }
+    return message;
+  };
+  EXPECT_EQ(error_of(kBoard), "");
+  const std::string transposed = error_of("charuco:8x11:20:15:DICT_5X5_100");
+  EXPECT_NE(transposed.find("are not where charuco:8x11 places them"), std::string::npos) << transposed;
+  EXPECT_NE(transposed.find("the markers fit charuco:11x8, the size transposed"), std::string::npos) << transposed;
+  const std::string wider = error_of("charuco:12x9:20:15:DICT_5X5_100");
+  EXPECT_NE(wider.find("they fit a board 11 squares across"), std::string::npos) << wider;
+  const std::string smaller = error_of("charuco:10x7:20:15:DICT_5X5_100");
+  EXPECT_NE(smaller.find("but charuco:10x7 has 35 markers (ids 0-34): they fit a board 11 squares across"),
+            std::string::npos) << smaller;
+  // One more row than the board: its ids and corners are the board's, so it calibrates.
+  EXPECT_EQ(error_of("charuco:11x9:20:15:DICT_5X5_100"), "");
+}
+
+// The layout the check assumes is OpenCV's: each marker of boards of even and odd sizes
+// is drawn where the layout puts it (the marker's pixels in the board image decode to
+// its id only there).
+TEST(CharucoTest, BoardsOfEverySmallSizeDetectWithTheirOwnSize) {
+  for (const char* board : {"charuco:4x4:20:15:DICT_4X4_50", "charuco:5x4:20:15:DICT_4X4_50", "charuco:5x6:20:15:DICT_4X4_50",
+                            "charuco:7x4:20:15:DICT_4X4_50", "charuco:6x9:20:15:DICT_4X4_50"}) {
+    const Pattern p = Pattern::Parse(board);
+    cv::Mat image = DrawCharucoBoard(p, 60, 60);
+    const Detection d = DetectInImage(image, p, DetectorOptions());
+    EXPECT_TRUE(d.found) << board << ": " << d.reason;
+    EXPECT_EQ(static_cast<int>(d.points.size()), p.NumPoints()) << board;
+  }
+}
+
+// --dpi 10 drew markers of fewer pixels than modules: OpenCV's assertion before.
+TEST(CharucoTest, TooFewPixelsForTheMarkersIsRefused) {
+  const Pattern p = Pattern::Parse(kBoard);
+  const int least = MinCharucoPixelsPerSquare(p);
+  EXPECT_EQ(least, static_cast<int>(std::ceil(8 * 20.0 / 15)));  // 5x5 bits, a border module a side, a pixel spare
+  EXPECT_THROW(DrawCharucoBoard(p, least - 1, 0), Error);
+  EXPECT_EQ(DrawCharucoBoard(p, least, 0).cols, 11 * least);
+  EXPECT_THROW(DrawCharucoBoard(Pattern::Parse("charuco:11x8:20:0.001:DICT_5X5_100"), 48, 0), Error);
+}
+
 }  // namespace
 }  // namespace flexvi

@@ -1,10 +1,14 @@
 // The header reader against OpenCV's encoders: the size it reads is the size encoded.
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/image_header.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/target/detect.h"
 
 namespace flexvi {
@@ -46,6 +50,85 @@ TEST(ImageHeader, HugeImageRefusedFromItsHeader) {
   EXPECT_EQ(DecodeImage("small.png", Encode(".png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(0))), cv::IMREAD_GRAYSCALE).rows,
             8);
   EXPECT_THROW(DecodeImage("junk.png", "junk", cv::IMREAD_GRAYSCALE), Error);
+}
+
+// Every other format OpenCV 4.6 decodes: its size read from the header as the encoder
+// wrote it, or the file refused before decoding (a PAM file bypassed the limit: 301 MP
+// decoded, 979 MB).
+TEST(ImageHeader, OtherFormatsReadOrRefused) {
+  for (const char* ext : {".pam", ".pfm", ".webp", ".ras", ".pbm", ".pnm"}) {
+    for (const cv::Size size : {cv::Size(37, 21), cv::Size(640, 3)}) {
+      const bool colour = std::string(ext) == ".webp" || std::string(ext) == ".ras";
+      const cv::Mat image(size, colour ? CV_8UC3 : CV_8UC1, cv::Scalar::all(90));
+      int64_t w = 0, h = 0;
+      ASSERT_TRUE(ImageSizeFromHeader(Encode(ext, image), &w, &h)) << ext;
+      EXPECT_EQ(w, size.width) << ext;
+      EXPECT_EQ(h, size.height) << ext;
+    }
+  }
+  const std::string pam = "P7\nWIDTH 20000\nHEIGHT 15050\nDEPTH 1\nMAXVAL 255\nENDHDR\n" + std::string(64, '\0');
+  EXPECT_THROW(RequireImageSizeWithinLimit("big.pam", pam), Error);
+  EXPECT_THROW(DecodeImage("big.pam", pam, cv::IMREAD_GRAYSCALE), Error);
+  // Numbers as OpenCV's PAM reader takes them (strtol, base 0): 0x4e20 is 20000.
+  EXPECT_THROW(RequireImageSizeWithinLimit("hex.pam", "P7\nWIDTH 0x4e20\nHEIGHT 15050\nDEPTH 1\nMAXVAL 255\nENDHDR\n"), Error);
+  // A PGM comment ends at a CR for OpenCV: the size after it is the one decoded.
+  EXPECT_THROW(RequireImageSizeWithinLimit("cr.pgm", "P5\n#\r20000 15050\n255\n"), Error);
+  // A BigTIFF directory is read too.
+  std::string big("II+\0\x08\0\0\0\x10\0\0\0\0\0\0\0", 16);
+  const auto le = [](uint64_t v, int n) {
+    std::string out;
+    for (int k = 0; k < n; ++k) out += static_cast<char>((v >> (8 * k)) & 0xff);
+    return out;
+  };
+  big += le(2, 8) + le(256, 2) + le(4, 2) + le(1, 8) + le(20000, 8) + le(257, 2) + le(4, 2) + le(1, 8) + le(15050, 8);
+  int64_t w = 0, h = 0;
+  ASSERT_TRUE(ImageSizeFromHeader(big, &w, &h));
+  EXPECT_EQ(w, 20000);
+  EXPECT_EQ(h, 15050);
+  for (const char* ext : {".hdr", ".jp2"}) {
+    const std::string bytes = Encode(ext, cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(90)));
+    EXPECT_FALSE(UnreadImageFormat(bytes).empty()) << ext;
+    try {
+      RequireImageSizeWithinLimit(std::string("x") + ext, bytes);
+      ADD_FAILURE() << ext << " was not refused";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("file: flexvi reads PNG, JPEG"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The header readers never accept a size other than the one OpenCV decodes: headers of
+// every format read, with bytes of their first 48 changed at random, are either refused
+// or decoded by cv::imdecode to the size read.
+TEST(ImageHeader, MutatedHeadersAreRefusedOrReadAsOpenCvDecodes) {
+  std::mt19937 rng(5);
+  int read = 0, decoded = 0;
+  for (const char* ext : {".png", ".bmp", ".tif", ".pgm", ".ppm", ".pam", ".pfm", ".webp", ".ras", ".jpg"}) {
+    const std::string original = Encode(ext, cv::Mat(12, 17, CV_8UC3, cv::Scalar(20, 90, 200)));
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string bytes = original;
+      const int changes = 1 + static_cast<int>(rng() % 3);
+      for (int c = 0; c < changes; ++c) {
+        const size_t at = rng() % std::min<size_t>(48, bytes.size());
+        bytes[at] = rng() % 4 == 0 ? static_cast<char>(rng()) : static_cast<char>("0123456789 \n#x"[rng() % 15]);
+      }
+      int64_t w = 0, h = 0;
+      if (!ImageSizeFromHeader(bytes, &w, &h)) continue;
+      ++read;
+      if (w * h > 4096) continue;  // a size cv::imdecode would take a while to fill
+      cv::Mat image;
+      try {
+        image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()), cv::IMREAD_UNCHANGED);
+      } catch (const cv::Exception&) {
+      }
+      if (image.empty()) continue;
+      ++decoded;
+      EXPECT_EQ(image.cols, w) << ext << " trial " << trial;
+      EXPECT_EQ(image.rows, h) << ext << " trial " << trial;
+    }
+  }
+  EXPECT_GT(read, 1000);
+  EXPECT_GT(decoded, 500);
 }
 
 }  // namespace
