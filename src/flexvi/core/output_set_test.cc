@@ -230,6 +230,8 @@ TEST_F(OutputSetTest, StaleTemporariesOfDeadProcessesAreRemoved) {
 // its staging folder in 2 of 3 tries).
 TEST_F(OutputSetTest, InterruptDuringWritesLeavesNothing) {
   for (int round = 0; round < 12; ++round) {
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
     const pid_t pid = ::fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
@@ -238,10 +240,15 @@ TEST_F(OutputSetTest, InterruptDuringWritesLeavesNothing) {
       out.AddFolder(P("set"));
       out.AddFile(P("a.json"));
       out.Write(P("a.json"), "{}");
+      [[maybe_unused]] const ssize_t n = ::write(ready[1], "x", 1);
       const std::string contents(20000, 'x');
       for (int i = 0;; ++i) out.Write(P("set/sub" + std::to_string(i % 7) + "/" + std::to_string(i) + ".png"), contents);
     }
-    ::usleep(2000 + 1500 * round);
+    char c = 0;
+    ASSERT_EQ(::read(ready[0], &c, 1), 1);
+    ::close(ready[0]);
+    ::close(ready[1]);
+    ::usleep(1000 * round);
     ::kill(pid, SIGTERM);
     int status = 0;
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);

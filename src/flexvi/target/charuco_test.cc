@@ -240,7 +240,7 @@ TEST(CharucoTest, WrongBoardSizeIsRefusedAndTheFittingSizeNamed) {
       try {
         DetectInImage(image, Pattern::Parse(board), DetectorOptions());
       } catch (const Error& e) {
-        message = e.what();
+        message += std::string(e.what()) + "\n";  // partial views may see only some of the markers
       }
     }
     return message;
@@ -252,7 +252,7 @@ TEST(CharucoTest, WrongBoardSizeIsRefusedAndTheFittingSizeNamed) {
   const std::string wider = error_of("charuco:12x9:20:15:DICT_5X5_100");
   EXPECT_NE(wider.find("they fit a board 11 squares across"), std::string::npos) << wider;
   const std::string smaller = error_of("charuco:10x7:20:15:DICT_5X5_100");
-  EXPECT_NE(smaller.find("but charuco:10x7 has 35 markers (ids 0-34): they fit a board 11 squares across"),
+  EXPECT_NE(smaller.find("ids up to 43, but charuco:10x7 has 35 markers (ids 0-34): they fit a board 11 squares across"),
             std::string::npos) << smaller;
   // One more row than the board: its ids and corners are the board's, so it calibrates.
   EXPECT_EQ(error_of("charuco:11x9:20:15:DICT_5X5_100"), "");

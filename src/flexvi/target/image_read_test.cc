@@ -86,7 +86,7 @@ TEST(ImageHeader, OtherFormatsReadOrRefused) {
   EXPECT_EQ(w, 20000);
   EXPECT_EQ(h, 15050);
   for (const char* ext : {".hdr", ".jp2"}) {
-    const std::string bytes = Encode(ext, cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(90)));
+    const std::string bytes = Encode(ext, cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(90)));
     EXPECT_FALSE(UnreadImageFormat(bytes).empty()) << ext;
     try {
       RequireImageSizeWithinLimit(std::string("x") + ext, bytes);
@@ -104,7 +104,8 @@ TEST(ImageHeader, MutatedHeadersAreRefusedOrReadAsOpenCvDecodes) {
   std::mt19937 rng(5);
   int read = 0, decoded = 0;
   for (const char* ext : {".png", ".bmp", ".tif", ".pgm", ".ppm", ".pam", ".pfm", ".webp", ".ras", ".jpg"}) {
-    const std::string original = Encode(ext, cv::Mat(12, 17, CV_8UC3, cv::Scalar(20, 90, 200)));
+    const bool grey = std::string(ext) == ".pgm";
+    const std::string original = Encode(ext, cv::Mat(12, 17, grey ? CV_8UC1 : CV_8UC3, cv::Scalar(20, 90, 200)));
     for (int trial = 0; trial < 300; ++trial) {
       std::string bytes = original;
       const int changes = 1 + static_cast<int>(rng() % 3);
