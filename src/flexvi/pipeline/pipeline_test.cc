@@ -12,6 +12,7 @@
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
 #include "flexvi/pipeline/locate.h"
+#include "flexvi/pipeline/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 #include "flexvi/synth/projected_views.h"
@@ -58,6 +59,58 @@ TEST(LocateTest, PoseOfTheTargetAgainstTheTruth) {
   missing.file = "b.png";
   missing.reason = "not found";
   EXPECT_THROW(LocateTarget(camera, kPattern, missing), Error);
+}
+
+// Cameras whose projection says nothing about the image (cx = -1e6 gave an RMS of 2e13 px
+// and exit 0), and points that do not fit the camera, are refused.
+TEST(LocateTest, CameraOrPointsThatDoNotFitAreRefused) {
+  const Camera camera = ExampleCamera();
+  const Rigid3 truth = RandomTargetPoses(camera, kPattern, 1, 7)[0];
+  std::mt19937_64 rng(3);
+  const Detection d = Detected(camera, truth, 0.1, &rng, "a.png");
+  auto far = camera.params();
+  far[2] = -1e6;
+  const Camera far_camera(camera.width(), camera.height(), camera.model(), far);
+  try {
+    LocateTarget(far_camera, kPattern, d);
+    ADD_FAILURE() << "cx = -1e6 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("principal point (-1e+06, 506) is far outside"), std::string::npos) << e.what();
+  }
+  Detection shuffled = d;
+  std::reverse(shuffled.points.begin(), shuffled.points.begin() + 20);
+  try {
+    LocateTarget(camera, kPattern, shuffled);
+    ADD_FAILURE() << "points in the wrong order were accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("do not fit the camera: reprojection RMS"), std::string::npos) << e.what();
+  }
+}
+
+// Maps are the camera's size: a camera file may declare 100000 x 100000, so sizes over the
+// image limit are refused before anything is allocated (20000 x 20000 reached 3 GB).
+TEST(RemapTest, MapsOverTheImageLimitAreRefused) {
+  const Camera example = ExampleCamera();
+  const Camera huge(20000, 20000, example.model(), example.params());
+  EXPECT_THROW(MakeUndistortMaps(huge), Error);
+  StereoRig rig;
+  rig.left = rig.right = huge;
+  rig.T_right_left = Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-250, 0, 0));
+  EXPECT_THROW(MakeRectifyMaps(rig), Error);
+  EXPECT_EQ(MakeUndistortMaps(example).map_x.cols(), 1360);
+}
+
+// A focal length of 1e-100 px (positive, legal in a camera file) wrote null coordinates
+// into ground_truth.json; images beyond what rendering can hold are refused too.
+TEST(SynthTest, CamerasWithoutAMeaningfulProjectionAreRefused) {
+  const Camera example = ExampleCamera();
+  auto tiny = example.params();
+  tiny[0] = 1e-100;
+  const Camera tiny_f(example.width(), example.height(), example.model(), tiny);
+  EXPECT_THROW(RandomTargetPoses(tiny_f, kPattern, 1, 1), Error);
+  EXPECT_THROW(TargetRenderer(tiny_f, kPattern), Error);
+  EXPECT_THROW(RequireRenderableCamera(Camera(100000, 100000, example.model(), example.params())), Error);
+  EXPECT_NO_THROW(RequireRenderableCamera(example));
 }
 
 // A hand-eye set with images: T_camera_target_i = (G_i X)^-1 C and corners projected.

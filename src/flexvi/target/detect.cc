@@ -45,7 +45,10 @@ std::string DetectorOptions::Key(const Pattern& pattern) const {
          ";sym=" + std::to_string(symmetric_refinement) + "," +
          std::to_string(symmetric_window_fraction) + "," + std::to_string(symmetric_max_half_window) +
          ";side=" + std::to_string(max_search_side_px) + ";full=" + std::to_string(search_full_resolution) +
-         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "");
+         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "") +
+         // ChArUco detections of a wrong board size were cached before its markers were
+         // checked against the layout (charuco.cc): those entries are not reused.
+         (pattern.kind == PatternKind::kCharuco ? ";layout" : "");
 }
 
 std::string DefaultCacheDir() {
