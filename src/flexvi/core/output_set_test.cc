@@ -224,5 +224,42 @@ TEST_F(OutputSetTest, StaleTemporariesOfDeadProcessesAreRemoved) {
   EXPECT_TRUE(fs::exists(P(live)));
 }
 
+// SIGTERM while a folder of outputs is being written, at moments spread over the writes:
+// nothing is left. Before, the interrupt removed the staging folder while the writer
+// created it again, or added a file to it during the removal (a synth of 500 views left
+// its staging folder in 2 of 3 tries).
+TEST_F(OutputSetTest, InterruptDuringWritesLeavesNothing) {
+  for (int round = 0; round < 12; ++round) {
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      RemoveTemporariesOnInterrupt();
+      OutputSet out;
+      out.AddFolder(P("set"));
+      out.AddFile(P("a.json"));
+      out.Write(P("a.json"), "{}");
+      [[maybe_unused]] const ssize_t n = ::write(ready[1], "x", 1);
+      const std::string contents(20000, 'x');
+      for (int i = 0;; ++i) out.Write(P("set/sub" + std::to_string(i % 7) + "/" + std::to_string(i) + ".png"), contents);
+    }
+    char c = 0;
+    ASSERT_EQ(::read(ready[0], &c, 1), 1);
+    ::close(ready[0]);
+    ::close(ready[1]);
+    ::usleep(1000 * round);
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    const std::vector<std::string> left = Entries();
+    EXPECT_TRUE(left.empty()) << "round " << round << ": " << left.size() << " entries left, e.g. " << left.front();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+}
+
 }  // namespace
 }  // namespace flexvi

@@ -45,7 +45,10 @@ std::string DetectorOptions::Key(const Pattern& pattern) const {
          ";sym=" + std::to_string(symmetric_refinement) + "," +
          std::to_string(symmetric_window_fraction) + "," + std::to_string(symmetric_max_half_window) +
          ";side=" + std::to_string(max_search_side_px) + ";full=" + std::to_string(search_full_resolution) +
-         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "");
+         (pattern.HasIds() ? ";board=" + pattern.ToString() + ";min=" + std::to_string(min_corners) : "") +
+         // ChArUco detections of a wrong board size were cached before its markers were
+         // checked against the layout (charuco.cc): those entries are not reused.
+         (pattern.kind == PatternKind::kCharuco ? ";layout" : "");
 }
 
 std::string DefaultCacheDir() {
@@ -119,6 +122,16 @@ void CommonPoints(const Pattern& pattern, const Detection& a, const Detection& b
 
 Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern,
                         const DetectorOptions& options) {
+  if (grey.cols < kMinDetectionImageSide || grey.rows < kMinDetectionImageSide) {
+    // OpenCV's detectors assert on tiny images (a 14 x 14 image gives the chessboard
+    // detector an adaptive threshold block of 1 pixel).
+    Detection d;
+    d.width = grey.cols;
+    d.height = grey.rows;
+    d.reason = "the image is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+               " pixels, too small to show a target (at least " + std::to_string(kMinDetectionImageSide) + " a side)";
+    return d;
+  }
   if (pattern.kind == PatternKind::kCharuco) return DetectCharuco(grey, pattern, options);
   if (pattern.kind == PatternKind::kAprilGrid) return DetectAprilGrid(grey, pattern, options);
   const cv::Size size(pattern.columns, pattern.rows);
@@ -249,6 +262,10 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
     }
     if (!out[i].from_cache) {
       const cv::Mat grey = DecodeImage(files[i], bytes, cv::IMREAD_GRAYSCALE);
+      Require(grey.cols >= kMinDetectionImageSide && grey.rows >= kMinDetectionImageSide,
+              "image " + Quote(files[i]) + " is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                  " pixels, too small to show a target (at least " + std::to_string(kMinDetectionImageSide) +
+                  " a side): remove it from the set");
       out[i] = DetectInImage(grey, pattern, options);
       out[i].file = files[i];
       if (!cache_file.empty()) {
