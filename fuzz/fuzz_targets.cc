@@ -2,9 +2,14 @@
 // -DFLEXVI_FUZZ=ON; each target is this file compiled with one FLEXVI_FUZZ_* macro).
 // A parser may refuse its input only with flexvi::Error; any other exception, a crash,
 // a sanitizer report, a hang or a memory blow-up is a finding.
+#include <algorithm>
+#include <cctype>
 #include <cstddef>
 #include <cstdint>
+#include <regex>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -12,6 +17,7 @@
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/report/report.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
 
@@ -48,6 +54,35 @@ void Parse(const std::string& text) {
   if (flexvi::ParseCacheEntry(text, pattern, &d) && d.found &&
       static_cast<int>(d.points.size()) != pattern.NumPoints())
     __builtin_trap();  // A found entry is used as corners of every pattern point.
+#elif defined(FLEXVI_FUZZ_REPORT)
+  // flexvi report: JSON text to the HTML page, in memory (no gnuplot, no image read).
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    return;  // the CLI refuses it before the report (not this target's parser)
+  }
+  flexvi::ReportOptions o;
+  o.figures = false;
+  o.read_images = false;
+  std::string html;
+  try {
+    html = flexvi::ReportHtml(j, o);
+  } catch (const flexvi::Error& e) {
+    const std::string what = e.what();
+    // The schema missed a field the drawing read (the backstop caught nlohmann's text),
+    // or the message is not one line.
+    if (what.find("lacks a field the report needs") != std::string::npos) __builtin_trap();
+    if (what.find('\n') != std::string::npos || what.size() > 400) __builtin_trap();
+    throw;
+  }
+  // No inf or nan printed, unless the input holds those letters itself (a file name).
+  std::string lower = text;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (lower.find("inf") == std::string::npos && lower.find("nan") == std::string::npos) {
+    static const std::regex bad("[^A-Za-z](inf|nan|-nan)[^A-Za-z]", std::regex::icase);
+    if (std::regex_search(html, bad)) __builtin_trap();
+  }
 #else
 #error "define one FLEXVI_FUZZ_* target"
 #endif

@@ -8,7 +8,7 @@
 #   FUZZ_PARALLEL=8 scripts/fuzz.sh 600                  (targets at once; default 1)
 #
 # Targets: pose_json (and robot poses) pose_csv camera_yaml stereo_yaml pattern pairs_list
-# point_csv cache_entry. Runs FUZZ_PARALLEL targets at a time (default 1) under nice -n FUZZ_NICE (19);
+# point_csv cache_entry report (a result JSON to its HTML page, figures off). Runs FUZZ_PARALLEL targets at a time (default 1) under nice -n FUZZ_NICE (19);
 # each runs SECONDS_PER_TARGET of wall time, so parallel runs on few cores execute less
 # each (the executions are printed). Prints one line per
 # target (seconds, executions, findings); a finding is saved as
@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${1:-60}
 [ $# -gt 0 ] && shift
-ALL="pose_json pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry"
+ALL="pose_json pose_csv camera_yaml stereo_yaml pattern pairs_list point_csv cache_entry report"
 TARGETS=${*:-$ALL}
 SHARED=../shared/data
 B=build-fuzz

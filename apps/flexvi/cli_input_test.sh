@@ -207,6 +207,47 @@ wait "$pid" 2>/dev/null
   --bootstrap-samples 20 >/dev/null 2>&1 && [ "$(ls -A "$T/intr")" = "cam.yaml" ] && ok \
   || bad "temporaries of a SIGKILLed run are not removed by the next run: $(ls -A "$T/intr" | tr '\n' ' ')"
 
+# --- report on hostile results (issue 24 part 3): one line naming the field ------------
+SEEDS="$(dirname "$0")/../../fuzz/seeds/report"
+python3 - "$SEEDS" "$T" <<'PY'
+import json, sys
+seeds, t = sys.argv[1], sys.argv[2]
+def load(name): return json.load(open(f"{seeds}/{name}.json"))
+def save(name, j): json.dump(j, open(f"{t}/{name}.json", "w"))
+j = load("camera"); j["views_used"][0]["corners"][0] = []; save("r_corner", j)
+j = load("stereo"); j["std_dev"]["rig"]["rotation_vector_deg"] = []; save("r_rig", j)
+j = load("stereo_repeatability"); j["F_variance"]["plain"] = []; save("r_fvar", j)
+j = load("compare_camera"); j["map"][0] = []; save("r_map", j)
+j = load("handeye"); j["movement_axes"][0] = [1.0]; save("r_axes", j)
+j = load("camera"); j["report_kind"] = "camera\nflexvi: all fine"; save("r_kind", j)
+open(f"{t}/r_nan.json", "w").write('{"report_kind": "camera", "rms": NaN}')
+PY
+expect_error "report: a short corner" "$T/r.html" "'$T/r_corner.json': views_used[0].corners[0] must be 4 numbers" "$FLEXVI" report "$T/r_corner.json" -o "$T/r.html"
+expect_error "report: a short rig std dev" "$T/r.html" "std_dev.rig.rotation_vector_deg must hold 3 elements" "$FLEXVI" report "$T/r_rig.json" -o "$T/r.html"
+expect_error "report: a short F variance" "$T/r.html" "F_variance.plain must be 9 numbers" "$FLEXVI" report "$T/r_fvar.json" -o "$T/r.html"
+expect_error "report: a short map cell" "$T/r.html" "map[0] must be 3 numbers" "$FLEXVI" report "$T/r_map.json" -o "$T/r.html"
+expect_error "report: a short movement axis" "$T/r.html" "movement_axes[0] must be 3 numbers" "$FLEXVI" report "$T/r_axes.json" -o "$T/r.html"
+expect_error "report: a report_kind with a newline" "$T/r.html" "is not one flexvi knows" "$FLEXVI" report "$T/r_kind.json" -o "$T/r.html"
+expect_error "report: NaN in the JSON text" "$T/r.html" "is not JSON" "$FLEXVI" report "$T/r_nan.json" -o "$T/r.html"
+# SIGTERM while gnuplot runs (a stand-in that waits) removes the plot folder (before: a
+# 494 MB /tmp/flexvi-plot-* was left).
+mkdir -p "$T/fakebin" "$T/tmp"
+printf '#!/bin/sh\necho $$ >"%s/fake-gnuplot.pid"\nexec sleep 30\n' "$T" >"$T/fakebin/gnuplot"
+chmod +x "$T/fakebin/gnuplot"
+PATH="$T/fakebin:$PATH" TMPDIR="$T/tmp" "$FLEXVI" report "$SEEDS/camera.json" -o "$T/r_int.html" 2>"$T/r_int.err" &
+rpid=$!
+for _ in $(seq 200); do [ -s "$T/fake-gnuplot.pid" ] && break; sleep 0.05; done
+left_during=$(ls "$T/tmp" | grep -c '^flexvi-plot-')
+kill -TERM "$rpid"
+wait "$rpid"
+rrc=$?
+kill "$(cat "$T/fake-gnuplot.pid" 2>/dev/null)" 2>/dev/null
+if [ "$left_during" -ne 1 ]; then bad "report interrupted: $left_during plot folders while gnuplot ran, want 1"
+elif [ "$rrc" -ne 143 ]; then bad "report interrupted: exit $rrc, want 143"
+elif ls "$T/tmp" | grep -q '^flexvi-plot-'; then bad "report interrupted: the plot folder was left: $(ls "$T/tmp")"
+elif [ -e "$T/r_int.html" ]; then bad "report interrupted: wrote the page"
+else ok; fi
+
 # --- Real data: stereo pairs shifted by one number --------------------------------------
 if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
   D="$SHARED/stereo-chessboard-9x7"

@@ -25,7 +25,13 @@ void Run(const ReportArgs& a) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(Quote(a.input) + " is not JSON: " + ShortReason(e.what()));
   }
-  outputs.Write(a.output, ReportHtml(j, ReportOptions()));
+  std::string html;
+  try {
+    html = ReportHtml(j, ReportOptions());
+  } catch (const Error& e) {
+    throw Error(Quote(a.input) + ": " + e.what());  // which file the field is in
+  }
+  outputs.Write(a.output, html);
   outputs.Commit();
   std::printf("written %s\n", a.output.c_str());
 }

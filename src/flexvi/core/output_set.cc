@@ -338,6 +338,9 @@ namespace {
 std::atomic<void (*)(int)> g_stop_handler{nullptr};
 }  // namespace
 
+void RegisterTemporary(const std::string& path) { Register(path); }
+void UnregisterTemporary(const std::string& path) { Unregister(path); }
+
 void SetInterruptHandler(void (*handler)(int)) { g_stop_handler = handler; }
 
 void RemoveTemporariesOnInterrupt() {

@@ -69,6 +69,11 @@ class OutputSet {
 // line on stderr and end the process with exit code 128 + the signal.
 void RemoveTemporariesOnInterrupt();
 
+// A temporary outside any OutputSet (gnuplot's working folder, a file or a folder) that an
+// interrupt as above removes too; unregistered when its owner has removed it.
+void RegisterTemporary(const std::string& path);
+void UnregisterTemporary(const std::string& path);
+
 // For a program that stops cleanly on a signal (flexvi serve): with a handler set, the
 // first SIGINT, SIGTERM or SIGHUP calls handler(signal) on the signal thread (an ordinary
 // thread, not a signal handler) and the program goes on; a second one ends it as above.

@@ -1,6 +1,7 @@
 #include "flexvi/report/html.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "flexvi/core/error.h"
@@ -64,6 +65,7 @@ std::string HtmlEscape(const std::string& text) {
 }
 
 std::string Fmt(const char* format, double value) {
+  if (!std::isfinite(value)) return "-";  // an overflow of a hostile result's numbers: never inf or nan
   char buf[64];
   std::snprintf(buf, sizeof(buf), format, value);
   return buf;

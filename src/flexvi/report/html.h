@@ -34,7 +34,8 @@ class HtmlDocument {
   bool in_section_ = false;
 };
 
-// printf-style formatting of one number ("%.4f").
+// printf-style formatting of one number ("%.4f"); "-" for a value that is not finite (an overflow of a hostile
+// result's numbers), never inf or nan.
 std::string Fmt(const char* format, double value);
 
 }  // namespace flexvi

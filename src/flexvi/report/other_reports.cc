@@ -215,7 +215,7 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     std::vector<std::vector<std::string>> sd;
     for (const auto& [k, v] : j["std_dev"].items())
       sd.push_back({k, Cell(v)});
-    doc->Paragraph("Std devs (" + j.value("std_dev_method", std::string("not computed")) + "):");
+    doc->Paragraph("Std devs (" + TextOr(j, "std_dev_method", "not computed") + "):");
     doc->Table({"", "value"}, sd);
   }
   doc->Section("movements", "Per-movement AX vs XB misfit");
@@ -294,7 +294,7 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
   std::vector<std::vector<std::string>> rows;
   for (const auto& [name, p] : params.items()) {
     rows.push_back({name, NumberCell(p, "mean", "%.6f"), NumberCell(p, "std", "%.6f"),
-                    p.contains("std_dev_of_mean") ? Fmt("%.6f", p["std_dev_of_mean"].get<double>()) : "",
+                    p.contains("std_dev_of_mean") ? NumberCell(p, "std_dev_of_mean", "%.6f") : "",
                     all.contains(name) && all[name].is_object() ? NumberCell(all[name], "value", "%.6f")
                     : all.contains(name) && all[name].is_number() ? Fmt("%.6f", all[name].get<double>()) : "",
                     all.contains(name) && all[name].is_object() ? Cell(all[name].value("std_dev", json())) : ""});
@@ -438,9 +438,11 @@ void StereoRepeatabilityReport(HtmlDocument* doc, const json& j, const ReportOpt
     const std::string name = "F" + std::to_string(i / 3 + 1) + std::to_string(i % 3 + 1);
     const double rr = have_mean ? std::sqrt(vr[i]) / std::abs(mr.at(i)) : NAN;
     const double rp = have_mean ? std::sqrt(vp[i]) / std::abs(mp.at(i)) : NAN;
-    d << i << " " << DataLabel(name) << " " << rr << " " << rp << "\n";
+    d << i << " " << DataLabel(name) << " " << (std::isfinite(rr) ? rr : NAN) << " " << (std::isfinite(rp) ? rp : NAN)
+      << "\n";
+    // Ratios of a zero or negative variance or mean are not defined: "-", never inf or nan.
     rows.push_back({name, have_mean ? Fmt("%.4e", mp.at(i)) : "", Fmt("%.4e", vr[i]), Fmt("%.4e", vp[i]),
-                    Fmt("%.4g", rr), Fmt("%.4g", rp), Fmt("%.3f", vp[i] > 0 ? vr[i] / vp[i] : NAN)});
+                    FiniteOr("%.4g", rr), FiniteOr("%.4g", rp), FiniteOr("%.3f", vp[i] > 0 ? vr[i] / vp[i] : NAN)});
   }
   if (have_mean)
     AddFigure(doc,

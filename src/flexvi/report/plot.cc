@@ -9,6 +9,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/output_set.h"
 #include "flexvi/core/process.h"
 #include "flexvi/report/figures.h"
 #include "flexvi/report/html.h"
@@ -38,16 +39,27 @@ std::string InlineSvg(std::string svg, const std::string& prefix) {
   return svg;
 }
 
+// Registered as a temporary, so that an interrupt during gnuplot removes it too (its data
+// files reach hundreds of MB for a large result).
 class TempFolder {
  public:
   TempFolder() {
-    std::string pattern = (fs::temp_directory_path() / "flexvi-plot-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) != nullptr) path_ = pattern;
+    std::error_code ec;
+    const fs::path tmp = fs::temp_directory_path(ec);
+    if (ec) return;
+    std::string pattern = (tmp / "flexvi-plot-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr) return;
+    path_ = pattern;
+    RegisterTemporary(path_);
   }
   ~TempFolder() {
+    if (path_.empty()) return;
     std::error_code ec;
-    if (!path_.empty()) fs::remove_all(path_, ec);
+    fs::remove_all(path_, ec);
+    UnregisterTemporary(path_);
   }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
   const std::string& path() const { return path_; }
 
  private:

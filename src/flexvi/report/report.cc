@@ -10,6 +10,7 @@
 #include "flexvi/core/text.h"
 #include "flexvi/report/figures.h"
 #include "flexvi/report/report_internal.h"
+#include "flexvi/report/result_schema.h"
 
 namespace flexvi {
 
@@ -94,6 +95,14 @@ std::string NumberCell(const json& o, const std::string& key, const char* format
   return Cell(v, format);
 }
 
+std::string TextOr(const json& o, const std::string& key, const std::string& fallback) {
+  return o.is_object() && o.contains(key) && o.at(key).is_string() ? o.at(key).get<std::string>() : fallback;
+}
+
+std::string FiniteOr(const char* format, double value, const std::string& none) {
+  return std::isfinite(value) ? Fmt(format, value) : none;
+}
+
 std::string DataNumber(const json& o, const std::string& key) {
   if (!o.is_object() || !o.contains(key) || !o.at(key).is_number()) return "NaN";
   return Fmt("%.9g", o.at(key).get<double>());
@@ -101,6 +110,10 @@ std::string DataNumber(const json& o, const std::string& key) {
 
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width, int height) {
+  if (!o.figures) {
+    doc->Note("Figure not drawn (" + caption + "): figures are off.");
+    return;
+  }
   PlotOptions p = o.plot;
   if (width > 0) p.width = width;
   if (height > 0) p.height = height;
@@ -212,7 +225,7 @@ void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id,
             "Residual vectors of the corners used, magnified " + Fmt("%.0f", scale) + " times (95% are shorter than " +
                 Fmt("%.3f", p95) + " px); systematic patterns mean a model error, not noise",
             o);
-  const int cols = o.grid_columns, rows = std::max(1, static_cast<int>(std::lround(cols * double(h) / w)));
+  const int cols = o.grid_columns, rows = std::clamp(static_cast<int>(std::lround(cols * double(h) / w)), 1, 10 * cols);
   std::vector<double> sum(cols * rows, 0);
   std::vector<int> count(cols * rows, 0);
   for (size_t i = 0; i < corners.size(); ++i) {
@@ -348,7 +361,7 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
                    const ReportOptions& o) {
   const Camera camera = CameraFromJson(cam);
   const int w = camera.width(), h = camera.height();
-  const int cols = o.grid_columns, rows = std::max(1, static_cast<int>(std::lround(cols * double(h) / w)));
+  const int cols = o.grid_columns, rows = std::clamp(static_cast<int>(std::lround(cols * double(h) / w)), 1, 10 * cols);
   doc->Section(id + "distortion", hp + "Distortion field");
   std::ostringstream field;
   field.precision(8);
@@ -364,6 +377,7 @@ void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, co
       }
       const Eigen::Vector2d pinhole(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());
       const Eigen::Vector2d d = pixel - pinhole;
+      if (!d.allFinite()) continue;  // a model that does not unproject there
       max_shift = std::max(max_shift, d.norm());
       field << pinhole.x() << " " << pinhole.y() << " " << d.x() << " " << d.y() << " " << d.norm() << "\n";
     }
@@ -478,7 +492,7 @@ void ParameterSection(HtmlDocument* doc, const json& cam, const std::string& id,
     rows.push_back({name, Fmt("%.6f", camera.params()[i]), sd.contains(name) ? Cell(sd[name]) : "-",
                     cov.contains(name) ? Cell(cov[name]) : "-"});
   }
-  doc->Table({"parameter", "value", "std dev (" + cam.value("std_dev_method", std::string("not computed")) + ")",
+  doc->Table({"parameter", "value", "std dev (" + TextOr(cam, "std_dev_method", "not computed") + ")",
               "std dev (covariance, independent corner noise)"},
              rows);
   doc->Note("The first std dev is the one flexvi stands behind; the covariance's assumes independent corner noise "
@@ -599,10 +613,8 @@ void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewO
 std::string ReportHtml(const json& j, const ReportOptions& o) {
   o.Check();
   using namespace report_internal;
+  ValidateResult(j);  // the drawing below reads what the schema checked, unchecked
   try {
-    Require(j.is_object() && j.contains("report_kind") && j["report_kind"].is_string(),
-            "the result has no report_kind: give a result JSON that flexvi wrote (the JSON of a calibrate, "
-            "experiment or compare command)");
     const std::string kind = j["report_kind"].get<std::string>();
     static const std::map<std::string, std::string> titles = {
         {"camera", "Camera calibration"},
@@ -614,7 +626,7 @@ std::string ReportHtml(const json& j, const ReportOptions& o) {
         {"compare-camera", "Comparison of two camera calibrations"},
         {"compare-stereo", "Comparison of two stereo calibrations"}};
     const auto it = titles.find(kind);
-    Require(it != titles.end(), "the result's report_kind '" + kind + "' is not one flexvi knows");
+    Require(it != titles.end(), "internal: report_kind " + Quote(kind, 40) + " has no title");
     HtmlDocument doc("flexvi: " + it->second);
     if (kind == "camera") {
       SummarySection(&doc, j);

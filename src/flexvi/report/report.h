@@ -24,6 +24,8 @@ struct ReportOptions {
   PlotOptions plot;            // gnuplot and the figures' size
   int grid_columns = 20;       // cells across the image in the maps (rows follow the aspect)
   double flag_view_factor = 3; // for the bar chart's reference line: views above this x the median
+  bool figures = true;         // false: no gnuplot run, a note in place of each figure
+  bool read_images = true;     // false: the images a result names are not read (a note instead)
   void Check() const;
 };
 
@@ -55,7 +57,8 @@ void AddStereoReportData(const StereoCalibrationResult& r, const std::vector<Ste
 void AddHandEyeReportData(const std::vector<Rigid3>& T_base_flange, nlohmann::json* result);
 
 // The HTML page of a result. Throws flexvi::Error when the JSON is not a result flexvi
-// wrote (no report_kind, or a field missing or of the wrong type).
+// wrote: the whole result is checked against its kind's schema first (report/result_schema.h),
+// and the one-line message names the first field that does not fit.
 std::string ReportHtml(const nlohmann::json& result, const ReportOptions& options);
 
 }  // namespace flexvi

@@ -36,6 +36,11 @@ std::string Cell(const json& v, const char* format = "%.6g");
 // ("fixed"), "not computed" for null, "not in the result" when absent. Never a 0 that
 // was not computed.
 std::string NumberCell(const json& o, const std::string& key, const char* format = "%.6g");
+// The text `o[key]`, or `fallback` when it is absent or null.
+std::string TextOr(const json& o, const std::string& key, const std::string& fallback);
+// `value` formatted when it is finite, else `none`: a derived number (a ratio) that is
+// not defined is never printed as inf or nan.
+std::string FiniteOr(const char* format, double value, const std::string& none = "-");
 // The number `o[key]` for a gnuplot data file, or NaN (gnuplot leaves the point out).
 std::string DataNumber(const json& o, const std::string& key);
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <random>
+#include <limits>
 #include <regex>
+#include <set>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/process.h"
@@ -258,6 +260,214 @@ TEST(Report, RefusesJsonThatIsNotAResult) {
   EXPECT_THROW(ReportHtml(json{{"report_kind", "banana"}}, ReportOptions()), Error);
   EXPECT_THROW(ReportHtml(json{{"report_kind", "camera"}}, ReportOptions()), Error);
   EXPECT_THROW(ReportHtml(json{{"report_kind", "camera"}, {"views_used", 3}, {"rms", "x"}}, ReportOptions()), Error);
+}
+
+// --- Hostile results (issue 24): validated whole before drawing ---
+
+ReportOptions NoFigures() {
+  ReportOptions o;
+  o.figures = false;
+  o.read_images = false;
+  return o;
+}
+
+// The one-line message of ReportHtml on `j` ("" when it drew the page).
+std::string RefusalOf(const json& j) {
+  try {
+    ReportHtml(j, NoFigures());
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+json CameraResult() {
+  const Calibrated& c = Calibration();
+  json j = BaseJson(c.result);
+  ProjectionUncertaintyOptions mo;
+  mo.grid_columns = 8;
+  AddCameraReportData(c.result, c.views, CalibrationOptions(), mo, &j);
+  return j;
+}
+
+// A small stereo result with the fields the stereo report reads (as StereoCalibrationJson
+// writes them) and one camera from the camera result for both sides.
+json StereoResult() {
+  const json cam = CameraResult();
+  json c = json::object();
+  for (const char* k : {"camera_matrix", "distortion_coefficients", "image_width", "image_height", "views_used",
+                        "rejected_corners", "projection_uncertainty", "target_extent", "unit"})
+    c[k] = cam[k];
+  return {{"report_kind", "stereo"},
+          {"rms", 0.2},
+          {"unit", "mm"},
+          {"pairs", {{{"left", "l0.png"}, {"right", "r0.png"}, {"used", true}, {"left_rms_px", 0.2}}}},
+          {"T", {-120.0, 0.5, 1.0}},
+          {"R", {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}},
+          {"R_rotation_vector_deg", {0.1, 0.2, 0.3}},
+          {"std_dev", {{"rig", {{"rotation_vector_deg", {0.01, 0.02, 0.03}}, {"T", {0.1, 0.1, 0.1}}, {"baseline", 0.1}}}}},
+          {"std_dev_method", nullptr},
+          {"neighbour_distances", {{"reason", "no used pair"}}},
+          {"report_cameras", {{"left", c}, {"right", c}}}};
+}
+
+json HandEyeResult() {
+  return {{"report_kind", "handeye"},
+          {"unit", "mm"},
+          {"precision_of", "T_base_target"},
+          {"std_dev_method", nullptr},
+          {"T_flange_camera", {{1, 0, 0, 10}, {0, 1, 0, 20}, {0, 0, 1, 30}, {0, 0, 0, 1}}},
+          {"translation_variance", {1.0, 2.0, 3.0}},
+          {"movements", {{{"i", 0}, {"j", 1}, {"translation", 0.5}, {"rotation_deg", 0.1}},
+                         {{"i", 1}, {"j", 2}, {"translation", 2.5}, {"rotation_deg", 0.3}},
+                         {{"i", 0}, {"j", 2}, {"translation", 1.5}, {"rotation_deg", 0.2}}}},
+          {"per_pose_T_base_target", {{{"translation", {1, 2, 3}}}, {{"translation", {1, 2, 4}}}}},
+          {"movement_axes", {{10, 0, 0}, {0, 20, 0}, {5, 5, 5}}}};
+}
+
+json RepeatabilityResult() {
+  const std::vector<double> nine(9, 1e-6), three(3, 0.01);
+  return {{"report_kind", "experiment-stereo-repeatability"},
+          {"unit", "mm"},
+          {"F_variance", {{"repeatable", nine}, {"plain", nine}}},
+          {"F_mean", {{"repeatable", nine}, {"plain", nine}}},
+          {"T_variance", {{"repeatable", three}, {"plain", three}}},
+          {"R_variance", {{"repeatable", nine}, {"plain", nine}}}};
+}
+
+json CompareCameraResult() {
+  return {{"report_kind", "compare-camera"}, {"image_width", 640}, {"image_height", 480}, {"mean_px", 0.1},
+          {"median_px", 0.1}, {"max_px", 0.3}, {"rotation_deg", 0.01}, {"mean_px_uncompensated", 0.2},
+          {"max_px_uncompensated", 0.5}, {"grid", {2, 2}},
+          {"map", {{160, 120, 0.1}, {480, 120, nullptr}, {160, 360, 0.2}, {480, 360, 0.3}}}};
+}
+
+TEST(HostileResult, EachKindAsWrittenIsDrawn) {
+  for (const json& j : {CameraResult(), StereoResult(), HandEyeResult(), RepeatabilityResult(), CompareCameraResult()})
+    EXPECT_EQ(RefusalOf(j), "") << j["report_kind"];
+}
+
+// Each of issue 24's crashes: a short array is refused naming it (before: SIGSEGV, a
+// read past the end, or vector::_M_range_check).
+TEST(HostileResult, ShortArraysAreRefusedNamingTheField) {
+  json cam = CameraResult();
+  cam["views_used"][0]["corners"][0] = json::array();
+  EXPECT_EQ(RefusalOf(cam), "views_used[0].corners[0] must be 4 numbers");
+  cam = CameraResult();
+  cam["views_used"][2]["corners"][5] = {1.0, 2.0, 3.0};
+  EXPECT_EQ(RefusalOf(cam), "views_used[2].corners[5] must be 4 numbers");
+  cam = CameraResult();
+  cam["projection_uncertainty"]["maps"][1]["std_dev_px"][0] = json::array();
+  EXPECT_EQ(RefusalOf(cam).rfind("projection_uncertainty.maps[1].std_dev_px must be", 0), 0u) << RefusalOf(cam);
+  cam = CameraResult();
+  cam["views_used"][1]["T_camera_target"]["translation"] = {1.0};
+  EXPECT_EQ(RefusalOf(cam), "views_used[1].T_camera_target.translation must be 3 numbers");
+
+  json st = StereoResult();
+  st["std_dev"]["rig"]["rotation_vector_deg"] = json::array();
+  EXPECT_EQ(RefusalOf(st), "std_dev.rig.rotation_vector_deg must hold 3 elements");
+  st = StereoResult();
+  st["T"] = {1.0, 2.0};
+  EXPECT_EQ(RefusalOf(st), "T must be 3 numbers");
+
+  json rep = RepeatabilityResult();
+  rep["F_variance"]["plain"] = json::array();
+  EXPECT_EQ(RefusalOf(rep), "F_variance.plain must be 9 numbers");
+  rep = RepeatabilityResult();
+  rep["F_mean"]["repeatable"] = {1.0, 2.0};
+  EXPECT_EQ(RefusalOf(rep), "F_mean.repeatable must be 9 numbers");
+
+  json cmp = CompareCameraResult();
+  cmp["map"][0] = json::array();
+  EXPECT_EQ(RefusalOf(cmp), "map[0] must be 3 numbers (x, y, difference)");
+
+  json he = HandEyeResult();
+  he["movement_axes"][0] = {1.0};
+  EXPECT_EQ(RefusalOf(he), "movement_axes[0] must be 3 numbers");
+  he = HandEyeResult();
+  he["per_pose_T_base_target"][1]["translation"] = {1.0, 2.0};
+  EXPECT_EQ(RefusalOf(he), "per_pose_T_base_target[1].translation must be 3 numbers");
+}
+
+// Every array of a real camera result shortened by one element or emptied, and every
+// number turned into a text: refused with one line, or drawn; never a crash, an escaped
+// library exception or the backstop's nlohmann text.
+TEST(HostileResult, EveryShortenedArrayIsRefusedOrDrawn) {
+  json base = CameraResult();
+  // Keep it small: two views, so that the walk below stays quick.
+  base["views_used"].erase(base["views_used"].begin() + 2, base["views_used"].end());
+  const json flat = base.flatten();
+  std::set<std::string> arrays;
+  for (const auto& [pointer, value] : flat.items()) {
+    for (size_t slash = pointer.rfind('/'); slash != std::string::npos && slash > 0; slash = pointer.rfind('/', slash - 1))
+      arrays.insert(pointer.substr(0, slash));
+  }
+  int refused = 0, drawn = 0;
+  for (const auto& p : arrays) {
+    const json::json_pointer ptr(p);
+    if (!base.at(ptr).is_array()) continue;
+    for (int mode = 0; mode < 2; ++mode) {
+      json j = base;
+      json& a = j.at(ptr);
+      if (a.empty()) continue;
+      if (mode == 0) a.erase(a.size() - 1);
+      else a = json::array();
+      const std::string why = RefusalOf(j);
+      EXPECT_EQ(why.find('\n'), std::string::npos) << p;
+      EXPECT_EQ(why.find("lacks a field"), std::string::npos) << p << ": " << why;
+      (why.empty() ? drawn : refused)++;
+    }
+  }
+  for (const auto& [pointer, value] : flat.items()) {
+    if (!value.is_number()) continue;
+    json j = base;
+    j.at(json::json_pointer(pointer)) = "x";
+    const std::string why = RefusalOf(j);
+    EXPECT_EQ(why.find("lacks a field"), std::string::npos) << pointer << ": " << why;
+    EXPECT_EQ(why.find('\n'), std::string::npos) << pointer;
+  }
+  EXPECT_GT(refused, 20);
+  EXPECT_GT(drawn, 5);  // lists the report may show empty (rejected corners, warnings)
+}
+
+// inf and NaN (json can hold them; a parsed 1e999 is inf) are refused wherever they are,
+// never written into the page (before: <td>inf</td>).
+TEST(HostileResult, InfAndNanAreRefusedNamingTheField) {
+  json cam = CameraResult();
+  cam["views_used"][3]["rms_px"] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(RefusalOf(cam), "views_used[3].rms_px must be a finite number (not inf or NaN)");
+  cam = CameraResult();
+  cam["std_dev"] = {{"fx", std::nan("")}};
+  EXPECT_EQ(RefusalOf(cam), "std_dev.fx must be a finite number (not inf or NaN)");
+  json he = HandEyeResult();
+  he["translation_variance_sum"] = -std::numeric_limits<double>::infinity();
+  EXPECT_EQ(RefusalOf(he), "translation_variance_sum must be a finite number (not inf or NaN)");
+  // Finite numbers whose sum overflows (Var_sum's components): "-" in the page, not inf.
+  he = HandEyeResult();
+  he["translation_variance"] = {1e308, 1e308, 1e308};
+  EXPECT_EQ(ReportHtml(he, NoFigures()).find(">inf<"), std::string::npos);
+  EXPECT_EQ(Fmt("%.3f", std::numeric_limits<double>::infinity()), "-");
+  EXPECT_EQ(Fmt("%.3f", std::nan("")), "-");
+  // A ratio the report derives from finite numbers (a zero variance) is "-", not nan or inf.
+  json rep = RepeatabilityResult();
+  rep["F_variance"]["plain"][2] = 0.0;
+  rep["F_mean"]["plain"][3] = 0.0;
+  const std::string html = ReportHtml(rep, NoFigures());
+  EXPECT_EQ(html.find(">inf<"), std::string::npos);
+  EXPECT_EQ(html.find(">nan<"), std::string::npos);
+  EXPECT_EQ(html.find(">-nan<"), std::string::npos);
+}
+
+// A report_kind is quoted in one line, whatever it holds (before: echoed raw, a newline
+// splitting the error).
+TEST(HostileResult, AnUnknownKindIsQuotedInOneLine) {
+  const std::string why = RefusalOf(json{{"report_kind", "camera\nflexvi: ok"}});
+  EXPECT_EQ(why.find('\n'), std::string::npos) << why;
+  EXPECT_NE(why.find("is not one flexvi knows"), std::string::npos) << why;
+  EXPECT_EQ(RefusalOf(json{{"report_kind", 3}}).rfind("the result has no report_kind", 0), 0u);
+  // Nesting that a recursive reader would overflow on is refused.
+  std::string deep = R"({"report_kind": "handeye", "x": )" + std::string(5000, '[') + std::string(5000, ']') + "}";
+  EXPECT_NE(RefusalOf(json::parse(deep)).find("nested deeper than 64 levels"), std::string::npos);
 }
 
 }  // namespace

@@ -155,7 +155,7 @@ std::string Base64(const std::vector<uchar>& bytes) {
 
 // The first used pair rectified side by side with horizontal guide lines, as an inline JPEG;
 // a note when its images cannot be read (moved since, or the report drawn elsewhere).
-void RectifiedPairSection(HtmlDocument* doc, const json& j) {
+void RectifiedPairSection(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   doc->Section("rectified", "A rectified pair");
   const json* pair = nullptr;
   for (const auto& p : j.at("pairs"))
@@ -172,6 +172,10 @@ void RectifiedPairSection(HtmlDocument* doc, const json& j) {
   const auto t = j.at("T").get<std::vector<double>>();
   Require(r.rows() == 3 && r.cols() == 3 && t.size() == 3, "the result's R or T has the wrong size");
   const StereoRig rig{left, right, Rigid3(Eigen::Matrix3d(r), Eigen::Vector3d(t[0], t[1], t[2]))};
+  if (!o.read_images) {
+    doc->Note("Images are not read for this report: no rectified pair is shown.");
+    return;
+  }
   cv::Mat l, rr;
   try {
     l = ReadImage(pair->at("left").get<std::string>(), cv::IMREAD_GRAYSCALE);
@@ -185,28 +189,34 @@ void RectifiedPairSection(HtmlDocument* doc, const json& j) {
     doc->Note("The pair's images are not the rig's size: no rectified pair is shown.");
     return;
   }
-  const StereoRectification rect = Rectify(rig);
-  cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry, lo, ro, both;
-  cv::eigen2cv(Eigen::Matrix3d(left.CameraMatrix()), k1);
-  cv::eigen2cv(Eigen::Matrix3d(right.CameraMatrix()), k2);
-  cv::eigen2cv(rect.R1, r1);
-  cv::eigen2cv(rect.R2, r2);
-  cv::eigen2cv(Eigen::MatrixXd(rect.P1), p1);
-  cv::eigen2cv(Eigen::MatrixXd(rect.P2), p2);
-  cv::initUndistortRectifyMap(k1, left.Distortion(), r1, p1, size, CV_32FC1, lx, ly);
-  cv::initUndistortRectifyMap(k2, right.Distortion(), r2, p2, size, CV_32FC1, rx, ry);
-  cv::remap(l, lo, lx, ly, cv::INTER_LINEAR);
-  cv::remap(rr, ro, rx, ry, cv::INTER_LINEAR);
-  cv::hconcat(lo, ro, both);
-  const double scale = std::min(1.0, 1600.0 / both.cols);
-  cv::resize(both, both, cv::Size(), scale, scale, cv::INTER_AREA);
-  cv::cvtColor(both, both, cv::COLOR_GRAY2BGR);
-  for (int k = 1; k <= 16; ++k) {
-    const int y = k * both.rows / 17;
-    cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
-  }
+  // A rig from a hostile result may be no rotation: OpenCV's refusal becomes a note.
   std::vector<uchar> jpeg;
-  EncodeImage(".jpg", both, &jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+  try {
+    const StereoRectification rect = Rectify(rig);
+    cv::Mat k1, k2, r1, r2, p1, p2, lx, ly, rx, ry, lo, ro, both;
+    cv::eigen2cv(Eigen::Matrix3d(left.CameraMatrix()), k1);
+    cv::eigen2cv(Eigen::Matrix3d(right.CameraMatrix()), k2);
+    cv::eigen2cv(rect.R1, r1);
+    cv::eigen2cv(rect.R2, r2);
+    cv::eigen2cv(Eigen::MatrixXd(rect.P1), p1);
+    cv::eigen2cv(Eigen::MatrixXd(rect.P2), p2);
+    cv::initUndistortRectifyMap(k1, left.Distortion(), r1, p1, size, CV_32FC1, lx, ly);
+    cv::initUndistortRectifyMap(k2, right.Distortion(), r2, p2, size, CV_32FC1, rx, ry);
+    cv::remap(l, lo, lx, ly, cv::INTER_LINEAR);
+    cv::remap(rr, ro, rx, ry, cv::INTER_LINEAR);
+    cv::hconcat(lo, ro, both);
+    const double scale = std::min(1.0, 1600.0 / both.cols);
+    cv::resize(both, both, cv::Size(), scale, scale, cv::INTER_AREA);
+    cv::cvtColor(both, both, cv::COLOR_GRAY2BGR);
+    for (int k = 1; k <= 16; ++k) {
+      const int y = k * both.rows / 17;
+      cv::line(both, {0, y}, {both.cols - 1, y}, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+    }
+    EncodeImage(".jpg", both, &jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+  } catch (const cv::Exception&) {
+    doc->Note("The rig's R and cameras do not rectify: no rectified pair is shown.");
+    return;
+  }
   doc->Raw("<figure><img style=\"max-width:100%\" alt=\"rectified pair\" src=\"data:image/jpeg;base64," + Base64(jpeg) +
            "\"><figcaption>" + HtmlEscape(BaseName(pair->at("left").get<std::string>()) + " and " +
                                            BaseName(pair->at("right").get<std::string>())) +
@@ -315,7 +325,7 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
                    sd.is_object() ? Cell(sd["T"][k]) : Cell(sd), cov.is_object() ? Cell(cov["T"][k]) : Cell(cov)});
   rig.push_back({"baseline (" + unit + ")", Fmt("%.4f", std::hypot(t.at(0), t.at(1), t.at(2))),
                  sd.is_object() ? Cell(sd["baseline"]) : Cell(sd), cov.is_object() ? Cell(cov["baseline"]) : Cell(cov)});
-  doc->Table({"", "value", "std dev (" + j.value("std_dev_method", std::string("not computed")) + ")",
+  doc->Table({"", "value", "std dev (" + TextOr(j, "std_dev_method", "not computed") + ")",
               "std dev (covariance)"},
              rig);
   if (j.contains("focal_scale") && j["focal_scale"].is_number())
@@ -395,7 +405,7 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     doc->Note("The result holds no per-camera data (written by an older flexvi).");
     return;
   }
-  RectifiedPairSection(doc, j);
+  RectifiedPairSection(doc, j, o);
   for (const std::string side : {"left", "right"}) {
     json cam = j["report_cameras"].at(side);
     CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o);
