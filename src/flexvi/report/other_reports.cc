@@ -222,10 +222,20 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
   std::ostringstream d;
   d.precision(8);
   std::vector<std::vector<std::string>> mrows;
+  const json movements = j.value("movements", json::array());
   int k = 0;
-  for (const auto& m : j.value("movements", json::array())) {
+  for (const auto& m : movements)
     d << k++ << " " << m.at("translation").get<double>() << " " << m.at("rotation_deg").get<double>() << "\n";
-    mrows.push_back({NumberCell(m, "i", "%.0f") + " -> " + NumberCell(m, "j", "%.0f"),
+  // The table worst first: by the translation misfit, then the rotation's.
+  std::vector<size_t> order(movements.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    const double ta = movements[a].at("translation").get<double>(), tb = movements[b].at("translation").get<double>();
+    return ta != tb ? ta > tb : movements[a].at("rotation_deg").get<double>() > movements[b].at("rotation_deg").get<double>();
+  });
+  for (size_t i : order) {
+    const json& m = movements[i];
+    mrows.push_back({std::to_string(i), NumberCell(m, "i", "%.0f") + " -> " + NumberCell(m, "j", "%.0f"),
                      Fmt("%.4f", m.at("translation").get<double>()), Fmt("%.4f", m.at("rotation_deg").get<double>())});
   }
   std::ostringstream g;
@@ -235,7 +245,9 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
        "'' using 1:3 axes x1y2 with points pt 7 lc rgb '#c44e52' title 'rotation'\n";
   if (k) AddFigure(doc, g.str(), {{"mov.dat", d.str()}}, "How far each movement pair is from AX = XB", o, 0, 480);
   std::vector<bool> none;
-  if (mrows.size() <= 400) doc->Table({"movement (poses)", "translation misfit", "rotation misfit (deg)"}, mrows);
+  if (!mrows.empty()) doc->Paragraph("The movements, the worst translation misfit first (the figure keeps their order):");
+  if (mrows.size() <= 400)
+    doc->Table({"movement (worst first)", "poses", "translation misfit (" + unit + ")", "rotation misfit (deg)"}, mrows);
   doc->Section("poses", "Spread of the fixed frame over the poses");
   const std::string key = "per_pose_" + j.value("precision_of", std::string("T_base_target"));
   if (j.contains(key)) {
@@ -269,17 +281,22 @@ void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     double m = 1;
     for (const auto& mv : j["movement_axes"]) {
       const auto v = mv.get<std::vector<double>>();
-      a << "0 0 0\n" << v.at(0) << " " << v.at(1) << " " << v.at(2) << "\n\n";
+      a << v.at(0) << " " << v.at(1) << " " << v.at(2) << "\n";
       for (int c = 0; c < 3; ++c) m = std::max(m, 1.1 * std::abs(v.at(c)));
     }
     std::ostringstream g3;
     g3 << "set view equal xyz\nset view 60, 30\nset xrange [" << -m << ":" << m << "]\nset yrange [" << -m << ":"
        << m << "]\nset zrange [" << -m << ":" << m << "]\n"
        << "set xlabel 'x'\nset ylabel 'y'\nset zlabel 'z'\n"
-       << "splot 'axes.dat' using 1:2:3 with lines lw 1.5 lc rgb '#4c72b0' title 'rotation vector of a movement (deg)'\n";
+       << "set xyplane at " << -m << "\nset grid x y z\n"
+       // Each movement a point (its rotation vector's tip), its shadow on the floor for depth.
+       << "splot 'axes.dat' using 1:2:(" << -m << ") with points pt 7 ps 0.6 lc rgb '#c8c8c8' notitle, "
+       << "'axes.dat' using 1:2:3 with points pt 7 ps 1.1 lc rgb '#4c72b0' title 'rotation vector of a movement (deg)', "
+       << "'-' using 1:2:3 with points pt 1 ps 2 lw 2 lc rgb '#333333' title 'no rotation'\n0 0 0\ne\n";
     AddFigure(doc, g3.str(), {{"axes.dat", a.str()}},
-              "Each movement's rotation vector (axis times angle, degrees, in the flange/gripper frame): well "
-              "spread axes determine the hand-eye rotation; parallel ones do not",
+              "Each movement's rotation vector (axis times angle, degrees, in the flange/gripper frame) as a point, "
+              "its shadow grey on the floor: points spread in direction determine the hand-eye rotation; points "
+              "along one line through the origin (parallel axes) do not",
               o);
   }
 }

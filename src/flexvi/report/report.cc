@@ -5,7 +5,11 @@
 #include <sstream>
 
 
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ flags only (image/image_codec.h decodes and encodes)
+#include <opencv2/imgproc.hpp>
+
 #include "flexvi/calib/board_extent.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
 #include "flexvi/report/figures.h"
@@ -108,6 +112,21 @@ std::string DataNumber(const json& o, const std::string& key) {
   return Fmt("%.9g", o.at(key).get<double>());
 }
 
+std::string Base64(const std::vector<unsigned char>& bytes) {
+  static const char* const kTable = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned v = (bytes[i] << 16) | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) |
+                       (i + 2 < bytes.size() ? bytes[i + 2] : 0);
+    out += kTable[(v >> 18) & 63];
+    out += kTable[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kTable[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kTable[v & 63] : '=';
+  }
+  return out;
+}
+
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width, int height) {
   if (!o.figures) {
@@ -201,6 +220,95 @@ void ViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, con
   }
 }
 
+// The worst views over their images, as MATLAB's calibrator shows a view: the detected
+// corners, where the calibration projects them, and the error vectors magnified; where an
+// image cannot be read (moved since, or the report drawn elsewhere) a note says so.
+void WorstViewsSection(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                       const ReportOptions& o) {
+  constexpr int kViews = 3;
+  doc->Section(id + "worst-views", hp + "The worst views over their images");
+  const json& views = cam.at("views_used");
+  std::vector<size_t> order(views.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return views[a].at("rms_px").get<double>() > views[b].at("rms_px").get<double>();
+  });
+  if (order.empty()) {
+    doc->Note("No view was used.");
+    return;
+  }
+  const int w = cam.at("image_width").get<int>(), h = cam.at("image_height").get<int>();
+  for (size_t k = 0; k < order.size() && k < static_cast<size_t>(kViews); ++k) {
+    const json& v = views[order[k]];
+    const std::string file = v.at("file").get<std::string>();
+    const std::string name = BaseName(file) + " (RMS " + Fmt("%.3f", v.at("rms_px").get<double>()) + " px)";
+    if (!v.contains("corners") || v["corners"].empty()) {
+      doc->Note(name + ": the result holds no corners of this view.");
+      continue;
+    }
+    if (!o.read_images) {
+      doc->Note(name + ": images are not read for this report, so the view is not shown over its image.");
+      continue;
+    }
+    cv::Mat image;
+    try {
+      image = ReadImage(file, cv::IMREAD_GRAYSCALE);
+    } catch (const Error& e) {
+      doc->Note(name + ": the image could not be read, so the view is not shown over it (" + e.what() + ").");
+      continue;
+    }
+    if (image.cols != w || image.rows != h) {
+      doc->Note(name + ": the image is " + std::to_string(image.cols) + " x " + std::to_string(image.rows) +
+                " px, not the calibration's " + std::to_string(w) + " x " + std::to_string(h) + ": not shown.");
+      continue;
+    }
+    const double s = std::min(1.0, 1000.0 / w);  // display scale
+    cv::Mat shown;
+    cv::resize(image, shown, cv::Size(), s, s, cv::INTER_AREA);
+    cv::cvtColor(shown, shown, cv::COLOR_GRAY2BGR);
+    shown = shown * 0.75 + cv::Scalar(48, 48, 48);  // paler, so that the marks stand out
+    double largest = 0;
+    for (const auto& c : v["corners"]) largest = std::max(largest, std::hypot(c[2].get<double>(), c[3].get<double>()));
+    // Magnified so that the largest error spans about 40 display px: 1, 2 or 5 times a power of ten.
+    double magnify = 1;
+    if (largest > 0) {
+      const double want = 40 / (largest * s);
+      for (double m = 1; m <= 1e6; m *= 10)
+        for (double f : {1.0, 2.0, 5.0})
+          if (f * m <= want) magnify = std::max(magnify, f * m);
+    }
+    const auto at = [&](double x, double y) { return cv::Point2d(x * s, y * s); };
+    const int shift = 4;  // sub-pixel drawing
+    const auto fixed = [&](const cv::Point2d& p) { return cv::Point(cvRound(p.x * 16), cvRound(p.y * 16)); };
+    for (const auto& c : v["corners"]) {
+      const double x = c[0].get<double>(), y = c[1].get<double>(), dx = c[2].get<double>(), dy = c[3].get<double>();
+      cv::line(shown, fixed(at(x, y)), fixed(at(x + magnify * dx, y + magnify * dy)), cv::Scalar(40, 40, 220), 2,
+               cv::LINE_AA, shift);
+      cv::circle(shown, fixed(at(x, y)), 5 * 16, cv::Scalar(40, 190, 40), 2, cv::LINE_AA, shift);
+      const cv::Point2d q = at(x + dx, y + dy);
+      cv::line(shown, fixed(q + cv::Point2d(-3, -3)), fixed(q + cv::Point2d(3, 3)), cv::Scalar(180, 60, 30), 1, cv::LINE_AA, shift);
+      cv::line(shown, fixed(q + cv::Point2d(-3, 3)), fixed(q + cv::Point2d(3, -3)), cv::Scalar(180, 60, 30), 1, cv::LINE_AA, shift);
+    }
+    int rejected = 0;
+    for (const auto& r : cam.value("rejected_corners", json::array()))
+      if (r.at("file") == v.at("file") && r.contains("pixel")) {
+        ++rejected;
+        cv::circle(shown, fixed(at(r["pixel"][0].get<double>(), r["pixel"][1].get<double>())), 8 * 16,
+                   cv::Scalar(200, 0, 200), 2, cv::LINE_AA, shift);
+      }
+    std::vector<unsigned char> jpeg;
+    EncodeImage(".jpg", shown, &jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
+    doc->Raw("<figure><img style=\"max-width:100%\" alt=\"view over its image\" src=\"data:image/jpeg;base64," +
+             Base64(jpeg) + "\"><figcaption>" +
+             HtmlEscape(name + ", worst " + std::to_string(k + 1) + " of " + std::to_string(views.size()) +
+                        ": green circles the detected corners, blue crosses where the calibration projects them, "
+                        "red lines the error (projected minus detected) magnified " + Fmt("%.0f", magnify) +
+                        " times (largest " + Fmt("%.3f", largest) + " px)" +
+                        (rejected ? "; magenta rings: " + std::to_string(rejected) + " rejected corner(s)" : "")) +
+             "</figcaption></figure>\n");
+  }
+}
+
 void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
                       const ReportOptions& o) {
   const int w = cam.at("image_width").get<int>(), h = cam.at("image_height").get<int>();
@@ -283,10 +391,64 @@ void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id,
     for (const auto& wtext : cam.at("coverage").at("warnings")) doc->Warning(wtext.get<std::string>());
 }
 
+// Contour levels of the 1-2-5 sequence inside (lo, hi], at most about `count` of them.
+std::vector<double> NiceLevels(double lo, double hi, int count) {
+  std::vector<double> levels;
+  if (!(hi > lo) || !(hi > 0) || !std::isfinite(hi)) return levels;
+  for (int step = 0; step < 3 && levels.empty(); ++step) {
+    levels.clear();
+    const double skip = std::pow(10.0, step);  // 1-2-5, then 1-10, then 1-100
+    for (double decade = std::pow(10.0, std::floor(std::log10(std::max(lo, hi * 1e-4)))); decade <= hi; decade *= 10 * skip)
+      for (double m : skip > 1 ? std::vector<double>{1} : std::vector<double>{1, 2, 5})
+        if (m * decade > lo && m * decade <= hi) levels.push_back(m * decade);
+    if (static_cast<int>(levels.size()) > count) {
+      std::vector<double> thinned;
+      const size_t every = (levels.size() + count - 1) / count;
+      for (size_t i = levels.size(); i-- > 0;)  // keep the top level
+        if ((levels.size() - 1 - i) % every == 0) thinned.insert(thinned.begin(), levels[i]);
+      levels = thinned;
+    }
+  }
+  return levels;
+}
+
+// gnuplot commands writing the contour lines of the grid file `grid` (x y z, a block per
+// row) at `levels` into the file `table`, and the plot elements drawing them labelled.
+std::string ContourTable(const std::string& grid, const std::string& table, const std::vector<double>& levels) {
+  if (levels.empty()) return "";
+  std::ostringstream s;
+  s << "set table '" << table << "'\nset contour base\nset cntrparam levels discrete ";
+  for (size_t i = 0; i < levels.size(); ++i) s << (i ? "," : "") << levels[i];
+  s << "\nunset surface\nsplot '" << grid << "' using 1:2:3 with lines notitle\nunset table\nunset contour\n"
+    << "set surface\nset style textbox opaque noborder margins 1,1\n";
+  return s.str();
+}
+std::string ContourPlot(const std::string& table, const char* colour) {
+  return std::string(", '") + table + "' using 1:2 with lines lw 1.2 lc rgb '" + colour + "' notitle, '" + table +
+         "' using 1:2:(sprintf('%g', $3)) every ::6::6 with labels boxed font ',9' textcolor rgb '" + colour +
+         "' notitle";
+}
+
+}  // namespace
+
+double UncertaintyTop(const json& cam) {
+  double top = 0;
+  if (!cam.contains("projection_uncertainty") || !cam["projection_uncertainty"].value("computed", false)) return 0;
+  for (const auto& m : cam["projection_uncertainty"].value("maps", json::array()))
+    for (const auto& row : m.at("std_dev_px"))
+      for (const auto& v : row)
+        if (v.is_number()) top = std::max(top, v.get<double>());
+  return top;
+}
+
+namespace {
+
 // The projection uncertainty maps the calibration computed (calib/projection_uncertainty.h),
-// one figure a distance; absent with the reason when they were not computed.
+// one figure a distance, all on one colour scale up to `top` px (the page's largest cell),
+// with contour lines and the corners the calibration used: uncertainty grows away from
+// the data. Absent with the reason when they were not computed.
 void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera, const std::string& id,
-                        const std::string& hp, const ReportOptions& o) {
+                        const std::string& hp, const ReportOptions& o, double top) {
   doc->Section(id + "uncertainty", hp + "Projection uncertainty over the image");
   if (!cam.contains("projection_uncertainty")) {
     doc->Note("The result holds no projection uncertainty (written by an older flexvi): run the calibration again.");
@@ -301,6 +463,12 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
   const int w = camera.width(), h = camera.height();
   const std::string method = pu.at("method").get<std::string>();
   const std::string method_name = method.substr(0, method.find(':'));  // "bootstrap over views"
+  if (!(top > 0)) top = UncertaintyTop(cam);
+  const double scale_top = top > 0 ? top : 1;
+  const std::vector<double> levels = NiceLevels(0.02 * scale_top, scale_top, 7);
+  std::ostringstream corners;
+  corners.precision(7);
+  for (const auto& c : Corners(cam.at("views_used"))) corners << c.u << " " << c.v << "\n";
   std::vector<std::vector<std::string>> rows;
   for (const auto& m : pu.at("maps")) {
     const bool inf = m.at("at_infinity").get<bool>();
@@ -310,24 +478,26 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
                   m.at("label").get<std::string>() + ")";
     const int cols = m.at("cols").get<int>(), nrows = m.at("rows").get<int>();
     const json& g = m.at("std_dev_px");
-    Require(g.is_array() && static_cast<int>(g.size()) == nrows, "the uncertainty map has the wrong number of rows");
-    std::ostringstream u;
+    std::ostringstream u, grid;
     u.precision(8);
+    grid.precision(8);
     double lo = 1e300, hi = 0;
     int missing = 0;
     for (int r = 0; r < nrows; ++r) {
-      Require(g[r].is_array() && static_cast<int>(g[r].size()) == cols, "an uncertainty map row has the wrong length");
       for (int c = 0; c < cols; ++c) {
+        const double x = (c + 0.5) * w / cols, y = (r + 0.5) * h / nrows;
         if (g[r][c].is_null()) {
           ++missing;
+          grid << x << " " << y << " NaN\n";
           continue;
         }
         const double v = g[r][c].get<double>();
         lo = std::min(lo, v);
         hi = std::max(hi, v);
-        u << (c + 0.5) * w / cols << " " << (r + 0.5) * h / nrows << " " << 0.5 * w / cols << " " << 0.5 * h / nrows
-          << " " << v << "\n";
+        u << x << " " << y << " " << 0.5 * w / cols << " " << 0.5 * h / nrows << " " << v << "\n";
+        grid << x << " " << y << " " << v << "\n";
       }
+      grid << "\n";
     }
     const json& centre = g[nrows / 2][cols / 2];
     if (missing == cols * nrows) {
@@ -335,14 +505,19 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
       continue;
     }
     std::ostringstream gu;
-    gu << ImageAxes(w, h) << "set palette defined (0 '#f7fcf5', 0.5 '#74c476', 1 '#00441b')\n"
-       << "set cblabel 'std dev (px)'\nset cbrange [0:*]\n"
-       << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
-    AddFigure(doc, gu.str(), {{"unc.dat", u.str()}},
+    gu << ContourTable("grid.dat", "cont.dat", nrows > 1 && cols > 1 ? levels : std::vector<double>{})
+       << ImageAxes(w, h) << "set palette defined (0 '#f7fcf5', 0.5 '#a1d99b', 1 '#31a354')\n"
+       << "set cblabel 'std dev (px)'\nset cbrange [0:" << scale_top << "]\n"
+       << "plot 'unc.dat' using 1:2:3:4:5 with boxxyerror fs solid 1.0 noborder lc palette notitle, "
+       << "'corners.dat' using 1:2 with points pt 7 ps 0.25 lc rgb '#c44e52' title 'corners used'"
+       << (nrows > 1 && cols > 1 && !levels.empty() ? ContourPlot("cont.dat", "#1a1a1a") : "") << "\n";
+    AddFigure(doc, gu.str(), {{"unc.dat", u.str()}, {"grid.dat", grid.str()}, {"corners.dat", corners.str()}},
               "Worst-direction standard deviation of the projection of " + where + ", " + std::to_string(cols) +
                   " x " + std::to_string(nrows) + " cells, by the " + method_name +
+                  "; contour lines in px, red dots: the corners the calibration used; every map of this page on "
+                  "one colour scale (0 to " + Fmt("%.3g", scale_top) + " px)" +
                   (missing ? " (blank: the pixel does not unproject)" : ""),
-              o, 0, 480);
+              o, 0, 520);
     rows.push_back({inf ? "infinity" : Fmt("%.4g", m.at("distance").get<double>()) + " " + unit,
                     m.at("label").get<std::string>(), Fmt("%.4f", lo), Fmt("%.4f", hi),
                     centre.is_null() ? "- (does not unproject)" : Fmt("%.4f", centre.get<double>())});
@@ -357,46 +532,78 @@ void UncertaintySection(HtmlDocument* doc, const json& cam, const Camera& camera
             "within 12% on average and 0.72-1.37 by cell); a rig's use the same code on its resamples.");
 }
 
-void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
-                   const ReportOptions& o) {
-  const Camera camera = CameraFromJson(cam);
+// The distortion field: how far the lens moves a point (colour and labelled contour lines,
+// px) and where to (arrows of one length, dark on the light map, so that the direction
+// reads also in the centre, where the shift is a fraction of a pixel).
+void DistortionSection(HtmlDocument* doc, const Camera& camera, const std::string& id, const std::string& hp,
+                       const ReportOptions& o) {
   const int w = camera.width(), h = camera.height();
   const int cols = o.grid_columns, rows = std::clamp(static_cast<int>(std::lround(cols * double(h) / w)), 1, 10 * cols);
   doc->Section(id + "distortion", hp + "Distortion field");
-  std::ostringstream field;
-  field.precision(8);
-  double max_shift = 0;
+  // The magnitude on a finer grid than the arrows, for smooth colour and contours.
+  const int fc = 2 * cols, fr = 2 * rows;
+  std::ostringstream grid, arrows;
+  grid.precision(8);
+  arrows.precision(8);
+  double max_shift = 0, centre_shift = NAN;
+  const auto shift_at = [&](const Eigen::Vector2d& pixel, Eigen::Vector2d* d) {
+    try {
+      const Eigen::Vector2d xy = camera.Unproject(pixel);
+      *d = pixel - Eigen::Vector2d(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());
+      return d->allFinite();  // a model that does not unproject there: no value
+    } catch (const Error&) {
+      return false;
+    }
+  };
+  for (int r = 0; r < fr; ++r) {
+    for (int c = 0; c < fc; ++c) {
+      const Eigen::Vector2d pixel((c + 0.5) * w / fc, (r + 0.5) * h / fr);  // cell centres: the image fills the axes
+      Eigen::Vector2d d;
+      const bool ok = shift_at(pixel, &d);
+      if (ok) max_shift = std::max(max_shift, d.norm());
+      grid << pixel.x() << " " << pixel.y() << " " << (ok ? Fmt("%.6g", d.norm()) : "NaN") << "\n";
+    }
+    grid << "\n";
+  }
+  {
+    Eigen::Vector2d d;
+    if (shift_at(Eigen::Vector2d(camera.cx(), camera.cy()) + Eigen::Vector2d(0.25 * w, 0), &d)) centre_shift = d.norm();
+  }
+  const double arrow = 0.7 * std::min(double(w) / cols, double(h) / rows);
   for (int r = 0; r <= rows; ++r)
     for (int c = 0; c <= cols; ++c) {
       const Eigen::Vector2d pixel(double(c) * w / cols, double(r) * h / rows);
-      Eigen::Vector2d xy;
-      try {
-        xy = camera.Unproject(pixel);
-      } catch (const Error&) {
-        continue;
-      }
-      const Eigen::Vector2d pinhole(camera.fx() * xy.x() + camera.cx(), camera.fy() * xy.y() + camera.cy());
-      const Eigen::Vector2d d = pixel - pinhole;
-      if (!d.allFinite()) continue;  // a model that does not unproject there
-      max_shift = std::max(max_shift, d.norm());
-      field << pinhole.x() << " " << pinhole.y() << " " << d.x() << " " << d.y() << " " << d.norm() << "\n";
+      Eigen::Vector2d d;
+      if (!shift_at(pixel, &d) || d.norm() < 1e-3) continue;  // no direction to show
+      const Eigen::Vector2d a = d / d.norm() * arrow;
+      arrows << pixel.x() - 0.5 * a.x() << " " << pixel.y() - 0.5 * a.y() << " " << a.x() << " " << a.y() << "\n";
     }
-  // Arrows magnified so that the longest spans about a cell.
-  const double magnify = max_shift > 0 ? std::max(1.0, 0.9 * w / cols / max_shift) : 1.0;
+  const std::vector<double> levels = NiceLevels(0.015 * max_shift, max_shift, 7);  // none in the crowded centre
+  const double cb_top = max_shift > 0 ? max_shift : 1;
   std::ostringstream gd;
-  gd << ImageAxes(w, h) << "set palette defined (0 '#2c7bb6', 0.5 '#ffffbf', 1 '#d7191c')\n"
-     << "set cblabel 'shift (px)'\nset label 1 'x' at " << camera.cx() << "," << camera.cy()
-     << " center front textcolor rgb '#000000'\n"
-     << "plot 'field.dat' using 1:2:($3*" << magnify << "):($4*" << magnify
-     << "):5 with vectors head size 3,20 filled lc palette title "
-     << GnuplotString(Fmt("where the lens moves a pinhole point, x %.1f", magnify)) << "\n";
-  AddFigure(doc, gd.str(), {{"field.dat", field.str()}},
-            "Distortion: arrows from the pinhole projection to the pixel the model predicts, magnified " +
-                Fmt("%.1f", magnify) + " times (colour: true length); x marks the principal point. Largest shift " +
-                Fmt("%.1f", max_shift) + " px",
+  gd << ContourTable("grid.dat", "cont.dat", levels) << ImageAxes(w, h)
+     << "set palette defined (0 '#ffffff', 0.35 '#fdd49e', 0.7 '#fc8d59', 1 '#d7301f')\n"
+     << "set cblabel 'shift (px)'\nset cbrange [0:" << cb_top << "]\n"
+     << "set label 1 '+' at " << camera.cx() << "," << camera.cy()
+     << " center front font ',16' textcolor rgb '#000000'\n"
+     << "plot 'grid.dat' using 1:2:3 with image notitle, "
+     << "'arrows.dat' using 1:2:3:4 with vectors head size " << 0.3 * arrow << ",25 filled lw 1.5 lc rgb '#08306b' "
+     << "title 'direction the lens moves a point (one length)'" << (levels.empty() ? "" : ContourPlot("cont.dat", "#3a3a3a"))
+     << "\n";
+  AddFigure(doc, gd.str(), {{"grid.dat", grid.str()}, {"arrows.dat", arrows.str()}},
+            "Distortion: how far the model moves a point from its pinhole projection (colour and contour lines, px) "
+            "and in which direction (arrows, all one length); + marks the principal point. Largest shift " +
+                Fmt("%.1f", max_shift) + " px" +
+                (std::isfinite(centre_shift) ? ", " + Fmt("%.2f", centre_shift) + " px a quarter of the width "
+                                               "right of the principal point" : std::string()),
             o);
+}
 
-  UncertaintySection(doc, cam, camera, id, hp, o);
+void ModelSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
+                   const ReportOptions& o, double uncertainty_top) {
+  const Camera camera = CameraFromJson(cam);
+  DistortionSection(doc, camera, id, hp, o);
+  UncertaintySection(doc, cam, camera, id, hp, o, uncertainty_top);
 }
 
 void RejectedAndPoses(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
@@ -522,11 +729,12 @@ void SummarySection(HtmlDocument* doc, const json& j) {
 }  // namespace
 
 void CameraSections(HtmlDocument* doc, const json& cam, const std::string& id, const std::string& hp,
-                    const ReportOptions& o) {
+                    const ReportOptions& o, double uncertainty_top) {
   ParameterSection(doc, cam, id, hp);
   ViewsSection(doc, cam, id, hp, o);
+  WorstViewsSection(doc, cam, id, hp, o);
   ResidualSections(doc, cam, id, hp, o);
-  ModelSections(doc, cam, id, hp, o);
+  ModelSections(doc, cam, id, hp, o, uncertainty_top);
   RejectedAndPoses(doc, cam, id, hp, o);
 }
 

@@ -46,12 +46,17 @@ std::string DataNumber(const json& o, const std::string& key);
 void AddFigure(HtmlDocument* doc, const std::string& commands, const std::map<std::string, std::string>& data,
                const std::string& caption, const ReportOptions& o, int width = 0, int height = 0);
 Eigen::MatrixXd MatrixFromJson(const json& j);
+// Bytes (an encoded JPEG) as base64, for a data: URI.
+std::string Base64(const std::vector<unsigned char>& bytes);
 
 // The camera sections (views, residuals, coverage, distortion, uncertainty, rejected
 // corners, poses, parameters) of a camera object, ids prefixed by `id_prefix`, headings
-// by `heading_prefix`.
+// by `heading_prefix`; the uncertainty maps coloured from 0 to `uncertainty_top` px (the
+// page's largest cell, UncertaintyTop over its cameras; 0: this camera's).
 void CameraSections(HtmlDocument* doc, const json& camera, const std::string& id_prefix,
-                    const std::string& heading_prefix, const ReportOptions& o);
+                    const std::string& heading_prefix, const ReportOptions& o, double uncertainty_top = 0);
+// The largest cell of a camera object's uncertainty maps (0 when none).
+double UncertaintyTop(const json& camera);
 
 void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o);
 void HandEyeReport(HtmlDocument* doc, const json& j, const ReportOptions& o);

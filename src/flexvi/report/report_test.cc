@@ -13,6 +13,8 @@
 #include "flexvi/core/text.h"
 #include "flexvi/report/html.h"
 #include "flexvi/report/report_internal.h"
+#include "flexvi/core/files.h"
+#include "flexvi/image/image_codec.h"
 #include "flexvi/io/calibration_json.h"
 #include "flexvi/synth/projected_views.h"
 
@@ -116,8 +118,8 @@ TEST(CameraReport, ResidualsAreTheSolversAndTheReportRenders) {
     EXPECT_NEAR(std::sqrt(j["intrinsics_covariance"][i][i].get<double>()), c.result.std_dev[i], 1e-9 + 1e-9 * c.result.std_dev[i]);
 
   const std::string html = ReportHtml(json::parse(j.dump()), ReportOptions());
-  for (const char* id : {"summary", "parameters", "views", "residuals", "coverage", "distortion", "uncertainty",
-                         "rejected", "poses"})
+  for (const char* id : {"summary", "parameters", "views", "worst-views", "residuals", "coverage", "distortion",
+                         "uncertainty", "rejected", "poses"})
     EXPECT_NE(html.find(std::string("<section id=\"") + id + "\">"), std::string::npos) << id;
   EXPECT_EQ(html.find("<img src=x"), std::string::npos);
   EXPECT_NE(html.find("&lt;img src=x onerror=alert(1)&gt;.png"), std::string::npos);
@@ -468,6 +470,89 @@ TEST(HostileResult, AnUnknownKindIsQuotedInOneLine) {
   // Nesting that a recursive reader would overflow on is refused.
   std::string deep = R"({"report_kind": "handeye", "x": )" + std::string(5000, '[') + std::string(5000, ']') + "}";
   EXPECT_NE(RefusalOf(json::parse(deep)).find("nested deeper than 64 levels"), std::string::npos);
+}
+
+// --- The figures a person reads (issue 23 part 6) ---
+
+// The worst views are drawn over their images (a JPEG in the page) with the error vectors
+// magnified by a 1-2-5 factor that makes the largest about 40 display px; a view whose
+// image cannot be read is said so instead.
+TEST(ReportFigures, WorstViewsOverTheirImagesOrANoteWhy) {
+  const Calibrated& c = Calibration();
+  json j = BaseJson(c.result);
+  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
+  // The worst view's image: a plain grey picture of the calibration's size.
+  size_t worst = 0;
+  for (size_t v = 0; v < c.result.views.size(); ++v)
+    if (c.result.views[v].rms_px > c.result.views[worst].rms_px) worst = v;
+  const std::string image = testing::TempDir() + "/flexvi_report_worst_view.png";
+  std::vector<unsigned char> png;
+  EncodeImage(".png", cv::Mat(960, 1280, CV_8UC1, cv::Scalar(128)), &png);
+  WriteFileAtomically(image, std::string(png.begin(), png.end()));
+  j["views_used"][worst]["file"] = image;
+  ReportOptions o;
+  o.figures = false;
+  const std::string html = ReportHtml(j, o);
+  const size_t section = html.find("<section id=\"worst-views\">");
+  ASSERT_NE(section, std::string::npos);
+  const std::string part = html.substr(section, html.find("</section>", section) - section);
+  EXPECT_NE(part.find("<img style=\"max-width:100%\" alt=\"view over its image\" src=\"data:image/jpeg;base64,"),
+            std::string::npos);
+  double largest = 0;
+  for (const auto& e : j["views_used"][worst]["corners"])
+    largest = std::max(largest, std::hypot(e[2].get<double>(), e[3].get<double>()));
+  const double want = 40 / (largest * 1000.0 / 1280);  // display px per error px
+  double magnify = 1;
+  for (double m = 1; m <= 1e6; m *= 10)
+    for (double f : {1.0, 2.0, 5.0})
+      if (f * m <= want) magnify = f * m;
+  EXPECT_NE(part.find("magnified " + Fmt("%.0f", magnify) + " times (largest " + Fmt("%.3f", largest) + " px)"),
+            std::string::npos) << part.substr(part.find("<figcaption>"), 600);
+  EXPECT_GT(magnify * largest * 1000.0 / 1280, 16.0);  // the error reads
+  // The next two views' files do not exist: a note each, no figure.
+  size_t notes = 0;
+  for (size_t p = part.find("the image could not be read"); p != std::string::npos;
+       p = part.find("the image could not be read", p + 1))
+    ++notes;
+  EXPECT_EQ(notes, 2u);
+  std::remove(image.c_str());
+  o.read_images = false;
+  EXPECT_NE(ReportHtml(j, o).find("images are not read for this report"), std::string::npos);
+}
+
+// Every uncertainty map of a page has one colour scale: a stereo page's four maps, up to
+// the largest cell of both cameras' maps.
+TEST(ReportFigures, UncertaintyMapsShareOneScalePerPage) {
+  json st = StereoResult();
+  // The right camera's maps twice as uncertain as the left's.
+  for (auto& m : st["report_cameras"]["right"]["projection_uncertainty"]["maps"])
+    for (auto& row : m["std_dev_px"])
+      for (auto& v : row)
+        if (v.is_number()) v = 2 * v.get<double>();
+  double top = 0;
+  for (const char* side : {"left", "right"})
+    for (const auto& m : st["report_cameras"][side]["projection_uncertainty"]["maps"])
+      for (const auto& row : m["std_dev_px"])
+        for (const auto& v : row)
+          if (v.is_number()) top = std::max(top, v.get<double>());
+  const std::string html = ReportHtml(st, NoFigures());
+  const std::string scale = "every map of this page on one colour scale (0 to " + Fmt("%.3g", top) + " px)";
+  size_t maps = 0;
+  for (size_t p = html.find(scale); p != std::string::npos; p = html.find(scale, p + 1)) ++maps;
+  EXPECT_EQ(maps, 2 * st["report_cameras"]["left"]["projection_uncertainty"]["maps"].size());
+}
+
+// The hand-eye movement table lists the worst translation misfit first.
+TEST(ReportFigures, HandEyeMovementsWorstFirst) {
+  const std::string html = ReportHtml(HandEyeResult(), NoFigures());
+  const size_t a = html.find("movement (worst first)");
+  ASSERT_NE(a, std::string::npos);
+  const std::string table = html.substr(a, html.find("</table>", a) - a);
+  std::vector<double> misfit;
+  const std::regex row("<tr><td class=\"n\">[0-9]+</td><td>[^<]*</td><td class=\"n\">([0-9.]+)</td>");
+  for (auto it = std::sregex_iterator(table.begin(), table.end(), row); it != std::sregex_iterator(); ++it)
+    misfit.push_back(std::stod((*it)[1]));
+  EXPECT_EQ(misfit, (std::vector<double>{2.5, 1.5, 0.5}));
 }
 
 }  // namespace

@@ -138,21 +138,6 @@ namespace report_internal {
 
 namespace {
 
-std::string Base64(const std::vector<uchar>& bytes) {
-  static const char* const kTable = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  for (size_t i = 0; i < bytes.size(); i += 3) {
-    const unsigned v = (bytes[i] << 16) | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) |
-                       (i + 2 < bytes.size() ? bytes[i + 2] : 0);
-    out += kTable[(v >> 18) & 63];
-    out += kTable[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? kTable[(v >> 6) & 63] : '=';
-    out += i + 2 < bytes.size() ? kTable[v & 63] : '=';
-  }
-  return out;
-}
-
 // The first used pair rectified side by side with horizontal guide lines, as an inline JPEG;
 // a note when its images cannot be read (moved since, or the report drawn elsewhere).
 void RectifiedPairSection(HtmlDocument* doc, const json& j, const ReportOptions& o) {
@@ -406,9 +391,11 @@ void StereoReport(HtmlDocument* doc, const json& j, const ReportOptions& o) {
     return;
   }
   RectifiedPairSection(doc, j, o);
+  // One colour scale for both cameras' uncertainty maps.
+  const double top = std::max(UncertaintyTop(j["report_cameras"].at("left")), UncertaintyTop(j["report_cameras"].at("right")));
   for (const std::string side : {"left", "right"}) {
     json cam = j["report_cameras"].at(side);
-    CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o);
+    CameraSections(doc, cam, side + "-", side == "left" ? "Left camera: " : "Right camera: ", o, top);
   }
   doc->Note("Per camera, the residuals are the joint solve's: each pair's board pose (shared by both cameras "
             "through the rig) and the bow; the corners it rejected are listed per camera.");
