@@ -391,23 +391,18 @@ void ResidualSections(HtmlDocument* doc, const json& cam, const std::string& id,
     for (const auto& wtext : cam.at("coverage").at("warnings")) doc->Warning(wtext.get<std::string>());
 }
 
-// Contour levels of the 1-2-5 sequence inside (lo, hi], at most about `count` of them.
+// Contour levels of the 1-2-5 sequence inside (lo, hi], or of the 1-10 one when that
+// gives more than `count`.
 std::vector<double> NiceLevels(double lo, double hi, int count) {
   std::vector<double> levels;
-  if (!(hi > lo) || !(hi > 0) || !std::isfinite(hi)) return levels;
-  for (int step = 0; step < 3 && levels.empty(); ++step) {
+  if (!(hi > 0) || !std::isfinite(hi)) return levels;
+  lo = std::max(lo, hi * 1e-6);
+  for (const std::vector<double>& mantissas : {std::vector<double>{1, 2, 5}, std::vector<double>{1}}) {
     levels.clear();
-    const double skip = std::pow(10.0, step);  // 1-2-5, then 1-10, then 1-100
-    for (double decade = std::pow(10.0, std::floor(std::log10(std::max(lo, hi * 1e-4)))); decade <= hi; decade *= 10 * skip)
-      for (double m : skip > 1 ? std::vector<double>{1} : std::vector<double>{1, 2, 5})
+    for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi; decade *= 10)
+      for (double m : mantissas)
         if (m * decade > lo && m * decade <= hi) levels.push_back(m * decade);
-    if (static_cast<int>(levels.size()) > count) {
-      std::vector<double> thinned;
-      const size_t every = (levels.size() + count - 1) / count;
-      for (size_t i = levels.size(); i-- > 0;)  // keep the top level
-        if ((levels.size() - 1 - i) % every == 0) thinned.insert(thinned.begin(), levels[i]);
-      levels = thinned;
-    }
+    if (static_cast<int>(levels.size()) <= count) break;
   }
   return levels;
 }
@@ -568,6 +563,9 @@ void DistortionSection(HtmlDocument* doc, const Camera& camera, const std::strin
   {
     Eigen::Vector2d d;
     if (shift_at(Eigen::Vector2d(camera.cx(), camera.cy()) + Eigen::Vector2d(0.25 * w, 0), &d)) centre_shift = d.norm();
+    for (const Eigen::Vector2d& corner : {Eigen::Vector2d(0, 0), Eigen::Vector2d(w, 0), Eigen::Vector2d(0, h),
+                                          Eigen::Vector2d(w, h)})  // the largest is in a corner, off the cell centres
+      if (shift_at(corner, &d)) max_shift = std::max(max_shift, d.norm());
   }
   const double arrow = 0.7 * std::min(double(w) / cols, double(h) / rows);
   for (int r = 0; r <= rows; ++r)
