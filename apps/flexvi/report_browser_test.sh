@@ -58,13 +58,16 @@ check() {
   ok
 }
 
-CAMERA_IDS="summary parameters views residuals coverage distortion uncertainty rejected poses"
+CAMERA_IDS="summary parameters views worst-views residuals coverage distortion uncertainty rejected poses"
 
 # Synthetic camera, the comparison of two calibrations of it, and the report of the saved JSON.
 "$FLEXVI" synth camera --out "$T/set" --views 14 --seed 3 >/dev/null 2>&1 || bad "synth camera failed"
 "$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/cam.yaml" --no-cache \
   --std-dev-method covariance --json --report "$T/camera.html" >"$T/cam.json" 2>/dev/null || bad "calibrate camera failed"
 check camera "$T/camera.html" $CAMERA_IDS
+# The three worst views are drawn over their images (inline JPEGs), none said unreadable.
+if [ "$(grep -o 'alt="view over its image"' "$T/camera.html" | wc -l)" -eq 3 ] && ! grep -q 'the image could not be read' "$T/camera.html"; then ok
+else bad "camera: the 3 worst views over their images"; fi
 "$FLEXVI" report "$T/cam.json" -o "$T/camera_again.html" >/dev/null || bad "flexvi report failed"
 if cmp -s "$T/camera.html" "$T/camera_again.html"; then ok; else
   # Figure ids are numbered per process: equal up to them.

@@ -349,7 +349,7 @@ void TrueIntrinsicsReport(HtmlDocument* doc, const json& j, const ReportOptions&
       g << "set arrow from " << all[name]["value"].get<double>() << ", graph 0 to "
         << all[name]["value"].get<double>() << ", graph 1 nohead lw 2 dt 2 lc rgb '#222222'\n";
       extra = "; dashed: the all-images value";
-    } else if (name == "rms" && all.contains("rms")) {
+    } else if (name == "rms" && all.contains("rms") && all["rms"].is_number()) {
       g << "set arrow from " << all["rms"].get<double>() << ", graph 0 to " << all["rms"].get<double>()
         << ", graph 1 nohead lw 2 dt 2 lc rgb '#222222'\n";
       extra = "; dashed: the all-images value";

@@ -460,6 +460,16 @@ TEST(HostileResult, InfAndNanAreRefusedNamingTheField) {
   EXPECT_EQ(html.find(">-nan<"), std::string::npos);
 }
 
+// Found by mutating the seeds (fuzz/seeds/report): all_images.rms an object, which the
+// schema allows for a parameter, was read as a number (the backstop's nlohmann text).
+TEST(HostileResult, MutationFindingsAreRefusedOrDrawn) {
+  const json ti = json::parse(R"({"report_kind": "experiment-true-intrinsics", "runs": 10, "runs_kept": 9,
+      "parameters": {"rms": {"mean": 0.2, "std": 0.01}, "fx": {"mean": 800, "std": 1, "std_dev_of_mean": 0.3}},
+      "all_images": {"fx": {"value": 800.2, "std_dev": 0.4}, "rms": {}},
+      "run_values": {"rms": [0.19, 0.2, 0.21], "fx": [799.5, 800, 801]}})");
+  EXPECT_EQ(RefusalOf(ti), "");
+}
+
 // A report_kind is quoted in one line, whatever it holds (before: echoed raw, a newline
 // splitting the error).
 TEST(HostileResult, AnUnknownKindIsQuotedInOneLine) {
