@@ -28,7 +28,13 @@ void Run(const ReportArgs& a) {
           Quote(a.input) + (yaml ? " is a YAML file" : " is not a JSON object") +
               ": flexvi report reads a result JSON, the --json output of a calibrate command (flexvi calibrate "
               "camera ... --json > result.json) or an experiment's summary.json");
-  outputs.Write(a.output, ReportHtml(j, ReportOptions()));
+  std::string html;
+  try {
+    html = ReportHtml(j, ReportOptions());
+  } catch (const Error& e) {
+    throw Error(Quote(a.input) + ": " + e.what());  // which file the field is in
+  }
+  outputs.Write(a.output, html);
   outputs.Commit();
   std::printf("written %s\n", a.output.c_str());
 }
