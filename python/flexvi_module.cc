@@ -370,11 +370,7 @@ void RequireRosName(const std::string& name) {
 
 // Maps and rendered images are the camera's size: at most an image's (kMaxImagePixels, the
 // largest image flexvi reads), so that a camera of 100000 x 100000 does not allocate 80 GB.
-void RequireMapSize(const Camera& c) {
-  Require(int64_t{c.width()} * c.height() <= kMaxImagePixels,
-          "the camera's image size " + std::to_string(c.width()) + " x " + std::to_string(c.height()) +
-              " is over 150 megapixels, the largest image flexvi reads");
-}
+void RequireMapSize(const Camera& c) { RequireMapSizeWithinLimit(c, "the camera"); }
 
 // A rig's baseline as the stereo file's (io/stereo_yaml.cc): finite, not zero, under 1e9.
 void RequireBaseline(const Eigen::Vector3d& t) {

@@ -19,8 +19,6 @@ namespace flexvi::app {
 
 namespace {
 
-// The largest board image drawn (400 megapixels: an A0 poster at 600 dpi is 560).
-constexpr double kMaxBoardPixels = 4e8;
 
 struct BoardArgs {
   std::string pattern;

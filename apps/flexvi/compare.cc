@@ -33,7 +33,7 @@ void PrintDifference(const char* name, const ProjectionDifference& d) {
 // What a camera file holds of its uncertainty: "covariance" (the intrinsics' covariance),
 // "std devs" (each parameter's alone: flexvi's files, OpenCV's sample's) or "none".
 std::string UncertaintyIn(const std::string& path) {
-  const cv::FileStorage fs = OpenStorage(ReadFile(path), path);
+  const cv::FileStorage fs = OpenStorage(ReadFile(path, kCalibrationFile), path);
   if (!fs["intrinsics_covariance"].empty()) return "covariance";
   if (!fs["std_dev"].empty() || !fs["intrinsics_std_dev"].empty()) return "std devs";
   return "none";

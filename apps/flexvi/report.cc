@@ -25,7 +25,7 @@ void Run(const ReportArgs& a) {
   const size_t first = text.find_first_not_of(" \t\r\n");
   const bool yaml = first != std::string::npos && (text.compare(first, 5, "%YAML") == 0 || text.compare(first, 3, "---") == 0);
   Require(!j.is_discarded() && j.is_object(),
-          Quote(a.input) + (yaml ? " is a YAML file" : " is not a JSON object") +
+          Quote(a.input) + (yaml ? " is a YAML file" : j.is_discarded() ? " is not JSON" : " is not a JSON object") +
               ": flexvi report reads a result JSON, the --json output of a calibrate command (flexvi calibrate "
               "camera ... --json > result.json) or an experiment's summary.json");
   std::string html;

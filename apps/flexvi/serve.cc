@@ -107,7 +107,7 @@ void Run(ServeArgs a) {
                 "interrupted",
                 s.finished, s.interrupted_running, s.interrupted_queued);
   Log(line);
-  if (s.abandoned > 0) {
+  if (s.left_behind) {
     std::snprintf(line, sizeof(line),
                   "flexvi: %d jobs did not stop within the grace period: exiting without them (the next start marks them "
                   "interrupted)",

@@ -836,6 +836,13 @@ def test_image_roots_hold_against_links_globs_lists_fifos(env):
     os.symlink("/dev/zero", os.path.join(hostile, "zero.json"))
     os.mkfifo(os.path.join(hostile, "fifo.json"))
     os.mkfifo(os.path.join(hostile, "fifo.txt"))
+    device_inside = os.path.exists(os.path.join(root, "set", "zero.json"))
+    if not device_inside:
+        try:  # /dev/zero's device node, inside the root (needs CAP_MKNOD)
+            os.mknod(os.path.join(root, "set", "zero.json"), 0o600 | stat.S_IFCHR, os.makedev(1, 5))
+            device_inside = True
+        except OSError:
+            pass
     with open(os.path.join(hostile, "up.txt"), "w") as f:
         f.write("../../outside/x.png\n")
     with open(os.path.join(hostile, "absolute.txt"), "w") as f:
@@ -864,23 +871,26 @@ def test_image_roots_hold_against_links_globs_lists_fifos(env):
         jobs = []
         cases = [
             (dict(kind="camera", images=os.path.join(hostile, "list.txt"), pattern=PATTERN),
-             "lies outside the service's image roots"),
+             "matches no image files inside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "environ.txt"), pattern=PATTERN),
-             "lies outside the service's image roots"),
+             "matches no image files inside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "up.txt"), pattern=PATTERN),
              "names a file outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "absolute.txt"), pattern=PATTERN),
              "names a file outside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "elsewhere", "*.png"), pattern=PATTERN),
-             "outside the service's image roots"),
+             "matches no image files inside the service's image roots"),
             (dict(kind="camera", images=os.path.join(hostile, "fifo.txt"), pattern=PATTERN), "is a FIFO"),
             (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
             (dict(kind="handeye", poses=os.path.join(hostile, "fifo.json")), "is a FIFO"),
-            (dict(kind="handeye", poses=os.path.join(hostile, "zero.json")), "is a character device"),
-            (dict(kind="handeye", poses=os.path.join(hostile, "poses.json")), "lies outside the service's image roots"),
+            (dict(kind="handeye", poses=os.path.join(hostile, "zero.json")),
+             "does not exist inside the service's image roots"),  # /dev/zero is outside: not even its type told
+            (dict(kind="handeye", poses=os.path.join(hostile, "poses.json")), "does not exist inside the service's image roots"),
             (dict(kind="stereo", pairs=os.path.join(hostile, "pairs.txt"), pattern=PATTERN),
              "names a file outside the service's image roots"),
         ]
+        if device_inside:
+            cases.append((dict(kind="handeye", poses=os.path.join(root, "set", "zero.json")), "is a character device"))
         for request, expected in cases:
             sub = client.call(op="calibrate", device="roots/dev", **request)
             if not sub["ok"]:
@@ -888,7 +898,9 @@ def test_image_roots_hold_against_links_globs_lists_fifos(env):
                 continue
             jobs.append((sub["job"], expected))
         # Refused at arrival: a '..' anywhere, relative paths.
-        for images in (root + "/*/../../outside/pass*", root + "/set/../../outside/x.png", "set/*.png"):
+        for images in (root + "/*/../../outside/pass*", root + "/set/../../outside/x.png", "set/*.png",
+                       root + "/set/.[.]/.[.]/outside/pass*", root + "/set/.*/outside/x.png",
+                       root + "/set/\\.\\./\\.\\./outside/x.png"):
             sub = client.call(op="calibrate", device="roots/dev", kind="camera", images=images, pattern=PATTERN)
             assert not sub["ok"], sub
             refused(sub, "image", echoes_the_request=True)
@@ -927,6 +939,7 @@ def test_sigterm_exits_within_the_grace_period_with_a_stuck_worker(env):
         server.wait_ready(client)
         job = client.call(**camera_request(tmp, device="stuck/cam", bootstrap_samples=100000))["job"]
         wait_state(client, job, ("running",), timeout=60)
+        queued = client.call(**camera_request(tmp, device="stuck/cam"))["job"]  # its marking waits too
         holder = sqlite3.connect(db, timeout=30, isolation_level=None)
         holder.execute("BEGIN EXCLUSIVE")  # every registry write of the service now waits
         t0 = time.monotonic()
@@ -946,8 +959,9 @@ def test_sigterm_exits_within_the_grace_period_with_a_stuck_worker(env):
     server = Server(tmp, db, port)
     try:
         server.wait_ready(client)
-        assert "1 unfinished jobs of an earlier run marked interrupted" in server.log_text()
+        assert "2 unfinished jobs of an earlier run marked interrupted" in server.log_text()
         assert client.call(op="job", job=job)["state"] == "interrupted"
+        assert client.call(op="job", job=queued)["state"] == "interrupted"
     finally:
         client.close()
         server.stop()

@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <sys/file.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -54,7 +55,14 @@ void AcquireHostLock() {
   std::lock_guard<std::mutex> guard(lock_mutex);
   if (lock_users++ > 0) return;
   const std::string path = LockPath();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0666);
+  // Not a link, not a FIFO another user put there: a regular file or nothing.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0666);
+  struct stat st;
+  if (fd >= 0 && (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))) {
+    ::close(fd);
+    --lock_users;
+    throw Error("the simulator lock " + path + " is not a regular file: remove it");
+  }
   if (fd < 0) {
     --lock_users;
     throw Error("cannot open the simulator lock " + path + ": " + std::strerror(errno));

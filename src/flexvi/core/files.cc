@@ -1,6 +1,8 @@
 #include "flexvi/core/files.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <fnmatch.h>
 #include <glob.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -81,37 +83,51 @@ class Fd {
   int fd_;
 };
 
+// Whether `path`, links resolved, is the file (device and inode) `st` describes and lies in
+// one of `roots`. realpath names the file only if it still is that one.
+bool ResolvesInside(const std::string& path, const struct stat& st, const std::vector<std::string>& roots) {
+  char* resolved = ::realpath(path.c_str(), nullptr);
+  struct stat there;
+  const bool inside = resolved && ::stat(resolved, &there) == 0 && there.st_dev == st.st_dev &&
+                      there.st_ino == st.st_ino && InsideAnyRoot(resolved, roots);
+  std::free(resolved);
+  return inside;
+}
+
+// One message for a file that is missing and one that lies outside the roots: any
+// difference would tell what exists outside them.
+std::string NotInsideRoots(const std::string& path) {
+  return Quote(path) + " does not exist inside the service's image roots (--image-root), links resolved: "
+                       "give a file inside them";
+}
+
 // Opens `path` for reading, refusing what ReadFile refuses (docs in files.h). The file is
-// first opened with O_PATH, which reads nothing and has no effect on a FIFO or device; only
-// a regular file, inside the roots when there are any, is then opened for reading, and
-// must be the same file (device and inode) as the one checked.
+// first opened with O_PATH, which reads nothing and has no effect on a FIFO or device; it
+// is checked against the roots (when there are any) before anything about it is said, then
+// by its type and size; only then is the same file (through /proc/self/fd, else by path
+// with its device and inode compared) opened for reading.
 int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool own, struct stat* st) {
   const std::vector<std::string>* roots = own ? nullptr : t_read_roots;
   if (roots) RequireLexicallyInside(*roots, path, limit.what);
   Fd probe(::open(path.c_str(), O_PATH | O_CLOEXEC));
   if (probe.get() < 0) {
+    if (roots) throw Error(NotInsideRoots(path));
     if (errno == ENOENT || errno == ENOTDIR) throw Error("cannot read " + Quote(path) + ": check that the file exists");
     throw Error("cannot read " + Quote(path) + " (" + std::strerror(errno) + "): check that the file exists");
   }
   struct stat checked;
   Require(::fstat(probe.get(), &checked) == 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+  if (roots) Require(ResolvesInside(path, checked, *roots), NotInsideRoots(path));
   Require(S_ISREG(checked.st_mode), Quote(path) + " is " + KindOfFile(checked.st_mode) + ", not a regular file: give " +
                                         limit.what + " as a file");
   const uint64_t size = static_cast<uint64_t>(checked.st_size);
   Require(size <= limit.max_bytes, Quote(path) + " holds " + FormatBytes(size) + ", more than the " +
                                        FormatBytes(limit.max_bytes) + " allowed for " + limit.what +
                                        ": check that it is the right file");
-  if (roots) {
-    // The file checked, links resolved: realpath names it only if it still is that file.
-    char* resolved = ::realpath(path.c_str(), nullptr);
-    struct stat there;
-    const bool inside = resolved && ::stat(resolved, &there) == 0 && there.st_dev == checked.st_dev &&
-                        there.st_ino == checked.st_ino && InsideAnyRoot(resolved, *roots);
-    std::free(resolved);
-    Require(inside, Quote(path) + " lies outside the service's image roots (--image-root) once links are resolved: "
-                                  "give a file inside them");
-  }
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  // The checked file itself, not whatever the path names by now.
+  const std::string self = "/proc/self/fd/" + std::to_string(probe.get());
+  int fd = ::open(self.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);  // no /proc
   Require(fd >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
   if (::fstat(fd, st) != 0 || st->st_dev != checked.st_dev || st->st_ino != checked.st_ino ||
       !S_ISREG(st->st_mode)) {
@@ -167,8 +183,16 @@ void RequireLexicallyInside(const std::vector<std::string>& roots, const std::st
   Require(!roots.empty(), "the service was started without --image-root: it reads no files");
   Require(!path.empty() && path[0] == '/',
           what + " " + Quote(path) + " must be an absolute path on the server (inside --image-root)");
-  for (const auto& part : fs::path(path))
-    Require(part != "..", what + " " + Quote(path) + " must not hold '..': give the path inside --image-root");
+  // A glob's part may stand for ".." too (".*", ".[.]", "\.\."): any part that could is refused.
+  Require(path.find('\\') == std::string::npos,
+          what + " " + Quote(path) + " must not hold '\\': give the path inside --image-root");
+  for (const auto& part : fs::path(path)) {
+    const std::string text = part.string();
+    Require(text != ".." && ::fnmatch(text.c_str(), "..", FNM_PERIOD) != 0 &&
+                (text == "." || ::fnmatch(text.c_str(), ".", FNM_PERIOD) != 0),
+            what + " " + Quote(path) + " must not hold '..' (nor a wildcard that matches it): give the path inside "
+                   "--image-root");
+  }
   // A glob is judged by its part before the first wildcard.
   const size_t w = path.find_first_of("*?[");
   std::string fixed = path;
@@ -182,6 +206,13 @@ void RequireLexicallyInside(const std::vector<std::string>& roots, const std::st
 bool FileExists(const std::string& path) {
   struct stat st;
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+bool FileExistsForReading(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+  const std::vector<std::string>* roots = t_read_roots;
+  return !roots || ResolvesInside(path, st, *roots);
 }
 
 bool PathExists(const std::string& path) {
@@ -238,16 +269,39 @@ std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::strin
 
 namespace {
 
-// Throws unless `path`, an existing entry named by a list or found by a glob or in a folder,
-// resolves inside the read roots (when there are any). The message names neither the
-// entry's target nor anything outside the roots.
-void RequireResolvedInsideRoots(const std::string& path, const std::string& what) {
-  const std::vector<std::string>* roots = t_read_roots;
-  if (!roots) return;
-  char* resolved = ::realpath(path.c_str(), nullptr);
-  const bool inside = resolved && InsideAnyRoot(resolved, *roots);
-  std::free(resolved);
-  Require(inside, what);
+// The image files of a folder: listed through the folder opened (and, inside read roots,
+// checked as lying in them), so that a link swapped after the check lists nothing else.
+std::vector<std::string> FolderImages(const std::string& folder, const std::vector<std::string>* roots) {
+  const int dir_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  Require(dir_fd >= 0, "cannot list folder " + Quote(folder) + " (" + std::strerror(errno) + ")");
+  struct stat dir_stat;
+  if (::fstat(dir_fd, &dir_stat) != 0 || (roots && !ResolvesInside(folder, dir_stat, *roots))) {
+    ::close(dir_fd);
+    throw Error(NotInsideRoots(folder));
+  }
+  DIR* dir = ::fdopendir(dir_fd);  // owns dir_fd from here
+  if (!dir) {
+    ::close(dir_fd);
+    throw Error("cannot list folder " + Quote(folder) + " (" + std::strerror(errno) + ")");
+  }
+  std::vector<std::string> paths;
+  std::string error;
+  while (const dirent* e = ::readdir(dir)) {
+    const std::string name = e->d_name;
+    if (name == "." || name == ".." || !IsImageName(name)) continue;
+    const std::string path = (fs::path(folder) / name).string();
+    struct stat st;
+    // A symbolic link loop or a dangling link named like an image is refused, not skipped.
+    if (::fstatat(::dirfd(dir), name.c_str(), &st, 0) != 0) {
+      error = "image " + Quote(path) + " cannot be opened (" + std::strerror(errno) + "): fix or remove it";
+      break;
+    }
+    if (S_ISREG(st.st_mode)) paths.push_back(path);
+  }
+  ::closedir(dir);
+  Require(error.empty(), error);
+  Require(!paths.empty(), "folder " + Quote(folder) + " holds no images (.png, .jpg, ...)");
+  return paths;
 }
 
 }  // namespace
@@ -259,27 +313,13 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
   std::vector<std::string> paths;
   std::error_code ec;
   struct stat spec_stat;
-  const bool spec_exists = ::stat(spec.c_str(), &spec_stat) == 0;
+  // Inside read roots, what lies outside them does not exist: nothing about it is said.
+  const bool spec_exists = ::stat(spec.c_str(), &spec_stat) == 0 && (!roots || ResolvesInside(spec, spec_stat, *roots));
   if (spec_exists && !S_ISDIR(spec_stat.st_mode) && !S_ISREG(spec_stat.st_mode))
     throw Error(Quote(spec) + " is " + KindOfFile(spec_stat.st_mode) +
                 ", not an image set: give a glob, a folder or a list file");
   if (spec_exists && S_ISDIR(spec_stat.st_mode)) {
-    RequireResolvedInsideRoots(spec, "folder " + Quote(spec) + " lies outside the service's image roots (--image-root) "
-                                     "once links are resolved: give a folder inside them");
-    fs::directory_iterator it(spec, ec), end;
-    Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
-    for (; it != end; it.increment(ec)) {
-      Require(!ec, "cannot list folder " + Quote(spec) + " (" + ec.message() + ")");
-      const std::string path = it->path().string();
-      if (!IsImageName(path)) continue;
-      std::error_code entry_ec;
-      const bool regular = it->is_regular_file(entry_ec);
-      // A symbolic link loop or a dangling link named like an image is refused, not skipped.
-      Require(!entry_ec, "image " + Quote(path) + " cannot be opened (" + entry_ec.message() +
-                             "): fix or remove it");
-      if (regular) paths.push_back(path);
-    }
-    Require(!paths.empty(), "folder " + Quote(spec) + " holds no images (.png, .jpg, ...)");
+    paths = FolderImages(spec, roots);
   } else {
     const std::string ext = fs::path(spec).extension().string();
     if ((ext == ".txt" || ext == ".lst") && spec_exists) {
@@ -306,7 +346,9 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
           }
         }
         struct stat entry;
-        Require(::stat(p.c_str(), &entry) == 0, where + " names " + Quote(line) + ", which does not exist: fix the list");
+        Require(::stat(p.c_str(), &entry) == 0 && (!roots || ResolvesInside(p.string(), entry, *roots)),
+                where + " names " + Quote(line) + ", which does not exist" +
+                    (roots ? " inside the service's image roots (links resolved)" : "") + ": fix the list");
         Require(S_ISREG(entry.st_mode), where + " names " + Quote(line) + ", which is " + KindOfFile(entry.st_mode) +
                                             ", not a regular file: fix the list");
         paths.push_back(p.string());
@@ -316,28 +358,20 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
       return paths;  // A list keeps the user's order.
     }
     glob_t g{};
-    const int rc = ::glob(spec.c_str(), 0, nullptr, &g);
-    size_t outside = 0;
+    const int rc = ::glob(spec.c_str(), roots ? GLOB_NOESCAPE : 0, nullptr, &g);
     if (rc == 0) {
       for (size_t i = 0; i < g.gl_pathc; ++i) {
-        if (!FileExists(g.gl_pathv[i])) continue;
-        if (roots) {
-          char* resolved = ::realpath(g.gl_pathv[i], nullptr);
-          const bool inside = resolved && InsideAnyRoot(resolved, *roots);
-          std::free(resolved);
-          if (!inside) {
-            ++outside;
-            continue;
-          }
-        }
+        struct stat st;
+        if (::stat(g.gl_pathv[i], &st) != 0 || !S_ISREG(st.st_mode)) continue;
+        // Matches outside the roots are left out unnamed and uncounted.
+        if (roots && !ResolvesInside(g.gl_pathv[i], st, *roots)) continue;
         paths.push_back(g.gl_pathv[i]);
       }
     }
     globfree(&g);
-    Require(outside == 0, Quote(spec) + " matches " + std::to_string(outside) + (outside == 1 ? " file" : " files") +
-                              " outside the service's image roots (--image-root) once links are resolved: "
-                              "give a glob inside them");
     if (paths.empty()) {
+      Require(!roots, Quote(spec) + " matches no image files inside the service's image roots (--image-root), "
+                                    "links resolved: check the glob");
       const fs::path parent = fs::path(spec).parent_path();
       if (!parent.empty() && !fs::exists(parent, ec))
         throw Error("folder " + Quote(parent.string()) + " does not exist: check the image path");

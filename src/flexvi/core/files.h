@@ -71,6 +71,9 @@ void RequireLexicallyInside(const std::vector<std::string>& roots, const std::st
 
 // A regular file (links followed).
 bool FileExists(const std::string& path);
+// A regular file (links followed) that ReadFile may read: inside a ScopedReadRoots, one
+// whose resolved path lies in the roots (what lies outside does not exist).
+bool FileExistsForReading(const std::string& path);
 // Anything at `path` (links followed): a FIFO or a device too, which ReadFile then refuses by name.
 bool PathExists(const std::string& path);
 

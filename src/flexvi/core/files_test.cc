@@ -229,20 +229,43 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
       EXPECT_EQ(m.find('\n'), std::string::npos) << m;
     }
   };
-  refused([&] { ReadFile(r + "/list.txt", kListFile); }, "lies outside the service's image roots");
-  refused([&] { ExpandImageSet(r + "/list.txt"); }, "lies outside the service's image roots");
+  refused([&] { ReadFile(r + "/list.txt", kListFile); }, "does not exist inside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/list.txt"); }, "matches no image files inside the service's image roots");
   refused([&] { ExpandImageSet(r + "/up.txt"); }, "line 1 names a file outside the service's image roots");
   refused([&] { ExpandImageSet(r + "/absolute.txt"); }, "line 1 names a file outside the service's image roots");
   refused([&] { ExpandImageSet(r + "/*/../../outside/*.png"); }, "must not hold '..'");
-  refused([&] { ExpandImageSet(r + "/elsewhere/*.png"); }, "matches 1 file outside");
-  refused([&] { ExpandImageSet(r + "/elsewhere"); }, "lies outside the service's image roots");
-  refused([&] { ExpandImageSet(r + "/shots"); }, "'" + r + "/shots/link.png' lies outside");
-  refused([&] { ExpandImageSet(r + "/shots/*.png"); }, "matches 1 file outside");
+  refused([&] { ExpandImageSet(r + "/elsewhere/*.png"); }, "matches no image files inside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/elsewhere"); }, "matches no image files inside the service's image roots");
+  refused([&] { ExpandImageSet(r + "/shots"); }, "'" + r + "/shots/link.png' does not exist inside");
+  // Wildcards that stand for "..", and escapes: nothing outside is listed or counted.
+  for (const std::string& spec : {r + "/shots/.[.]/.[.]/outside/*.png", r + "/shots/.*/x.png", r + "/.?/outside/x.png",
+                                  r + "/shots/\\.\\./\\.\\./outside/x.png",})
+    refused([&] { ExpandImageSet(spec); }, "must not", true);
+  // A bracket does not match a leading period (FNM_PERIOD, as glob): nothing found above.
+  refused([&] { ExpandImageSet(r + "/[.][.]/outside/x.png"); }, "matches no image files inside", true);
+  // A type, a size or an existence outside the roots is not told either: a link inside to a
+  // sparse 3 GiB file, to a FIFO and to nothing all give one message.
+  {
+    const int fd = ::open((outside / "huge.png").c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, off_t{3} << 30), 0);
+    ::close(fd);
+  }
+  ASSERT_EQ(::mkfifo((outside / "fifo.png").c_str(), 0600), 0);
+  for (const char* target : {"huge.png", "fifo.png", "missing.png"}) {
+    fs::create_symlink(outside / target, root / "shots" / (std::string("to_") + target));
+    const std::string link = r + "/shots/to_" + target;
+    refused([&] { ReadFile(link, kImageFile); }, "'" + link + "' does not exist inside the service's image roots");
+    WriteFileAtomically((root / "one.txt").string(), "shots/to_" + std::string(target) + "\n");
+    refused([&] { ExpandImageSet(r + "/one.txt"); }, "which does not exist inside the service's image roots");
+  }
+  // A link's target outside is left out of a glob, unnamed and uncounted.
+  EXPECT_EQ(ExpandImageSet(r + "/shots/*.png").size(), 2u);
   refused([&] { ReadFile("shots/a.png", kImageFile); }, "must be an absolute path");
   refused([&] { ReadFile((outside / "x.png").string(), kImageFile); }, "is outside the service's image roots", true);
   refused([&] {
     ParallelFor(2, 2, [&](size_t i) { ReadFile(i == 0 ? r + "/shots/a.png" : r + "/shots/link.png", kImageFile); });
-  }, "lies outside the service's image roots");
+  }, "does not exist inside the service's image roots");
   // What lies inside is read, by this thread and by workers.
   EXPECT_EQ(ExpandImageSet(r + "/good.txt").size(), 2u);
   EXPECT_EQ(ExpandImageSet(r + "/shots/?.png").size(), 2u);

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <cstdlib>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -365,6 +366,16 @@ std::atomic<void (*)(int)> g_stop_handler{nullptr};
 }  // namespace
 
 void RegisterTemporary(const std::string& path) { Register(path); }
+
+std::string CreateTemporaryFolder(const std::string& pattern) {
+  // Made and registered under the interrupt's lock: an interrupt between the two would
+  // leave the folder behind.
+  std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
+  std::string path = pattern;
+  if (::mkdtemp(path.data()) == nullptr) return "";
+  Register(path);
+  return path;
+}
 void UnregisterTemporary(const std::string& path) { Unregister(path); }
 
 void SetInterruptHandler(void (*handler)(int)) { g_stop_handler = handler; }

@@ -72,6 +72,8 @@ void RemoveTemporariesOnInterrupt();
 // A temporary outside any OutputSet (gnuplot's working folder, a file or a folder) that an
 // interrupt as above removes too; unregistered when its owner has removed it.
 void RegisterTemporary(const std::string& path);
+// mkdtemp(pattern) and RegisterTemporary, under the interrupt's lock; "" when it fails.
+std::string CreateTemporaryFolder(const std::string& pattern);
 void UnregisterTemporary(const std::string& path);
 
 // For a program that stops cleanly on a signal (flexvi serve): with a handler set, the

@@ -88,11 +88,12 @@ cv::Mat DrawChessboard(const Pattern& pattern, double pixels_per_unit) {
                            " pixels: give a higher --dpi (at least 8 pixels a square)");
   const int nx = pattern.columns + 1, ny = pattern.rows + 1;  // squares
   const double margin = square;
-  const int width = static_cast<int>(std::lround((nx + 2) * square));
-  const int height = static_cast<int>(std::lround((ny + 2) * square));
-  Require(static_cast<double>(width) * height <= 400e6,
-          "the board would be " + std::to_string(width) + " x " + std::to_string(height) +
-              " pixels (at most 400 megapixels): give a lower --dpi");
+  // In double before any int: a large board at a high dpi overflows 32 bits.
+  const double width_px = std::round((nx + 2) * square), height_px = std::round((ny + 2) * square);
+  Require(width_px * height_px <= kMaxBoardPixels, "the board would be " + std::to_string(static_cast<long long>(width_px)) + " x " +
+                                             std::to_string(static_cast<long long>(height_px)) +
+                                             " pixels (at most 400 megapixels): give a lower --dpi");
+  const int width = static_cast<int>(width_px), height = static_cast<int>(height_px);
   std::vector<std::vector<std::pair<int, double>>> xs(width), ys(height);
   for (int i = 0; i < width; ++i) xs[i] = Overlaps(i, margin, square, nx);
   for (int j = 0; j < height; ++j) ys[j] = Overlaps(j, margin, square, ny);

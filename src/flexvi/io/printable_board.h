@@ -10,6 +10,9 @@
 
 namespace flexvi {
 
+// The largest printable board flexvi draws (any kind), in pixels: 400 megapixels.
+inline constexpr double kMaxBoardPixels = 4e8;
+
 // A chessboard pattern's (columns + 1) x (rows + 1) squares, the top-left one black, on a
 // white margin of one square, `pixels_per_unit` pixels a unit of the pattern: the squares
 // keep their exact size (20 mm at 300 dpi: 236.22 pixels), an edge inside a pixel shaded by

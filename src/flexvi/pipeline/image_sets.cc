@@ -46,7 +46,7 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
                       "without '..'");
         }
       }
-      Require(FileExists(l) && FileExists(r),
+      Require(FileExistsForReading(l) && FileExistsForReading(r),
               "pairs list " + Quote(pairs_file) + " names a missing file in " + Quote(l + "," + r));
     }
   } else {

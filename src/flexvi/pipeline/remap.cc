@@ -8,8 +8,6 @@
 
 namespace flexvi {
 
-namespace {
-
 // Maps are as large as the camera's image (two floats a pixel, and OpenCV's own two
 // while they are built): a camera file may declare any size up to 100000 x 100000, so
 // no map is larger than the largest image flexvi decodes.
@@ -21,6 +19,8 @@ void RequireMapSizeWithinLimit(const Camera& camera, const std::string& what) {
               std::to_string(static_cast<int64_t>(pixels / 1e6)) + " megapixels) is over flexvi's limit of " +
               std::to_string(kMaxImagePixels / 1000000) + " megapixels an image: check its image_width and image_height");
 }
+
+namespace {
 
 PixelMap ToMap(const cv::Mat& m) {
   PixelMap out(m.rows, m.cols);

@@ -3,6 +3,8 @@
 // map_y; cv::initUndistortRectifyMap's arithmetic).
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 
 #include "flexvi/calib/stereo_geometry.h"
@@ -19,6 +21,11 @@ struct UndistortMaps {
 };
 // `alpha` in [0, 1]: 0 keeps only valid pixels, 1 every source pixel
 // (cv::getOptimalNewCameraMatrix). Throws flexvi::Error for another alpha.
+// Throws flexvi::Error unless `camera`'s image (a map, a rendered image) is at most the
+// largest image flexvi reads (kMaxImagePixels): a camera file may declare 100000 x 100000.
+// `what` names the camera ("the left camera").
+void RequireMapSizeWithinLimit(const Camera& camera, const std::string& what);
+
 UndistortMaps MakeUndistortMaps(const Camera& camera, double alpha = 0.0);
 
 struct RectifyMaps {

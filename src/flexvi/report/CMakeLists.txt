@@ -3,5 +3,5 @@ flexvi_area(report
   DEPS flexvi_calib flexvi_target flexvi_image flexvi_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json
   TESTS figures_test.cc report_test.cc)
 if(TARGET flexvi_report_test)
-  target_link_libraries(flexvi_report_test PRIVATE flexvi_synth flexvi_io)
+  target_link_libraries(flexvi_report_test PRIVATE flexvi_synth flexvi_io flexvi_experiments)
 endif()

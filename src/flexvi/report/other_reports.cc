@@ -394,6 +394,22 @@ void HandEyeOutliersReport(HtmlDocument* doc, const json& j, const ReportOptions
   }
   doc->Table({"method", "movements kept", "Var_sum, all poses (" + unit + "^2)", "out of sample"}, rows);
   for (const auto& n : j.value("notes", json::array())) doc->Note(n.get<std::string>());
+  // The out-of-sample evidence that the threshold helps: poses held out of each fold's solve.
+  if (j.contains("cross_validation")) {
+    const json& cv = j["cross_validation"];
+    doc->Section("cross-validation", "Cross-validation over the poses");
+    doc->Paragraph(NumberCell(cv, "folds", "%.0f") + "-fold cross-validation, " +
+                   NumberCell(cv, "held_out_poses", "%.0f") + " held-out poses; score: " +
+                   cv.value("score", std::string("not in the result")) +
+                   ". Lower is better: the method whose X places poses it did not see closest to the others.");
+    std::vector<std::vector<std::string>> cv_rows;
+    for (const auto& m : cv.value("methods", json::array()))
+      cv_rows.push_back({m.value("method", std::string()), NumberCell(m, "mean_squared_distance", "%.5g"),
+                         NumberCell(m, "median_squared_distance", "%.5g")});
+    doc->Table({"method", "mean squared distance (" + unit + "^2)", "median squared distance (" + unit + "^2)"},
+               cv_rows);
+    for (const auto& n : cv.value("notes", json::array())) doc->Note(n.get<std::string>());
+  }
   doc->Section("sweep", "Var_sum against the threshold");
   if (!j.contains("sweep")) {
     doc->Note("The summary holds no sweep (written by an older flexvi).");

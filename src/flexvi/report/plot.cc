@@ -47,10 +47,7 @@ class TempFolder {
     std::error_code ec;
     const fs::path tmp = fs::temp_directory_path(ec);
     if (ec) return;
-    std::string pattern = (tmp / "flexvi-plot-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) return;
-    path_ = pattern;
-    RegisterTemporary(path_);
+    path_ = CreateTemporaryFolder((tmp / "flexvi-plot-XXXXXX").string());
   }
   ~TempFolder() {
     if (path_.empty()) return;

@@ -16,6 +16,8 @@
 #include "flexvi/core/files.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/io/calibration_json.h"
+#include "flexvi/io/experiment_json.h"
+#include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 
 namespace flexvi {
@@ -563,6 +565,30 @@ TEST(ReportFigures, HandEyeMovementsWorstFirst) {
   for (auto it = std::sregex_iterator(table.begin(), table.end(), row); it != std::sregex_iterator(); ++it)
     misfit.push_back(std::stod((*it)[1]));
   EXPECT_EQ(misfit, (std::vector<double>{2.5, 1.5, 0.5}));
+}
+
+// Issue 23: the hand-eye outlier experiment's k-fold cross-validation is in the report,
+// each method's held-out scores as the experiment computed them.
+TEST(ReportFigures, HandEyeOutliersShowTheirCrossValidation) {
+  SynthHandEyeOptions so;
+  so.num_poses = 14;
+  so.num_outliers = 2;
+  so.seed = 5;
+  const SynthHandEyeSet set = MakeSyntheticHandEye(so);
+  HandEyeOutlierOptions o;
+  const HandEyeOutlierResult r = EliminateHandEyeOutliers(set.poses, o);
+  ASSERT_GT(r.cross_validation.folds, 1);
+  ASSERT_FALSE(r.cross_validation.held_out_msd.empty());
+  const std::string html = ReportHtml(HandEyeOutliersSummaryJson(r, "mm", "test"), NoFigures());
+  const size_t a = html.find("Cross-validation over the poses");
+  ASSERT_NE(a, std::string::npos);
+  const std::string section = html.substr(a, html.find("</table>", a) - a);
+  EXPECT_NE(section.find(std::to_string(r.cross_validation.folds) + "-fold cross-validation"), std::string::npos);
+  for (size_t k = 0; k < r.cross_validation.held_out_msd.size(); ++k) {
+    EXPECT_NE(section.find(r.cross_validation.held_out_msd[k].first), std::string::npos) << section;
+    EXPECT_NE(section.find(Fmt("%.5g", r.cross_validation.held_out_msd[k].second)), std::string::npos) << section;
+    EXPECT_NE(section.find(Fmt("%.5g", r.cross_validation.held_out_median[k].second)), std::string::npos) << section;
+  }
 }
 
 }  // namespace

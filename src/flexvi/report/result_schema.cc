@@ -310,6 +310,11 @@ Rule TrueIntrinsics() {
 Rule HandEyeOutliers() {
   return Object({Opt("unit", Text()), Opt("var_sum_definition", Text()), Opt("notes", List(Text())),
                  Opt("comparison", List(Object({Opt("method", Text()), Opt("var_sum_out_of_sample", List(Number()))}))),
+                 Opt("cross_validation",
+                     Object({Opt("folds", Number()), Opt("held_out_poses", Number()), Opt("score", Text()),
+                             Opt("notes", List(Text())),
+                             Opt("methods", List(Object({Opt("method", Text()), Opt("mean_squared_distance", Number()),
+                                                         Opt("median_squared_distance", Number())})))})),
                  Opt("sweep", List(Object({Req("threshold", Number()), Req("var_sum", Number()),
                                            Req("variance", Numbers(3))})))});
 }

@@ -144,11 +144,6 @@ std::string StringField(const json& request, const std::string& key, size_t max_
   return v;
 }
 
-bool InsideOf(const fs::path& p, const fs::path& root) {
-  const fs::path rel = p.lexically_relative(root);
-  return !rel.empty() && *rel.begin() != "..";
-}
-
 // The detector options every kind that reads images shares, mapped as the command line's
 // DetectionArgs maps --detector, --opencv-corners and --min-corners (apps/flexvi/common.cc).
 // The cache and threads come from the service (JobContext).
@@ -358,8 +353,9 @@ HandEyeRequest ReadHandEyeRequest(const json& request) {
   return h;
 }
 
-json InputJson(const std::string& path) {
-  const std::string bytes = ReadFile(path, kImageFile);
+// An input file as recorded (read through ReadFile: inside the roots, within its limit).
+json InputJson(const std::string& path, const ReadLimit& limit = kImageFile) {
+  const std::string bytes = ReadFile(path, limit);
   return {{"path", path}, {"fnv1a64", HexString(Fnv1a64(bytes.data(), bytes.size()))}, {"bytes", bytes.size()}};
 }
 
@@ -391,9 +387,10 @@ ProgressFn ProgressOf(const JobContext& context) {
 }
 
 // Records a file input; ReadFile refuses it outside the roots (the job's ScopedReadRoots).
-void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what, json* inputs) {
+void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what, const ReadLimit& limit,
+               json* inputs) {
   roots.RequireInsideLexically(path, what);
-  inputs->push_back(InputJson(path));
+  inputs->push_back(InputJson(path, limit));
 }
 
 CalibrationRecord NewRecord(const json& request, const std::string& kind, const json& inputs, const json& applied) {
@@ -410,7 +407,6 @@ CalibrationRecord NewRecord(const json& request, const std::string& kind, const 
 std::vector<std::string> ImageInputs(const ImageRoots& roots, const std::string& spec, json* inputs) {
   roots.RequireInsideLexically(spec, "images");
   const std::vector<std::string> files = ExpandImageSet(spec);
-  for (const auto& f : files) roots.RequireInside(f, "image");
   for (const auto& f : files) inputs->push_back(InputJson(f));
   return files;
 }
@@ -459,7 +455,7 @@ CalibrationRecord RunStereo(const json& request, const ImageRoots& roots, const 
     files = s.pairs;
   } else {
     if (!s.pairs_file.empty()) {
-      FileInput(roots, s.pairs_file, "pairs", &inputs);
+      FileInput(roots, s.pairs_file, "pairs", kListFile, &inputs);
     } else {
       roots.RequireInsideLexically(s.left, "left");
       roots.RequireInsideLexically(s.right, "right");
@@ -467,15 +463,15 @@ CalibrationRecord RunStereo(const json& request, const ImageRoots& roots, const 
     files = StereoImagePairs(s.left, s.right, s.pairs_file, &unmatched);
   }
   for (const auto& [l, r] : files)
-    for (const std::string* f : {&l, &r}) roots.RequireInside(*f, "image");
+    for (const std::string* f : {&l, &r}) roots.RequireInsideLexically(*f, "image");
   for (const auto& [l, r] : files) {
     inputs.push_back(InputJson(l));
     inputs.push_back(InputJson(r));
   }
   std::optional<FixedStereoCameras> fixed;
   if (s.choices.fix_intrinsics) {
-    FileInput(roots, s.left_camera, "left_camera", &inputs);
-    FileInput(roots, s.right_camera, "right_camera", &inputs);
+    FileInput(roots, s.left_camera, "left_camera", kCalibrationFile, &inputs);
+    FileInput(roots, s.right_camera, "right_camera", kCalibrationFile, &inputs);
     fixed = FixedStereoCameras{ReadOpenCVCamera(s.left_camera), ReadOpenCVCamera(s.right_camera), s.left_camera,
                                s.right_camera};
   }
@@ -515,7 +511,7 @@ CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const
   HandEyeImagePoses from_images;
   const bool images = !h.images.empty();
   if (!h.poses_file.empty()) {
-    FileInput(roots, h.poses_file, "poses", &inputs);
+    FileInput(roots, h.poses_file, "poses", kPoseFile, &inputs);
     poses = LoadPoseSet(h.poses_file);
   } else if (!h.poses_text.empty()) {
     inputs.push_back(InlineInputJson("poses", h.poses_text));
@@ -524,12 +520,12 @@ CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const
     // As `flexvi calibrate handeye --images --camera --robot-poses` (its PosesFromImages).
     h.detector.cache_dir = context.cache_dir;
     h.detector.threads = context.threads;
-    FileInput(roots, h.camera, "camera", &inputs);
+    FileInput(roots, h.camera, "camera", kCalibrationFile, &inputs);
     const Camera camera = ReadOpenCVCamera(h.camera);
     std::string unit;
     std::vector<Rigid3> robot;
     if (!h.robot_file.empty()) {
-      FileInput(roots, h.robot_file, "robot_poses", &inputs);
+      FileInput(roots, h.robot_file, "robot_poses", kPoseFile, &inputs);
       robot = LoadRobotPoses(h.robot_file, &unit);
     } else {
       inputs.push_back(InlineInputJson("robot_poses", h.robot_text));
@@ -587,17 +583,6 @@ void ImageRoots::RequireInsideLexically(const std::string& path, const std::stri
   RequireLexicallyInside(roots, path, what);
 }
 
-void ImageRoots::RequireInside(const std::string& path, const std::string& what) const {
-  RequireLexicallyInside(roots, path, what);
-  // Neither the link's target nor the reason it cannot be resolved is named: both would
-  // tell what lies outside the roots.
-  char* resolved = ::realpath(path.c_str(), nullptr);
-  bool inside = false;
-  if (resolved)
-    for (const auto& r : roots) inside = inside || InsideOf(fs::path(resolved), r);
-  std::free(resolved);
-  Require(inside, what + " " + Quote(path) + " does not exist inside the service's image roots (--image-root), links resolved");
-}
 
 void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
   const std::string kind = StringField(request, "kind", 20);

@@ -31,8 +31,6 @@ struct ImageRoots {
   // Throws flexvi::Error unless `path` (absolute; an image-set specification is judged
   // lexically by its part before the first wildcard) lies in a root. `what` names it in the message ("images").
   void RequireInsideLexically(const std::string& path, const std::string& what) const;
-  // Throws flexvi::Error unless the file `path`, links resolved, lies in a root.
-  void RequireInside(const std::string& path, const std::string& what) const;
 };
 
 // Throws flexvi::Error with one line for a request the service cannot run: kind not

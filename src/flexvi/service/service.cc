@@ -187,12 +187,10 @@ Service::~Service() {
     }
   }
   queue_cv_.notify_all();
-  for (auto& t : workers_) {
-    if (abandoned_)
-      t.detach();  // stuck past the grace period: the process exits without them (Shutdown)
-    else
-      t.join();
-  }
+  // Joined even after Shutdown left them behind (the threads use this object); a process
+  // that must not wait exits without destroying the Service (flexvi serve: std::_Exit).
+  for (auto& t : workers_) t.join();
+  if (shutdown_marker_.joinable()) shutdown_marker_.join();
 }
 
 void Service::ForgetLiveLocked(int64_t id) {
@@ -818,6 +816,14 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
 }
 
 ShutdownSummary Service::Shutdown(double grace_s) {
+  // The grace period holds from the call on, whatever the registry or the workers do. Jobs
+  // may finish until shortly before its end; then they are told to stop and have the rest
+  // of it to reach their next progress point.
+  const double grace = std::isfinite(grace_s) ? std::max(0.0, grace_s) : 0.0;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(grace));
+  const auto stop_at = deadline - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(std::min(1.0, grace / 2)));
   ShutdownSummary summary;
   std::vector<int64_t> queued;
   int running_at_start = 0;
@@ -830,38 +836,46 @@ ShutdownSummary Service::Shutdown(double grace_s) {
     running_at_start = running_;
   }
   queue_cv_.notify_all();
-  for (const int64_t id : queued) {
-    try {
-      registry_.SetJobState(id, kJobInterrupted);
-    } catch (const Error&) {
-      // The registry cannot be written: the next start marks the job interrupted.
-    }
-    ++summary.interrupted_queued;
-  }
-  // Jobs may finish until shortly before the end of the grace period; then they are told to
-  // stop and have the rest of it to reach their next progress point.
-  const double grace = std::isfinite(grace_s) ? std::max(0.0, grace_s) : 0.0;
-  const auto start = std::chrono::steady_clock::now();
-  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                    std::chrono::duration<double>(grace));
-  const auto stop_at = deadline - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                      std::chrono::duration<double>(std::min(1.0, grace / 2)));
+  summary.interrupted_queued = static_cast<int>(queued.size());
+  // The queued jobs are marked on a thread of their own: a registry write may wait on a lock
+  // (another program's, or a stuck worker's). What it does not mark, the next start does.
+  queued_marked_ = queued.empty();
+  if (!queued.empty())
+    shutdown_marker_ = std::thread([this, queued] {
+      for (const int64_t id : queued) {
+        try {
+          registry_.SetJobState(id, kJobInterrupted);
+        } catch (const Error&) {
+          // The registry cannot be written: the next start marks the job interrupted.
+        }
+      }
+      {
+        std::lock_guard<std::mutex> lock(queue_mutex_);
+        queued_marked_ = true;
+      }
+      idle_cv_.notify_all();
+    });
   std::unique_lock<std::mutex> lock(queue_mutex_);
-  idle_cv_.wait_until(lock, stop_at, [this] { return running_ == 0; });
+  const auto idle = [this] { return running_ == 0 && queued_marked_; };
+  idle_cv_.wait_until(lock, stop_at, idle);
   summary.interrupted_running = running_;
   summary.finished = running_at_start - running_;
   for (auto& [id, live] : live_) {
     live->shutdown = true;
     live->cancel = true;
   }
-  idle_cv_.wait_until(lock, deadline, [this] { return running_ == 0; });
-  if (running_ == 0) return summary;
+  idle_cv_.wait_until(lock, deadline, idle);
+  if (idle()) {
+    lock.unlock();
+    if (shutdown_marker_.joinable()) shutdown_marker_.join();
+    return summary;
+  }
   // A worker that does not stop (a read that never returns, a registry write that waits on
   // a lock, a solver that never reaches a progress point) must not keep the process alive.
   // Its job stays `running` in the registry, which the stuck worker may hold; the next start
   // marks it interrupted, as after kill -9.
   summary.abandoned = running_;
-  abandoned_ = true;
+  summary.left_behind = true;
   return summary;
 }
 

@@ -69,9 +69,11 @@ struct ShutdownSummary {
   int interrupted_running = 0;  // running jobs stopped and marked interrupted
   int interrupted_queued = 0;   // queued jobs marked interrupted
   // Running jobs that had not stopped when the grace period ended (among interrupted_running):
-  // left behind, `running` in the registry until the next start marks them interrupted; the
-  // process must exit without destroying the Service.
+  // left behind, `running` in the registry until the next start marks them interrupted.
   int abandoned = 0;
+  // Workers or registry writes still running when the grace period ended: a process that
+  // must stop now exits without destroying the Service (whose destructor waits for them).
+  bool left_behind = false;
 };
 
 class Service {
@@ -106,8 +108,9 @@ class Service {
   // After Serve has returned (SIGTERM): no job is started any more; running jobs may finish
   // for `grace_s` seconds (less the last second, at most half of it), then are stopped at
   // their next solver iteration and marked interrupted, as are the queued ones. Returns
-  // within `grace_s` whatever the workers do: a job still running then is counted in
-  // `abandoned`, and the caller must exit the process at once (std::_Exit).
+  // within `grace_s` of the call whatever the workers and the registry do: a job still
+  // running then is counted in `abandoned`, and with `left_behind` the caller exits the
+  // process at once (std::_Exit).
   // Finished results are all in the registry.
   ShutdownSummary Shutdown(double grace_s);
 
@@ -155,7 +158,8 @@ class Service {
   std::condition_variable idle_cv_;         // a job finished
   int running_ = 0;
   bool stopping_ = false;
-  bool abandoned_ = false;  // Shutdown left workers running: the destructor does not wait for them
+  bool queued_marked_ = true;     // Shutdown's marking of the queued jobs is done (queue_mutex_)
+  std::thread shutdown_marker_;   // marks the queued jobs interrupted (Shutdown)
   std::map<std::string, std::string> authorized_keys_;  // public key (Z85) -> name
   std::string curve_public_, curve_secret_;
   std::vector<std::thread> workers_;

@@ -245,7 +245,9 @@ TEST_F(ServiceTest, ALinkOutOfTheRootIsRefusedWhenTheJobRuns) {
   ASSERT_EQ(submitted["ok"], true) << submitted;  // lexically inside
   const json job = Wait(s, submitted["job"]);
   EXPECT_EQ(job["state"], "failed");
-  EXPECT_NE(job["error"].get<std::string>().find("outside the service's image roots"), std::string::npos) << job;
+  EXPECT_NE(job["error"].get<std::string>().find("matches no image files inside the service's image roots"),
+            std::string::npos)
+      << job;
 }
 
 TEST_F(ServiceTest, HandEyeJobRecoversXAndApproveMovesCurrent) {
