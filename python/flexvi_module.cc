@@ -177,7 +177,10 @@ bool IsPath(const py::handle& h) {
 
 std::string PathText(const py::handle& h, const std::string& name) {
   if (!IsPath(h)) WrongType(name, "str or os.PathLike", h);
-  return py::str(py::module_::import("os").attr("fsdecode")(h));
+  const std::string path = py::str(py::module_::import("os").attr("fsdecode")(h));
+  // The C library would end the name at a NUL: another file than the one given.
+  Require(path.find('\0') == std::string::npos, name + " holds a NUL character: give a file name without one");
+  return path;
 }
 
 // The bound named in the message: "views must be in 1..10000 (as the command line's
@@ -346,8 +349,8 @@ Camera CheckedCamera(const Eigen::Matrix3d& k, const std::vector<double>& d, int
   Require(k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1,
           "camera_matrix is not a camera matrix (its last row must be 0 0 1, below the diagonal 0)");
   Require(std::abs(k(0, 1)) <= 1e-6 * std::abs(k(0, 0)), "camera_matrix has a skew (row 0, column 1); flexvi's camera model has none");
-  Require(k(0, 0) > 0 && k(1, 1) > 0 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 2)) < 1e7 && std::abs(k(1, 2)) < 1e7,
-          "camera_matrix has a focal length that is not positive or entries over 1e7 pixels");
+  Require(k(0, 0) >= 1 && k(1, 1) >= 1 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 2)) < 1e7 && std::abs(k(1, 2)) < 1e7,
+          "camera_matrix has a focal length under 1 pixel or entries over 1e7 pixels");
   Require(d.size() == 4 || d.size() == 5 || d.size() == 8, "dist_coeffs must have 4, 5 or 8 entries");
   for (double c : d) Require(std::isfinite(c) && std::abs(c) < 1e6, "dist_coeffs must be finite numbers under 1e6");
   return Camera::FromOpenCV(width, height, k, d);

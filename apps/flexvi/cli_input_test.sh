@@ -29,7 +29,7 @@ expect_error "/dev/zero as --poses" "$T/h.yaml" "is a character device, not a re
 expect_error "/dev/zero as --camera" "$T/uz" "is a character device" timeout 20 "$FLEXVI" undistort --camera /dev/zero --images "$T/set/img_000.png" --out-dir "$T/uz"
 expect_error "a sparse 3 GiB camera file" "$T/uh" "holds 3.0 GiB, more than the 1.0 MiB allowed" timeout 20 "$FLEXVI" undistort --camera "$T/huge.yaml" --images "$T/set/img_000.png" --out-dir "$T/uh"
 expect_error "a sparse 3 GiB pose file" "$T/h.yaml" "more than the 64.0 MiB allowed for a pose file" timeout 20 "$FLEXVI" calibrate handeye --poses "$T/huge.yaml" -o "$T/h.yaml"
-expect_error "a sparse 3 GiB result for report" "$T/rh.html" "more than the 512.0 MiB allowed for a result JSON" timeout 20 "$FLEXVI" report "$T/huge.yaml" -o "$T/rh.html"
+expect_error "a sparse 3 GiB result for report" "$T/rh.html" "more than the 64.0 MiB allowed for a result JSON" timeout 20 "$FLEXVI" report "$T/huge.yaml" -o "$T/rh.html"
 cp "$T/set/img_000.png" "$T/fifo_set_a.png"
 mkfifo "$T/fifo_set_b.png"
 expect_error "a FIFO in an image glob" "$T/cg.yaml" "is a FIFO" timeout 20 "$FLEXVI" calibrate camera --pattern chessboard:9x7:20 --images "$T/fifo_set_b.png" -o "$T/cg.yaml"

@@ -2,6 +2,8 @@
 // (xl,yl,xr,yr per line), or of the target's points in image pairs; a CSV on stdout
 // (x_UNIT,y_UNIT,z_UNIT,epipolar_px).
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -9,6 +11,7 @@
 #include "common.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
+#include "flexvi/core/text.h"
 #include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
 
@@ -31,6 +34,12 @@ std::string CsvHeader(const std::string& unit) {
   return "x_" + u + ",y_" + u + ",z_" + u + ",epipolar_px";
 }
 
+std::string PixelText(const Eigen::Vector2d& p) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.6g,%.6g", p.x(), p.y());
+  return buf;
+}
+
 void Run(const TriangulateArgs& a) {
   Require(a.points.empty() == a.images.HasImages(),
           a.points.empty() ? "give --points FILE (a CSV of xl,yl,xr,yr pixels) or image pairs (--left and --right, or "
@@ -49,14 +58,20 @@ void Run(const TriangulateArgs& a) {
       for (size_t i = 0; i < p.left_points.size(); ++i) pairs.emplace_back(p.left_points[i], p.right_points[i]);
   }
   Require(!pairs.empty(), "no point pairs to triangulate");
-  Info("points in the left camera's frame (" + unit + "); epipolar_px: the right pixel's distance from its "
-       "epipolar line");
-  std::printf("%s\n", CsvHeader(unit).c_str());
+  // Every point first, printed together: an error on one leaves stdout and stderr clean.
+  std::string csv = CsvHeader(unit) + "\n";
+  char line[160];
   for (const auto& [l, r] : pairs) {
     double epi = 0;
     const Eigen::Vector3d p = Triangulate(rig, l, r, &epi);
-    std::printf("%.6f,%.6f,%.6f,%.4f\n", p.x(), p.y(), p.z(), epi);
+    Require(p.allFinite() && std::isfinite(epi),
+            "the rays of the pixels " + Quote(PixelText(l) + " / " + PixelText(r)) + " do not meet in front of the cameras: check the point pairs");
+    std::snprintf(line, sizeof(line), "%.6f,%.6f,%.6f,%.4f\n", p.x(), p.y(), p.z(), epi);
+    csv += line;
   }
+  Info("points in the left camera's frame (" + unit + "); epipolar_px: the right pixel's distance from its "
+       "epipolar line");
+  std::fputs(csv.c_str(), stdout);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/image_header.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 
@@ -137,19 +138,17 @@ int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool 
   return fd;
 }
 
-std::string ReadChecked(const std::string& path, const ReadLimit& limit, bool own) {
-  struct stat st;
-  Fd fd(OpenCheckedForReading(path, limit, own, &st));
-  std::string out;
-  out.resize(static_cast<size_t>(st.st_size));
-  size_t got = 0;
+// Reads what is left of `fd` after the `out` already read, up to `limit`.
+std::string ReadRest(const std::string& path, const ReadLimit& limit, int fd, const struct stat& st, std::string out) {
+  size_t got = out.size();
+  out.resize(std::max<size_t>(got, static_cast<size_t>(st.st_size)));
   for (;;) {
     if (got == out.size()) {
       // A file that grew since fstat: read on, but never past the limit.
       if (out.size() > limit.max_bytes) break;
       out.resize(std::min<uint64_t>(limit.max_bytes + 1, out.size() + (uint64_t{1} << 16)));
     }
-    const ssize_t n = ::read(fd.get(), &out[got], out.size() - got);
+    const ssize_t n = ::read(fd, &out[got], out.size() - got);
     if (n < 0 && errno == EINTR) continue;
     Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
     if (n == 0) break;
@@ -161,11 +160,63 @@ std::string ReadChecked(const std::string& path, const ReadLimit& limit, bool ow
   return out;
 }
 
+std::string ReadChecked(const std::string& path, const ReadLimit& limit, bool own) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, limit, own, &st));
+  return ReadRest(path, limit, fd.get(), st, std::string());
+}
+
 }  // namespace
 
 std::string ReadFile(const std::string& path, const ReadLimit& limit) { return ReadChecked(path, limit, false); }
 
 std::string ReadOwnFile(const std::string& path, const ReadLimit& limit) { return ReadChecked(path, limit, true); }
+
+std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint64_t max_bytes) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, limit, false, &st));
+  std::string head(static_cast<size_t>(std::min<uint64_t>(static_cast<uint64_t>(st.st_size), max_bytes)), '\0');
+  size_t got = 0;
+  while (got < head.size()) {
+    const ssize_t n = ::read(fd.get(), &head[got], head.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  head.resize(got);
+  return head;
+}
+
+std::string ReadImageFile(const std::string& path) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
+  const uint64_t size = static_cast<uint64_t>(st.st_size);
+  // The header first: what it states bounds what the file may hold (16 bytes a pixel, four
+  // 32-bit channels, and 16 MiB of metadata), so that a sparse or padded file is refused
+  // before gigabytes are read. A TIFF may keep its directory at the end: read whole.
+  std::string head(static_cast<size_t>(std::min<uint64_t>(size, uint64_t{4} << 20)), '\0');
+  size_t got = 0;
+  while (got < head.size()) {
+    const ssize_t n = ::read(fd.get(), &head[got], head.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  head.resize(got);
+  const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
+  int64_t width = 0, height = 0;
+  if (!tiff) {
+    RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
+    ImageSizeFromHeader(head, &width, &height);
+    const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
+    Require(static_cast<double>(size) <= most,
+            Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
+                std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
+  }
+  return ReadRest(path, kImageFile, fd.get(), st, std::move(head));
+}
 
 void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
   struct stat st;
@@ -411,11 +462,16 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
       RequireReadableFile(p, kImageFile);
       continue;
     }
-    const std::string bytes = ReadFile(p, kImageFile);
-    const auto [same, fresh_content] = by_content.emplace(
-        std::make_pair(Fnv1a64(bytes.data(), bytes.size()), bytes.size()), &p);
-    Require(fresh_content || ReadFile(*same->second, kImageFile) != bytes,
-            "'" + *same->second + "' and '" + p + "' hold the same image (identical files): remove the copy");
+    // Files of one size are told apart by their first 4 MiB; only two that agree there are
+    // read whole (a thousand sparse 1 GiB files are not read for this check).
+    constexpr uint64_t kHead = uint64_t{4} << 20;
+    const std::string head = ReadFilePrefix(p, kImageFile, kHead);
+    const auto [same, fresh_content] =
+        by_content.emplace(std::make_pair(Fnv1a64(head.data(), head.size()), static_cast<size_t>(sizes[i])), &p);
+    if (fresh_content) continue;
+    bool equal = ReadFilePrefix(*same->second, kImageFile, kHead) == head;
+    if (equal && head.size() == kHead) equal = ReadFile(*same->second, kImageFile) == ReadFile(p, kImageFile);
+    Require(!equal, "'" + *same->second + "' and '" + p + "' hold the same image (identical files): remove the copy");
   }
 }
 

@@ -24,8 +24,8 @@ inline constexpr ReadLimit kCalibrationFile{uint64_t{1} << 20, "a camera, stereo
 inline constexpr ReadLimit kPoseFile{uint64_t{64} << 20, "a pose file"};
 inline constexpr ReadLimit kListFile{uint64_t{16} << 20, "an image or pairs list"};
 inline constexpr ReadLimit kPointFile{uint64_t{256} << 20, "a point CSV"};
-inline constexpr ReadLimit kResultFile{uint64_t{512} << 20, "a result JSON"};
-inline constexpr ReadLimit kDetectionsFile{uint64_t{512} << 20, "a detections JSON"};
+inline constexpr ReadLimit kResultFile{uint64_t{64} << 20, "a result JSON"};  // parsed, 64 MiB take up to 3 GB
+inline constexpr ReadLimit kDetectionsFile{uint64_t{64} << 20, "a detections JSON"};
 // flexvi's own files (detection cache entries, key files, gnuplot's output).
 inline constexpr ReadLimit kOwnFile{uint64_t{1} << 30, "a file of flexvi's own"};
 // Any other file (tests, tools).
@@ -38,6 +38,14 @@ inline constexpr ReadLimit kAnyFile{uint64_t{1} << 30, "a file"};
 // check and the read). Throws flexvi::Error with one line naming `path` and `limit.what`;
 // the message never quotes the contents of a refused file nor names where a link leads.
 std::string ReadFile(const std::string& path, const ReadLimit& limit = kAnyFile);
+
+// The first `max_bytes` of a file, opened as ReadFile opens it.
+std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint64_t max_bytes);
+
+// ReadFile(path, kImageFile) for an image: its header is read first, and a file larger
+// than the image it states could be (16 bytes a pixel and 16 MiB) is refused before the
+// rest is read; a header flexvi cannot read is refused as the decoder would refuse it.
+std::string ReadImageFile(const std::string& path);
 
 // ReadFile for flexvi's own files (its cache, its temporary folders), which lie outside
 // any read roots.

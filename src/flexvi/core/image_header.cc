@@ -47,6 +47,9 @@ bool Jpeg(const std::string& b, int64_t* w, int64_t* h) {
       continue;
     }
     if (marker == 0xd9 || marker == 0xda) return false;  // end or scan data before a frame header
+    // FF 00 is no marker: libjpeg skips it as stray bytes and goes on scanning, so a frame
+    // header could hide in what a length jump here would pass over (a decoy before it).
+    if (marker == 0x00) return false;
     const uint64_t length = Be(b, at + 2, 2);
     const bool frame = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
     if (frame) {

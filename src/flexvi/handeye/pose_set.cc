@@ -127,6 +127,10 @@ const json& PosesOfDocument(const json& doc, const std::string& source, std::str
 json ParseJsonDocument(const std::string& text, const std::string& source) {
   try {
     return json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Where, not nlohmann's wording ("last read: ...").
+    throw Error(Quote(source) + " is not valid JSON (a syntax error at byte " + std::to_string(e.byte) +
+                "): check the file");
   } catch (const json::exception& e) {
     throw Error(Quote(source) + " is not valid JSON (" + ShortReason(e.what()) + ")");
   }

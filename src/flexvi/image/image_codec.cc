@@ -96,6 +96,7 @@ const ImageCodecs& LoadImageCodecs() {
 struct ErrorManager {
   jpeg_error_mgr pub;  // first: libjpeg sees a jpeg_error_mgr*
   std::jmp_buf jump;
+  char corrupt[JMSG_LENGTH_MAX] = "";  // libjpeg's warning: the data is corrupt
 };
 
 [[noreturn]] void Abandon(j_common_ptr cinfo) {
@@ -105,7 +106,11 @@ struct ErrorManager {
 void ErrorExit(j_common_ptr cinfo) { Abandon(cinfo); }
 
 void EmitMessage(j_common_ptr cinfo, int msg_level) {
-  if (msg_level < 0) Abandon(cinfo);  // a warning: corrupt data
+  if (msg_level >= 0) return;
+  // A warning: corrupt data. Said as flexvi's error, not printed (OpenCV's decoder would
+  // print it on stderr and decode on).
+  cinfo->err->format_message(cinfo, reinterpret_cast<ErrorManager*>(cinfo->err)->corrupt);
+  Abandon(cinfo);
 }
 
 void OutputMessage(j_common_ptr) {}
@@ -136,7 +141,8 @@ bool OpenCvImageLimitsChanged() {
 
 // Decodes into *image (allocated here). No object with a destructor lives in this frame:
 // libjpeg's errors come back by longjmp.
-bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, cv::Mat* image) {
+bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, cv::Mat* image,
+                           std::string* corrupt) {
   jpeg_decompress_struct cinfo;
   ErrorManager error;
   jpeg_source_mgr source;
@@ -146,6 +152,7 @@ bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, 
   error.pub.output_message = OutputMessage;
   if (setjmp(error.jump) != 0) {
     jpeg_destroy_decompress(&cinfo);
+    if (corrupt) *corrupt = error.corrupt;
     return false;
   }
   jpeg_create_decompress(&cinfo);
@@ -194,7 +201,7 @@ bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, 
 
 }  // namespace
 
-bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out) {
+bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out, std::string* corrupt) {
   if (flags != cv::IMREAD_GRAYSCALE && flags != cv::IMREAD_COLOR) return false;
   // OpenCV picks its decoder by the first bytes; FF D8 FF is its JPEG decoder's.
   if (bytes.size() < 3 || bytes.compare(0, 3, "\xFF\xD8\xFF") != 0) return false;
@@ -202,7 +209,7 @@ bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out) {
     return false;
   cv::Mat image;
   if (!DecodeJpegWithLibjpeg(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(),
-                             flags == cv::IMREAD_COLOR, &image))
+                             flags == cv::IMREAD_COLOR, &image, corrupt))
     return false;
   *out = image;
   return true;
@@ -252,7 +259,11 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
   RequireImageSizeWithinLimit(path, bytes);
   CheckImageComplete(bytes, path);
   cv::Mat image;
-  if (!DecodeJpegDirectly(bytes, flags, &image) && bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
+  std::string corrupt;
+  const bool direct = DecodeJpegDirectly(bytes, flags, &image, &corrupt);
+  Require(corrupt.empty(), "image " + Quote(path) + " holds corrupt JPEG data (" + Quote(corrupt, 120) +
+                               "): copy it again or remove it");
+  if (!direct && bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
     const ImageCodecs& opencv = LoadImageCodecs();
     try {
       image = opencv.imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);
@@ -270,6 +281,6 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
   return image;
 }
 
-cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadFile(path, kImageFile), flags); }
+cv::Mat ReadImage(const std::string& path, int flags) { return DecodeImage(path, ReadImageFile(path), flags); }
 
 }  // namespace flexvi

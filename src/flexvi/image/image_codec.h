@@ -39,7 +39,8 @@ cv::Mat DecodeImageBytes(const std::string& bytes, int flags);
 // (other flags, other formats, CMYK, Exif orientation, corrupt data): cv::imdecode's
 // job, since its answer (rotated pixels, warnings on stderr, an empty image) is the one
 // flexvi gives. Never throws, prints nothing, thread-safe.
-bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out);
+// `corrupt`, when given, receives libjpeg's warning when it declined for corrupt data.
+bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out, std::string* corrupt = nullptr);
 
 // cv::imencode(ext, image, *buf, params), through OpenCV's imgcodecs loaded on first use:
 // the same bytes, the same return value and the same cv::Exception.

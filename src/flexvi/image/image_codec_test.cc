@@ -333,17 +333,14 @@ TEST(ImageCodecTest, TruncatedAndCorruptJpegs) {
   EXPECT_EQ(ErrorOf([&] { DecodeImage("t.jpg", truncated, cv::IMREAD_GRAYSCALE); }),
             "image 't.jpg' is a truncated JPEG (no end-of-image marker): copy it again or remove it");
   // Cut in the middle of the scan but ending with an end-of-image marker: libjpeg warns
-  // (premature end of data), OpenCV decodes it with grey rows; flexvi gives OpenCV's image.
+  // (premature end of data); OpenCV would decode it with grey rows and print libjpeg's
+  // warning on stderr. A file is refused with the warning as flexvi's one line.
   const std::string cut = truncated + "\xFF\xD9";
   ASSERT_GT(LibjpegWarnings(cut), 0);
   for (int flags : {cv::IMREAD_GRAYSCALE, cv::IMREAD_COLOR}) {
     ExpectOpenCvDecodes(cut, flags, "cut scan");
-    const cv::Mat reference = OpenCvDecode(cut, flags);
-    if (reference.empty())
-      EXPECT_EQ(ErrorOf([&] { DecodeImage("c.jpg", cut, flags); }),
-                "cannot decode image 'c.jpg' (corrupt or not an image): remove it from the set");
-    else
-      EXPECT_TRUE(Identical(DecodeImage("c.jpg", cut, flags), reference));
+    const std::string error = ErrorOf([&] { DecodeImage("c.jpg", cut, flags); });
+    EXPECT_EQ(error.rfind("image 'c.jpg' holds corrupt JPEG data (", 0), 0u) << error;
   }
   // Bytes flipped in the entropy-coded data (markers kept): corrupt-data warnings.
   std::string flipped = jpeg;

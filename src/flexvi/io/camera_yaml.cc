@@ -126,9 +126,10 @@ Camera CameraFromStorage(const cv::FileStorage& fs, const std::string& k_key, co
                                           "diagonal 0): check the file");
   Require(std::abs(k(0, 1)) <= 1e-6 * std::abs(k(0, 0)),
           Quote(source) + ": " + k_key + " has a skew (row 0, column 1); flexvi's camera model has none");
-  Require(k(0, 0) > 0 && k(1, 1) > 0 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 1)) < 1e7 &&
+  // Under a pixel a focal length has no meaning (1e-320 gave NaN maps), as synth refuses.
+  Require(k(0, 0) >= 1 && k(1, 1) >= 1 && k(0, 0) < 1e7 && k(1, 1) < 1e7 && std::abs(k(0, 1)) < 1e7 &&
               std::abs(k(0, 2)) < 1e7 && std::abs(k(1, 2)) < 1e7,
-          Quote(source) + ": " + k_key + " has a focal length that is not positive or entries over 1e7 pixels");
+          Quote(source) + ": " + k_key + " has a focal length under 1 pixel or entries over 1e7 pixels");
   const Eigen::MatrixXd d = ReadStorageMatrix(fs, d_key, -1, -1, source);
   Require(d.rows() == 1 || d.cols() == 1, Quote(source) + ": " + d_key + " must be one row or one column");
   Require(d.size() == 4 || d.size() == 5 || d.size() == 8,

@@ -580,7 +580,7 @@ TEST(ReportFigures, HandEyeOutliersShowTheirCrossValidation) {
   ASSERT_GT(r.cross_validation.folds, 1);
   ASSERT_FALSE(r.cross_validation.held_out_msd.empty());
   const std::string html = ReportHtml(HandEyeOutliersSummaryJson(r, "mm", "test"), NoFigures());
-  const size_t a = html.find("Cross-validation over the poses");
+  const size_t a = html.find("<section id=\"cross-validation\">");  // not the table of contents
   ASSERT_NE(a, std::string::npos);
   const std::string section = html.substr(a, html.find("</table>", a) - a);
   EXPECT_NE(section.find(std::to_string(r.cross_validation.folds) + "-fold cross-validation"), std::string::npos);

@@ -28,10 +28,16 @@ const ServeOptions& Checked(const ServeOptions& o) {
   return o;
 }
 
+// A non-negative integer field that fits int64 (2^63 would wrap negative).
+int64_t IdOf(const json& v, const std::string& message) {
+  Require(v.is_number_unsigned() || (v.is_number_integer() && v.get<int64_t>() >= 0), message);
+  Require(!v.is_number_unsigned() || v.get<uint64_t>() <= static_cast<uint64_t>(INT64_MAX), message);
+  return v.get<int64_t>();
+}
+
 int64_t JobIdField(const json& request) {
   Require(request.contains("job"), "'job' is missing (the id calibrate returned)");
-  Require(request["job"].is_number_integer(), "'job' must be an integer");
-  return request["job"].get<int64_t>();
+  return IdOf(request["job"], "'job' must be an integer (the id calibrate returned)");
 }
 
 std::string DeviceField(const json& request) {
@@ -106,7 +112,7 @@ std::vector<std::string> RequestNotes(const json& request) {
 
 std::string QuotedList(const std::vector<std::string>& names) {
   std::string out;
-  for (const auto& n : names) out += (out.empty() ? "'" : ", '") + n.substr(0, 200) + "'";
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + Quote(n, 200);
   return out;
 }
 
@@ -343,7 +349,7 @@ json Service::Dispatch(const json& request, std::string* op_out, const std::stri
   if (op == "history") return OpHistory(request);
   if (op == "approve") return OpApprove(request);
   if (op == "export") return OpExport(request);
-  throw Error("unknown op '" + op.substr(0, 40) +
+  throw Error("unknown op " + Quote(op, 40) +
               "': ping, calibrate, capture, job, jobs, cancel, devices, current, history, version, approve or export");
 }
 
@@ -463,7 +469,7 @@ json Service::OpJobs(const json& request) {
     Require(request["state"].is_string(), "'state' must be a string: " + list);
     q.state = request["state"].get<std::string>();
     Require(std::find(states.begin(), states.end(), q.state) != states.end(),
-            "unknown job state '" + q.state.substr(0, 40) + "': " + list);
+            "unknown job state " + Quote(q.state, 40) + ": " + list);
   }
   if (request.contains("before")) {
     Require(request["before"].is_number_integer() && request["before"].get<int64_t>() >= 1,
@@ -518,14 +524,13 @@ json Service::OpDevices(const json& request) {
 
 json Service::OpVersion(const json& request) {
   Require(request.contains("calibration"), "'calibration' is missing: the version number (history lists them)");
-  Require(request["calibration"].is_number_integer(), "'calibration' must be an integer (a version number)");
-  const int64_t id = request["calibration"].get<int64_t>();
+  const int64_t id = IdOf(request["calibration"], "'calibration' must be an integer (a version number)");
   const auto c = registry_.Calibration(id);
   Require(c.has_value(), "no calibration version " + std::to_string(id) + " in the registry (history lists them)");
   if (request.contains("device")) {
     const std::string device = DeviceField(request);
     Require(c->device == device, "calibration version " + std::to_string(id) + " is of device '" + c->device +
-                                     "', not '" + device + "'");
+                                     "', not " + Quote(device) + "");
   }
   const auto current = registry_.Current(c->device);
   return {{"device", c->device}, {"calibration", VersionJson(*c, current && current->id == c->id)}};
@@ -535,9 +540,9 @@ void Service::RequireKnownDevice(const std::string& device) {
   if (registry_.HasDevice(device)) return;
   std::vector<std::string> names;
   for (const DeviceRecord& d : registry_.Devices()) names.push_back(d.device);
-  if (names.empty()) throw Error("no device '" + device + "' in the registry: it holds no device yet");
+  if (names.empty()) throw Error("no device " + Quote(device) + " in the registry: it holds no device yet");
   const std::vector<std::string> near = NearestNames(device, names);
-  throw Error("no device '" + device + "' in the registry" +
+  throw Error("no device " + Quote(device) + " in the registry" +
               (near.empty() ? std::string(" (no known device is near that name)")
                             : "; the nearest known: " + QuotedList(near)) +
               "; `devices` lists all " + std::to_string(names.size()));
@@ -547,7 +552,7 @@ json Service::OpCurrent(const json& request) {
   const std::string device = DeviceField(request);
   RequireKnownDevice(device);
   const auto c = registry_.Current(device);
-  Require(c.has_value(), "device '" + device + "' has no current calibration (approve a version; history lists them)");
+  Require(c.has_value(), "device " + Quote(device) + " has no current calibration (approve a version; history lists them)");
   return {{"device", device}, {"calibration", VersionJson(*c, true)}};
 }
 
@@ -565,8 +570,7 @@ json Service::OpApprove(const json& request) {
   const std::string device = DeviceField(request);
   RequireKnownDevice(device);
   Require(request.contains("calibration"), "'calibration' is missing: the version number to approve");
-  Require(request["calibration"].is_number_integer(), "'calibration' must be an integer (a version number)");
-  const int64_t id = request["calibration"].get<int64_t>();
+  const int64_t id = IdOf(request["calibration"], "'calibration' must be an integer (a version number)");
   registry_.Approve(device, id);
   return {{"device", device}, {"current", id}};
 }
@@ -580,10 +584,10 @@ json Service::OpExport(const json& request) {
     const int64_t id = request["calibration"].get<int64_t>();
     c = registry_.Calibration(id);
     Require(c.has_value() && c->device == device,
-            "device '" + device + "' has no calibration version " + std::to_string(id));
+            "device " + Quote(device) + " has no calibration version " + std::to_string(id));
   } else {
     c = registry_.Current(device);
-    Require(c.has_value(), "device '" + device + "' has no current calibration: give 'calibration' (a version)");
+    Require(c.has_value(), "device " + Quote(device) + " has no current calibration: give 'calibration' (a version)");
   }
   Require(request.contains("format") && request["format"].is_string(),
           "'format' is missing: opencv, ros or json");
@@ -619,7 +623,7 @@ json Service::OpExport(const json& request) {
             version + " has no ROS camera_info: ROS files are in metres, and its pattern's unit is "
                 "not a length (use opencv or json)");
   } else {
-    throw Error("unknown format '" + format.substr(0, 20) + "': opencv, ros or json");
+    throw Error("unknown format " + Quote(format, 20) + ": opencv, ros or json");
   }
   return reply;
 }

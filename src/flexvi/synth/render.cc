@@ -135,8 +135,15 @@ TargetRenderer::TargetRenderer(const Camera& camera, const Pattern& pattern)
   const double s = pattern.spacing;
   const double extent_x = (pattern.kind == PatternKind::kCirclesAsymmetric ? 2 * pattern.columns : pattern.columns) * s;
   const double offset = kMarginSpacings * s + s;
-  const int tw = static_cast<int>(std::ceil((extent_x + 2 * offset) * pixels_per_unit_));
-  const int th = static_cast<int>(std::ceil((pattern.rows * s + 2 * offset) * pixels_per_unit_));
+  // OpenCV's warps take images under 32767 pixels a side (SHRT_MAX): a board of many
+  // squares is refused here, in double, before any int or OpenCV sees its size.
+  const double tw_px = std::ceil((extent_x + 2 * offset) * pixels_per_unit_);
+  const double th_px = std::ceil((pattern.rows * s + 2 * offset) * pixels_per_unit_);
+  Require(tw_px < 32767 && th_px < 32767,
+          "the pattern " + pattern.ToString() + " has too many squares to render (" +
+              std::to_string(static_cast<long long>(tw_px)) + " x " + std::to_string(static_cast<long long>(th_px)) +
+              " texture pixels, at most 32766 a side): give a board of fewer squares (at most about 600 a side)");
+  const int tw = static_cast<int>(tw_px), th = static_cast<int>(th_px);
   texture_ = cv::Mat(th, tw, CV_8U, cv::Scalar(kWhite));
   if (pattern.kind == PatternKind::kCharuco) {
     // OpenCV's drawing of the board, kPixelsPerSpacing a square, its frame's origin (the

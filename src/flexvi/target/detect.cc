@@ -245,7 +245,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
   // in Debian's build) would contend with ours for the same cores (docs/benchmarks.md).
   const SerialOpenCV serial_opencv(threads > 1 && files.size() > 1);
   ParallelFor(files.size(), threads, [&](size_t i) {
-    const std::string bytes = ReadFile(files[i], kImageFile);
+    const std::string bytes = ReadImageFile(files[i]);
     const std::string cache_file =
         options.cache_dir.empty()
             ? ""
@@ -306,8 +306,11 @@ std::vector<Detection> DetectionsFromJson(const std::string& text, Pattern* patt
     std::vector<Detection> out;
     for (const auto& im : j.at("images")) out.push_back(DetectionFromJson(im));
     return out;
+  } catch (const json::parse_error& e) {
+    throw Error("detections file is not valid JSON (a syntax error at byte " + std::to_string(e.byte) +
+                "): regenerate it with 'flexvi detect'");
   } catch (const json::exception& e) {
-    throw Error(std::string("detections file is not valid flexvi JSON (") + e.what() +
+    throw Error("detections file is not valid flexvi JSON (" + ShortReason(e.what()) +
                 "): regenerate it with 'flexvi detect'");
   }
 }
