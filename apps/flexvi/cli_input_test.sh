@@ -375,7 +375,7 @@ expect_error "aprilgrid board of 1e6 mm tags" "$T/b26.png" "give a lower --dpi" 
 # A camera with fx = 1e-100 (positive, legal in a camera file) wrote null coordinates.
 sed 's/data: \[ [0-9.e+]*, 0\., \([0-9.e+]*\), 0\., [0-9.e+]*,/data: [ 1.0e-100, 0., \1, 0., 2598.,/' "$CAM" >"$T/fx_tiny.yaml"
 grep -q '1.0e-100' "$T/fx_tiny.yaml" || bad "test setup: fx unchanged"
-expect_error "synth camera with fx = 1e-100" "$T/s24" "must be at least 1 pixel" "$FLEXVI" synth camera --out "$T/s24" --views 2 --camera "$T/fx_tiny.yaml"
+expect_error "synth camera with fx = 1e-100" "$T/s24" "has a focal length under 1 pixel" "$FLEXVI" synth camera --out "$T/s24" --views 2 --camera "$T/fx_tiny.yaml"
 sed 's/data: \[ \([0-9.e+]*\), 0\., [0-9.e+]*,/data: [ \1, 0., -1.0e+06,/' "$CAM" >"$T/cx_far.yaml"
 grep -q -- '-1.0e+06' "$T/cx_far.yaml" || bad "test setup: cx unchanged"
 expect_error "locate with cx = -1e6" "$T/l24.json" "principal point (-1e+06, 506) is far outside" "$FLEXVI" locate --camera "$T/cx_far.yaml" --pattern chessboard:9x7:20 --images "$T/set/img_000.png" --no-cache -o "$T/l24.json"
@@ -421,6 +421,25 @@ for v in 1e308 -1e308 1e-320 -1 0 nan 2147483648 -2147483649; do
     rm -rf "$T/hx" "$T/hx.json" "$T/hx.png"
   done
 done
+
+# --- Attack round 3 (issue 24) -------------------------------------------------------------
+# triangulate: all rows or none (an error on one point left the header on stdout).
+# The attack's rig: k1 = 9e5 (under the 1e6 allowed), where undistortion does not converge.
+python3 - "$T/rig.yaml" "$T/rig_k1.yaml" <<'PY'
+import re, sys
+t = open(sys.argv[1]).read()
+t = re.sub(r"(D1: !!opencv-matrix.*?data: \[\s*)[^,\]]+", lambda m: m.group(1) + "9.e+05", t, count=1, flags=re.S)
+open(sys.argv[2], "w").write(t)
+PY
+printf "700,500,700,500\n9000000,9000000,650,500\n" >"$T/pts_bad.csv"
+expect_error "triangulate: an error leaves stdout empty" "" "flexvi" "$FLEXVI" triangulate --stereo "$T/rig_k1.yaml" --points "$T/pts_bad.csv"
+[ ! -s "$T/stdout" ] && ok || bad "triangulate printed before its error: $(head -c 200 "$T/stdout")"
+# synth: a board of 1000 x 1000 squares is refused by flexvi, not by OpenCV's assertion.
+expect_error "synth camera chessboard:1000x1000" "$T/s_big" "too many squares to render" "$FLEXVI" synth camera --out "$T/s_big" --views 2 --pattern chessboard:1000x1000:0.001
+# A JSON syntax error is said by its byte, not in nlohmann's words.
+printf '{"poses": [P]}' >"$T/badp.json"
+expect_error "pose JSON syntax error" "$T/h.yaml" "a syntax error at byte" "$FLEXVI" calibrate handeye --poses "$T/badp.json" -o "$T/h.yaml"
+grep -q "last read" "$T/stderr" && bad "nlohmann's parse text reached the user" || ok
 
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

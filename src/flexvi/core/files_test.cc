@@ -276,5 +276,48 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
   EXPECT_EQ(ReadOwnFile((outside / "x.png").string()), secret);
 }
 
+// Attack round 3: a sparse 1 GiB file named like an image is refused from its header,
+// before it is read; files of one size are told apart by their first 4 MiB (a thousand
+// sparse files were read whole for the duplicate check).
+TEST_F(FilesTest, ImagesAreReadHeaderFirstAndDuplicatesByTheirStart) {
+  const std::string png = (dir_ / "sparse.png").string();
+  {
+    // A real 8 x 8 PNG's header, then 1 GiB of nothing.
+    const std::string header("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
+    const int fd = ::open(png.c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::write(fd, header.data(), header.size()), static_cast<ssize_t>(header.size()));
+    ASSERT_EQ(::ftruncate(fd, off_t{1} << 30), 0);
+    ::close(fd);
+  }
+  try {
+    ReadImageFile(png);
+    ADD_FAILURE() << "a padded PNG was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("far more than a 8x8 image needs"), std::string::npos) << e.what();
+  }
+  // Two sparse files of one size that differ at byte 1000 are distinct without being read
+  // whole; two that agree in their first 4 MiB are compared whole.
+  std::vector<std::string> sparse;
+  for (int k = 0; k < 2; ++k) {
+    sparse.push_back((dir_ / ("s" + std::to_string(k) + ".png")).string());
+    const int fd = ::open(sparse.back().c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, off_t{1} << 30), 0);
+    const char byte = static_cast<char>('a' + k);
+    ASSERT_EQ(::pwrite(fd, &byte, 1, k == 0 ? 1000 : 1000), 1);
+    ::close(fd);
+  }
+  EXPECT_NO_THROW(RequireDistinctImages(sparse));
+  const std::string a = (dir_ / "a5.png").string(), b = (dir_ / "b5.png").string();
+  std::string bytes(5 << 20, 'x');
+  WriteFileAtomically(a, bytes);
+  bytes.back() = 'y';  // the same first 4 MiB, another end
+  WriteFileAtomically(b, bytes);
+  EXPECT_NO_THROW(RequireDistinctImages({a, b}));
+  WriteFileAtomically(b, std::string(5 << 20, 'x'));
+  EXPECT_THROW(RequireDistinctImages({a, b}), Error);
+}
+
 }  // namespace
 }  // namespace flexvi

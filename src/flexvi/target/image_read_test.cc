@@ -52,6 +52,20 @@ TEST(ImageHeader, HugeImageRefusedFromItsHeader) {
   EXPECT_THROW(DecodeImage("junk.png", "junk", cv::IMREAD_GRAYSCALE), Error);
 }
 
+// Attack round 3: FF 00 where a marker should be is no segment to jump over (libjpeg
+// skips it as stray bytes): a decoy frame after it hid a 32000 x 32000 frame header,
+// decoded at 1 GB. The header is refused, not read as the decoy's.
+TEST(ImageHeader, JpegStrayBytesBeforeAMarkerAreRefused) {
+  const std::string jpeg = Encode(".jpg", cv::Mat(100, 100, CV_8UC1, cv::Scalar(90)));
+  int64_t w = 0, h = 0;
+  ASSERT_TRUE(ImageSizeFromHeader(jpeg, &w, &h));
+  // After SOI (FF D8): FF 00, then two bytes a length jump would take as the length, then
+  // the real file (its own markers).
+  std::string decoy = jpeg.substr(0, 2) + std::string("\xFF\x00\x00\x10", 4) + jpeg.substr(2);
+  EXPECT_FALSE(ImageSizeFromHeader(decoy, &w, &h));
+  EXPECT_THROW(RequireImageSizeWithinLimit("decoy.jpg", decoy), Error);
+}
+
 // Every other format OpenCV 4.6 decodes: its size read from the header as the encoder
 // wrote it, or the file refused before decoding (a PAM file bypassed the limit: 301 MP
 // decoded, 979 MB).
