@@ -583,6 +583,19 @@ void ImageRoots::RequireInsideLexically(const std::string& path, const std::stri
   RequireLexicallyInside(roots, path, what);
 }
 
+bool ImageRoots::ResolvesInside(const std::string& path) const {
+  char* resolved = ::realpath(path.c_str(), nullptr);
+  if (!resolved) return false;
+  const std::string real = resolved;
+  std::free(resolved);
+  try {
+    RequireLexicallyInside(roots, real, "path");  // the resolved path, judged as a request's
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 
 void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
   const std::string kind = StringField(request, "kind", 20);

@@ -31,6 +31,8 @@ struct ImageRoots {
   // Throws flexvi::Error unless `path` (absolute; an image-set specification is judged
   // lexically by its part before the first wildcard) lies in a root. `what` names it in the message ("images").
   void RequireInsideLexically(const std::string& path, const std::string& what) const;
+  // Whether `path` exists and, links resolved, lies in a root.
+  bool ResolvesInside(const std::string& path) const;
 };
 
 // Throws flexvi::Error with one line for a request the service cannot run: kind not

@@ -6,7 +6,9 @@
 #include "flexvi/capture/camera_capture.h"
 #include "flexvi/capture/capture_files.h"
 #include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
+#include "flexvi/core/text.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -124,6 +126,11 @@ void CheckCaptureRequest(const json& request, const ImageRoots& roots) {
 CalibrationRecord RunCaptureJob(const json& request, const ImageRoots& roots, const JobContext& context) {
   const std::string out = fs::path(request["out"].get<std::string>()).lexically_normal().string();
   roots.RequireInsideLexically(out, "out");
+  // Written where it resolves to: a linked folder inside a root must not lead the frames out.
+  const std::string parent = fs::path(out).parent_path().string();
+  Require(roots.ResolvesInside(parent) && (!fs::exists(out) || roots.ResolvesInside(out)),
+          "'out' " + Quote(out) + " does not lie inside the service's image roots (--image-root) once links are "
+          "resolved: give a folder inside them");
   const auto progress = [&](const std::string& stage, size_t d, size_t t) {
     if (context.cancel && context.cancel->load()) throw Error("cancelled");
     if (context.progress) context.progress(stage, d, t);
