@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/synth/handeye_poses.h"
@@ -13,20 +14,6 @@ namespace flexvi::app {
 
 namespace {
 
-// CLI::Range that leaves NaN and infinity to main's finite-number check (its message
-// says so), and says the range in plain numbers.
-CLI::Validator InRange(double lo, double hi) {
-  return CLI::Validator(
-      [lo, hi](std::string& value) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(value.c_str(), &end);
-        if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || (v >= lo && v <= hi)) return "";
-        char buf[96];
-        std::snprintf(buf, sizeof(buf), "must be in [%g, %g], not %s", lo, hi, value.substr(0, 24).c_str());
-        return buf;
-      },
-      "", "RANGE");
-}
 
 struct SynthHandEyeArgs {
   std::string output;

@@ -172,13 +172,14 @@ std::string ReadFile(const std::string& path, const ReadLimit& limit) { return R
 
 std::string ReadOwnFile(const std::string& path, const ReadLimit& limit) { return ReadChecked(path, limit, true); }
 
-std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint64_t max_bytes) {
-  struct stat st;
-  Fd fd(OpenCheckedForReading(path, limit, false, &st));
-  std::string head(static_cast<size_t>(std::min<uint64_t>(static_cast<uint64_t>(st.st_size), max_bytes)), '\0');
+namespace {
+
+// The first min(size, max_bytes) bytes of `fd` (fewer if it ends sooner).
+std::string ReadHead(const std::string& path, int fd, uint64_t size, uint64_t max_bytes) {
+  std::string head(static_cast<size_t>(std::min(size, max_bytes)), '\0');
   size_t got = 0;
   while (got < head.size()) {
-    const ssize_t n = ::read(fd.get(), &head[got], head.size() - got);
+    const ssize_t n = ::read(fd, &head[got], head.size() - got);
     if (n < 0 && errno == EINTR) continue;
     Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
     if (n == 0) break;
@@ -188,6 +189,14 @@ std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint
   return head;
 }
 
+}  // namespace
+
+std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint64_t max_bytes) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, limit, false, &st));
+  return ReadHead(path, fd.get(), static_cast<uint64_t>(st.st_size), max_bytes);
+}
+
 std::string ReadImageFile(const std::string& path) {
   struct stat st;
   Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
@@ -195,16 +204,7 @@ std::string ReadImageFile(const std::string& path) {
   // The header first: what it states bounds what the file may hold (16 bytes a pixel, four
   // 32-bit channels, and 16 MiB of metadata), so that a sparse or padded file is refused
   // before gigabytes are read. A TIFF may keep its directory at the end: read whole.
-  std::string head(static_cast<size_t>(std::min<uint64_t>(size, uint64_t{4} << 20)), '\0');
-  size_t got = 0;
-  while (got < head.size()) {
-    const ssize_t n = ::read(fd.get(), &head[got], head.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
-    if (n == 0) break;
-    got += static_cast<size_t>(n);
-  }
-  head.resize(got);
+  std::string head = ReadHead(path, fd.get(), size, uint64_t{4} << 20);
   const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
   int64_t width = 0, height = 0;
   if (!tiff) {

@@ -1,0 +1,28 @@
+// A numeric flag's range for CLI11, shared by the subcommands that bound their options.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace flexvi::app {
+
+// CLI::Range that leaves NaN and infinity to main's finite-number check (its message
+// says so), and says the range in plain numbers.
+inline CLI::Validator InRange(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || (v >= lo && v <= hi)) return "";
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "must be in [%g, %g], not %s", lo, hi, value.substr(0, 24).c_str());
+        return buf;
+      },
+      "", "RANGE");
+}
+
+}  // namespace flexvi::app
