@@ -126,6 +126,17 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
 }
 
 
+void AddCameraModelFlags(CLI::App* cmd, CameraCalibrationChoices* choices) {
+  cmd->add_flag("--rational", choices->rational, "rational distortion model (k1..k6, p1, p2)");
+  cmd->add_flag("--fix-principal-point", choices->fix_principal_point, "keep cx, cy at the image centre");
+  cmd->add_flag("--fix-aspect-ratio", choices->fix_aspect_ratio, "keep fx / fy = 1");
+  cmd->add_flag("--zero-tangential", choices->zero_tangential, "p1 = p2 = 0");
+  cmd->add_flag("--fix-k3", choices->fix_k3, "k3 = 0");
+  cmd->add_flag("--no-board-warp", choices->no_board_warp, "assume a flat target");
+  cmd->add_option("--outlier-sigmas", choices->outlier_sigmas,
+                  "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+}
+
 void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed) {
   cmd->add_option("--std-dev-method", *method,
                   "how std_dev is computed: bootstrap (over views/pairs, the default: confirmed on held-out "

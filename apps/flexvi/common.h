@@ -66,6 +66,11 @@ void Info(const std::string& line);
 // shows the target.
 std::vector<Detection> DetectAll(const DetectionArgs& args, const Pattern& pattern);
 
+// The camera model's flags of calibrate camera and validate camera: --rational,
+// --fix-principal-point, --fix-aspect-ratio, --zero-tangential, --fix-k3, --no-board-warp,
+// --outlier-sigmas (--opencv-compatible is each command's own: its help differs).
+void AddCameraModelFlags(CLI::App* cmd, CameraCalibrationChoices* choices);
+
 // --std-dev-method, --bootstrap-samples, and --seed unless `seed` is null (docs/uncertainty.md).
 void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed);
 // Each warning on stderr ("flexvi: warning: ...").

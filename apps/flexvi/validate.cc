@@ -158,14 +158,7 @@ void AddValidate(CLI::App* app) {
   cmd->add_option("--seed", args->seed, "seed of the simulated noise")->capture_default_str();
   cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
                 "no board bow, no corner rejection: cv::calibrateCamera's problem");
-  cmd->add_flag("--rational", args->choices.rational, "rational distortion model (k1..k6, p1, p2)");
-  cmd->add_flag("--fix-principal-point", args->choices.fix_principal_point, "keep cx, cy at the image centre");
-  cmd->add_flag("--fix-aspect-ratio", args->choices.fix_aspect_ratio, "keep fx / fy = 1");
-  cmd->add_flag("--zero-tangential", args->choices.zero_tangential, "p1 = p2 = 0");
-  cmd->add_flag("--fix-k3", args->choices.fix_k3, "k3 = 0");
-  cmd->add_flag("--no-board-warp", args->choices.no_board_warp, "assume a flat target");
-  cmd->add_option("--outlier-sigmas", args->choices.outlier_sigmas,
-                  "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+  AddCameraModelFlags(cmd, &args->choices);
   cmd->callback([args]() { Run(*args); });
 }
 
