@@ -86,6 +86,8 @@ void Run(CaptureArgs a) {
     PrintSettings(r.camera.id, r.settings, a.options.capture);
     std::printf("captured %zu frames from %s into %s (capture.json)\n", r.frames.size(), r.camera.id.c_str(),
                 a.out_dir.c_str());
+    for (const auto& l : r.lost)
+      std::fprintf(stderr, "warning: trigger %d triggered again: %s\n", l.trigger + 1, l.reason.c_str());
     return;
   }
   const StereoCaptureResult r = CaptureStereo(a.stereo[0], a.stereo[1], a.options, progress);

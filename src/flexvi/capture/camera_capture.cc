@@ -2,6 +2,7 @@
 
 #include <arv.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -88,6 +89,7 @@ void CaptureOptions::Check() const {
   Require(std::isfinite(interval_s) && interval_s >= 0 && interval_s <= 3600,
           "interval between triggers must be between 0 and 3600 s");
   Require(buffers >= 1 && buffers <= 256, "stream buffers must be between 1 and 256");
+  Require(max_lost_frames >= 0 && max_lost_frames <= 1000, "max_lost_frames must be between 0 and 1000");
 }
 
 void StereoCaptureOptions::Check() const {
@@ -287,37 +289,46 @@ void CaptureCamera::Trigger() {
 
 std::optional<Frame> CaptureCamera::WaitFrame(double timeout_ms) {
   Require(impl_->stream != nullptr, "internal: WaitFrame before StartTriggered");
-  ArvBuffer* buffer = arv_stream_timeout_pop_buffer(impl_->stream, static_cast<guint64>(timeout_ms * 1000.0));
-  if (!buffer) return std::nullopt;
-  // The buffer goes back on the stream whatever happens below.
-  struct Requeue {
-    ArvStream* stream;
-    ArvBuffer* buffer;
-    ~Requeue() { arv_stream_push_buffer(stream, buffer); }
-  } requeue{impl_->stream, buffer};
-  const ArvBufferStatus status = arv_buffer_get_status(buffer);
-  if (status != ARV_BUFFER_STATUS_SUCCESS) {
-    static const std::map<int, std::string> names = {
-        {ARV_BUFFER_STATUS_MISSING_PACKETS, "packets lost on the network (use a lower packet size or frame rate, "
-                                            "a dedicated link, or jumbo frames)"},
-        {ARV_BUFFER_STATUS_TIMEOUT, "it timed out while arriving"},
-        {ARV_BUFFER_STATUS_SIZE_MISMATCH, "it was larger than the buffer (the image size changed)"},
-        {ARV_BUFFER_STATUS_ABORTED, "acquisition was aborted"},
-    };
-    const auto it = names.find(status);
-    throw Error(impl_->Name() + " lost frame " + std::to_string(arv_buffer_get_frame_id(buffer)) + ": " +
-                (it != names.end() ? it->second : "status " + std::to_string(static_cast<int>(status))));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double, std::milli>(timeout_ms);
+  for (;;) {
+    const double left_us =
+        std::chrono::duration<double, std::micro>(deadline - std::chrono::steady_clock::now()).count();
+    ArvBuffer* buffer = arv_stream_timeout_pop_buffer(impl_->stream, static_cast<guint64>(std::max(0.0, left_us)));
+    if (!buffer) return std::nullopt;
+    // The buffer goes back on the stream whatever happens below.
+    struct Requeue {
+      ArvStream* stream;
+      ArvBuffer* buffer;
+      ~Requeue() { arv_stream_push_buffer(stream, buffer); }
+    } requeue{impl_->stream, buffer};
+    const ArvBufferStatus status = arv_buffer_get_status(buffer);
+    // A cleared buffer was never filled (seen on a loaded host): not a frame, so the
+    // trigger's frame may still come.
+    if (status == ARV_BUFFER_STATUS_CLEARED) continue;
+    Frame f;
+    f.pixel_format = impl_->pixel_format;
+    f.frame_id = arv_buffer_get_frame_id(buffer);
+    f.device_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
+    f.host_timestamp_ns = static_cast<int64_t>(arv_buffer_get_system_timestamp(buffer));
+    if (status != ARV_BUFFER_STATUS_SUCCESS) {
+      static const std::map<int, std::string> names = {
+          {ARV_BUFFER_STATUS_MISSING_PACKETS, "packets lost on the network (use a lower packet size or frame rate, "
+                                              "a dedicated link, or jumbo frames)"},
+          {ARV_BUFFER_STATUS_TIMEOUT, "it timed out while arriving"},
+          {ARV_BUFFER_STATUS_SIZE_MISMATCH, "it was larger than the buffer (the image size changed)"},
+          {ARV_BUFFER_STATUS_ABORTED, "acquisition was aborted"},
+      };
+      const auto it = names.find(status);
+      f.lost = impl_->Name() + " lost frame " + std::to_string(f.frame_id) + ": " +
+               (it != names.end() ? it->second : "status " + std::to_string(static_cast<int>(status)));
+      return f;
+    }
+    size_t size = 0;
+    const void* data = arv_buffer_get_image_data(buffer, &size);
+    f.image = ConvertFrame(static_cast<const uint8_t*>(data), size, arv_buffer_get_image_width(buffer),
+                           arv_buffer_get_image_height(buffer), impl_->pixel_format);
+    return f;
   }
-  size_t size = 0;
-  const void* data = arv_buffer_get_image_data(buffer, &size);
-  Frame f;
-  f.image = ConvertFrame(static_cast<const uint8_t*>(data), size, arv_buffer_get_image_width(buffer),
-                         arv_buffer_get_image_height(buffer), impl_->pixel_format);
-  f.pixel_format = impl_->pixel_format;
-  f.frame_id = arv_buffer_get_frame_id(buffer);
-  f.device_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
-  f.host_timestamp_ns = static_cast<int64_t>(arv_buffer_get_system_timestamp(buffer));
-  return f;
 }
 
 void CaptureCamera::Stop() {
@@ -353,7 +364,7 @@ std::string Ms(double ms) {
 
 }  // namespace
 
-CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options, const CaptureProgressFn& progress) {
+CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options, const ProgressFn& progress) {
   options.Check();
   auto camera = CaptureCamera::Open(id);
   Configure(camera.get(), options);
@@ -361,6 +372,9 @@ CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options
   out.camera = camera->Info();
   out.settings = camera->Settings();
   camera->StartTriggered(options.buffers);
+  // The id the next frame should have; unknown (nullopt) at the start and after a lost frame
+  // whose id the camera did not give.
+  std::optional<uint64_t> last_id;
   for (int k = 0; k < options.count; ++k) {
     if (k > 0) Pause(options.interval_s);
     camera->Trigger();
@@ -368,11 +382,21 @@ CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options
     Require(f.has_value(), "camera " + Quote(id) + " sent no frame within " + Ms(options.timeout_ms) +
                                " of trigger " + std::to_string(k + 1) +
                                " (check the network, or give a longer timeout for long exposures)");
-    if (!out.frames.empty())
-      Require(NextFrameId(out.frames.back().frame_id, f->frame_id),
-              "camera " + Quote(id) + " lost frames between frame ids " + std::to_string(out.frames.back().frame_id) +
-                  " and " + std::to_string(f->frame_id) + " (another program triggering it, or frames dropped on "
+    if (last_id)
+      Require(NextFrameId(*last_id, f->frame_id),
+              "camera " + Quote(id) + " lost frames between frame ids " + std::to_string(*last_id) + " and " +
+                  std::to_string(f->frame_id) + " (another program triggering it, or frames dropped on "
                   "the network): capture again");
+    last_id = f->frame_id;
+    if (!f->lost.empty()) {
+      if (f->frame_id == 0) last_id.reset();
+      out.lost.push_back({k, f->frame_id, f->lost});
+      Require(static_cast<int>(out.lost.size()) <= options.max_lost_frames,
+              f->lost + " (" + std::to_string(out.lost.size()) + " incomplete frames, more than max_lost_frames " +
+                  std::to_string(options.max_lost_frames) + "): check the link to the camera, then capture again");
+      --k;  // the same trigger round again
+      continue;
+    }
     f->trigger = k;
     out.frames.push_back(std::move(*f));
     if (progress) progress("capturing", out.frames.size(), options.count);
@@ -382,7 +406,7 @@ CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options
 }
 
 StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string& right_id,
-                                  const StereoCaptureOptions& options, const CaptureProgressFn& progress) {
+                                  const StereoCaptureOptions& options, const ProgressFn& progress) {
   options.Check();
   Require(left_id != right_id, "the left and right camera are one camera (" + Quote(left_id) + "): give two ids");
   const CaptureOptions& o = options.capture;
@@ -417,6 +441,10 @@ StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string&
     try {
       std::optional<Frame> f = cams[side]->WaitFrame(timeout_ms);
       if (!f) return false;
+      if (!f->lost.empty()) {
+        missing[side][trigger] = f->lost;
+        return true;
+      }
       f->trigger = trigger;
       frames[side].push_back(std::move(*f));
     } catch (const Error& e) {

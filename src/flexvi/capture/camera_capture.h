@@ -17,6 +17,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "flexvi/capture/frame_pairing.h"
+#include "flexvi/core/progress.h"
 
 namespace flexvi {
 
@@ -38,10 +39,6 @@ std::vector<CameraInfo> ListCameras();
 // nullopt when none does.
 std::optional<CameraInfo> FindCamera(const std::vector<CameraInfo>& found, const std::string& name);
 
-// (stage, done, total), e.g. ("capturing", 3, 20). May throw to abort the capture (the
-// exception reaches the caller; acquisition is stopped first).
-using CaptureProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
-
 struct CaptureOptions {
   int count = 1;                       // frames (stereo: trigger rounds) to grab
   std::optional<double> exposure_us;   // unset: leave the camera's exposure time (microseconds)
@@ -50,6 +47,7 @@ struct CaptureOptions {
   double timeout_ms = 2000;            // wait for a frame after its trigger
   double interval_s = 0;               // pause between triggers (time to move the board)
   int buffers = 8;                     // frame buffers queued on the stream
+  int max_lost_frames = 3;             // frames that arrive incomplete and are triggered again
   void Check() const;
 };
 
@@ -60,6 +58,7 @@ struct Frame {
   int64_t device_timestamp_ns = 0;  // the camera's clock (its own epoch unless PTP-synchronised)
   int64_t host_timestamp_ns = 0;    // the host's clock (CLOCK_REALTIME) when the frame arrived
   int trigger = 0;               // the trigger round (0-based) that asked for it
+  std::string lost;              // non-empty: the frame arrived incomplete (why); no image
 };
 
 // What a camera was set to, read back after setting (cameras round to their steps).
@@ -94,8 +93,10 @@ class CaptureCamera {
   void StartTriggered(int buffers);
   // Sends one software trigger.
   void Trigger();
-  // The next frame, or nullopt after `timeout_ms`. Throws flexvi::Error for a frame that
-  // arrived incomplete (lost packets) or in a format ConvertFrame cannot read.
+  // The next frame, or nullopt after `timeout_ms`. A frame that arrived incomplete (lost
+  // packets, a timeout) comes back with `lost` saying why and no image; a buffer the stream
+  // hands back unfilled is not a frame and is waited past. Throws flexvi::Error for a
+  // format ConvertFrame cannot read.
   std::optional<Frame> WaitFrame(double timeout_ms);
   void Stop();
 
@@ -105,17 +106,25 @@ class CaptureCamera {
   std::unique_ptr<Impl> impl_;
 };
 
+struct LostFrame {
+  int trigger = 0;       // the trigger round whose frame arrived incomplete
+  uint64_t frame_id = 0;  // 0: the camera's id for it is unknown
+  std::string reason;
+};
+
 struct CaptureResult {
   CameraInfo camera;
   CameraSettings settings;
   std::vector<Frame> frames;
+  std::vector<LostFrame> lost;  // incomplete frames, each triggered again
 };
 
-// Opens `id`, applies `options`, grabs options.count frames by software trigger. Throws
-// flexvi::Error for no such camera, a timeout, an incomplete frame, or frames lost between
-// two triggers (a gap in the frame ids).
+// Opens `id`, applies `options`, grabs options.count frames by software trigger. A frame
+// that arrives incomplete is triggered again (at most options.max_lost_frames in all, each
+// in `lost`). Throws flexvi::Error for no such camera, a timeout, more incomplete frames than
+// that, or frames lost between two triggers unseen (a gap in the frame ids).
 CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options,
-                            const CaptureProgressFn& progress = nullptr);
+                            const ProgressFn& progress = nullptr);
 
 // Which clock pairs the two cameras' frames.
 enum class PairClock {
@@ -160,6 +169,6 @@ struct StereoCaptureResult {
 // camera twice (named alike, or once by its id and once by its address: refused before
 // either is opened), or when no pair is left.
 StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string& right_id,
-                                  const StereoCaptureOptions& options, const CaptureProgressFn& progress = nullptr);
+                                  const StereoCaptureOptions& options, const ProgressFn& progress = nullptr);
 
 }  // namespace flexvi

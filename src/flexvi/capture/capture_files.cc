@@ -81,7 +81,15 @@ std::vector<std::string> StageCapture(OutputSet* outputs, const std::string& fol
                         {"timestamps", "device: the camera's clock (ns, its own epoch); host: arrival at this host "
                                        "(ns since 1970, CLOCK_REALTIME)"},
                         {"frames", frames}};
-  outputs->Write(folder + "/capture.json", sidecar.dump(2) + "\n");
+  json lost = json::array();
+  for (const LostFrame& l : capture.lost) {
+    json j = {{"trigger", l.trigger}, {"reason", l.reason}};
+    if (l.frame_id) j["frame_id"] = l.frame_id;
+    lost.push_back(j);
+  }
+  json with_lost = sidecar;
+  with_lost["lost_frames"] = lost;  // incomplete frames, each triggered again
+  outputs->Write(folder + "/capture.json", with_lost.dump(2) + "\n");
   return files;
 }
 

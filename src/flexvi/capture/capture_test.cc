@@ -230,6 +230,40 @@ TEST(SimulatorTest, GrabsTheFramesItWasShownWithSettingsAndTimestamps) {
   }
 }
 
+TEST(SimulatorTest, AnIncompleteFrameIsTriggeredAgainAndRecorded) {
+  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
+  SimulatedCameraOptions o;
+  o.serial = "FLEXVILOST";
+  o.scenes = RenderedBoards(TrueCamera(), pattern, 6, 5);
+  o.oversized = {2};  // the third frame sent arrives larger than the stream's buffers
+  START_SIMULATOR(sim, o);
+  CaptureOptions c;
+  c.count = 4;
+  c.pixel_format = "Mono8";
+  const CaptureResult r = CaptureFrames(sim->Id(), c);
+  ASSERT_EQ(r.frames.size(), 4u);
+  ASSERT_EQ(r.lost.size(), 1u);
+  EXPECT_EQ(r.lost[0].trigger, 2);
+  EXPECT_NE(r.lost[0].reason.find("larger than the buffer"), std::string::npos) << r.lost[0].reason;
+  EXPECT_EQ(sim->FramesSent(), 5);
+  // Trigger 3 (0-based 2) has the fourth scene sent: the third was the lost one.
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(r.frames[k].trigger, static_cast<int>(k));
+    EXPECT_EQ(cv::norm(r.frames[k].image, o.scenes[k < 2 ? k : k + 1], cv::NORM_INF), 0) << "frame " << k;
+  }
+  // With no retries allowed, the same loss fails the capture with its reason.
+  sim.reset();  // one simulator on 127.0.0.1 at a time
+  START_SIMULATOR(strict, o);
+  c.max_lost_frames = 0;
+  try {
+    CaptureFrames(strict->Id(), c);
+    ADD_FAILURE() << "a lost frame with max_lost_frames 0 did not fail the capture";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than max_lost_frames 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("larger than the buffer"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SimulatorTest, BayerAndRgbFramesBecomeColourImagesOfTheScene) {
   const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
   SimulatedCameraOptions o;

@@ -121,6 +121,11 @@ void Fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat format
     const int channels = (format == ARV_PIXEL_FORMAT_RGB_8_PACKED || format == ARV_PIXEL_FORMAT_BGR_8_PACKED) ? 3 : 1;
     for (size_t i = 0; i < static_cast<size_t>(w) * h * channels; ++i) pixels[i] = static_cast<uint8_t>((i + n) % 251);
   }
+  // The width register is read for the next frame after this one is filled: widen it
+  // for an oversized frame, restore it after.
+  if (s->gv && (o.oversized.count(n + 1) || o.oversized.count(n)))
+    arv_fake_camera_write_register(arv_gv_fake_camera_get_fake_camera(s->gv), ARV_FAKE_CAMERA_REGISTER_WIDTH,
+                                   o.width + (o.oversized.count(n + 1) ? 16 : 0));
   const auto late = o.late_ms.find(n);
   if (late != o.late_ms.end()) {
     arv_buffer_set_timestamp(buffer, arv_buffer_get_timestamp(buffer) + static_cast<guint64>(late->second * 1e6));

@@ -7,6 +7,7 @@
 
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct SimulatedCameraOptions {
   // Frame number (0-based, counting the frames this camera sent) -> milliseconds added to
   // that frame's camera timestamp, and by which its sending is delayed (a late exposure).
   std::map<int, double> late_ms;
+  // Frame numbers (as late_ms) sent 16 pixels wider than the stream expects: the host's
+  // stream marks them incomplete (a size mismatch), as a real link marks lost packets.
+  std::set<int> oversized;
 };
 
 // The IPv4 address of this host's first network interface that is up and not loopback

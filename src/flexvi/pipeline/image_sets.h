@@ -12,14 +12,10 @@
 
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/core/progress.h"
 #include "flexvi/target/detect.h"
 
 namespace flexvi {
-
-// Progress of a long call: (stage, done, total), e.g. ("detecting", 40, 120). Called from
-// worker threads (one call at a time per stage is not promised); may throw to abort the
-// call (the exception reaches the caller).
-using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
 // Detects `pattern` in every file (DetectImageSet, in parallel, cached). Throws
 // flexvi::Error when the pattern is found in none of them.

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexvi/core/progress.h"
 #include "flexvi/service/registry.h"
 
 namespace flexvi {
@@ -45,13 +46,10 @@ void CheckCalibrateRequest(const nlohmann::json& request, const ImageRoots& root
 // own. Empty when every name was the kind's.
 std::vector<std::string> CalibrateRequestNotes(const nlohmann::json& request);
 
-// Progress of a job: (stage, done, total). May throw to stop the job.
-using JobProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
-
 struct JobContext {
   std::string cache_dir;                       // detection cache; empty: none
   const std::atomic<bool>* cancel = nullptr;   // set: stop at the next progress point
-  JobProgressFn progress;
+  ProgressFn progress;
   int threads = 0;                             // detection and bootstrap threads; 0: all cores
 };
 

@@ -180,6 +180,7 @@ CalibrationRecord RunCaptureJob(const json& request, const ImageRoots& roots, co
                    {"pixel_format", captured.settings.pixel_format}};
   if (captured.settings.exposure_us) settings["exposure_us"] = *captured.settings.exposure_us;
   if (captured.settings.gain_db) settings["gain_db"] = *captured.settings.gain_db;
+  settings["frames_lost"] = captured.lost.size();  // incomplete frames triggered again (capture.json lists them)
   applied["capture"] = settings;
   record.options_json = applied.dump();
   return record;
