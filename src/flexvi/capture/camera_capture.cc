@@ -372,37 +372,43 @@ CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options
   out.camera = camera->Info();
   out.settings = camera->Settings();
   camera->StartTriggered(options.buffers);
+  GrabTriggered(camera.get(), id, options, progress, &out);
+  camera->Stop();
+  return out;
+}
+
+void GrabTriggered(FrameSource* source, const std::string& id, const CaptureOptions& options,
+                   const ProgressFn& progress, CaptureResult* out) {
   // The id the next frame should have; unknown (nullopt) at the start and after a lost frame
   // whose id the camera did not give.
   std::optional<uint64_t> last_id;
   for (int k = 0; k < options.count; ++k) {
     if (k > 0) Pause(options.interval_s);
-    camera->Trigger();
-    std::optional<Frame> f = camera->WaitFrame(options.timeout_ms);
+    source->Trigger();
+    std::optional<Frame> f = source->WaitFrame(options.timeout_ms);
     Require(f.has_value(), "camera " + Quote(id) + " sent no frame within " + Ms(options.timeout_ms) +
                                " of trigger " + std::to_string(k + 1) +
                                " (check the network, or give a longer timeout for long exposures)");
-    if (last_id)
+    const bool id_unknown = !f->lost.empty() && f->frame_id == 0;
+    if (last_id && !id_unknown)
       Require(NextFrameId(*last_id, f->frame_id),
               "camera " + Quote(id) + " lost frames between frame ids " + std::to_string(*last_id) + " and " +
                   std::to_string(f->frame_id) + " (another program triggering it, or frames dropped on "
                   "the network): capture again");
     last_id = f->frame_id;
+    if (id_unknown) last_id.reset();
     if (!f->lost.empty()) {
-      if (f->frame_id == 0) last_id.reset();
-      out.lost.push_back({k, f->frame_id, f->lost});
-      Require(static_cast<int>(out.lost.size()) <= options.max_lost_frames,
-              f->lost + " (" + std::to_string(out.lost.size()) + " incomplete frames, more than max_lost_frames " +
+      out->lost.push_back({k, f->frame_id, f->lost});
+      Require(static_cast<int>(out->lost.size()) <= options.max_lost_frames,
+              f->lost + " (" + std::to_string(out->lost.size()) + " incomplete frames, more than max_lost_frames " +
                   std::to_string(options.max_lost_frames) + "): check the link to the camera, then capture again");
       --k;  // the same trigger round again
       continue;
     }
     f->trigger = k;
-    out.frames.push_back(std::move(*f));
-    if (progress) progress("capturing", out.frames.size(), options.count);
+    out->frames.push_back(std::move(*f));
+    if (progress) progress("capturing", out->frames.size(), options.count);
   }
-  camera->Stop();
-  return out;
 }
 
 StereoCaptureResult CaptureStereo(const std::string& left_id, const std::string& right_id,

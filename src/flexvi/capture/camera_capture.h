@@ -70,7 +70,15 @@ struct CameraSettings {
   int height = 0;
 };
 
-class CaptureCamera {
+// What a triggered capture needs of a camera: a camera, or a test's stand-in for one.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual void Trigger() = 0;
+  virtual std::optional<Frame> WaitFrame(double timeout_ms) = 0;
+};
+
+class CaptureCamera : public FrameSource {
  public:
   // Opens the camera `id` (an id from ListCameras; an IP address works for GigE Vision).
   // Throws flexvi::Error naming the cameras found when there is no such camera.
@@ -92,12 +100,12 @@ class CaptureCamera {
   // Software-trigger mode, stream buffers queued, acquisition started.
   void StartTriggered(int buffers);
   // Sends one software trigger.
-  void Trigger();
+  void Trigger() override;
   // The next frame, or nullopt after `timeout_ms`. A frame that arrived incomplete (lost
   // packets, a timeout) comes back with `lost` saying why and no image; a buffer the stream
   // hands back unfilled is not a frame and is waited past. Throws flexvi::Error for a
   // format ConvertFrame cannot read.
-  std::optional<Frame> WaitFrame(double timeout_ms);
+  std::optional<Frame> WaitFrame(double timeout_ms) override;
   void Stop();
 
  private:
@@ -125,6 +133,10 @@ struct CaptureResult {
 // that, or frames lost between two triggers unseen (a gap in the frame ids).
 CaptureResult CaptureFrames(const std::string& id, const CaptureOptions& options,
                             const ProgressFn& progress = nullptr);
+// CaptureFrames' trigger loop on a started source (`id` names it in messages): the frames
+// and the lost ones of `out`.
+void GrabTriggered(FrameSource* source, const std::string& id, const CaptureOptions& options,
+                   const ProgressFn& progress, CaptureResult* out);
 
 // Which clock pairs the two cameras' frames.
 enum class PairClock {

@@ -230,38 +230,70 @@ TEST(SimulatorTest, GrabsTheFramesItWasShownWithSettingsAndTimestamps) {
   }
 }
 
-TEST(SimulatorTest, AnIncompleteFrameIsTriggeredAgainAndRecorded) {
-  const Pattern pattern = Pattern::Parse("chessboard:9x7:20");
-  SimulatedCameraOptions o;
-  o.serial = "FLEXVILOST";
-  o.scenes = RenderedBoards(TrueCamera(), pattern, 6, 5);
-  o.oversized = {2};  // the third frame sent arrives larger than the stream's buffers
-  START_SIMULATOR(sim, o);
-  CaptureOptions c;
-  c.count = 4;
-  c.pixel_format = "Mono8";
-  const CaptureResult r = CaptureFrames(sim->Id(), c);
+// A camera whose frames arrive as scripted: frame k of the script is lost when its reason
+// is not empty.
+class ScriptedSource : public FrameSource {
+ public:
+  explicit ScriptedSource(std::vector<std::pair<uint64_t, std::string>> script) : script_(std::move(script)) {}
+  void Trigger() override { ++triggers; }
+  std::optional<Frame> WaitFrame(double) override {
+    if (next_ >= script_.size()) return std::nullopt;
+    Frame f;
+    f.frame_id = script_[next_].first;
+    f.lost = script_[next_].second;
+    if (f.lost.empty()) f.image = cv::Mat(2, 2, CV_8UC1, cv::Scalar(static_cast<int>(next_)));
+    ++next_;
+    return f;
+  }
+  int triggers = 0;
+
+ private:
+  std::vector<std::pair<uint64_t, std::string>> script_;
+  size_t next_ = 0;
+};
+
+TEST(CaptureLoopTest, AnIncompleteFrameIsTriggeredAgainAndRecorded) {
+  // Frame 3 arrives incomplete, then one with no id (the camera's id for it unknown).
+  ScriptedSource source({{1, ""}, {2, ""}, {3, "cam lost frame 3: packets lost"}, {4, ""}, {0, "cam lost it"}, {5, ""}});
+  CaptureOptions o;
+  o.count = 4;
+  CaptureResult r;
+  GrabTriggered(&source, "cam", o, nullptr, &r);
+  EXPECT_EQ(source.triggers, 6);
   ASSERT_EQ(r.frames.size(), 4u);
-  ASSERT_EQ(r.lost.size(), 1u);
+  ASSERT_EQ(r.lost.size(), 2u);
   EXPECT_EQ(r.lost[0].trigger, 2);
-  EXPECT_NE(r.lost[0].reason.find("larger than the buffer"), std::string::npos) << r.lost[0].reason;
-  EXPECT_EQ(sim->FramesSent(), 5);
-  // Trigger 3 (0-based 2) has the fourth scene sent: the third was the lost one.
+  EXPECT_EQ(r.lost[0].frame_id, 3u);
+  EXPECT_EQ(r.lost[0].reason, "cam lost frame 3: packets lost");
+  EXPECT_EQ(r.lost[1].trigger, 3);
+  const std::vector<uint64_t> ids = {1, 2, 4, 5};
   for (size_t k = 0; k < 4; ++k) {
     EXPECT_EQ(r.frames[k].trigger, static_cast<int>(k));
-    EXPECT_EQ(cv::norm(r.frames[k].image, o.scenes[k < 2 ? k : k + 1], cv::NORM_INF), 0) << "frame " << k;
+    EXPECT_EQ(r.frames[k].frame_id, ids[k]);
   }
-  // With no retries allowed, the same loss fails the capture with its reason.
-  sim.reset();  // one simulator on 127.0.0.1 at a time
-  START_SIMULATOR(strict, o);
-  c.max_lost_frames = 0;
-  try {
-    CaptureFrames(strict->Id(), c);
-    ADD_FAILURE() << "a lost frame with max_lost_frames 0 did not fail the capture";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("more than max_lost_frames 0"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("larger than the buffer"), std::string::npos) << e.what();
-  }
+}
+
+TEST(CaptureLoopTest, MoreLostFramesThanAllowedOrAnUnseenGapFailWithTheReason) {
+  const auto error_of = [](std::vector<std::pair<uint64_t, std::string>> script, int max_lost) {
+    ScriptedSource source(std::move(script));
+    CaptureOptions o;
+    o.count = 3;
+    o.max_lost_frames = max_lost;
+    CaptureResult r;
+    try {
+      GrabTriggered(&source, "cam", o, nullptr, &r);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error_of({{1, ""}, {2, "cam lost frame 2: packets lost"}, {3, ""}, {4, ""}}, 0),
+            "cam lost frame 2: packets lost (1 incomplete frames, more than max_lost_frames 0): check the link "
+            "to the camera, then capture again");
+  // A gap no lost frame explains: another program took frames.
+  EXPECT_NE(error_of({{1, ""}, {3, ""}, {4, ""}}, 3).find("lost frames between frame ids 1 and 3"),
+            std::string::npos);
+  EXPECT_NE(error_of({{1, ""}}, 3).find("sent no frame within 2000 ms of trigger 2"), std::string::npos);
 }
 
 TEST(SimulatorTest, BayerAndRgbFramesBecomeColourImagesOfTheScene) {
