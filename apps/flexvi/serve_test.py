@@ -340,17 +340,29 @@ def test_command_line_client_and_a_flooding_client(env):
 
         # One client floods (3,000 requests sent without reading a reply): beyond its queue of 8
         # it gets `busy` replies at once; another client is served meanwhile, never busy.
+        # The flooding client takes the replies that have arrived between its sends: replies
+        # left unread past ZeroMQ's high-water mark (1,000) are dropped by the service's
+        # socket, as ZeroMQ does for a peer that does not read, which a loaded machine reaches.
         flood = Client(ctx, server.address)
         n = 3000
+        replies = {}
+
+        def drain():
+            while flood.sock.poll(0):
+                r = json.loads(flood.sock.recv_multipart()[-1])
+                replies[r["id"]] = r
+
         for i in range(n):
             flood.sock.send_multipart([b"", json.dumps({"version": 1, "op": "ping", "id": i}).encode()])
+            if i % 100 == 99:
+                drain()
         others = []
         for _ in range(20):
             t0 = time.monotonic()
             r = client.call(op="ping", timeout=10)
             others.append(time.monotonic() - t0)
             assert r["ok"] is True and "busy" not in r, r
-        replies = {}
+            drain()
         deadline = time.monotonic() + 60
         while len(replies) < n and time.monotonic() < deadline:
             if flood.sock.poll(1000):
@@ -659,6 +671,16 @@ def test_python_client_calibration_lands_in_the_registry(env):
             assert "camera_matrix" in c.export("py/cam", "opencv")
             with pytest.raises(service_client.ServiceError, match="no job 12345"):
                 c.job(12345)
+            # The registry's other reads, as the protocol gives them (docs/service.md).
+            jobs, more = c.jobs(device="py/cam", limit=5)
+            assert [j["job"] for j in jobs] == [job] and more is False, jobs
+            assert jobs[0]["state"] == "done" and jobs[0]["calibration"] == version
+            devices = c.devices()
+            assert [(d["device"], d["current"], d["calibrations"]) for d in devices] == [("py/cam", version, 1)], devices
+            whole = c.version(version, device="py/cam")
+            assert whole["version"] == version and whole["device"] == "py/cam" and "result" in whole
+            with pytest.raises(service_client.ServiceError, match="unknown job state"):
+                c.jobs(state="finished")
     finally:
         server.stop()
     # In the registry itself (read with sqlite3, not through the service).

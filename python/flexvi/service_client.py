@@ -140,6 +140,28 @@ class Client:
     def cancel(self, job):
         return self.call("cancel", job=job)
 
+    def jobs(self, device=None, state=None, before=None, limit=None):
+        """Recent jobs, newest first (docs/service.md `jobs`): a list of dicts with job, kind,
+        device, state, calibration; filtered by device and state, older than job id `before`,
+        at most `limit` (default 100, at most 1000). Returns (jobs, more): `more` says older
+        matching jobs were left out."""
+        fields = {k: v for k, v in (("device", device), ("state", state), ("before", before), ("limit", limit))
+                  if v is not None}
+        reply = self.call("jobs", **fields)
+        return reply["jobs"], reply["more"]
+
+    def devices(self):
+        """Every device the registry knows, with its current version (docs/service.md `devices`)."""
+        return self.call("devices")["devices"]
+
+    def version(self, calibration, device=None):
+        """A calibration version whole, by its number (history lists them); with `device`, it
+        must be that device's (docs/service.md `version`)."""
+        fields = {"calibration": calibration}
+        if device is not None:
+            fields["device"] = device
+        return self.call("version", **fields)["calibration"]
+
     def current(self, device):
         return self.call("current", device=device)["calibration"]
 

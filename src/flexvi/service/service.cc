@@ -350,7 +350,7 @@ json Service::Dispatch(const json& request, std::string* op_out, const std::stri
   if (op == "approve") return OpApprove(request);
   if (op == "export") return OpExport(request);
   throw Error("unknown op " + Quote(op, 40) +
-              "': ping, calibrate, capture, job, jobs, cancel, devices, current, history, version, approve or export");
+              ": ping, calibrate, capture, job, jobs, cancel, devices, current, history, version, approve or export");
 }
 
 json Service::OpCalibrate(const json& request, const std::string& client) {
