@@ -318,6 +318,27 @@ PY
 else
   bad "validate camera on 16 rendered views: $(tail -1 "$T/validate.err")"
 fi
+# flexvi validate stereo: too few pairs a part is one line; on the real pairs, the JSON's
+# three measures (left, right, rig) are finite and the model error is the excess.
+expect_error "validate stereo: 5 pairs in 2 parts" "" "5 pairs cannot be split into 2 parts of at least 5 pairs: take at least 10 pairs showing the target in both images" "$FLEXVI" validate stereo --left "$T/set/*.png" --right "$T/set16/*.png" --pattern chessboard:9x7:20 --cache "$T/cache"
+if [ -n "$SHARED" ] && [ -d "$SHARED/stereo-chessboard-9x7" ]; then
+  D="$SHARED/stereo-chessboard-9x7"
+  if "$FLEXVI" validate stereo --left "$D/cam1_*.jpg" --right "$D/cam2_*.jpg" --pattern chessboard:9x7:20 --cache "$T/cache" --split interleaved --runs 20 --json >"$T/validate_stereo.json" 2>"$T/validate_stereo.err"; then
+    /usr/bin/python3 - "$T/validate_stereo.json" <<'PY' && ok || bad "validate stereo --json: keys or values"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+for m in ("left", "right", "rig"):
+    for k in ("observed_px", "noise_only_px", "ratio", "ratio_se", "model_error_px"):
+        assert math.isfinite(j[m][k]) and j[m][k] >= 0, (m, k)
+    assert abs(j[m]["model_error_px"] - math.sqrt(max(0, j[m]["observed_px"] ** 2 - j[m]["noise_only_px"] ** 2))) < 1e-9
+assert j["runs"] == 20 and j["unit"] == "mm" and 400 < j["rig_depth"] < 1500, j["rig_depth"]
+assert len(j["parts_detail"]) == 2 and sum(p["pairs"] for p in j["parts_detail"]) >= 100
+assert all(0.05 < p["left_noise_sigma_px"] < 0.5 for p in j["parts_detail"])
+PY
+  else
+    bad "validate stereo on the real pairs: $(tail -1 "$T/validate_stereo.err")"
+  fi
+fi
 # compare camera gives no scale, and says why, for files without uncertainty (bare cameras).
 if "$FLEXVI" compare camera "$T/set/true_camera.yaml" "$T/set16/true_camera.yaml" >"$T/cmp.txt" 2>&1 &&
    grep -q "^scale: none: A carries no uncertainty" "$T/cmp.txt" &&

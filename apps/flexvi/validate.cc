@@ -9,6 +9,7 @@
 
 #include "common.h"
 #include "flexvi/calib/cross_validation.h"
+#include "flexvi/calib/stereo_cross_validation.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/finite_check.h"
 
@@ -136,6 +137,128 @@ void Run(const ValidateCameraArgs& a) {
   std::printf("%s\n", r.verdict.c_str());
 }
 
+struct ValidateStereoArgs {
+  StereoImageArgs images;
+  CameraCalibrationChoices choices;
+  std::string split = "capture-order";
+  int runs = StereoCrossValidationOptions().max_runs;
+  int min_runs = 0;
+  uint64_t seed = 1;
+  double depth = 0;
+  bool json = false;
+};
+
+void RunStereo(const ValidateStereoArgs& a) {
+  CrossValidationOptions split;
+  ParseSplit(a.split, &split);
+  StereoCrossValidationOptions o;
+  o.split = split.split;
+  o.parts = split.parts;
+  o.max_runs = a.runs;
+  Require(a.min_runs <= a.runs, "--min-runs " + std::to_string(a.min_runs) + " is above --runs " +
+                                    std::to_string(a.runs) + ": give --min-runs at most --runs");
+  o.min_runs = a.min_runs > 0 ? a.min_runs : std::min(o.min_runs, a.runs);
+  o.seed = a.seed;
+  o.threads = a.images.detection.threads;
+  o.transfer_depth = a.depth;
+  CameraCalibrationChoices choices = a.choices;
+  choices.threads = a.images.detection.threads;
+  if (choices.opencv_compatible) o.calibration = StereoCalibrationOptions::OpenCVCompatible();
+  o.calibration.mono = choices.ToOptions();
+  o.Check();
+  const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
+  const DetectedPairs detected = DetectStereoPairs(a.images, pattern);
+  CrossValidationOptions split_check;
+  split_check.split = o.split;
+  split_check.parts = o.parts;
+  split_check.min_views_per_part = o.min_pairs_per_part;
+  SplitViews(static_cast<int>(detected.pairs.size()), split_check, true);  // too few pairs: refused before any solve
+  Info("validating " + std::to_string(detected.pairs.size()) + " pairs in " + std::to_string(o.parts) + " parts (" +
+       std::to_string(detected.not_found.size()) + " images without the target, " +
+       std::to_string(detected.unmatched.size()) + " without a partner)");
+  o.progress = [](size_t done, size_t total) {
+    Info("noise-only runs " + std::to_string(done) + " (at most " + std::to_string(total) + ")");
+  };
+  const StereoCrossValidationResult r = CrossValidateStereo(detected.pairs, detected.width, detected.height, o);
+  if (r.failed_runs) Info("warning: " + std::to_string(r.failed_runs) + " noise-only runs did not calibrate (left out)");
+  const char* split_name = o.split == ViewSplit::kInterleaved ? "interleaved" : "capture-order";
+  const auto measures = [](const StereoCrossValidationPair& p) {
+    nlohmann::json j = {{"left", PairJson(p.left)}, {"right", PairJson(p.right)}, {"rig", PairJson(p.rig)}};
+    if (p.part_a >= 0) j["parts"] = {p.part_a + 1, p.part_b + 1};
+    for (const char* m : {"left", "right", "rig"}) j[m].erase("parts");
+    return j;
+  };
+  if (a.json) {
+    nlohmann::json j = measures(r.overall);
+    j["verdict"] = r.verdict;
+    j["rig_depth"] = r.transfer_depth;
+    j["unit"] = pattern.unit;
+    j["runs"] = r.runs;
+    j["failed_runs"] = r.failed_runs;
+    j["noise_only_relative_se"] = r.noise_only_relative_se;
+    j["split"] = split_name;
+    j["model"] = ModelText(o.calibration.mono);
+    j["seed"] = a.seed;
+    j["pairs"] = nlohmann::json::array();
+    for (const auto& p : r.pairs) j["pairs"].push_back(measures(p));
+    j["parts_detail"] = nlohmann::json::array();
+    for (size_t p = 0; p < r.parts.size(); ++p) {
+      const auto& part = r.parts[p];
+      const auto& first = detected.pairs[part.pairs.front()];
+      const auto& last = detected.pairs[part.pairs.back()];
+      j["parts_detail"].push_back({{"part", p + 1},
+                                   {"pairs", part.pairs.size()},
+                                   {"first", first.left_file},
+                                   {"last", last.left_file},
+                                   {"pairs_used", part.result.pairs_used},
+                                   {"rms_px", part.result.rms_px},
+                                   {"left_noise_sigma_px", part.left_sigma_px},
+                                   {"right_noise_sigma_px", part.right_sigma_px}});
+    }
+    std::cout << FiniteJsonText(j) << "\n";
+    return;
+  }
+  std::printf("split: %d parts, %s; model: %s; rig compared at %.0f %s from the left camera\n", o.parts, split_name,
+              ModelText(o.calibration.mono).c_str(), r.transfer_depth, pattern.unit.c_str());
+  for (size_t p = 0; p < r.parts.size(); ++p) {
+    const auto& part = r.parts[p];
+    std::printf("part %zu: %zu pairs (%s .. %s), %d used, rms %.4f px, simulated noise %.4f / %.4f px a coordinate\n",
+                p + 1, part.pairs.size(), BaseName(detected.pairs[part.pairs.front()].left_file).c_str(),
+                BaseName(detected.pairs[part.pairs.back()].left_file).c_str(), part.result.pairs_used,
+                part.result.rms_px, part.left_sigma_px, part.right_sigma_px);
+  }
+  const auto line = [](const char* what, const CrossValidationPair& c) {
+    std::printf("  %-12s observed %.4f px, noise-only %.4f px (sd %.4f), ratio %.2f +- %.2f, model error %.4f px\n",
+                what, c.observed_px, c.noise_only_px, c.noise_only_sd_px, c.ratio, c.ratio_se, c.model_error_px);
+  };
+  for (const auto& p : r.pairs) {
+    std::printf("parts %d-%d:\n", p.part_a + 1, p.part_b + 1);
+    line("left camera", p.left);
+    line("right camera", p.right);
+    line("rig", p.rig);
+  }
+  std::printf("mean of the pairs (%d noise-only runs, the mean's std error %.1f%%):\n", r.runs,
+              100 * r.noise_only_relative_se);
+  line("left camera", r.overall.left);
+  line("right camera", r.overall.right);
+  line("rig", r.overall.rig);
+  std::printf("%s\n", r.verdict.c_str());
+}
+
+void AddSplitAndRunOptions(CLI::App* cmd, std::string* split, int* runs, int* min_runs, uint64_t* seed) {
+  cmd->add_option("--split", *split,
+                  "capture-order (contiguous parts in file order), interleaved (view i to part i mod K), a number "
+                  "of parts K, or capture-order:K / interleaved:K (default 2 parts)")
+      ->capture_default_str();
+  cmd->add_option("--runs", *runs, "noise-only runs at most (fewer once the mean's standard error is below 5%)")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  cmd->add_option("--min-runs", *min_runs,
+                  "noise-only runs at least (default: 20, or --runs if fewer; --runs N --min-runs N: exactly N)")
+      ->check(CLI::Range(2, 100000));
+  cmd->add_option("--seed", *seed, "seed of the simulated noise")->capture_default_str();
+}
+
 }  // namespace
 
 void AddValidate(CLI::App* app) {
@@ -146,20 +269,26 @@ void AddValidate(CLI::App* app) {
       "camera", "do parts of the images disagree by more than corner noise explains? (docs/validation.md)");
   args->detection.Add(cmd);
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
-  cmd->add_option("--split", args->split,
-                  "capture-order (contiguous parts in file order), interleaved (view i to part i mod K), a number "
-                  "of parts K, or capture-order:K / interleaved:K (default 2 parts)")
-      ->capture_default_str();
-  cmd->add_option("--runs", args->runs,
-                  "noise-only runs at most (fewer once the mean's standard error is below 5%)")
-      ->check(CLI::Range(2, 100000))->capture_default_str();
-  cmd->add_option("--min-runs", args->min_runs, "noise-only runs at least (default: 20, or --runs if fewer; --runs N --min-runs N: exactly N)")
-      ->check(CLI::Range(2, 100000));
-  cmd->add_option("--seed", args->seed, "seed of the simulated noise")->capture_default_str();
+  AddSplitAndRunOptions(cmd, &args->split, &args->runs, &args->min_runs, &args->seed);
   cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
                 "no board bow, no corner rejection: cv::calibrateCamera's problem");
   AddCameraModelFlags(cmd, &args->choices);
   cmd->callback([args]() { Run(*args); });
+
+  auto stereo_args = std::make_shared<ValidateStereoArgs>();
+  auto* stereo = validate->add_subcommand(
+      "stereo", "do parts of the pairs give rigs that disagree by more than corner noise explains? (docs/validation.md)");
+  stereo_args->images.Add(stereo);
+  stereo->add_flag("--json", stereo_args->json, "print the result as one JSON object on stdout");
+  AddSplitAndRunOptions(stereo, &stereo_args->split, &stereo_args->runs, &stereo_args->min_runs, &stereo_args->seed);
+  stereo->add_option("--rig-depth", stereo_args->depth,
+                     "distance from the left camera (target unit) at which the rigs are compared (default: the "
+                     "boards' median distance)")
+      ->check(CLI::PositiveNumber);
+  stereo->add_flag("--opencv-compatible", stereo_args->choices.opencv_compatible,
+                   "no board bow, no corner rejection, no pair gate: cv::stereoCalibrate's problem");
+  AddCameraModelFlags(stereo, &stereo_args->choices);
+  stereo->callback([stereo_args]() { RunStereo(*stereo_args); });
 }
 
 }  // namespace flexvi::app

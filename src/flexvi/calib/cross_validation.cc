@@ -7,33 +7,18 @@
 #include <set>
 
 #include "flexvi/calib/board_extent.h"
+#include "flexvi/calib/cross_validation_runs.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
 
 namespace flexvi {
 
+using cross_validation::FillRatio;
+using cross_validation::MeanSd;
+using cross_validation::SharedCorners;
+using cross_validation::Stats;
+
 namespace {
-
-// Runs after the first min_runs are checked in blocks of this many: the stopping point
-// depends on the runs' results only, not on the threads.
-constexpr int kRunBlock = 10;
-
-struct Stats {
-  double mean = 0, sd = 0;
-};
-
-Stats MeanSd(const std::vector<double>& x) {
-  Stats s;
-  if (x.empty()) return s;
-  for (double v : x) s.mean += v;
-  s.mean /= x.size();
-  if (x.size() > 1) {
-    double ss = 0;
-    for (double v : x) ss += (v - s.mean) * (v - s.mean);
-    s.sd = std::sqrt(ss / (x.size() - 1));
-  }
-  return s;
-}
 
 bool NothingFixed(const MonoCalibrationOptions& o) {
   MonoCalibrationOptions free;
@@ -49,37 +34,6 @@ double NoiseSigma(const MonoCalibrationResult& r, const MonoCalibrationOptions& 
   const double dof = 2.0 * r.points_used - params;
   Require(dof > 0, "a part has no more corner coordinates than parameters: use more views a part");
   return std::sqrt(r.rms_px * r.rms_px * r.points_used / dof);
-}
-
-// The corners of parts a and b that lie in cells where both have corners, evenly thinned
-// to at most max_pixels.
-std::vector<Eigen::Vector2d> SharedCorners(const std::vector<ViewObservations>& a,
-                                           const std::vector<ViewObservations>& b, int width, int height,
-                                           double cell, int max_pixels) {
-  const int cols = std::max(1, static_cast<int>(std::ceil(width / cell)));
-  const int rows = std::max(1, static_cast<int>(std::ceil(height / cell)));
-  const auto cell_of = [&](const Eigen::Vector2d& q) {
-    const int c = std::clamp(static_cast<int>(q.x() / cell), 0, cols - 1);
-    const int r = std::clamp(static_cast<int>(q.y() / cell), 0, rows - 1);
-    return r * cols + c;
-  };
-  std::vector<char> in_a(cols * rows, 0), in_b(cols * rows, 0);
-  for (const auto& v : a)
-    for (const auto& q : v.image_points) in_a[cell_of(q)] = 1;
-  for (const auto& v : b)
-    for (const auto& q : v.image_points) in_b[cell_of(q)] = 1;
-  std::vector<Eigen::Vector2d> shared;
-  for (const auto* part : {&a, &b})
-    for (const auto& v : *part)
-      for (const auto& q : v.image_points) {
-        const int i = cell_of(q);
-        if (in_a[i] && in_b[i]) shared.push_back(q);
-      }
-  if (static_cast<int>(shared.size()) <= max_pixels) return shared;
-  std::vector<Eigen::Vector2d> thinned;
-  thinned.reserve(max_pixels);
-  for (int k = 0; k < max_pixels; ++k) thinned.push_back(shared[static_cast<size_t>(k) * shared.size() / max_pixels]);
-  return thinned;
 }
 
 // A part's views without model error: projected by the calibration of all the views
@@ -114,16 +68,6 @@ std::vector<ViewObservations> Select(const std::vector<ViewObservations>& views,
   return out;
 }
 
-void FillRatio(const std::vector<double>& runs, CrossValidationPair* p) {
-  const Stats s = MeanSd(runs);
-  p->noise_only_px = s.mean;
-  p->noise_only_sd_px = s.sd;
-  Require(s.mean > 1e-12, "the parts fit their corners exactly (zero residuals): there is no noise to compare with");
-  p->ratio = p->observed_px / s.mean;
-  p->ratio_se = s.sd / s.mean * std::sqrt(1 + p->ratio * p->ratio / runs.size());
-  p->model_error_px = std::sqrt(std::max(0.0, p->observed_px * p->observed_px - s.mean * s.mean));
-}
-
 }  // namespace
 
 void CrossValidationOptions::Check() const {
@@ -140,14 +84,16 @@ void CrossValidationOptions::Check() const {
   compare.Check();
 }
 
-std::vector<std::vector<int>> SplitViews(int n, const CrossValidationOptions& o) {
+std::vector<std::vector<int>> SplitViews(int n, const CrossValidationOptions& o, bool pairs) {
   o.Check();
+  const std::string unit = pairs ? " pairs" : " views";
   Require(n >= o.parts * o.min_views_per_part,
-          std::to_string(n) + " views cannot be split into " + std::to_string(o.parts) + " parts of at least " +
-              std::to_string(o.min_views_per_part) + " views: " +
+          std::to_string(n) + unit + " cannot be split into " + std::to_string(o.parts) + " parts of at least " +
+              std::to_string(o.min_views_per_part) + unit + ": " +
               (n / o.min_views_per_part >= 2
                    ? "use fewer parts (at most " + std::to_string(n / o.min_views_per_part) + ") or more images"
-                   : "take at least " + std::to_string(2 * o.min_views_per_part) + " images showing the target"));
+                   : "take at least " + std::to_string(2 * o.min_views_per_part) +
+                         (pairs ? " pairs showing the target in both images" : " images showing the target")));
   std::vector<std::vector<int>> parts(o.parts);
   for (int i = 0; i < n; ++i) {
     const int p = o.split == ViewSplit::kInterleaved ? i % o.parts : static_cast<int>(int64_t(i) * o.parts / n);
@@ -239,33 +185,13 @@ CrossValidationResult CrossValidateCamera(const std::vector<ViewObservations>& v
       for (int b = a + 1; b < k; ++b, ++i) d.push_back(CompareCamerasAt(cams[a], cams[b], pixels[i], o.compare).mean_px);
     return d;
   };
+  run_pairs = cross_validation::NoiseOnlyRuns(run_one, o.min_runs, o.max_runs, o.target_relative_se, threads,
+                                              o.progress, &out.failed_runs);
   std::vector<double> overall;
-  int done = 0;
-  while (done < o.max_runs) {
-    const int block = std::min(o.max_runs - done, done == 0 ? o.min_runs : kRunBlock);
-    std::vector<std::vector<double>> results(block);
-    ParallelFor(block, threads, [&](size_t i) {
-      try {
-        results[i] = run_one(done + static_cast<int>(i));
-      } catch (const Error&) {
-        results[i].clear();  // a simulated part that did not calibrate: left out, counted
-      }
-    });
-    for (auto& r : results) {
-      if (r.empty()) {
-        ++out.failed_runs;
-        continue;
-      }
-      double m = 0;
-      for (double v : r) m += v;
-      overall.push_back(m / r.size());
-      run_pairs.push_back(std::move(r));
-    }
-    done += block;
-    if (o.progress) o.progress(done, o.max_runs);
-    const Stats s = MeanSd(overall);
-    if (overall.size() >= 2 && s.mean > 0 && s.sd / std::sqrt(double(overall.size())) < o.target_relative_se * s.mean)
-      break;
+  for (const auto& r : run_pairs) {
+    double m = 0;
+    for (double v : r) m += v;
+    overall.push_back(m / r.size());
   }
   out.runs = static_cast<int>(run_pairs.size());
   Require(out.runs >= 2, "the noise-only recalibrations failed (" + std::to_string(out.failed_runs) +
@@ -287,3 +213,100 @@ CrossValidationResult CrossValidateCamera(const std::vector<ViewObservations>& v
 }
 
 }  // namespace flexvi
+
+namespace flexvi::cross_validation {
+
+namespace {
+// Runs after the first min_runs are checked in blocks of this many: the stopping point
+// depends on the runs' results only, not on the threads.
+constexpr int kRunBlock = 10;
+}  // namespace
+
+Stats MeanSd(const std::vector<double>& x) {
+  Stats s;
+  if (x.empty()) return s;
+  for (double v : x) s.mean += v;
+  s.mean /= x.size();
+  if (x.size() > 1) {
+    double ss = 0;
+    for (double v : x) ss += (v - s.mean) * (v - s.mean);
+    s.sd = std::sqrt(ss / (x.size() - 1));
+  }
+  return s;
+}
+
+std::vector<Eigen::Vector2d> SharedCorners(const std::vector<ViewObservations>& a,
+                                           const std::vector<ViewObservations>& b, int width, int height,
+                                           double cell, int max_pixels) {
+  const int cols = std::max(1, static_cast<int>(std::ceil(width / cell)));
+  const int rows = std::max(1, static_cast<int>(std::ceil(height / cell)));
+  const auto cell_of = [&](const Eigen::Vector2d& q) {
+    const int c = std::clamp(static_cast<int>(q.x() / cell), 0, cols - 1);
+    const int r = std::clamp(static_cast<int>(q.y() / cell), 0, rows - 1);
+    return r * cols + c;
+  };
+  std::vector<char> in_a(cols * rows, 0), in_b(cols * rows, 0);
+  for (const auto& v : a)
+    for (const auto& q : v.image_points) in_a[cell_of(q)] = 1;
+  for (const auto& v : b)
+    for (const auto& q : v.image_points) in_b[cell_of(q)] = 1;
+  std::vector<Eigen::Vector2d> shared;
+  for (const auto* part : {&a, &b})
+    for (const auto& v : *part)
+      for (const auto& q : v.image_points) {
+        const int i = cell_of(q);
+        if (in_a[i] && in_b[i]) shared.push_back(q);
+      }
+  if (static_cast<int>(shared.size()) <= max_pixels) return shared;
+  std::vector<Eigen::Vector2d> thinned;
+  thinned.reserve(max_pixels);
+  for (int k = 0; k < max_pixels; ++k) thinned.push_back(shared[static_cast<size_t>(k) * shared.size() / max_pixels]);
+  return thinned;
+}
+
+std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<double>(int)>& run_one, int min_runs,
+                                               int max_runs, double target_relative_se, int threads,
+                                               const std::function<void(size_t, size_t)>& progress, int* failed) {
+  std::vector<std::vector<double>> runs;
+  std::vector<double> means;
+  int done = 0;
+  while (done < max_runs) {
+    const int block = std::min(max_runs - done, done == 0 ? min_runs : kRunBlock);
+    std::vector<std::vector<double>> results(block);
+    ParallelFor(block, threads, [&](size_t i) {
+      try {
+        results[i] = run_one(done + static_cast<int>(i));
+      } catch (const Error&) {
+        results[i].clear();  // a simulated part that did not calibrate: left out, counted
+      }
+    });
+    for (auto& r : results) {
+      if (r.empty()) {
+        ++*failed;
+        continue;
+      }
+      double m = 0;
+      for (double v : r) m += v;
+      means.push_back(m / r.size());
+      runs.push_back(std::move(r));
+    }
+    done += block;
+    if (progress) progress(done, max_runs);
+    const Stats s = MeanSd(means);
+    if (means.size() >= 2 && s.mean > 0 && s.sd / std::sqrt(double(means.size())) < target_relative_se * s.mean)
+      break;
+  }
+  return runs;
+}
+
+void FillRatio(const std::vector<double>& runs, CrossValidationPair* p) {
+  const Stats s = MeanSd(runs);
+  p->noise_only_px = s.mean;
+  p->noise_only_sd_px = s.sd;
+  Require(s.mean > 1e-12, "the parts fit their corners exactly (zero residuals): there is no noise to compare with");
+  p->ratio = p->observed_px / s.mean;
+  p->ratio_se = s.sd / s.mean * std::sqrt(1 + p->ratio * p->ratio / runs.size());
+  p->model_error_px = std::sqrt(std::max(0.0, p->observed_px * p->observed_px - s.mean * s.mean));
+}
+
+}  // namespace flexvi::cross_validation

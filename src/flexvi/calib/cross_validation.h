@@ -91,8 +91,9 @@ struct CrossValidationResult {
 };
 
 // The parts' view indices for `views` views (each part sorted). Throws flexvi::Error when a
-// part would have fewer than min_views_per_part views.
-std::vector<std::vector<int>> SplitViews(int views, const CrossValidationOptions& options);
+// part would have fewer than min_views_per_part views (`pairs`: the message counts stereo
+// pairs).
+std::vector<std::vector<int>> SplitViews(int views, const CrossValidationOptions& options, bool pairs = false);
 
 // Throws flexvi::Error for too few views per part, and as CalibrateCamera for a part that
 // does not calibrate.
