@@ -22,6 +22,10 @@ namespace flexvi {
 void StereoCalibrationOptions::Check() const {
   mono.Check();
   Require(min_gate_px > 0 && gate_factor > 1, "epipolar gate must be positive");
+  Require(std::isfinite(max_gate_view_factor) && max_gate_view_factor > 1,
+          "max_gate_view_factor must be above 1");
+  Require(std::isfinite(misfit_warning_factor) && misfit_warning_factor > 1,
+          "misfit_warning_factor must be above 1");
   Require(metric_scale_step > 0 && metric_tolerance > 0 && metric_max_scale > 0 && metric_max_scale < 0.5,
           "metric focal scale settings must be positive (and the maximum below 0.5)");
   Require(metric_cv_folds == 0 || (metric_cv_folds >= 2 && metric_min_pairs_per_fold >= 1),
@@ -518,6 +522,7 @@ void ErrorStats(const std::vector<double>& e, double* mean, double* mae, double*
 struct StereoSolve {
   std::vector<StereoPairObservations> work;
   stereo_stages::PairRigs rigs;
+  double view_noise_px = 0;  // MedianOwnViewRms at the start
   BoardExtent extent = BoardExtent::Empty();
   JointState s;
   StereoCalibrationResult result;
@@ -556,6 +561,7 @@ StereoSolve StartStereoSolve(const std::vector<StereoPairObservations>& pairs, c
   // ids) the first pair need not span the board.
   for (const auto& pair : st.work)
     for (const auto& p : pair.object_points) st.extent.Include(p);
+  st.view_noise_px = stereo_stages::MedianOwnViewRms(st.work, left, right, st.rigs);
   return st;
 }
 
@@ -593,7 +599,7 @@ std::vector<int> GatePairs(StereoSolve* st, const Camera& l, const Camera& r, co
     }
     errors.push_back(rep.rigid_rms_px);
   }
-  return stereo_stages::GateSimultaneousPairs(errors, o, &st->result.pairs);
+  return stereo_stages::GateSimultaneousPairs(errors, st->view_noise_px, o, &st->result.pairs);
 }
 
 void SolvePairs(StereoSolve* st, const std::vector<int>& set, const StereoCalibrationOptions& o,
@@ -842,6 +848,15 @@ StereoCalibrationResult SolveStereo(const std::vector<StereoPairObservations>& p
   MetricResample metric_resample;
   if (metric) metric_resample = ApplyMetricDepthStep(&st, used, left, right, o, before_metric);
   FinishStereoResult(&st, left, right, o);
+  if (st.view_noise_px > 0 && st.result.rms_px > o.misfit_warning_factor * st.view_noise_px) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "the rig fits its pairs with RMS %.2f px, %.0fx the %.2f px of each view under its own board pose: "
+                  "the pairs kept are not all simultaneous (a hand-held board moving between the two exposures) or "
+                  "a camera moved during the capture; its figures are not to be trusted (see the pairs' rigid RMS)",
+                  st.result.rms_px, st.result.rms_px / st.view_noise_px, st.view_noise_px);
+    st.result.warnings.push_back(buf);
+  }
   if (o.mono.compute_std_dev)
     ComputeStereoStdDev(st.work, used, o, st.extent, st.s, metric_resample, &st.result);
   return st.result;

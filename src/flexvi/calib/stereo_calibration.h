@@ -35,6 +35,12 @@ struct StereoCalibrationOptions {
   // max(min_gate_px, gate_factor * the median pair's).
   double min_gate_px = 0.8;
   double gate_factor = 3.0;
+  // ... but at most this times the pairs' median RMS of each view under its own board pose
+  // (stereo_stages::MedianOwnViewRms): when most pairs moved between their exposures, 3x
+  // their median (3.7 px in a 29-pair segment of the real captures) would pass them all.
+  double max_gate_view_factor = 6.0;
+  // A warning when the rig's RMS exceeds this times that own-view RMS.
+  double misfit_warning_factor = 3.0;
   // Metric depth (not in OpenCVCompatible()): after the joint solve, scale both cameras'
   // focal lengths (the direction the reprojection error hardly constrains) until the used
   // pairs' triangulated neighbour distances match the target's spacing on average; the

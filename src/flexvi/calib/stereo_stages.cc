@@ -1,6 +1,7 @@
 #include "flexvi/calib/stereo_stages.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "flexvi/calib/stereo_geometry.h"
@@ -56,13 +57,32 @@ std::vector<int> RenumberReversedRightViews(const Camera& left, const Camera& ri
   return renumbered;
 }
 
-std::vector<int> GateSimultaneousPairs(const std::vector<double>& rigid_rms_px, const StereoCalibrationOptions& o,
-                                       std::vector<StereoPairReport>* reports) {
+double MedianOwnViewRms(const std::vector<StereoPairObservations>& pairs, const Camera& left, const Camera& right,
+                        const PairRigs& rigs) {
+  std::vector<double> rms;
+  for (size_t v = 0; v < pairs.size(); ++v) {
+    const auto& p = pairs[v];
+    double sq = 0;
+    for (size_t i = 0; i < p.object_points.size(); ++i) {
+      sq += (left.Project(rigs.T_left_target[v] * p.object_points[i]) - p.left_points[i]).squaredNorm();
+      sq += (right.Project(rigs.T_right_target[v] * p.object_points[i]) - p.right_points[i]).squaredNorm();
+    }
+    if (!p.object_points.empty() && std::isfinite(sq)) rms.push_back(std::sqrt(sq / (2.0 * p.object_points.size())));
+  }
+  if (rms.empty()) return 0;
+  std::nth_element(rms.begin(), rms.begin() + rms.size() / 2, rms.end());
+  return rms[rms.size() / 2];
+}
+
+std::vector<int> GateSimultaneousPairs(const std::vector<double>& rigid_rms_px, double view_noise_px,
+                                       const StereoCalibrationOptions& o, std::vector<StereoPairReport>* reports) {
   const size_t n = rigid_rms_px.size();
   Require(n > 0 && reports->size() == n, "the gate needs one pair report per pair error");
   std::vector<double> sorted = rigid_rms_px;
   std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-  const double limit = std::max(o.min_gate_px, o.gate_factor * sorted[n / 2]);
+  double relative = o.gate_factor * sorted[n / 2];
+  if (view_noise_px > 0) relative = std::min(relative, o.max_gate_view_factor * view_noise_px);
+  const double limit = std::max(o.min_gate_px, relative);
   std::vector<int> used;
   for (size_t v = 0; v < n; ++v) {
     StereoPairReport& rep = (*reports)[v];

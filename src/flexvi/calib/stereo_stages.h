@@ -17,6 +17,12 @@ struct PairRigs {
 PairRigs RigsFromEachCamera(const std::vector<StereoPairObservations>& pairs, const Camera& left,
                             const Camera& right);
 
+// The median over the pairs of each pair's RMS (pixels, both views) with each view under its
+// own board pose (`rigs`' T_left_target, T_right_target): the corners' noise as the cameras
+// see it, whatever happened between a pair's two exposures.
+double MedianOwnViewRms(const std::vector<StereoPairObservations>& pairs, const Camera& left, const Camera& right,
+                        const PairRigs& rigs);
+
 // The rig whose median distance to all the others is smallest (translation distance plus
 // the mean baseline times the rotation angle): a medoid, which a minority of wrong pairs
 // cannot move. Throws flexvi::Error for an empty list.
@@ -30,10 +36,14 @@ std::vector<int> RenumberReversedRightViews(const Camera& left, const Camera& ri
                                             std::vector<StereoPairObservations>* pairs, PairRigs* rigs);
 
 // The simultaneity gate: pair v is kept when one board pose explains both its views,
-// rigid_rms_px[v] <= max(min_gate_px, gate_factor * the median). Sets each report's `used`
-// and `reason` (which quotes its epipolar_rms_px); with reject_inconsistent_pairs off every
-// pair is kept. Returns the kept pairs' indices.
-std::vector<int> GateSimultaneousPairs(const std::vector<double>& rigid_rms_px, const StereoCalibrationOptions& o,
+// rigid_rms_px[v] <= max(min_gate_px, min(gate_factor * the median, max_gate_view_factor *
+// view_noise_px)); view_noise_px is the pairs' median RMS of each view under its own board
+// pose (0: no cap). The cap holds the gate when most pairs are not simultaneous, where
+// their median says nothing of a consistent pair's. Sets each report's `used` and `reason`
+// (which quotes its epipolar_rms_px); with reject_inconsistent_pairs off every pair is
+// kept. Returns the kept pairs' indices.
+std::vector<int> GateSimultaneousPairs(const std::vector<double>& rigid_rms_px, double view_noise_px,
+                                       const StereoCalibrationOptions& o,
                                        std::vector<StereoPairReport>* reports);
 
 // The board's neighbouring points in every pair, by id where views are partial: the pairs of

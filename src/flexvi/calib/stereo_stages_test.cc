@@ -100,13 +100,24 @@ TEST(StereoStagesTest, GateRejectsPairsBeyondThreeMediansWithTheReason) {
   reports[4].epipolar_rms_px = 0.4;
   // The middle value (of six, the upper) is 0.31 px: the gate is max(0.8, 3 x 0.31) = 0.93 px.
   const std::vector<double> rms = {0.25, 0.3, 0.31, 0.2, 2.5, 0.89};
-  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, o, &reports), (std::vector<int>{0, 1, 2, 3, 5}));
+  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, 0, o, &reports), (std::vector<int>{0, 1, 2, 3, 5}));
   EXPECT_FALSE(reports[4].used);
   EXPECT_NE(reports[4].reason.find("RMS 2.50 px, above the gate 0.93 px"), std::string::npos) << reports[4].reason;
   EXPECT_NE(reports[4].reason.find("epipolar RMS 0.40 px"), std::string::npos);
   o.reject_inconsistent_pairs = false;
-  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, o, &reports).size(), 6u);
+  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, 0, o, &reports).size(), 6u);
   EXPECT_TRUE(reports[4].reason.empty());
+}
+
+// Most pairs not simultaneous: 3 medians (3 x 3.7 px) would pass them all; the views' own
+// noise (0.15 px) caps the gate at max(0.8, 6 x 0.15) = 0.9 px.
+TEST(StereoStagesTest, GateIsCappedByTheViewsOwnNoiseWhenMostPairsMoved) {
+  StereoCalibrationOptions o;
+  std::vector<StereoPairReport> reports(7);
+  const std::vector<double> rms = {0.2, 3.7, 4.1, 0.85, 5.0, 3.9, 0.95};
+  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, 0, o, &reports).size(), 7u);  // uncapped: 11.1 px
+  EXPECT_EQ(stereo_stages::GateSimultaneousPairs(rms, 0.15, o, &reports), (std::vector<int>{0, 3}));
+  EXPECT_NE(reports[6].reason.find("RMS 0.95 px, above the gate 0.90 px"), std::string::npos) << reports[6].reason;
 }
 
 // With partial views each pair has its own points, so its own neighbour indices; the
