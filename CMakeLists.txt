@@ -74,7 +74,8 @@ install(TARGETS flexvi_library EXPORT flexviTargets)
 # and the test helpers, stay inside.
 install(DIRECTORY src/flexvi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h"
         PATTERN testing EXCLUDE PATTERN reprojection_cost.h EXCLUDE PATTERN stereo_stages.h EXCLUDE
-        PATTERN detect_stages.h EXCLUDE PATTERN mono_stages.h EXCLUDE
+        PATTERN detect_stages.h EXCLUDE PATTERN mono_stages.h EXCLUDE PATTERN mono_solvers.h EXCLUDE
+        PATTERN std_dev_assembly.h EXCLUDE
         PATTERN opencv_storage.h EXCLUDE PATTERN camera_storage.h EXCLUDE PATTERN symmetric_corner.h EXCLUDE
         PATTERN report_internal.h EXCLUDE PATTERN pixel_format.h EXCLUDE PATTERN simulated_camera.h EXCLUDE)
 include(CMakePackageConfigHelpers)

@@ -1,5 +1,7 @@
 flexvi_area(calib
-  SOURCES reprojection_cost.cc mono_calibration.cc mono_stages.cc stereo_calibration.cc stereo_geometry.cc
+  SOURCES reprojection_cost.cc std_dev.cc std_dev_assembly.cc
+          mono_calibration.cc mono_stages.cc mono_linearisation.cc mono_normal_equations.cc mono_chord_solver.cc
+          mono_ceres_solver.cc mono_std_dev.cc stereo_calibration.cc stereo_geometry.cc
           target_pose.cc corner_outliers.cc stereo_stages.cc
           image_set_checks.cc compare_calibrations.cc projection_uncertainty.cc cross_validation.cc
   DEPS flexvi_camera flexvi_geometry flexvi_target Ceres::ceres opencv_calib3d

@@ -6,6 +6,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "flexvi/calib/corner_outliers.h"
+#include "flexvi/calib/mono_solvers.h"
 #include "flexvi/calib/target_pose.h"
 #include "flexvi/core/error.h"
 
@@ -81,6 +83,46 @@ SolverState StartFromCamera(const Camera& start, const std::vector<ViewObservati
     s.active[v].assign(views[v].object_points.size(), 1);
   }
   return s;
+}
+
+namespace {
+
+// One solve from *s, by the solver the options name (MonoSolverKind).
+mono_solvers::SolveOutcome Solve(const std::vector<ViewObservations>& views, const MonoCalibrationOptions& o,
+                                 const BoardExtent& extent, SolverState* s) {
+  if (o.solver == MonoSolverKind::kCeres) return mono_solvers::SolveWithCeres(views, o, extent, s);
+  const auto costs = mono_solvers::ViewCosts(views, *s, o, extent);
+  return mono_solvers::SolveOnNormalEquations(costs, mono_solvers::SharedColumnsOf(o), nullptr, {}, o, s);
+}
+
+}  // namespace
+
+std::vector<std::vector<Eigen::Vector2d>> SolveAndRejectCorners(const std::vector<ViewObservations>& views,
+                                                                const MonoCalibrationOptions& o,
+                                                                const BoardExtent& extent, SolverState* s,
+                                                                MonoCalibrationResult* result) {
+  std::vector<std::vector<Eigen::Vector2d>> residuals;
+  MonoCalibrationOptions resolve = o;  // after a rejection: from the previous optimum
+  resolve.initial_trust_region_radius = o.resolve_trust_region_radius;
+  for (int round = 0;; ++round) {
+    const mono_solvers::SolveOutcome outcome = Solve(views, round == 0 ? o : resolve, extent, s);
+    result->iterations += outcome.iterations;
+    result->converged = outcome.converged;  // the last solve's is the result's
+    result->solver_message = outcome.message;
+    ++result->solves;
+    residuals = mono_solvers::AllResiduals(views, *s, o, extent);
+    if (o.outlier_sigmas <= 0 || round >= o.max_outlier_rounds) break;
+    std::vector<std::vector<double>> norms(views.size());
+    std::vector<std::vector<char>*> active;
+    for (size_t v = 0; v < views.size(); ++v) {
+      for (const auto& r : residuals[v]) norms[v].push_back(r.norm());
+      active.push_back(&s->active[v]);
+    }
+    const auto rejected = RejectCornerOutliers(norms, active, {o.outlier_sigmas, o.outlier_floor_px, 6});
+    for (const auto& c : rejected) result->rejected_points.push_back({c.group, c.point, c.residual_px});
+    if (rejected.empty()) break;
+  }
+  return residuals;
 }
 
 double ReportViews(const std::vector<ViewObservations>& views, const SolverState& s,

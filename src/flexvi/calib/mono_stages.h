@@ -1,7 +1,7 @@
 #pragma once
 // The stages of CalibrateCamera, each a function that a test can call alone. CalibrateCamera
 // (mono_calibration.cc) runs them in this order: CheckViews, ClosedFormStart,
-// SolveAndRejectCorners, ReportViews, FlagViews, then the standard deviations. Internal.
+// SolveAndRejectCorners, ReportViews, FlagViews, then StandardDeviations. Internal.
 #include <array>
 #include <vector>
 
@@ -58,5 +58,14 @@ double ReportViews(const std::vector<ViewObservations>& views, const SolverState
 // Flags each view whose RMS is above `factor` times the median view's (the upper median for
 // an even count), with the reason "RMS X px is Fx the median view's M px".
 void FlagViews(double factor, std::vector<ViewReport>* views);
+
+// Both standard deviations of the final state `s` (mono_std_dev.cc): the covariance's, over
+// `num_residuals` residuals whose squares sum to `sum_sq`, and (with the bootstrap method)
+// the bootstrap's over views, each resample re-solved from `s` with the corners kept as they
+// are. Fills result's std dev fields, intrinsics_covariance, board_warp_std*,
+// bootstrap_resamples, std_dev_method and the warnings on them.
+void StandardDeviations(const std::vector<ViewObservations>& views, const SolverState& s,
+                        const MonoCalibrationOptions& o, const BoardExtent& extent, double sum_sq,
+                        int num_residuals, MonoCalibrationResult* result);
 
 }  // namespace flexvi::mono_stages
