@@ -11,6 +11,7 @@
 
 #include "flexvi/calib/corner_outliers.h"
 #include "flexvi/calib/reprojection_cost.h"
+#include "flexvi/calib/std_dev_assembly.h"
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/calib/stereo_stages.h"
 #include "flexvi/calib/target_pose.h"
@@ -193,11 +194,7 @@ struct SharedLayout {
 
 SharedLayout Layout(const StereoCalibrationOptions& o) {
   SharedLayout l;
-  if (!o.fix_intrinsics) {
-    const std::vector<int> constant = ConstantIntrinsicIndices(o.mono);
-    for (int i = 0; i < kNumIntrinsics; ++i)
-      if (std::find(constant.begin(), constant.end(), i) == constant.end()) l.free_intrinsics.push_back(i);
-  }
+  if (!o.fix_intrinsics) l.free_intrinsics = FreeIntrinsicIndices(o.mono);
   l.nf = static_cast<int>(l.free_intrinsics.size());
   l.nw = o.mono.estimate_board_warp ? 2 : 0;
   return l;
@@ -282,25 +279,18 @@ std::vector<double> ReportedFigures(const JointState& s) {
 }
 constexpr int kFigures = 2 * kNumIntrinsics + 7;
 
-// Fills `sd` (the reported figures' std devs, ReportedFigures' layout) from the shared
-// parameters' covariance: linear in everything but |T|, whose gradient is T / |T|.
-void FiguresFromCovariance(const Eigen::MatrixXd& cov, const SharedLayout& l, const JointState& s,
-                           const MonoCalibrationOptions& mono, std::vector<double>* sd) {
-  sd->assign(kFigures, 0.0);
-  for (int c = 0; c < l.nf; ++c) {
-    (*sd)[l.free_intrinsics[c]] = std::sqrt(cov(l.Left(c), l.Left(c)));
-    (*sd)[kNumIntrinsics + l.free_intrinsics[c]] = std::sqrt(cov(l.Right(c), l.Right(c)));
-  }
-  if (mono.fix_aspect_ratio && !mono.fix_focal_length) {
-    (*sd)[0] = mono.aspect_ratio * (*sd)[1];
-    (*sd)[kNumIntrinsics] = mono.aspect_ratio * (*sd)[kNumIntrinsics + 1];
-  }
-  for (int k = 0; k < 3; ++k) (*sd)[2 * kNumIntrinsics + k] = std::sqrt(cov(l.Rig(k), l.Rig(k))) * 180 / M_PI;
-  for (int k = 3; k < 6; ++k) (*sd)[2 * kNumIntrinsics + k] = std::sqrt(cov(l.Rig(k), l.Rig(k)));
+// The rig's figures' std devs (ReportedFigures' layout from 2 kNumIntrinsics on: the
+// rotation vector in degrees, T, |T|) from the shared parameters' covariance: linear in
+// everything but |T|, whose gradient is T / |T|.
+std::vector<double> RigFiguresFromCovariance(const Eigen::MatrixXd& cov, const SharedLayout& l, const JointState& s) {
+  std::vector<double> sd(kFigures - 2 * kNumIntrinsics, 0.0);
+  for (int k = 0; k < 3; ++k) sd[k] = std::sqrt(cov(l.Rig(k), l.Rig(k))) * 180 / M_PI;
+  for (int k = 3; k < 6; ++k) sd[k] = std::sqrt(cov(l.Rig(k), l.Rig(k)));
   const Eigen::Vector3d t(s.rig[3], s.rig[4], s.rig[5]);
   const Eigen::Vector3d g = t.normalized();
   const Eigen::Matrix3d ct = cov.block(l.Rig(3), l.Rig(3), 3, 3);
-  (*sd)[2 * kNumIntrinsics + 6] = std::sqrt(std::max(0.0, g.dot(ct * g)));
+  sd[6] = std::sqrt(std::max(0.0, g.dot(ct * g)));
+  return sd;
 }
 
 // The metric depth step as a bootstrap resample repeats it: the mean neighbour-distance
@@ -322,51 +312,25 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
                          const MetricResample& metric, StereoCalibrationResult* result) {
   const StdDevOptions& so = o.mono.std_dev_options;
   const SharedLayout layout = Layout(o);
-  // Statuses: fixed where held, else from the covariance.
-  std::array<StdDevStatus, kNumIntrinsics> base{};
-  base.fill(o.fix_intrinsics ? StdDevStatus::kFixed : StdDevStatus::kNotComputed);
-  if (!o.fix_intrinsics)
-    for (int i : ConstantIntrinsicIndices(o.mono)) base[i] = StdDevStatus::kFixed;
-  result->left_std_dev_covariance.status = result->right_std_dev_covariance.status = base;
+  const bool held = o.fix_intrinsics;
   std::vector<std::string> names;
   const InformationStdDev cov = JointCovariance(pairs, used, o, extent, s, layout, &names);
-  std::vector<double> cov_sd(kFigures, 0.0);
+  result->left_std_dev_covariance = CovarianceIntrinsicsStdDev(cov, layout.Left(0), o.mono, held);
+  result->right_std_dev_covariance = CovarianceIntrinsicsStdDev(cov, layout.Right(0), o.mono, held);
   const bool cov_ok = cov.undetermined.empty();
-  if (cov_ok) FiguresFromCovariance(cov.covariance, layout, s, o.mono, &cov_sd);
-  auto status_of = [&](int shared) { return cov.status[shared]; };
-  for (int c = 0; c < layout.nf; ++c) {
-    result->left_std_dev_covariance.status[layout.free_intrinsics[c]] = status_of(layout.Left(c));
-    result->right_std_dev_covariance.status[layout.free_intrinsics[c]] = status_of(layout.Right(c));
-  }
-  if (o.mono.fix_aspect_ratio && !o.mono.fix_focal_length && !o.fix_intrinsics) {
-    result->left_std_dev_covariance.status[0] = result->left_std_dev_covariance.status[1];
-    result->right_std_dev_covariance.status[0] = result->right_std_dev_covariance.status[1];
-  }
+  const std::vector<double> rig_cov_sd =
+      cov_ok ? RigFiguresFromCovariance(cov.covariance, layout, s) : std::vector<double>(7, 0.0);
   bool rig_determined = true;
-  for (int k = 0; k < 6; ++k) rig_determined = rig_determined && status_of(layout.Rig(k)) == StdDevStatus::kEstimated;
+  for (int k = 0; k < 6; ++k) rig_determined = rig_determined && cov.status[layout.Rig(k)] == StdDevStatus::kEstimated;
   result->rig_std_dev_covariance_status = rig_determined ? StdDevStatus::kEstimated
                                           : cov_ok     ? StdDevStatus::kNotComputed
                                                        : StdDevStatus::kUndetermined;
-  for (int i = 0; i < kNumIntrinsics; ++i) {
-    result->left_std_dev_covariance.value[i] = cov_sd[i];
-    result->right_std_dev_covariance.value[i] = cov_sd[kNumIntrinsics + i];
-  }
-  result->rotation_std_deg_covariance = Eigen::Vector3d(cov_sd[24], cov_sd[25], cov_sd[26]);
-  result->translation_std_covariance = Eigen::Vector3d(cov_sd[27], cov_sd[28], cov_sd[29]);
-  result->baseline_std_covariance = cov_sd[30];
-  auto list = [](const std::vector<std::string>& v, const char* sep) {
-    std::string out;
-    for (const auto& x : v) out += (out.empty() ? "" : sep) + x;
-    return out;
-  };
-  if (!cov.undetermined.empty())
-    result->warnings.push_back("the pairs do not determine " + list(cov.undetermined, ", ") +
-                               ": the model is over-parameterised for these images");
-  if (!cov.over_parameterised.empty())
-    result->warnings.push_back("the model is over-parameterised: the pairs determine only combinations of " +
-                               list(cov.over_parameterised, "; ") + "; their values and std devs mean little alone");
+  result->rotation_std_deg_covariance = Eigen::Vector3d(rig_cov_sd[0], rig_cov_sd[1], rig_cov_sd[2]);
+  result->translation_std_covariance = Eigen::Vector3d(rig_cov_sd[3], rig_cov_sd[4], rig_cov_sd[5]);
+  result->baseline_std_covariance = rig_cov_sd[6];
+  AddInformationWarnings(cov, "pairs", true, &result->warnings);
   if (so.method == StdDevMethod::kCovariance) {
-    result->std_dev_method = "covariance (independent corner noise)";
+    result->std_dev_method = kCovarianceStdDevMethod;
     result->left_std_dev = result->left_std_dev_covariance;
     result->right_std_dev = result->right_std_dev_covariance;
     result->rotation_std_deg = result->rotation_std_deg_covariance;
@@ -413,35 +377,16 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
       });
   for (size_t draw : run.solved_draws) result->bootstrap_resamples.push_back(std::move(kept[draw]));
   const std::vector<std::vector<double>>& good = run.figures;
-  const int unconverged = run.not_converged;
-  char method[200];
-  std::snprintf(method, sizeof(method), "bootstrap over pairs (%zu resamples of %d pairs, seed %llu%s)", good.size(), n,
-                static_cast<unsigned long long>(so.seed),
-                metric.applied ? "; each repeats the metric depth step to first order" : "");
-  result->std_dev_method = method;
-  if (run.failed > 0)
-    result->warnings.push_back(std::to_string(run.failed) + " of " + std::to_string(run.drawn) +
-                               " bootstrap resamples failed to solve and were left out");
-  if (unconverged > 0)
-    result->warnings.push_back(std::to_string(unconverged) + " bootstrap resamples stopped before converging");
-  result->left_std_dev.status = result->right_std_dev.status = base;
-  if (good.size() < 10) {
-    result->warnings.push_back("too few bootstrap resamples solved: no std dev is given");
+  result->std_dev_method = BootstrapStdDevMethod(
+      "pairs", good.size(), n, so.seed, metric.applied ? "; each repeats the metric depth step to first order" : "");
+  result->left_std_dev = result->right_std_dev = HeldIntrinsicsStdDev(o.mono, held);
+  if (!AddBootstrapRunWarnings(run, true, &result->warnings)) {
     result->bootstrap_resamples.clear();
     return;
   }
   const std::vector<double> sd = ColumnStdDev(good);
-  auto bootstrap_status = [&](StdDevStatus covariance_status, StdDevStatus held) {
-    if (held == StdDevStatus::kFixed) return StdDevStatus::kFixed;
-    return covariance_status == StdDevStatus::kUndetermined ? StdDevStatus::kUndetermined : StdDevStatus::kEstimated;
-  };
-  for (int i = 0; i < kNumIntrinsics; ++i) {
-    result->left_std_dev.status[i] = bootstrap_status(result->left_std_dev_covariance.status[i], base[i]);
-    result->right_std_dev.status[i] = bootstrap_status(result->right_std_dev_covariance.status[i], base[i]);
-    result->left_std_dev.value[i] = result->left_std_dev.status[i] == StdDevStatus::kEstimated ? sd[i] : 0.0;
-    result->right_std_dev.value[i] =
-        result->right_std_dev.status[i] == StdDevStatus::kEstimated ? sd[kNumIntrinsics + i] : 0.0;
-  }
+  result->left_std_dev = BootstrapIntrinsicsStdDev(sd, 0, result->left_std_dev_covariance, o.mono, held);
+  result->right_std_dev = BootstrapIntrinsicsStdDev(sd, kNumIntrinsics, result->right_std_dev_covariance, o.mono, held);
   result->rotation_std_deg = Eigen::Vector3d(sd[24], sd[25], sd[26]);
   result->translation_std = Eigen::Vector3d(sd[27], sd[28], sd[29]);
   result->baseline_std = sd[30];
@@ -449,21 +394,15 @@ void ComputeStereoStdDev(const std::vector<StereoPairObservations>& pairs, const
                                    ? StdDevStatus::kUndetermined
                                    : StdDevStatus::kEstimated;
   // Disagreement, over every figure both methods estimate.
-  std::vector<std::string> figure_names;
-  std::vector<bool> compare;
-  for (const char* side : {"left ", "right "})
-    for (int i = 0; i < kNumIntrinsics; ++i) {
-      figure_names.push_back(std::string(side) + IntrinsicNames()[i]);
-      const auto& a = side[0] == 'l' ? result->left_std_dev : result->right_std_dev;
-      const auto& b = side[0] == 'l' ? result->left_std_dev_covariance : result->right_std_dev_covariance;
-      compare.push_back(a.status[i] == StdDevStatus::kEstimated && b.status[i] == StdDevStatus::kEstimated);
-    }
-  for (const char* f : {"rotation x", "rotation y", "rotation z", "T x", "T y", "T z", "baseline"}) {
-    figure_names.push_back(f);
-    compare.push_back(result->rig_std_dev_status == StdDevStatus::kEstimated &&
-                      result->rig_std_dev_covariance_status == StdDevStatus::kEstimated);
-  }
-  const std::string w = DisagreementWarning(figure_names, sd, cov_sd, compare, so.disagreement_factor);
+  StdDevComparison comparison;
+  comparison.AddIntrinsics("left ", result->left_std_dev, result->left_std_dev_covariance);
+  comparison.AddIntrinsics("right ", result->right_std_dev, result->right_std_dev_covariance);
+  const bool rig_compared = result->rig_std_dev_status == StdDevStatus::kEstimated &&
+                            result->rig_std_dev_covariance_status == StdDevStatus::kEstimated;
+  const char* rig_names[] = {"rotation x", "rotation y", "rotation z", "T x", "T y", "T z", "baseline"};
+  for (int k = 0; k < 7; ++k)
+    comparison.Add(rig_names[k], sd[2 * kNumIntrinsics + k], rig_cov_sd[k], rig_compared);
+  const std::string w = comparison.Warning(so.disagreement_factor);
   if (!w.empty()) result->warnings.push_back(w);
 }
 

@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <random>
 
 #include "flexvi/testing/opencv_reference.h"
 #include "flexvi/calib/stereo_geometry.h"
+#include "flexvi/core/bootstrap.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/synth/render.h"
@@ -429,6 +431,60 @@ int ExpectPairRmsAgreesWithSolvePnP(const StereoCalibrationResult& r, const std:
   return rejected;
 }
 
+// Pairs of views of the board at `count` random poses (RandomTargetPoses, seed `seed`)
+// through a rig, with 0.1 px of noise (seed `seed`); `moved` (may be empty) gives pair i's
+// board pose in the right exposure from the left's (a board moved between them).
+std::vector<StereoPairObservations> SyntheticPairs(const Camera& left, const Camera& right, const Rigid3& T_right_left,
+                                                   int count, int seed,
+                                                   const std::function<Rigid3(size_t, const Rigid3&)>& moved = {}) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0, 0.1);
+  PoseSamplingOptions po;
+  po.min_distance = 600;
+  const auto poses = RandomTargetPoses(left, kBoard, count, seed, po);
+  std::vector<StereoPairObservations> pairs;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
+    const Rigid3 right_pose = moved ? moved(i, poses[i]) : poses[i];
+    for (const auto& x : p.object_points) {
+      p.left_points.push_back(left.Project(poses[i] * x) + Eigen::Vector2d(noise(rng), noise(rng)));
+      p.right_points.push_back(right.Project(T_right_left * (right_pose * x)) + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+    pairs.push_back(p);
+  }
+  return pairs;
+}
+
+// With fx tied to fy (fix_aspect_ratio) fx is aspect_ratio fy, so its std dev is
+// aspect_ratio times fy's under either method: the bootstrap's is the scatter of the
+// resamples' fx (their fy scaled), as the camera solver has it. The stereo bootstrap
+// called the tied fx "fixed", with no figure, before the two shared one std dev assembly.
+TEST(StereoSyntheticTest, TiedFxStdDevIsTheResamplesScatter) {
+  const Camera left = ExampleCamera();
+  Camera right = ExampleCamera();
+  right.mutable_params()[2] = 700;
+  const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.08, 0.005), Eigen::Vector3d(-120, 2, 5));
+  const auto pairs = SyntheticPairs(left, right, T_right_left, 12, 5);
+  StereoCalibrationOptions o;
+  o.mono.fix_aspect_ratio = true;
+  o.mono.aspect_ratio = 2600.0 / 2598.0;  // ExampleCamera's
+  o.mono.std_dev_options.bootstrap_samples = 20;
+  o.metric_focal_scale = false;
+  const auto r = CalibrateStereo(pairs, left, right, o);
+  ASSERT_EQ(r.bootstrap_resamples.size(), 20u);
+  for (bool is_left : {true, false}) {
+    std::vector<std::vector<double>> fx;
+    for (const auto& k : r.bootstrap_resamples) fx.push_back({is_left ? k.left[0] : k.right[0]});
+    const IntrinsicsStdDev& sd = is_left ? r.left_std_dev : r.right_std_dev;
+    const IntrinsicsStdDev& cov = is_left ? r.left_std_dev_covariance : r.right_std_dev_covariance;
+    ASSERT_EQ(sd.status[0], StdDevStatus::kEstimated);
+    EXPECT_NEAR(sd.value[0], ColumnStdDev(fx)[0], 1e-9 * sd.value[0]);
+    EXPECT_NEAR(sd.value[0], o.mono.aspect_ratio * sd.value[1], 1e-12 * sd.value[0]);
+    ASSERT_EQ(cov.status[0], StdDevStatus::kEstimated);
+    EXPECT_NEAR(cov.value[0], o.mono.aspect_ratio * cov.value[1], 1e-12 * cov.value[0]);
+  }
+}
+
 // Issue 23: rejected pairs were given RMS figures of 64-75 px, their views projected with
 // board poses from the starting cameras through the final ones. Starting cameras 3% off
 // in fx and 15 px off in cx make such poses wrong by far more than the noise.
@@ -437,23 +493,11 @@ TEST(StereoSyntheticTest, RejectedPairsRmsIsEachViewsOwnUnderTheFinalCameras) {
   Camera right = ExampleCamera();
   right.mutable_params()[2] = 700;
   const Rigid3 T_right_left = Rigid3::FromAxisAngle(Eigen::Vector3d(0.01, -0.08, 0.005), Eigen::Vector3d(-120, 2, 5));
-  std::mt19937 rng(23);
-  std::normal_distribution<double> noise(0, 0.1);
-  PoseSamplingOptions po;
-  po.min_distance = 600;
-  const auto poses = RandomTargetPoses(left, kBoard, 24, 23, po);
-  std::vector<StereoPairObservations> pairs;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    StereoPairObservations p{"l" + std::to_string(i), "r" + std::to_string(i), kBoard.Points(), {}, {}};
-    // Pairs 2 and 9: the board moved 6 mm and turned between the exposures.
-    const Rigid3 moved = (i == 2 || i == 9) ? Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.02, 0), Eigen::Vector3d(6, 0, 0)) * poses[i]
-                                            : poses[i];
-    for (const auto& x : p.object_points) {
-      p.left_points.push_back(left.Project(poses[i] * x) + Eigen::Vector2d(noise(rng), noise(rng)));
-      p.right_points.push_back(right.Project(T_right_left * (moved * x)) + Eigen::Vector2d(noise(rng), noise(rng)));
-    }
-    pairs.push_back(p);
-  }
+  // Pairs 2 and 9: the board moved 6 mm and turned between the exposures.
+  const auto pairs = SyntheticPairs(left, right, T_right_left, 24, 23, [](size_t i, const Rigid3& pose) {
+    return (i == 2 || i == 9) ? Rigid3::FromAxisAngle(Eigen::Vector3d(0, 0.02, 0), Eigen::Vector3d(6, 0, 0)) * pose
+                              : pose;
+  });
   Camera left0 = left, right0 = right;
   left0.mutable_params()[0] *= 1.03, left0.mutable_params()[1] *= 1.03, left0.mutable_params()[2] += 15;
   right0.mutable_params()[0] *= 0.97, right0.mutable_params()[1] *= 0.97, right0.mutable_params()[3] -= 15;
