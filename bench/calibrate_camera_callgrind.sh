@@ -16,5 +16,5 @@ valgrind --tool=callgrind --callgrind-out-file="$T/cg.out" "--toggle-collect=fle
   "$FLEXVI" calibrate camera --images "$T/cam1_96.txt" --pattern chessboard:9x7:20 --cache "$T/cache" \
   -o "$T/c.yaml" --threads 1 > /dev/null 2>&1
 callgrind_annotate --inclusive=yes "$T/cg.out" 2> /dev/null |
-  grep -E "PROGRAM TOTALS|ComputeStdDev\(|SolveByChord|SolveAndRejectCorners|ClosedFormStart|Linearise\(|ViewReprojectionCost::Evaluate" |
+  grep -E "PROGRAM TOTALS|StandardDeviations\(|SolveByChord|SolveAndRejectCorners|ClosedFormStart|Linearise\(|ViewReprojectionCost::Evaluate" |
   cut -c1-140
