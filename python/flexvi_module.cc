@@ -32,7 +32,7 @@
 #include "flexvi/calib/stereo_geometry.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
-#include "flexvi/core/image_header.h"
+#include "flexvi/image/image_header.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 #include "flexvi/experiments/handeye_outliers.h"
@@ -51,10 +51,10 @@
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
-#include "flexvi/pipeline/locate.h"
-#include "flexvi/pipeline/remap.h"
+#include "flexvi/calib/locate.h"
+#include "flexvi/calib/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
-#include "flexvi/pipeline/true_intrinsics_experiment.h"
+#include "flexvi/experiments/true_intrinsics_experiment.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -97,10 +97,6 @@ class LongCall {
         throw Aborted();
       }
     };
-  }
-  std::function<void(size_t, size_t)> Progress(const std::string& stage) {
-    ProgressFn p = Progress();
-    return [p, stage](size_t done, size_t total) { p(stage, done, total); };
   }
 
   // Runs `work` with the GIL released; returns its value or raises (Python error of the
@@ -429,7 +425,7 @@ std::vector<std::string> AllWarnings(const StereoCalibration& s) { return Stereo
 CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int width, int height,
                                  const MonoCalibrationOptions& o, const Pattern& pattern, LongCall* call) {
   MonoCalibrationOptions options = o;
-  options.std_dev_options.progress = call->Progress("bootstrap");
+  options.std_dev_options.progress = call->Progress();
   return call->Run([&] { return CalibrateCameraFromViews(pattern, views, width, height, options); });
 }
 
@@ -668,7 +664,7 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
           auto pf = call.Progress();
           const auto detections = call.Run([&] { return DetectImages(files, p, d, pf); });
           MonoCalibrationOptions options = o;
-          options.std_dev_options.progress = call.Progress("bootstrap");
+          options.std_dev_options.progress = call.Progress();
           return call.Run([&] { return CalibrateCameraFromDetections(p, detections, options); });
         },
         "images"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "object_points"_a = py::none(),

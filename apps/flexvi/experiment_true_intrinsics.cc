@@ -15,7 +15,7 @@
 #include "flexvi/core/output_set.h"
 #include "flexvi/experiments/true_intrinsics.h"
 #include "flexvi/io/experiment_json.h"
-#include "flexvi/pipeline/true_intrinsics_experiment.h"
+#include "flexvi/experiments/true_intrinsics_experiment.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/report/figures.h"
 

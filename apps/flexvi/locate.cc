@@ -13,7 +13,7 @@
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 #include "flexvi/io/camera_yaml.h"
-#include "flexvi/pipeline/locate.h"
+#include "flexvi/calib/locate.h"
 
 namespace flexvi::app {
 

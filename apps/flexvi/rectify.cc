@@ -16,7 +16,7 @@
 #include "flexvi/core/text.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/io/stereo_yaml.h"
-#include "flexvi/pipeline/remap.h"
+#include "flexvi/calib/remap.h"
 
 namespace flexvi::app {
 

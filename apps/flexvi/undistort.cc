@@ -15,7 +15,7 @@
 #include "flexvi/core/text.h"
 #include "flexvi/image/image_codec.h"
 #include "flexvi/io/camera_yaml.h"
-#include "flexvi/pipeline/remap.h"
+#include "flexvi/calib/remap.h"
 
 namespace flexvi::app {
 

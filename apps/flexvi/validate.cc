@@ -86,8 +86,8 @@ void Run(const ValidateCameraArgs& a) {
   SplitViews(static_cast<int>(views.size()), o);  // too few views: refused before any solve
   Info("validating " + std::to_string(views.size()) + " views in " + std::to_string(o.parts) + " parts (" +
        std::to_string(skipped.size()) + " images without the target)");
-  o.progress = [](size_t done, size_t total) {
-    Info("noise-only runs " + std::to_string(done) + " (at most " + std::to_string(total) + ")");
+  o.progress = [](const std::string& stage, size_t done, size_t total) {
+    Info(stage + " " + std::to_string(done) + " (at most " + std::to_string(total) + ")");
   };
   const CrossValidationResult r = CrossValidateCamera(views, detections.front().width, detections.front().height, o);
   const char* split_name = o.split == ViewSplit::kInterleaved ? "interleaved" : "capture-order";

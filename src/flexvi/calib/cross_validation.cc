@@ -262,7 +262,7 @@ CrossValidationResult CrossValidateCamera(const std::vector<ViewObservations>& v
       run_pairs.push_back(std::move(r));
     }
     done += block;
-    if (o.progress) o.progress(done, o.max_runs);
+    if (o.progress) o.progress("noise-only runs", done, o.max_runs);
     const Stats s = MeanSd(overall);
     if (overall.size() >= 2 && s.mean > 0 && s.sd / std::sqrt(double(overall.size())) < o.target_relative_se * s.mean)
       break;

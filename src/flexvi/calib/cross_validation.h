@@ -24,6 +24,7 @@
 
 #include "flexvi/calib/compare_calibrations.h"
 #include "flexvi/calib/mono_calibration.h"
+#include "flexvi/core/progress.h"
 
 namespace flexvi {
 
@@ -54,8 +55,9 @@ struct CrossValidationOptions {
   int max_pixels = 3000;
   // The comparison (its fit radius and rotation fit; grid_columns is not used).
   CameraCompareOptions compare;
-  // (done, total) as noise-only runs complete, from the caller's thread; may be empty.
-  std::function<void(size_t, size_t)> progress;
+  // ("noise-only runs", done, total) as noise-only runs complete, from the caller's
+  // thread; may be empty.
+  ProgressFn progress;
   void Check() const;
 };
 

@@ -20,6 +20,7 @@
 
 #include "flexvi/camera/camera.h"
 #include "flexvi/core/bootstrap.h"
+#include "flexvi/core/progress.h"
 #include "flexvi/geometry/rigid3.h"
 #include "flexvi/target/detect.h"
 
@@ -88,9 +89,9 @@ struct StdDevOptions {
   // it would be were the other parameters known (variance inflation factor): the data
   // determine only a combination of it with others.
   double max_variance_inflation = 1e5;
-  // Called as bootstrap resamples complete: (done, total), from worker threads; may be
-  // empty. An exception it throws stops the calibration and reaches the caller.
-  std::function<void(size_t, size_t)> progress;
+  // Called as bootstrap resamples complete: ("bootstrap", done, total), from worker
+  // threads; may be empty. An exception it throws stops the calibration and reaches the caller.
+  ProgressFn progress;
   void Check() const;
 };
 

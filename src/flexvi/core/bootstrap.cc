@@ -51,7 +51,7 @@ BootstrapRun RunBootstrap(int n, const BootstrapSettings& s, const ResampleSolve
     }
     solved[b] = 1;
     const size_t finished = ++done;
-    if (s.progress) s.progress(finished, counts.size());
+    if (s.progress) s.progress("bootstrap", finished, counts.size());
   });
   if (s.interrupted && s.interrupted()) throw Error("interrupted");
   BootstrapRun run;

@@ -10,6 +10,8 @@
 #include <functional>
 #include <vector>
 
+#include "flexvi/core/progress.h"
+
 namespace flexvi {
 
 // Bootstrap resamples of n items: how many times each item is drawn (n draws with
@@ -25,9 +27,9 @@ struct BootstrapSettings {
   uint64_t seed = 1;       // same seed, same draws, same figures
   int min_distinct = 1;    // see BootstrapCounts
   int threads = 0;         // resamples solved in parallel; 0: all cores
-  // Called as resamples complete: (done, total), from worker threads; may be empty. An
-  // exception it throws stops the bootstrap and reaches the caller.
-  std::function<void(size_t, size_t)> progress;
+  // Called as resamples complete: ("bootstrap", done, total), from worker threads; may be
+  // empty. An exception it throws stops the bootstrap and reaches the caller.
+  ProgressFn progress;
   // Polled before each resample; when it returns true the remaining resamples are skipped
   // and RunBootstrap throws flexvi::Error("interrupted"). Empty: never.
   std::function<bool()> interrupted;

@@ -18,7 +18,6 @@
 #include <sstream>
 
 #include "flexvi/core/error.h"
-#include "flexvi/core/image_header.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/core/text.h"
 
@@ -36,18 +35,6 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
 namespace {
 
 thread_local const std::vector<std::string>* t_read_roots = nullptr;
-
-std::string FormatBytes(uint64_t n) {
-  char buf[32];
-  if (n >= (uint64_t{1} << 30)) {
-    std::snprintf(buf, sizeof(buf), "%.1f GiB", n / double(uint64_t{1} << 30));
-  } else if (n >= (uint64_t{1} << 20)) {
-    std::snprintf(buf, sizeof(buf), "%.1f MiB", n / double(uint64_t{1} << 20));
-  } else {
-    std::snprintf(buf, sizeof(buf), "%llu bytes", static_cast<unsigned long long>(n));
-  }
-  return buf;
-}
 
 const char* KindOfFile(mode_t mode) {
   if (S_ISDIR(mode)) return "a folder";
@@ -197,25 +184,14 @@ std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint
   return ReadHead(path, fd.get(), static_cast<uint64_t>(st.st_size), max_bytes);
 }
 
-std::string ReadImageFile(const std::string& path) {
+std::string ReadFileHeadFirst(const std::string& path, const ReadLimit& limit, uint64_t head_bytes,
+                              const std::function<void(const std::string& head, uint64_t size)>& check_head) {
   struct stat st;
-  Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
+  Fd fd(OpenCheckedForReading(path, limit, false, &st));
   const uint64_t size = static_cast<uint64_t>(st.st_size);
-  // The header first: what it states bounds what the file may hold (16 bytes a pixel, four
-  // 32-bit channels, and 16 MiB of metadata), so that a sparse or padded file is refused
-  // before gigabytes are read. A TIFF may keep its directory at the end: read whole.
-  std::string head = ReadHead(path, fd.get(), size, uint64_t{4} << 20);
-  const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
-  int64_t width = 0, height = 0;
-  if (!tiff) {
-    RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
-    ImageSizeFromHeader(head, &width, &height);
-    const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
-    Require(static_cast<double>(size) <= most,
-            Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
-                std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
-  }
-  return ReadRest(path, kImageFile, fd.get(), st, std::move(head));
+  std::string head = ReadHead(path, fd.get(), size, head_bytes);
+  check_head(head, size);
+  return ReadRest(path, limit, fd.get(), st, std::move(head));
 }
 
 void RequireReadableFile(const std::string& path, const ReadLimit& limit) {

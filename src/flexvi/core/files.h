@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,10 +43,11 @@ std::string ReadFile(const std::string& path, const ReadLimit& limit = kAnyFile)
 // The first `max_bytes` of a file, opened as ReadFile opens it.
 std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint64_t max_bytes);
 
-// ReadFile(path, kImageFile) for an image: its header is read first, and a file larger
-// than the image it states could be (16 bytes a pixel and 16 MiB) is refused before the
-// rest is read; a header flexvi cannot read is refused as the decoder would refuse it.
-std::string ReadImageFile(const std::string& path);
+// ReadFile(path, limit) that reads the first `head_bytes` first and hands them, with the
+// file's size, to `check_head`, which may throw to refuse the file before the rest is read
+// (ReadImageFile, image/image_header.h: a file larger than the image its header states).
+std::string ReadFileHeadFirst(const std::string& path, const ReadLimit& limit, uint64_t head_bytes,
+                              const std::function<void(const std::string& head, uint64_t size)>& check_head);
 
 // ReadFile for flexvi's own files (its cache, its temporary folders), which lie outside
 // any read roots.

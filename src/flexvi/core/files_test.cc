@@ -276,26 +276,42 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
   EXPECT_EQ(ReadOwnFile((outside / "x.png").string()), secret);
 }
 
-// Attack round 3: a sparse 1 GiB file named like an image is refused from its header,
-// before it is read; files of one size are told apart by their first 4 MiB (a thousand
-// sparse files were read whole for the duplicate check).
-TEST_F(FilesTest, ImagesAreReadHeaderFirstAndDuplicatesByTheirStart) {
-  const std::string png = (dir_ / "sparse.png").string();
+// Attack round 3: a sparse 1 GiB file is refused from its head, before it is read
+// (ReadImageFile's header check, image/image_header_test.cc); files of one size are told
+// apart by their first 4 MiB (a thousand sparse files were read whole for the duplicate
+// check).
+TEST_F(FilesTest, FilesAreRefusedFromTheirHeadAndDuplicatesByTheirStart) {
+  const std::string padded = (dir_ / "padded.bin").string();
   {
-    // A real 8 x 8 PNG's header, then 1 GiB of nothing.
-    const std::string header("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
-    const int fd = ::open(png.c_str(), O_WRONLY | O_CREAT, 0600);
+    // 29 bytes, then 1 GiB of nothing.
+    const int fd = ::open(padded.c_str(), O_WRONLY | O_CREAT, 0600);
     ASSERT_GE(fd, 0);
-    ASSERT_EQ(::write(fd, header.data(), header.size()), static_cast<ssize_t>(header.size()));
+    ASSERT_EQ(::write(fd, "twenty-nine bytes of a header", 29), 29);
     ASSERT_EQ(::ftruncate(fd, off_t{1} << 30), 0);
     ::close(fd);
   }
-  try {
-    ReadImageFile(png);
-    ADD_FAILURE() << "a padded PNG was read";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("far more than a 8x8 image needs"), std::string::npos) << e.what();
-  }
+  std::string seen_head;
+  uint64_t seen_size = 0;
+  EXPECT_THROW(ReadFileHeadFirst(padded, kAnyFile, 29,
+                                 [&](const std::string& head, uint64_t size) {
+                                   seen_head = head;
+                                   seen_size = size;
+                                   throw Error("refused from its head");
+                                 }),
+               Error);
+  EXPECT_EQ(seen_head, "twenty-nine bytes of a header");
+  EXPECT_EQ(seen_size, uint64_t{1} << 30);
+  // A head the check accepts: the whole file, as ReadFile reads it.
+  const std::string small = (dir_ / "small.bin").string();
+  WriteFileAtomically(small, "0123456789");
+  EXPECT_EQ(ReadFileHeadFirst(small, kAnyFile, 4,
+                              [&](const std::string& head, uint64_t size) {
+                                seen_head = head;
+                                seen_size = size;
+                              }),
+            "0123456789");
+  EXPECT_EQ(seen_head, "0123");
+  EXPECT_EQ(seen_size, 10u);
   // Two sparse files of one size that differ at byte 1000 are distinct without being read
   // whole; two that agree in their first 4 MiB are compared whole.
   std::vector<std::string> sparse;

@@ -13,4 +13,11 @@ namespace flexvi {
 // caller; a capture stops acquisition first).
 using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
+// `progress` with every stage reported as `stage` (empty when `progress` is), for a caller
+// that runs one callee under names of its own ("detecting left", "subset size 20").
+inline ProgressFn RenamedStage(const ProgressFn& progress, const std::string& stage) {
+  if (!progress) return nullptr;
+  return [progress, stage](const std::string&, size_t done, size_t total) { progress(stage, done, total); };
+}
+
 }  // namespace flexvi

@@ -121,4 +121,16 @@ std::string ShortReason(std::string_view what, size_t max_chars) {
   return out;
 }
 
+std::string FormatBytes(uint64_t n) {
+  char buf[32];
+  if (n >= (uint64_t{1} << 30)) {
+    std::snprintf(buf, sizeof(buf), "%.1f GiB", n / double(uint64_t{1} << 30));
+  } else if (n >= (uint64_t{1} << 20)) {
+    std::snprintf(buf, sizeof(buf), "%.1f MiB", n / double(uint64_t{1} << 20));
+  } else {
+    std::snprintf(buf, sizeof(buf), "%llu bytes", static_cast<unsigned long long>(n));
+  }
+  return buf;
+}
+
 }  // namespace flexvi

@@ -3,6 +3,7 @@
 // ("1abc", NaN, 400-digit numbers) with the same kind of message.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -17,6 +18,9 @@ bool ParseBoundedInt(std::string_view text, long min, long max, long* value);
 // `text` for an error message: at most `max_chars` characters (longer input is cut with
 // "..." and its length), bytes that are not printable UTF-8 shown as \xNN, in quotes.
 std::string Quote(std::string_view text, size_t max_chars = 80);
+
+// A file size for a message: "512 bytes", "3.5 MiB", "1.0 GiB".
+std::string FormatBytes(uint64_t n);
 
 // True when `text` is well-formed UTF-8 (what JSON output needs of file names).
 bool IsValidUtf8(std::string_view text);

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "flexvi/core/progress.h"
 #include "flexvi/handeye/calibrate_handeye.h"
 
 namespace flexvi {
@@ -39,7 +40,7 @@ struct HandEyeOutlierOptions {
   int ransac_iterations = 500;
   uint64_t seed = 1;
   // Called as the work advances: (stage, done, total); may be empty.
-  std::function<void(const std::string&, size_t, size_t)> progress;
+  ProgressFn progress;
   void Check() const;
 };
 

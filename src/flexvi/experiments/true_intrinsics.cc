@@ -72,7 +72,7 @@ std::vector<std::vector<int>> DrawDistinctSubsets(int total, int size, int count
 
 TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>& views, int width,
                                             int height, const TrueIntrinsicsOptions& o,
-                                            const std::function<void(size_t, size_t)>& progress) {
+                                            const ProgressFn& progress) {
   o.Check();
   Require(static_cast<int>(views.size()) >= o.subset_size,
           "only " + std::to_string(views.size()) + " views show the target; subsets of " +
@@ -113,7 +113,7 @@ TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>&
       errors[i] = e.what();
     }
     const size_t n = ++done;
-    if (progress) progress(n, m);
+    if (progress) progress("subset calibrations", n, m);
   });
   for (size_t i = 0; i < m; ++i)
     if (!errors[i].empty()) r.failures.push_back("subset " + std::to_string(i) + ": " + errors[i]);

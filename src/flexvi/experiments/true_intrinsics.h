@@ -61,6 +61,6 @@ std::vector<std::vector<int>> DrawDistinctSubsets(int total, int size, int count
 
 TrueIntrinsicsResult EstimateTrueIntrinsics(const std::vector<ViewObservations>& views, int width,
                                             int height, const TrueIntrinsicsOptions& options,
-                                            const std::function<void(size_t, size_t)>& progress = nullptr);
+                                            const ProgressFn& progress = nullptr);
 
 }  // namespace flexvi

@@ -3,9 +3,9 @@
 # opencv_imgcodecs (its ~140 libraries cost every command 0.13 s at start-up); the tests
 # do, to compare with cv::imdecode.
 flexvi_area(image
-  SOURCES image_codec.cc
+  SOURCES image_codec.cc image_header.cc
   DEPS flexvi_core opencv_core
-  TESTS image_codec_test.cc)
+  TESTS image_codec_test.cc image_header_test.cc)
 # libjpeg and libdl stay inside image_codec.cc (no public header names them): private.
 target_link_libraries(flexvi_image PRIVATE JPEG::JPEG ${CMAKE_DL_LIBS})
 # The file name dlopen loads: the SONAME of the imgcodecs flexvi is built against.

@@ -20,8 +20,8 @@ extern "C" {
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
-#include "flexvi/core/image_header.h"
 #include "flexvi/core/text.h"
+#include "flexvi/image/image_header.h"
 
 #ifndef FLEXVI_IMGCODECS_SONAME
 #error "FLEXVI_IMGCODECS_SONAME (the SONAME of OpenCV's imgcodecs) comes from src/flexvi/image/CMakeLists.txt"

@@ -16,7 +16,7 @@
 namespace flexvi {
 
 // Reads and decodes the image file `path` with cv::imread's `flags` (cv::IMREAD_*); the
-// size its header states is checked against kMaxImagePixels (core/image_header.h) before
+// size its header states is checked against kMaxImagePixels (image_header.h) before
 // decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too large.
 cv::Mat ReadImage(const std::string& path, int flags);
 // The same for the bytes of a file already read (`path` names it in messages).

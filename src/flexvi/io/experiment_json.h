@@ -9,7 +9,7 @@
 
 #include "flexvi/experiments/handeye_outliers.h"
 #include "flexvi/experiments/stereo_repeatability.h"
-#include "flexvi/pipeline/true_intrinsics_experiment.h"
+#include "flexvi/experiments/true_intrinsics_experiment.h"
 
 namespace flexvi {
 

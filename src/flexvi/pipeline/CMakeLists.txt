@@ -1,5 +1,5 @@
 flexvi_area(pipeline
-  SOURCES image_sets.cc camera_pipeline.cc stereo_pipeline.cc true_intrinsics_experiment.cc handeye_calibration.cc locate.cc remap.cc
+  SOURCES image_sets.cc camera_pipeline.cc stereo_pipeline.cc handeye_calibration.cc
   DEPS flexvi_experiments flexvi_calib flexvi_handeye flexvi_target flexvi_core opencv_calib3d
   TESTS pipeline_test.cc)
 if(TARGET flexvi_pipeline_test)

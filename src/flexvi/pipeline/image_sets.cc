@@ -9,18 +9,9 @@
 
 namespace flexvi {
 
-namespace {
-
-std::function<void(size_t, size_t)> Stage(const ProgressFn& progress, const std::string& stage) {
-  if (!progress) return nullptr;
-  return [progress, stage](size_t done, size_t total) { progress(stage, done, total); };
-}
-
-}  // namespace
-
 std::vector<Detection> DetectImages(const std::vector<std::string>& files, const Pattern& pattern,
                                     const DetectorOptions& options, const ProgressFn& progress) {
-  auto detections = DetectImageSet(files, pattern, options, Stage(progress, "detecting"));
+  auto detections = DetectImageSet(files, pattern, options, progress);
   size_t found = 0;
   for (const auto& d : detections) found += d.found;
   Require(found > 0, "the pattern " + pattern.ToString() + " was found in none of the " +
@@ -74,8 +65,8 @@ StereoDetections DetectStereoPairs(const std::vector<std::pair<std::string, std:
   std::vector<std::string> all = left;
   all.insert(all.end(), right.begin(), right.end());
   RequireDistinctImages(all);  // also a left image given as a right one
-  const auto dl = DetectImageSet(left, pattern, options, Stage(progress, "detecting left"));
-  const auto dr = DetectImageSet(right, pattern, options, Stage(progress, "detecting right"));
+  const auto dl = DetectImageSet(left, pattern, options, RenamedStage(progress, "detecting left"));
+  const auto dr = DetectImageSet(right, pattern, options, RenamedStage(progress, "detecting right"));
   Require(dl[0].width == dr[0].width && dl[0].height == dr[0].height,
           "left images are " + std::to_string(dl[0].width) + "x" + std::to_string(dl[0].height) +
               " but right images " + std::to_string(dr[0].width) + "x" + std::to_string(dr[0].height) +

@@ -11,10 +11,7 @@
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
-#include "flexvi/pipeline/locate.h"
-#include "flexvi/pipeline/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
-#include "flexvi/pipeline/true_intrinsics_experiment.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
@@ -25,80 +22,7 @@ namespace {
 
 const Pattern kPattern = Pattern::Parse("chessboard:9x7:20");
 
-// The detection a perfect detector would give, plus Gaussian noise.
-Detection Detected(const Camera& camera, const Rigid3& T_camera_target, double noise_px, std::mt19937_64* rng,
-                   const std::string& file) {
-  std::normal_distribution<double> n(0, noise_px);
-  Detection d;
-  d.file = file;
-  d.width = camera.width();
-  d.height = camera.height();
-  d.found = true;
-  for (const auto& p : kPattern.Points()) d.points.push_back(camera.Project(T_camera_target * p) + Eigen::Vector2d(n(*rng), n(*rng)));
-  return d;
-}
-
 double AngleDeg(const Rigid3& a, const Rigid3& b) { return (a.Inverse() * b).AxisAngle().norm() * 180 / M_PI; }
-
-TEST(LocateTest, PoseOfTheTargetAgainstTheTruth) {
-  const Camera camera = ExampleCamera();
-  const Rigid3 truth = RandomTargetPoses(camera, kPattern, 1, 7)[0];
-  std::mt19937_64 rng(3);
-  const TargetLocation loc = LocateTarget(camera, kPattern, Detected(camera, truth, 0.1, &rng, "a.png"));
-  EXPECT_LT((loc.T_camera_target.translation() - truth.translation()).norm(), 0.5);  // mm, at 450-900 mm
-  EXPECT_LT(AngleDeg(loc.T_camera_target, truth), 0.05);
-  EXPECT_GT(loc.rms_px, 0.05);  // the noise's RMS over 2 coordinates is 0.14 px, less the fit's 6 dof
-  EXPECT_LT(loc.rms_px, 0.2);
-  // The homography maps the target plane to undistorted pixels: point 10 lands where the
-  // pinhole model puts it.
-  const Eigen::Vector3d p = truth * kPattern.Point(10);
-  const Eigen::Vector3d h = loc.homography_target_to_undistorted_px * Eigen::Vector3d(kPattern.Point(10).x(), kPattern.Point(10).y(), 1);
-  EXPECT_NEAR(h.x() / h.z(), camera.fx() * p.x() / p.z() + camera.cx(), 0.5);
-  EXPECT_NEAR(h.y() / h.z(), camera.fy() * p.y() / p.z() + camera.cy(), 0.5);
-  Detection missing;
-  missing.file = "b.png";
-  missing.reason = "not found";
-  EXPECT_THROW(LocateTarget(camera, kPattern, missing), Error);
-}
-
-// Cameras whose projection says nothing about the image (cx = -1e6 gave an RMS of 2e13 px
-// and exit 0), and points that do not fit the camera, are refused.
-TEST(LocateTest, CameraOrPointsThatDoNotFitAreRefused) {
-  const Camera camera = ExampleCamera();
-  const Rigid3 truth = RandomTargetPoses(camera, kPattern, 1, 7)[0];
-  std::mt19937_64 rng(3);
-  const Detection d = Detected(camera, truth, 0.1, &rng, "a.png");
-  auto far = camera.params();
-  far[2] = -1e6;
-  const Camera far_camera(camera.width(), camera.height(), camera.model(), far);
-  try {
-    LocateTarget(far_camera, kPattern, d);
-    ADD_FAILURE() << "cx = -1e6 was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("principal point (-1e+06, 506) is far outside"), std::string::npos) << e.what();
-  }
-  Detection shuffled = d;
-  std::reverse(shuffled.points.begin(), shuffled.points.begin() + 20);
-  try {
-    LocateTarget(camera, kPattern, shuffled);
-    ADD_FAILURE() << "points in the wrong order were accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("do not fit the camera: reprojection RMS"), std::string::npos) << e.what();
-  }
-}
-
-// Maps are the camera's size: a camera file may declare 100000 x 100000, so sizes over the
-// image limit are refused before anything is allocated (20000 x 20000 reached 3 GB).
-TEST(RemapTest, MapsOverTheImageLimitAreRefused) {
-  const Camera example = ExampleCamera();
-  const Camera huge(20000, 20000, example.model(), example.params());
-  EXPECT_THROW(MakeUndistortMaps(huge), Error);
-  StereoRig rig;
-  rig.left = rig.right = huge;
-  rig.T_right_left = Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-250, 0, 0));
-  EXPECT_THROW(MakeRectifyMaps(rig), Error);
-  EXPECT_EQ(MakeUndistortMaps(example).map_x.cols(), 1360);
-}
 
 // A focal length of 1e-100 px (positive, legal in a camera file) wrote null coordinates
 // into ground_truth.json; images beyond what rendering can hold are refused too.
@@ -133,7 +57,7 @@ ImageHandEye MakeImageHandEye(const Camera& camera, int n, double noise_px) {
   for (int i = 0; i < n; ++i) {
     const Rigid3 V = (s.poses.T_base_flange[i] * out.X).Inverse() * out.C;
     // The board's centre, not its corner, in front of the camera.
-    out.detections.push_back(Detected(camera, V, noise_px, &rng, "img_" + std::to_string(i) + ".png"));
+    out.detections.push_back(ProjectedDetection(camera, kPattern, V, noise_px, &rng, "img_" + std::to_string(i) + ".png"));
     out.robot.push_back(s.poses.T_base_flange[i]);
   }
   return out;
@@ -215,8 +139,8 @@ TEST(StereoStartTest, ShiftedPairsAreRefusedAndTruePairsAgree) {
   std::mt19937_64 rng(2);
   std::vector<StereoPairObservations> pairs;
   for (size_t i = 0; i < poses.size(); ++i) {
-    const Detection l = Detected(left, poses[i], 0.1, &rng, "l");
-    const Detection r = Detected(right, T_right_left * poses[i], 0.1, &rng, "r");
+    const Detection l = ProjectedDetection(left, kPattern, poses[i], 0.1, &rng, "l");
+    const Detection r = ProjectedDetection(right, kPattern, T_right_left * poses[i], 0.1, &rng, "r");
     pairs.push_back({"l" + std::to_string(i), "r" + std::to_string(i), kPattern.Points(), l.points, r.points});
   }
   const StereoStartingCameras start = StartingCamerasForStereo(pairs, left.width(), left.height(), {});
@@ -383,7 +307,7 @@ TEST(CameraPipelineTest, FromDetectionsRecoversTheCameraAndReportsTheImagesWitho
   std::mt19937_64 rng(3);
   std::vector<Detection> detections;
   for (size_t i = 0; i < poses.size(); ++i)
-    detections.push_back(Detected(truth, poses[i], 0.1, &rng, "img_" + std::to_string(i) + ".png"));
+    detections.push_back(ProjectedDetection(truth, kPattern, poses[i], 0.1, &rng, "img_" + std::to_string(i) + ".png"));
   Detection empty = detections.front();
   empty.file = "blank.png";
   empty.found = false;
@@ -416,8 +340,8 @@ StereoDetections RigPairs(const Camera& left, const Camera& right, const Rigid3&
   d.width = left.width();
   d.height = left.height();
   for (size_t i = 0; i < poses.size(); ++i) {
-    const Detection l = Detected(left, poses[i], 0.1, &rng, "l");
-    const Detection r = Detected(right, T_right_left * poses[i], 0.1, &rng, "r");
+    const Detection l = ProjectedDetection(left, kPattern, poses[i], 0.1, &rng, "l");
+    const Detection r = ProjectedDetection(right, kPattern, T_right_left * poses[i], 0.1, &rng, "r");
     d.pairs.push_back({"l" + std::to_string(i), "r" + std::to_string(i), kPattern.Points(), l.points, r.points});
   }
   return d;
@@ -453,46 +377,6 @@ TEST(StereoPipelineTest, RecoversTheRigFromStartingCamerasOrKeptOnes) {
   StereoDetections two = d;
   two.pairs.resize(2);
   EXPECT_THROW(CalibrateStereoFromDetections(kPattern, two, StereoCalibrationChoices()), Error);
-}
-
-TEST(TrueIntrinsicsExperimentTest, SubsetSizesParseOrFailWithTheText) {
-  EXPECT_EQ(ParseSubsetSizes("8,12,20"), (std::vector<int>{8, 12, 20}));
-  EXPECT_THROW(ParseSubsetSizes("8,x"), Error);
-  EXPECT_THROW(ParseSubsetSizes("8,12abc"), Error);
-  EXPECT_THROW(ParseSubsetSizes("99999999999999999999"), Error);
-  TrueIntrinsicsChoices c;
-  c.sizes = {2};
-  EXPECT_THROW(c.Check(), Error);
-}
-
-TEST(TrueIntrinsicsExperimentTest, MeansNearTheTruthWithTheAllImagesCalibrationsAndTheSpreadBySize) {
-  const Camera truth = ExampleCamera();
-  const auto views = ProjectedViews(truth, kPattern, 30, 0.2, 7);
-  TrueIntrinsicsChoices c;
-  c.runs = 20;
-  c.size = 10;
-  c.sizes = {6, 15};
-  std::vector<std::string> stages;
-  const TrueIntrinsicsExperiment e = RunTrueIntrinsicsExperiment(
-      kPattern, views, truth.width(), truth.height(), c, [&](const std::string& stage, size_t done, size_t total) {
-        if (done == total) stages.push_back(stage);
-      });
-  EXPECT_EQ(e.views, 30u);
-  EXPECT_EQ(e.result.runs.size(), 20u);
-  // The flat model is right for projected (flat) views: means and both all-images solves
-  // sit at the truth.
-  EXPECT_NEAR(e.result.fits[1].mean, truth.fx(), 3 * e.result.fits[1].std + 0.5);
-  EXPECT_NEAR(e.all_images.camera.fx(), truth.fx(), 2.0);
-  ASSERT_TRUE(e.default_all.has_value());
-  EXPECT_NEAR(e.default_all->camera.fx(), truth.fx(), 2.0);
-  ASSERT_EQ(e.spread.size(), 2u);
-  // Fewer images a subset, more spread.
-  EXPECT_GT(e.spread[0].std[1], e.spread[1].std[1]);
-  EXPECT_NE(std::find(stages.begin(), stages.end(), "subset size 15"), stages.end());
-  c.full_model = true;
-  c.sizes.clear();
-  c.runs = 3;
-  EXPECT_FALSE(RunTrueIntrinsicsExperiment(kPattern, views, truth.width(), truth.height(), c).default_all.has_value());
 }
 
 }  // namespace

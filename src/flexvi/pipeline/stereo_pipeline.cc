@@ -53,9 +53,7 @@ StereoCalibrationRun CalibrateStereoFromDetections(const Pattern& pattern, Stere
   Require(d.pairs.size() >= 3, "the target is found in both images of only " + std::to_string(d.pairs.size()) +
                                    " pairs; stereo calibration needs at least 3");
   StereoCalibrationOptions o = choices.ToOptions();
-  if (progress) o.mono.std_dev_options.progress = [progress](size_t done, size_t total) {
-    progress("bootstrap", done, total);
-  };
+  o.mono.std_dev_options.progress = progress;
   if (choices.repeatable) {
     RepeatableStereoOptions ro = choices.ToRepeatableOptions();
     ro.stereo = o;

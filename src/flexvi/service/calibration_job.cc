@@ -419,9 +419,7 @@ CalibrationRecord RunCamera(const json& request, const ImageRoots& roots, const 
   MonoCalibrationOptions mono = c.choices.ToOptions();
   // Cancel and shutdown reach into the solve: its next iteration, its next resample.
   if (context.cancel) mono.interrupted = [cancel = context.cancel] { return cancel->load(); };
-  mono.std_dev_options.progress = [&context](size_t done, size_t total) {
-    if (context.progress) context.progress("bootstrap", done, total);
-  };
+  mono.std_dev_options.progress = context.progress;
   json inputs = json::array();
   const std::vector<std::string> files = ImageInputs(roots, c.images, &inputs);
   Progress(context, "detecting", 0, files.size());

@@ -22,4 +22,16 @@ std::vector<ViewObservations> ProjectedViews(const Camera& camera, const Pattern
   return views;
 }
 
+Detection ProjectedDetection(const Camera& camera, const Pattern& pattern, const Rigid3& T_camera_target,
+                             double noise_px, std::mt19937_64* rng, const std::string& file) {
+  std::normal_distribution<double> n(0, noise_px);
+  Detection d;
+  d.file = file;
+  d.width = camera.width();
+  d.height = camera.height();
+  d.found = true;
+  for (const auto& p : pattern.Points()) d.points.push_back(camera.Project(T_camera_target * p) + Eigen::Vector2d(n(*rng), n(*rng)));
+  return d;
+}
+
 }  // namespace flexvi

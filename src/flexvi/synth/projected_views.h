@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "flexvi/calib/mono_calibration.h"
@@ -15,5 +17,11 @@ namespace flexvi {
 std::vector<ViewObservations> ProjectedViews(const Camera& camera, const Pattern& pattern, int count,
                                              double noise_px, uint64_t seed,
                                              const PoseSamplingOptions& poses = {});
+
+// The detection of all of `pattern`'s points a perfect detector would give in `camera`'s
+// image of the target at `T_camera_target`, plus Gaussian noise of `noise_px` (per
+// coordinate) drawn from `rng`; named `file`.
+Detection ProjectedDetection(const Camera& camera, const Pattern& pattern, const Rigid3& T_camera_target,
+                             double noise_px, std::mt19937_64* rng, const std::string& file);
 
 }  // namespace flexvi

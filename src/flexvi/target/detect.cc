@@ -19,6 +19,7 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/parallel.h"
 #include "flexvi/core/text.h"
+#include "flexvi/image/image_header.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -228,9 +229,8 @@ bool ParseCacheEntry(const std::string& text, const Pattern& pattern, Detection*
   return true;
 }
 
-std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
-                                      const Pattern& pattern, const DetectorOptions& options,
-                                      const std::function<void(size_t, size_t)>& progress) {
+std::vector<Detection> DetectImageSet(const std::vector<std::string>& files, const Pattern& pattern,
+                                      const DetectorOptions& options, const ProgressFn& progress) {
   options.Check();
   const std::string key = options.Key(pattern);
   const uint64_t key_hash = Fnv1a64(key.data(), key.size());
@@ -277,7 +277,7 @@ std::vector<Detection> DetectImageSet(const std::vector<std::string>& files,
       }
     }
     const size_t n = ++done;
-    if (progress) progress(n, files.size());
+    if (progress) progress("detecting", n, files.size());
   });
   for (const auto& d : out) {
     Require(d.width == out.front().width && d.height == out.front().height,

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "flexvi/core/progress.h"
 #include "flexvi/image/image_codec.h"  // ReadImage, DecodeImage: the images detection reads
 #include "flexvi/target/pattern.h"
 
@@ -109,11 +110,10 @@ Detection DetectInImage(const cv::Mat& grey, const Pattern& pattern, const Detec
 void CanonicaliseOrder(const Pattern& pattern, std::vector<Eigen::Vector2d>* points);
 
 // Detects in every file, in parallel, using the cache. Throws flexvi::Error for an
-// unreadable or corrupt image, or images of different sizes. `progress(done, total)` is
-// called from worker threads as images complete.
-std::vector<Detection> DetectImageSet(
-    const std::vector<std::string>& files, const Pattern& pattern, const DetectorOptions& options,
-    const std::function<void(size_t, size_t)>& progress = nullptr);
+// unreadable or corrupt image, or images of different sizes. `progress("detecting", done,
+// total)` is called from worker threads as images complete.
+std::vector<Detection> DetectImageSet(const std::vector<std::string>& files, const Pattern& pattern,
+                                      const DetectorOptions& options, const ProgressFn& progress = nullptr);
 
 // One detection cache entry (DetectionToJson's object for one image) for `pattern`:
 // false, and *out untouched, for anything but well-typed JSON whose "found" entry has

@@ -1,4 +1,4 @@
-#include "flexvi/pipeline/true_intrinsics_experiment.h"
+#include "flexvi/experiments/true_intrinsics_experiment.h"
 
 #include <future>
 #include <sstream>
@@ -62,10 +62,6 @@ TrueIntrinsicsExperiment RunTrueIntrinsicsExperiment(const Pattern& pattern, con
   e.pattern = pattern;
   e.choices = choices;
   e.views = views.size();
-  auto stage = [&progress](const std::string& name) -> std::function<void(size_t, size_t)> {
-    if (!progress) return nullptr;
-    return [progress, name](size_t done, size_t total) { progress(name, done, total); };
-  };
   // The single calibrations on all images, for comparison, run beside the subsets: their
   // solves are serial, and the subsets keep the other core busy meanwhile.
   auto whole_set = std::async(std::launch::async, [&] {
@@ -80,7 +76,7 @@ TrueIntrinsicsExperiment RunTrueIntrinsicsExperiment(const Pattern& pattern, con
     if (!choices.full_model) e.default_all = CalibrateCamera(views, width, height, MonoCalibrationOptions());
   });
   try {
-    e.result = EstimateTrueIntrinsics(views, width, height, o, stage("subset calibrations"));
+    e.result = EstimateTrueIntrinsics(views, width, height, o, progress);
   } catch (...) {
     whole_set.wait();  // it reads `views` and writes `e`
     throw;
@@ -89,7 +85,7 @@ TrueIntrinsicsExperiment RunTrueIntrinsicsExperiment(const Pattern& pattern, con
   for (int n : choices.sizes) {
     TrueIntrinsicsOptions on = o;
     on.subset_size = n;
-    const TrueIntrinsicsResult rn = EstimateTrueIntrinsics(views, width, height, on, stage("subset size " + std::to_string(n)));
+    const TrueIntrinsicsResult rn = EstimateTrueIntrinsics(views, width, height, on, RenamedStage(progress, "subset size " + std::to_string(n)));
     SubsetSizeSpread s;
     s.size = n;
     s.runs_kept = rn.runs_kept;

@@ -1,4 +1,4 @@
-#include "flexvi/pipeline/locate.h"
+#include "flexvi/calib/locate.h"
 
 #include <cmath>
 #include <cstdio>
@@ -8,8 +8,8 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "flexvi/calib/stereo_calibration.h"
-#include "flexvi/core/error.h"
 #include "flexvi/calib/target_pose.h"
+#include "flexvi/core/error.h"
 
 namespace flexvi {
 

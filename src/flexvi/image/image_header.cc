@@ -1,4 +1,4 @@
-#include "flexvi/core/image_header.h"
+#include "flexvi/image/image_header.h"
 
 #include <cctype>
 #include <climits>
@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "flexvi/core/error.h"
+#include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
 
 namespace flexvi {
@@ -307,6 +308,23 @@ void RequireImageSizeWithinLimit(const std::string& path, const std::string& byt
           "image " + Quote(path) + " is " + std::to_string(w) + " x " + std::to_string(h) + " pixels (" +
               std::to_string(static_cast<int64_t>(pixels / 1e6)) + " megapixels): flexvi decodes at most " +
               std::to_string(kMaxImagePixels / 1000000) + " megapixels; scale the image down");
+}
+
+std::string ReadImageFile(const std::string& path) {
+  // The header first: what it states bounds what the file may hold (16 bytes a pixel, four
+  // 32-bit channels, and 16 MiB of metadata), so that a sparse or padded file is refused
+  // before gigabytes are read. A TIFF may keep its directory at the end: read whole.
+  return ReadFileHeadFirst(path, kImageFile, uint64_t{4} << 20, [&path](const std::string& head, uint64_t size) {
+    const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
+    if (tiff) return;
+    RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
+    int64_t width = 0, height = 0;
+    ImageSizeFromHeader(head, &width, &height);
+    const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
+    Require(static_cast<double>(size) <= most,
+            Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
+                std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
+  });
 }
 
 }  // namespace flexvi

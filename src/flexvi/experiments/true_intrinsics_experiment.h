@@ -10,8 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "flexvi/calib/mono_calibration.h"
+#include "flexvi/core/progress.h"
 #include "flexvi/experiments/true_intrinsics.h"
-#include "flexvi/pipeline/image_sets.h"
+#include "flexvi/target/pattern.h"
 
 namespace flexvi {
 

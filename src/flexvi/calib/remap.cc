@@ -1,10 +1,10 @@
-#include "flexvi/pipeline/remap.h"
+#include "flexvi/calib/remap.h"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "flexvi/core/error.h"
-#include "flexvi/core/image_header.h"
+#include "flexvi/image/image_header.h"
 
 namespace flexvi {
 

@@ -31,4 +31,10 @@ std::string UnreadImageFormat(const std::string& bytes);
 // decoders allocate whatever their header says (up to 2^30 pixels).
 void RequireImageSizeWithinLimit(const std::string& path, const std::string& bytes);
 
+// ReadFile(path, kImageFile) (core/files.h) for an image: its header is read first, and a
+// file larger than the image it states could be (16 bytes a pixel and 16 MiB) is refused
+// before the rest is read; a header flexvi cannot read is refused as the decoder would
+// refuse it.
+std::string ReadImageFile(const std::string& path);
+
 }  // namespace flexvi

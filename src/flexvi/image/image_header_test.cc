@@ -1,18 +1,22 @@
 // The header reader against OpenCV's encoders: the size it reads is the size encoded.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <random>
 
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexvi/core/error.h"
-#include "flexvi/core/image_header.h"
 #include "flexvi/image/image_codec.h"
-#include "flexvi/target/detect.h"
+#include "flexvi/image/image_header.h"
 
 namespace flexvi {
 namespace {
+
+namespace fs = std::filesystem;
 
 std::string Encode(const std::string& ext, const cv::Mat& image) {
   std::vector<uchar> buf;
@@ -144,6 +148,29 @@ TEST(ImageHeader, MutatedHeadersAreRefusedOrReadAsOpenCvDecodes) {
   }
   EXPECT_GT(read, 1000);
   EXPECT_GT(decoded, 500);
+}
+
+// Attack round 3: a sparse 1 GiB file named like an image is refused from its header,
+// before it is read.
+TEST(ImageHeader, PaddedFileIsRefusedFromItsHeaderBeforeItIsRead) {
+  const std::string png = (fs::temp_directory_path() / ("flexvi_padded_" + std::to_string(::getpid()) + ".png")).string();
+  {
+    // A real 8 x 8 PNG's header, then 1 GiB of nothing.
+    const std::string header("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
+    const int fd = ::open(png.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::write(fd, header.data(), header.size()), static_cast<ssize_t>(header.size()));
+    ASSERT_EQ(::ftruncate(fd, off_t{1} << 30), 0);
+    ::close(fd);
+  }
+  std::string message;
+  try {
+    ReadImageFile(png);
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  fs::remove(png);
+  EXPECT_NE(message.find("far more than a 8x8 image needs"), std::string::npos) << "a padded PNG was read: " << message;
 }
 
 }  // namespace
