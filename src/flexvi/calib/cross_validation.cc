@@ -266,7 +266,7 @@ std::vector<Eigen::Vector2d> SharedCorners(const std::vector<ViewObservations>& 
 
 std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<double>(int)>& run_one, int min_runs,
                                                int max_runs, double target_relative_se, int threads,
-                                               const std::function<void(size_t, size_t)>& progress, int* failed) {
+                                               const ProgressFn& progress, int* failed) {
   std::vector<std::vector<double>> runs;
   std::vector<double> means;
   int done = 0;
@@ -291,7 +291,7 @@ std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<d
       runs.push_back(std::move(r));
     }
     done += block;
-    if (progress) progress(done, max_runs);
+    if (progress) progress("noise-only runs", done, max_runs);
     const Stats s = MeanSd(means);
     if (means.size() >= 2 && s.mean > 0 && s.sd / std::sqrt(double(means.size())) < target_relative_se * s.mean)
       break;

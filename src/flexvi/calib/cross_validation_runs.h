@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "flexvi/calib/cross_validation.h"
+#include "flexvi/core/progress.h"
 
 namespace flexvi::cross_validation {
 
@@ -30,7 +31,7 @@ std::vector<Eigen::Vector2d> SharedCorners(const std::vector<ViewObservations>& 
 // and their results depend on r alone, so the figures do not depend on the threads.
 std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<double>(int)>& run_one, int min_runs,
                                                int max_runs, double target_relative_se, int threads,
-                                               const std::function<void(size_t, size_t)>& progress, int* failed);
+                                               const ProgressFn& progress, int* failed);
 
 // observed_px already set: the noise-only mean and sd of `runs`, the ratio, its standard
 // error and the model error.

@@ -84,7 +84,7 @@ struct StdDevOptions {
   double max_variance_inflation = 1e5;
   // Called as bootstrap resamples complete: (done, total), from worker threads; may be
   // empty. An exception it throws stops the calibration and reaches the caller.
-  std::function<void(size_t, size_t)> progress;
+  ProgressFn progress;
   void Check() const;
 };
 

@@ -20,6 +20,7 @@
 
 #include "flexvi/calib/cross_validation.h"
 #include "flexvi/calib/stereo_calibration.h"
+#include "flexvi/core/progress.h"
 
 namespace flexvi {
 
@@ -41,7 +42,7 @@ struct StereoCrossValidationOptions {
   // the left camera in the calibration of all pairs.
   double transfer_depth = 0;
   CameraCompareOptions compare;
-  std::function<void(size_t, size_t)> progress;  // (done, at most) noise-only runs
+  ProgressFn progress;  // ("noise-only runs", done, at most)
   void Check() const;
 };
 
