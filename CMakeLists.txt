@@ -29,6 +29,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # first use), only by the tests; its SONAME is taken from here.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)  # aruco: libopencv-contrib-dev
 find_package(JPEG REQUIRED)  # libjpeg62-turbo-dev: JPEGs decoded without OpenCV's imgcodecs
+find_package(PNG REQUIRED)  # libpng-dev: PNGs likewise, with libpng's messages caught
 find_package(Ceres 2 REQUIRED)
 find_package(apriltag REQUIRED)  # AprilGrid boards: libapriltag-dev
 find_package(nlohmann_json 3 REQUIRED)

@@ -368,6 +368,47 @@ one_line "PAM header of 301 megapixels"
 expect_error "float32 TIFF: no [ WARN ] line" "$T/c25.json" "samples of more than 16 bits" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/f32.tif" --no-cache -o "$T/c25.json"
 one_line "float32 TIFF"
 expect_error "1x1 PNG" "$T/c26.json" "is 1x1 pixels, too small to show a target" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/one.png" --no-cache -o "$T/c26.json"
+# Corrupt PNG and JPEG data is flexvi's one line, with nothing from libpng or libjpeg
+# before it (OpenCV's decoders printed "libpng error: IDAT: CRC error", "Corrupt JPEG
+# data: ..."): a bad CRC, image data cut short, a corrupt CMYK JPEG (libjpeg wrote it:
+# 16x16, base64 below) and a corrupt Exif-oriented one.
+python3 - "$T" "$SHARED" <<'PY'
+import base64, os, struct, sys, zlib
+t, shared = sys.argv[1], sys.argv[2]
+png = open(t + '/set/img_000.png', 'rb').read()
+i = png.find(b'IDAT') - 4
+n = struct.unpack('>I', png[i:i + 4])[0]
+bad = bytearray(png); bad[i + 8 + n] ^= 0x24  # the IDAT chunk's CRC
+open(t + '/crc.png', 'wb').write(bad)
+def chunk(k, d): return struct.pack('>I', len(d)) + k + d + struct.pack('>I', zlib.crc32(k + d) & 0xffffffff)
+open(t + '/cut.png', 'wb').write(png[:i] + chunk(b'IDAT', png[i + 8:i + 8 + n // 3]) + png[i + 12 + n:])
+def flip_scan(jpeg):
+    d = bytearray(jpeg)
+    for k in range(d.rfind(b'\xff\xda') + 20, len(d) - 4, 13):
+        if d[k] != 0xff and d[k - 1] != 0xff and d[k] ^ 0x5a != 0xff: d[k] ^= 0x5a
+    return bytes(d)
+cmyk = base64.b64decode('/9j/7gAOQWRvYmUAZAAAAAAA/9sAQwAQCwwODAoQDg0OEhEQExgoGhgWFhgxIyUdKDozPTw5Mzg3QEhcTkBEV0U3OFBtUVdfYmdoZz5NcXlwZHhcZWdj/8AAFAgAEAAQBEMRAE0RAFkRAEsRAP/EAB8AAAEFAQEBAQEBAAAAAAAAAAABAgMEBQYHCAkKC//EALUQAAIBAwMCBAMFBQQEAAABfQECAwAEEQUSITFBBhNRYQcicRQygZGhCCNCscEVUtHwJDNicoIJChYXGBkaJSYnKCkqNDU2Nzg5OkNERUZHSElKU1RVVldYWVpjZGVmZ2hpanN0dXZ3eHl6g4SFhoeIiYqSk5SVlpeYmZqio6Slpqeoqaqys7S1tre4ubrCw8TFxsfIycrS09TV1tfY2drh4uPk5ebn6Onq8fLz9PX29/j5+v/aAA4EQwBNAFkASwAAPwCGyRLHwxcu6qTLH5KqWxkv8vHrgEnHtR/yTn/qI/b/APtj5ez/AL6znf7dK437H7VwsMW+nXcf2fw7Fbr5e66lVSrfe2j5iR+IUfj70f8AJOf+oj9v/wC2Pl7P++s53+3Sj7H7Veh07f8Aw1Jqif8AINsEf1mkTb+CnP8A33/nFH/JOf8AqI/b/wDtj5ez/vrOd/t0roPsftRpkW/FOuwbnXoLMBtlpGBggffbDEg9em38qP8AknP/AFEft/8A2x8vZ/31nO/26UfY/auu0zTt+Plr/9k=')
+open(t + '/cmyk_bad.jpg', 'wb').write(flip_scan(cmyk))
+real = shared + '/stereo-chessboard-9x7/cam1_014.jpg'
+if os.path.exists(real):  # Exif orientation 6 in an APP1 segment
+    tiff = b'II*\0' + struct.pack('<IHHHIHH', 8, 1, 0x112, 3, 1, 6, 0) + struct.pack('<I', 0)
+    app1 = b'Exif\0\0' + tiff
+    jpeg = open(real, 'rb').read()
+    open(t + '/exif_bad.jpg', 'wb').write(flip_scan(jpeg[:2] + b'\xff\xe1' + struct.pack('>H', len(app1) + 2) + app1 + jpeg[2:]))
+PY
+expect_error "PNG with a bad CRC" "$T/c28.json" "holds corrupt PNG data ('IDAT: CRC error')" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/crc.png" --no-cache -o "$T/c28.json"
+one_line "PNG with a bad CRC"
+grep -q "crc.png" "$T/stderr" && ok || bad "the corrupt PNG is named: $(cat "$T/stderr")"
+expect_error "PNG with its image data cut short" "$T/c29.json" "holds corrupt PNG data" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/cut.png" --no-cache -o "$T/c29.json"
+one_line "PNG with its image data cut short"
+expect_error "corrupt CMYK JPEG" "$T/c30.json" "'cmyk_bad.jpg' holds corrupt JPEG data" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/cmyk_bad.jpg" --no-cache -o "$T/c30.json"
+one_line "corrupt CMYK JPEG"
+expect_error "corrupt CMYK JPEG (undistort reads unchanged)" "$T/u30" "holds corrupt JPEG data" "$FLEXVI" undistort --camera "$CAM" --images "$T/cmyk_bad.jpg" --out-dir "$T/u30"
+one_line "corrupt CMYK JPEG (undistort reads unchanged)"
+if [ -s "$T/exif_bad.jpg" ]; then
+  expect_error "corrupt Exif-oriented JPEG" "$T/c31.json" "holds corrupt JPEG data" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/exif_bad.jpg" --no-cache -o "$T/c31.json"
+  one_line "corrupt Exif-oriented JPEG"
+fi
 expect_error "chessboard:2x2" "$T/c27.json" "at least 3 x 3 inner corners" "$FLEXVI" detect --pattern chessboard:2x2:20 --images "$T/set/img_000.png" --no-cache -o "$T/c27.json"
 expect_error "board --dpi 10 (markers under a pixel a module)" "$T/b24.png" "give a higher --dpi" "$FLEXVI" board charuco:11x8:20:15:DICT_5X5_100 -o "$T/b24.png" --dpi 10
 expect_error "board of 4e10 x 4e10 pixels (int overflow)" "$T/b25.png" "give a lower --dpi" "$FLEXVI" board charuco:40x25:1000000:999999:DICT_4X4_1000 -o "$T/b25.png" --dpi 10000

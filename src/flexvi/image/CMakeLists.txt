@@ -1,4 +1,4 @@
-# Image files in and out (image_codec.h): JPEGs decoded with libjpeg, everything else
+# Image files in and out (image_codec.h): JPEGs decoded with libjpeg, PNGs with libpng, everything else
 # through OpenCV's imgcodecs, loaded with dlopen on first use. No production target links
 # opencv_imgcodecs (its ~140 libraries cost every command 0.13 s at start-up); the tests
 # do, to compare with cv::imdecode.
@@ -6,8 +6,8 @@ flexvi_area(image
   SOURCES image_codec.cc
   DEPS flexvi_core opencv_core
   TESTS image_codec_test.cc)
-# libjpeg and libdl stay inside image_codec.cc (no public header names them): private.
-target_link_libraries(flexvi_image PRIVATE JPEG::JPEG ${CMAKE_DL_LIBS})
+# libjpeg, libpng and libdl stay inside image_codec.cc (no public header names them): private.
+target_link_libraries(flexvi_image PRIVATE JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})
 # The file name dlopen loads: the SONAME of the imgcodecs flexvi is built against.
 set(_imgcodecs_soname "")
 get_target_property(_imgcodecs_configs opencv_imgcodecs IMPORTED_CONFIGURATIONS)
@@ -26,6 +26,6 @@ endif()
 message(STATUS "flexvi loads OpenCV's image codecs on first use: ${_imgcodecs_soname}")
 target_compile_definitions(flexvi_image PRIVATE FLEXVI_IMGCODECS_SONAME="${_imgcodecs_soname}")
 if(TARGET flexvi_image_test)
-  target_link_libraries(flexvi_image_test PRIVATE opencv_imgcodecs JPEG::JPEG ${CMAKE_DL_LIBS})
+  target_link_libraries(flexvi_image_test PRIVATE opencv_imgcodecs JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})
   target_compile_definitions(flexvi_image_test PRIVATE FLEXVI_IMGCODECS_SONAME="${_imgcodecs_soname}")
 endif()

@@ -5,17 +5,22 @@
 #include <algorithm>
 #include <atomic>
 #include <csetjmp>
+#include <cstdint>
 #include <cstdio>  // jpeglib.h needs FILE and size_t declared first
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <new>
+#include <vector>
 
 extern "C" {
 #include <jpeglib.h>
 }
+#include <png.h>
 // Declarations only (the types of cv::imdecode and cv::imencode, the IMREAD_* flags):
 // nothing of libopencv_imgcodecs is linked.
+#include <opencv2/core.hpp>  // cv::flip, cv::transpose
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexvi/core/error.h"
@@ -83,15 +88,173 @@ const ImageCodecs& LoadImageCodecs() {
 }
 
 // ---------------------------------------------------------------------------------------
+// What cv::imdecode does around its decoders (OpenCV 4.6, modules/imgcodecs/src/
+// loadsave.cpp, imdecode_), for the flags flexvi's own decoders take: every flag but
+// IMREAD_LOAD_GDAL and the IMREAD_REDUCED_* ones (those are OpenCV's).
+
+constexpr int kOwnFlags = cv::IMREAD_COLOR | cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR |
+                          cv::IMREAD_IGNORE_ORIENTATION;
+
+bool OwnFlags(int flags) {
+  return flags == cv::IMREAD_UNCHANGED || (flags & ~kOwnFlags) == 0;
+}
+
+// The type of the Mat cv::imdecode decodes into, from the type its decoder states.
+int OutputType(int decoder_type, int flags) {
+  if (flags == cv::IMREAD_UNCHANGED) return decoder_type;
+  const int depth =
+      (flags & cv::IMREAD_ANYDEPTH) != 0 ? CV_MAT_DEPTH(decoder_type) : CV_8U;
+  const bool colour = (flags & cv::IMREAD_COLOR) != 0 ||
+                      ((flags & cv::IMREAD_ANYCOLOR) != 0 && CV_MAT_CN(decoder_type) > 1);
+  return CV_MAKETYPE(depth, colour ? 3 : 1);
+}
+
+// OpenCV's Exif reader (exif.cpp, ExifReader::parseExif) on the TIFF structure at `data`,
+// as far as the orientation goes: the first Orientation entry of IFD0, read as a 16-bit
+// value; 0 when there is none. Entries are read in order and reading stops at the first
+// one that does not fit in the data (OpenCV's ExifParsingError), keeping those before it;
+// the entries OpenCV parses (strings, rationals) are checked as it reads them.
+uint16_t ExifOrientation(const unsigned char* data, size_t size) {
+  enum Format { kNone, kIntel, kMotorola };
+  Format format = kNone;
+  if (size >= 1 && !(size > 1 && data[0] != data[1]))
+    format = data[0] == 'I' ? kIntel : data[0] == 'M' ? kMotorola : kNone;
+  struct OutOfData {};
+  const auto u16 = [&](size_t at) -> uint32_t {
+    if (at + 1 >= size) throw OutOfData{};
+    return format == kIntel ? data[at] | (data[at + 1] << 8)
+                            : (data[at] << 8) | data[at + 1];
+  };
+  const auto u32 = [&](size_t at) -> uint32_t {
+    if (at + 3 >= size) throw OutOfData{};
+    const uint32_t b0 = data[at], b1 = data[at + 1], b2 = data[at + 2], b3 = data[at + 3];
+    return format == kIntel ? b0 | (b1 << 8) | (b2 << 16) | (b3 << 24)
+                            : (b0 << 24) | (b1 << 16) | (b2 << 8) | b3;
+  };
+  const auto rationals = [&](size_t entry,
+                             int count) {  // `count` rationals where the entry points
+    uint32_t at = u32(entry + 8);
+    for (int i = 0; i < count; ++i, at += 8) {  // uint32_t, as OpenCV's offsets
+      u32(at);
+      u32(size_t{at} + 4);
+    }
+  };
+  uint16_t orientation = 0;
+  bool oriented = false;  // OpenCV keeps the first Orientation entry
+  try {
+    if (u16(2) != 0x002A) return 0;
+    uint32_t offset = u32(4);
+    const uint32_t entries = u16(offset);
+    offset += 2;
+    for (uint32_t i = 0; i < entries; ++i, offset += 12) {
+      switch (u16(offset)) {
+        case 0x010E:
+        case 0x010F:
+        case 0x0110:
+        case 0x0131:
+        case 0x0132:
+        case 0x8298: {  // strings
+          const size_t length = u32(size_t{offset} + 4);
+          const size_t at =
+              length > 4 ? u32(size_t{offset} + 8) : 8;  // (sic: 8 from the start)
+          if (at > size || at + length > size) throw OutOfData{};
+          break;
+        }
+        case 0x0112:  // Orientation
+          if (oriented) {
+            u16(size_t{offset} + 8);
+          } else {
+            orientation = static_cast<uint16_t>(u16(size_t{offset} + 8));
+            oriented = true;
+          }
+          break;
+        case 0x0128:
+        case 0x0213:
+          u16(size_t{offset} + 8);
+          break;  // resolution unit, YCbCr positioning
+        case 0x011A:
+        case 0x011B:
+          rationals(offset, 1);
+          break;  // resolutions
+        case 0x013E:
+          rationals(offset, 2);
+          break;  // white point
+        case 0x013F:
+        case 0x0214:
+          rationals(offset, 6);
+          break;  // primary chromaticities, reference black-white
+        case 0x0211:
+          rationals(offset, 3);
+          break;  // YCbCr coefficients
+        default:
+          break;
+      }
+    }
+  } catch (const OutOfData&) {
+  }
+  return orientation;
+}
+
+// cv::imdecode's ApplyExifOrientation (loadsave.cpp, ExifTransform) unless the flags
+// say not to.
+void ApplyExifOrientation(uint16_t orientation, int flags, cv::Mat* image) {
+  if (flags == cv::IMREAD_UNCHANGED || (flags & cv::IMREAD_IGNORE_ORIENTATION) != 0)
+    return;
+  switch (orientation) {
+    case 2:
+      cv::flip(*image, *image, 1);
+      break;
+    case 3:
+      cv::flip(*image, *image, -1);
+      break;
+    case 4:
+      cv::flip(*image, *image, 0);
+      break;
+    case 5:
+      cv::transpose(*image, *image);
+      break;
+    case 6:
+      cv::transpose(*image, *image);
+      cv::flip(*image, *image, 1);
+      break;
+    case 7:
+      cv::transpose(*image, *image);
+      cv::flip(*image, *image, -1);
+      break;
+    case 8:
+      cv::transpose(*image, *image);
+      cv::flip(*image, *image, 0);
+      break;
+    default:
+      break;
+  }
+}
+
+// cv::imdecode's own limits on a decoder's size (loadsave.cpp, validateInputImageSize).
+bool WithinOpenCvLimits(uint64_t width, uint64_t height) {
+  return width >= 1 && width <= (1u << 20) && height >= 1 && height <= (1u << 20) &&
+         width * height <= (uint64_t{1} << 30);
+}
+
+// OpenCV's limits on decoded images, which environment variables change: with any of
+// them set, OpenCV decides.
+bool OpenCvImageLimitsChanged() {
+  static const bool changed = std::getenv("OPENCV_IO_MAX_IMAGE_WIDTH") != nullptr ||
+                              std::getenv("OPENCV_IO_MAX_IMAGE_HEIGHT") != nullptr ||
+                              std::getenv("OPENCV_IO_MAX_IMAGE_PIXELS") != nullptr;
+  return changed;
+}
+
+// ---------------------------------------------------------------------------------------
 // JPEG with libjpeg, as OpenCV 4.6's JpegDecoder does it (modules/imgcodecs/src/
-// grfmt_jpeg.cpp): the whole file in memory, default decompression parameters (DCT method,
-// fancy upsampling), JCS_GRAYSCALE for grey, BGR for colour (OpenCV: RGB, then swapped;
-// libjpeg-turbo's JCS_EXT_BGR gives the same pixels). Whatever would make OpenCV do more
-// than that returns false, and OpenCV decodes the file: an error or a warning (OpenCV
-// prints it and may return a partly decoded image), running out of data (OpenCV's source
-// suspends and it copies stale rows), four components (CMYK, converted by OpenCV), a
-// JPEG without Huffman tables (Motion JPEG: OpenCV supplies its own), an APP1 segment
-// (OpenCV applies its Exif orientation).
+// grfmt_jpeg.cpp): the whole file in memory, default decompression parameters (DCT
+// method, fancy upsampling), JCS_GRAYSCALE for grey, BGR for colour (OpenCV: RGB, then
+// swapped; libjpeg-turbo's JCS_EXT_BGR gives the same pixels), four components (CMYK,
+// Adobe's YCCK) read as CMYK and converted as OpenCV converts them, the first APP1
+// segment read for its Exif orientation. A JPEG without Huffman tables (Motion JPEG) is
+// decoded with the standard tables, which libjpeg-turbo supplies as OpenCV does. Unlike
+// OpenCV, a warning (corrupt data) stops decoding: OpenCV prints it and may return a
+// partly decoded image.
 
 struct ErrorManager {
   jpeg_error_mgr pub;  // first: libjpeg sees a jpeg_error_mgr*
@@ -130,19 +293,37 @@ void SkipInputData(j_decompress_ptr cinfo, long num_bytes) {
 
 void TermSource(j_decompress_ptr) {}
 
-// OpenCV's limits on decoded images, which environment variables change: with any of
-// them set, OpenCV decides.
-bool OpenCvImageLimitsChanged() {
-  static const bool changed = std::getenv("OPENCV_IO_MAX_IMAGE_WIDTH") != nullptr ||
-                              std::getenv("OPENCV_IO_MAX_IMAGE_HEIGHT") != nullptr ||
-                              std::getenv("OPENCV_IO_MAX_IMAGE_PIXELS") != nullptr;
-  return changed;
+// OpenCV's CMYK conversions (utils.cpp, icvCvt_CMYK2BGR_8u_C4C3R and
+// icvCvt_CMYK2Gray_8u_C4C1R: cvtColor's grey weights in 14-bit fixed point).
+void CmykToBgr(const unsigned char* cmyk, int width, unsigned char* bgr) {
+  for (int i = 0; i < width; ++i, cmyk += 4, bgr += 3) {
+    const int k = cmyk[3];
+    bgr[2] = static_cast<unsigned char>(k - ((255 - cmyk[0]) * k >> 8));
+    bgr[1] = static_cast<unsigned char>(k - ((255 - cmyk[1]) * k >> 8));
+    bgr[0] = static_cast<unsigned char>(k - ((255 - cmyk[2]) * k >> 8));
+  }
 }
 
-// Decodes into *image (allocated here). No object with a destructor lives in this frame:
-// libjpeg's errors come back by longjmp.
-bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, cv::Mat* image,
-                           std::string* corrupt) {
+void CmykToGrey(const unsigned char* cmyk, int width, unsigned char* grey) {
+  constexpr int kRed = 4899, kGreen = 9617, kBlue = (1 << 14) - kRed - kGreen;
+  for (int i = 0; i < width; ++i, cmyk += 4) {
+    const int k = cmyk[3];
+    const int c = k - ((255 - cmyk[0]) * k >> 8), m = k - ((255 - cmyk[1]) * k >> 8),
+              y = k - ((255 - cmyk[2]) * k >> 8);
+    grey[i] =
+        static_cast<unsigned char>((y * kBlue + m * kGreen + c * kRed + (1 << 13)) >> 14);
+  }
+}
+
+// What an own decoder made of the bytes.
+enum class Decoding { kDecoded, kCorrupt, kFailed, kNotOurs };
+
+// Decodes into *image (allocated here) and *orientation (the Exif orientation, 0 for
+// none). No object with a destructor lives in this frame: libjpeg's errors come back by
+// longjmp.
+Decoding DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, int flags,
+                               cv::Mat* image, uint16_t* orientation,
+                               std::string* corrupt) {
   jpeg_decompress_struct cinfo;
   ErrorManager error;
   jpeg_source_mgr source;
@@ -152,8 +333,9 @@ bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, 
   error.pub.output_message = OutputMessage;
   if (setjmp(error.jump) != 0) {
     jpeg_destroy_decompress(&cinfo);
-    if (corrupt) *corrupt = error.corrupt;
-    return false;
+    if (error.corrupt[0] == '\0') return Decoding::kFailed;
+    *corrupt = error.corrupt;
+    return Decoding::kCorrupt;
   }
   jpeg_create_decompress(&cinfo);
   source.next_input_byte = data;
@@ -164,60 +346,224 @@ bool DecodeJpegWithLibjpeg(const unsigned char* data, size_t size, bool colour, 
   source.resync_to_restart = jpeg_resync_to_restart;
   source.term_source = TermSource;
   cinfo.src = &source;
-  jpeg_save_markers(&cinfo, JPEG_APP0 + 1, 1);  // APP1 segments listed (their first byte kept)
-  bool ours = jpeg_read_header(&cinfo, TRUE) == JPEG_HEADER_OK &&
-              (cinfo.num_components == 1 || cinfo.num_components == 3) && cinfo.marker_list == nullptr &&
-              !(cinfo.ac_huff_tbl_ptrs[0] == nullptr && cinfo.ac_huff_tbl_ptrs[1] == nullptr &&
-                cinfo.dc_huff_tbl_ptrs[0] == nullptr && cinfo.dc_huff_tbl_ptrs[1] == nullptr);
-  if (ours) {
+  jpeg_save_markers(&cinfo, JPEG_APP0 + 1, 0xFFFF);  // APP1 (Exif), whole, as OpenCV
+  if (jpeg_read_header(&cinfo, TRUE) != JPEG_HEADER_OK)
+    Abandon(reinterpret_cast<j_common_ptr>(&cinfo));
+  const int type = OutputType(cinfo.num_components > 1 ? CV_8UC3 : CV_8UC1, flags);
+  const bool colour = CV_MAT_CN(type) > 1, cmyk = cinfo.num_components == 4;
+  if (cmyk) {
+    cinfo.out_color_space = JCS_CMYK;
+  } else {
     cinfo.out_color_space = colour ? JCS_EXT_BGR : JCS_GRAYSCALE;
-    jpeg_calc_output_dimensions(&cinfo);
-    // cv::imdecode's own limits (loadsave.cpp, validateInputImageSize).
-    ours = cinfo.output_width >= 1 && cinfo.output_width <= (1u << 20) && cinfo.output_height >= 1 &&
-           cinfo.output_height <= (1u << 20) &&
-           static_cast<uint64_t>(cinfo.output_width) * cinfo.output_height <= (uint64_t{1} << 30) &&
-           cinfo.output_components == (colour ? 3 : 1);
   }
-  if (ours) {
-    try {
-      image->create(static_cast<int>(cinfo.output_height), static_cast<int>(cinfo.output_width),
-                    colour ? CV_8UC3 : CV_8UC1);
-    } catch (...) {  // out of memory: OpenCV's answer
-      ours = false;
+  jpeg_calc_output_dimensions(&cinfo);
+  if (!WithinOpenCvLimits(cinfo.output_width, cinfo.output_height) ||
+      cinfo.output_components != (cmyk     ? 4
+                                  : colour ? 3
+                                           : 1))
+    Abandon(reinterpret_cast<j_common_ptr>(&cinfo));
+  *orientation = 0;
+  for (jpeg_saved_marker_ptr marker = cinfo.marker_list; marker != nullptr;
+       marker = marker->next)
+    if (marker->marker == JPEG_APP0 + 1) {  // the first: "Exif\0\0", then TIFF
+      if (marker->data_length > 6)
+        *orientation = ExifOrientation(marker->data + 6, marker->data_length - 6);
+      break;
+    }
+  bool allocated = true;
+  try {
+    image->create(static_cast<int>(cinfo.output_height),
+                  static_cast<int>(cinfo.output_width), type);
+  } catch (...) {  // out of memory
+    allocated = false;
+  }
+  if (!allocated) Abandon(reinterpret_cast<j_common_ptr>(&cinfo));
+  jpeg_start_decompress(&cinfo);
+  JSAMPARRAY cmyk_row =
+      cmyk ? (*cinfo.mem->alloc_sarray)(reinterpret_cast<j_common_ptr>(&cinfo),
+                                        JPOOL_IMAGE, cinfo.output_width * 4, 1)
+           : nullptr;
+  const int width = static_cast<int>(cinfo.output_width);
+  while (cinfo.output_scanline < cinfo.output_height) {
+    unsigned char* out =
+        image->ptr<unsigned char>(static_cast<int>(cinfo.output_scanline));
+    JSAMPROW row = cmyk ? cmyk_row[0] : out;
+    if (jpeg_read_scanlines(&cinfo, &row, 1) != 1)
+      Abandon(reinterpret_cast<j_common_ptr>(&cinfo));
+    if (cmyk) colour ? CmykToBgr(row, width, out) : CmykToGrey(row, width, out);
+  }
+  jpeg_finish_decompress(&cinfo);
+  jpeg_destroy_decompress(&cinfo);
+  return Decoding::kDecoded;
+}
+
+// ---------------------------------------------------------------------------------------
+// PNG with libpng, as OpenCV 4.6's PngDecoder does it (grfmt_png.cpp): the same
+// transformations for each colour type, bit depth and output type, the Exif orientation
+// of an eXIf chunk before the image data. libpng's errors and warnings come to handlers
+// here instead of its default ones, which print "libpng error: ..." on stderr: an error
+// (a bad CRC in a critical chunk, truncated or corrupt image data) is flexvi's one line,
+// a warning (a bad ancillary chunk, skipped) is silent, as the pixels are OpenCV's.
+
+struct PngSource {
+  const unsigned char* data;
+  size_t size;
+  size_t position = 0;
+  char error[256] = "";  // libpng's error message
+};
+
+[[noreturn]] void PngError(png_structp png, png_const_charp message) {
+  auto* source = static_cast<PngSource*>(png_get_error_ptr(png));
+  std::snprintf(source->error, sizeof source->error, "%s", message ? message : "error");
+  png_longjmp(png, 1);
+}
+
+void PngWarning(png_structp, png_const_charp) {}
+
+void ReadPngBytes(png_structp png, png_bytep out, size_t count) {
+  auto* source = static_cast<PngSource*>(png_get_io_ptr(png));
+  if (count > source->size - source->position) png_error(png, "the file ends early");
+  std::memcpy(out, source->data + source->position, count);
+  source->position += count;
+}
+
+struct PngImage {
+  png_uint_32 width = 0, height = 0;
+  int bit_depth = 0, colour_type = 0, decoder_type = 0;
+  uint16_t orientation = 0;
+};
+
+// png_read_info and OpenCV's PngDecoder::readHeader. No object with a destructor lives in
+// this frame (libpng's errors come back by longjmp), nor in the next one.
+bool ReadPngHeader(png_structp png, png_infop info, PngImage* header) {
+  if (setjmp(png_jmpbuf(png)) != 0) return false;
+  png_read_info(png, info);
+  png_get_IHDR(png, info, &header->width, &header->height, &header->bit_depth,
+               &header->colour_type, nullptr, nullptr, nullptr);
+  int channels = 1;
+  if (header->colour_type == PNG_COLOR_TYPE_RGB ||
+      header->colour_type == PNG_COLOR_TYPE_PALETTE) {
+    png_bytep trans = nullptr;
+    int num_trans = 0;
+    png_color_16p trans_values = nullptr;
+    png_get_tRNS(png, info, &trans, &num_trans, &trans_values);
+    channels = num_trans > 0 ? 4 : 3;
+  } else if (header->colour_type == PNG_COLOR_TYPE_GRAY_ALPHA ||
+             header->colour_type == PNG_COLOR_TYPE_RGB_ALPHA) {
+    channels = 4;
+  }
+  header->decoder_type = CV_MAKETYPE(header->bit_depth == 16 ? CV_16U : CV_8U, channels);
+  png_uint_32 exif_size = 0;
+  png_bytep exif = nullptr;
+  if (png_get_valid(png, info, PNG_INFO_eXIf) != 0)
+    png_get_eXIf_1(png, info, &exif_size, &exif);
+  if (exif != nullptr && exif_size > 0)
+    header->orientation = ExifOrientation(exif, exif_size);
+  return true;
+}
+
+// OpenCV's PngDecoder::readData into *image (of the type cv::imdecode asks for).
+bool ReadPngPixels(png_structp png, png_infop info, png_infop end, const PngImage& header,
+                   png_bytepp rows, cv::Mat* image) {
+  if (setjmp(png_jmpbuf(png)) != 0) return false;
+  const bool colour = image->channels() > 1;
+  if (image->depth() == CV_8U && header.bit_depth == 16) png_set_strip_16(png);
+#if __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  else
+    png_set_swap(png);  // 16-bit samples in the machine's order
+#endif
+  if (image->channels() < 4)
+    png_set_strip_alpha(png);
+  else
+    png_set_tRNS_to_alpha(png);
+  if (header.colour_type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if ((header.colour_type & PNG_COLOR_MASK_COLOR) == 0 && header.bit_depth < 8)
+    png_set_expand_gray_1_2_4_to_8(png);
+  if ((header.colour_type & PNG_COLOR_MASK_COLOR) != 0 && colour)
+    png_set_bgr(png);
+  else if (colour)
+    png_set_gray_to_rgb(png);
+  else
+    png_set_rgb_to_gray(png, 1, 0.299, 0.587);
+  png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  for (int y = 0; y < image->rows; ++y) rows[y] = image->ptr(y);
+  png_read_image(png, rows);
+  png_read_end(png, end);
+  return true;
+}
+
+Decoding DecodePngWithLibpng(const unsigned char* data, size_t size, int flags,
+                             cv::Mat* image, uint16_t* orientation,
+                             std::string* corrupt) {
+  PngSource source{data, size};
+  png_structp png =
+      png_create_read_struct(PNG_LIBPNG_VER_STRING, &source, PngError, PngWarning);
+  if (png == nullptr) return Decoding::kNotOurs;
+  png_infop info = png_create_info_struct(png), end = png_create_info_struct(png);
+  Decoding result = Decoding::kFailed;
+  PngImage header;
+  if (info != nullptr && end != nullptr) {
+    png_set_read_fn(png, &source, ReadPngBytes);
+    if (!ReadPngHeader(png, info, &header)) {
+      result = Decoding::kCorrupt;
+    } else if (WithinOpenCvLimits(header.width, header.height)) {
+      try {
+        image->create(static_cast<int>(header.height), static_cast<int>(header.width),
+                      OutputType(header.decoder_type, flags));
+        std::vector<png_bytep> rows(header.height);
+        result = ReadPngPixels(png, info, end, header, rows.data(), image)
+                     ? Decoding::kDecoded
+                     : Decoding::kCorrupt;
+      } catch (const std::bad_alloc&) {
+        result = Decoding::kFailed;
+      }
     }
   }
-  if (ours) ours = jpeg_start_decompress(&cinfo) == TRUE;
-  while (ours && cinfo.output_scanline < cinfo.output_height) {
-    JSAMPROW rows[4];
-    const JDIMENSION first = cinfo.output_scanline;
-    const JDIMENSION count = std::min<JDIMENSION>(4, cinfo.output_height - first);
-    for (JDIMENSION k = 0; k < count; ++k) rows[k] = image->ptr<unsigned char>(static_cast<int>(first + k));
-    ours = jpeg_read_scanlines(&cinfo, rows, count) > 0;
-  }
-  if (ours) ours = jpeg_finish_decompress(&cinfo) == TRUE;
-  jpeg_destroy_decompress(&cinfo);
-  return ours;
+  png_destroy_read_struct(&png, &info, &end);
+  if (result == Decoding::kCorrupt) *corrupt = source.error;
+  *orientation = header.orientation;
+  return result;
+}
+
+// The own decoder for the bytes' format: JPEG (FF D8 FF, as OpenCV picks its JPEG
+// decoder) or PNG (its 8-byte signature); kNotOurs for other formats and flags, or
+// with OpenCV's limits changed.
+Decoding DecodeOwn(const std::string& bytes, int flags, cv::Mat* out,
+                   std::string* corrupt) {
+  const bool jpeg = bytes.size() >= 3 && bytes.compare(0, 3, "\xFF\xD8\xFF") == 0;
+  const bool png = bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+  if ((!jpeg && !png) || !OwnFlags(flags) || OpenCvImageLimitsChanged() ||
+      bytes.size() >= static_cast<size_t>(std::numeric_limits<int>::max()))
+    return Decoding::kNotOurs;
+  cv::Mat image;
+  uint16_t orientation = 0;
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  const Decoding result = jpeg ? DecodeJpegWithLibjpeg(data, bytes.size(), flags, &image,
+                                                       &orientation, corrupt)
+                               : DecodePngWithLibpng(data, bytes.size(), flags, &image,
+                                                     &orientation, corrupt);
+  if (result != Decoding::kDecoded) return result;
+  ApplyExifOrientation(orientation, flags, &image);
+  *out = image;
+  return result;
 }
 
 }  // namespace
 
-bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out, std::string* corrupt) {
-  if (flags != cv::IMREAD_GRAYSCALE && flags != cv::IMREAD_COLOR) return false;
-  // OpenCV picks its decoder by the first bytes; FF D8 FF is its JPEG decoder's.
+bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out,
+                        std::string* corrupt) {
   if (bytes.size() < 3 || bytes.compare(0, 3, "\xFF\xD8\xFF") != 0) return false;
-  if (bytes.size() >= static_cast<size_t>(std::numeric_limits<int>::max()) || OpenCvImageLimitsChanged())
-    return false;
-  cv::Mat image;
-  if (!DecodeJpegWithLibjpeg(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(),
-                             flags == cv::IMREAD_COLOR, &image, corrupt))
-    return false;
-  *out = image;
-  return true;
+  std::string warning;
+  const bool decoded = DecodeOwn(bytes, flags, out, &warning) == Decoding::kDecoded;
+  if (corrupt) *corrupt = warning;
+  return decoded;
 }
 
 cv::Mat DecodeImageBytes(const std::string& bytes, int flags) {
   cv::Mat image;
-  if (DecodeJpegDirectly(bytes, flags, &image)) return image;
+  std::string corrupt;
+  if (DecodeOwn(bytes, flags, &image, &corrupt) == Decoding::kDecoded) return image;
   Require(bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max()),
           "an image file of more than 2 GB cannot be decoded");
   return LoadImageCodecs().imdecode(
@@ -260,10 +606,13 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
   CheckImageComplete(bytes, path);
   cv::Mat image;
   std::string corrupt;
-  const bool direct = DecodeJpegDirectly(bytes, flags, &image, &corrupt);
-  Require(corrupt.empty(), "image " + Quote(path) + " holds corrupt JPEG data (" + Quote(corrupt, 120) +
-                               "): copy it again or remove it");
-  if (!direct && bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
+  const Decoding own = DecodeOwn(bytes, flags, &image, &corrupt);
+  const bool png = bytes.compare(0, 4, "\x89PNG") == 0;
+  Require(own != Decoding::kCorrupt,
+          "image " + Quote(path) + " holds corrupt " + (png ? "PNG" : "JPEG") +
+              " data (" + Quote(corrupt, 120) + "): copy it again or remove it");
+  if (own == Decoding::kNotOurs &&
+      bytes.size() < static_cast<size_t>(std::numeric_limits<int>::max())) {
     const ImageCodecs& opencv = LoadImageCodecs();
     try {
       image = opencv.imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);

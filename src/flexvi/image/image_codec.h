@@ -2,10 +2,11 @@
 //
 // libopencv_imgcodecs and the ~140 libraries it needs (GDAL, gdcm, OpenEXR, libheif...)
 // take 0.13 s to load and initialise, which every flexvi command paid before it did
-// anything. Here JPEGs, the common case, are decoded with libjpeg directly, to the same
-// pixels as cv::imdecode; everything else (PNG, TIFF, BMP, PGM, ..., and all encoding)
-// goes through OpenCV's imgcodecs, loaded with dlopen the first time it is needed. No
-// flexvi library or program links libopencv_imgcodecs.
+// anything. Here JPEGs and PNGs, the common cases, are decoded with libjpeg and libpng
+// directly, to the same pixels as cv::imdecode, with their libraries' messages caught (a
+// corrupt file is one flexvi::Error, nothing on stderr); everything else (TIFF, BMP, PGM,
+// ..., and all encoding) goes through OpenCV's imgcodecs, loaded with dlopen the first
+// time it is needed. No flexvi library or program links libopencv_imgcodecs.
 #pragma once
 
 #include <string>
@@ -17,7 +18,10 @@ namespace flexvi {
 
 // Reads and decodes the image file `path` with cv::imread's `flags` (cv::IMREAD_*); the
 // size its header states is checked against kMaxImagePixels (core/image_header.h) before
-// decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too large.
+// decoding. Throws flexvi::Error for a file that cannot be read, decoded, or is too
+// large; a JPEG or PNG that libjpeg or libpng finds corrupt (a warning for JPEG, as
+// OpenCV would print it; an error for PNG) is refused with the library's reason in the
+// message.
 cv::Mat ReadImage(const std::string& path, int flags);
 // The same for the bytes of a file already read (`path` names it in messages).
 cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags);
@@ -28,17 +32,17 @@ cv::Mat DecodeImage(const std::string& path, const std::string& bytes, int flags
 void CheckImageComplete(const std::string& bytes, const std::string& file);
 
 // cv::imdecode(bytes, flags), pixel for pixel: an empty Mat where cv::imdecode returns
-// one, and cv::Exception where it throws. JPEGs read with IMREAD_GRAYSCALE or IMREAD_COLOR
-// are decoded by DecodeJpegDirectly; everything else by OpenCV (loaded on first use).
+// one, and cv::Exception where it throws. JPEGs and PNGs the own decoders decode (any
+// flags but IMREAD_LOAD_GDAL and IMREAD_REDUCED_*, without corrupt data) are theirs;
+// everything else is OpenCV's (loaded on first use), which prints what its libraries say.
 cv::Mat DecodeImageBytes(const std::string& bytes, int flags);
 
-// The direct JPEG decoder: true, with *out (CV_8UC1 for IMREAD_GRAYSCALE, CV_8UC3 BGR for
-// IMREAD_COLOR) identical to cv::imdecode's, when `bytes` is a JPEG that libjpeg decodes
-// without an error, a warning or running out of data, with 1 or 3 components, its own
-// Huffman tables and no APP1 (Exif) segment. False, *out untouched, for anything else
-// (other flags, other formats, CMYK, Exif orientation, corrupt data): cv::imdecode's
-// job, since its answer (rotated pixels, warnings on stderr, an empty image) is the one
-// flexvi gives. Never throws, prints nothing, thread-safe.
+// The direct JPEG decoder: true, with *out identical to cv::imdecode's (grey, BGR; CMYK
+// converted as OpenCV converts it; the Exif orientation applied unless the flags say not
+// to), when `bytes` is a JPEG that libjpeg decodes without an error, a warning or running
+// out of data, read with flags other than IMREAD_LOAD_GDAL and IMREAD_REDUCED_*. False,
+// *out untouched, for anything else (other flags, other formats, corrupt data). Never
+// throws, prints nothing, thread-safe.
 // `corrupt`, when given, receives libjpeg's warning when it declined for corrupt data.
 bool DecodeJpegDirectly(const std::string& bytes, int flags, cv::Mat* out, std::string* corrupt = nullptr);
 

@@ -112,7 +112,7 @@ bool LoadedImgcodecs(const std::string& loader_log) {
   return loader_log.find("file=libopencv_imgcodecs") != std::string::npos;
 }
 
-TEST(LinkedLibrariesTest, FlexviReadingJpegsNeverLoadsOpenCvsImageCodecs) {
+TEST(LinkedLibrariesTest, FlexviReadingJpegsAndPngsNeverLoadsOpenCvsImageCodecs) {
   const fs::path dir = fs::temp_directory_path() / ("flexvi_linked_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "jpg");
@@ -145,7 +145,17 @@ TEST(LinkedLibrariesTest, FlexviReadingJpegsNeverLoadsOpenCvsImageCodecs) {
   const FlexviRun png = RunFlexvi(
       dir, {"detect", "--images", "png", "--pattern", "chessboard:9x7:20", "--no-cache", "-o", "png.json"});
   ASSERT_TRUE(png.succeeded) << png.loader_log.substr(0, 2000);
-  EXPECT_TRUE(LoadedImgcodecs(png.loader_log)) << "detect on PNGs loads it: the log shows loading";
+  EXPECT_FALSE(LoadedImgcodecs(png.loader_log)) << "detect on PNGs";
+  // Other formats are OpenCV's: the log shows loading.
+  fs::create_directories(dir / "bmp");
+  for (const auto& entry : fs::directory_iterator(dir / "jpg"))
+    ASSERT_TRUE(cv::imwrite((dir / "bmp" / entry.path().stem()).string() + ".bmp",
+                            cv::imread(entry.path().string())));
+  const FlexviRun bmp =
+      RunFlexvi(dir, {"detect", "--images", "bmp", "--pattern", "chessboard:9x7:20",
+                      "--no-cache", "-o", "bmp.json"});
+  ASSERT_TRUE(bmp.succeeded) << bmp.loader_log.substr(0, 2000);
+  EXPECT_TRUE(LoadedImgcodecs(bmp.loader_log)) << "detect on BMPs loads it";
   const std::string detections = ReadFile((dir / "jpg.json").string());
   EXPECT_NE(detections.find("\"found\": true"), std::string::npos) << detections.substr(0, 500);
   fs::remove_all(dir);
