@@ -475,6 +475,25 @@ PY
 printf "700,500,700,500\n9000000,9000000,650,500\n" >"$T/pts_bad.csv"
 expect_error "triangulate: an error leaves stdout empty" "" "flexvi" "$FLEXVI" triangulate --stereo "$T/rig_k1.yaml" --points "$T/pts_bad.csv"
 [ ! -s "$T/stdout" ] && ok || bad "triangulate printed before its error: $(head -c 200 "$T/stdout")"
+# triangulate: a pair without a finite depth in front of both cameras (zero disparity: rays
+# parallel, which printed z = 3.4e21; negative: they meet behind) is refused by its number
+# and pixels, and nothing is printed; a good pair keeps its depth, f 250 mm / 50 px.
+printf '700,500,650,500\n700,500,700,500\n650,500,700,500\n' >"$T/pts_zero.csv"
+expect_error "triangulate: zero and negative disparity" "" "point pair 2 '700,500 / 700,500' (and 1 more of the 3 pairs) has no finite depth in front of both cameras" \
+  "$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts_zero.csv"
+[ ! -s "$T/stdout" ] && ok || bad "triangulate printed a point without a depth: $(head -c 200 "$T/stdout")"
+printf '650,500,700,500\n' >"$T/pts_negative.csv"
+expect_error "triangulate: negative disparity" "" "point pair 1 '650,500 / 700,500' has no finite depth" "$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts_negative.csv"
+"$FLEXVI" triangulate --stereo "$T/rig.yaml" --points "$T/pts.csv" 2>/dev/null | tail -1 >"$T/tri_depth.txt"
+python3 - "$T/tri_depth.txt" "$CAM" <<'PY' && ok || bad "triangulate: depth of a 50 px disparity: $(cat "$T/tri_depth.txt")"
+import re, sys
+z = float(open(sys.argv[1]).read().split(",")[2])
+fx = float(re.search(r"camera_matrix:.*?data: \[\s*([-0-9.e+]+)", open(sys.argv[2]).read(), re.S).group(1))
+assert abs(z - fx * 250 / 50) < 1e-3 * z, (z, fx)
+PY
+# validate: '--split NAME:' without its number was taken for NAME with the default parts.
+expect_error "validate: --split capture-order:" "" "the number of parts after ':' is missing" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --split capture-order:
+expect_error "validate: --split interleaved:" "" "the number of parts after ':' is missing" "$FLEXVI" validate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 --split interleaved:
 # synth: a board of 1000 x 1000 squares is refused by flexvi, not by OpenCV's assertion.
 expect_error "synth camera chessboard:1000x1000" "$T/s_big" "too many squares to render" "$FLEXVI" synth camera --out "$T/s_big" --views 2 --pattern chessboard:1000x1000:0.001
 # A JSON syntax error is said by its byte, not in nlohmann's words.

@@ -9,6 +9,7 @@ Run: FLEXVI=build/bin/flexvi /usr/bin/python3 -m pytest -q apps/flexvi/serve_tes
 import importlib.util
 import json
 import os
+import shutil
 import signal
 import socket
 import sqlite3
@@ -1094,6 +1095,70 @@ def test_devices_jobs_history_in_brief_and_option_names(env):
         out = client_cli("history", "device=cell1/cma1", "--server", server.address)
         assert out.returncode == 2 and out.stderr.strip().startswith(
             "flexvi: error: no device 'cell1/cma1' in the registry; the nearest known: 'cell1/cam1'"), out
+    finally:
+        client.close()
+        server.stop()
+
+
+def test_an_image_root_named_by_a_link_and_request_ids(env):
+    """--image-root LINK (a link to a folder): requests name files under LINK as the user
+    knows it, or under the folder it leads to; files are still judged by where they
+    resolve. A request's `id` other than a string or a whole number from 0 to 2^63-1 (1.5,
+    1e30, -1, 2^63) is an error reply, not a reply without it."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    real = os.path.join(tmp, "linked_images")
+    link = os.path.join(tmp, "images_link")
+    os.makedirs(real, exist_ok=True)
+    if not os.path.islink(link):
+        os.symlink(real, link)
+    subprocess.run([FLEXVI, "synth", "handeye", "-o", os.path.join(real, "he.json"), "--seed", "3"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    shutil.copy(os.path.join(tmp, "root", "set", "img_000.png"), os.path.join(real, "img_000.png"))
+    elsewhere = os.path.join(tmp, "outside", "elsewhere")
+    os.makedirs(elsewhere, exist_ok=True)
+    shutil.copy(os.path.join(tmp, "root", "set", "img_000.png"), os.path.join(elsewhere, "img_000.png"))
+    if not os.path.islink(os.path.join(real, "set_elsewhere")):
+        os.symlink(elsewhere, os.path.join(real, "set_elsewhere"))  # resolves outside every root
+    server = Server(tmp, os.path.join(tmp, "link_root.sqlite"), free_port(), "--image-root", link + "/")
+    client = Client(ctx, server.address)
+    try:
+        server.wait_ready(client)
+        for poses in (os.path.join(link, "he.json"), os.path.join(real, "he.json")):
+            sub = client.call(op="calibrate", kind="handeye", device="cell1/arm", poses=poses)
+            assert sub["ok"], (poses, sub)
+            done = wait_state(client, sub["job"], ("done", "failed"))
+            assert done["state"] == "done", (poses, done)
+            assert done["calibration"]["inputs"][0]["path"] == poses, done["calibration"]["inputs"]
+        # Under the link, a glob and a list file too (judged by the part before the glob).
+        with open(os.path.join(real, "list.txt"), "w") as f:
+            f.write(os.path.join(link, "img_000.png") + "\n")
+        for images in (os.path.join(link, "*.png"), os.path.join(link, "list.txt")):
+            sub = client.call(op="calibrate", kind="camera", device="cell1/cam9", images=images, pattern=PATTERN)
+            assert sub["ok"], (images, sub)
+            # The one image is read and detected; one view is too few to calibrate.
+            failed = wait_state(client, sub["job"], ("done", "failed"))
+            assert failed["state"] == "failed" and "image roots" not in failed["error"], failed
+        # A link under the root that resolves elsewhere is refused when the job runs, as before.
+        sub = client.call(op="calibrate", kind="camera", device="cell1/cam9",
+                          images=os.path.join(link, "set_elsewhere", "*.png"), pattern=PATTERN)
+        assert sub["ok"], sub
+        failed = wait_state(client, sub["job"], ("done", "failed"))
+        assert failed["state"] == "failed" and \
+            "matches no image files inside the service's image roots" in failed["error"], failed
+        # Outside both names of the root: refused on arrival.
+        outside = client.call(op="calibrate", kind="handeye", device="cell1/arm",
+                              poses=os.path.join(tmp, "outside", "he.json"))
+        assert outside["ok"] is False and "is outside the service's image roots" in outside["error"], outside
+
+        # Request ids.
+        for good in ('"a1"', "0", "7", str(2 ** 63 - 1)):
+            r = client.raw(('{"version": 1, "op": "jobs", "limit": 1, "id": %s}' % good).encode())
+            assert r["ok"] is True and r["id"] == json.loads(good), (good, r)
+        for bad in ("1.5", "1e30", "-1", str(2 ** 63), str(2 ** 64 - 1), "true", "[1]", '"%s"' % ("x" * 101)):
+            r = client.raw(('{"version": 1, "op": "jobs", "id": %s}' % bad).encode())
+            assert r["ok"] is False and "id" not in r, (bad, r)
+            assert r["error"] == ("'id' must be a string of at most 100 characters or a whole number from 0 to "
+                                  "2^63-1 (the reply repeats it)"), (bad, r)
     finally:
         client.close()
         server.stop()

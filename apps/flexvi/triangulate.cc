@@ -59,15 +59,34 @@ void Run(const TriangulateArgs& a) {
   }
   Require(!pairs.empty(), "no point pairs to triangulate");
   // Every point first, printed together: an error on one leaves stdout and stderr clean.
+  // A pair without a finite depth in front of both cameras (zero or negative disparity)
+  // has no point to print: refused, naming the first such pair and how many there are.
   std::string csv = CsvHeader(unit) + "\n";
   char line[160];
-  for (const auto& [l, r] : pairs) {
+  size_t without_depth = 0, first_without = 0;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const auto& [l, r] = pairs[i];
     double epi = 0;
     const Eigen::Vector3d p = Triangulate(rig, l, r, &epi);
-    Require(p.allFinite() && std::isfinite(epi),
-            "the rays of the pixels " + Quote(PixelText(l) + " / " + PixelText(r)) + " do not meet in front of the cameras: check the point pairs");
+    if (!AtFiniteDepthInFront(rig, l, r, p) || !std::isfinite(epi)) {
+      if (without_depth++ == 0) first_without = i;
+      continue;
+    }
     std::snprintf(line, sizeof(line), "%.6f,%.6f,%.6f,%.4f\n", p.x(), p.y(), p.z(), epi);
     csv += line;
+  }
+  if (without_depth > 0) {
+    const auto& [l, r] = pairs[first_without];
+    const std::string others =
+        without_depth > 1 ? " (and " + std::to_string(without_depth - 1) +
+                                " more of the " + std::to_string(pairs.size()) + " pairs)"
+                          : "";
+    throw Error("point pair " + std::to_string(first_without + 1) + " " +
+                Quote(PixelText(l) + " / " + PixelText(r)) + others +
+                " has no finite depth in front of both cameras (its rays are parallel or "
+                "meet behind them: zero or "
+                "negative disparity): check the point pairs and the stereo file, or "
+                "leave such pairs out");
   }
   Info("points in the left camera's frame (" + unit + "); epipolar_px: the right pixel's distance from its "
        "epipolar line");

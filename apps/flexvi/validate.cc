@@ -30,7 +30,15 @@ struct ValidateCameraArgs {
 void ParseSplit(const std::string& text, CrossValidationOptions* o) {
   std::string name = text, count;
   const size_t colon = text.find(':');
-  if (colon != std::string::npos) name = text.substr(0, colon), count = text.substr(colon + 1);
+  if (colon != std::string::npos) {
+    name = text.substr(0, colon), count = text.substr(colon + 1);
+    // "capture-order:" would otherwise be taken for "capture-order" with the default
+    // count.
+    Require(!count.empty(), "--split " + text +
+                                ": the number of parts after ':' is missing: give a "
+                                "whole number from 2 to 1000 "
+                                "(capture-order:3), or leave out the ':'");
+  }
   if (!name.empty() && name.find_first_not_of("0123456789") == std::string::npos && count.empty()) {
     count = name;
     name = "capture-order";

@@ -32,6 +32,20 @@ Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px
   return x.head<3>() / x[3];
 }
 
+bool AtFiniteDepthInFront(const StereoRig& rig, const Eigen::Vector2d& left_px,
+                          const Eigen::Vector2d& right_px, const Eigen::Vector3d& point) {
+  if (!point.allFinite()) return false;
+  const Eigen::Vector2d l = rig.left.Unproject(left_px),
+                        r = rig.right.Unproject(right_px);
+  const Eigen::Matrix3d R = rig.T_right_left.RotationMatrix();
+  const Eigen::Vector3d left_ray(l.x(), l.y(), 1),
+      right_ray = R.transpose() * Eigen::Vector3d(r.x(), r.y(), 1);
+  const double parallax =
+      std::atan2(left_ray.cross(right_ray).norm(), left_ray.dot(right_ray));
+  const Eigen::Vector3d in_right = R * point + rig.T_right_left.translation();
+  return std::isfinite(parallax) && parallax >= 1e-9 && point.z() > 0 && in_right.z() > 0;
+}
+
 double SmallestPointDistance(const std::vector<Eigen::Vector3d>& points) {
   double spacing = 1e300;
   for (size_t a = 0; a < points.size(); ++a)

@@ -22,6 +22,15 @@ struct StereoRig {
 Eigen::Vector3d Triangulate(const StereoRig& rig, const Eigen::Vector2d& left_px,
                             const Eigen::Vector2d& right_px, double* epipolar_px = nullptr);
 
+// Whether the pixels see a point at a finite depth in front of both cameras, `point`
+// being Triangulate's answer for them: finite, in front of each camera (z > 0 in its
+// frame), and the two rays not parallel (at least 1e-9 rad apart, a millionth of a pixel
+// at f = 1000 px). Zero disparity has no such point (Triangulate then returns whatever
+// rounding makes of a point at infinity, z = 3.4e21), nor has negative disparity (the
+// rays meet behind the cameras).
+bool AtFiniteDepthInFront(const StereoRig& rig, const Eigen::Vector2d& left_px,
+                          const Eigen::Vector2d& right_px, const Eigen::Vector3d& point);
+
 // Neighbouring target points: every pair of points `spacing` apart (to 1e-6 of it), or
 // without a spacing the smallest distance apart (for a chessboard or symmetric grid, along
 // its rows and columns; for an AprilGrid, across the gaps between tags). The one

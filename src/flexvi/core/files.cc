@@ -36,6 +36,9 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
 namespace {
 
 thread_local const std::vector<std::string>* t_read_roots = nullptr;
+thread_local const std::vector<std::string>* t_named_roots =
+    nullptr;  // for lexical checks
+thread_local ReadRecord* t_read_record = nullptr;
 
 std::string FormatBytes(uint64_t n) {
   char buf[32];
@@ -109,7 +112,7 @@ std::string NotInsideRoots(const std::string& path) {
 // with its device and inode compared) opened for reading.
 int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool own, struct stat* st) {
   const std::vector<std::string>* roots = own ? nullptr : t_read_roots;
-  if (roots) RequireLexicallyInside(*roots, path, limit.what);
+  if (roots) RequireLexicallyInside(*CurrentNamedReadRoots(), path, limit.what);
   Fd probe(::open(path.c_str(), O_PATH | O_CLOEXEC));
   if (probe.get() < 0) {
     if (roots) throw Error(NotInsideRoots(path));
@@ -163,7 +166,9 @@ std::string ReadRest(const std::string& path, const ReadLimit& limit, int fd, co
 std::string ReadChecked(const std::string& path, const ReadLimit& limit, bool own) {
   struct stat st;
   Fd fd(OpenCheckedForReading(path, limit, own, &st));
-  return ReadRest(path, limit, fd.get(), st, std::string());
+  std::string bytes = ReadRest(path, limit, fd.get(), st, std::string());
+  if (!own && t_read_record) t_read_record->Add(path, bytes);
+  return bytes;
 }
 
 }  // namespace
@@ -215,7 +220,9 @@ std::string ReadImageFile(const std::string& path) {
             Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
                 std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
   }
-  return ReadRest(path, kImageFile, fd.get(), st, std::move(head));
+  std::string bytes = ReadRest(path, kImageFile, fd.get(), st, std::move(head));
+  if (t_read_record) t_read_record->Add(path, bytes);
+  return bytes;
 }
 
 void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
@@ -223,12 +230,47 @@ void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
   Fd fd(OpenCheckedForReading(path, limit, false, &st));
 }
 
-ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots) : previous_(t_read_roots) {
+ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots,
+                                 const std::vector<std::string>* named)
+    : previous_(t_read_roots), previous_named_(t_named_roots) {
   t_read_roots = roots;
+  t_named_roots = roots ? named : nullptr;
 }
-ScopedReadRoots::~ScopedReadRoots() { t_read_roots = previous_; }
+ScopedReadRoots::~ScopedReadRoots() {
+  t_read_roots = previous_;
+  t_named_roots = previous_named_;
+}
 
 const std::vector<std::string>* CurrentReadRoots() { return t_read_roots; }
+
+const std::vector<std::string>* CurrentNamedReadRoots() {
+  return t_named_roots ? t_named_roots : t_read_roots;
+}
+
+void ReadRecord::Add(const std::string& path, const std::string& bytes) {
+  const uint64_t hash = Fnv1a64(bytes.data(), bytes.size());
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const auto [it, added] = entries_.try_emplace(path, Entry{hash, bytes.size(), false});
+  if (!added && (it->second.fnv1a64 != hash || it->second.bytes != bytes.size()))
+    it->second.changed = true;
+}
+
+ReadRecord::Entry ReadRecord::Of(const std::string& path) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = entries_.find(path);
+  Require(it != entries_.end(),
+          "internal error: input " + Quote(path) + " was not read; please report");
+  Require(!it->second.changed,
+          Quote(path) + " changed while it was being read: run again once it is written");
+  return it->second;
+}
+
+ScopedReadRecording::ScopedReadRecording(ReadRecord* record) : previous_(t_read_record) {
+  t_read_record = record;
+}
+ScopedReadRecording::~ScopedReadRecording() { t_read_record = previous_; }
+
+ReadRecord* CurrentReadRecord() { return t_read_record; }
 
 void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path, const std::string& what) {
   Require(!roots.empty(), "the service was started without --image-root: it reads no files");
@@ -360,7 +402,7 @@ std::vector<std::string> FolderImages(const std::string& folder, const std::vect
 std::vector<std::string> ExpandImageSet(const std::string& spec) {
   Require(!spec.empty(), "no images given: pass a glob, a folder or a list file");
   const std::vector<std::string>* roots = t_read_roots;
-  if (roots) RequireLexicallyInside(*roots, spec, "images");
+  if (roots) RequireLexicallyInside(*CurrentNamedReadRoots(), spec, "images");
   std::vector<std::string> paths;
   std::error_code ec;
   struct stat spec_stat;
@@ -390,7 +432,7 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
         // Judged before the file is looked at: nothing outside the roots is touched.
         if (roots) {
           try {
-            RequireLexicallyInside(*roots, p.string(), "image");
+            RequireLexicallyInside(*CurrentNamedReadRoots(), p.string(), "image");
           } catch (const Error&) {
             throw Error(where + " names a file outside the service's image roots (--image-root): give paths inside them, "
                                 "without '..'");

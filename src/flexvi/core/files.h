@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -55,27 +57,69 @@ std::string ReadOwnFile(const std::string& path, const ReadLimit& limit = kOwnFi
 void RequireReadableFile(const std::string& path, const ReadLimit& limit);
 
 // Limits what the calling thread (and the ParallelFor workers it starts, core/parallel.h)
-// may read while it lives: ReadFile, ExpandImageSet and RequireDistinctImages then take only
-// absolute paths without ".." components, lexically inside one of `roots`, and open only
-// files whose resolved path lies in one of them. `roots` (canonical absolute folders) must
-// outlive the scope; nullptr lifts the limit. The service's workers run inside one (its
-// --image-root folders), so that no path of a request reaches a file outside them.
+// may read while it lives: ReadFile, ExpandImageSet and RequireDistinctImages then take
+// only absolute paths without ".." components, lexically inside one of `named` (`roots`
+// when nullptr), and open only files whose resolved path lies in one of `roots`. `roots`
+// (canonical absolute folders) and `named` (the same folders as the user named them, a
+// link among them, and their canonical forms) must outlive the scope; nullptr roots lift
+// the limit. The service's workers run inside one (its --image-root folders), so that no
+// path of a request reaches a file outside them.
 class ScopedReadRoots {
  public:
-  explicit ScopedReadRoots(const std::vector<std::string>* roots);
+  explicit ScopedReadRoots(const std::vector<std::string>* roots,
+                           const std::vector<std::string>* named = nullptr);
   ~ScopedReadRoots();
   ScopedReadRoots(const ScopedReadRoots&) = delete;
   ScopedReadRoots& operator=(const ScopedReadRoots&) = delete;
 
  private:
   const std::vector<std::string>* previous_;
+  const std::vector<std::string>* previous_named_;
 };
-// The calling thread's read roots, or nullptr.
+// The calling thread's read roots (canonical), or nullptr.
 const std::vector<std::string>* CurrentReadRoots();
+// The folders paths are judged lexically against (RequireLexicallyInside) inside the
+// calling thread's read roots, or nullptr.
+const std::vector<std::string>* CurrentNamedReadRoots();
 // Throws flexvi::Error unless `path` is absolute, has no ".." component and lies lexically
 // in one of `roots` (the part before the first wildcard, for a glob). `what` names it.
 void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path,
                             const std::string& what);
+
+// The size and content hash (Fnv1a64) of every file ReadFile and ReadImageFile read whole
+// on the threads recording into it (ScopedReadRecording, and the ParallelFor workers they
+// start), by the path as given: the service records a job's inputs from the very bytes
+// the job parsed, not from a read of its own that the file may have changed between.
+class ReadRecord {
+ public:
+  struct Entry {
+    uint64_t fnv1a64 = 0;
+    uint64_t bytes = 0;
+    bool changed = false;  // read twice, with different contents
+  };
+  void Add(const std::string& path, const std::string& bytes);
+  // The entry of `path`. Throws flexvi::Error when it was not read whole, or was read
+  // twice with different contents (changed while the job read it).
+  Entry Of(const std::string& path) const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, Entry> entries_;
+};
+// Records the calling thread's reads into `record` (which must outlive the scope) while
+// it lives; nullptr stops recording.
+class ScopedReadRecording {
+ public:
+  explicit ScopedReadRecording(ReadRecord* record);
+  ~ScopedReadRecording();
+  ScopedReadRecording(const ScopedReadRecording&) = delete;
+  ScopedReadRecording& operator=(const ScopedReadRecording&) = delete;
+
+ private:
+  ReadRecord* previous_;
+};
+// The calling thread's read record, or nullptr.
+ReadRecord* CurrentReadRecord();
 
 // A regular file (links followed).
 bool FileExists(const std::string& path);

@@ -1,8 +1,7 @@
 #include "flexvi/core/files.h"
 
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -14,6 +13,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/parallel.h"
+#include "flexvi/testing/error_of.h"
 
 namespace fs = std::filesystem;
 
@@ -317,6 +317,39 @@ TEST_F(FilesTest, ImagesAreReadHeaderFirstAndDuplicatesByTheirStart) {
   EXPECT_NO_THROW(RequireDistinctImages({a, b}));
   WriteFileAtomically(b, std::string(5 << 20, 'x'));
   EXPECT_THROW(RequireDistinctImages({a, b}), Error);
+}
+
+// What a ReadRecord records: every whole read on the recording thread and its ParallelFor
+// workers, by path; a file read twice with other contents is refused rather than recorded
+// with either hash (the service's job inputs, service_test.cc).
+TEST(ReadRecordTest, HoldsWholeReadsAndRefusesAFileThatChanged) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("flexvi_read_record_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "a.txt").string();
+  WriteFileAtomically(path, "one");
+  const std::string prefix_only = (dir / "c.txt").string();
+  WriteFileAtomically(prefix_only, "cc");
+  ReadRecord record;
+  {
+    const ScopedReadRecording recording(&record);
+    ReadFilePrefix(prefix_only, kAnyFile, 1);  // not whole: not recorded
+    ReadFile(path);
+    ReadFile(path);
+    EXPECT_FALSE(record.Of(path).changed);
+    EXPECT_EQ(record.Of(path).bytes, 3u);
+    WriteFileAtomically(path, "two!");
+    ParallelFor(2, 2, [&](size_t) { ReadFile(path); });  // the workers record too
+  }
+  using testing::ErrorOf;
+  EXPECT_EQ(
+      ErrorOf([&] { record.Of(path); }),
+      "'" + path + "' changed while it was being read: run again once it is written");
+  EXPECT_NE(ErrorOf([&] { record.Of((dir / "b.txt").string()); }).find("was not read"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { record.Of(prefix_only); }).find("was not read"),
+            std::string::npos);
+  fs::remove_all(dir);
 }
 
 }  // namespace

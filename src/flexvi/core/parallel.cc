@@ -24,10 +24,14 @@ void ParallelFor(size_t count, int threads, const std::function<void(size_t)>& f
   std::atomic<size_t> next{0};
   std::exception_ptr first_error;
   std::mutex error_mutex;
-  // The workers read what the caller may read (the service's image roots).
+  // The workers read what the caller may read (the service's image roots), recorded where
+  // the caller's reads are.
   const std::vector<std::string>* roots = CurrentReadRoots();
+  const std::vector<std::string>* named = CurrentNamedReadRoots();
+  ReadRecord* record = CurrentReadRecord();
   auto work = [&]() {
-    const ScopedReadRoots scope(roots);
+    const ScopedReadRoots scope(roots, named);
+    const ScopedReadRecording recording(record);
     for (size_t i = next++; i < count; i = next++) {
       try {
         fn(i);

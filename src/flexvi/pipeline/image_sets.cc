@@ -37,7 +37,7 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
     files = ParsePairsList(ReadFile(pairs_file, kListFile), pairs_file);
     for (const auto& [l, r] : files) {
       // Inside read roots (the service), a name is judged before the file is looked at.
-      if (const auto* roots = CurrentReadRoots()) {
+      if (const auto* roots = CurrentNamedReadRoots()) {
         try {
           for (const std::string* f : {&l, &r}) RequireLexicallyInside(*roots, *f, "image");
         } catch (const Error&) {

@@ -1,12 +1,13 @@
 #include "flexvi/service/calibration_job.h"
 
+#include <algorithm>
 #include <climits>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <optional>
-#include <tuple>
 #include <set>
+#include <tuple>
 
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/core/error.h"
@@ -353,11 +354,9 @@ HandEyeRequest ReadHandEyeRequest(const json& request) {
   return h;
 }
 
-// An input file as recorded (read through ReadFile: inside the roots, within its limit).
-json InputJson(const std::string& path, const ReadLimit& limit = kImageFile) {
-  const std::string bytes = ReadFile(path, limit);
-  return {{"path", path}, {"fnv1a64", HexString(Fnv1a64(bytes.data(), bytes.size()))}, {"bytes", bytes.size()}};
-}
+// An input file, named before it is read: its size and hash come from the job's own read
+// (HashedInputs), so that they are those of the bytes calibrated from.
+json InputJson(const std::string& path) { return {{"path", path}}; }
 
 json InlineInputJson(const std::string& what, const std::string& text) {
   return {{"path", "(inline " + what + ")"},
@@ -387,17 +386,32 @@ ProgressFn ProgressOf(const JobContext& context) {
 }
 
 // Records a file input; ReadFile refuses it outside the roots (the job's ScopedReadRoots).
-void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what, const ReadLimit& limit,
+void FileInput(const ImageRoots& roots, const std::string& path, const std::string& what,
                json* inputs) {
   roots.RequireInsideLexically(path, what);
-  inputs->push_back(InputJson(path, limit));
+  inputs->push_back(InputJson(path));
+}
+
+// The inputs with the size and hash of each file as the job read it (the job's
+// ReadRecord): one read serves the calibration and the record.
+json HashedInputs(json inputs) {
+  const ReadRecord* record = CurrentReadRecord();
+  Require(record != nullptr,
+          "internal error: a job without a read record; please report");
+  for (json& input : inputs) {
+    if (input.contains("fnv1a64")) continue;  // inline
+    const ReadRecord::Entry read = record->Of(input["path"].get<std::string>());
+    input["fnv1a64"] = HexString(read.fnv1a64);
+    input["bytes"] = read.bytes;
+  }
+  return inputs;
 }
 
 CalibrationRecord NewRecord(const json& request, const std::string& kind, const json& inputs, const json& applied) {
   CalibrationRecord rec;
   rec.device = request["device"].get<std::string>();
   rec.kind = kind;
-  rec.inputs_json = FiniteJsonText(inputs);
+  rec.inputs_json = FiniteJsonText(HashedInputs(inputs));
   rec.options_json = FiniteJsonText(applied);
   rec.tool_version = ToolVersion();
   return rec;
@@ -455,7 +469,7 @@ CalibrationRecord RunStereo(const json& request, const ImageRoots& roots, const 
     files = s.pairs;
   } else {
     if (!s.pairs_file.empty()) {
-      FileInput(roots, s.pairs_file, "pairs", kListFile, &inputs);
+      FileInput(roots, s.pairs_file, "pairs", &inputs);
     } else {
       roots.RequireInsideLexically(s.left, "left");
       roots.RequireInsideLexically(s.right, "right");
@@ -470,8 +484,8 @@ CalibrationRecord RunStereo(const json& request, const ImageRoots& roots, const 
   }
   std::optional<FixedStereoCameras> fixed;
   if (s.choices.fix_intrinsics) {
-    FileInput(roots, s.left_camera, "left_camera", kCalibrationFile, &inputs);
-    FileInput(roots, s.right_camera, "right_camera", kCalibrationFile, &inputs);
+    FileInput(roots, s.left_camera, "left_camera", &inputs);
+    FileInput(roots, s.right_camera, "right_camera", &inputs);
     fixed = FixedStereoCameras{ReadOpenCVCamera(s.left_camera), ReadOpenCVCamera(s.right_camera), s.left_camera,
                                s.right_camera};
   }
@@ -511,7 +525,7 @@ CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const
   HandEyeImagePoses from_images;
   const bool images = !h.images.empty();
   if (!h.poses_file.empty()) {
-    FileInput(roots, h.poses_file, "poses", kPoseFile, &inputs);
+    FileInput(roots, h.poses_file, "poses", &inputs);
     poses = LoadPoseSet(h.poses_file);
   } else if (!h.poses_text.empty()) {
     inputs.push_back(InlineInputJson("poses", h.poses_text));
@@ -520,12 +534,12 @@ CalibrationRecord RunHandEye(const json& request, const ImageRoots& roots, const
     // As `flexvi calibrate handeye --images --camera --robot-poses` (its PosesFromImages).
     h.detector.cache_dir = context.cache_dir;
     h.detector.threads = context.threads;
-    FileInput(roots, h.camera, "camera", kCalibrationFile, &inputs);
+    FileInput(roots, h.camera, "camera", &inputs);
     const Camera camera = ReadOpenCVCamera(h.camera);
     std::string unit;
     std::vector<Rigid3> robot;
     if (!h.robot_file.empty()) {
-      FileInput(roots, h.robot_file, "robot_poses", kPoseFile, &inputs);
+      FileInput(roots, h.robot_file, "robot_poses", &inputs);
       robot = LoadRobotPoses(h.robot_file, &unit);
     } else {
       inputs.push_back(InlineInputJson("robot_poses", h.robot_text));
@@ -575,12 +589,19 @@ ImageRoots ImageRoots::FromFolders(const std::vector<std::string>& folders) {
     const fs::path p = fs::canonical(f, ec);
     Require(!ec && fs::is_directory(p), "--image-root " + f + " is not an existing folder");
     out.roots.push_back(p.string());
+    // A root named by a link (/data/images -> /mnt/disk3/images) takes paths under the
+    // link as the user knows it; files are still judged by where they resolve (`roots`).
+    fs::path as_named = fs::absolute(f, ec).lexically_normal();
+    if (!as_named.has_filename()) as_named = as_named.parent_path();
+    for (const std::string& name : {p.string(), as_named.string()})
+      if (std::find(out.named.begin(), out.named.end(), name) == out.named.end())
+        out.named.push_back(name);
   }
   return out;
 }
 
 void ImageRoots::RequireInsideLexically(const std::string& path, const std::string& what) const {
-  RequireLexicallyInside(roots, path, what);
+  RequireLexicallyInside(named, path, what);
 }
 
 bool ImageRoots::ResolvesInside(const std::string& path) const {
@@ -638,7 +659,11 @@ CalibrationRecord RunCalibrationJob(const json& request, const ImageRoots& roots
   CheckCalibrateRequest(request, roots);
   // Every file the job opens, by whatever library function, is checked against the roots
   // on the file opened (core/files.h).
-  const ScopedReadRoots scope(&roots.roots);
+  const ScopedReadRoots scope(&roots.roots, &roots.named);
+  // Every file read whole is recorded with its hash, which the version's inputs then
+  // give.
+  ReadRecord record;
+  const ScopedReadRecording recording(&record);
   const std::string kind = request["kind"].get<std::string>();
   if (kind == "camera") return RunCamera(request, roots, context);
   if (kind == "stereo") return RunStereo(request, roots, context);

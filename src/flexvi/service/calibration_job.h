@@ -26,11 +26,16 @@ namespace flexvi {
 std::string ToolVersion();
 
 struct ImageRoots {
-  std::vector<std::string> roots;  // canonical absolute folders
+  std::vector<std::string>
+      roots;  // canonical absolute folders: what files must resolve into
+  // The folders as named (absolute, without a trailing '/'; a link to a folder stays a
+  // link) and their canonical forms: what request paths may name.
+  std::vector<std::string> named;
   // Canonicalises `folders` (each must exist and be a folder); throws flexvi::Error.
   static ImageRoots FromFolders(const std::vector<std::string>& folders);
   // Throws flexvi::Error unless `path` (absolute; an image-set specification is judged
-  // lexically by its part before the first wildcard) lies in a root. `what` names it in the message ("images").
+  // lexically by its part before the first wildcard) lies in a root, as named or
+  // canonical. `what` names it in the message ("images").
   void RequireInsideLexically(const std::string& path, const std::string& what) const;
   // Whether `path` exists and, links resolved, lies in a root.
   bool ResolvesInside(const std::string& path) const;

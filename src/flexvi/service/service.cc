@@ -35,6 +35,16 @@ int64_t IdOf(const json& v, const std::string& message) {
   return v.get<int64_t>();
 }
 
+// A request's "id", which the reply repeats: a string of at most 100 characters or a
+// non-negative integer that fits int64 (a float such as 1.5 or 1e30, a negative or a
+// larger integer is refused rather than dropped from the reply unsaid).
+bool RepeatableId(const json& id) {
+  return (id.is_string() && id.get<std::string>().size() <= 100) ||
+         (id.is_number_unsigned() &&
+          id.get<uint64_t>() <= static_cast<uint64_t>(INT64_MAX)) ||
+         (id.is_number_integer() && !id.is_number_unsigned() && id.get<int64_t>() >= 0);
+}
+
 int64_t JobIdField(const json& request) {
   Require(request.contains("job"), "'job' is missing (the id calibrate returned)");
   return IdOf(request["job"], "'job' must be an integer (the id calibrate returned)");
@@ -270,7 +280,7 @@ void Service::RunJob(int64_t id) {
     };
     const json request = json::parse(job->request_json);
     // Whatever the job opens is checked against the image roots (core/files.h).
-    const ScopedReadRoots read_roots(&roots_.roots);
+    const ScopedReadRoots read_roots(&roots_.roots, &roots_.named);
     CalibrationRecord record = request.value("op", "") == "capture" ? RunCaptureJob(request, roots_, context)
                                                                     : RunCalibrationJob(request, roots_, context);
     record.job_id = id;
@@ -307,6 +317,10 @@ std::string Service::Handle(const std::string& text, std::string* op, bool* ok, 
     request = json::parse(text, nullptr, false);
     Require(!request.is_discarded(), "the request is not JSON");
     Require(request.is_object(), "the request must be a JSON object");
+    Require(!request.contains("id") || RepeatableId(request["id"]),
+            "'id' must be a string of at most 100 characters or a whole number from 0 to "
+            "2^63-1 "
+            "(the reply repeats it)");
     reply = Dispatch(request, op, client);
     if (reply.contains("busy")) {
       if (busy) *busy = true;
@@ -317,10 +331,8 @@ std::string Service::Handle(const std::string& text, std::string* op, bool* ok, 
   } catch (...) {
     reply = {{"ok", false}, {"error", FailureText(std::current_exception())}};
   }
-  if (request.is_object() && request.contains("id")) {
-    const json& id = request["id"];
-    if ((id.is_string() && id.get<std::string>().size() <= 100) || id.is_number_integer()) reply["id"] = id;
-  }
+  if (request.is_object() && request.contains("id") && RepeatableId(request["id"]))
+    reply["id"] = request["id"];
   return reply.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
@@ -793,8 +805,7 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
         if (p.body.size() <= options_.max_request_bytes) {
           const json request = json::parse(p.body, nullptr, false);
           if (request.is_object() && request.contains("id") &&
-              ((request["id"].is_string() && request["id"].get<std::string>().size() <= 100) ||
-               request["id"].is_number_integer()))
+              RepeatableId(request["id"]))
             reply["id"] = request["id"];
         }
         answer(p, reply.dump(-1, ' ', false, json::error_handler_t::replace), "?", "busy");

@@ -6,15 +6,15 @@
 
 #include <chrono>
 #include <filesystem>
-#include <thread>
-
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/process.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/json_values.h"
+#include "flexvi/service/calibration_job.h"
 #include "flexvi/service/curve_keys.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/render.h"
@@ -233,6 +233,44 @@ TEST_F(ServiceTest, CameraJobRecoversTheRenderedCameraAndIsAVersion) {
   const json ros = Call(s, {{"version", 1}, {"op", "export"}, {"device", "cell1/cam1"}, {"format", "ros"}});
   EXPECT_NE(ros["text"].get<std::string>().find("camera_name: cell1/cam1"), std::string::npos) << ros["text"];
   EXPECT_NE(ros["text"].get<std::string>().find("plumb_bob"), std::string::npos);
+}
+
+// The version records the hash of the bytes the job calibrated from: an image replaced
+// after the job listed its inputs and before detection read it (a hook in the job's
+// progress, at the start of detection) is recorded as it was read, not as it was listed.
+// The job hashed each input in a read of its own before, which the swap fell between.
+TEST_F(ServiceTest, InputsAreHashedFromTheBytesTheJobCalibratedFrom) {
+  Render("set", 6);
+  SynthSetOptions o;
+  o.num_views = 1;
+  o.seed = 11;
+  WriteSyntheticCameraSet(P("other"), ExampleCamera(),
+                          Pattern::Parse("chessboard:9x7:20"), o);
+  const std::string swapped = P("root/set/img_002.png");
+  const std::string before = ReadFile(swapped), after = ReadFile(P("other/img_000.png"));
+  ASSERT_NE(before, after);
+  JobContext context;
+  context.threads = 2;
+  bool replaced = false;
+  context.progress = [&](const std::string& stage, size_t, size_t) {
+    if (stage != "detecting" || replaced) return;
+    fs::copy_file(P("other/img_000.png"), swapped, fs::copy_options::overwrite_existing);
+    replaced = true;
+  };
+  const json request =
+      CameraRequest(P("root/set") + "/*.png");  // covariance std devs: quick
+  const CalibrationRecord rec =
+      RunCalibrationJob(request, ImageRoots::FromFolders({P("root")}), context);
+  ASSERT_TRUE(replaced);
+  const json inputs = json::parse(rec.inputs_json);
+  ASSERT_EQ(inputs.size(), 6u);
+  for (const json& input : inputs) {
+    const std::string bytes = ReadFile(input["path"].get<std::string>());
+    EXPECT_EQ(input["fnv1a64"], HexString(Fnv1a64(bytes.data(), bytes.size()))) << input;
+    EXPECT_EQ(input["bytes"], bytes.size()) << input;
+  }
+  EXPECT_EQ(inputs[2]["path"], swapped);
+  EXPECT_EQ(inputs[2]["fnv1a64"], HexString(Fnv1a64(after.data(), after.size())));
 }
 
 TEST_F(ServiceTest, ALinkOutOfTheRootIsRefusedWhenTheJobRuns) {
