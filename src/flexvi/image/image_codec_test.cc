@@ -66,8 +66,10 @@ cv::Mat TestPicture(int rows, int cols, int channels, unsigned seed) {
 }
 
 // JPEG through libjpeg directly, for what cv::imencode cannot write: chroma sampling
-// other than 4:2:0 and 4:4:4, and CMYK.
-std::string EncodeWithLibjpeg(const cv::Mat& image, int h_samp, int v_samp, bool cmyk = false) {
+// other than 4:2:0 and 4:4:4, and CMYK (stored as YCCK with an Adobe segment, as
+// Photoshop writes it, with `ycck`).
+std::string EncodeWithLibjpeg(const cv::Mat& image, int h_samp, int v_samp, bool cmyk = false,
+                              bool ycck = false) {
   jpeg_compress_struct cinfo;
   jpeg_error_mgr error;
   cinfo.err = jpeg_std_error(&error);
@@ -81,6 +83,7 @@ std::string EncodeWithLibjpeg(const cv::Mat& image, int h_samp, int v_samp, bool
   cinfo.in_color_space = cmyk ? JCS_CMYK : image.channels() == 3 ? JCS_EXT_BGR : JCS_GRAYSCALE;
   jpeg_set_defaults(&cinfo);
   jpeg_set_quality(&cinfo, 90, TRUE);
+  if (cmyk && ycck) jpeg_set_colorspace(&cinfo, JCS_YCCK);
   if (!cmyk && image.channels() == 3) {
     cinfo.comp_info[0].h_samp_factor = h_samp;
     cinfo.comp_info[0].v_samp_factor = v_samp;
@@ -362,34 +365,7 @@ TEST(ImageCodecTest, CmykAndYcckJpegsAsOpenCvDecodesThem) {
   ExpectDirectAndIdentical(cmyk, "CMYK");
   ExpectDirectAndIdentical(WithExifOrientation(cmyk, 8), "CMYK, Exif orientation 8");
   // Adobe's YCCK (an APP14 segment says so), as Photoshop writes CMYK.
-  jpeg_compress_struct cinfo;
-  jpeg_error_mgr error;
-  cinfo.err = jpeg_std_error(&error);
-  jpeg_create_compress(&cinfo);
-  unsigned char* out = nullptr;
-  unsigned long size = 0;
-  jpeg_mem_dest(&cinfo, &out, &size);
-  const cv::Mat picture = TestPicture(19, 26, 3, 12);
-  cinfo.image_width = picture.cols;
-  cinfo.image_height = picture.rows;
-  cinfo.input_components = 4;
-  cinfo.in_color_space = JCS_CMYK;
-  jpeg_set_defaults(&cinfo);
-  jpeg_set_colorspace(&cinfo, JCS_YCCK);
-  jpeg_start_compress(&cinfo, TRUE);
-  std::vector<unsigned char> row(picture.cols * 4);
-  while (cinfo.next_scanline < cinfo.image_height) {
-    const cv::Vec3b* p = picture.ptr<cv::Vec3b>(static_cast<int>(cinfo.next_scanline));
-    for (int c = 0; c < picture.cols; ++c)
-      for (int k = 0; k < 4; ++k)
-        row[c * 4 + k] = k < 3 ? p[c][k] : static_cast<unsigned char>(255 - p[c][0] / 2);
-    JSAMPROW r = row.data();
-    jpeg_write_scanlines(&cinfo, &r, 1);
-  }
-  jpeg_finish_compress(&cinfo);
-  jpeg_destroy_compress(&cinfo);
-  const std::string ycck(reinterpret_cast<char*>(out), size);
-  std::free(out);
+  const std::string ycck = EncodeWithLibjpeg(TestPicture(19, 26, 3, 12), 1, 1, true, true);
   ASSERT_NE(ycck.find("Adobe"), std::string::npos) << "an APP14 segment";
   ExpectDirectAndIdentical(ycck, "Adobe YCCK");
 }
