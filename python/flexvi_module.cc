@@ -872,9 +872,12 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
           for (size_t i = 0; i < l.size(); ++i) {
             double e = 0;
             p.push_back(Triangulate(rig, l[i], r[i], &e));
-            Require(p.back().allFinite() && std::isfinite(e),
-                    "left_points[" + std::to_string(i) + "] and right_points[" + std::to_string(i) +
-                        "] give rays that do not meet (parallel: a point at infinity)");
+            Require(AtFiniteDepthInFront(rig, l[i], r[i], p.back()) && std::isfinite(e),
+                    "left_points[" + std::to_string(i) + "] and right_points[" +
+                        std::to_string(i) +
+                        "] give rays that do not meet in front of both cameras "
+                        "(parallel: a point at "
+                        "infinity, or meeting behind them: zero or negative disparity)");
             w(i) = e;
           }
           return py::make_tuple(PointsArray<3>(p), epi);
