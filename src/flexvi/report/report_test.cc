@@ -325,7 +325,8 @@ json HandEyeResult() {
           {"movements", {{{"i", 0}, {"j", 1}, {"translation", 0.5}, {"rotation_deg", 0.1}},
                          {{"i", 1}, {"j", 2}, {"translation", 2.5}, {"rotation_deg", 0.3}},
                          {{"i", 0}, {"j", 2}, {"translation", 1.5}, {"rotation_deg", 0.2}}}},
-          {"per_pose_T_base_target", {{{"translation", {1, 2, 3}}}, {{"translation", {1, 2, 4}}}}},
+          {"per_pose_T_base_target",
+           {{{"translation", {1, 2, 3}}}, {{"translation", {1, 2, 4}}}, {{"translation", {1, 3, 4}}}}},
           {"movement_axes", {{10, 0, 0}, {0, 20, 0}, {5, 5, 5}}}};
 }
 
@@ -356,23 +357,23 @@ TEST(HostileResult, EachKindAsWrittenIsDrawn) {
 TEST(HostileResult, ShortArraysAreRefusedNamingTheField) {
   json cam = CameraResult();
   cam["views_used"][0]["corners"][0] = json::array();
-  EXPECT_EQ(RefusalOf(cam), "views_used[0].corners[0] must be 4 numbers");
+  EXPECT_EQ(RefusalOf(cam), "views_used[0].corners[0] must be 4 numbers in -1e7..1e7");
   cam = CameraResult();
   cam["views_used"][2]["corners"][5] = {1.0, 2.0, 3.0};
-  EXPECT_EQ(RefusalOf(cam), "views_used[2].corners[5] must be 4 numbers");
+  EXPECT_EQ(RefusalOf(cam), "views_used[2].corners[5] must be 4 numbers in -1e7..1e7");
   cam = CameraResult();
   cam["projection_uncertainty"]["maps"][1]["std_dev_px"][0] = json::array();
   EXPECT_EQ(RefusalOf(cam).rfind("projection_uncertainty.maps[1].std_dev_px must be", 0), 0u) << RefusalOf(cam);
   cam = CameraResult();
   cam["views_used"][1]["T_camera_target"]["translation"] = {1.0};
-  EXPECT_EQ(RefusalOf(cam), "views_used[1].T_camera_target.translation must be 3 numbers");
+  EXPECT_EQ(RefusalOf(cam), "views_used[1].T_camera_target.translation must be 3 numbers in -1e9..1e9");
 
   json st = StereoResult();
   st["std_dev"]["rig"]["rotation_vector_deg"] = json::array();
   EXPECT_EQ(RefusalOf(st), "std_dev.rig.rotation_vector_deg must hold 3 elements");
   st = StereoResult();
   st["T"] = {1.0, 2.0};
-  EXPECT_EQ(RefusalOf(st), "T must be 3 numbers");
+  EXPECT_EQ(RefusalOf(st), "T must be 3 numbers in -1e9..1e9");
 
   json rep = RepeatabilityResult();
   rep["F_variance"]["plain"] = json::array();
@@ -387,10 +388,10 @@ TEST(HostileResult, ShortArraysAreRefusedNamingTheField) {
 
   json he = HandEyeResult();
   he["movement_axes"][0] = {1.0};
-  EXPECT_EQ(RefusalOf(he), "movement_axes[0] must be 3 numbers");
+  EXPECT_EQ(RefusalOf(he), "movement_axes[0] must be 3 numbers in -360..360");
   he = HandEyeResult();
   he["per_pose_T_base_target"][1]["translation"] = {1.0, 2.0};
-  EXPECT_EQ(RefusalOf(he), "per_pose_T_base_target[1].translation must be 3 numbers");
+  EXPECT_EQ(RefusalOf(he), "per_pose_T_base_target[1].translation must be 3 numbers in -1e9..1e9");
 }
 
 // Every array of a real camera result shortened by one element or emptied, and every
@@ -446,10 +447,11 @@ TEST(HostileResult, InfAndNanAreRefusedNamingTheField) {
   json he = HandEyeResult();
   he["translation_variance_sum"] = -std::numeric_limits<double>::infinity();
   EXPECT_EQ(RefusalOf(he), "translation_variance_sum must be a finite number (not inf or NaN)");
-  // Finite numbers whose sum overflows (Var_sum's components): "-" in the page, not inf.
+  // Finite numbers whose sum would overflow (Var_sum's components) are not variances of a
+  // calibration: refused, never summed into inf.
   he = HandEyeResult();
   he["translation_variance"] = {1e308, 1e308, 1e308};
-  EXPECT_EQ(ReportHtml(he, NoFigures()).find(">inf<"), std::string::npos);
+  EXPECT_EQ(RefusalOf(he), "translation_variance[0] must be a number in 0..1e18");
   EXPECT_EQ(Fmt("%.3f", std::numeric_limits<double>::infinity()), "-");
   EXPECT_EQ(Fmt("%.3f", std::nan("")), "-");
   // A ratio the report derives from finite numbers (a zero variance) is "-", not nan or inf.
@@ -460,6 +462,61 @@ TEST(HostileResult, InfAndNanAreRefusedNamingTheField) {
   EXPECT_EQ(html.find(">inf<"), std::string::npos);
   EXPECT_EQ(html.find(">nan<"), std::string::npos);
   EXPECT_EQ(html.find(">-nan<"), std::string::npos);
+}
+
+// Issue 24 round three: every field the page prints is checked for its type and a range a
+// calibration can have (before: "anything at all" as a std dev, a pose index -1, a negative
+// variance, a 309-digit RMS printed, exit 0).
+TEST(HostileResult, PrintedFieldsAreCheckedForTypeAndRange) {
+  const auto refusal = [](json j, const std::string& pointer, const json& value) {
+    j[json::json_pointer(pointer)] = value;
+    return RefusalOf(j);
+  };
+  const json he = HandEyeResult();
+  json he_sd = he;
+  he_sd["std_dev"] = {{"translation", {0.47, 0.36, 0.47}}, {"rotation_deg", {0.05, 0.04, 0.03}}};
+  EXPECT_EQ(RefusalOf(he_sd), "");
+  const std::string sd_length = " must be a std dev: a number in 0..1e9 or one of 'fixed', 'not determined by the "
+                                "data', 'not computed'";
+  EXPECT_EQ(refusal(he_sd, "/std_dev/translation", "anything at all"), "std_dev.translation" + sd_length);
+  EXPECT_EQ(refusal(he_sd, "/std_dev/translation/1", "NaN"), "std_dev.translation[1]" + sd_length);
+  EXPECT_EQ(refusal(he_sd, "/std_dev/rotation_deg/0", -0.1).rfind("std_dev.rotation_deg[0] must be a std dev: a number in 0..360", 0), 0u);
+  EXPECT_EQ(refusal(he_sd, "/std_dev/translation", {0.1, 0.2}), "std_dev.translation must hold 3 elements");
+  EXPECT_EQ(refusal(he_sd, "/std_dev/extra", "not computed"), "");
+  EXPECT_EQ(refusal(he, "/std_dev", "anything at all"), "std_dev must be an object ({...})");
+  EXPECT_EQ(refusal(he, "/movements/0/i", -1), "movements[0].i must be an integer in 0..2");
+  EXPECT_EQ(refusal(he, "/movements/0/i", "inf"), "movements[0].i must be an integer in 0..2");
+  EXPECT_EQ(refusal(he, "/movements/2/j", 3), "movements[2].j must be an integer in 0..2");
+  EXPECT_EQ(refusal(he, "/movements/1/translation", -0.5), "movements[1].translation must be a number in 0..1e9");
+  EXPECT_EQ(refusal(he, "/translation_variance/0", -1), "translation_variance[0] must be a number in 0..1e18");
+  EXPECT_EQ(refusal(he, "/T_flange_camera/3/3", -5).rfind("T_flange_camera must be a rigid transform", 0), 0u);
+  EXPECT_EQ(refusal(he, "/T_flange_camera/0/0", 2).rfind("T_flange_camera must be a rigid transform", 0), 0u);
+  EXPECT_EQ(refusal(he, "/T_flange_camera/0/3", 1e12).rfind("T_flange_camera must be a rigid transform", 0), 0u);
+  EXPECT_EQ(refusal(he, "/rotation_spread_deg", -1e308), "rotation_spread_deg must be a number in 0..360");
+  EXPECT_EQ(refusal(he, "/translation_variance_sum", "1"), "translation_variance_sum must be a number in 0..3e18");
+  EXPECT_EQ(refusal(he, "/movement_axes/1/1", 1e5), "movement_axes[1] must be 3 numbers in -360..360");
+
+  const json cam = CameraResult();
+  EXPECT_EQ(refusal(cam, "/views_used/0/points_rejected", json::object()),
+            "views_used[0].points_rejected must be an integer in 0..1000000000");
+  EXPECT_EQ(refusal(cam, "/views_used/1/points_used", "inf"),
+            "views_used[1].points_used must be an integer in 0..1000000000");
+  EXPECT_EQ(refusal(cam, "/views_used/0/rms_px", 1e308), "views_used[0].rms_px must be a number in 0..1e7");
+  EXPECT_EQ(refusal(cam, "/rms", -0.1), "rms must be a number in 0..1e7");
+  EXPECT_EQ(refusal(cam, "/std_dev_covariance/fy", -1e308).rfind("std_dev_covariance.fy must be a std dev", 0), 0u);
+  EXPECT_EQ(refusal(cam, "/std_dev/k1", "inf").rfind("std_dev.k1 must be a std dev", 0), 0u);
+  EXPECT_EQ(refusal(cam, "/std_dev/k1", "fixed"), "");
+  EXPECT_EQ(refusal(cam, "/camera_matrix/0/2", -9.2e18).rfind("camera_matrix must be a camera matrix", 0), 0u);
+  EXPECT_EQ(refusal(cam, "/camera_matrix/2/2", 0.5).rfind("camera_matrix must be a camera matrix", 0), 0u);
+  EXPECT_EQ(refusal(cam, "/rejected_corners/0/residual_px", -3), "rejected_corners[0].residual_px must be a number in 0..1e7");
+
+  const json st = StereoResult();
+  EXPECT_EQ(refusal(st, "/report_cameras/left/std_dev", json{{"p2", "NaN"}}).rfind(
+                "report_cameras.left.std_dev.p2 must be a std dev", 0),
+            0u);
+  EXPECT_EQ(refusal(st, "/std_dev/rig/baseline", -1).rfind("std_dev.rig.baseline must be a std dev", 0), 0u);
+  EXPECT_EQ(refusal(st, "/R/0/0", 3), "R must be a rotation matrix (orthonormal rows, determinant 1)");
+  EXPECT_EQ(refusal(st, "/pairs/0/left_rms_px", "big"), "pairs[0].left_rms_px must be a number in 0..1e7");
 }
 
 // Found by mutating the seeds (fuzz/seeds/report): all_images.rms an object, which the

@@ -1,5 +1,6 @@
 #include "flexvi/report/result_schema.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -10,6 +11,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
+#include "flexvi/report/html.h"
 
 namespace flexvi::report_internal {
 
@@ -47,6 +49,56 @@ Rule Integer(long lo, long hi) {
     if (!v.is_number()) Fail(path, want);
     const double d = v.get<double>();
     if (!(d >= lo && d <= hi) || d != std::floor(d)) Fail(path, want);
+  };
+}
+
+// The magnitudes a calibration can have: lengths (mm, or the unit of the board) under 1e9
+// (a baseline's limit), pixel quantities under 1e7 (the camera files' limit), angles in
+// degrees under 360. A result outside them was not written by flexvi (issue 24: a
+// 309-digit std dev, a negative variance printed as they were).
+constexpr double kMaxLength = 1e9;
+constexpr double kMaxPixels = 1e7;
+constexpr double kMaxDegrees = 360;
+constexpr long kMaxCount = 1000000000;
+
+std::string LimitText(double x) {
+  std::string s = Fmt("%g", x);
+  for (const char* plus : {"e+0", "e+"})
+    if (const size_t at = s.find(plus); at != std::string::npos) s.replace(at, std::string(plus).size(), "e");
+  return s;
+}
+
+// A number in lo..hi.
+Rule Between(double lo, double hi) {
+  return [lo, hi](const json& v, const std::string& path) {
+    if (!v.is_number() || !(v.get<double>() >= lo && v.get<double>() <= hi))
+      Fail(path, "must be a number in " + LimitText(lo) + ".." + LimitText(hi));
+  };
+}
+
+// Exactly n numbers in lo..hi, said so in one message.
+Rule NumbersIn(size_t n, double lo, double hi) {
+  return [n, lo, hi](const json& v, const std::string& path) {
+    bool ok = v.is_array() && v.size() == n;
+    for (size_t i = 0; ok && i < n; ++i) ok = v[i].is_number() && v[i].get<double>() >= lo && v[i].get<double>() <= hi;
+    if (!ok) Fail(path, "must be " + std::to_string(n) + " numbers in " + LimitText(lo) + ".." + LimitText(hi));
+  };
+}
+
+// A std dev as the page shows it: a non-negative number, one of the statuses flexvi writes
+// (mono_calibration.cc StdDevStatusName) or null (not computed).
+Rule StdDev(double max) {
+  return [max](const json& v, const std::string& path) {
+    static const char* const kStatuses[] = {"estimated", "fixed", "not determined by the data", "not computed"};
+    if (v.is_null()) return;
+    if (v.is_string()) {
+      for (const char* s : kStatuses)
+        if (v.get<std::string>() == s) return;
+    } else if (v.is_number() && v.get<double>() >= 0 && v.get<double>() <= max) {
+      return;
+    }
+    Fail(path, "must be a std dev: a number in 0.." + LimitText(max) +
+                   " or one of 'fixed', 'not determined by the data', 'not computed'");
   };
 }
 
@@ -107,6 +159,54 @@ Rule Matrix(size_t rows, size_t cols) {
   };
 }
 
+// As the camera files' reader (camera_yaml.cc CameraFromStorage) takes one: focal lengths
+// of 1 pixel or more, entries under 1e7 pixels, the last row 0 0 1.
+Rule CameraMatrix() {
+  return [](const json& v, const std::string& path) {
+    Matrix(3, 3)(v, path);
+    const auto k = [&](int r, int c) { return v[r][c].get<double>(); };
+    const bool ok = k(0, 0) >= 1 && k(1, 1) >= 1 && k(0, 0) < kMaxPixels && k(1, 1) < kMaxPixels &&
+                    std::abs(k(0, 1)) < kMaxPixels && std::abs(k(0, 2)) < kMaxPixels &&
+                    std::abs(k(1, 2)) < kMaxPixels && k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1;
+    if (!ok)
+      Fail(path, "must be a camera matrix: focal lengths of 1 to 1e7 pixels, the other entries under 1e7 pixels, "
+                 "the last row 0 0 1");
+  };
+}
+
+// A rotation matrix (rows orthonormal to 1e-3, determinant +1), from row `r0`, column `c0`.
+bool IsRotation(const json& v, size_t r0, size_t c0) {
+  const auto m = [&](size_t r, size_t c) { return v[r0 + r][c0 + c].get<double>(); };
+  for (size_t a = 0; a < 3; ++a)
+    for (size_t b = 0; b < 3; ++b) {
+      const double dot = m(a, 0) * m(b, 0) + m(a, 1) * m(b, 1) + m(a, 2) * m(b, 2);
+      if (!(std::abs(dot - (a == b ? 1.0 : 0.0)) < 1e-3)) return false;
+    }
+  const double det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
+                     m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+                     m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+  return det > 0;
+}
+
+Rule Rotation() {
+  return [](const json& v, const std::string& path) {
+    Matrix(3, 3)(v, path);
+    if (!IsRotation(v, 0, 0)) Fail(path, "must be a rotation matrix (orthonormal rows, determinant 1)");
+  };
+}
+
+// A rigid transform: a rotation, a translation under 1e9, the last row 0 0 0 1.
+Rule Transform() {
+  return [](const json& v, const std::string& path) {
+    Matrix(4, 4)(v, path);
+    bool ok = IsRotation(v, 0, 0) && v[3][0] == 0 && v[3][1] == 0 && v[3][2] == 0 && v[3][3] == 1;
+    for (size_t r = 0; ok && r < 3; ++r) ok = std::abs(v[r][3].get<double>()) <= kMaxLength;
+    if (!ok)
+      Fail(path, "must be a rigid transform: a rotation (orthonormal rows), a translation under 1e9, the last row "
+                 "0 0 0 1");
+  };
+}
+
 // A fixed-length list whose elements have their own rules.
 Rule Tuple(std::vector<Rule> elements, const std::string& what) {
   return [elements, what](const json& v, const std::string& path) {
@@ -158,9 +258,9 @@ bool IsNumber(const json& o, const char* key) { return o.contains(key) && o.at(k
 // --- The camera (a camera result, or one camera of a stereo result's report_cameras) ---
 
 Rule UncertaintyMap() {
-  return Object({Req("label", Text()), Req("at_infinity", Flag()), Req("distance", Nullable(Number())),
+  return Object({Req("label", Text()), Req("at_infinity", Flag()), Req("distance", Nullable(Between(0, kMaxLength))),
                  Req("cols", Integer(1, 1000)), Req("rows", Integer(1, 1000)),
-                 Req("std_dev_px", List(List(Nullable(Number()))))},
+                 Req("std_dev_px", List(List(Nullable(Between(0, kMaxPixels)))))},
                 [](const json& m, const std::string& path) {
                   if (!m["at_infinity"].get<bool>() && !m["distance"].is_number())
                     Fail(KeyPath(path, "distance"), "must be a number (the map is not at infinity)");
@@ -175,21 +275,23 @@ Rule UncertaintyMap() {
 }
 
 Rule CameraObject(bool top_level) {
-  const Rule view = Object({Req("file", Text()), Req("rms_px", Number()), Opt("flagged", Flag()),
-                            Opt("flag_reason", Text()), Opt("corners", List(Numbers(4))),
-                            Opt("T_camera_target", Object({Req("rotation_vector", Numbers(3)),
-                                                           Req("translation", Numbers(3))}))});
+  const Rule view = Object({Req("file", Text()), Req("rms_px", Between(0, kMaxPixels)), Opt("flagged", Flag()),
+                            Opt("flag_reason", Text()), Opt("points_used", Integer(0, kMaxCount)),
+                            Opt("points_rejected", Integer(0, kMaxCount)),
+                            Opt("corners", List(NumbersIn(4, -kMaxPixels, kMaxPixels))),
+                            Opt("T_camera_target", Object({Req("rotation_vector", NumbersIn(3, -7, 7)),
+                                                           Req("translation", NumbersIn(3, -kMaxLength, kMaxLength))}))});
   std::vector<Key> keys = {
-      Req("camera_matrix", Matrix(3, 3)),
+      Req("camera_matrix", CameraMatrix()),
       Req("distortion_coefficients",
           [](const json& v, const std::string& path) {
             if (!v.is_array() || (v.size() != 5 && v.size() != 8)) Fail(path, "must be 5 or 8 numbers");
-            Numbers(v.size())(v, path);
+            NumbersIn(v.size(), -1e6, 1e6)(v, path);
           }),
       Req("image_width", Integer(1, 100000)),
       Req("image_height", Integer(1, 100000)),
-      Opt("std_dev", Map(Anything())),
-      Opt("std_dev_covariance", Map(Anything())),
+      Opt("std_dev", Map(StdDev(kMaxPixels))),
+      Opt("std_dev_covariance", Map(StdDev(kMaxPixels))),
       Opt("std_dev_method", Nullable(Text())),
       Opt("unit", Text()),
       Req("views_used", List(view)),
@@ -206,14 +308,16 @@ Rule CameraObject(bool top_level) {
                      Fail(KeyPath(path, "reason"), "is missing (the maps were not computed)");
                    }
                  })),
-      Opt("rejected_corners", List(Object({Req("file", Text()), Req("point", Integer(0, 1000000000)),
-                                           Req("residual_px", Number()), Opt("pixel", Numbers(2)),
-                                           Opt("residual", Numbers(2))}))),
-      Opt("target_extent", Numbers(4)),
-      Opt("board_warp", Object({Opt("value", Numbers(2))})),
+      Opt("rejected_corners",
+          List(Object({Req("file", Text()), Req("point", Integer(0, kMaxCount)),
+                       Req("residual_px", Between(0, kMaxPixels)), Opt("pixel", NumbersIn(2, -kMaxPixels, kMaxPixels)),
+                       Opt("residual", NumbersIn(2, -kMaxPixels, kMaxPixels))}))),
+      Opt("target_extent", NumbersIn(4, -kMaxLength, kMaxLength)),
+      Opt("board_warp", Object({Opt("value", NumbersIn(2, -kMaxLength, kMaxLength))})),
   };
   if (top_level)
-    for (Key k : {Req("rms", Number()), Opt("distortion_model", Text()), Opt("pattern", Text()),
+    for (Key k : {Req("rms", Between(0, kMaxPixels)), Opt("points_used", Integer(0, kMaxCount)),
+                  Opt("distortion_model", Text()), Opt("pattern", Text()),
                   Opt("converged", Flag()), Opt("solver_message", Text()), Opt("warnings", List(Text())),
                   Opt("mixed_cameras", Object({Opt("looks_mixed", Flag()), Opt("warning", Text())}))})
       keys.push_back(k);
@@ -233,27 +337,41 @@ Rule CameraObject(bool top_level) {
 Rule RigStdDev() {
   // An object of the rig's std devs, or a status ("not computed", null).
   return Either(json::value_t::object,
-                Object({Req("rotation_vector_deg", List(Anything(), 3, 3)), Req("T", List(Anything(), 3, 3)),
-                        Req("baseline", Anything())}),
-                Anything());
+                Object({Req("rotation_vector_deg", List(StdDev(kMaxDegrees), 3, 3)),
+                        Req("T", List(StdDev(kMaxLength), 3, 3)), Req("baseline", StdDev(kMaxLength))}),
+                StdDev(0));
 }
 
 Rule Stereo() {
+  const Rule rms = Nullable(Between(0, kMaxPixels));
   const Rule pair = Object({Req("left", Text()), Req("right", Text()), Opt("used", Flag()),
-                            Opt("right_renumbered", Flag()), Opt("reason", Text())});
+                            Opt("right_renumbered", Flag()), Opt("reason", Text()), Opt("left_rms_px", rms),
+                            Opt("right_rms_px", rms), Opt("epipolar_rms_px", rms), Opt("rigid_rms_px", rms)});
+  const Rule length = Nullable(Between(-kMaxLength, kMaxLength));
+  const Rule per_camera = Map(StdDev(kMaxPixels));
   const Rule fold = Object({Opt("note", Text()), Opt("pairs", List(Object({Req("left", Text())})))});
   return Object(
-      {Req("pairs", List(pair)), Req("T", Numbers(3)), Req("R", Matrix(3, 3)), Req("rms", Number()),
-       Opt("unit", Text()), Opt("warnings", List(Text())), Opt("metric_note", Text()),
-       Opt("std_dev", Object({Opt("rig", RigStdDev())})), Opt("std_dev_covariance", Object({Opt("rig", RigStdDev())})),
-       Opt("R_rotation_vector_deg", Numbers(3)), Opt("std_dev_method", Nullable(Text())),
-       Opt("focal_scale", Nullable(Number())), Opt("metric_bias_before", Nullable(Number())),
-       Opt("metric_bias_after", Nullable(Number())),
+      {Req("pairs", List(pair)), Req("T", NumbersIn(3, -kMaxLength, kMaxLength)), Req("R", Rotation()),
+       Req("rms", Between(0, kMaxPixels)), Opt("pairs_used", Integer(0, kMaxCount)),
+       Opt("corners_rejected", Integer(0, kMaxCount)), Opt("unit", Text()), Opt("warnings", List(Text())),
+       Opt("metric_note", Text()),
+       Opt("std_dev", Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera), Opt("M2_D2", per_camera)})),
+       Opt("std_dev_covariance",
+           Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera), Opt("M2_D2", per_camera)})),
+       Opt("R_rotation_vector_deg", NumbersIn(3, -kMaxDegrees, kMaxDegrees)), Opt("std_dev_method", Nullable(Text())),
+       Opt("focal_scale", Nullable(Between(1e-6, 1e6))), Opt("metric_bias_before", length),
+       Opt("metric_bias_after", length),
        Opt("metric_cross_validation", Nullable(Object({Req("folds", List(fold))}))),
        Opt("unmatched_images", List(Text())),
        Opt("neighbour_distances",
-           Object({Opt("reason", Text()), Opt("pairs", List(Object({Req("left", Text())}))),
-                   Opt("skipped", List(Text())), Opt("definition", Text())},
+           Object({Opt("reason", Text()),
+                   Opt("pairs", List(Object({Req("left", Text()), Opt("mean_error", length),
+                                             Opt("mean_abs_error", Nullable(Between(0, kMaxLength))),
+                                             Opt("max_abs_error", Nullable(Between(0, kMaxLength)))}))),
+                   Opt("skipped", List(Text())), Opt("definition", Text()),
+                   Opt("distances", Nullable(Integer(0, kMaxCount))), Opt("mean_error", length),
+                   Opt("mean_abs_error", Nullable(Between(0, kMaxLength))),
+                   Opt("max_abs_error", Nullable(Between(0, kMaxLength)))},
                   [](const json& nd, const std::string& path) {
                     if (!nd.contains("reason") && !nd.contains("pairs")) Fail(KeyPath(path, "pairs"), "is missing");
                   })),
@@ -268,18 +386,44 @@ Rule Stereo() {
 
 // --- Hand-eye ---
 
+// Its std devs (translation and rotation_deg, 3 each, as flexvi writes them; each key the
+// page lists): std devs or lists of 3, or null (not computed).
+Rule HandEyeStdDev() {
+  return Nullable([](const json& v, const std::string& path) {
+    if (!v.is_object()) Fail(path, "must be an object ({...})");
+    for (const auto& [k, e] : v.items()) {
+      const Rule one = StdDev(k.find("rotation") != std::string::npos ? kMaxDegrees : kMaxLength);
+      Either(json::value_t::array, List(one, 3, 3), one)(e, KeyPath(path, k));
+    }
+  });
+}
+
 Rule HandEye() {
+  const Rule translation = NumbersIn(3, -kMaxLength, kMaxLength);
   return Object(
       {Opt("unit", Text()), Opt("method", Text()), Opt("setup", Text()), Opt("pairs", Text()),
-       Opt("precision_of", Text()), Opt("T_flange_camera", Matrix(4, 4)), Opt("T_base_camera", Matrix(4, 4)),
-       Opt("translation_variance", List(Number())), Opt("std_dev_method", Nullable(Text())),
-       Opt("warnings", List(Text())), Opt("notes", List(Text())),
-       Opt("movements", List(Object({Req("translation", Number()), Req("rotation_deg", Number())}))),
-       Opt("movement_axes", List(Numbers(3)))},
-      [](const json& j, const std::string&) {
+       Opt("precision_of", Text()), Opt("T_flange_camera", Transform()), Opt("T_base_camera", Transform()),
+       Opt("translation_variance", List(Between(0, kMaxLength * kMaxLength))),
+       Opt("translation_variance_sum", Between(0, 3 * kMaxLength * kMaxLength)),
+       Opt("rotation_spread_deg", Between(0, kMaxDegrees)), Opt("near_half_turn_movements", Integer(0, kMaxCount)),
+       Opt("std_dev", HandEyeStdDev()), Opt("std_dev_covariance", HandEyeStdDev()),
+       Opt("std_dev_method", Nullable(Text())), Opt("warnings", List(Text())), Opt("notes", List(Text())),
+       Opt("movements", List(Object({Req("translation", Between(0, kMaxLength)),
+                                     Req("rotation_deg", Between(0, kMaxDegrees))}))),
+       Opt("movement_axes", List(NumbersIn(3, -kMaxDegrees, kMaxDegrees)))},
+      [translation](const json& j, const std::string&) {
         const std::string key = "per_pose_" + (j.contains("precision_of") ? j["precision_of"].get<std::string>()
                                                                           : std::string("T_base_target"));
-        if (j.contains(key)) List(Object({Req("translation", Numbers(3))}))(j[key], KeyPath("", key));
+        if (j.contains(key)) List(Object({Req("translation", translation)}))(j[key], KeyPath("", key));
+        // A movement joins two of the poses: with the per-pose frames given, two of those.
+        const long poses = j.contains(key) ? static_cast<long>(j[key].size()) : kMaxCount;
+        if (!j.contains("movements")) return;
+        for (size_t m = 0; m < j["movements"].size(); ++m)
+          for (const char* end : {"i", "j"}) {
+            const std::string path = KeyPath(IndexPath("movements", m), end);
+            const json& movement = j["movements"][m];
+            if (movement.contains(end)) Integer(0, std::max(0L, poses - 1))(movement[end], path);
+          }
       });
 }
 
