@@ -462,5 +462,32 @@ printf '{"poses": [P]}' >"$T/badp.json"
 expect_error "pose JSON syntax error" "$T/h.yaml" "a syntax error at byte" "$FLEXVI" calibrate handeye --poses "$T/badp.json" -o "$T/h.yaml"
 grep -q "last read" "$T/stderr" && bad "nlohmann's parse text reached the user" || ok
 
+# --- Attack round 3, second part (issue 24) ------------------------------------------------
+# OpenCV's reader texts become flexvi's reasons (before: "(nelems == m.total()*m.channels())",
+# "(skipSpaces)").
+python3 - "$CAM" "$T/short_k.yaml" <<'PY'
+import re, sys
+t = open(sys.argv[1]).read()
+t = re.sub(r"(camera_matrix: !!opencv-matrix.*?data: \[)[^\]]*\]", r"\1 1300., 0., 340. ]", t, count=1, flags=re.S)
+open(sys.argv[2], "w").write(t)
+PY
+expect_error "camera_matrix with 3 numbers" "$T/u5" "its data has 3 numbers; 3x3 needs 9" "$FLEXVI" undistort --camera "$T/short_k.yaml" --images "$T/set/img_000.png" --out-dir "$T/u5"
+grep -q 'nelems' "$T/stderr" && bad "OpenCV's nelems text reached the user" || ok
+printf '%%YAML:1.0\n---\nimage_width:\t680\n' >"$T/tab.yaml"
+expect_error "a tab in a camera file" "$T/u6" "a tab or a stray character where YAML wants spaces" "$FLEXVI" undistort --camera "$T/tab.yaml" --images "$T/set/img_000.png" --out-dir "$T/u6"
+grep -q 'skipSpaces' "$T/stderr" && bad "OpenCV's skipSpaces text reached the user" || ok
+# A 100000 x 32 strip is refused by its header, before the detector's reduction leaves it
+# no rows (before: OpenCV's "(!dsize.empty())").
+python3 - "$T/wide.png" <<'PY'
+import struct, sys, zlib
+w, h = 100000, 32
+def chunk(kind, data): return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xffffffff)
+raw = b"".join(b"\0" + bytes(w) for _ in range(h))
+open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+                              chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
+PY
+expect_error "detect on a 100000 x 32 image" "$T/wide.json" "one side more than 20 times the other" "$FLEXVI" detect --images "$T/wide.png" --pattern chessboard:9x7:20 -o "$T/wide.json" --no-cache
+grep -q 'dsize' "$T/stderr" && bad "OpenCV's dsize text reached the user" || ok
+
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

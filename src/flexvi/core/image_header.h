@@ -12,6 +12,9 @@ namespace flexvi {
 // the largest machine-vision sensors (151 MP), far below OpenCV's own limit (2^30).
 constexpr int64_t kMaxImagePixels = 150'000'000;
 
+// The most one image side may exceed the other (a line-scan strip is refused).
+constexpr int64_t kMaxImageAspect = 20;
+
 // The formats whose headers flexvi reads (every other format is refused before decoding).
 constexpr char kReadableImageFormats[] = "PNG, JPEG, TIFF, BMP, WebP, PNM (PBM, PGM, PPM), PAM, PFM or Sun raster";
 
@@ -26,7 +29,7 @@ bool ImageSizeFromHeader(const std::string& bytes, int64_t* width, int64_t* heig
 std::string UnreadImageFormat(const std::string& bytes);
 
 // Throws flexvi::Error unless the header of `bytes` (the file `path`) states the size of
-// an image of at most kMaxImagePixels pixels: a file whose header cannot be read (another
+// an image of at most kMaxImagePixels pixels, neither side over kMaxImageAspect times the other: a file whose header cannot be read (another
 // format, a corrupt or truncated header) is never handed to a decoder, since OpenCV's
 // decoders allocate whatever their header says (up to 2^30 pixels).
 void RequireImageSizeWithinLimit(const std::string& path, const std::string& bytes);

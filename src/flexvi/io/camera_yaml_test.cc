@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 #include <opencv2/core.hpp>
 
 #include "flexvi/core/error.h"
@@ -52,6 +55,47 @@ TEST(CameraYamlTest, MissingOrBadFilesAreErrors) {
   WriteFileAtomically(path, "\x01\x02 garbage {{{");
   EXPECT_THROW(ReadOpenCVCamera(path), Error);
   std::filesystem::remove(path);
+}
+
+
+// Issue 24 round three: OpenCV's reader texts ("(parseTag)", "(skipSpaces)", "(nelems ==
+// m.total()*m.channels())") became flexvi's reasons, naming the file and what to do.
+TEST(CameraYamlTest, OpenCVParserTextsBecomeReasons) {
+  const std::string head = "%YAML:1.0\n---\nimage_width: 680\nimage_height: 512\n";
+  const auto matrix = [](const std::string& key, const std::string& dt, const std::string& data) {
+    return key + ": !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: " + dt + "\n   data: " + data + "\n";
+  };
+  const std::string k9 = "[ 1300, 0, 340, 0, 1300, 256, 0, 0, 1 ]";
+  const std::string dist = "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                           "   data: [ 0, 0, 0, 0, 0 ]\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {head + matrix("camera_matrix", "d", "[ 1300, 0, 340 ]") + dist,
+       "'c.yaml' has no 3x3 matrix camera_matrix (its data has 3 numbers; 3x3 needs 9): check the file"},
+      {head + matrix("camera_matrix", "d", "[ \"abc\", 0, 340, 0, 1300, 256, 0, 0, 1 ]") + dist,
+       "(its data holds a value that is not a number)"},
+      {head + matrix("camera_matrix", "zz", k9) + dist, "a matrix's dt is not an OpenCV element type"},
+      {head + matrix("camera_matrix", "d", "!!binary |\n     AAAAAAAA") + dist,
+       "binary (base64) data, which flexvi does not read"},
+      {"%YAML:1.0\n---\nimage_width:\t680\n\timage_height: 512\n",
+       "cannot parse 'c.yaml' as an OpenCV YAML/XML file: a tab or a stray character where YAML wants spaces"},
+      {"", "cannot parse 'c.yaml' as an OpenCV YAML/XML file: it is empty; give a camera or stereo file"},
+      {"<?xml version=\"1.0\"?>\n<!DOCTYPE a [<!ENTITY e SYSTEM \"/etc/passwd\">]>\n<opencv_storage>\n"
+       "<image_width>&e;</image_width></opencv_storage>\n",
+       "a malformed XML tag, or a DOCTYPE or entity"},
+      {"not gzip", "it is not YAML (first line %YAML:1.0), XML or JSON text"},
+  };
+  for (const auto& [text, want] : cases) {
+    std::string why;
+    try {
+      ParseOpenCVCamera(text, "c.yaml");
+    } catch (const Error& e) {
+      why = e.what();
+    }
+    EXPECT_NE(why.find(want), std::string::npos) << "want '" << want << "' in: " << why;
+    for (const char* opencv : {"nelems", "parseTag", "skipSpaces", "(buf)", "base64decoder", "readRawData",
+                               "Unsupported file storage", "Invalid data type"})
+      EXPECT_EQ(why.find(opencv), std::string::npos) << why;
+  }
 }
 
 }  // namespace

@@ -2,11 +2,36 @@
 
 #include <cctype>
 #include <cmath>
+#include <utility>
 
 #include "flexvi/core/error.h"
 #include "flexvi/core/text.h"
 
 namespace flexvi {
+
+namespace {
+
+// OpenCV's reader names its own functions ("parseTag", "skipSpaces", "(buf)"): what each
+// means in a user's words. Never its text itself (issue 24: "(nelems ==
+// m.total()*m.channels())" in an error line).
+std::string StorageReason(const cv::Exception& e) {
+  static const std::pair<const char*, const char*> kReasons[] = {
+      {"skipSpaces", "a tab or a stray character where YAML wants spaces (indent with spaces, no tabs)"},
+      {"parseTag", "a malformed XML tag, or a DOCTYPE or entity, which a camera file has none of"},
+      {"base64", "binary (base64) data, which flexvi does not read: write the numbers as a list"},
+      {"Unsupported file storage format", "it is not YAML (first line %YAML:1.0), XML or JSON text"},
+      {"Invalid data type", "a matrix's dt is not an OpenCV element type, d for doubles"},
+      {"readRawData", "a matrix's data is not a plain list of numbers"},
+      {"nelems", "a matrix's data does not hold rows x cols numbers"},
+      {"buf", "it ends where a value or a closing bracket is due"},
+  };
+  const std::string text = std::string(e.err) + " " + e.func;
+  for (const auto& [opencv, reason] : kReasons)
+    if (text.find(opencv) != std::string::npos) return reason;
+  return "its text is not valid OpenCV YAML, XML or JSON";
+}
+
+}  // namespace
 
 void CheckStorageShape(const std::string& text, const std::string& source) {
   Require(text.size() <= kMaxStorageFileBytes,
@@ -85,8 +110,11 @@ cv::FileStorage OpenStorage(const std::string& text, const std::string& source) 
             Quote(source) + " holds control bytes (byte " + std::to_string(u) +
                 "): not a camera or stereo text file");
   }
+  const std::string cannot = "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file: ";
+  const std::string what_to_do = "; give a camera or stereo file that flexvi or OpenCV wrote";
+  Require(text.find_first_not_of(" \t\r\n") != std::string::npos, cannot + "it is empty" + what_to_do);
   cv::FileStorage fs;
-  std::string reason = "not OpenCV YAML, XML or JSON";
+  std::string reason = "it is not OpenCV YAML, XML or JSON";
   bool top_is_map = false;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
@@ -94,12 +122,12 @@ cv::FileStorage OpenStorage(const std::string& text, const std::string& source) 
     // by fuzz_stereo_yaml: a top-level sequence threw from FileNode::operator[]).
     top_is_map = fs.isOpened() && fs.root().isMap();
   } catch (const cv::Exception& e) {
-    reason = ShortReason(e.err);
+    reason = StorageReason(e);
   } catch (const std::exception&) {  // OpenCV's parser lets std::length_error out (fuzz_camera_yaml)
     fs.release();
-    reason = "OpenCV's parser failed on it";
+    reason = "its text is not valid OpenCV YAML, XML or JSON";
   }
-  Require(fs.isOpened(), "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file (" + reason + ")");
+  Require(fs.isOpened(), cannot + reason + what_to_do);
   Require(top_is_map, "cannot parse " + Quote(source) + " as a camera or stereo file (its top level is not a map of keys)");
   return fs;
 }
@@ -116,11 +144,19 @@ Eigen::MatrixXd ReadStorageMatrix(const cv::FileStorage& fs, const std::string& 
   const int nr = static_cast<int>(r), nc = static_cast<int>(c);
   Require(nr >= 1 && nc >= 1 && nr <= 16 && nc <= 16, bad + " (it is " + std::to_string(nr) + "x" +
                                                            std::to_string(nc) + ")");
+  // The data checked here, so that the reason is flexvi's ("has 3 numbers, needs 9").
+  const cv::FileNode data = node["data"];
+  const std::string fix = ": check the file (data: [ ... ] with rows x cols numbers)";
+  Require(data.isSeq(), bad + " (its data is not a list of numbers)" + fix);
+  for (const auto& e : data) Require(e.isInt() || e.isReal(), bad + " (its data holds a value that is not a number)" + fix);
+  Require(data.size() == static_cast<size_t>(nr) * nc,
+          bad + " (its data has " + std::to_string(data.size()) + " numbers; " + std::to_string(nr) + "x" +
+              std::to_string(nc) + " needs " + std::to_string(nr * nc) + ")" + fix);
   cv::Mat m;
   try {
     node >> m;
   } catch (const cv::Exception& e) {
-    throw Error(bad + " (" + ShortReason(e.err) + ")");
+    throw Error(bad + " (" + StorageReason(e) + ")" + fix);
   }
   Require(!m.empty() && m.channels() == 1, bad);
   Require(rows < 0 || (m.rows == rows && m.cols == cols),
