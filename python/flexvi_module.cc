@@ -23,6 +23,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <glog/logging.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -474,6 +475,13 @@ PYBIND11_MODULE(_flexvi, m) {
   using namespace flexvi;
   using namespace flexvi::python;
   m.doc() = "flexvi: calibration of cameras, stereo rigs and hand-eye setups, with honest uncertainties.";
+  // Ceres logs through glog, which before InitGoogleLogging writes everything to stderr
+  // ("WARNING: Logging before InitGoogleLogging()", a solver's "E... Terminating: ..."):
+  // not for the user, as on the command line (apps/flexvi/main.cc); flexvi reports problems
+  // in its results and exceptions. Only a fatal line (an abort) is left to glog.
+  if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("flexvi");
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  FLAGS_logtostderr = true;
 
   static py::exception<Error> error(m, "Error", PyExc_ValueError);
   error.doc() = "Bad input or a problem with the data: the text is the command line's error line.";

@@ -67,6 +67,7 @@ void Run(const BoardArgs& a) {
               pattern.kind == PatternKind::kChessboard,
           "flexvi board draws chessboards (chessboard:COLSxROWS:SQUARE, inner corners), ChArUco boards "
           "(charuco:COLSxROWS:SQUARE:MARKER:DICT) and AprilGrids (aprilgrid:COLSxROWS:TAG:SPACING)");
+  RequirePrintableSquare(pattern);
   if (pattern.kind == PatternKind::kChessboard) return RunChessboard(a, pattern);
   const bool april = pattern.kind == PatternKind::kAprilGrid;
   const bool svg = EndsWith(a.output, ".svg");

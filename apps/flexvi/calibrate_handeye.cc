@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
@@ -150,7 +151,7 @@ void AddCalibrateHandEye(CLI::App* calibrate) {
       ->check(CLI::IsMember({"none", "precision"}))->capture_default_str();
   cmd->add_option("--bootstrap", args->bootstrap, "resamples of the poses for std_dev (0: none)")
       ->check(CLI::Range(0, 100000))->capture_default_str();
-  cmd->add_option("--seed", args->seed, "seed of the bootstrap's resampling")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of the bootstrap's resampling")->check(SeedNumber())->capture_default_str();
   cmd->add_flag("--allow-degenerate", args->allow_degenerate, "solve degenerate motions anyway (the warning stays in the output)");
   cmd->callback([args]() { Run(*args); });
 }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/finite_check.h"
@@ -175,7 +176,7 @@ void AddCalibrateStereo(CLI::App* calibrate) {
                 "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");
   cmd->add_option("--subsets", args->choices.subsets, "with --repeatable: subsets drawn (m)")->capture_default_str();
   cmd->add_option("--subset-size", args->choices.subset_size, "with --repeatable: pairs per subset (n)")->capture_default_str();
-  cmd->add_option("--seed", args->choices.seed, "random seed of the bootstrap and of --repeatable's subsets")
+  cmd->add_option("--seed", args->choices.seed, "random seed of the bootstrap and of --repeatable's subsets")->check(SeedNumber())
       ->capture_default_str();
   cmd->add_option("--uncertainty-distance", args->uncertainty_distances,
                   "also map each camera's projection uncertainty at these distances from it (target unit, "

@@ -391,8 +391,8 @@ one_line "float32 TIFF"
 expect_error "1x1 PNG" "$T/c26.json" "is 1x1 pixels, too small to show a target" "$FLEXVI" detect --pattern chessboard:9x7:20 --images "$T/one.png" --no-cache -o "$T/c26.json"
 expect_error "chessboard:2x2" "$T/c27.json" "at least 3 x 3 inner corners" "$FLEXVI" detect --pattern chessboard:2x2:20 --images "$T/set/img_000.png" --no-cache -o "$T/c27.json"
 expect_error "board --dpi 10 (markers under a pixel a module)" "$T/b24.png" "give a higher --dpi" "$FLEXVI" board charuco:11x8:20:15:DICT_5X5_100 -o "$T/b24.png" --dpi 10
-expect_error "board of 4e10 x 4e10 pixels (int overflow)" "$T/b25.png" "give a lower --dpi" "$FLEXVI" board charuco:40x25:1000000:999999:DICT_4X4_1000 -o "$T/b25.png" --dpi 10000
-expect_error "aprilgrid board of 1e6 mm tags" "$T/b26.png" "give a lower --dpi" "$FLEXVI" board aprilgrid:6x6:1000000:0.3 -o "$T/b26.png" --dpi 10000
+expect_error "board of 1.6e7 x 1e7 pixels (int overflow)" "$T/b25.png" "give a lower --dpi" "$FLEXVI" board charuco:40x25:1000:999:DICT_4X4_1000 -o "$T/b25.png" --dpi 10000
+expect_error "aprilgrid board of 1 m tags" "$T/b26.png" "give a lower --dpi" "$FLEXVI" board aprilgrid:6x6:1000:0.3 -o "$T/b26.png" --dpi 10000
 # A camera with fx = 1e-100 (positive, legal in a camera file) wrote null coordinates.
 sed 's/data: \[ [0-9.e+]*, 0\., \([0-9.e+]*\), 0\., [0-9.e+]*,/data: [ 1.0e-100, 0., \1, 0., 2598.,/' "$CAM" >"$T/fx_tiny.yaml"
 grep -q '1.0e-100' "$T/fx_tiny.yaml" || bad "test setup: fx unchanged"
@@ -489,5 +489,26 @@ PY
 expect_error "detect on a 100000 x 32 image" "$T/wide.json" "one side more than 20 times the other" "$FLEXVI" detect --images "$T/wide.png" --pattern chessboard:9x7:20 -o "$T/wide.json" --no-cache
 grep -q 'dsize' "$T/stderr" && bad "OpenCV's dsize text reached the user" || ok
 
+# undistort refuses float images as detect does (before: a black 8-bit PNG, exit 0).
+python3 - "$CAM" "$T/float.pfm" <<'PY'
+import re, struct, sys
+cam = open(sys.argv[1]).read()
+w = int(re.search(r"image_width: (\d+)", cam).group(1)); h = int(re.search(r"image_height: (\d+)", cam).group(1))
+open(sys.argv[2], "wb").write(b"Pf\n%d %d\n-1.0\n" % (w, h) + struct.pack("<f", 0.5) * (w * h))
+PY
+expect_error "undistort a float PFM" "$T/uf32" "samples of more than 16 bits" "$FLEXVI" undistort --camera "$CAM" --images "$T/float.pfm" --out-dir "$T/uf32"
+# A negative or too large --seed is refused (before: -1 became 18446744073709551615).
+expect_error "--seed -1" "$T/sh.json" "--seed: must be a whole number in 0..18446744073709551615, not -1" "$FLEXVI" synth handeye -o "$T/sh.json" --seed -1
+expect_error "--seed 2^64" "$T/hs.yaml" "must be a whole number in 0..18446744073709551615" "$FLEXVI" calibrate handeye --poses "$T/he.json" -o "$T/hs.yaml" --seed 18446744073709551616
+"$FLEXVI" synth handeye -o "$T/sh.json" --seed 18446744073709551615 >/dev/null 2>&1 && ok || bad "--seed 2^64-1 is a seed"
+# A board too small (or large) to print (before: a 4 nm SVG board, exit 0).
+expect_error "board of 1 nm squares" "$T/tiny.svg" "a square of 1e-06 mm is not a board to print" "$FLEXVI" board chessboard:3x3:0.000001 -o "$T/tiny.svg"
+expect_error "aprilgrid of 2 m tags" "$T/big.svg" "a tag of 2000 mm is not a board to print" "$FLEXVI" board aprilgrid:6x6:2m:0.3 -o "$T/big.svg"
+# A baseline along the optical axis: rectification is undefined (before: maps written, exit 0).
+mkdir -p "$T/rl" "$T/rr" && cp "$T/set/img_000.png" "$T/rl/" && cp "$T/set/img_001.png" "$T/rr/img_000.png"
+stereo_file "$T/rig_z.yaml" "0., 0., 80."
+expect_error "rectify one camera behind the other" "$T/rz" "degrees from a camera's optical axis" "$FLEXVI" rectify --stereo "$T/rig_z.yaml" --left "$T/rl/img_000.png" --right "$T/rr/img_000.png" --out-dir "$T/rz"
+stereo_file "$T/rig_tilt.yaml" "-250., 0., 20."
+"$FLEXVI" rectify --stereo "$T/rig_tilt.yaml" --left "$T/rl/img_000.png" --right "$T/rr/img_000.png" --out-dir "$T/rt" >/dev/null 2>&1 && ok || bad "rectify a rig 4.6 degrees off the image plane: $(cat "$T/stderr")"
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -1,4 +1,5 @@
 #include "common.h"
+#include "range_validator.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -144,7 +145,7 @@ void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t
       ->check(CLI::IsMember({"bootstrap", "covariance"}))
       ->capture_default_str();
   cmd->add_option("--bootstrap-samples", *samples, "bootstrap resamples")->check(CLI::Range(10, 100000))->capture_default_str();
-  if (seed) cmd->add_option("--seed", *seed, "bootstrap seed: the same seed gives the same std devs")->capture_default_str();
+  if (seed) cmd->add_option("--seed", *seed, "bootstrap seed: the same seed gives the same std devs")->check(SeedNumber())->capture_default_str();
 }
 
 void PrintProjectionUncertainty(const nlohmann::json& u, const std::string& unit, const std::string& camera) {

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/synth/render.h"
@@ -91,7 +92,7 @@ void AddDemo(CLI::App* app) {
   auto* cmd = app->add_subcommand("demo", "synthesise a set, calibrate it, compare with the truth");
   cmd->add_option("--out", args->out_dir, "folder for the synthetic set and results")->capture_default_str();
   cmd->add_option("--views", args->options.num_views, "number of images")->check(CLI::Range(3, 1000))->capture_default_str();
-  cmd->add_option("--seed", args->options.seed, "random seed")->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "random seed")->check(SeedNumber())->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
@@ -126,7 +127,7 @@ void AddExperimentHandEyeOutliers(CLI::App* experiment) {
   cmd->add_option("--setup", args->setup, "eye-in-hand | eye-to-hand")->check(CLI::IsMember({"eye-in-hand", "eye-to-hand"}))->capture_default_str();
   cmd->add_option("--method", args->method, "movement solver: park | tsai | horaud | andreff | daniilidis")
       ->check(CLI::IsMember({"park", "tsai", "horaud", "andreff", "daniilidis"}))->capture_default_str();
-  cmd->add_option("--seed", args->seed, "RANSAC seed")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "RANSAC seed")->check(SeedNumber())->capture_default_str();
   cmd->add_flag("--reject-poses", args->reject_poses,
                 "also drop poses left without kept movements and leave them out of Var_sum (reported apart)");
   cmd->callback([args]() { Run(*args); });

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/io/experiment_json.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/finite_check.h"
@@ -70,7 +71,7 @@ void AddExperimentStereoRepeatability(CLI::App* experiment) {
   cmd->add_option("--runs", args->runs, "repetitions (different seeds)")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--subsets", args->options.num_subsets, "subsets drawn per run (m)")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--subset-size", args->options.subset_size, "pairs per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
-  cmd->add_option("--seed", args->options.seed, "first seed")->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "first seed")->check(SeedNumber())->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

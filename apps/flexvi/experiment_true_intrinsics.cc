@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/core/error.h"
@@ -127,7 +128,7 @@ void AddExperimentTrueIntrinsics(CLI::App* experiment) {
   cmd->add_option("--runs", args->runs, "number of distinct subsets (m)")->check(CLI::Range(2, 1000000))->capture_default_str();
   cmd->add_option("--size", args->size, "images per subset (n)")->check(CLI::Range(3, 100000))->capture_default_str();
   cmd->add_option("--sizes", args->sizes, "also the spread for these sizes, e.g. 8,12,20");
-  cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "random seed")->check(SeedNumber())->capture_default_str();
   cmd->add_flag("--full-model", args->full_model, "each subset with the default model of calibrate camera (board bow, corner rejection; slower) "
                 "instead of OpenCV's flat model");
   cmd->callback([args]() { Run(*args); });

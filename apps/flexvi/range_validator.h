@@ -1,6 +1,7 @@
 // A numeric flag's range for CLI11, shared by the subcommands that bound their options.
 #pragma once
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -23,6 +24,23 @@ inline CLI::Validator InRange(double lo, double hi) {
         return buf;
       },
       "", "RANGE");
+}
+
+// A seed: a whole number in 0..2^64-1, written in digits (CLI11 took "-1" and
+// "18446744073709551616" as 18446744073709551615, silently).
+inline CLI::Validator SeedNumber() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        bool digits = !value.empty() && value.size() <= 20;
+        for (const char c : value) digits = digits && c >= '0' && c <= '9';
+        if (digits) {
+          errno = 0;
+          std::strtoull(value.c_str(), nullptr, 10);
+          if (errno == 0) return "";
+        }
+        return "must be a whole number in 0..18446744073709551615, not " + value.substr(0, 24);
+      },
+      "", "SEED");
 }
 
 }  // namespace flexvi::app

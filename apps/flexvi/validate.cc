@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common.h"
+#include "range_validator.h"
 #include "flexvi/calib/cross_validation.h"
 #include "flexvi/calib/stereo_cross_validation.h"
 #include "flexvi/core/error.h"
@@ -256,7 +257,7 @@ void AddSplitAndRunOptions(CLI::App* cmd, std::string* split, int* runs, int* mi
   cmd->add_option("--min-runs", *min_runs,
                   "noise-only runs at least (default: 20, or --runs if fewer; --runs N --min-runs N: exactly N)")
       ->check(CLI::Range(2, 100000));
-  cmd->add_option("--seed", *seed, "seed of the simulated noise")->capture_default_str();
+  cmd->add_option("--seed", *seed, "seed of the simulated noise")->check(SeedNumber())->capture_default_str();
 }
 
 }  // namespace

@@ -118,6 +118,12 @@ def _describe(ptype):
     return ptype
 
 
+# Lists the module bounds, by argument name: their length is checked before any item is
+# converted (range(10**7) took 7 s to convert before the module refused it). The module
+# checks the same bound (python/flexvi_module.cc).
+_MAX_ITEMS = {"thresholds": (1000, "each one is a hand-eye solve, as the command line's --thresholds")}
+
+
 class _Refused(Exception):
     """A value that does not convert: (message, exception type)."""
 
@@ -163,6 +169,9 @@ def _check_value(ptype, value, name, classes, unsigned=False):
     if m:
         if isinstance(value, (str, bytes)) or not hasattr(type(value), "__len__") or not hasattr(type(value), "__getitem__"):
             raise _Refused("%s must be a list of %s, not %s" % (what, _describe(m.group(1)), _type_name(value)), TypeError)
+        if name in _MAX_ITEMS and len(value) > _MAX_ITEMS[name][0]:
+            limit, why = _MAX_ITEMS[name]
+            raise _Refused("%s holds %d values; the limit is %d (%s)" % (what, len(value), limit, why), ValueError)
         if m.group(1) == "float":  # at numpy's speed when every item is a finite number
             try:
                 a = _np.asarray(value)

@@ -334,3 +334,39 @@ def test_coverage_warnings_are_issued_and_in_warnings():
         with pytest.raises(flexvi.Warning):
             flexvi.calibrate_camera(object_points=obj, image_points=img, image_size=(cam.width, cam.height),
                                     bootstrap_samples=10)
+
+
+# --- Attack round 3 (issue 24) -----------------------------------------------------------------
+
+class _HugeList:
+    """A list of 10**7 numbers that fails the test when an item is read: the length is
+    checked before any item is converted (range(10**7) took 7 s to convert)."""
+
+    def __len__(self):
+        return 10 ** 7
+
+    def __getitem__(self, i):
+        raise AssertionError("an item was converted before the length was checked")
+
+    def __iter__(self):
+        raise AssertionError("an item was converted before the length was checked")
+
+
+def test_thresholds_length_is_checked_before_conversion():
+    for huge in (_HugeList(), range(10 ** 7)):
+        with pytest.raises(flexvi.Error) as e:
+            flexvi.handeye_outliers(poses="unused.json", thresholds=huge)
+        assert one_line(e) == ("handeye_outliers(): argument 'thresholds' holds 10000000 values; the limit is 1000 "
+                               "(each one is a hand-eye solve, as the command line's --thresholds)")
+
+
+def test_glog_is_silenced_in_the_module():
+    # Ceres logs through glog; before the module set it up, a solver's "E... Terminating:"
+    # lines and "WARNING: Logging before InitGoogleLogging()" reached Python's stderr. The
+    # module leaves only fatal lines (an abort) to glog, as the command line its own.
+    import ctypes
+    libs = [l.split()[-1] for l in open("/proc/self/maps") if "libglog" in l]
+    assert libs, "glog is not loaded with the module"
+    glog = ctypes.CDLL(libs[0])
+    minloglevel = ctypes.c_int.in_dll(glog, "_ZN3fLI17FLAGS_minloglevelE").value
+    assert minloglevel >= 3, minloglevel  # GLOG_FATAL

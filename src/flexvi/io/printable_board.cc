@@ -81,6 +81,16 @@ double MillimetresPerUnit(const Pattern& pattern) {
   }
 }
 
+void RequirePrintableSquare(const Pattern& pattern) {
+  const double mm = pattern.spacing * MillimetresPerUnit(pattern);
+  const char* what = pattern.kind == PatternKind::kAprilGrid ? "tag" : "square";
+  char text[200];
+  std::snprintf(text, sizeof(text), "a %s of %g mm is not a board to print: give one of %g to %g mm (e.g. %s:%dx%d:20mm)",
+                what, mm, kMinPrintedSquareMm, kMaxPrintedSquareMm, pattern.KindName().c_str(), pattern.columns,
+                pattern.rows);
+  Require(mm >= kMinPrintedSquareMm && mm <= kMaxPrintedSquareMm, text);
+}
+
 cv::Mat DrawChessboard(const Pattern& pattern, double pixels_per_unit) {
   Require(pattern.kind == PatternKind::kChessboard, "only a chessboard pattern is drawn as a chessboard");
   const double square = pattern.spacing * pixels_per_unit;
@@ -113,6 +123,7 @@ cv::Mat DrawChessboard(const Pattern& pattern, double pixels_per_unit) {
 
 std::string ChessboardSvg(const Pattern& pattern) {
   Require(pattern.kind == PatternKind::kChessboard, "only a chessboard pattern is drawn as a chessboard");
+  RequirePrintableSquare(pattern);
   const double s = pattern.spacing * MillimetresPerUnit(pattern);
   const int nx = pattern.columns + 1, ny = pattern.rows + 1;
   const double width = (nx + 2) * s, height = (ny + 2) * s;

@@ -13,6 +13,15 @@ namespace flexvi {
 // The largest printable board flexvi draws (any kind), in pixels: 400 megapixels.
 inline constexpr double kMaxBoardPixels = 4e8;
 
+// The squares (tags) a printed board may have: 1 mm to 1 m. A 4 nm board was written to
+// an SVG (issue 24 round 3); no printer makes one, nor a board with metre-sized squares.
+inline constexpr double kMinPrintedSquareMm = 1;
+inline constexpr double kMaxPrintedSquareMm = 1000;
+
+// Throws flexvi::Error unless the pattern's square (a chessboard's or ChArUco board's) or
+// tag (an AprilGrid's) is kMinPrintedSquareMm..kMaxPrintedSquareMm in its unit.
+void RequirePrintableSquare(const Pattern& pattern);
+
 // A chessboard pattern's (columns + 1) x (rows + 1) squares, the top-left one black, on a
 // white margin of one square, `pixels_per_unit` pixels a unit of the pattern: the squares
 // keep their exact size (20 mm at 300 dpi: 236.22 pixels), an edge inside a pixel shaded by

@@ -32,7 +32,13 @@ struct RectifyMaps {
   PixelMap left_x, left_y, right_x, right_y;
   StereoRectification rectification;
 };
-// Maps of both cameras onto the rectified images of Rectify(rig, alpha).
+// The least angle between the baseline and either camera's optical axis that a rig is
+// rectified with, in degrees.
+inline constexpr double kMinRectifiedBaselineAxisDeg = 5;
+
+// Maps of both cameras onto the rectified images of Rectify(rig, alpha). Throws
+// flexvi::Error for a zero baseline or one within kMinRectifiedBaselineAxisDeg of an
+// optical axis (rectification is undefined there).
 RectifyMaps MakeRectifyMaps(const StereoRig& rig, double alpha = 0.0);
 
 }  // namespace flexvi

@@ -630,7 +630,7 @@ void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
       roots.RequireInsideLexically(s.right_camera, "right_camera");
     }
   } else {
-    throw Error("unknown kind '" + kind.substr(0, 20) + "': camera, stereo or handeye");
+    throw Error("unknown kind " + Quote(kind, 20) + ": camera, stereo or handeye");
   }
 }
 

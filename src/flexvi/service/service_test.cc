@@ -106,6 +106,9 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
       {"{\"version\":1,\"op\":\"current\",\"device\":\"cam9\"}", "no device 'cam9' in the registry: it holds no device yet"},
       {"{\"version\":1,\"op\":\"approve\",\"device\":\"cam9\",\"calibration\":3}", "no device 'cam9' in the registry"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"lidar\",\"device\":\"d\"}", "unknown kind 'lidar'"},
+      // A raw newline would split the error line (issue 24 round 3): quoted as \x0A.
+      {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"x\\nforged: line\",\"device\":\"d\"}",
+       "unknown kind 'x\\x0Aforged: line': camera"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\"}", "'pattern' is missing"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"stereo\",\"device\":\"d\",\"pattern\":\"chessboard:9x7:20\"}",
        "give either 'left' and 'right'"},
