@@ -49,7 +49,9 @@ void AddSynthCamera(CLI::App* synth) {
   cmd->add_option("--views", args->options.num_views, "number of images")->check(CLI::Range(1, 10000))->capture_default_str();
   cmd->add_option("--blur", args->options.blur_sigma_px, "Gaussian blur sigma, pixels")->check(InRange(0.0, 20.0))->capture_default_str();
   cmd->add_option("--noise", args->options.noise_sigma, "Gaussian noise sigma, grey levels")->check(InRange(0.0, 100.0))->capture_default_str();
-  cmd->add_option("--seed", args->options.seed, "random seed (poses and noise)")->check(SeedNumber())->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "random seed (poses and noise)")
+      ->check(SeedNumber())
+      ->capture_default_str();
   cmd->add_option("--min-distance", args->options.poses.min_distance, "target unit")->check(InRange(1e-3, 1e6))->capture_default_str();
   cmd->add_option("--max-distance", args->options.poses.max_distance, "target unit")->check(InRange(1e-3, 1e6))->capture_default_str();
   cmd->add_option("--max-tilt", args->options.poses.max_tilt_deg, "degrees, below 80")->check(InRange(0.0, 80.0))->capture_default_str();

@@ -57,7 +57,9 @@ void AddSynthHandEye(CLI::App* synth) {
                   "turn the true T_flange_camera by this angle about its default axis (default: its own, 75.6 degrees)")
       ->check(InRange(0.0, 360.0));
   cmd->add_option("--outliers", o.num_outliers, "camera poses with a large extra error")->check(CLI::Range(0, 99999))->capture_default_str();
-  cmd->add_option("--seed", o.seed, "random seed")->check(SeedNumber())->capture_default_str();
+  cmd->add_option("--seed", o.seed, "random seed")
+      ->check(SeedNumber())
+      ->capture_default_str();
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -41,11 +41,12 @@ void Run(const UndistortArgs& a) {
   cv::Mat map1, map2;
   for (size_t i = 0; i < files.size(); ++i) {
     const cv::Mat image = ReadImage(files[i], cv::IMREAD_UNCHANGED);
-    // As detect refuses them: a PNG cannot hold these samples (floats of 0..1 became a black
-    // 8-bit image), and flexvi does not guess their scale.
+    // As detect refuses them: a PNG cannot hold these samples (floats of 0..1 became a
+    // black 8-bit image), and flexvi does not guess their scale.
     Require(image.depth() == CV_8U || image.depth() == CV_16U,
-            "image " + Quote(files[i]) + " holds samples of more than 16 bits (floating-point, 32-bit), which "
-            "flexvi does not undistort; save it as an 8- or 16-bit integer image");
+            "image " + Quote(files[i]) +
+                " holds samples of more than 16 bits (floating-point, 32-bit), which "
+                "flexvi does not undistort; save it as an 8- or 16-bit integer image");
     Require(image.cols == camera.width() && image.rows == camera.height(),
             "image " + Quote(files[i]) + " is " + SizeText(image.cols, image.rows) + " but camera file " +
                 Quote(a.camera) + " is for " + SizeText(camera.width(), camera.height()) +

@@ -307,11 +307,12 @@ void RequireImageSizeWithinLimit(const std::string& path, const std::string& byt
           "image " + Quote(path) + " is " + std::to_string(w) + " x " + std::to_string(h) + " pixels (" +
               std::to_string(static_cast<int64_t>(pixels / 1e6)) + " megapixels): flexvi decodes at most " +
               std::to_string(kMaxImagePixels / 1000000) + " megapixels; scale the image down");
-  // A strip (100000 x 32) is no camera's view of a target; the detector's reduction to its
-  // search size would leave it no rows (OpenCV's "(!dsize.empty())").
+  // A strip (100000 x 32) is no camera's view of a target; the detector's reduction to
+  // its search size would leave it no rows (OpenCV's "(!dsize.empty())").
   Require(w < 1 || h < 1 || (w <= kMaxImageAspect * h && h <= kMaxImageAspect * w),
-          "image " + Quote(path) + " is " + std::to_string(w) + " x " + std::to_string(h) +
-              " pixels: one side more than " + std::to_string(kMaxImageAspect) +
+          "image " + Quote(path) + " is " + std::to_string(w) + " x " +
+              std::to_string(h) + " pixels: one side more than " +
+              std::to_string(kMaxImageAspect) +
               " times the other is not a camera image flexvi reads; crop or remove it");
 }
 

@@ -29,9 +29,10 @@ bool ImageSizeFromHeader(const std::string& bytes, int64_t* width, int64_t* heig
 std::string UnreadImageFormat(const std::string& bytes);
 
 // Throws flexvi::Error unless the header of `bytes` (the file `path`) states the size of
-// an image of at most kMaxImagePixels pixels, neither side over kMaxImageAspect times the other: a file whose header cannot be read (another
-// format, a corrupt or truncated header) is never handed to a decoder, since OpenCV's
-// decoders allocate whatever their header says (up to 2^30 pixels).
+// an image of at most kMaxImagePixels pixels, neither side over kMaxImageAspect times the
+// other: a file whose header cannot be read (another format, a corrupt or truncated
+// header) is never handed to a decoder, since OpenCV's decoders allocate whatever their
+// header says (up to 2^30 pixels).
 void RequireImageSizeWithinLimit(const std::string& path, const std::string& bytes);
 
 }  // namespace flexvi

@@ -16,10 +16,15 @@ namespace {
 // m.total()*m.channels())" in an error line).
 std::string StorageReason(const cv::Exception& e) {
   static const std::pair<const char*, const char*> kReasons[] = {
-      {"skipSpaces", "a tab or a stray character where YAML wants spaces (indent with spaces, no tabs)"},
-      {"parseTag", "a malformed XML tag, or a DOCTYPE or entity, which a camera file has none of"},
-      {"base64", "binary (base64) data, which flexvi does not read: write the numbers as a list"},
-      {"Unsupported file storage format", "it is not YAML (first line %YAML:1.0), XML or JSON text"},
+      {"skipSpaces",
+       "a tab or a stray character where YAML wants spaces (indent with spaces, no "
+       "tabs)"},
+      {"parseTag",
+       "a malformed XML tag, or a DOCTYPE or entity, which a camera file has none of"},
+      {"base64",
+       "binary (base64) data, which flexvi does not read: write the numbers as a list"},
+      {"Unsupported file storage format",
+       "it is not YAML (first line %YAML:1.0), XML or JSON text"},
       {"Invalid data type", "a matrix's dt is not an OpenCV element type, d for doubles"},
       {"readRawData", "a matrix's data is not a plain list of numbers"},
       {"nelems", "a matrix's data does not hold rows x cols numbers"},
@@ -110,9 +115,12 @@ cv::FileStorage OpenStorage(const std::string& text, const std::string& source) 
             Quote(source) + " holds control bytes (byte " + std::to_string(u) +
                 "): not a camera or stereo text file");
   }
-  const std::string cannot = "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file: ";
-  const std::string what_to_do = "; give a camera or stereo file that flexvi or OpenCV wrote";
-  Require(text.find_first_not_of(" \t\r\n") != std::string::npos, cannot + "it is empty" + what_to_do);
+  const std::string cannot =
+      "cannot parse " + Quote(source) + " as an OpenCV YAML/XML file: ";
+  const std::string what_to_do =
+      "; give a camera or stereo file that flexvi or OpenCV wrote";
+  Require(text.find_first_not_of(" \t\r\n") != std::string::npos,
+          cannot + "it is empty" + what_to_do);
   cv::FileStorage fs;
   std::string reason = "it is not OpenCV YAML, XML or JSON";
   bool top_is_map = false;
@@ -148,10 +156,13 @@ Eigen::MatrixXd ReadStorageMatrix(const cv::FileStorage& fs, const std::string& 
   const cv::FileNode data = node["data"];
   const std::string fix = ": check the file (data: [ ... ] with rows x cols numbers)";
   Require(data.isSeq(), bad + " (its data is not a list of numbers)" + fix);
-  for (const auto& e : data) Require(e.isInt() || e.isReal(), bad + " (its data holds a value that is not a number)" + fix);
+  for (const auto& e : data)
+    Require(e.isInt() || e.isReal(),
+            bad + " (its data holds a value that is not a number)" + fix);
   Require(data.size() == static_cast<size_t>(nr) * nc,
-          bad + " (its data has " + std::to_string(data.size()) + " numbers; " + std::to_string(nr) + "x" +
-              std::to_string(nc) + " needs " + std::to_string(nr * nc) + ")" + fix);
+          bad + " (its data has " + std::to_string(data.size()) + " numbers; " +
+              std::to_string(nr) + "x" + std::to_string(nc) + " needs " +
+              std::to_string(nr * nc) + ")" + fix);
   cv::Mat m;
   try {
     node >> m;

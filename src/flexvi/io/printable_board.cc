@@ -85,9 +85,11 @@ void RequirePrintableSquare(const Pattern& pattern) {
   const double mm = pattern.spacing * MillimetresPerUnit(pattern);
   const char* what = pattern.kind == PatternKind::kAprilGrid ? "tag" : "square";
   char text[200];
-  std::snprintf(text, sizeof(text), "a %s of %g mm is not a board to print: give one of %g to %g mm (e.g. %s:%dx%d:20mm)",
-                what, mm, kMinPrintedSquareMm, kMaxPrintedSquareMm, pattern.KindName().c_str(), pattern.columns,
-                pattern.rows);
+  std::snprintf(text, sizeof(text),
+                "a %s of %g mm is not a board to print: give one of %g to %g mm (e.g. "
+                "%s:%dx%d:20mm)",
+                what, mm, kMinPrintedSquareMm, kMaxPrintedSquareMm,
+                pattern.KindName().c_str(), pattern.columns, pattern.rows);
   Require(mm >= kMinPrintedSquareMm && mm <= kMaxPrintedSquareMm, text);
 }
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -66,16 +65,23 @@ RectifyMaps MakeRectifyMaps(const StereoRig& rig, double alpha) {
   // A baseline along a camera's optical axis (one camera behind the other) puts the
   // epipoles inside the images: no rotation makes the rows epipolar lines, and
   // cv::stereoRectify's maps for it are meaningless (they were written, exit 0).
-  const Eigen::Vector3d in_right = rig.T_right_left.translation(), in_left = rig.T_right_left.Inverse().translation();
-  Require(in_right.norm() > 0, "the rig's baseline T is zero: no stereo rig to rectify; check T in the stereo file");
+  const Eigen::Vector3d in_right = rig.T_right_left.translation(),
+                        in_left = rig.T_right_left.Inverse().translation();
+  Require(in_right.norm() > 0,
+          "the rig's baseline T is zero: no stereo rig to rectify; check T in the stereo "
+          "file");
   const double deg = 180 / M_PI;
-  const double to_axis = std::min(std::acos(std::min(1.0, std::abs(in_left.z()) / in_left.norm())),
-                                  std::acos(std::min(1.0, std::abs(in_right.z()) / in_right.norm()))) * deg;
+  const double to_axis =
+      std::min(std::acos(std::min(1.0, std::abs(in_left.z()) / in_left.norm())),
+               std::acos(std::min(1.0, std::abs(in_right.z()) / in_right.norm()))) *
+      deg;
   if (to_axis < kMinRectifiedBaselineAxisDeg) {
     char text[300];
     std::snprintf(text, sizeof(text),
-                  "the rig's baseline lies %.2f degrees from a camera's optical axis (under %g: one camera behind the "
-                  "other), where rectification is undefined (the epipoles lie in the images); check T in the stereo "
+                  "the rig's baseline lies %.2f degrees from a camera's optical axis "
+                  "(under %g: one camera behind the "
+                  "other), where rectification is undefined (the epipoles lie in the "
+                  "images); check T in the stereo "
                   "file, or match the images without rectifying them",
                   to_axis, kMinRectifiedBaselineAxisDeg);
     throw Error(text);

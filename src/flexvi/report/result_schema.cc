@@ -64,7 +64,8 @@ constexpr long kMaxCount = 1000000000;
 std::string LimitText(double x) {
   std::string s = Fmt("%g", x);
   for (const char* plus : {"e+0", "e+"})
-    if (const size_t at = s.find(plus); at != std::string::npos) s.replace(at, std::string(plus).size(), "e");
+    if (const size_t at = s.find(plus); at != std::string::npos)
+      s.replace(at, std::string(plus).size(), "e");
   return s;
 }
 
@@ -80,16 +81,20 @@ Rule Between(double lo, double hi) {
 Rule NumbersIn(size_t n, double lo, double hi) {
   return [n, lo, hi](const json& v, const std::string& path) {
     bool ok = v.is_array() && v.size() == n;
-    for (size_t i = 0; ok && i < n; ++i) ok = v[i].is_number() && v[i].get<double>() >= lo && v[i].get<double>() <= hi;
-    if (!ok) Fail(path, "must be " + std::to_string(n) + " numbers in " + LimitText(lo) + ".." + LimitText(hi));
+    for (size_t i = 0; ok && i < n; ++i)
+      ok = v[i].is_number() && v[i].get<double>() >= lo && v[i].get<double>() <= hi;
+    if (!ok)
+      Fail(path, "must be " + std::to_string(n) + " numbers in " + LimitText(lo) + ".." +
+                     LimitText(hi));
   };
 }
 
-// A std dev as the page shows it: a non-negative number, one of the statuses flexvi writes
-// (mono_calibration.cc StdDevStatusName) or null (not computed).
+// A std dev as the page shows it: a non-negative number, one of the statuses flexvi
+// writes (mono_calibration.cc StdDevStatusName) or null (not computed).
 Rule StdDev(double max) {
   return [max](const json& v, const std::string& path) {
-    static const char* const kStatuses[] = {"estimated", "fixed", "not determined by the data", "not computed"};
+    static const char* const kStatuses[] = {"estimated", "fixed",
+                                            "not determined by the data", "not computed"};
     if (v.is_null()) return;
     if (v.is_string()) {
       for (const char* s : kStatuses)
@@ -165,16 +170,20 @@ Rule CameraMatrix() {
   return [](const json& v, const std::string& path) {
     Matrix(3, 3)(v, path);
     const auto k = [&](int r, int c) { return v[r][c].get<double>(); };
-    const bool ok = k(0, 0) >= 1 && k(1, 1) >= 1 && k(0, 0) < kMaxPixels && k(1, 1) < kMaxPixels &&
-                    std::abs(k(0, 1)) < kMaxPixels && std::abs(k(0, 2)) < kMaxPixels &&
-                    std::abs(k(1, 2)) < kMaxPixels && k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1;
+    const bool ok = k(0, 0) >= 1 && k(1, 1) >= 1 && k(0, 0) < kMaxPixels &&
+                    k(1, 1) < kMaxPixels && std::abs(k(0, 1)) < kMaxPixels &&
+                    std::abs(k(0, 2)) < kMaxPixels && std::abs(k(1, 2)) < kMaxPixels &&
+                    k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1;
     if (!ok)
-      Fail(path, "must be a camera matrix: focal lengths of 1 to 1e7 pixels, the other entries under 1e7 pixels, "
-                 "the last row 0 0 1");
+      Fail(path,
+           "must be a camera matrix: focal lengths of 1 to 1e7 pixels, the other entries "
+           "under 1e7 pixels, "
+           "the last row 0 0 1");
   };
 }
 
-// A rotation matrix (rows orthonormal to 1e-3, determinant +1), from row `r0`, column `c0`.
+// A rotation matrix (rows orthonormal to 1e-3, determinant +1), from row `r0`, column
+// `c0`.
 bool IsRotation(const json& v, size_t r0, size_t c0) {
   const auto m = [&](size_t r, size_t c) { return v[r0 + r][c0 + c].get<double>(); };
   for (size_t a = 0; a < 3; ++a)
@@ -191,7 +200,8 @@ bool IsRotation(const json& v, size_t r0, size_t c0) {
 Rule Rotation() {
   return [](const json& v, const std::string& path) {
     Matrix(3, 3)(v, path);
-    if (!IsRotation(v, 0, 0)) Fail(path, "must be a rotation matrix (orthonormal rows, determinant 1)");
+    if (!IsRotation(v, 0, 0))
+      Fail(path, "must be a rotation matrix (orthonormal rows, determinant 1)");
   };
 }
 
@@ -199,11 +209,15 @@ Rule Rotation() {
 Rule Transform() {
   return [](const json& v, const std::string& path) {
     Matrix(4, 4)(v, path);
-    bool ok = IsRotation(v, 0, 0) && v[3][0] == 0 && v[3][1] == 0 && v[3][2] == 0 && v[3][3] == 1;
-    for (size_t r = 0; ok && r < 3; ++r) ok = std::abs(v[r][3].get<double>()) <= kMaxLength;
+    bool ok = IsRotation(v, 0, 0) && v[3][0] == 0 && v[3][1] == 0 && v[3][2] == 0 &&
+              v[3][3] == 1;
+    for (size_t r = 0; ok && r < 3; ++r)
+      ok = std::abs(v[r][3].get<double>()) <= kMaxLength;
     if (!ok)
-      Fail(path, "must be a rigid transform: a rotation (orthonormal rows), a translation under 1e9, the last row "
-                 "0 0 0 1");
+      Fail(path,
+           "must be a rigid transform: a rotation (orthonormal rows), a translation "
+           "under 1e9, the last row "
+           "0 0 0 1");
   };
 }
 
@@ -258,7 +272,8 @@ bool IsNumber(const json& o, const char* key) { return o.contains(key) && o.at(k
 // --- The camera (a camera result, or one camera of a stereo result's report_cameras) ---
 
 Rule UncertaintyMap() {
-  return Object({Req("label", Text()), Req("at_infinity", Flag()), Req("distance", Nullable(Between(0, kMaxLength))),
+  return Object({Req("label", Text()), Req("at_infinity", Flag()),
+                 Req("distance", Nullable(Between(0, kMaxLength))),
                  Req("cols", Integer(1, 1000)), Req("rows", Integer(1, 1000)),
                  Req("std_dev_px", List(List(Nullable(Between(0, kMaxPixels)))))},
                 [](const json& m, const std::string& path) {
@@ -275,17 +290,20 @@ Rule UncertaintyMap() {
 }
 
 Rule CameraObject(bool top_level) {
-  const Rule view = Object({Req("file", Text()), Req("rms_px", Between(0, kMaxPixels)), Opt("flagged", Flag()),
-                            Opt("flag_reason", Text()), Opt("points_used", Integer(0, kMaxCount)),
-                            Opt("points_rejected", Integer(0, kMaxCount)),
-                            Opt("corners", List(NumbersIn(4, -kMaxPixels, kMaxPixels))),
-                            Opt("T_camera_target", Object({Req("rotation_vector", NumbersIn(3, -7, 7)),
-                                                           Req("translation", NumbersIn(3, -kMaxLength, kMaxLength))}))});
+  const Rule view = Object(
+      {Req("file", Text()), Req("rms_px", Between(0, kMaxPixels)), Opt("flagged", Flag()),
+       Opt("flag_reason", Text()), Opt("points_used", Integer(0, kMaxCount)),
+       Opt("points_rejected", Integer(0, kMaxCount)),
+       Opt("corners", List(NumbersIn(4, -kMaxPixels, kMaxPixels))),
+       Opt("T_camera_target",
+           Object({Req("rotation_vector", NumbersIn(3, -7, 7)),
+                   Req("translation", NumbersIn(3, -kMaxLength, kMaxLength))}))});
   std::vector<Key> keys = {
       Req("camera_matrix", CameraMatrix()),
       Req("distortion_coefficients",
           [](const json& v, const std::string& path) {
-            if (!v.is_array() || (v.size() != 5 && v.size() != 8)) Fail(path, "must be 5 or 8 numbers");
+            if (!v.is_array() || (v.size() != 5 && v.size() != 8))
+              Fail(path, "must be 5 or 8 numbers");
             NumbersIn(v.size(), -1e6, 1e6)(v, path);
           }),
       Req("image_width", Integer(1, 100000)),
@@ -302,7 +320,8 @@ Rule CameraObject(bool top_level) {
                   Opt("maps", List(UncertaintyMap()))},
                  [](const json& pu, const std::string& path) {
                    if (pu["computed"].get<bool>()) {
-                     if (!pu.contains("method")) Fail(KeyPath(path, "method"), "is missing");
+                     if (!pu.contains("method"))
+                       Fail(KeyPath(path, "method"), "is missing");
                      if (!pu.contains("maps")) Fail(KeyPath(path, "maps"), "is missing");
                    } else if (!pu.contains("reason")) {
                      Fail(KeyPath(path, "reason"), "is missing (the maps were not computed)");
@@ -310,16 +329,20 @@ Rule CameraObject(bool top_level) {
                  })),
       Opt("rejected_corners",
           List(Object({Req("file", Text()), Req("point", Integer(0, kMaxCount)),
-                       Req("residual_px", Between(0, kMaxPixels)), Opt("pixel", NumbersIn(2, -kMaxPixels, kMaxPixels)),
+                       Req("residual_px", Between(0, kMaxPixels)),
+                       Opt("pixel", NumbersIn(2, -kMaxPixels, kMaxPixels)),
                        Opt("residual", NumbersIn(2, -kMaxPixels, kMaxPixels))}))),
       Opt("target_extent", NumbersIn(4, -kMaxLength, kMaxLength)),
       Opt("board_warp", Object({Opt("value", NumbersIn(2, -kMaxLength, kMaxLength))})),
   };
   if (top_level)
-    for (Key k : {Req("rms", Between(0, kMaxPixels)), Opt("points_used", Integer(0, kMaxCount)),
-                  Opt("distortion_model", Text()), Opt("pattern", Text()),
-                  Opt("converged", Flag()), Opt("solver_message", Text()), Opt("warnings", List(Text())),
-                  Opt("mixed_cameras", Object({Opt("looks_mixed", Flag()), Opt("warning", Text())}))})
+    for (Key k :
+         {Req("rms", Between(0, kMaxPixels)), Opt("points_used", Integer(0, kMaxCount)),
+          Opt("distortion_model", Text()), Opt("pattern", Text()),
+          Opt("converged", Flag()), Opt("solver_message", Text()),
+          Opt("warnings", List(Text())),
+          Opt("mixed_cameras",
+              Object({Opt("looks_mixed", Flag()), Opt("warning", Text())}))})
       keys.push_back(k);
   return Object(keys, [](const json& cam, const std::string& path) {
     // The board poses are drawn for every view when the first has one.
@@ -338,44 +361,60 @@ Rule RigStdDev() {
   // An object of the rig's std devs, or a status ("not computed", null).
   return Either(json::value_t::object,
                 Object({Req("rotation_vector_deg", List(StdDev(kMaxDegrees), 3, 3)),
-                        Req("T", List(StdDev(kMaxLength), 3, 3)), Req("baseline", StdDev(kMaxLength))}),
+                        Req("T", List(StdDev(kMaxLength), 3, 3)),
+                        Req("baseline", StdDev(kMaxLength))}),
                 StdDev(0));
 }
 
 Rule Stereo() {
   const Rule rms = Nullable(Between(0, kMaxPixels));
-  const Rule pair = Object({Req("left", Text()), Req("right", Text()), Opt("used", Flag()),
-                            Opt("right_renumbered", Flag()), Opt("reason", Text()), Opt("left_rms_px", rms),
-                            Opt("right_rms_px", rms), Opt("epipolar_rms_px", rms), Opt("rigid_rms_px", rms)});
+  const Rule pair = Object(
+      {Req("left", Text()), Req("right", Text()), Opt("used", Flag()),
+       Opt("right_renumbered", Flag()), Opt("reason", Text()), Opt("left_rms_px", rms),
+       Opt("right_rms_px", rms), Opt("epipolar_rms_px", rms), Opt("rigid_rms_px", rms)});
   const Rule length = Nullable(Between(-kMaxLength, kMaxLength));
   const Rule per_camera = Map(StdDev(kMaxPixels));
   const Rule fold = Object({Opt("note", Text()), Opt("pairs", List(Object({Req("left", Text())})))});
   return Object(
-      {Req("pairs", List(pair)), Req("T", NumbersIn(3, -kMaxLength, kMaxLength)), Req("R", Rotation()),
-       Req("rms", Between(0, kMaxPixels)), Opt("pairs_used", Integer(0, kMaxCount)),
-       Opt("corners_rejected", Integer(0, kMaxCount)), Opt("unit", Text()), Opt("warnings", List(Text())),
+      {Req("pairs", List(pair)),
+       Req("T", NumbersIn(3, -kMaxLength, kMaxLength)),
+       Req("R", Rotation()),
+       Req("rms", Between(0, kMaxPixels)),
+       Opt("pairs_used", Integer(0, kMaxCount)),
+       Opt("corners_rejected", Integer(0, kMaxCount)),
+       Opt("unit", Text()),
+       Opt("warnings", List(Text())),
        Opt("metric_note", Text()),
-       Opt("std_dev", Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera), Opt("M2_D2", per_camera)})),
+       Opt("std_dev", Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera),
+                              Opt("M2_D2", per_camera)})),
        Opt("std_dev_covariance",
-           Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera), Opt("M2_D2", per_camera)})),
-       Opt("R_rotation_vector_deg", NumbersIn(3, -kMaxDegrees, kMaxDegrees)), Opt("std_dev_method", Nullable(Text())),
-       Opt("focal_scale", Nullable(Between(1e-6, 1e6))), Opt("metric_bias_before", length),
+           Object({Opt("rig", RigStdDev()), Opt("M1_D1", per_camera),
+                   Opt("M2_D2", per_camera)})),
+       Opt("R_rotation_vector_deg", NumbersIn(3, -kMaxDegrees, kMaxDegrees)),
+       Opt("std_dev_method", Nullable(Text())),
+       Opt("focal_scale", Nullable(Between(1e-6, 1e6))),
+       Opt("metric_bias_before", length),
        Opt("metric_bias_after", length),
        Opt("metric_cross_validation", Nullable(Object({Req("folds", List(fold))}))),
        Opt("unmatched_images", List(Text())),
        Opt("neighbour_distances",
            Object({Opt("reason", Text()),
-                   Opt("pairs", List(Object({Req("left", Text()), Opt("mean_error", length),
-                                             Opt("mean_abs_error", Nullable(Between(0, kMaxLength))),
-                                             Opt("max_abs_error", Nullable(Between(0, kMaxLength)))}))),
+                   Opt("pairs",
+                       List(Object(
+                           {Req("left", Text()), Opt("mean_error", length),
+                            Opt("mean_abs_error", Nullable(Between(0, kMaxLength))),
+                            Opt("max_abs_error", Nullable(Between(0, kMaxLength)))}))),
                    Opt("skipped", List(Text())), Opt("definition", Text()),
-                   Opt("distances", Nullable(Integer(0, kMaxCount))), Opt("mean_error", length),
+                   Opt("distances", Nullable(Integer(0, kMaxCount))),
+                   Opt("mean_error", length),
                    Opt("mean_abs_error", Nullable(Between(0, kMaxLength))),
                    Opt("max_abs_error", Nullable(Between(0, kMaxLength)))},
                   [](const json& nd, const std::string& path) {
-                    if (!nd.contains("reason") && !nd.contains("pairs")) Fail(KeyPath(path, "pairs"), "is missing");
+                    if (!nd.contains("reason") && !nd.contains("pairs"))
+                      Fail(KeyPath(path, "pairs"), "is missing");
                   })),
-       Opt("report_cameras", Object({Req("left", CameraObject(false)), Req("right", CameraObject(false))}))},
+       Opt("report_cameras", Object({Req("left", CameraObject(false)),
+                                     Req("right", CameraObject(false))}))},
       [](const json& j, const std::string&) {
         if (IsNumber(j, "focal_scale") && !j.contains("metric_bias_before"))
           Fail("metric_bias_before", "is missing (focal_scale is given)");
@@ -392,7 +431,8 @@ Rule HandEyeStdDev() {
   return Nullable([](const json& v, const std::string& path) {
     if (!v.is_object()) Fail(path, "must be an object ({...})");
     for (const auto& [k, e] : v.items()) {
-      const Rule one = StdDev(k.find("rotation") != std::string::npos ? kMaxDegrees : kMaxLength);
+      const Rule one =
+          StdDev(k.find("rotation") != std::string::npos ? kMaxDegrees : kMaxLength);
       Either(json::value_t::array, List(one, 3, 3), one)(e, KeyPath(path, k));
     }
   });
@@ -401,28 +441,34 @@ Rule HandEyeStdDev() {
 Rule HandEye() {
   const Rule translation = NumbersIn(3, -kMaxLength, kMaxLength);
   return Object(
-      {Opt("unit", Text()), Opt("method", Text()), Opt("setup", Text()), Opt("pairs", Text()),
-       Opt("precision_of", Text()), Opt("T_flange_camera", Transform()), Opt("T_base_camera", Transform()),
+      {Opt("unit", Text()), Opt("method", Text()), Opt("setup", Text()),
+       Opt("pairs", Text()), Opt("precision_of", Text()),
+       Opt("T_flange_camera", Transform()), Opt("T_base_camera", Transform()),
        Opt("translation_variance", List(Between(0, kMaxLength * kMaxLength))),
        Opt("translation_variance_sum", Between(0, 3 * kMaxLength * kMaxLength)),
-       Opt("rotation_spread_deg", Between(0, kMaxDegrees)), Opt("near_half_turn_movements", Integer(0, kMaxCount)),
+       Opt("rotation_spread_deg", Between(0, kMaxDegrees)),
+       Opt("near_half_turn_movements", Integer(0, kMaxCount)),
        Opt("std_dev", HandEyeStdDev()), Opt("std_dev_covariance", HandEyeStdDev()),
-       Opt("std_dev_method", Nullable(Text())), Opt("warnings", List(Text())), Opt("notes", List(Text())),
+       Opt("std_dev_method", Nullable(Text())), Opt("warnings", List(Text())),
+       Opt("notes", List(Text())),
        Opt("movements", List(Object({Req("translation", Between(0, kMaxLength)),
                                      Req("rotation_deg", Between(0, kMaxDegrees))}))),
        Opt("movement_axes", List(NumbersIn(3, -kMaxDegrees, kMaxDegrees)))},
       [translation](const json& j, const std::string&) {
         const std::string key = "per_pose_" + (j.contains("precision_of") ? j["precision_of"].get<std::string>()
                                                                           : std::string("T_base_target"));
-        if (j.contains(key)) List(Object({Req("translation", translation)}))(j[key], KeyPath("", key));
-        // A movement joins two of the poses: with the per-pose frames given, two of those.
+        if (j.contains(key))
+          List(Object({Req("translation", translation)}))(j[key], KeyPath("", key));
+        // A movement joins two of the poses: with the per-pose frames given, two of
+        // those.
         const long poses = j.contains(key) ? static_cast<long>(j[key].size()) : kMaxCount;
         if (!j.contains("movements")) return;
         for (size_t m = 0; m < j["movements"].size(); ++m)
           for (const char* end : {"i", "j"}) {
             const std::string path = KeyPath(IndexPath("movements", m), end);
             const json& movement = j["movements"][m];
-            if (movement.contains(end)) Integer(0, std::max(0L, poses - 1))(movement[end], path);
+            if (movement.contains(end))
+              Integer(0, std::max(0L, poses - 1))(movement[end], path);
           }
       });
 }

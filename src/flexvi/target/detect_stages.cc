@@ -28,7 +28,8 @@ bool SearchReducedScale(const cv::Mat& grey, const cv::Size& size, int max_side_
   // An integer reduction (pixel blocks averaged: cv::resize's fast path, 0.3 ms) to at
   // most max_side_px; cornerSubPix then starts from these corners.
   const int factor = ReductionFactor(std::max(grey.cols, grey.rows), max_side_px);
-  if (std::min(grey.cols, grey.rows) < factor) return false;  // nothing would be left of the short side
+  if (std::min(grey.cols, grey.rows) < factor)
+    return false;  // nothing would be left of the short side
   cv::Mat small;
   cv::resize(grey, small, cv::Size(), 1.0 / factor, 1.0 / factor, cv::INTER_AREA);
   if (!cv::findChessboardCorners(small, size, *corners, kSearchFlags)) return false;
