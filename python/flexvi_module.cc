@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <pybind11/eigen.h>
@@ -48,6 +49,9 @@
 #include "flexvi/io/handeye_yaml.h"
 #include "flexvi/io/point_csv.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/ops/calibrate_camera.h"
+#include "flexvi/ops/calibrate_camera_json.h"
+#include "flexvi/ops/detection.h"
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
@@ -60,6 +64,7 @@
 #include "flexvi/synth/render.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
+#include "option_kwargs.h"
 
 namespace py = pybind11;
 using namespace py::literals;
@@ -235,19 +240,41 @@ Pattern PatternOf(const py::object& pattern) {
   return Pattern::Parse(pattern.cast<std::string>());
 }
 
+// The host's detection options of a call (python/option_kwargs.h kHostDetectionOptions):
+// cache, no_cache, threads, as the command line's --cache, --no-cache, --threads.
+void ReadHostDetectionOptions(const py::kwargs& kwargs, ops::DetectionRequest* d) {
+  if (kwargs.contains("cache") && !kwargs["cache"].is_none()) d->cache = PathText(kwargs["cache"], "cache");
+  if (kwargs.contains("no_cache")) d->no_cache = kwargs["no_cache"].cast<bool>();
+  if (kwargs.contains("threads")) d->threads = kwargs["threads"].cast<int>();
+}
+
+// The detection request of a call's keyword arguments: the table's options (detector,
+// opencv_corners, min_corners, read as the command line's flags) and the host's.
+// `extra` are the function's own keywords besides.
+ops::DetectionRequest DetectionOf(const py::kwargs& kwargs, std::set<std::string> extra) {
+  ops::DetectionRequest d;
+  extra.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+  ReadKwargs(kwargs, &d, extra);
+  ReadHostDetectionOptions(kwargs, &d);
+  d.Check();
+  return d;
+}
+
+// The detector of the functions whose keywords are still their own (not yet a Request's):
+// mapped by ops::DetectionRequest, as every front end's.
 DetectorOptions DetectorOf(const std::string& detector, const py::object& cache, bool no_cache, bool opencv_corners,
                            int threads) {
-  Require(detector == "classic" || detector == "sector", "detector must be classic or sector, not " + Quote(detector));
-  Require(threads >= 0, "threads must be 0 (all cores) or more");
-  DetectorOptions o;
-  o.sector_based = detector == "sector";
-  o.cache_dir = no_cache ? "" : (cache.is_none() ? DefaultCacheDir() : PathText(cache, "cache"));
-  o.threads = threads;
-  if (opencv_corners) {
-    o.symmetric_refinement = false;
-    o.subpix_blur_sigma_px = 0;
-  }
-  return o;
+  ops::DetectionRequest d;
+  d.detector = detector;
+  d.cache = cache.is_none() ? "" : PathText(cache, "cache");
+  d.no_cache = no_cache;
+  d.opencv_corners = opencv_corners;
+  d.threads = threads;
+  return d.ToDetectorOptions();
+}
+
+py::object ProgressArgument(const py::kwargs& kwargs) {
+  return kwargs.contains("progress") ? py::reinterpret_borrow<py::object>(kwargs["progress"]) : py::none();
 }
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -359,7 +386,7 @@ Camera CheckedCamera(const Eigen::Matrix3d& k, const std::vector<double>& d, int
 Camera CameraOf(const py::object& o, const char* what) {
   Require(!o.is_none(), std::string("give ") + what + " (a flexvi.Camera or an OpenCV YAML camera file)");
   if (py::isinstance<Camera>(o)) return o.cast<Camera>();
-  if (py::isinstance<CameraCalibrationRun>(o)) return o.cast<const CameraCalibrationRun&>().result.camera;
+  if (py::isinstance<ops::CalibrateCameraResult>(o)) return o.cast<const ops::CalibrateCameraResult&>().run.result.camera;
   if (!IsPath(o)) WrongType(what, "flexvi.Camera, flexvi.CameraCalibration or a camera file (str or os.PathLike)", o);
   return ReadOpenCVCamera(PathText(o, what));
 }
@@ -400,9 +427,9 @@ void WriteText(const py::object& path, const std::string& text) {
 // ---------------------------------------------------------------------------------------
 // Results held for Python.
 
-// The results held for Python are the library's runs (pipeline/camera_pipeline.h,
-// pipeline/stereo_pipeline.h), which the command line prints.
-using CameraCalibration = CameraCalibrationRun;
+// The results held for Python are the operations' results (ops/calibrate_camera.h) and the
+// library's runs (pipeline/stereo_pipeline.h), which the command line prints.
+using CameraCalibration = ops::CalibrateCameraResult;
 using StereoCalibration = StereoCalibrationRun;
 
 int NumParamsOf(const MonoCalibrationResult& r) { return 4 + NumDistortionCoefficients(r.camera.model()); }
@@ -423,15 +450,7 @@ py::dict CoverageDict(const ImageCoverage& c) {
 
 // Every warning of a result is the command line's list (io/calibration_json.h: its JSON's
 // `warnings`); flexvi/_arguments.py issues each through warnings.warn (flexvi.Warning).
-std::vector<std::string> AllWarnings(const CameraCalibration& c) { return CameraRunWarnings(c); }
 std::vector<std::string> AllWarnings(const StereoCalibration& s) { return StereoRunWarnings(s); }
-
-CameraCalibration CalibrateViews(const std::vector<ViewObservations>& views, int width, int height,
-                                 const MonoCalibrationOptions& o, const Pattern& pattern, LongCall* call) {
-  MonoCalibrationOptions options = o;
-  options.std_dev_options.progress = call->Progress("bootstrap");
-  return call->Run([&] { return CalibrateCameraFromViews(pattern, views, width, height, options); });
-}
 
 std::pair<int, int> ImageSizeOf(const py::object& size) {
   Require(!size.is_none(), "give image_size=(width, height) with point arrays");
@@ -557,93 +576,111 @@ PYBIND11_MODULE(_flexvi, m) {
         return "flexvi.Detection('" + d.file + "', " + (d.found ? std::to_string(d.points.size()) + " points" : "not found: " + d.reason) + ")";
       });
 
-  m.def("detect", [](const py::object& images, const py::object& pattern, const std::string& detector,
-                     const py::object& cache, bool no_cache, bool opencv_corners, int threads, py::object progress) {
-          const Pattern p = PatternOf(pattern);
-          const auto files = ImageFiles(images);
-          const DetectorOptions o = DetectorOf(detector, cache, no_cache, opencv_corners, threads);
-          LongCall call(progress);
-          auto pf = call.Progress();
-          return call.Run([&] { return DetectImages(files, p, o, pf); });
-        },
-        "images"_a, "pattern"_a, py::kw_only(), "detector"_a = "classic", "cache"_a = py::none(), "no_cache"_a = false,
-        "opencv_corners"_a = false, "threads"_a = 0, "progress"_a = py::none(),
-        R"(Detects the pattern in every image (as `flexvi detect`).
+  {
+    // The keywords are ops::DetectionRequest's: the signature line is printed from its table.
+    py::options signatures;
+    signatures.disable_function_signatures();
+    const std::string doc = "detect(images: object, pattern: object, *, " + SignatureOf<ops::DetectionRequest>() +
+                            ", progress: object = None) -> list[flexvi._flexvi.Detection]\n\n" +
+                            R"(Detects the pattern in every image (as `flexvi detect`).
 
 images: a glob ('shots/*.png'), a folder, a list file (.txt) or a list of paths.
 pattern: 'chessboard:9x7:20' or a flexvi.Pattern.
+Options are the command line's, with '-' as '_' (docs/options.md): detector, opencv_corners,
+min_corners, cache, no_cache, threads.
 progress: callable(stage, done, total), called as images complete.
-Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no image shows it.)");
+Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no image shows it.)";
+    m.def("detect",
+          [](const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+            const Pattern p = PatternOf(pattern);
+            const auto files = ImageFiles(images);
+            const DetectorOptions o = DetectionOf(kwargs, {"progress"}).ToDetectorOptions();
+            LongCall call(ProgressArgument(kwargs));
+            auto pf = call.Progress();
+            return call.Run([&] { return DetectImages(files, p, o, pf); });
+          },
+          "images"_a, "pattern"_a, doc.c_str());
+  }
 
   // --- Camera calibration --------------------------------------------------------------
   py::class_<CameraCalibration>(m, "CameraCalibration", "The result of calibrate_camera.")
-      .def_property_readonly("camera", [](const CameraCalibration& c) { return c.result.camera; })
-      .def_property_readonly("camera_matrix", [](const CameraCalibration& c) { return c.result.camera.CameraMatrix(); })
-      .def_property_readonly("dist_coeffs", [](const CameraCalibration& c) { return py::array(py::cast(c.result.camera.Distortion())); })
-      .def_property_readonly("image_size", [](const CameraCalibration& c) { return py::make_tuple(c.result.camera.width(), c.result.camera.height()); })
-      .def_property_readonly("rms", [](const CameraCalibration& c) { return c.result.rms_px; }, "RMS reprojection error, px (OpenCV's)")
-      .def_property_readonly("std_dev", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDev(), NumParamsOf(c.result)); },
+      .def_property_readonly("camera", [](const CameraCalibration& c) { return c.run.result.camera; })
+      .def_property_readonly("camera_matrix", [](const CameraCalibration& c) { return c.run.result.camera.CameraMatrix(); })
+      .def_property_readonly("dist_coeffs", [](const CameraCalibration& c) { return py::array(py::cast(c.run.result.camera.Distortion())); })
+      .def_property_readonly("image_size", [](const CameraCalibration& c) { return py::make_tuple(c.run.result.camera.width(), c.run.result.camera.height()); })
+      .def_property_readonly("rms", [](const CameraCalibration& c) { return c.run.result.rms_px; }, "RMS reprojection error, px (OpenCV's)")
+      .def_property_readonly("std_dev", [](const CameraCalibration& c) { return StdDevDict(c.run.result.StdDev(), NumParamsOf(c.run.result)); },
                              "std devs by name (fx fy cx cy k1 ...), or the reason there is none")
-      .def_property_readonly("std_dev_covariance", [](const CameraCalibration& c) { return StdDevDict(c.result.StdDevCovariance(), NumParamsOf(c.result)); })
-      .def_property_readonly("std_dev_method", [](const CameraCalibration& c) { return c.result.std_dev_method; })
-      .def_property_readonly("views", [](const CameraCalibration& c) { return ViewsList(c.result); },
+      .def_property_readonly("std_dev_covariance", [](const CameraCalibration& c) { return StdDevDict(c.run.result.StdDevCovariance(), NumParamsOf(c.run.result)); })
+      .def_property_readonly("std_dev_method", [](const CameraCalibration& c) { return c.run.result.std_dev_method; })
+      .def_property_readonly("views", [](const CameraCalibration& c) { return ViewsList(c.run.result); },
                              "per view: file, rms_px, points_used, points_rejected, flagged, T_camera_target")
-      .def_property_readonly("views_rejected", [](const CameraCalibration& c) { return c.skipped; },
+      .def_property_readonly("views_rejected", [](const CameraCalibration& c) { return c.run.skipped; },
                              "(file, reason) of the images without the target")
       .def_property_readonly("rejected_corners", [](const CameraCalibration& c) {
         py::list l;
-        for (const auto& p : c.result.rejected_points)
+        for (const auto& p : c.run.result.rejected_points)
           l.append(py::dict("view"_a = p.view, "point"_a = p.point, "residual_px"_a = p.residual_px));
         return l;
       })
       .def_property_readonly("board_warp", [](const CameraCalibration& c) -> py::object {
-        if (!c.result.board_warp_estimated) return py::none();
-        return py::cast(c.result.board_warp);
+        if (!c.run.result.board_warp_estimated) return py::none();
+        return py::cast(c.run.result.board_warp);
       }, "w0, w1 of the board's bow (pattern unit), None when not modelled")
-      .def_property_readonly("points_used", [](const CameraCalibration& c) { return c.result.points_used; })
-      .def_property_readonly("converged", [](const CameraCalibration& c) { return c.result.converged; })
-      .def_property_readonly("warnings", [](const CameraCalibration& c) { return AllWarnings(c); },
+      .def_property_readonly("points_used", [](const CameraCalibration& c) { return c.run.result.points_used; })
+      .def_property_readonly("converged", [](const CameraCalibration& c) { return c.run.result.converged; })
+      .def_property_readonly("warnings", [](const CameraCalibration& c) { return c.warnings; },
                              "every warning, as the command line prints them: coverage, mixed cameras, the calibration's")
-      .def_property_readonly("coverage", [](const CameraCalibration& c) { return CoverageDict(c.coverage); })
-      .def_property_readonly("pattern", [](const CameraCalibration& c) { return c.pattern; })
-      .def("to_yaml", [](const CameraCalibration& c) { return CameraCalibrationToOpenCVYaml(c.result, c.pattern); },
+      .def_property_readonly("coverage", [](const CameraCalibration& c) { return CoverageDict(c.run.coverage); })
+      .def_property_readonly("pattern", [](const CameraCalibration& c) { return c.run.pattern; })
+      .def("to_yaml", [](const CameraCalibration& c) { return CameraCalibrationToOpenCVYaml(c.run.result, c.run.pattern); },
            "The OpenCV YAML text that `calibrate camera -o` writes.")
-      .def("to_json", [](const CameraCalibration& c) { return FiniteJsonText(CameraCalibrationJson(c)); },
-           "The JSON of `calibrate camera --json` (without the report's drawing data).")
+      .def("to_json", [](const CameraCalibration& c) { return FiniteJsonText(ops::ToJson(c)); },
+           "The JSON text of `calibrate camera --json` (ops/calibrate_camera_json.h: the one implementation).")
       .def_property_readonly("mixed_cameras", [](const CameraCalibration& c) {
-        return py::dict("checked"_a = c.mixed.checked, "groups"_a = c.mixed.groups, "looks_mixed"_a = c.mixed.looks_mixed,
-                        "warning"_a = c.mixed.warning);
+        return py::dict("checked"_a = c.run.mixed.checked, "groups"_a = c.run.mixed.groups, "looks_mixed"_a = c.run.mixed.looks_mixed,
+                        "warning"_a = c.run.mixed.warning);
       }, "whether the images look like two cameras' (file-name groups compared)")
       .def("__repr__", [](const CameraCalibration& c) {
         char buf[200];
         std::snprintf(buf, sizeof(buf), "flexvi.CameraCalibration(rms=%.4f px, %zu views, fx=%.3f, fy=%.3f, cx=%.3f, cy=%.3f)",
-                      c.result.rms_px, c.result.views.size(), c.result.camera.fx(), c.result.camera.fy(),
-                      c.result.camera.cx(), c.result.camera.cy());
+                      c.run.result.rms_px, c.run.result.views.size(), c.run.result.camera.fx(), c.run.result.camera.fy(),
+                      c.run.result.camera.cx(), c.run.result.camera.cy());
         return std::string(buf);
       });
 
-  m.def("calibrate_camera",
-        [](const py::object& images, const py::object& pattern, const py::object& object_points,
-           const py::object& image_points, const py::object& image_size, bool opencv_compatible, bool rational,
-           bool fix_principal_point, bool fix_aspect_ratio, bool zero_tangential, bool fix_k3, bool no_board_warp,
-           double outlier_sigmas, const std::string& std_dev_method, int bootstrap_samples, uint64_t seed,
-           const std::string& detector, const py::object& cache, bool no_cache, bool opencv_corners, int threads,
-           py::object progress) {
-          CameraCalibrationChoices choices;
-          choices.opencv_compatible = opencv_compatible;
-          choices.rational = rational;
-          choices.fix_principal_point = fix_principal_point;
-          choices.fix_aspect_ratio = fix_aspect_ratio;
-          choices.zero_tangential = zero_tangential;
-          choices.fix_k3 = fix_k3;
-          choices.no_board_warp = no_board_warp;
-          choices.outlier_sigmas = outlier_sigmas;
-          choices.std_dev_method = std_dev_method;
-          choices.bootstrap_samples = bootstrap_samples;
-          choices.seed = seed;
-          choices.threads = threads;
-          const MonoCalibrationOptions o = choices.ToOptions();
-          LongCall call(progress);
+  {
+    // The keywords are ops::CalibrateCameraRequest's: the signature line is printed from its table.
+    py::options signatures;
+    signatures.disable_function_signatures();
+    const std::string doc =
+        "calibrate_camera(images: object = None, pattern: object = None, *, object_points: object = None, "
+        "image_points: object = None, image_size: object = None, " +
+        SignatureOf<ops::CalibrateCameraRequest>({"images", "pattern"}) +
+        ", progress: object = None) -> flexvi._flexvi.CameraCalibration\n\n" +
+        R"(Intrinsics and distortion of one camera (as `flexvi calibrate camera`).
+
+From images: calibrate_camera('shots/*.png', 'chessboard:9x7:20', ...).
+From arrays: calibrate_camera(object_points=[(N,3) ...], image_points=[(N,2) ...],
+image_size=(width, height)) with one array per view (pattern= optional, for the unit).
+Options are the command line's, with '-' as '_' (docs/options.md): rational, fix_principal_point,
+fix_aspect_ratio, zero_tangential, fix_k3, no_board_warp, outlier_sigmas, opencv_compatible,
+uncertainty_distance, std_dev_method ('bootstrap' | 'covariance'), bootstrap_samples, seed;
+detection: detector, opencv_corners, min_corners, cache, no_cache, threads.
+progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)";
+    m.def(
+        "calibrate_camera",
+        [](const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+          const std::set<std::string> own = {"object_points", "image_points", "image_size", "progress", "cache",
+                                             "no_cache", "threads"};
+          ops::CalibrateCameraRequest request;
+          ReadKwargs(kwargs, &request, own);
+          ReadHostDetectionOptions(kwargs, &request.detection);
+          const auto arg = [&kwargs](const char* name) {
+            return kwargs.contains(name) ? py::reinterpret_borrow<py::object>(kwargs[name]) : py::none();
+          };
+          const py::object object_points = arg("object_points"), image_points = arg("image_points");
+          LongCall call(arg("progress"));
           if (images.is_none()) {
             Require(!object_points.is_none() && !image_points.is_none(),
                     "give images and pattern, or object_points, image_points and image_size");
@@ -653,42 +690,29 @@ Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no im
                                                   std::to_string(img.size()) + " image point sets");
             std::vector<ViewObservations> views;
             for (size_t i = 0; i < obj.size(); ++i) {
-              Require(obj[i].size() == img[i].size(), "view " + std::to_string(i) + ": " + std::to_string(obj[i].size()) +
-                                                          " object points but " + std::to_string(img[i].size()) +
-                                                          " image points");
+              Require(obj[i].size() == img[i].size(), "view " + std::to_string(i) + ": " +
+                                                          std::to_string(obj[i].size()) + " object points but " +
+                                                          std::to_string(img[i].size()) + " image points");
               views.push_back({"view " + std::to_string(i), obj[i], img[i]});
             }
-            const auto [w, h] = ImageSizeOf(image_size);
-            return CalibrateViews(views, w, h, o, ArraysPattern(pattern), &call);
+            const auto [w, h] = ImageSizeOf(arg("image_size"));
+            const Pattern p = ArraysPattern(pattern);
+            request.SolverOptions();  // checked before the work
+            request.MapOptions();
+            auto pf = call.Progress();
+            return call.Run([&] { return ops::RunFromViews(request, p, std::move(views), w, h, pf); });
           }
           Require(object_points.is_none() && image_points.is_none(), "give images or point arrays, not both");
+          // The images as Python gives them: an image set or a list of paths (checked here).
           const Pattern p = PatternOf(pattern);
           const auto files = ImageFiles(images);
-          const DetectorOptions d = DetectorOf(detector, cache, no_cache, opencv_corners, threads);
+          request.SolverOptions();  // checked before the work
+          request.MapOptions();
           auto pf = call.Progress();
-          const auto detections = call.Run([&] { return DetectImages(files, p, d, pf); });
-          MonoCalibrationOptions options = o;
-          options.std_dev_options.progress = call.Progress("bootstrap");
-          return call.Run([&] { return CalibrateCameraFromDetections(p, detections, options); });
+          return call.Run([&] { return ops::RunOnFiles(request, p, files, pf); });
         },
-        "images"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "object_points"_a = py::none(),
-        "image_points"_a = py::none(), "image_size"_a = py::none(), "opencv_compatible"_a = false,
-        "rational"_a = false, "fix_principal_point"_a = false, "fix_aspect_ratio"_a = false,
-        "zero_tangential"_a = false, "fix_k3"_a = false, "no_board_warp"_a = false,
-        "outlier_sigmas"_a = MonoCalibrationOptions().outlier_sigmas, "std_dev_method"_a = "bootstrap",
-        "bootstrap_samples"_a = StdDevOptions().bootstrap_samples, "seed"_a = StdDevOptions().seed,
-        "detector"_a = "classic", "cache"_a = py::none(), "no_cache"_a = false, "opencv_corners"_a = false,
-        "threads"_a = 0, "progress"_a = py::none(),
-        R"(Intrinsics and distortion of one camera (as `flexvi calibrate camera`).
-
-From images: calibrate_camera('shots/*.png', 'chessboard:9x7:20', ...).
-From arrays: calibrate_camera(object_points=[(N,3) ...], image_points=[(N,2) ...],
-image_size=(width, height)) with one array per view (pattern= optional, for the unit).
-Options are the command line's, with '-' as '_': rational, fix_principal_point,
-fix_aspect_ratio, zero_tangential, fix_k3, no_board_warp, outlier_sigmas,
-opencv_compatible, std_dev_method ('bootstrap' | 'covariance'), bootstrap_samples, seed;
-detection: detector, cache, no_cache, opencv_corners, threads.
-progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)");
+        "images"_a = py::none(), "pattern"_a = py::none(), doc.c_str());
+  }
 
   // --- Stereo --------------------------------------------------------------------------
   py::class_<StereoRig>(m, "StereoRig", "Two cameras and their relative pose: x_right = R x_left + T.")
@@ -1426,7 +1450,7 @@ runs' F, R (runs x 3 x 3) and T (runs x 3), and the element variances.)");
         [](const py::object& path, const py::object& what) {
           if (py::isinstance<CameraCalibration>(what)) {
             const auto& c = what.cast<const CameraCalibration&>();
-            WriteText(path, CameraCalibrationToOpenCVYaml(c.result, c.pattern));
+            WriteText(path, CameraCalibrationToOpenCVYaml(c.run.result, c.run.pattern));
           } else {
             if (!py::isinstance<Camera>(what)) WrongType("camera", "flexvi.Camera or flexvi.CameraCalibration", what);
             WriteText(path, CameraToOpenCVYaml(what.cast<Camera>()));

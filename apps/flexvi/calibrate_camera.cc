@@ -4,12 +4,15 @@
 #include <memory>
 
 #include "common.h"
+#include "option_binding.h"
 #include "flexvi/core/finite_check.h"
 #include "flexvi/calib/image_set_checks.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/files.h"
 #include "flexvi/core/output_set.h"
 #include "flexvi/io/camera_yaml.h"
+#include "flexvi/ops/calibrate_camera.h"
+#include "flexvi/ops/calibrate_camera_json.h"
 #include "flexvi/report/report.h"
 
 namespace flexvi::app {
@@ -17,36 +20,32 @@ namespace flexvi::app {
 namespace {
 
 struct CalibrateCameraArgs {
-  DetectionArgs detection;
+  ops::CalibrateCameraRequest request;  // --images, --pattern, detection, model, std dev, maps
   std::string output;
   std::string ros_output;
   std::string report;
   bool json = false;
-  CameraCalibrationChoices choices;
-  std::vector<double> uncertainty_distances;  // besides the boards' median distance and infinity
 };
+
+// Detection progress as every command's (lines for sets of 20 images or more); the solve's
+// stages are silent.
+void CameraProgress(const std::string& stage, size_t done, size_t total) {
+  if (stage != "calibrating" && stage != "bootstrap") DetectionProgress(stage, done, total);
+}
 
 void Run(const CalibrateCameraArgs& a) {
   OutputSet outputs;  // checked now, written together at the end
   outputs.AddFile(a.output);
   if (!a.ros_output.empty()) outputs.AddFile(a.ros_output);
   if (!a.report.empty()) outputs.AddFile(a.report);
-  ProjectionUncertaintyOptions maps;
-  maps.distances = a.uncertainty_distances;
-  maps.Check();
-  const Pattern pattern = Pattern::Parse(a.detection.pattern);
-  CameraCalibrationChoices choices = a.choices;
-  choices.threads = a.detection.threads;
-  const MonoCalibrationOptions o = choices.ToOptions();
-  const auto detections = DetectAll(a.detection, pattern);
-  const auto found = std::count_if(detections.begin(), detections.end(), [](const Detection& d) { return d.found; });
-  Info("calibrating from " + std::to_string(found) + " views (" + std::to_string(detections.size() - found) +
-       " images without the target)");
-  const CameraCalibrationRun run = CalibrateCameraFromDetections(pattern, detections, o);
+  a.request.Check();
+  const ops::CalibrateCameraResult result = ops::Run(a.request, CameraProgress);
+  const CameraCalibrationRun& run = result.run;
   const MonoCalibrationResult& r = run.result;
-  const ImageCoverage& coverage = run.coverage;
-  nlohmann::json j = CameraCalibrationJson(run);
-  AddCameraReportData(r, run.views, o, maps, &j);
+  const Pattern& pattern = run.pattern;
+  Info("calibrating from " + std::to_string(result.images_found) + " views (" +
+       std::to_string(result.images - result.images_found) + " images without the target)");
+  const nlohmann::json j = ops::ToJson(result);
   // Outputs are written only once everything succeeded, together.
   outputs.Write(a.output, CameraCalibrationToOpenCVYaml(r, pattern));
   if (!a.ros_output.empty()) outputs.Write(a.ros_output, CameraToRosCameraInfoYaml(r.camera, "camera"));
@@ -56,7 +55,7 @@ void Run(const CalibrateCameraArgs& a) {
   outputs.Commit();
   for (const auto& v : r.views)
     if (v.flagged) Info("view " + v.file + " flagged: " + v.flag_reason);
-  PrintWarnings(CameraRunWarnings(run));
+  PrintWarnings(result.warnings);
   if (a.json) {
     std::cout << json_text << "\n";
     return;
@@ -79,7 +78,7 @@ void Run(const CalibrateCameraArgs& a) {
   }
   if (r.board_warp_estimated)
     std::printf("board bow %.4f %.4f %s\n", r.board_warp.x(), r.board_warp.y(), pattern.unit.c_str());
-  PrintCoverage(coverage);
+  PrintCoverage(run.coverage);
   PrintProjectionUncertainty(j.at("projection_uncertainty"), pattern.unit);
   std::printf("written %s\n", a.output.c_str());
 }
@@ -89,19 +88,11 @@ void Run(const CalibrateCameraArgs& a) {
 void AddCalibrateCamera(CLI::App* calibrate) {
   auto args = std::make_shared<CalibrateCameraArgs>();
   auto* cmd = calibrate->add_subcommand("camera", "intrinsics and distortion of one camera");
-  args->detection.Add(cmd);
+  BindOptions(cmd, &args->request);
   cmd->add_option("-o,--output", args->output, "OpenCV YAML camera file to write")->required();
   cmd->add_option("--ros", args->ros_output, "also write a ROS camera_info YAML");
   cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
-  cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
-                "no board bow, no corner rejection: results comparable to cv::calibrateCamera");
-  AddCameraModelFlags(cmd, &args->choices);
-  cmd->add_option("--uncertainty-distance", args->uncertainty_distances,
-                  "also map the projection uncertainty at these distances from the camera (target unit, "
-                  "comma-separated); the JSON and report always have the boards' median distance and infinity")
-      ->delimiter(',');
-  AddStdDevOptions(cmd, &args->choices.std_dev_method, &args->choices.bootstrap_samples, &args->choices.seed);
   cmd->callback([args]() { Run(*args); });
 }
 

@@ -96,7 +96,7 @@ void Run(const CalibrateStereoArgs& a) {
       MetresPerUnit(pattern.unit);  // ROS files are in metres: a unit we cannot convert fails now
     }
   StereoCalibrationChoices c = a.choices;
-  c.threads = a.images.detection.threads;
+  c.threads = a.images.detection.request.threads;
   Require(!c.fix_intrinsics || (!a.left_camera.empty() && !a.right_camera.empty()),
           "--fix-intrinsics needs --left-camera and --right-camera (OpenCV YAML files)");
   Require(!c.repeatable || !c.fix_intrinsics, "--repeatable chooses the intrinsics itself: drop --fix-intrinsics");

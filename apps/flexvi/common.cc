@@ -10,6 +10,8 @@
 #include "flexvi/core/files.h"
 #include "flexvi/core/text.h"
 #include "flexvi/report/html.h"
+#include "flexvi/ops/calibration_options.h"
+#include "option_binding.h"
 
 namespace flexvi::app {
 
@@ -24,32 +26,7 @@ void DetectionArgs::Add(CLI::App* cmd, bool images_required) {
   } else {
     opt->needs(pattern_opt);
   }
-  cmd->add_option("--detector", detector, "chessboard detector: classic (findChessboardCorners) or sector (SB)")
-      ->check(CLI::IsMember({"classic", "sector"}))
-      ->capture_default_str();
-  cmd->add_option("--cache", cache_dir, "detection cache folder (default ~/.cache/flexvi)");
-  cmd->add_flag("--no-cache", no_cache, "detect again, ignore and do not write the cache");
-  cmd->add_flag("--opencv-corners", opencv_corners,
-                "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
-  cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--min-corners", min_corners,
-                  "boards with ids (charuco, aprilgrid): an image or pair counts with at least this many corners")
-      ->check(CLI::Range(4, 100000))
-      ->capture_default_str();
-}
-
-DetectorOptions DetectionArgs::Options() const {
-  DetectorOptions o;
-  o.sector_based = detector == "sector";
-  o.cache_dir = no_cache ? "" : (cache_dir.empty() ? DefaultCacheDir() : cache_dir);
-  o.threads = threads;
-  o.min_corners = min_corners;
-  if (opencv_corners) {
-    o.symmetric_refinement = false;
-    o.subpix_blur_sigma_px = 0;
-    o.search_full_resolution = true;
-  }
-  return o;
+  BindOptions(cmd, &request);
 }
 
 void StereoImageArgs::Add(CLI::App* cmd, bool images_required) {
@@ -65,17 +42,7 @@ void StereoImageArgs::Add(CLI::App* cmd, bool images_required) {
   } else {
     for (auto* opt : {left_opt, right_opt, pairs_opt}) opt->needs(pattern_opt);
   }
-  cmd->add_option("--detector", detection.detector, "classic | sector")
-      ->check(CLI::IsMember({"classic", "sector"}))->capture_default_str();
-  cmd->add_option("--cache", detection.cache_dir, "detection cache folder (default ~/.cache/flexvi)");
-  cmd->add_flag("--no-cache", detection.no_cache, "detect again");
-  cmd->add_flag("--opencv-corners", detection.opencv_corners,
-                "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement");
-  cmd->add_option("--threads", detection.threads, "worker threads (default: all cores)");
-  cmd->add_option("--min-corners", detection.min_corners,
-                  "boards with ids (charuco, aprilgrid): a pair counts with at least this many corners seen in both")
-      ->check(CLI::Range(4, 100000))
-      ->capture_default_str();
+  BindOptions(cmd, &detection.request);
 }
 
 std::vector<std::pair<std::string, std::string>> ListStereoPairs(const StereoImageArgs& a,
@@ -127,24 +94,13 @@ void PrintMetricCrossValidation(const MetricCrossValidation& cv, const std::stri
 
 
 void AddCameraModelFlags(CLI::App* cmd, CameraCalibrationChoices* choices) {
-  cmd->add_flag("--rational", choices->rational, "rational distortion model (k1..k6, p1, p2)");
-  cmd->add_flag("--fix-principal-point", choices->fix_principal_point, "keep cx, cy at the image centre");
-  cmd->add_flag("--fix-aspect-ratio", choices->fix_aspect_ratio, "keep fx / fy = 1");
-  cmd->add_flag("--zero-tangential", choices->zero_tangential, "p1 = p2 = 0");
-  cmd->add_flag("--fix-k3", choices->fix_k3, "k3 = 0");
-  cmd->add_flag("--no-board-warp", choices->no_board_warp, "assume a flat target");
-  cmd->add_option("--outlier-sigmas", choices->outlier_sigmas,
-                  "reject corners beyond this many sigmas (0: never)")->capture_default_str();
+  CliBindVisitor v{cmd};
+  ops::VisitCameraModelOptions(v, *choices);
 }
 
 void AddStdDevOptions(CLI::App* cmd, std::string* method, int* samples, uint64_t* seed) {
-  cmd->add_option("--std-dev-method", *method,
-                  "how std_dev is computed: bootstrap (over views/pairs, the default: confirmed on held-out "
-                  "images) or covariance (independent corner noise; 2-5x too small on real images)")
-      ->check(CLI::IsMember({"bootstrap", "covariance"}))
-      ->capture_default_str();
-  cmd->add_option("--bootstrap-samples", *samples, "bootstrap resamples")->check(CLI::Range(10, 100000))->capture_default_str();
-  if (seed) cmd->add_option("--seed", *seed, "bootstrap seed: the same seed gives the same std devs")->capture_default_str();
+  CliBindVisitor v{cmd};
+  ops::VisitStdDevOptions(v, *method, *samples, seed);
 }
 
 void PrintProjectionUncertainty(const nlohmann::json& u, const std::string& unit, const std::string& camera) {

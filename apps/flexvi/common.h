@@ -13,6 +13,7 @@
 #include "flexvi/calib/stereo_calibration.h"
 #include "flexvi/io/calibration_json.h"
 #include "flexvi/io/json_values.h"
+#include "flexvi/ops/detection.h"
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/pipeline/image_sets.h"
@@ -20,18 +21,15 @@
 
 namespace flexvi::app {
 
-// Options every command that detects targets shares.
+// Options every command that detects targets shares: the image set, the pattern and the
+// detection options of ops::DetectionRequest (--detector, --opencv-corners, --min-corners,
+// --cache, --no-cache, --threads), defined once for the command line, Python and the service.
 struct DetectionArgs {
   std::string images;
   std::string pattern;  // required (--pattern), no default
-  std::string detector = "classic";  // classic | sector
-  std::string cache_dir;             // empty: the default cache folder
-  bool no_cache = false;
-  bool opencv_corners = false;       // cornerSubPix alone, on the raw image (OpenCV's sample)
-  int threads = 0;
-  int min_corners = 8;               // boards with ids: a view needs at least this many corners
+  ops::DetectionRequest request;
   void Add(CLI::App* cmd, bool images_required = true);
-  DetectorOptions Options() const;
+  DetectorOptions Options() const { return request.ToDetectorOptions(); }
 };
 
 // Left and right image sets of a stereo rig, paired by the number in their file names
@@ -109,5 +107,6 @@ void AddReport(CLI::App* app);
 void AddCompare(CLI::App* compare);
 void AddCapture(CLI::App* app);
 void AddValidate(CLI::App* app);
+void AddOptions(CLI::App* app);
 
 }  // namespace flexvi::app

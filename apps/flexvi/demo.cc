@@ -30,7 +30,7 @@ void Run(const DemoArgs& a) {
   DetectionArgs d;
   d.images = outputs.StagingFolder(a.out_dir) + "/images/*.png";
   d.pattern = pattern.ToString();
-  d.no_cache = true;
+  d.request.no_cache = true;
   auto detections = DetectAll(d, pattern);
   for (auto& det : detections)
     det.file = a.out_dir + "/images/" + std::filesystem::path(det.file).filename().string();

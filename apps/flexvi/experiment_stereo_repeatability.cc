@@ -34,7 +34,7 @@ void Run(const StereoRepeatabilityArgs& a) {
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   const DetectedPairs d = DetectStereoPairs(a.images, pattern);
   RepeatableStereoOptions o = a.options;
-  o.threads = a.images.detection.threads;
+  o.threads = a.images.detection.request.threads;
   Info("running " + std::to_string(a.runs) + " repeatable and " + std::to_string(a.runs) + " plain calibrations");
   const auto r = StereoRepeatabilityExperiment(d.pairs, d.width, d.height, a.runs, o);
   const nlohmann::json summary = StereoRepeatabilitySummaryJson(r, a.runs, o, d.pairs.size(), pattern.unit);

@@ -42,7 +42,7 @@ void Run(const TrueIntrinsicsArgs& a) {
   if (!a.sizes.empty()) choices.sizes = ParseSubsetSizes(a.sizes);
   choices.seed = a.seed;
   choices.full_model = a.full_model;
-  choices.threads = a.detection.threads;
+  choices.threads = a.detection.request.threads;
   choices.Check();
   OutputSet outputs;  // the folder appears at the end, with every file
   outputs.AddFolder(a.out_dir);

@@ -322,14 +322,13 @@ def test_command_line_client_and_a_flooding_client(env):
         assert r.returncode == 0, r
         cli = json.loads(r.stdout)
         result = done["calibration"]["result"]
-        # Every field of the result is the CLI's (whose report data adds fields, e.g. each
-        # view's corners and each rejected corner's pixel).
+        # The result is the CLI's JSON, every field (ops/calibrate_camera_json.h), the report's
+        # data too (each corner's residual, the projection uncertainty maps); number for number
+        # with one thread on both sides: python/tests/test_parity.py.
+        assert set(cli) == set(result), set(cli) ^ set(result)
         for key, value in result.items():
             assert projected(cli[key], value) == value, key
         assert len(result["views_used"]) == 14 and len(result["camera_matrix"]) == 3
-        # What AddCameraReportData adds besides (src/flexvi/report/report.h).
-        assert set(cli) - set(result) <= {"report_kind", "target_extent", "intrinsics_covariance",
-                                          "projection_uncertainty"}, set(cli) - set(result)
         out = os.path.join(tmp, "exported.yaml")
         r = client_cli("export", "--server", server.address, "device=cli/cam", "format=opencv", "-o", out)
         assert r.returncode == 0 and "camera_matrix" in open(out).read(), r

@@ -74,9 +74,9 @@ void Run(const ValidateCameraArgs& a) {
                                     std::to_string(a.runs) + ": give --min-runs at most --runs");
   o.min_runs = a.min_runs > 0 ? a.min_runs : std::min(o.min_runs, a.runs);
   o.seed = a.seed;
-  o.threads = a.detection.threads;
+  o.threads = a.detection.request.threads;
   CameraCalibrationChoices choices = a.choices;
-  choices.threads = a.detection.threads;
+  choices.threads = a.detection.request.threads;
   o.calibration = choices.ToOptions();
   o.Check();
   const Pattern pattern = Pattern::Parse(a.detection.pattern);

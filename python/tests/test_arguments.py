@@ -71,7 +71,8 @@ BOUNDS = [
     (lambda d: flexvi.true_intrinsics("unused/*.png", PATTERN, runs=10 ** 7), r"2\.\.1000000",
      ["experiment", "true-intrinsics", "--images", "unused/*.png", "--pattern", PATTERN, "--out", "{d}/t",
       "--runs", "10000000"]),
-    (lambda d: flexvi.calibrate_camera("unused/*.png", PATTERN, bootstrap_samples=10 ** 6), r"10\.\.100000",
+    (lambda d: flexvi.calibrate_camera("unused/*.png", PATTERN, bootstrap_samples=10 ** 6),
+     r"'bootstrap_samples' must be between 10 and 100000",
      ["calibrate", "camera", "--images", "unused/*.png", "--pattern", PATTERN, "-o", "{d}/c.yaml",
       "--bootstrap-samples", "1000000"]),
     (lambda d: flexvi.calibrate_handeye(poses="unused.json", bootstrap=10 ** 6), r"0\.\.100000", None),
@@ -246,7 +247,7 @@ def test_a_misspelt_keyword_is_named_with_the_nearest():
     with pytest.raises(TypeError) as e:
         flexvi.detect("x/*.png", patern=PATTERN)
     assert one_line(e).startswith("detect() got an unknown keyword argument 'patern' (did you mean 'pattern'?); "
-                                  "its arguments are: images, pattern, detector, cache")
+                                  "its arguments are: images, pattern, detector, opencv_corners, min_corners")
     with pytest.raises(TypeError) as e:
         flexvi.synth_handeye(5)
     assert one_line(e).startswith("synth_handeye() takes at most 0 positional arguments")

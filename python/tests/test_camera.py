@@ -46,6 +46,26 @@ def test_detect_finds_the_rendered_corners(synth_set):
     assert np.sqrt(np.mean(errors ** 2)) < 0.1 and errors.max() < 0.5
 
 
+def test_detect_detects_as_the_command_line_with_every_detection_option(synth_set, tmp_path):
+    # Python's detector options are the command line's (ops::DetectionRequest): with
+    # opencv_corners the full-resolution search too (which Python once left out: corners
+    # 0.004 px apart), and min_corners.
+    folder, _ = synth_set
+    images = folder / "img_00[0-5].png"
+    for options, flags in (({"opencv_corners": True}, ["--opencv-corners"]),
+                           ({"opencv_corners": True, "detector": "sector", "min_corners": 12},
+                            ["--opencv-corners", "--detector", "sector", "--min-corners", "12"]),
+                           ({}, [])):
+        cli = cli_json("detect", "--images", images, "--pattern", PATTERN, "--no-cache", *flags)
+        dets = flexvi.detect(str(images), PATTERN, no_cache=True, **options)
+        flexvi.write_detections(tmp_path / "py.json", PATTERN, dets)
+        assert json.load(open(tmp_path / "py.json")) == cli, options
+    with pytest.raises(flexvi.Error, match="'min_corners' must be between 4 and 100000"):
+        flexvi.detect(str(images), PATTERN, no_cache=True, min_corners=3)
+    with pytest.raises(flexvi.Error, match="'detector' must be one of classic, sector"):
+        flexvi.detect(str(images), PATTERN, no_cache=True, detector="fast")
+
+
 def test_detect_from_a_list_of_paths_and_the_detections_file(synth_set, tmp_path):
     folder, _ = synth_set
     files = sorted(str(p) for p in folder.glob("*.png"))[:3]
@@ -80,9 +100,9 @@ def test_calibrate_camera_gives_the_cli_numbers(synth_set, tmp_path):
     def lines(text):
         return [l for l in text.splitlines() if not l.startswith("calibration_time")]
     assert lines(cal.to_yaml()) == lines(open(tmp_path / "c.yaml").read())
-    # to_json is the command line's --json less the report's drawing data.
+    # to_json is the command line's --json, every key (test_parity.py: number for number).
     mine = json.loads(cal.to_json())
-    assert set(mine) <= set(cli) and "report_kind" not in mine
+    assert set(mine) == set(cli) and mine["report_kind"] == "camera"
     for key in ("camera_matrix", "distortion_coefficients", "std_dev", "points_used", "coverage", "mixed_cameras",
                 "board_warp"):
         assert mine[key] == cli[key], key

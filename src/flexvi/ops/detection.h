@@ -25,14 +25,15 @@ struct DetectionRequest {
       detector);
     v(Opt("opencv_corners", "corners as OpenCV's sample: cornerSubPix on the raw image, no symmetry refinement"),
       opencv_corners);
-    v(Opt("min_corners", "boards with ids (charuco, aprilgrid): a view counts with at least this many corners")
+    v(Opt("min_corners",
+          "boards with ids (charuco, aprilgrid): an image or pair counts with at least this many corners")
           .Range(4, 100000),
       min_corners);
     // Where the cache is and how many threads run are the host's business: the service
     // sets them from its own flags.
     v(Opt("cache", "detection cache folder (default ~/.cache/flexvi)").CommandLineOnly(), cache);
     v(Opt("no_cache", "detect again, ignore and do not write the cache").CommandLineOnly(), no_cache);
-    v(Opt("threads", "worker threads (0: all cores)").Range(0, 1024).NotInRequests(), threads);
+    v(Opt("threads", "worker threads (default: all cores)").Range(0, 1024).NotInRequests(), threads);
   }
 
   void Check() const { CheckOptions(*this); }

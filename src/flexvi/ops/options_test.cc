@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "flexvi/core/error.h"
+#include "flexvi/ops/calibrate_camera.h"
 #include "flexvi/ops/detection.h"
 #include "flexvi/ops/options_json.h"
 
@@ -35,8 +36,8 @@ TEST(OptionsTest, UnknownNamesWrongTypesAndRangesAreOneLineNamingTheOption) {
   EXPECT_NE(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"cache", "/tmp"}}, &r); }), "");
   EXPECT_NE(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"threads", 3}}, &r); }), "");
   EXPECT_EQ(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"min_corners", 3}}, &r); }),
-            "'min_corners' must be between 4 and 100000 (boards with ids (charuco, aprilgrid): a view counts with "
-            "at least this many corners)");
+            "'min_corners' must be between 4 and 100000 (boards with ids (charuco, aprilgrid): an image or pair "
+            "counts with at least this many corners)");
   EXPECT_EQ(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"min_corners", 8.5}}, &r); }),
             "'min_corners' must be a whole number");
   EXPECT_EQ(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"min_corners", 1e30}}, &r); }),
@@ -69,6 +70,35 @@ TEST(OptionsTest, TheMarkdownTableHasEveryOptionWithItsFlagDefaultAndRange) {
   EXPECT_NE(md.find("| `min_corners` | `--min-corners` | 8 |  | between 4 and 100000 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| `detector` | `--detector` | `classic` |  | `classic`, `sector` |"), std::string::npos) << md;
   EXPECT_NE(md.find("(command line only)"), std::string::npos);
+}
+
+TEST(OptionsTest, TheCameraRequestMapsEveryOptionOntoTheSolverAsTheCommandLine) {
+  CalibrateCameraRequest r;
+  OptionsFromJson(nlohmann::json{{"fix_k3", true},
+                                 {"rational", true},
+                                 {"uncertainty_distance", {400, 900}},
+                                 {"bootstrap_samples", 20},
+                                 {"seed", 7},
+                                 {"min_corners", 12},
+                                 {"opencv_corners", true}},
+                  &r);
+  const MonoCalibrationOptions o = r.SolverOptions();
+  EXPECT_TRUE(o.fix_k3);
+  EXPECT_EQ(o.model, DistortionModel::kRational8);
+  EXPECT_EQ(o.std_dev_options.bootstrap_samples, 20);
+  EXPECT_EQ(o.std_dev_options.seed, 7u);
+  EXPECT_EQ(r.MapOptions().distances, (std::vector<double>{400, 900}));
+  EXPECT_TRUE(r.detection.ToDetectorOptions().search_full_resolution);
+  EXPECT_EQ(r.detection.ToDetectorOptions().min_corners, 12);
+  // The defaults are the solver's own.
+  EXPECT_EQ(CalibrateCameraRequest().SolverOptions().outlier_sigmas, MonoCalibrationOptions().outlier_sigmas);
+  EXPECT_EQ(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"bootstrap_samples", 5}}, &r); }),
+            "'bootstrap_samples' must be between 10 and 100000 (bootstrap resamples)");
+  EXPECT_EQ(ErrorOf([&] { OptionsFromJson(nlohmann::json{{"std_dev_method", "jackknife"}}, &r); }),
+            "'std_dev_method' must be one of bootstrap, covariance, not 'jackknife'");
+  const std::string unknown = ErrorOf([&] { OptionsFromJson(nlohmann::json{{"fix_k4", true}}, &r); });
+  EXPECT_EQ(unknown.rfind("unknown option 'fix_k4': the options are images, pattern, detector, ", 0), 0u) << unknown;
+  EXPECT_NE(unknown.find("uncertainty_distance, std_dev_method, bootstrap_samples, seed"), std::string::npos);
 }
 
 }  // namespace

@@ -772,28 +772,24 @@ json ProjectionUncertaintyJson(const ProjectionUncertainty& u) {
 }
 
 void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
-                         const MonoCalibrationOptions& options, const ProjectionUncertaintyOptions& map_options,
-                         json* j) {
-  Require(r.views.size() == views.size(), "internal: the views do not match the calibration's");
-  (*j)["projection_uncertainty"] = ProjectionUncertaintyJson(CameraProjectionUncertainty(r, views, options, map_options));
+                         const CornerResiduals& corners_error, const ProjectionUncertainty& uncertainty, json* j) {
+  Require(r.views.size() == views.size() && corners_error.residuals.size() == views.size(),
+          "internal: the views do not match the calibration's");
+  (*j)["projection_uncertainty"] = ProjectionUncertaintyJson(uncertainty);
   (*j)["report_kind"] = "camera";
-  BoardExtent extent = BoardExtent::Empty();  // as the calibration's: over every view's points
-  for (const auto& v : views)
-    for (const auto& p : v.object_points) extent.Include(p);
+  const BoardExtent& extent = corners_error.extent;
   (*j)["target_extent"] = {extent.x_min, extent.x_max, extent.y_min, extent.y_max};
   std::vector<std::vector<char>> rejected(views.size());
   for (size_t v = 0; v < views.size(); ++v) rejected[v].assign(views[v].object_points.size(), 0);
   for (const auto& p : r.rejected_points) rejected.at(p.view).at(p.point) = 1;
-  const bool warp = r.board_warp_estimated && extent.Spans();
-  std::vector<std::vector<Eigen::Vector2d>> residuals(views.size());
+  const auto& residuals = corners_error.residuals;
   json& used = (*j)["views_used"];
   for (size_t v = 0; v < views.size(); ++v) {
-    Require(r.views[v].file == views[v].file, "internal: the views do not match the calibration's");
+    Require(r.views[v].file == views[v].file && residuals[v].size() == views[v].image_points.size(),
+            "internal: the views do not match the calibration's");
     json corners = json::array();
     for (size_t k = 0; k < views[v].object_points.size(); ++k) {
-      const Eigen::Vector3d p = warp ? extent.Warped(views[v].object_points[k], r.board_warp) : views[v].object_points[k];
-      const Eigen::Vector2d e = r.camera.Project(r.views[v].T_camera_target * p) - views[v].image_points[k];
-      residuals[v].push_back(e);
+      const Eigen::Vector2d& e = residuals[v][k];
       if (!rejected[v][k])
         corners.push_back({views[v].image_points[k].x(), views[v].image_points[k].y(), e.x(), e.y()});
     }

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexvi/calib/corner_residuals.h"
 #include "flexvi/calib/mono_calibration.h"
 #include "flexvi/calib/projection_uncertainty.h"
 #include "flexvi/calib/stereo_calibration.h"
@@ -29,14 +30,14 @@ struct ReportOptions {
   void Check() const;
 };
 
-// Adds to `result` (CalibrationJson's object) what the camera report draws: report_kind,
-// each used view's corners (pixel and residual, predicted minus observed, under the
-// solved camera, board pose and bow) and board pose, the rejected corners' pixels and
-// residuals, the target's extent, the intrinsics' covariance, and the projection
-// uncertainty maps (CameraProjectionUncertainty under `map_options`, computed here).
-// `views` and `options` are those given to CalibrateCamera, in the same order.
+// Adds to `result` (CameraCalibrationJson's object) what the camera report draws:
+// report_kind, each used view's corners (pixel and residual, predicted minus observed, from
+// `residuals`) and board pose, the rejected corners' pixels and residuals, the target's
+// extent, the intrinsics' covariance, and the projection uncertainty maps. It computes
+// nothing: `residuals` (CameraCornerResiduals) and `uncertainty` (CameraProjectionUncertainty)
+// are the result's (ops/calibrate_camera.h). `views` are those given to CalibrateCamera.
 void AddCameraReportData(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
-                         const MonoCalibrationOptions& options, const ProjectionUncertaintyOptions& map_options,
+                         const CornerResiduals& residuals, const ProjectionUncertainty& uncertainty,
                          nlohmann::json* result);
 
 // "projection_uncertainty" of a result JSON: {computed: true, method, maps: [{label,

@@ -91,7 +91,8 @@ TEST(CameraReport, ResidualsAreTheSolversAndTheReportRenders) {
   const Calibrated& c = Calibration();
   ASSERT_FALSE(c.result.rejected_points.empty());
   json j = BaseJson(c.result);
-  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
+  AddCameraReportData(c.result, c.views, CameraCornerResiduals(c.result, c.views),
+                      CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions()), &j);
   double ss = 0;
   int n = 0;
   for (size_t v = 0; v < j["views_used"].size(); ++v) {
@@ -141,7 +142,8 @@ TEST(CameraReport, UncertaintyMapsAreTheResultsOrAbsentWithTheReason) {
   json j = BaseJson(c.result);
   ProjectionUncertaintyOptions mo;
   mo.distances = {300};
-  AddCameraReportData(c.result, c.views, CalibrationOptions(), mo, &j);
+  AddCameraReportData(c.result, c.views, CameraCornerResiduals(c.result, c.views),
+                      CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), mo), &j);
   const json& pu = j.at("projection_uncertainty");
   ASSERT_TRUE(pu.at("computed").get<bool>());
   ASSERT_EQ(pu.at("maps").size(), 3u);  // boards' distance, 300, infinity
@@ -249,7 +251,8 @@ TEST(StereoReport, BothCamerasAreTheSolversAndEverySectionAppearsTwice) {
 TEST(Report, WithoutGnuplotTheReportSaysSo) {
   const Calibrated& c = Calibration();
   json j = BaseJson(c.result);
-  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
+  AddCameraReportData(c.result, c.views, CameraCornerResiduals(c.result, c.views),
+                      CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions()), &j);
   ReportOptions o;
   o.plot.gnuplot = "flexvi-no-such-gnuplot";
   const std::string html = ReportHtml(j, o);
@@ -290,7 +293,8 @@ json CameraResult() {
   json j = BaseJson(c.result);
   ProjectionUncertaintyOptions mo;
   mo.grid_columns = 8;
-  AddCameraReportData(c.result, c.views, CalibrationOptions(), mo, &j);
+  AddCameraReportData(c.result, c.views, CameraCornerResiduals(c.result, c.views),
+                      CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), mo), &j);
   return j;
 }
 
@@ -492,7 +496,8 @@ TEST(HostileResult, AnUnknownKindIsQuotedInOneLine) {
 TEST(ReportFigures, WorstViewsOverTheirImagesOrANoteWhy) {
   const Calibrated& c = Calibration();
   json j = BaseJson(c.result);
-  AddCameraReportData(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions(), &j);
+  AddCameraReportData(c.result, c.views, CameraCornerResiduals(c.result, c.views),
+                      CameraProjectionUncertainty(c.result, c.views, CalibrationOptions(), ProjectionUncertaintyOptions()), &j);
   // The worst view's image: a plain grey picture of the calibration's size.
   size_t worst = 0;
   for (size_t v = 0; v < c.result.views.size(); ++v)

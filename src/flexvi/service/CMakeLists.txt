@@ -1,6 +1,6 @@
 flexvi_area(service
   SOURCES registry.cc calibration_job.cc capture_job.cc service.cc client.cc curve_keys.cc
-  DEPS flexvi_capture flexvi_pipeline flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core nlohmann_json::nlohmann_json opencv_core
+  DEPS flexvi_capture flexvi_ops flexvi_pipeline flexvi_io flexvi_calib flexvi_handeye flexvi_target flexvi_core nlohmann_json::nlohmann_json opencv_core
   TESTS registry_test.cc service_test.cc)
 # SQLite and ZeroMQ stay inside the service's sources (no public header names them), so
 # they are private: an installed flexvi does not make its users find them.

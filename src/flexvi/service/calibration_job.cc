@@ -19,6 +19,10 @@
 #include "flexvi/io/camera_yaml.h"
 #include "flexvi/io/handeye_yaml.h"
 #include "flexvi/io/stereo_yaml.h"
+#include "flexvi/ops/calibrate_camera.h"
+#include "flexvi/ops/calibrate_camera_json.h"
+#include "flexvi/ops/detection.h"
+#include "flexvi/ops/options_json.h"
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
 #include "flexvi/pipeline/image_sets.h"
@@ -77,6 +81,19 @@ class Options {
   // What was read otherwise than named (another kind's name for an option).
   const std::vector<std::string>& notes() const { return notes_; }
   bool Has(const std::string& key) const { return options_.contains(key); }
+  // The options of `Request` among them (ops/options_json.h: each read with its type, range
+  // and choices from the one table).
+  template <class Request>
+  void ReadInto(Request* request) const {
+    json subset = json::object();
+    for (const auto& name : ops::OptionNames<Request>())
+      if (options_.contains(name)) subset[name] = options_[name];
+    try {
+      ops::OptionsFromJson(subset, request);
+    } catch (const Error& e) {
+      throw Error(std::string("option ") + e.what());
+    }
+  }
   bool Bool(const std::string& key, bool fallback) const {
     if (!options_.contains(key)) return fallback;
     Require(options_[key].is_boolean(), "option '" + key + "' must be true or false");
@@ -120,10 +137,19 @@ class Options {
   std::vector<std::string> notes_;
 };
 
-const std::set<std::string> kCameraOptions = {
-    "rational",      "fix_principal_point", "fix_aspect_ratio", "zero_tangential", "fix_k3",
-    "opencv_compatible", "no_board_warp",   "outlier_sigmas",   "std_dev_method",  "bootstrap_samples",
-    "seed",          "detector",            "opencv_corners",   "min_corners"};
+// A kind's option names: its Request's table (ops/), less what the request holds outside
+// `options` (the inputs).
+template <class Request>
+std::set<std::string> OptionNamesBut(const std::set<std::string>& inputs) {
+  std::set<std::string> out;
+  for (const auto& name : ops::OptionNames<Request>())
+    if (!inputs.count(name)) out.insert(name);
+  return out;
+}
+
+// The camera request's top-level fields (not in `options`).
+const std::set<std::string> kCameraInputs = {"images", "pattern"};
+const std::set<std::string> kCameraOptions = OptionNamesBut<ops::CalibrateCameraRequest>(kCameraInputs);
 const std::set<std::string> kStereoOptions = {
     "opencv_compatible", "rational", "fix_intrinsics", "no_metric_scale", "repeatable", "subsets", "subset_size",
     "seed", "std_dev_method", "bootstrap_samples", "detector", "opencv_corners", "min_corners"};
@@ -144,54 +170,35 @@ std::string StringField(const json& request, const std::string& key, size_t max_
   return v;
 }
 
-// The detector options every kind that reads images shares, mapped as the command line's
-// DetectionArgs maps --detector, --opencv-corners and --min-corners (apps/flexvi/common.cc).
-// The cache and threads come from the service (JobContext).
+// The detector options every kind that reads images shares: ops::DetectionRequest, as the
+// command line's --detector, --opencv-corners and --min-corners. The cache and threads come
+// from the service (JobContext).
 DetectorOptions ReadDetectorOptions(const Options& o, json* applied) {
-  DetectorOptions d;
-  const std::string detector = o.Choice("detector", "classic", {"classic", "sector"});
-  d.sector_based = detector == "sector";
-  d.min_corners = static_cast<int>(o.Integer("min_corners", d.min_corners, 1, 100000));
-  const bool opencv_corners = o.Bool("opencv_corners", false);
-  if (opencv_corners) {
-    d.symmetric_refinement = false;
-    d.subpix_blur_sigma_px = 0;
-    d.search_full_resolution = true;
-  }
-  (*applied)["detector"] = detector;
-  (*applied)["opencv_corners"] = opencv_corners;
-  (*applied)["min_corners"] = d.min_corners;
-  return d;
+  ops::DetectionRequest d;
+  d.no_cache = true;  // the job sets the service's cache folder
+  o.ReadInto(&d);
+  applied->update(ops::OptionsToJson(d));
+  return d.ToDetectorOptions();
 }
 
-// The camera request as the solver's options (the same settings as `flexvi calibrate camera`).
+// The camera request: `flexvi calibrate camera`'s (ops/calibrate_camera.h), its images
+// and pattern at the top level, the rest in `options`.
 struct CameraRequest {
+  ops::CalibrateCameraRequest request;  // threads and cache set when the job runs
   Pattern pattern;
-  std::string images;
-  CameraCalibrationChoices choices;  // threads set when the job runs
-  DetectorOptions detector;
   json applied;  // the options as applied, for the record
 };
 
 CameraRequest ReadCameraRequest(const json& request) {
   CameraRequest c;
-  c.images = StringField(request, "images", kMaxPathText);
-  c.pattern = Pattern::Parse(StringField(request, "pattern", 200));
+  c.request.images = StringField(request, "images", kMaxPathText);
+  c.request.pattern = StringField(request, "pattern", 200);
+  c.pattern = Pattern::Parse(c.request.pattern);
   const Options o(request, "camera", kCameraOptions, kCameraAliases);
-  // The request's options as the command line's flags, mapped as the command line maps them.
-  CameraCalibrationChoices& s = c.choices;
-  s.opencv_compatible = o.Bool("opencv_compatible", false);
-  s.outlier_sigmas = o.Number("outlier_sigmas", s.outlier_sigmas, 0, 1e6);
-  s.no_board_warp = o.Bool("no_board_warp", false);
-  s.rational = o.Bool("rational", false);
-  s.fix_principal_point = o.Bool("fix_principal_point", false);
-  s.fix_aspect_ratio = o.Bool("fix_aspect_ratio", false);
-  s.zero_tangential = o.Bool("zero_tangential", false);
-  s.fix_k3 = o.Bool("fix_k3", false);
-  s.std_dev_method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
-  s.bootstrap_samples = static_cast<int>(o.Integer("bootstrap_samples", s.bootstrap_samples, 2, 100000));
-  s.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
-  const MonoCalibrationOptions mono = s.ToOptions();  // checked
+  o.ReadInto(&c.request);
+  c.request.Check();
+  const CameraCalibrationChoices& s = c.request.choices;
+  const MonoCalibrationOptions mono = c.request.SolverOptions();
   c.applied = {{"pattern", c.pattern.ToString()},
                {"opencv_compatible", s.opencv_compatible},
                {"rational", mono.model == DistortionModel::kRational8},
@@ -204,7 +211,8 @@ CameraRequest ReadCameraRequest(const json& request) {
                {"std_dev_method", s.std_dev_method},
                {"bootstrap_samples", mono.std_dev_options.bootstrap_samples},
                {"seed", mono.std_dev_options.seed}};
-  c.detector = ReadDetectorOptions(o, &c.applied);
+  c.applied.update(ops::OptionsToJson(c.request.detection));
+  if (!c.request.uncertainty_distances.empty()) c.applied["uncertainty_distance"] = c.request.uncertainty_distances;
   return c;
 }
 
@@ -413,31 +421,30 @@ std::vector<std::string> ImageInputs(const ImageRoots& roots, const std::string&
 
 CalibrationRecord RunCamera(const json& request, const ImageRoots& roots, const JobContext& context) {
   CameraRequest c = ReadCameraRequest(request);
-  c.detector.cache_dir = context.cache_dir;
-  c.detector.threads = context.threads;
-  c.choices.threads = context.threads;
-  MonoCalibrationOptions mono = c.choices.ToOptions();
-  // Cancel and shutdown reach into the solve: its next iteration, its next resample.
-  if (context.cancel) mono.interrupted = [cancel = context.cancel] { return cancel->load(); };
-  mono.std_dev_options.progress = [&context](size_t done, size_t total) {
-    if (context.progress) context.progress("bootstrap", done, total);
-  };
+  ops::DetectionRequest& d = c.request.detection;
+  d.threads = context.threads;
+  d.cache = context.cache_dir;
+  d.no_cache = context.cache_dir.empty();
   json inputs = json::array();
-  const std::vector<std::string> files = ImageInputs(roots, c.images, &inputs);
+  const std::vector<std::string> files = ImageInputs(roots, c.request.images, &inputs);
   Progress(context, "detecting", 0, files.size());
-  const auto detections = DetectImages(files, c.pattern, c.detector, ProgressOf(context));
-  Progress(context, "calibrating", 0, 1);
-  const CameraCalibrationRun run = CalibrateCameraFromDetections(c.pattern, detections, mono);
+  // Cancel and shutdown reach into the solve: its next iteration, its next resample.
+  const std::function<bool()> cancelled = [cancel = context.cancel] { return cancel && cancel->load(); };
+  const ProgressFn progress = [&context](const std::string& stage, size_t done, size_t total) {
+    if (stage != "bootstrap") return Progress(context, stage, done, total);
+    if (context.progress) context.progress(stage, done, total);  // cancelled through `cancelled`
+  };
+  const ops::CalibrateCameraResult result = ops::RunOnFiles(c.request, c.pattern, files, progress, cancelled);
   StopIfCancelled(context);
-  // The result is the command line's JSON (`flexvi calibrate camera --json`, less the
-  // report's data): io/calibration_json.h, one implementation.
-  const json result = CameraCalibrationJson(run);
+  // The result is the command line's JSON (`flexvi calibrate camera --json`): one
+  // implementation, ops/calibrate_camera_json.h.
+  const json result_json = ops::ToJson(result);
   CalibrationRecord rec = NewRecord(request, "camera", inputs, c.applied);
   rec.uncertainty_json =
-      FiniteJsonText(UncertaintyOf(result, {"std_dev_method", "std_dev", "std_dev_covariance"}));
-  rec.result_json = FiniteJsonText(result);
-  rec.opencv_yaml = CameraCalibrationToOpenCVYaml(run.result, c.pattern);
-  rec.ros_yaml = CameraToRosCameraInfoYaml(run.result.camera, rec.device);
+      FiniteJsonText(UncertaintyOf(result_json, {"std_dev_method", "std_dev", "std_dev_covariance"}));
+  rec.result_json = FiniteJsonText(result_json);
+  rec.opencv_yaml = CameraCalibrationToOpenCVYaml(result.run.result, result.run.pattern);
+  rec.ros_yaml = CameraToRosCameraInfoYaml(result.run.result.camera, rec.device);
   return rec;
 }
 
@@ -605,7 +612,7 @@ void CheckCalibrateRequest(const json& request, const ImageRoots& roots) {
   if (request.contains("approve")) Require(request["approve"].is_boolean(), "'approve' must be true or false");
   if (kind == "camera") {
     const CameraRequest c = ReadCameraRequest(request);
-    roots.RequireInsideLexically(c.images, "images");
+    roots.RequireInsideLexically(c.request.images, "images");
   } else if (kind == "handeye") {
     const HandEyeRequest h = ReadHandEyeRequest(request);
     if (!h.poses_file.empty()) roots.RequireInsideLexically(h.poses_file, "poses");

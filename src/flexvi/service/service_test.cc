@@ -153,7 +153,7 @@ TEST_F(ServiceTest, HostileRequestsGetAnErrorReplyAndTheServiceGoesOn) {
        "unknown option 'rm_rf' for kind camera"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"d\",\"images\":\"" + P("root") +
            "/*.png\",\"pattern\":\"chessboard:9x7:20\",\"options\":{\"bootstrap_samples\":-5}}",
-       "option 'bootstrap_samples' must be in [2, 100000]"},
+       "option 'bootstrap_samples' must be between 10 and 100000"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"camera\",\"device\":\"\",\"images\":\"x\"}",
        "'device' is empty"},
       {"{\"version\":1,\"op\":\"calibrate\",\"kind\":\"handeye\",\"device\":\"d\",\"poses\":5}",
