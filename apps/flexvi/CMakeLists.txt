@@ -1,8 +1,8 @@
 add_executable(flexvi main.cc common.cc calibrate_camera.cc detect.cc undistort.cc synth_camera.cc demo.cc calibrate_handeye.cc synth_handeye.cc
   calibrate_stereo.cc rectify.cc triangulate.cc check_stereo.cc locate.cc
   experiment_true_intrinsics.cc experiment_handeye_outliers.cc
-  experiment_stereo_repeatability.cc serve.cc client.cc keygen.cc board.cc report.cc compare.cc capture.cc validate.cc)
-target_link_libraries(flexvi PRIVATE flexvi_capture flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_image flexvi_core
+  experiment_stereo_repeatability.cc serve.cc client.cc keygen.cc board.cc report.cc compare.cc capture.cc validate.cc options.cc)
+target_link_libraries(flexvi PRIVATE flexvi_capture flexvi_service flexvi_ops flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_image flexvi_core
   opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 target_compile_options(flexvi PRIVATE -Wall -Wextra)
 set_target_properties(flexvi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -21,6 +21,11 @@ if(FLEXVI_BUILD_TESTS)
   add_test(NAME flexvi_readme_cli_test
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_cli_test.py $<TARGET_FILE:flexvi> ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(flexvi_readme_cli_test PROPERTIES LABELS cli TIMEOUT ${FLEXVI_CLI_TIMEOUT} SKIP_RETURN_CODE 77)
+  # docs/options.md is what the option tables print: fails when the committed page differs.
+  add_test(NAME flexvi_OptionsPage_test
+    COMMAND ${CMAKE_COMMAND} -DFLEXVI=$<TARGET_FILE:flexvi> -DPAGE=${PROJECT_SOURCE_DIR}/docs/options.md
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/options_page_test.cmake)
+  set_tests_properties(flexvi_OptionsPage_test PROPERTIES LABELS cli TIMEOUT 60)
 endif()
 install(TARGETS flexvi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(FLEXVI_BUILD_TESTS)

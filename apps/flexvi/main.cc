@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
   auto* compare = app.add_subcommand("compare", "how two calibrations differ")->require_subcommand(1);
   flexvi::app::AddCompare(compare);
   flexvi::app::AddValidate(&app);
+  flexvi::app::AddOptions(&app);
   RequireFiniteNumbers(&app);
   try {
     app.parse(argc, argv);
