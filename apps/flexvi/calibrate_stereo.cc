@@ -6,6 +6,8 @@
 #include <utility>
 
 #include "common.h"
+#include "flexvi/ops/calibrate_stereo.h"
+#include "option_binding.h"
 #include "flexvi/report/report.h"
 #include "flexvi/core/error.h"
 #include "flexvi/core/finite_check.h"
@@ -26,8 +28,7 @@ struct CalibrateStereoArgs {
   std::string ros_left, ros_right;
   std::string left_camera, right_camera;  // with --fix-intrinsics
   bool json = false;
-  StereoCalibrationChoices choices;
-  std::vector<double> uncertainty_distances;  // besides the boards' median distance and infinity
+  ops::CalibrateStereoRequest request;  // the options (src/flexvi/ops/calibrate_stereo.h)
 };
 
 // "name value +- std [covariance's]", or the reason there is no std dev.
@@ -87,7 +88,7 @@ void Run(const CalibrateStereoArgs& a) {
   outputs.AddFile(a.output);
   if (!a.report.empty()) outputs.AddFile(a.report);
   ProjectionUncertaintyOptions maps;
-  maps.distances = a.uncertainty_distances;
+  maps.distances = a.request.uncertainty_distances;
   maps.Check();
   const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
   for (const auto* f : {&a.ros_left, &a.ros_right})
@@ -95,7 +96,7 @@ void Run(const CalibrateStereoArgs& a) {
       outputs.AddFile(*f);
       MetresPerUnit(pattern.unit);  // ROS files are in metres: a unit we cannot convert fails now
     }
-  StereoCalibrationChoices c = a.choices;
+  StereoCalibrationChoices c = a.request.choices;
   c.threads = a.images.detection.request.threads;
   Require(!c.fix_intrinsics || (!a.left_camera.empty() && !a.right_camera.empty()),
           "--fix-intrinsics needs --left-camera and --right-camera (OpenCV YAML files)");
@@ -161,27 +162,11 @@ void AddCalibrateStereo(CLI::App* calibrate) {
   cmd->add_option("-o,--output", args->output, "stereo YAML (OpenCV keys M1 D1 M2 D2 R T E F R1 R2 P1 P2 Q)")->required();
   cmd->add_option("--ros-left", args->ros_left, "also write the left camera's ROS camera_info YAML (rectification R1, rectified P1, metres)");
   cmd->add_option("--ros-right", args->ros_right, "also write the right camera's ROS camera_info YAML (R2, P2 with Tx = -fx' baseline in metres)");
-  cmd->add_flag("--fix-intrinsics", args->choices.fix_intrinsics, "keep the intrinsics of --left-camera/--right-camera");
+  BindOptions(cmd, &args->request);
   cmd->add_option("--left-camera", args->left_camera, "left camera file (OpenCV YAML)");
   cmd->add_option("--right-camera", args->right_camera, "right camera file (OpenCV YAML)");
-  cmd->add_flag("--opencv-compatible", args->choices.opencv_compatible,
-                "no bow, no corner or pair rejection: cv::stereoCalibrate's problem");
-  cmd->add_flag("--rational", args->choices.rational, "rational distortion model");
-  cmd->add_flag("--no-metric-scale", args->choices.no_metric_scale,
-                "keep the reprojection optimum's focal lengths (no metric depth step)");
   cmd->add_flag("--json", args->json, "print the result as one JSON object on stdout");
   cmd->add_option("--report", args->report, "also write an HTML report (one self-contained file)");
-  cmd->add_flag("--repeatable", args->choices.repeatable,
-                "repeatability-oriented: intrinsics from the best-RMS subset of --subsets random subsets");
-  cmd->add_option("--subsets", args->choices.subsets, "with --repeatable: subsets drawn (m)")->capture_default_str();
-  cmd->add_option("--subset-size", args->choices.subset_size, "with --repeatable: pairs per subset (n)")->capture_default_str();
-  cmd->add_option("--seed", args->choices.seed, "random seed of the bootstrap and of --repeatable's subsets")
-      ->capture_default_str();
-  cmd->add_option("--uncertainty-distance", args->uncertainty_distances,
-                  "also map each camera's projection uncertainty at these distances from it (target unit, "
-                  "comma-separated); the JSON and report always have the boards' median distance and infinity")
-      ->delimiter(',');
-  AddStdDevOptions(cmd, &args->choices.std_dev_method, &args->choices.bootstrap_samples, nullptr);
   cmd->callback([args]() { Run(*args); });
 }
 

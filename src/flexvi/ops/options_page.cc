@@ -1,6 +1,7 @@
 #include "flexvi/ops/options_page.h"
 
 #include "flexvi/ops/calibrate_camera.h"
+#include "flexvi/ops/calibrate_stereo.h"
 #include "flexvi/ops/detection.h"
 #include "flexvi/ops/options_json.h"
 
@@ -28,6 +29,13 @@ std::string OptionsPage() {
       "its own. The result is one JSON object on every front end (`--json`, `to_json()`,\n"
       "`calibration.result`).\n\n";
   page += OptionsMarkdown<CalibrateCameraRequest>();
+  page +=
+      "\n## calibrate stereo\n\n"
+      "`flexvi calibrate stereo` and the service's `calibrate` with `kind: stereo` (the image pairs as\n"
+      "`--left`/`--right` or `--pairs`, the service's `left`/`right` or `pairs`, the kept cameras as\n"
+      "`--left-camera`/`--right-camera`, the service's `left_camera`/`right_camera`; the detection options\n"
+      "above). Python's `calibrate_stereo` keywords are still its own (same names).\n\n";
+  page += OptionsMarkdown<CalibrateStereoRequest>();
   return page;
 }
 

@@ -21,6 +21,7 @@
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/ops/calibrate_camera.h"
 #include "flexvi/ops/calibrate_camera_json.h"
+#include "flexvi/ops/calibrate_stereo.h"
 #include "flexvi/ops/detection.h"
 #include "flexvi/ops/options_json.h"
 #include "flexvi/pipeline/camera_pipeline.h"
@@ -150,9 +151,13 @@ std::set<std::string> OptionNamesBut(const std::set<std::string>& inputs) {
 // The camera request's top-level fields (not in `options`).
 const std::set<std::string> kCameraInputs = {"images", "pattern"};
 const std::set<std::string> kCameraOptions = OptionNamesBut<ops::CalibrateCameraRequest>(kCameraInputs);
-const std::set<std::string> kStereoOptions = {
-    "opencv_compatible", "rational", "fix_intrinsics", "no_metric_scale", "repeatable", "subsets", "subset_size",
-    "seed", "std_dev_method", "bootstrap_samples", "detector", "opencv_corners", "min_corners"};
+// The stereo request's: its table's and the detection's.
+std::set<std::string> StereoOptionNames() {
+  std::set<std::string> out = OptionNamesBut<ops::CalibrateStereoRequest>({});
+  for (const auto& name : ops::OptionNames<ops::DetectionRequest>()) out.insert(name);
+  return out;
+}
+const std::set<std::string> kStereoOptions = StereoOptionNames();
 const std::set<std::string> kHandEyeOptions = {"method",   "pairs",    "setup",          "bootstrap",     "seed",
                                                "allow_degenerate", "outliers", "detector", "opencv_corners",
                                                "min_corners"};
@@ -267,17 +272,10 @@ StereoRequest ReadStereoRequest(const json& request) {
     }
   }
   const Options o(request, "stereo", kStereoOptions, kCameraAliases);
+  ops::CalibrateStereoRequest options;
+  o.ReadInto(&options);
+  r.choices = options.choices;
   StereoCalibrationChoices& c = r.choices;
-  c.opencv_compatible = o.Bool("opencv_compatible", false);
-  c.rational = o.Bool("rational", false);
-  c.fix_intrinsics = o.Bool("fix_intrinsics", false);
-  c.no_metric_scale = o.Bool("no_metric_scale", false);
-  c.repeatable = o.Bool("repeatable", false);
-  c.subsets = static_cast<int>(o.Integer("subsets", c.subsets, 1, 100000));
-  c.subset_size = static_cast<int>(o.Integer("subset_size", c.subset_size, 1, 100000));
-  c.seed = static_cast<uint64_t>(o.Integer("seed", 1, 0, INT64_MAX));
-  c.std_dev_method = o.Choice("std_dev_method", "bootstrap", {"bootstrap", "covariance"});
-  c.bootstrap_samples = static_cast<int>(o.Integer("bootstrap_samples", c.bootstrap_samples, 2, 100000));
   if (request.contains("left_camera") || request.contains("right_camera")) {
     r.left_camera = StringField(request, "left_camera", kMaxPathText);
     r.right_camera = StringField(request, "right_camera", kMaxPathText);
