@@ -51,6 +51,7 @@
 #include "flexvi/io/stereo_yaml.h"
 #include "flexvi/ops/calibrate_camera.h"
 #include "flexvi/ops/calibrate_camera_json.h"
+#include "flexvi/ops/calibrate_stereo.h"
 #include "flexvi/ops/detection.h"
 #include "flexvi/pipeline/camera_pipeline.h"
 #include "flexvi/pipeline/handeye_calibration.h"
@@ -787,32 +788,53 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)";
       .def("to_yaml", [](const StereoCalibration& s) { return StereoToOpenCVYaml(s.result, s.rectification, s.pattern); },
            "The stereo YAML that `calibrate stereo -o` writes.");
 
-  m.def("calibrate_stereo",
-        [](const py::object& left, const py::object& right, const py::object& pattern, const py::object& pairs,
-           const py::object& object_points, const py::object& left_points, const py::object& right_points,
-           const py::object& image_size, bool fix_intrinsics, const py::object& left_camera,
-           const py::object& right_camera, bool opencv_compatible, bool rational, bool no_metric_scale,
-           bool repeatable, int subsets, int subset_size, uint64_t seed, const std::string& std_dev_method,
-           int bootstrap_samples, const std::string& detector, const py::object& cache, bool no_cache,
-           bool opencv_corners, int threads, py::object progress) {
-          StereoCalibrationChoices choices;
-          choices.opencv_compatible = opencv_compatible;
-          choices.rational = rational;
-          choices.fix_intrinsics = fix_intrinsics;
-          choices.no_metric_scale = no_metric_scale;
-          choices.repeatable = repeatable;
-          choices.subsets = subsets;
-          choices.subset_size = subset_size;
-          choices.seed = seed;
-          choices.std_dev_method = std_dev_method;
-          choices.bootstrap_samples = bootstrap_samples;
-          choices.threads = threads;
+  {
+    // The keywords are ops::CalibrateStereoRequest's and ops::DetectionRequest's (the
+    // command line's flags): the signature line is printed from their tables.
+    py::options signatures;
+    signatures.disable_function_signatures();
+    const std::string doc =
+        "calibrate_stereo(left: object = None, right: object = None, pattern: object = None, *, pairs: object = None, "
+        "object_points: object = None, left_points: object = None, right_points: object = None, image_size: object = "
+        "None, left_camera: object = None, right_camera: object = None, " +
+        SignatureOf<ops::CalibrateStereoRequest>({"uncertainty_distance"}) + ", " +
+        SignatureOf<ops::DetectionRequest>() + ", progress: object = None) -> flexvi._flexvi.StereoCalibration\n\n" +
+        R"(Both cameras of a stereo rig and their relative pose (as `flexvi calibrate stereo`).
+
+From images: calibrate_stereo('cam1_*.png', 'cam2_*.png', 'chessboard:9x7:20'), pairs
+matched by the number in the file names; or pairs='pairs.txt' / a list of (left, right).
+From arrays: object_points, left_points, right_points (one array per pair) and image_size.
+Options as the command line's (docs/options.md): fix_intrinsics with left_camera, right_camera
+(Camera or file), opencv_compatible, rational, no_metric_scale, repeatable, subsets, subset_size,
+seed, std_dev_method, bootstrap_samples; detection: detector, opencv_corners, min_corners, cache,
+no_cache, threads. Returns a flexvi.StereoCalibration.)";
+    m.def(
+        "calibrate_stereo",
+        [](const py::object& left, const py::object& right, const py::object& pattern, const py::kwargs& kwargs) {
+          const std::set<std::string> own = {"pairs",      "object_points", "left_points", "right_points",
+                                             "image_size", "left_camera",   "right_camera", "progress"};
+          const auto arg = [&kwargs](const char* name) {
+            return kwargs.contains(name) ? py::reinterpret_borrow<py::object>(kwargs[name]) : py::none();
+          };
+          std::set<std::string> not_stereo = own;
+          for (const auto& n : ops::OptionNames<ops::DetectionRequest>()) not_stereo.insert(n);
+          not_stereo.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+          ops::CalibrateStereoRequest request;
+          ReadKwargs(kwargs, &request, not_stereo);
+          std::set<std::string> not_detection = own;
+          for (const auto& n : ops::OptionNames<ops::CalibrateStereoRequest>()) not_detection.insert(n);
+          const ops::DetectionRequest detection = DetectionOf(kwargs, not_detection);
+          StereoCalibrationChoices choices = request.choices;
+          choices.threads = detection.threads;
           choices.Check();  // before any work
-          // As experiment stereo-repeatability's --subsets and --subset-size.
-          RequireIn("subsets", subsets, 1, 100000, "--subsets of experiment stereo-repeatability");
-          RequireIn("subset_size", subset_size, 3, 100000, "--subset-size of experiment stereo-repeatability");
+          // As experiment stereo-repeatability's --subset-size.
+          RequireIn("subset_size", choices.subset_size, 3, 100000, "--subset-size of experiment stereo-repeatability");
+          const py::object pairs = arg("pairs"), object_points = arg("object_points"),
+                           left_points = arg("left_points"), right_points = arg("right_points"),
+                           image_size = arg("image_size"), left_camera = arg("left_camera"),
+                           right_camera = arg("right_camera");
           StereoCalibration s;
-          LongCall call(progress);
+          LongCall call(arg("progress"));
           if (left.is_none() && pairs.is_none()) {
             Require(!object_points.is_none() && !left_points.is_none() && !right_points.is_none(),
                     "give left and right images (or pairs) with pattern, or object_points, left_points, right_points "
@@ -850,16 +872,16 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)";
                                        OptionalPath(pairs, "pairs"), &unmatched);
               s.detections.unmatched = unmatched;
             }
-            const DetectorOptions d = DetectorOf(detector, cache, no_cache, opencv_corners, threads);
+            const DetectorOptions d = detection.ToDetectorOptions();
             auto pf = call.Progress();
             auto unmatched = s.detections.unmatched;
             s.detections = call.Run([&] { return DetectStereoPairs(files, s.pattern, d, pf); });
             s.detections.unmatched = unmatched;
           }
-          Require(!fix_intrinsics || (!left_camera.is_none() && !right_camera.is_none()),
+          Require(!choices.fix_intrinsics || (!left_camera.is_none() && !right_camera.is_none()),
                   "fix_intrinsics needs left_camera and right_camera");
           std::optional<FixedStereoCameras> fixed;
-          if (fix_intrinsics) {
+          if (choices.fix_intrinsics) {
             fixed = FixedStereoCameras{CameraOf(left_camera, "left_camera"), CameraOf(right_camera, "right_camera"),
                                        IsPath(left_camera) ? PathText(left_camera, "left_camera") : "left_camera",
                                        IsPath(right_camera) ? PathText(right_camera, "right_camera") : "right_camera"};
@@ -867,22 +889,8 @@ progress: callable(stage, done, total). Returns a flexvi.CameraCalibration.)";
           auto pf = call.Progress();
           return call.Run([&] { return CalibrateStereoFromDetections(s.pattern, std::move(s.detections), choices, fixed, pf); });
         },
-        "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), py::kw_only(), "pairs"_a = py::none(),
-        "object_points"_a = py::none(), "left_points"_a = py::none(), "right_points"_a = py::none(),
-        "image_size"_a = py::none(), "fix_intrinsics"_a = false, "left_camera"_a = py::none(),
-        "right_camera"_a = py::none(), "opencv_compatible"_a = false, "rational"_a = false,
-        "no_metric_scale"_a = false, "repeatable"_a = false, "subsets"_a = RepeatableStereoOptions().num_subsets,
-        "subset_size"_a = RepeatableStereoOptions().subset_size, "seed"_a = 1, "std_dev_method"_a = "bootstrap",
-        "bootstrap_samples"_a = StdDevOptions().bootstrap_samples, "detector"_a = "classic", "cache"_a = py::none(),
-        "no_cache"_a = false, "opencv_corners"_a = false, "threads"_a = 0, "progress"_a = py::none(),
-        R"(Both cameras of a stereo rig and their relative pose (as `flexvi calibrate stereo`).
-
-From images: calibrate_stereo('cam1_*.png', 'cam2_*.png', 'chessboard:9x7:20'), pairs
-matched by the number in the file names; or pairs='pairs.txt' / a list of (left, right).
-From arrays: object_points, left_points, right_points (one array per pair) and image_size.
-Options as the command line's: fix_intrinsics with left_camera, right_camera (Camera or
-file), opencv_compatible, rational, no_metric_scale, repeatable, subsets, subset_size, seed,
-std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
+        "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), doc.c_str());
+  }
 
   m.def("triangulate",
         [](const py::object& stereo, const py::object& left_points, const py::object& right_points) {

@@ -67,7 +67,7 @@ BOUNDS = [
       "--runs", "1000000"]),
     (lambda d: flexvi.stereo_repeatability(subsets=0), r"subsets must be in 1\.\.100000", None),
     (lambda d: flexvi.stereo_repeatability(subset_size=10 ** 6), r"subset_size must be in 3\.\.100000", None),
-    (lambda d: flexvi.calibrate_stereo(repeatable=True, subsets=10 ** 6), r"subsets must be in 1\.\.100000", None),
+    (lambda d: flexvi.calibrate_stereo(repeatable=True, subsets=10 ** 6), r"'subsets' must be between 1 and 100000", None),
     (lambda d: flexvi.true_intrinsics("unused/*.png", PATTERN, runs=10 ** 7), r"2\.\.1000000",
      ["experiment", "true-intrinsics", "--images", "unused/*.png", "--pattern", PATTERN, "--out", "{d}/t",
       "--runs", "10000000"]),

@@ -34,7 +34,8 @@ std::string OptionsPage() {
       "`flexvi calibrate stereo` and the service's `calibrate` with `kind: stereo` (the image pairs as\n"
       "`--left`/`--right` or `--pairs`, the service's `left`/`right` or `pairs`, the kept cameras as\n"
       "`--left-camera`/`--right-camera`, the service's `left_camera`/`right_camera`; the detection options\n"
-      "above). Python's `calibrate_stereo` keywords are still its own (same names).\n\n";
+      "above), Python's `flexvi.calibrate_stereo(left, right, pattern, **options)` keywords too\n"
+      "(all but `uncertainty_distance`).\n\n";
   page += OptionsMarkdown<CalibrateStereoRequest>();
   return page;
 }
