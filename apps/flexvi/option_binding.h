@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "flexvi/ops/option_spec.h"
+#include "range_validator.h"
 
 namespace flexvi::app {
 
@@ -43,6 +44,8 @@ struct CliBindVisitor {
   template <class T>
   void operator()(const ops::OptionSpec& s, T& field) {
     auto* o = cmd->add_option(s.Flag(), field, Help(s));
+    // CLI11 takes "-1" for an unsigned option as its largest value, silently.
+    if constexpr (std::is_same_v<T, uint64_t>) o->check(SeedNumber());
     if constexpr (std::is_same_v<T, std::string>) {
       if (!field.empty()) o->capture_default_str();
     } else {

@@ -8,7 +8,6 @@
 
 #include <Eigen/LU>
 
-#include "flexvi/calib/board_extent.h"
 #include "flexvi/core/error.h"
 
 namespace flexvi {
@@ -49,28 +48,10 @@ void BoardPointResidualOptions::Check() const {
   Require(min_views >= 2, "min_views must be at least 2");
 }
 
-std::vector<std::vector<Eigen::Vector2d>> CornerResiduals(const MonoCalibrationResult& r,
-                                                          const std::vector<ViewObservations>& views) {
-  Require(r.views.size() == views.size(), "internal: the views do not match the calibration's");
-  BoardExtent extent = BoardExtent::Empty();  // as the calibration's: over every view's points
-  for (const auto& v : views)
-    for (const auto& p : v.object_points) extent.Include(p);
-  const bool warp = r.board_warp_estimated && extent.Spans();
-  std::vector<std::vector<Eigen::Vector2d>> residuals(views.size());
-  for (size_t v = 0; v < views.size(); ++v) {
-    Require(r.views[v].file == views[v].file, "internal: the views do not match the calibration's");
-    for (size_t k = 0; k < views[v].object_points.size(); ++k) {
-      const Eigen::Vector3d p = warp ? extent.Warped(views[v].object_points[k], r.board_warp) : views[v].object_points[k];
-      residuals[v].push_back(r.camera.Project(r.views[v].T_camera_target * p) - views[v].image_points[k]);
-    }
-  }
-  return residuals;
-}
-
 BoardPointResiduals SummariseBoardPoints(const MonoCalibrationResult& r, const std::vector<ViewObservations>& views,
-                                         const std::vector<std::vector<Eigen::Vector2d>>& residuals,
-                                         const BoardPointResidualOptions& o) {
+                                         const CornerResiduals& corner_residuals, const BoardPointResidualOptions& o) {
   o.Check();
+  const auto& residuals = corner_residuals.residuals;
   Require(residuals.size() == views.size() && r.views.size() == views.size(),
           "internal: the residuals do not match the views");
   std::vector<std::vector<char>> rejected(views.size());

@@ -16,15 +16,10 @@
 
 #include <Eigen/Core>
 
+#include "flexvi/calib/corner_residuals.h"
 #include "flexvi/calib/mono_calibration.h"
 
 namespace flexvi {
-
-// Every corner's residual (predicted - observed, pixels) at the calibration's final state:
-// its camera, board poses and board bow, rejected corners included. One list a view, in the
-// views' point order; `views` are those the calibration was given.
-std::vector<std::vector<Eigen::Vector2d>> CornerResiduals(const MonoCalibrationResult& result,
-                                                          const std::vector<ViewObservations>& views);
 
 struct BoardPointResidual {
   Eigen::Vector2d board_xy = Eigen::Vector2d::Zero();  // the point on the board (target unit)
@@ -61,12 +56,12 @@ struct BoardPointResiduals {
   std::vector<std::string> warnings;       // what a user must know, in words
 };
 
-// Groups the residuals (CornerResiduals) by board point. The points are identified by
+// Groups the residuals (CameraCornerResiduals) by board point. The points are identified by
 // their board coordinates, so patterns with ids (ChArUco) and partial views work alike;
 // `index` is the first index a view gave the point.
 BoardPointResiduals SummariseBoardPoints(const MonoCalibrationResult& result,
                                          const std::vector<ViewObservations>& views,
-                                         const std::vector<std::vector<Eigen::Vector2d>>& residuals,
+                                         const CornerResiduals& residuals,
                                          const BoardPointResidualOptions& options = {});
 
 }  // namespace flexvi

@@ -32,7 +32,7 @@ std::vector<ViewObservations> OffsetViews(const std::vector<int>& points, const 
 TEST(BoardPointResidualsTest, RightModelNoWarningsAndMeansWithinNoise) {
   const auto views = ProjectedViews(ExampleCamera(), kBoard, 40, 0.2, 5);
   const auto cal = CalibrateCamera(views, 1360, 1024, Options(true));
-  const auto s = SummariseBoardPoints(cal, views, CornerResiduals(cal, views));
+  const auto s = SummariseBoardPoints(cal, views, CameraCornerResiduals(cal, views));
   ASSERT_EQ(s.points.size(), 63u);
   EXPECT_TRUE(s.warnings.empty()) << s.warnings[0];
   int beyond_3 = 0;
@@ -52,7 +52,7 @@ TEST(BoardPointResidualsTest, AnOffsetAtTwoPointsIsFoundThereInTheImageAndOnTheB
   const Eigen::Vector2d offset(0.3, -0.25);
   const auto views = OffsetViews({8, 54}, offset);
   const auto cal = CalibrateCamera(views, 1360, 1024, Options(false));
-  const auto s = SummariseBoardPoints(cal, views, CornerResiduals(cal, views));
+  const auto s = SummariseBoardPoints(cal, views, CameraCornerResiduals(cal, views));
   for (int p : {8, 54}) {
     // Residual = predicted - observed: the observation moved by +offset, of which the fit
     // takes up a part (measured: 27%) by bending the lens model and the board's bow.
@@ -78,7 +78,7 @@ TEST(BoardPointResidualsTest, RejectionsOnTheSamePointsAreAModelProblem) {
   const auto views = OffsetViews({8, 54}, Eigen::Vector2d(1.2, -1.0));
   const auto cal = CalibrateCamera(views, 1360, 1024, Options(true));
   ASSERT_GE(cal.rejected_points.size(), 40u);
-  const auto s = SummariseBoardPoints(cal, views, CornerResiduals(cal, views));
+  const auto s = SummariseBoardPoints(cal, views, CameraCornerResiduals(cal, views));
   EXPECT_GT(s.points[8].rejected, 20);
   EXPECT_GT(s.points[54].rejected, 20);
   for (const auto& w : s.warnings) std::printf("warning: %s\n", w.c_str());
@@ -93,7 +93,7 @@ TEST(BoardPointResidualsTest, ResidualsAreOpenCvsProjectionMinusTheCorners) {
   MonoCalibrationOptions o = Options(false);
   o.estimate_board_warp = false;
   const auto cal = CalibrateCamera(views, 1360, 1024, o);
-  const auto residuals = CornerResiduals(cal, views);
+  const auto residuals = CameraCornerResiduals(cal, views).residuals;
   cv::Mat K(3, 3, CV_64F), dist(1, 5, CV_64F);
   const Eigen::Matrix3d M = cal.camera.CameraMatrix();
   for (int a = 0; a < 3; ++a)
