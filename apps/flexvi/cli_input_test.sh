@@ -462,5 +462,41 @@ printf '{"poses": [P]}' >"$T/badp.json"
 expect_error "pose JSON syntax error" "$T/h.yaml" "a syntax error at byte" "$FLEXVI" calibrate handeye --poses "$T/badp.json" -o "$T/h.yaml"
 grep -q "last read" "$T/stderr" && bad "nlohmann's parse text reached the user" || ok
 
+
+# --- An output that names an input (attack round 3, issue 24) -----------------------------
+# Refused, naming both, and the input left as it was: by path, by a hard link, in a folder.
+mkdir -p "$T/io"
+cp "$T/set/img_00[0-3].png" "$T/io/" 2>/dev/null || cp "$T"/set/img_00[0-3].png "$T/io/"
+cp "$CAM" "$T/io/cam.yaml"
+cp "$T/he.json" "$T/io/poses.json"
+ln "$T/io/cam.yaml" "$T/io/cam_hard.yaml"
+sum_io() { (cd "$T/io" && md5sum img_00[0-3].png cam.yaml poses.json); }
+before=$(sum_io)
+expect_error "detect -o one of its images" "" "it is the input" "$FLEXVI" detect --images "$T/io/img_*.png" --pattern chessboard:9x7:20 -o "$T/io/img_000.png"
+expect_error "locate -o its camera file" "" "it is the input '$T/io/cam.yaml'" "$FLEXVI" locate --camera "$T/io/cam.yaml" --images "$T/io/img_003.png" --pattern chessboard:9x7:20 -o "$T/io/cam.yaml"
+expect_error "locate -o a hard link of its camera file" "" "it is the input" "$FLEXVI" locate --camera "$T/io/cam.yaml" --images "$T/io/img_003.png" --pattern chessboard:9x7:20 -o "$T/io/cam_hard.yaml"
+expect_error "calibrate handeye -o its pose file" "" "it is the input" "$FLEXVI" calibrate handeye --poses "$T/io/poses.json" -o "$T/io/poses.json" --bootstrap 0
+expect_error "compare camera --report one of its files" "" "it is the input" "$FLEXVI" compare camera "$T/io/cam.yaml" "$CAM" --report "$T/io/cam.yaml"
+expect_error "undistort --out-dir beside its images" "" "it is the input" "$FLEXVI" undistort --camera "$T/io/cam.yaml" --images "$T/io/img_002.png" --out-dir "$T/io"
+[ "$(sum_io)" = "$before" ] && ok || bad "an input was changed by a refused output"
+# A report page named .json holds the word "infinity" as text: written, not refused.
+"$FLEXVI" calibrate camera --images "$T/set/*.png" --pattern chessboard:9x7:20 -o "$T/rep_cam.yaml" --json >"$T/rep_cam.json" 2>/dev/null || bad "calibrate camera for report"
+"$FLEXVI" report "$T/rep_cam.json" -o "$T/page.json" >/dev/null 2>"$T/stderr" && grep -q "<!DOCTYPE html" "$T/page.json" && ok || bad "report -o page.json: $(head -c 300 "$T/stderr")"
+
+# --- Bounded image sets (attack round 3, issue 24) ----------------------------------------
+# Sparse files of one size that agree in their first 4 MiB and differ in their last byte:
+# refused by their header (none) before either is read whole.
+python3 - "$T/sp" <<'PY'
+import os, sys
+os.makedirs(sys.argv[1])
+for i in range(3):
+    with open(os.path.join(sys.argv[1], "img_%d.png" % i), "wb") as f:
+        f.truncate((1 << 30) - 1); f.seek((1 << 30) - 2); f.write(bytes([i]))
+PY
+expect_error "sparse 1 GiB files alike in their first 4 MiB" "$T/sp.json" "cannot decode image" timeout 20 "$FLEXVI" detect --images "$T/sp/*.png" --pattern chessboard:9x7:20 --no-cache -o "$T/sp.json"
+# A glob through links that lead back into their folder: no folder is entered twice on a path.
+mkdir -p "$T/gb" && for i in 0 1 2 3 4 5; do ln -s . "$T/gb/l$i"; done && cp "$T/set/img_000.png" "$T/gb/x.png"
+expect_error "a glob through a link loop" "$T/gb.json" "check the" timeout 20 "$FLEXVI" detect --images "$T/gb/*/*/*/*/*/*/*/*/x.png" --pattern chessboard:9x7:20 -o "$T/gb.json"
+
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -60,6 +60,7 @@ std::string ExtraFiles(const CLI::App& app) {
 int main(int argc, char** argv) {
   // First, before any thread: an interrupt removes staged outputs (core/output_set.h).
   flexvi::RemoveTemporariesOnInterrupt();
+  flexvi::RecordInputs(true);  // no output may replace one of the command's inputs
   // Freed images stay with the process for the next image: with glibc's defaults each
   // 1.4 MB image buffer is a fresh mmap, page-faulted in and copied into. Detecting 96
   // images took 15 000-30 000 page faults and 0.13-0.35 s of system time; now 4 500 and

@@ -416,6 +416,79 @@ def key_field(path, field):
     raise AssertionError("no %s in %s" % (field, path))
 
 
+def vm_rss_mb(pid):
+    """The resident memory of process `pid` in MB (/proc/PID/status VmRSS)."""
+    with open("/proc/%d/status" % pid) as f:
+        return int(f.read().split("VmRSS:")[1].split()[0]) / 1024.0
+
+
+def test_flood_of_large_requests_from_many_connections_is_bounded(env):
+    """Attack round 3 (issue 24), finding 4: 30 connections each send 20 requests of 1 MiB
+    without reading a reply (600 MiB). The requests waiting are bounded in bytes (per client
+    and in all), so the service's memory stays far below what was sent (before: every
+    connection's 64-request queue was held, 2.9 GB for 50 connections), and a ping from
+    another connection is answered meanwhile."""
+    tmp, ctx = env["tmp"], env["ctx"]
+    server = Server(tmp, os.path.join(tmp, "flood.sqlite"), free_port(), "--workers", "1")
+    client = Client(ctx, server.address)
+    flooders = []
+    try:
+        server.wait_ready(client)
+        start_mb = vm_rss_mb(server.proc.pid)
+        big = b'{"version":1,"op":"ping","pad":"' + b"x" * ((1 << 20) - 100) + b'"}'
+        for _ in range(30):
+            d = ctx.socket(zmq.DEALER)
+            d.setsockopt(zmq.LINGER, 0)
+            d.setsockopt(zmq.SNDHWM, 0)
+            d.connect(server.address)
+            flooders.append(d)
+        peak = [start_mb]
+        done = threading.Event()
+
+        def sample():
+            while not done.is_set():
+                try:
+                    peak[0] = max(peak[0], vm_rss_mb(server.proc.pid))
+                except (OSError, IndexError):
+                    return
+                time.sleep(0.02)
+
+        sampler = threading.Thread(target=sample)
+        sampler.start()
+        try:
+            for _ in range(20):
+                for d in flooders:
+                    d.send_multipart([b"", big], copy=False)
+            pings = []
+            for _ in range(10):
+                t0 = time.monotonic()
+                r = client.call(op="ping", timeout=10)
+                pings.append(time.monotonic() - t0)
+                assert r["ok"] is True, r
+                time.sleep(0.2)
+            # Until the flood is answered (or refused): every flooder gets its 20 replies.
+            deadline = time.monotonic() + 120
+            answers = {"ok": 0, "busy": 0}
+            for d in flooders:
+                for _ in range(20):
+                    assert d.poll(max(1, int(1000 * (deadline - time.monotonic())))), answers
+                    r = json.loads(d.recv_multipart()[-1])
+                    answers["busy" if r.get("busy") else "ok"] += 1
+        finally:
+            done.set()
+            sampler.join()
+        print("flood of 600 MiB: service RSS %.0f MB at start, peak %.0f MB; %s; pings max %.2f s" % (
+            start_mb, peak[0], answers, max(pings)))
+        assert answers["busy"] > 0 and answers["ok"] > 0, answers
+        assert peak[0] < start_mb + 300, (start_mb, peak[0])
+        assert server.proc.poll() is None
+    finally:
+        for d in flooders:
+            d.close()
+        client.close()
+        server.stop()
+
+
 def test_curve_serves_authorized_keys_only(env):
     tmp, ctx = env["tmp"], env["ctx"]
     assert zmq.has("curve"), "Debian's libzmq5 has CURVE"

@@ -3,7 +3,6 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <fnmatch.h>
-#include <glob.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -14,6 +13,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -36,6 +36,7 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
 namespace {
 
 thread_local const std::vector<std::string>* t_read_roots = nullptr;
+thread_local const std::atomic<bool>* t_cancel = nullptr;
 
 std::string FormatBytes(uint64_t n) {
   char buf[32];
@@ -135,6 +136,7 @@ int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool 
     ::close(fd);
     throw Error(Quote(path) + " changed while it was being opened: try again");
   }
+  if (!own) RecordInput(path, static_cast<uint64_t>(st->st_dev), static_cast<uint64_t>(st->st_ino));
   return fd;
 }
 
@@ -197,24 +199,32 @@ std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint
   return ReadHead(path, fd.get(), static_cast<uint64_t>(st.st_size), max_bytes);
 }
 
+namespace {
+
+// Refuses an image whose header (in `head`, the first 4 MiB of a file of `size` bytes) flexvi
+// cannot read, or which holds far more than the image it states (16 bytes a pixel, four
+// 32-bit channels, and 16 MiB of metadata): a sparse or padded file, before gigabytes are
+// read. A TIFF may keep its directory at the end: not judged here.
+void RequireImageHeaderFits(const std::string& path, const std::string& head, uint64_t size) {
+  const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
+  if (tiff) return;
+  int64_t width = 0, height = 0;
+  RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
+  ImageSizeFromHeader(head, &width, &height);
+  const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
+  Require(static_cast<double>(size) <= most,
+          Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
+              std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
+}
+
+}  // namespace
+
 std::string ReadImageFile(const std::string& path) {
   struct stat st;
   Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
   const uint64_t size = static_cast<uint64_t>(st.st_size);
-  // The header first: what it states bounds what the file may hold (16 bytes a pixel, four
-  // 32-bit channels, and 16 MiB of metadata), so that a sparse or padded file is refused
-  // before gigabytes are read. A TIFF may keep its directory at the end: read whole.
   std::string head = ReadHead(path, fd.get(), size, uint64_t{4} << 20);
-  const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
-  int64_t width = 0, height = 0;
-  if (!tiff) {
-    RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
-    ImageSizeFromHeader(head, &width, &height);
-    const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
-    Require(static_cast<double>(size) <= most,
-            Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
-                std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
-  }
+  RequireImageHeaderFits(path, head, size);
   return ReadRest(path, kImageFile, fd.get(), st, std::move(head));
 }
 
@@ -223,12 +233,22 @@ void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
   Fd fd(OpenCheckedForReading(path, limit, false, &st));
 }
 
-ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots) : previous_(t_read_roots) {
+ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots, const std::atomic<bool>* cancel)
+    : previous_(t_read_roots), previous_cancel_(t_cancel) {
   t_read_roots = roots;
+  if (cancel) t_cancel = cancel;
 }
-ScopedReadRoots::~ScopedReadRoots() { t_read_roots = previous_; }
+ScopedReadRoots::~ScopedReadRoots() {
+  t_read_roots = previous_;
+  t_cancel = previous_cancel_;
+}
 
 const std::vector<std::string>* CurrentReadRoots() { return t_read_roots; }
+const std::atomic<bool>* CurrentCancelFlag() { return t_cancel; }
+
+void StopIfCancelled() {
+  if (t_cancel && t_cancel->load()) throw Error("cancelled");
+}
 
 void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path, const std::string& what) {
   Require(!roots.empty(), "the service was started without --image-root: it reads no files");
@@ -305,13 +325,20 @@ std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::strin
     line = trim(line);
     if (line.empty() || line[0] == '#') continue;
     const std::string where = "pairs list " + Quote(source) + " line " + std::to_string(n);
+    // Inside read roots (the service) a line's text is never quoted: the list may be a hard
+    // link to any file of the file system.
+    const std::string shown = t_read_roots ? "" : ": " + Quote(line);
     const auto comma = line.find(',');
     Require(comma != std::string::npos && line.find(',', comma + 1) == std::string::npos,
-            where + " is not 'left,right' (one comma): " + Quote(line));
+            where + " is not 'left,right' (one comma)" + shown);
     const std::string l = trim(line.substr(0, comma)), r = trim(line.substr(comma + 1));
-    Require(!l.empty() && !r.empty(), where + " is not 'left,right' (a name is empty): " + Quote(line));
-    RequireUtf8FileName(l);
-    RequireUtf8FileName(r);
+    Require(!l.empty() && !r.empty(), where + " is not 'left,right' (a name is empty)" + shown);
+    if (t_read_roots) {
+      Require(IsValidUtf8(l) && IsValidUtf8(r), where + " is not valid UTF-8 file names: fix the list");
+    } else {
+      RequireUtf8FileName(l);
+      RequireUtf8FileName(r);
+    }
     out.emplace_back(l, r);
   }
   Require(!out.empty(), "pairs list " + Quote(source) + " names no pairs: give one 'left,right' line per pair");
@@ -343,7 +370,14 @@ std::vector<std::string> FolderImages(const std::string& folder, const std::vect
     const std::string path = (fs::path(folder) / name).string();
     struct stat st;
     // A symbolic link loop or a dangling link named like an image is refused, not skipped.
-    if (::fstatat(::dirfd(dir), name.c_str(), &st, 0) != 0) {
+    // Inside read roots, an entry that is missing or lies outside them (whatever it is
+    // there: a file, a FIFO, a folder) gets one message: nothing outside is told.
+    const bool found = ::fstatat(::dirfd(dir), name.c_str(), &st, 0) == 0;
+    if (roots && (!found || !ResolvesInside(path, st, *roots))) {
+      error = NotInsideRoots(path);
+      break;
+    }
+    if (!found) {
       error = "image " + Quote(path) + " cannot be opened (" + std::strerror(errno) + "): fix or remove it";
       break;
     }
@@ -353,6 +387,121 @@ std::vector<std::string> FolderImages(const std::string& folder, const std::vect
   Require(error.empty(), error);
   Require(!paths.empty(), "folder " + Quote(folder) + " holds no images (.png, .jpg, ...)");
   return paths;
+}
+
+}  // namespace
+
+namespace {
+
+// The bounds of a glob's expansion: a folder of links that lead back into it
+// (`ln -s . l0` ... `l5`, then `*/*/*/*/*/*/*/*/x.png`) would otherwise list 6^8 folders.
+constexpr size_t kMaxGlobFolders = 100000;   // folders listed
+constexpr size_t kMaxGlobMatches = 100000;   // names matched (images of a set: far fewer)
+
+// A glob(3) of its own (FNM_PERIOD, no braces or tildes), bounded: no folder (device,
+// inode) is entered twice on one path, at most kMaxGlobFolders folders are listed and
+// kMaxGlobMatches names matched, with a cancellation point a folder.
+class GlobWalk {
+ public:
+  GlobWalk(const std::string& spec, bool no_escapes) : spec_(spec), no_escapes_(no_escapes) {
+    std::string part;
+    std::istringstream in(spec);
+    while (std::getline(in, part, '/'))
+      if (!part.empty()) parts_.push_back(part);
+  }
+
+  std::vector<std::string> Run() {
+    const bool absolute = !spec_.empty() && spec_[0] == '/';
+    std::vector<std::pair<dev_t, ino_t>> on_path;
+    if (!Enter(absolute ? "/" : ".", &on_path)) return {};
+    Walk(absolute ? "/" : "", 0, &on_path);
+    return std::move(matches_);
+  }
+
+ private:
+  static bool HasWildcard(const std::string& part) { return part.find_first_of("*?[") != std::string::npos; }
+
+  std::string Literal(const std::string& part) const {
+    if (no_escapes_) return part;
+    std::string out;
+    for (size_t i = 0; i < part.size(); ++i) {
+      if (part[i] == '\\' && i + 1 < part.size()) ++i;
+      out += part[i];
+    }
+    return out;
+  }
+
+  // Whether `folder` may be entered (a folder not yet on the path); adds it to the path.
+  static bool Enter(const std::string& folder, std::vector<std::pair<dev_t, ino_t>>* on_path) {
+    struct stat st;
+    if (::stat(folder.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return false;
+    const std::pair<dev_t, ino_t> id(st.st_dev, st.st_ino);
+    if (std::find(on_path->begin(), on_path->end(), id) != on_path->end()) return false;
+    on_path->push_back(id);
+    return true;
+  }
+
+  void Found(const std::string& path) {
+    Require(matches_.size() < kMaxGlobMatches,
+            "images " + Quote(spec_) + " match more than " + std::to_string(kMaxGlobMatches) +
+                " names: give a narrower glob, a folder or a list file");
+    matches_.push_back(path);
+  }
+
+  // Matches parts_[index...] below `base` ("" the current folder, else ending in '/' or a name).
+  void Walk(const std::string& base, size_t index, std::vector<std::pair<dev_t, ino_t>>* on_path) {
+    if (index == parts_.size()) return;
+    const std::string prefix = base.empty() || base.back() == '/' ? base : base + "/";
+    const std::string& part = parts_[index];
+    const bool last = index + 1 == parts_.size();
+    // A folder a wildcard matched is entered only if it is not on the path yet; a literal
+    // part ("..", ".", a link) is the user's own and bounded by the glob's length.
+    const auto descend = [&](const std::string& next, bool literal) {
+      if (last) {
+        Found(next);
+        return;
+      }
+      const size_t depth = on_path->size();
+      struct stat st;
+      if (!literal ? Enter(next, on_path) : ::stat(next.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+        if (literal) on_path->emplace_back(st.st_dev, st.st_ino);
+        Walk(next, index + 1, on_path);
+      }
+      on_path->resize(depth);
+    };
+    if (!HasWildcard(part)) {
+      const std::string next = prefix + Literal(part);
+      struct stat st;
+      if (::lstat(next.c_str(), &st) == 0) descend(next, true);
+      return;
+    }
+    StopIfCancelled();
+    Require(++folders_ <= kMaxGlobFolders,
+            "images " + Quote(spec_) + " reach more than " + std::to_string(kMaxGlobFolders) +
+                " folders (links that lead back into a folder?): give a narrower glob, a folder or a list file");
+    DIR* dir = ::opendir(prefix.empty() ? "." : prefix.c_str());
+    if (!dir) return;
+    std::vector<std::string> names;
+    while (const dirent* e = ::readdir(dir)) {
+      const std::string name = e->d_name;
+      if (name == "." || name == "..") continue;
+      if (::fnmatch(part.c_str(), name.c_str(), FNM_PERIOD | (no_escapes_ ? FNM_NOESCAPE : 0)) == 0)
+        names.push_back(name);
+      if (names.size() > kMaxGlobMatches) break;
+    }
+    ::closedir(dir);
+    for (const auto& name : names) descend(prefix + name, false);
+  }
+
+  const std::string& spec_;
+  const bool no_escapes_;
+  std::vector<std::string> parts_;
+  std::vector<std::string> matches_;
+  size_t folders_ = 0;
+};
+
+std::vector<std::string> GlobMatches(const std::string& spec, bool no_escapes) {
+  return GlobWalk(spec, no_escapes).Run();
 }
 
 }  // namespace
@@ -386,20 +535,26 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
         fs::path p(line);
         if (p.is_relative()) p = base / p;
         const std::string where = "image list " + Quote(spec) + " line " + std::to_string(line_number);
-        RequireUtf8FileName(p.string());
-        // Judged before the file is looked at: nothing outside the roots is touched.
+        // Inside read roots a line's text is never quoted: the list may be a hard link to
+        // any file of the file system, which lies inside the roots by every test there is.
         if (roots) {
+          Require(IsValidUtf8(p.string()), where + " is not a valid UTF-8 file name: fix the list");
           try {
             RequireLexicallyInside(*roots, p.string(), "image");
           } catch (const Error&) {
             throw Error(where + " names a file outside the service's image roots (--image-root): give paths inside them, "
                                 "without '..'");
           }
+          struct stat entry;
+          Require(::stat(p.c_str(), &entry) == 0 && ResolvesInside(p.string(), entry, *roots) &&
+                      S_ISREG(entry.st_mode),
+                  where + " names no image file inside the service's image roots (links resolved): fix the list");
+          paths.push_back(p.string());
+          continue;
         }
+        RequireUtf8FileName(p.string());
         struct stat entry;
-        Require(::stat(p.c_str(), &entry) == 0 && (!roots || ResolvesInside(p.string(), entry, *roots)),
-                where + " names " + Quote(line) + ", which does not exist" +
-                    (roots ? " inside the service's image roots (links resolved)" : "") + ": fix the list");
+        Require(::stat(p.c_str(), &entry) == 0, where + " names " + Quote(line) + ", which does not exist: fix the list");
         Require(S_ISREG(entry.st_mode), where + " names " + Quote(line) + ", which is " + KindOfFile(entry.st_mode) +
                                             ", not a regular file: fix the list");
         paths.push_back(p.string());
@@ -408,18 +563,13 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
       RequireDistinctImages(paths);
       return paths;  // A list keeps the user's order.
     }
-    glob_t g{};
-    const int rc = ::glob(spec.c_str(), roots ? GLOB_NOESCAPE : 0, nullptr, &g);
-    if (rc == 0) {
-      for (size_t i = 0; i < g.gl_pathc; ++i) {
-        struct stat st;
-        if (::stat(g.gl_pathv[i], &st) != 0 || !S_ISREG(st.st_mode)) continue;
-        // Matches outside the roots are left out unnamed and uncounted.
-        if (roots && !ResolvesInside(g.gl_pathv[i], st, *roots)) continue;
-        paths.push_back(g.gl_pathv[i]);
-      }
+    for (const auto& match : GlobMatches(spec, roots != nullptr)) {
+      struct stat st;
+      if (::stat(match.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+      // Matches outside the roots are left out unnamed and uncounted.
+      if (roots && !ResolvesInside(match, st, *roots)) continue;
+      paths.push_back(match);
     }
-    globfree(&g);
     if (paths.empty()) {
       Require(!roots, Quote(spec) + " matches no image files inside the service's image roots (--image-root), "
                                     "links resolved: check the glob");
@@ -434,6 +584,47 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
   RequireDistinctImages(paths);
   return paths;
 }
+
+namespace {
+
+// Streams the file `path` (opened as ReadFile opens it) in chunks of 1 MiB to `chunk`, a
+// cancellation point (StopIfCancelled) before each: a 1 GiB file is never held whole.
+void StreamFile(const std::string& path, const std::function<void(const char*, size_t)>& chunk) {
+  struct stat st;
+  Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
+  std::string buffer(size_t{1} << 20, '\0');
+  uint64_t total = 0;
+  for (;;) {
+    StopIfCancelled();
+    const ssize_t n = ::read(fd.get(), &buffer[0], buffer.size());
+    if (n < 0 && errno == EINTR) continue;
+    Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    total += static_cast<uint64_t>(n);
+    Require(total <= kImageFile.max_bytes, Quote(path) + " holds more than the " + FormatBytes(kImageFile.max_bytes) +
+                                               " allowed for " + kImageFile.what + ": check that it is the right file");
+    chunk(buffer.data(), static_cast<size_t>(n));
+  }
+}
+
+uint64_t HashOfFile(const std::string& path) {
+  uint64_t hash = 1469598103934665603ULL;
+  StreamFile(path, [&](const char* data, size_t n) { hash = Fnv1a64(data, n, hash); });
+  return hash;
+}
+
+// Whether two files hold the same bytes, compared chunk by chunk (never whole in memory).
+bool SameContents(const std::string& a, const std::string& b) {
+  struct stat st_a;
+  Fd fd_a(OpenCheckedForReading(a, kImageFile, false, &st_a));
+  bool same = true;
+  StreamFile(b, [&](const char* data, size_t n) {
+    if (same) same = ReadHead(a, fd_a.get(), n, n).compare(0, std::string::npos, data, n) == 0;
+  });
+  return same && ReadHead(a, fd_a.get(), 1, 1).empty();
+}
+
+}  // namespace
 
 void RequireDistinctImages(const std::vector<std::string>& paths) {
   // Identical contents need equal sizes: only files that share their size with another
@@ -451,8 +642,18 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
     ++files_of_size[size];
   }
   std::map<std::string, const std::string*> by_path;
-  std::map<std::pair<uint64_t, size_t>, const std::string*> by_content;
+  // Files of one size are told apart by their first 4 MiB; only those that agree there are
+  // hashed whole, each once, streamed, after its header was judged as the decoder's reading
+  // judges it (a sparse or padded file is refused unread), with a cancellation point a MiB.
+  constexpr uint64_t kHead = uint64_t{4} << 20;
+  std::map<std::pair<uint64_t, size_t>, std::vector<size_t>> by_head;  // (head hash, size) -> files
+  std::map<size_t, uint64_t> whole_hash;                               // file -> hash of all of it
+  const auto hash_of = [&](size_t i) {
+    const auto it = whole_hash.find(i);
+    return it != whole_hash.end() ? it->second : whole_hash[i] = HashOfFile(paths[i]);
+  };
   for (size_t i = 0; i < paths.size(); ++i) {
+    StopIfCancelled();
     const std::string& p = paths[i];
     std::error_code ec;
     const fs::path canonical = fs::weakly_canonical(p, ec);
@@ -462,16 +663,27 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
       RequireReadableFile(p, kImageFile);
       continue;
     }
-    // Files of one size are told apart by their first 4 MiB; only two that agree there are
-    // read whole (a thousand sparse 1 GiB files are not read for this check).
-    constexpr uint64_t kHead = uint64_t{4} << 20;
     const std::string head = ReadFilePrefix(p, kImageFile, kHead);
-    const auto [same, fresh_content] =
-        by_content.emplace(std::make_pair(Fnv1a64(head.data(), head.size()), static_cast<size_t>(sizes[i])), &p);
-    if (fresh_content) continue;
-    bool equal = ReadFilePrefix(*same->second, kImageFile, kHead) == head;
-    if (equal && head.size() == kHead) equal = ReadFile(*same->second, kImageFile) == ReadFile(p, kImageFile);
-    Require(!equal, "'" + *same->second + "' and '" + p + "' hold the same image (identical files): remove the copy");
+    std::vector<size_t>& same_head =
+        by_head[std::make_pair(Fnv1a64(head.data(), head.size()), static_cast<size_t>(sizes[i]))];
+    const bool whole_in_head = head.size() < kHead;
+    if (!same_head.empty() && !whole_in_head) {
+      // Judged before the whole of either is read (the first of the group too).
+      if (same_head.size() == 1)
+        RequireImageHeaderFits(paths[same_head[0]], ReadFilePrefix(paths[same_head[0]], kImageFile, kHead),
+                               sizes[same_head[0]]);
+      RequireImageHeaderFits(p, head, sizes[i]);
+    }
+    for (const size_t j : same_head) {
+      bool equal;
+      if (whole_in_head) {
+        equal = ReadFilePrefix(paths[j], kImageFile, kHead) == head;
+      } else {
+        equal = hash_of(j) == hash_of(i) && SameContents(paths[j], p);
+      }
+      Require(!equal, "'" + paths[j] + "' and '" + p + "' hold the same image (identical files): remove the copy");
+    }
+    same_head.push_back(i);
   }
 }
 

@@ -2,6 +2,7 @@
 // specification (glob, list file or folder) into a sorted list of paths.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -55,23 +56,30 @@ std::string ReadOwnFile(const std::string& path, const ReadLimit& limit = kOwnFi
 void RequireReadableFile(const std::string& path, const ReadLimit& limit);
 
 // Limits what the calling thread (and the ParallelFor workers it starts, core/parallel.h)
-// may read while it lives: ReadFile, ExpandImageSet and RequireDistinctImages then take only
+// may read while it lives, and (with `cancel`, else the enclosing scope's) when it must stop:
+// the long file work (ExpandImageSet's glob walk, RequireDistinctImages' hashing) throws
+// Error("cancelled") once *cancel is set. It may read: ReadFile, ExpandImageSet and RequireDistinctImages then take only
 // absolute paths without ".." components, lexically inside one of `roots`, and open only
 // files whose resolved path lies in one of them. `roots` (canonical absolute folders) must
 // outlive the scope; nullptr lifts the limit. The service's workers run inside one (its
 // --image-root folders), so that no path of a request reaches a file outside them.
 class ScopedReadRoots {
  public:
-  explicit ScopedReadRoots(const std::vector<std::string>* roots);
+  explicit ScopedReadRoots(const std::vector<std::string>* roots, const std::atomic<bool>* cancel = nullptr);
   ~ScopedReadRoots();
   ScopedReadRoots(const ScopedReadRoots&) = delete;
   ScopedReadRoots& operator=(const ScopedReadRoots&) = delete;
 
  private:
   const std::vector<std::string>* previous_;
+  const std::atomic<bool>* previous_cancel_;
 };
 // The calling thread's read roots, or nullptr.
 const std::vector<std::string>* CurrentReadRoots();
+// The calling thread's cancel flag (ScopedReadRoots), or nullptr.
+const std::atomic<bool>* CurrentCancelFlag();
+// Throws Error("cancelled") when the calling thread's cancel flag is set.
+void StopIfCancelled();
 // Throws flexvi::Error unless `path` is absolute, has no ".." component and lies lexically
 // in one of `roots` (the part before the first wildcard, for a glob). `what` names it.
 void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path,

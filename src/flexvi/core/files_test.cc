@@ -20,6 +20,9 @@ namespace fs = std::filesystem;
 namespace flexvi {
 namespace {
 
+// The header of an 8 x 8 PNG (what ImageSizeFromHeader reads).
+const std::string kPng8x8("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
+
 class FilesTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -257,7 +260,7 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
     const std::string link = r + "/shots/to_" + target;
     refused([&] { ReadFile(link, kImageFile); }, "'" + link + "' does not exist inside the service's image roots");
     WriteFileAtomically((root / "one.txt").string(), "shots/to_" + std::string(target) + "\n");
-    refused([&] { ExpandImageSet(r + "/one.txt"); }, "which does not exist inside the service's image roots");
+    refused([&] { ExpandImageSet(r + "/one.txt"); }, "names no image file inside the service's image roots");
   }
   // A link's target outside is left out of a glob, unnamed and uncounted.
   EXPECT_EQ(ExpandImageSet(r + "/shots/*.png").size(), 2u);
@@ -310,13 +313,132 @@ TEST_F(FilesTest, ImagesAreReadHeaderFirstAndDuplicatesByTheirStart) {
   }
   EXPECT_NO_THROW(RequireDistinctImages(sparse));
   const std::string a = (dir_ / "a5.png").string(), b = (dir_ / "b5.png").string();
-  std::string bytes(5 << 20, 'x');
+  std::string bytes = kPng8x8 + std::string((5 << 20) - kPng8x8.size(), 'x');
   WriteFileAtomically(a, bytes);
   bytes.back() = 'y';  // the same first 4 MiB, another end
   WriteFileAtomically(b, bytes);
   EXPECT_NO_THROW(RequireDistinctImages({a, b}));
-  WriteFileAtomically(b, std::string(5 << 20, 'x'));
+  bytes.back() = 'x';
+  WriteFileAtomically(b, bytes);
   EXPECT_THROW(RequireDistinctImages({a, b}), Error);
+}
+
+// Attack round 3 (issue 24), finding 1: files alike in their first 4 MiB are judged by their
+// header before either is read whole (12 sparse 1 GiB files with no header held a worker for
+// 5 minutes), each is hashed once (a third file equal to the second, not the first, was
+// missed), and the hashing stops at a cancel.
+TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
+  std::vector<std::string> sparse;
+  for (int k = 0; k < 2; ++k) {
+    sparse.push_back((dir_ / ("z" + std::to_string(k) + ".png")).string());
+    const int fd = ::open(sparse.back().c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, (off_t{1} << 30) - 1), 0);
+    const char byte = static_cast<char>(k);
+    ASSERT_EQ(::pwrite(fd, &byte, 1, (off_t{1} << 30) - 2), 1);
+    ::close(fd);
+  }
+  try {
+    RequireDistinctImages(sparse);
+    ADD_FAILURE() << "two header-less sparse files passed";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot decode image '" + sparse[0] + "' (corrupt or not an image): remove it from the set");
+  }
+  const std::string a = (dir_ / "a.png").string(), b = (dir_ / "b.png").string(), c = (dir_ / "c.png").string();
+  std::string bytes = kPng8x8 + std::string((5 << 20) - kPng8x8.size(), 'x');
+  WriteFileAtomically(a, bytes);
+  bytes.back() = 'y';
+  WriteFileAtomically(b, bytes);
+  WriteFileAtomically(c, bytes);
+  try {
+    RequireDistinctImages({a, b, c});
+    ADD_FAILURE() << "the copy of b.png was not found";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "'" + b + "' and '" + c + "' hold the same image (identical files): remove the copy");
+  }
+  std::atomic<bool> cancel{true};
+  const ScopedReadRoots scope(nullptr, &cancel);
+  try {
+    RequireDistinctImages({a, b});
+    ADD_FAILURE() << "a cancel did not stop the check";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "cancelled");
+  }
+}
+
+// Finding 2: a glob through links that lead back into their folder enters no folder twice
+// on one path (6 self-links and 8 levels were 6^8 paths: 68 s and 300 MB), and stops at a
+// cancel.
+TEST_F(FilesTest, GlobsDoNotFollowLinksBackIntoAFolderOnTheirPath) {
+  fs::create_directories(dir_ / "gb" / "sub");
+  for (int i = 0; i < 6; ++i) fs::create_symlink(".", dir_ / "gb" / ("l" + std::to_string(i)));
+  WriteFileAtomically((dir_ / "gb" / "x.png").string(), "x");
+  WriteFileAtomically((dir_ / "gb" / "sub" / "x.png").string(), "y");
+  // Before: 6^3 + 1 paths to two files ("... are the same file").
+  const auto found = ExpandImageSet((dir_ / "gb" / "*" / "x.png").string());
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0], (dir_ / "gb" / "sub" / "x.png").string());
+  try {
+    ExpandImageSet((dir_ / "gb" / "*" / "*" / "*" / "x.png").string());
+    ADD_FAILURE() << "links were followed back";
+  } catch (const Error& e) {
+    // Nothing found (before: "... are the same file", 216 paths to one).
+    EXPECT_EQ(std::string(e.what()).find("same file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(": check the"), std::string::npos) << e.what();
+  }
+  // Literal parts are the user's: "." and ".." are walked as glob(3) walks them.
+  EXPECT_EQ(ExpandImageSet((dir_ / "gb" / "." / "sub" / ".." / "*.png").string()).size(), 1u);
+  std::atomic<bool> cancel{true};
+  const ScopedReadRoots scope(nullptr, &cancel);
+  try {
+    ExpandImageSet((dir_ / "gb" / "*" / "x.png").string());
+    ADD_FAILURE() << "a cancel did not stop the glob";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "cancelled");
+  }
+}
+
+// Findings 5 and 6: inside read roots, a folder's entries that lead outside them (to a file,
+// to nothing, to a FIFO, to a folder) get one message; a list's or pairs list's lines are
+// never quoted (the list may be a hard link to any file on the file system).
+TEST_F(FilesTest, InsideRootsFolderEntriesAndListLinesTellNothing) {
+  const fs::path root = dir_ / "root", outside = dir_ / "outside";
+  fs::create_directories(outside / "folder.png");
+  WriteFileAtomically((outside / "exists.png").string(), "x");
+  ASSERT_EQ(::mkfifo((outside / "fifo.png").c_str(), 0600), 0);
+  const std::vector<std::string> targets = {"exists.png", "missing.png", "fifo.png", "folder.png"};
+  for (const auto& t : targets) {
+    fs::create_directories(root / ("d_" + t));
+    fs::create_symlink(outside / t, root / ("d_" + t) / "a.png");
+  }
+  WriteFileAtomically((root / "hard.txt").string(), "SECRET-LINE-ONE\n");
+  WriteFileAtomically((root / "hard2.txt").string(), "SECRET,LINE,TWO\n");
+  const std::vector<std::string> roots = {fs::canonical(root).string()};
+  const std::string r = roots[0];
+  const ScopedReadRoots scope(&roots);
+  for (const auto& t : targets) {
+    const std::string link = r + "/d_" + t + "/a.png";
+    try {
+      ExpandImageSet(r + "/d_" + t);
+      ADD_FAILURE() << t;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), "'" + link + "' does not exist inside the service's image roots (--image-root), "
+                                       "links resolved: give a file inside them") << t;
+    }
+  }
+  try {
+    ExpandImageSet(r + "/hard.txt");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "image list '" + r + "/hard.txt' line 1 names no image file inside the service's "
+                                     "image roots (links resolved): fix the list");
+  }
+  try {
+    ParsePairsList(ReadFile(r + "/hard2.txt", kListFile), r + "/hard2.txt");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "pairs list '" + r + "/hard2.txt' line 1 is not 'left,right' (one comma)");
+  }
 }
 
 }  // namespace

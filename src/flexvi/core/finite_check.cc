@@ -49,7 +49,9 @@ std::string FiniteJsonText(const nlohmann::json& j, int indent) {
   }
 }
 
-bool IsCheckedTextOutput(const std::string& path) {
+bool IsCheckedTextOutput(const std::string& path, const std::string& contents) {
+  for (std::string_view page : {"<!DOCTYPE html", "<html", "<svg", "<?xml"})
+    if (contents.compare(0, page.size(), page) == 0) return false;
   const auto ends_with = [&](std::string_view s) {
     return path.size() >= s.size() && path.compare(path.size() - s.size(), s.size(), s) == 0;
   };

@@ -167,7 +167,53 @@ std::vector<std::string> FilesBelow(const std::string& root) {
   return out;
 }
 
+// The inputs recorded (RecordInputs): by device and inode, and by resolved path.
+struct InputRegistry {
+  std::mutex mutex;
+  std::atomic<bool> on{false};
+  std::map<std::pair<uint64_t, uint64_t>, std::string> by_file;
+  std::map<std::string, std::string> by_resolved;
+};
+
+InputRegistry& Inputs() {
+  static InputRegistry* inputs = new InputRegistry;  // never destroyed: used at exit
+  return *inputs;
+}
+
 }  // namespace
+
+void RecordInputs(bool on) { Inputs().on = on; }
+
+void RecordInput(const std::string& path, uint64_t dev, uint64_t ino) {
+  InputRegistry& in = Inputs();
+  if (!in.on.load()) return;
+  std::error_code ec;
+  const fs::path resolved = fs::weakly_canonical(path, ec);
+  std::lock_guard<std::mutex> lock(in.mutex);
+  in.by_file.emplace(std::make_pair(dev, ino), path);
+  if (!ec) in.by_resolved.emplace(resolved.string(), path);
+}
+
+void RequireNotAnInput(const std::string& path) {
+  InputRegistry& in = Inputs();
+  if (!in.on.load()) return;
+  struct stat st;
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  std::error_code ec;
+  const fs::path resolved = fs::weakly_canonical(path, ec);
+  std::lock_guard<std::mutex> lock(in.mutex);
+  const std::string* input = nullptr;
+  if (exists) {
+    const auto it = in.by_file.find({static_cast<uint64_t>(st.st_dev), static_cast<uint64_t>(st.st_ino)});
+    if (it != in.by_file.end()) input = &it->second;
+  }
+  if (!input && !ec) {
+    const auto it = in.by_resolved.find(resolved.string());
+    if (it != in.by_resolved.end()) input = &it->second;
+  }
+  Require(!input, "will not write '" + path + "': it is the input '" + (input ? *input : "") +
+                      "' (the same file), which the output would destroy: give the output another name");
+}
 
 void CheckOutputFile(const std::string& path) {
   Require(!path.empty(), "no output file given");
@@ -205,6 +251,7 @@ std::string OutputSet::Key(const std::string& path) const {
 
 void OutputSet::AddFile(const std::string& path) {
   CheckOutputFile(path);
+  RequireNotAnInput(path);
   RemoveStaleTemporaries(ParentOf(path), fs::path(path).filename().string());
   const auto [it, inserted] = keys_.emplace(Key(path), path);
   Require(inserted, "'" + path + "' is given as two outputs: give each output its own name");
@@ -239,7 +286,7 @@ std::string OutputSet::StagingFolder(const std::string& given) {
 }
 
 void OutputSet::Write(const std::string& path, const std::string& contents) {
-  if (IsCheckedTextOutput(path)) RequireNoNonFiniteNumbers(path, contents);
+  if (IsCheckedTextOutput(path, contents)) RequireNoNonFiniteNumbers(path, contents);
   auto file = files_.find(path);
   if (file != files_.end()) {
     Require(file->second.empty(), "'" + path + "' would be written twice: give each output its own name");
@@ -267,6 +314,7 @@ void OutputSet::Write(const std::string& path, const std::string& contents) {
     const std::string prefix = Key(folder) + "/";
     if (key.compare(0, prefix.size(), prefix) != 0) continue;
     const std::string relative = key.substr(prefix.size());
+    RequireNotAnInput(path);
     const fs::path staged = fs::path(StagingFolder(folder)) / relative;
     int fd = -1, error = 0;
     {
@@ -292,14 +340,20 @@ void OutputSet::Commit() {
   std::lock_guard<std::recursive_mutex> lock(Registry().mutex);
   try {
     // Every target is checked before the first rename, so that a refusal changes nothing.
-    for (const auto& [path, tmp] : files_)
-      if (!tmp.empty()) CheckOutputFile(path);
+    for (const auto& [path, tmp] : files_) {
+      if (tmp.empty()) continue;
+      CheckOutputFile(path);
+      RequireNotAnInput(path);
+    }
     for (const auto& [path, f] : folders_) {
       CheckOutputFolder(path);
       if (f.staging.empty()) continue;
       struct stat st;
       if (::stat(path.c_str(), &st) != 0) continue;
-      for (const auto& rel : FilesBelow(f.staging)) CheckReplaceable(path + "/" + rel);
+      for (const auto& rel : FilesBelow(f.staging)) {
+        CheckReplaceable(path + "/" + rel);
+        RequireNotAnInput(path + "/" + rel);
+      }
     }
     for (auto& [path, tmp] : files_) {
       if (tmp.empty()) continue;

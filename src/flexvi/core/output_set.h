@@ -17,6 +17,7 @@
 // only at Commit(): when it is absent, its staging folder is renamed onto it whole.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -81,6 +82,18 @@ void UnregisterTemporary(const std::string& path);
 // thread, not a signal handler) and the program goes on; a second one ends it as above.
 // nullptr restores the default.
 void SetInterruptHandler(void (*handler)(int));
+
+// Inputs, which no output may replace. While recording is on (the command line's main()
+// turns it on; the service and the Python module leave it off), every file ReadFile and
+// its relatives read or check (core/files.h) is recorded, from any thread; OutputSet
+// refuses an output that is one of them (the same device and inode, or the same path with
+// links resolved) when it is declared, when a file of a declared folder is written, and
+// again at Commit(): `-o img_000.png` among the images, `--out-dir .` beside them.
+void RecordInputs(bool on);
+// Records `path` (which names the file of device `dev`, inode `ino`) as an input.
+void RecordInput(const std::string& path, uint64_t dev, uint64_t ino);
+// Throws flexvi::Error, naming both, when the output `path` is a recorded input.
+void RequireNotAnInput(const std::string& path);
 
 // Throws flexvi::Error unless `path` may be written as an output file: its folder exists
 // and is writable, and it is absent or a regular file (never a link, FIFO or device).

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <random>
 
 #include "flexvi/core/error.h"
@@ -123,6 +124,68 @@ TEST_F(OutputSetTest, RefusesOneFileGivenAsTwoOutputsOrWrittenTwice) {
   out.AddFolder(P("images"));
   out.Write(P("images/x.png"), "from a/x.png");
   EXPECT_THROW(out.Write(P("images/x.png"), "from b/x.png"), Error);
+}
+
+// Attack round 3 (issue 24), finding 3: an output that is one of the command's inputs (by
+// path, through a link to its folder, by a hard link; a file of an output folder) is refused
+// naming both, when declared or at Commit() for an input read after, and the input is kept.
+TEST_F(OutputSetTest, RefusesAnOutputThatIsAnInput) {
+  RecordInputs(true);
+  struct Off {
+    ~Off() { RecordInputs(false); }
+  } off;
+  WriteFileAtomically(P("cam.yaml"), "camera");
+  WriteFileAtomically(P("img.png"), "image");
+  WriteFileAtomically(P("late.json"), "poses");
+  fs::create_hard_link(P("cam.yaml"), P("hard.yaml"));
+  fs::create_directories(P("sub"));
+  fs::create_symlink(dir_, P("sub/up"));
+  EXPECT_EQ(ReadFile(P("cam.yaml")), "camera");
+  EXPECT_EQ(ReadFile(P("img.png"), kImageFile).size(), 5u);
+  const auto refused = [&](const std::function<void()>& f, const std::string& output, const std::string& input) {
+    try {
+      f();
+      ADD_FAILURE() << output << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), "will not write '" + output + "': it is the input '" + input +
+                                           "' (the same file), which the output would destroy: give the output another "
+                                           "name");
+    }
+  };
+  refused([&] { OutputSet().AddFile(P("cam.yaml")); }, P("cam.yaml"), P("cam.yaml"));
+  refused([&] { OutputSet().AddFile(P("hard.yaml")); }, P("hard.yaml"), P("cam.yaml"));
+  refused([&] { OutputSet().AddFile(P("sub/up/cam.yaml")); }, P("sub/up/cam.yaml"), P("cam.yaml"));
+  refused([&] {
+    OutputSet out;
+    out.AddFolder(dir_.string());
+    out.Write(P("img.png"), "undistorted");
+  }, P("img.png"), P("img.png"));
+  // Declared before the input is read: refused at Commit().
+  refused([&] {
+    OutputSet out;
+    out.AddFile(P("late.json"));
+    ReadFile(P("late.json"));
+    out.Write(P("late.json"), "result");
+    out.Commit();
+  }, P("late.json"), P("late.json"));
+  EXPECT_EQ(ReadFile(P("cam.yaml")), "camera");
+  EXPECT_EQ(ReadFile(P("img.png")), "image");
+  EXPECT_EQ(ReadFile(P("late.json")), "poses");
+  // flexvi's own files are no inputs; a new name is written.
+  OutputSet out;
+  out.AddFile(P("new.yaml"));
+  out.Write(P("new.yaml"), "x");
+  EXPECT_NO_THROW(out.Commit());
+}
+
+// A page (HTML) is not judged as numbers whatever its name: its text may say "infinity".
+TEST_F(OutputSetTest, APageNamedLikeJsonIsNotCheckedForNumbers) {
+  OutputSet out;
+  out.AddFile(P("page.json"));
+  EXPECT_NO_THROW(out.Write(P("page.json"), "<!DOCTYPE html>\n<p>depth: infinity</p>\n"));
+  OutputSet json;
+  json.AddFile(P("data.json"));
+  EXPECT_THROW(json.Write(P("data.json"), "{\"a\": inf}\n"), Error);
 }
 
 TEST_F(OutputSetTest, TargetTurnedIntoLinkBeforeCommitChangesNothing) {

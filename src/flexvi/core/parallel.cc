@@ -26,8 +26,9 @@ void ParallelFor(size_t count, int threads, const std::function<void(size_t)>& f
   std::mutex error_mutex;
   // The workers read what the caller may read (the service's image roots).
   const std::vector<std::string>* roots = CurrentReadRoots();
+  const std::atomic<bool>* cancel = CurrentCancelFlag();
   auto work = [&]() {
-    const ScopedReadRoots scope(roots);
+    const ScopedReadRoots scope(roots, cancel);
     for (size_t i = next++; i < count; i = next++) {
       try {
         fn(i);

@@ -211,16 +211,20 @@ TEST_F(ServiceCaptureTest, RefusesBadRequestsAtOnce) {
   EXPECT_EQ(failed["state"], "failed");
   EXPECT_NE(failed.value("error", "").find("no camera 'no-such-camera'"), std::string::npos) << failed.dump();
   EXPECT_FALSE(fs::exists(out));
-  // A folder inside the root that links outside: the frames would land outside. The job
-  // fails before any camera is opened, and nothing is written there.
-  fs::create_directories(dir_ / "elsewhere");
+  // A folder inside the root that links outside: the frames would land outside. Refused at
+  // once, with the message of a parent folder that is missing (attack round 3, issue 24,
+  // finding 5: a missing parent was refused at once and one outside queued, which told what
+  // exists outside the roots), before any camera is opened; nothing is written there.
+  fs::create_directories(dir_ / "elsewhere" / "exists");
   fs::create_directory_symlink(dir_ / "elsewhere", dir_ / "root" / "linked");
-  const json linked = Call(service, Request("no-such-camera", (dir_ / "root" / "linked" / "views").string()));
-  ASSERT_TRUE(linked["ok"].get<bool>()) << linked.dump();  // lexically inside
-  const json refused_job = Wait(service, linked["job"].get<int64_t>());
-  EXPECT_EQ(refused_job["state"], "failed");
-  EXPECT_NE(refused_job.value("error", "").find("does not lie inside the service's image roots"), std::string::npos)
-      << refused_job.dump();
+  const std::string same =
+      "the parent folder of 'out' does not exist inside the service's image roots (--image-root), links resolved: "
+      "give a folder inside them";
+  for (const char* parent : {"linked", "linked/exists", "linked/missing", "missing"}) {
+    const json linked = Call(service, Request("no-such-camera", (dir_ / "root" / parent / "views").string()));
+    EXPECT_FALSE(linked["ok"].get<bool>()) << parent;
+    EXPECT_EQ(linked.value("error", ""), same) << parent;
+  }
   EXPECT_TRUE(fs::is_empty(dir_ / "elsewhere"));
 }
 

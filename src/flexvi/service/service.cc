@@ -23,6 +23,13 @@ namespace flexvi {
 
 namespace {
 
+// Messages libzmq holds per connection before it stops reading it (ZMQ_RCVHWM).
+constexpr int kReceiveHighWaterMark = 4;
+// Bytes of credit a waiting client gets a turn (deficit round robin in Service::Serve).
+constexpr size_t kServeQuantum = 64 << 10;
+// A refused request larger than this is answered without its id (not parsed).
+constexpr size_t kIdParseBytes = 64 << 10;
+
 const ServeOptions& Checked(const ServeOptions& o) {
   o.Check();
   return o;
@@ -142,6 +149,8 @@ void ServeOptions::Check() const {
   Require(max_request_bytes >= 1024 && static_cast<int64_t>(max_request_bytes) <= max_message_bytes,
           "the request size limit must be at least 1024 bytes and at most the message limit");
   Require(client_queue >= 1 && client_queue <= 100000, "--client-queue must be in [1, 100000]");
+  Require(client_queue_bytes >= max_request_bytes && max_queued_bytes >= client_queue_bytes,
+          "the queued-bytes limits must hold at least one request of the largest size");
   Require(max_client_jobs >= 1 && max_client_jobs <= 100000, "--max-client-jobs must be in [1, 100000]");
   Require(max_queued_jobs >= 1 && max_queued_jobs <= 1000000, "--max-queued-jobs must be in [1, 1000000]");
   Require(busy_retry_ms >= 1 && busy_retry_ms <= 3600000, "the busy retry hint must be in [1, 3600000] ms");
@@ -269,8 +278,9 @@ void Service::RunJob(int64_t id) {
       live->progress = {{"stage", stage}, {"done", done}, {"total", total}};
     };
     const json request = json::parse(job->request_json);
-    // Whatever the job opens is checked against the image roots (core/files.h).
-    const ScopedReadRoots read_roots(&roots_.roots);
+    // Whatever the job opens is checked against the image roots (core/files.h), and its
+    // file work (a glob's walk, the duplicate check's hashing) stops at a cancel.
+    const ScopedReadRoots read_roots(&roots_.roots, &live->cancel);
     CalibrationRecord record = request.value("op", "") == "capture" ? RunCaptureJob(request, roots_, context)
                                                                     : RunCalibrationJob(request, roots_, context);
     record.job_id = id;
@@ -726,6 +736,9 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
   } zap_stop{zap_done, zap_thread};
   zmq::socket_t socket(context, zmq::socket_type::router);
   socket.set(zmq::sockopt::maxmsgsize, options_.max_message_bytes);
+  // What libzmq holds per connection before it stops reading it (the default, 1000
+  // messages, is 2 GB of large requests a connection).
+  socket.set(zmq::sockopt::rcvhwm, kReceiveHighWaterMark);
   socket.set(zmq::sockopt::linger, 0);
   if (curve) {
     socket.set(zmq::sockopt::curve_server, true);
@@ -737,8 +750,16 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
   } catch (const zmq::error_t& e) {
     throw Error("cannot bind " + options_.bind + ": " + e.what());
   }
-  std::map<std::string, std::deque<Pending>> queues;  // per client, served in turn
-  size_t waiting = 0;
+  // Per client, served in turn by deficit round robin: each turn adds kServeQuantum bytes
+  // to a waiting client's credit, and a request is answered once the credit covers its size,
+  // so that a client of 1 MiB requests gets 1/16 of the turns of a client of pings.
+  struct ClientQueue {
+    std::deque<Pending> requests;
+    size_t bytes = 0;   // of the requests waiting
+    size_t credit = 0;  // bytes it may be served
+  };
+  std::map<std::string, ClientQueue> queues;
+  size_t waiting = 0, queued_bytes = 0;
   const auto answer = [&](Pending& p, const std::string& reply, const std::string& op, const char* outcome) {
     for (auto& frame : p.envelope)
       socket.send(zmq::buffer(frame.data(), frame.size()), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
@@ -785,12 +806,24 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
       p.body = frames.back().to_string();
       frames.pop_back();
       p.envelope = std::move(frames);
-      std::deque<Pending>& q = queues[p.client];
-      if (q.size() >= static_cast<size_t>(options_.client_queue)) {
-        // Refused at once, before any parsing beyond the id.
-        json reply = BusyReply("this client has " + std::to_string(q.size()) +
-                               " requests waiting, the limit (--client-queue)");
-        if (p.body.size() <= options_.max_request_bytes) {
+      ClientQueue& q = queues[p.client];
+      const size_t size = p.body.size();
+      std::string why;
+      if (q.requests.size() >= static_cast<size_t>(options_.client_queue)) {
+        why = "this client has " + std::to_string(q.requests.size()) + " requests waiting, the limit (--client-queue)";
+      } else if (q.bytes + size > options_.client_queue_bytes) {
+        why = "this client has " + std::to_string(q.bytes >> 10) + " KiB of requests waiting, the limit " +
+              std::to_string(options_.client_queue_bytes >> 10) + " KiB";
+      } else if (queued_bytes + size > options_.max_queued_bytes) {
+        why = std::to_string(queued_bytes >> 10) + " KiB of requests are waiting, the service's limit " +
+              std::to_string(options_.max_queued_bytes >> 10) + " KiB";
+      }
+      if (!why.empty()) {
+        // Refused at once, before any parsing beyond the id (of a small request only: parsing
+        // a large one costs what answering it would).
+        json reply = BusyReply(why);
+        if (q.requests.empty()) queues.erase(p.client);
+        if (size <= kIdParseBytes) {
           const json request = json::parse(p.body, nullptr, false);
           if (request.is_object() && request.contains("id") &&
               ((request["id"].is_string() && request["id"].get<std::string>().size() <= 100) ||
@@ -800,21 +833,28 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
         answer(p, reply.dump(-1, ' ', false, json::error_handler_t::replace), "?", "busy");
         continue;
       }
-      q.push_back(std::move(p));
+      q.bytes += size;
+      queued_bytes += size;
+      q.requests.push_back(std::move(p));
       ++waiting;
     }
-    // One request of each waiting client.
+    // A turn: credit to each waiting client, and its next request once the credit covers it.
     for (auto it = queues.begin(); it != queues.end();) {
-      if (!it->second.empty()) {
-        Pending p = std::move(it->second.front());
-        it->second.pop_front();
+      ClientQueue& q = it->second;
+      q.credit += kServeQuantum;
+      if (!q.requests.empty() && q.requests.front().body.size() <= q.credit) {
+        Pending p = std::move(q.requests.front());
+        q.requests.pop_front();
         --waiting;
+        q.credit -= p.body.size();
+        q.bytes -= p.body.size();
+        queued_bytes -= p.body.size();
         std::string op;
         bool ok = false, busy = false;
         const std::string reply = Handle(p.body, &op, &ok, p.client, &busy);
         answer(p, reply, op, busy ? "busy" : ok ? "ok" : "error");
       }
-      it = it->second.empty() ? queues.erase(it) : std::next(it);
+      it = q.requests.empty() ? queues.erase(it) : std::next(it);
     }
   }
 }
