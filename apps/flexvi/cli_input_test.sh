@@ -496,7 +496,7 @@ PY
 expect_error "sparse 1 GiB files alike in their first 4 MiB" "$T/sp.json" "cannot decode image" timeout 20 "$FLEXVI" detect --images "$T/sp/*.png" --pattern chessboard:9x7:20 --no-cache -o "$T/sp.json"
 # A glob through links that lead back into their folder: no folder is entered twice on a path.
 mkdir -p "$T/gb" && for i in 0 1 2 3 4 5; do ln -s . "$T/gb/l$i"; done && cp "$T/set/img_000.png" "$T/gb/x.png"
-expect_error "a glob through a link loop" "$T/gb.json" "check the" timeout 20 "$FLEXVI" detect --images "$T/gb/*/*/*/*/*/*/*/*/x.png" --pattern chessboard:9x7:20 -o "$T/gb.json"
+expect_error "a glob through a link loop" "$T/gb.json" "matches no image files" timeout 20 "$FLEXVI" detect --images "$T/gb/*/*/*/*/*/*/*/*/x.png" --pattern chessboard:9x7:20 -o "$T/gb.json"
 
 echo "cli input: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -574,9 +574,10 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
       Require(!roots, Quote(spec) + " matches no image files inside the service's image roots (--image-root), "
                                     "links resolved: check the glob");
       const fs::path parent = fs::path(spec).parent_path();
-      if (!parent.empty() && !fs::exists(parent, ec))
+      if (!parent.empty() && parent.string().find_first_of("*?[") == std::string::npos && !fs::exists(parent, ec))
         throw Error("folder " + Quote(parent.string()) + " does not exist: check the image path");
-      throw Error(Quote(spec) + " matches no image files: check the glob (quote it)");
+      throw Error(Quote(spec) + " matches no image files: check the glob (quote it; a link back into a folder on "
+                                "the path is not followed)");
     }
   }
   for (const auto& p : paths) RequireUtf8FileName(p);

@@ -384,7 +384,7 @@ TEST_F(FilesTest, GlobsDoNotFollowLinksBackIntoAFolderOnTheirPath) {
   } catch (const Error& e) {
     // Nothing found (before: "... are the same file", 216 paths to one).
     EXPECT_EQ(std::string(e.what()).find("same file"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(": check the"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("matches no image files: check the glob"), std::string::npos) << e.what();
   }
   // Literal parts are the user's: "." and ".." are walked as glob(3) walks them.
   EXPECT_EQ(ExpandImageSet((dir_ / "gb" / "." / "sub" / ".." / "*.png").string()).size(), 1u);

@@ -225,7 +225,8 @@ TEST_F(ServiceCaptureTest, RefusesBadRequestsAtOnce) {
     EXPECT_FALSE(linked["ok"].get<bool>()) << parent;
     EXPECT_EQ(linked.value("error", ""), same) << parent;
   }
-  EXPECT_TRUE(fs::is_empty(dir_ / "elsewhere"));
+  EXPECT_FALSE(fs::exists(dir_ / "elsewhere" / "views"));
+  EXPECT_TRUE(fs::is_empty(dir_ / "elsewhere" / "exists"));
 }
 
 }  // namespace

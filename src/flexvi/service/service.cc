@@ -27,6 +27,8 @@ namespace {
 constexpr int kReceiveHighWaterMark = 4;
 // Bytes of credit a waiting client gets a turn (deficit round robin in Service::Serve).
 constexpr size_t kServeQuantum = 64 << 10;
+// Bytes of requests taken in between two turns of answering.
+constexpr size_t kIntakeBytes = 8 << 20;
 // A refused request larger than this is answered without its id (not parsed).
 constexpr size_t kIdParseBytes = 64 << 10;
 
@@ -779,8 +781,10 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
       if (e.num() == EINTR) continue;
       throw Error(std::string("the service's socket failed: ") + e.what());
     }
-    // Take in what has arrived (at most a batch, so that answering keeps pace).
-    for (int n = 0; n < 512 && (item.revents & ZMQ_POLLIN); ++n) {
+    // Take in what has arrived (at most a batch, of messages and of bytes, so that answering
+    // keeps pace: 512 requests of 1 MiB took seconds to take in, a ping waiting behind them).
+    size_t taken_bytes = 0;
+    for (int n = 0; n < 512 && taken_bytes < kIntakeBytes && (item.revents & ZMQ_POLLIN); ++n) {
       std::vector<zmq::message_t> frames;
       for (;;) {
         zmq::message_t m;
@@ -804,6 +808,7 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
         p.client = Hex(frames[0].to_string());
       }
       p.body = frames.back().to_string();
+      taken_bytes += p.body.size();
       frames.pop_back();
       p.envelope = std::move(frames);
       ClientQueue& q = queues[p.client];
