@@ -1,13 +1,13 @@
 // flexvi serve: the calibration service (docs/service.md). Parses its flags and prints the
 // log; the service itself is src/flexvi/service.
 #include <algorithm>
-#include <csignal>
 #include <atomic>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
-#include <chrono>
 #include <memory>
+#include <sstream>
 #include <thread>
 
 #include "common.h"
@@ -75,8 +75,10 @@ void Run(ServeArgs a) {
   RecordInputs(false);
   a.options.cache_dir = a.no_cache ? "" : (a.cache_dir.empty() ? DefaultCacheDir() : a.cache_dir);
   a.options.max_request_bytes = static_cast<size_t>(a.max_request_bytes);
-  a.options.max_message_bytes = std::max<int64_t>(a.options.max_message_bytes, 2 * a.max_request_bytes);
-  a.options.client_queue_bytes = std::max(a.options.client_queue_bytes, 4 * a.options.max_request_bytes);
+  a.options.max_message_bytes =
+      std::max<int64_t>(a.options.max_message_bytes, 4 * a.max_request_bytes);
+  a.options.client_queue_bytes =
+      std::max(a.options.client_queue_bytes, 4 * a.options.max_request_bytes);
   Service service(a.options);
   // SIGTERM (systemd's stop), SIGINT and SIGHUP: stop answering, let running jobs finish for
   // --shutdown-grace seconds, mark the rest interrupted, exit 0.

@@ -7,12 +7,12 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <filesystem>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <sstream>
@@ -136,7 +136,9 @@ int OpenCheckedForReading(const std::string& path, const ReadLimit& limit, bool 
     ::close(fd);
     throw Error(Quote(path) + " changed while it was being opened: try again");
   }
-  if (!own) RecordInput(path, static_cast<uint64_t>(st->st_dev), static_cast<uint64_t>(st->st_ino));
+  if (!own)
+    RecordInput(path, static_cast<uint64_t>(st->st_dev),
+                static_cast<uint64_t>(st->st_ino));
   return fd;
 }
 
@@ -201,20 +203,25 @@ std::string ReadFilePrefix(const std::string& path, const ReadLimit& limit, uint
 
 namespace {
 
-// Refuses an image whose header (in `head`, the first 4 MiB of a file of `size` bytes) flexvi
-// cannot read, or which holds far more than the image it states (16 bytes a pixel, four
-// 32-bit channels, and 16 MiB of metadata): a sparse or padded file, before gigabytes are
-// read. A TIFF may keep its directory at the end: not judged here.
-void RequireImageHeaderFits(const std::string& path, const std::string& head, uint64_t size) {
-  const bool tiff = head.size() >= 2 && (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
+// Refuses an image whose header (in `head`, the first 4 MiB of a file of `size` bytes)
+// flexvi cannot read, or which holds far more than the image it states (16 bytes a pixel,
+// four 32-bit channels, and 16 MiB of metadata): a sparse or padded file, before
+// gigabytes are read. A TIFF may keep its directory at the end: not judged here.
+void RequireImageHeaderFits(const std::string& path, const std::string& head,
+                            uint64_t size) {
+  const bool tiff = head.size() >= 2 &&
+                    (head.compare(0, 2, "II") == 0 || head.compare(0, 2, "MM") == 0);
   if (tiff) return;
   int64_t width = 0, height = 0;
-  RequireImageSizeWithinLimit(path, head);  // an unreadable header: the decoder's message, now
+  RequireImageSizeWithinLimit(path,
+                              head);  // an unreadable header: the decoder's message, now
   ImageSizeFromHeader(head, &width, &height);
-  const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) + double(uint64_t{16} << 20);
+  const double most = 16.0 * static_cast<double>(width) * static_cast<double>(height) +
+                      double(uint64_t{16} << 20);
   Require(static_cast<double>(size) <= most,
-          Quote(path) + " holds " + FormatBytes(size) + ", far more than a " + std::to_string(width) + "x" +
-              std::to_string(height) + " image needs: it is not an image file flexvi reads (padded or sparse)");
+          Quote(path) + " holds " + FormatBytes(size) + ", far more than a " +
+              std::to_string(width) + "x" + std::to_string(height) +
+              " image needs: it is not an image file flexvi reads (padded or sparse)");
 }
 
 }  // namespace
@@ -233,7 +240,8 @@ void RequireReadableFile(const std::string& path, const ReadLimit& limit) {
   Fd fd(OpenCheckedForReading(path, limit, false, &st));
 }
 
-ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots, const std::atomic<bool>* cancel)
+ScopedReadRoots::ScopedReadRoots(const std::vector<std::string>* roots,
+                                 const std::atomic<bool>* cancel)
     : previous_(t_read_roots), previous_cancel_(t_cancel) {
   t_read_roots = roots;
   if (cancel) t_cancel = cancel;
@@ -325,16 +333,18 @@ std::vector<std::pair<std::string, std::string>> ParsePairsList(const std::strin
     line = trim(line);
     if (line.empty() || line[0] == '#') continue;
     const std::string where = "pairs list " + Quote(source) + " line " + std::to_string(n);
-    // Inside read roots (the service) a line's text is never quoted: the list may be a hard
-    // link to any file of the file system.
+    // Inside read roots (the service) a line's text is never quoted: the list may be a
+    // hard link to any file of the file system.
     const std::string shown = t_read_roots ? "" : ": " + Quote(line);
     const auto comma = line.find(',');
     Require(comma != std::string::npos && line.find(',', comma + 1) == std::string::npos,
             where + " is not 'left,right' (one comma)" + shown);
     const std::string l = trim(line.substr(0, comma)), r = trim(line.substr(comma + 1));
-    Require(!l.empty() && !r.empty(), where + " is not 'left,right' (a name is empty)" + shown);
+    Require(!l.empty() && !r.empty(),
+            where + " is not 'left,right' (a name is empty)" + shown);
     if (t_read_roots) {
-      Require(IsValidUtf8(l) && IsValidUtf8(r), where + " is not valid UTF-8 file names: fix the list");
+      Require(IsValidUtf8(l) && IsValidUtf8(r),
+              where + " is not valid UTF-8 file names: fix the list");
     } else {
       RequireUtf8FileName(l);
       RequireUtf8FileName(r);
@@ -369,9 +379,9 @@ std::vector<std::string> FolderImages(const std::string& folder, const std::vect
     if (name == "." || name == ".." || !IsImageName(name)) continue;
     const std::string path = (fs::path(folder) / name).string();
     struct stat st;
-    // A symbolic link loop or a dangling link named like an image is refused, not skipped.
-    // Inside read roots, an entry that is missing or lies outside them (whatever it is
-    // there: a file, a FIFO, a folder) gets one message: nothing outside is told.
+    // A symbolic link loop or a dangling link named like an image is refused, not
+    // skipped. Inside read roots, an entry that is missing or lies outside them (whatever
+    // it is there: a file, a FIFO, a folder) gets one message: nothing outside is told.
     const bool found = ::fstatat(::dirfd(dir), name.c_str(), &st, 0) == 0;
     if (roots && (!found || !ResolvesInside(path, st, *roots))) {
       error = NotInsideRoots(path);
@@ -395,15 +405,16 @@ namespace {
 
 // The bounds of a glob's expansion: a folder of links that lead back into it
 // (`ln -s . l0` ... `l5`, then `*/*/*/*/*/*/*/*/x.png`) would otherwise list 6^8 folders.
-constexpr size_t kMaxGlobFolders = 100000;   // folders listed
-constexpr size_t kMaxGlobMatches = 100000;   // names matched (images of a set: far fewer)
+constexpr size_t kMaxGlobFolders = 100000;  // folders listed
+constexpr size_t kMaxGlobMatches = 100000;  // names matched (images of a set: far fewer)
 
 // A glob(3) of its own (FNM_PERIOD, no braces or tildes), bounded: no folder (device,
 // inode) is entered twice on one path, at most kMaxGlobFolders folders are listed and
 // kMaxGlobMatches names matched, with a cancellation point a folder.
 class GlobWalk {
  public:
-  GlobWalk(const std::string& spec, bool no_escapes) : spec_(spec), no_escapes_(no_escapes) {
+  GlobWalk(const std::string& spec, bool no_escapes)
+      : spec_(spec), no_escapes_(no_escapes) {
     std::string part;
     std::istringstream in(spec);
     while (std::getline(in, part, '/'))
@@ -419,7 +430,9 @@ class GlobWalk {
   }
 
  private:
-  static bool HasWildcard(const std::string& part) { return part.find_first_of("*?[") != std::string::npos; }
+  static bool HasWildcard(const std::string& part) {
+    return part.find_first_of("*?[") != std::string::npos;
+  }
 
   std::string Literal(const std::string& part) const {
     if (no_escapes_) return part;
@@ -432,7 +445,8 @@ class GlobWalk {
   }
 
   // Whether `folder` may be entered (a folder not yet on the path); adds it to the path.
-  static bool Enter(const std::string& folder, std::vector<std::pair<dev_t, ino_t>>* on_path) {
+  static bool Enter(const std::string& folder,
+                    std::vector<std::pair<dev_t, ino_t>>* on_path) {
     struct stat st;
     if (::stat(folder.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return false;
     const std::pair<dev_t, ino_t> id(st.st_dev, st.st_ino);
@@ -443,13 +457,16 @@ class GlobWalk {
 
   void Found(const std::string& path) {
     Require(matches_.size() < kMaxGlobMatches,
-            "images " + Quote(spec_) + " match more than " + std::to_string(kMaxGlobMatches) +
+            "images " + Quote(spec_) + " match more than " +
+                std::to_string(kMaxGlobMatches) +
                 " names: give a narrower glob, a folder or a list file");
     matches_.push_back(path);
   }
 
-  // Matches parts_[index...] below `base` ("" the current folder, else ending in '/' or a name).
-  void Walk(const std::string& base, size_t index, std::vector<std::pair<dev_t, ino_t>>* on_path) {
+  // Matches parts_[index...] below `base` ("" the current folder, else ending in '/' or a
+  // name).
+  void Walk(const std::string& base, size_t index,
+            std::vector<std::pair<dev_t, ino_t>>* on_path) {
     if (index == parts_.size()) return;
     const std::string prefix = base.empty() || base.back() == '/' ? base : base + "/";
     const std::string& part = parts_[index];
@@ -463,7 +480,8 @@ class GlobWalk {
       }
       const size_t depth = on_path->size();
       struct stat st;
-      if (!literal ? Enter(next, on_path) : ::stat(next.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+      if (!literal ? Enter(next, on_path)
+                   : ::stat(next.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
         if (literal) on_path->emplace_back(st.st_dev, st.st_ino);
         Walk(next, index + 1, on_path);
       }
@@ -477,15 +495,18 @@ class GlobWalk {
     }
     StopIfCancelled();
     Require(++folders_ <= kMaxGlobFolders,
-            "images " + Quote(spec_) + " reach more than " + std::to_string(kMaxGlobFolders) +
-                " folders (links that lead back into a folder?): give a narrower glob, a folder or a list file");
+            "images " + Quote(spec_) + " reach more than " +
+                std::to_string(kMaxGlobFolders) +
+                " folders (links that lead back into a folder?): give a narrower glob, a "
+                "folder or a list file");
     DIR* dir = ::opendir(prefix.empty() ? "." : prefix.c_str());
     if (!dir) return;
     std::vector<std::string> names;
     while (const dirent* e = ::readdir(dir)) {
       const std::string name = e->d_name;
       if (name == "." || name == "..") continue;
-      if (::fnmatch(part.c_str(), name.c_str(), FNM_PERIOD | (no_escapes_ ? FNM_NOESCAPE : 0)) == 0)
+      if (::fnmatch(part.c_str(), name.c_str(),
+                    FNM_PERIOD | (no_escapes_ ? FNM_NOESCAPE : 0)) == 0)
         names.push_back(name);
       if (names.size() > kMaxGlobMatches) break;
     }
@@ -536,9 +557,11 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
         if (p.is_relative()) p = base / p;
         const std::string where = "image list " + Quote(spec) + " line " + std::to_string(line_number);
         // Inside read roots a line's text is never quoted: the list may be a hard link to
-        // any file of the file system, which lies inside the roots by every test there is.
+        // any file of the file system, which lies inside the roots by every test there
+        // is.
         if (roots) {
-          Require(IsValidUtf8(p.string()), where + " is not a valid UTF-8 file name: fix the list");
+          Require(IsValidUtf8(p.string()),
+                  where + " is not a valid UTF-8 file name: fix the list");
           try {
             RequireLexicallyInside(*roots, p.string(), "image");
           } catch (const Error&) {
@@ -546,15 +569,18 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
                                 "without '..'");
           }
           struct stat entry;
-          Require(::stat(p.c_str(), &entry) == 0 && ResolvesInside(p.string(), entry, *roots) &&
-                      S_ISREG(entry.st_mode),
-                  where + " names no image file inside the service's image roots (links resolved): fix the list");
+          Require(::stat(p.c_str(), &entry) == 0 &&
+                      ResolvesInside(p.string(), entry, *roots) && S_ISREG(entry.st_mode),
+                  where +
+                      " names no image file inside the service's image roots (links "
+                      "resolved): fix the list");
           paths.push_back(p.string());
           continue;
         }
         RequireUtf8FileName(p.string());
         struct stat entry;
-        Require(::stat(p.c_str(), &entry) == 0, where + " names " + Quote(line) + ", which does not exist: fix the list");
+        Require(::stat(p.c_str(), &entry) == 0,
+                where + " names " + Quote(line) + ", which does not exist: fix the list");
         Require(S_ISREG(entry.st_mode), where + " names " + Quote(line) + ", which is " + KindOfFile(entry.st_mode) +
                                             ", not a regular file: fix the list");
         paths.push_back(p.string());
@@ -574,10 +600,13 @@ std::vector<std::string> ExpandImageSet(const std::string& spec) {
       Require(!roots, Quote(spec) + " matches no image files inside the service's image roots (--image-root), "
                                     "links resolved: check the glob");
       const fs::path parent = fs::path(spec).parent_path();
-      if (!parent.empty() && parent.string().find_first_of("*?[") == std::string::npos && !fs::exists(parent, ec))
+      if (!parent.empty() && parent.string().find_first_of("*?[") == std::string::npos &&
+          !fs::exists(parent, ec))
         throw Error("folder " + Quote(parent.string()) + " does not exist: check the image path");
-      throw Error(Quote(spec) + " matches no image files: check the glob (quote it; a link back into a folder on "
-                                "the path is not followed)");
+      throw Error(Quote(spec) +
+                  " matches no image files: check the glob (quote it; a link back into a "
+                  "folder on "
+                  "the path is not followed)");
     }
   }
   for (const auto& p : paths) RequireUtf8FileName(p);
@@ -590,7 +619,8 @@ namespace {
 
 // Streams the file `path` (opened as ReadFile opens it) in chunks of 1 MiB to `chunk`, a
 // cancellation point (StopIfCancelled) before each: a 1 GiB file is never held whole.
-void StreamFile(const std::string& path, const std::function<void(const char*, size_t)>& chunk) {
+void StreamFile(const std::string& path,
+                const std::function<void(const char*, size_t)>& chunk) {
   struct stat st;
   Fd fd(OpenCheckedForReading(path, kImageFile, false, &st));
   std::string buffer(size_t{1} << 20, '\0');
@@ -602,8 +632,9 @@ void StreamFile(const std::string& path, const std::function<void(const char*, s
     Require(n >= 0, "cannot read " + Quote(path) + " (" + std::strerror(errno) + ")");
     if (n == 0) break;
     total += static_cast<uint64_t>(n);
-    Require(total <= kImageFile.max_bytes, Quote(path) + " holds more than the " + FormatBytes(kImageFile.max_bytes) +
-                                               " allowed for " + kImageFile.what + ": check that it is the right file");
+    Require(total <= kImageFile.max_bytes,
+            Quote(path) + " holds more than the " + FormatBytes(kImageFile.max_bytes) +
+                " allowed for " + kImageFile.what + ": check that it is the right file");
     chunk(buffer.data(), static_cast<size_t>(n));
   }
 }
@@ -620,7 +651,8 @@ bool SameContents(const std::string& a, const std::string& b) {
   Fd fd_a(OpenCheckedForReading(a, kImageFile, false, &st_a));
   bool same = true;
   StreamFile(b, [&](const char* data, size_t n) {
-    if (same) same = ReadHead(a, fd_a.get(), n, n).compare(0, std::string::npos, data, n) == 0;
+    if (same)
+      same = ReadHead(a, fd_a.get(), n, n).compare(0, std::string::npos, data, n) == 0;
   });
   return same && ReadHead(a, fd_a.get(), 1, 1).empty();
 }
@@ -643,12 +675,14 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
     ++files_of_size[size];
   }
   std::map<std::string, const std::string*> by_path;
-  // Files of one size are told apart by their first 4 MiB; only those that agree there are
-  // hashed whole, each once, streamed, after its header was judged as the decoder's reading
-  // judges it (a sparse or padded file is refused unread), with a cancellation point a MiB.
+  // Files of one size are told apart by their first 4 MiB; only those that agree there
+  // are hashed whole, each once, streamed, after its header was judged as the decoder's
+  // reading judges it (a sparse or padded file is refused unread), with a cancellation
+  // point a MiB.
   constexpr uint64_t kHead = uint64_t{4} << 20;
-  std::map<std::pair<uint64_t, size_t>, std::vector<size_t>> by_head;  // (head hash, size) -> files
-  std::map<size_t, uint64_t> whole_hash;                               // file -> hash of all of it
+  std::map<std::pair<uint64_t, size_t>, std::vector<size_t>>
+      by_head;                            // (head hash, size) -> files
+  std::map<size_t, uint64_t> whole_hash;  // file -> hash of all of it
   const auto hash_of = [&](size_t i) {
     const auto it = whole_hash.find(i);
     return it != whole_hash.end() ? it->second : whole_hash[i] = HashOfFile(paths[i]);
@@ -665,13 +699,14 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
       continue;
     }
     const std::string head = ReadFilePrefix(p, kImageFile, kHead);
-    std::vector<size_t>& same_head =
-        by_head[std::make_pair(Fnv1a64(head.data(), head.size()), static_cast<size_t>(sizes[i]))];
+    std::vector<size_t>& same_head = by_head[std::make_pair(
+        Fnv1a64(head.data(), head.size()), static_cast<size_t>(sizes[i]))];
     const bool whole_in_head = head.size() < kHead;
     if (!same_head.empty() && !whole_in_head) {
       // Judged before the whole of either is read (the first of the group too).
       if (same_head.size() == 1)
-        RequireImageHeaderFits(paths[same_head[0]], ReadFilePrefix(paths[same_head[0]], kImageFile, kHead),
+        RequireImageHeaderFits(paths[same_head[0]],
+                               ReadFilePrefix(paths[same_head[0]], kImageFile, kHead),
                                sizes[same_head[0]]);
       RequireImageHeaderFits(p, head, sizes[i]);
     }
@@ -682,7 +717,8 @@ void RequireDistinctImages(const std::vector<std::string>& paths) {
       } else {
         equal = hash_of(j) == hash_of(i) && SameContents(paths[j], p);
       }
-      Require(!equal, "'" + paths[j] + "' and '" + p + "' hold the same image (identical files): remove the copy");
+      Require(!equal, "'" + paths[j] + "' and '" + p +
+                          "' hold the same image (identical files): remove the copy");
     }
     same_head.push_back(i);
   }

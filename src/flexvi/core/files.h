@@ -56,16 +56,18 @@ std::string ReadOwnFile(const std::string& path, const ReadLimit& limit = kOwnFi
 void RequireReadableFile(const std::string& path, const ReadLimit& limit);
 
 // Limits what the calling thread (and the ParallelFor workers it starts, core/parallel.h)
-// may read while it lives, and (with `cancel`, else the enclosing scope's) when it must stop:
-// the long file work (ExpandImageSet's glob walk, RequireDistinctImages' hashing) throws
-// Error("cancelled") once *cancel is set. It may read: ReadFile, ExpandImageSet and RequireDistinctImages then take only
-// absolute paths without ".." components, lexically inside one of `roots`, and open only
-// files whose resolved path lies in one of them. `roots` (canonical absolute folders) must
-// outlive the scope; nullptr lifts the limit. The service's workers run inside one (its
+// may read while it lives, and (with `cancel`, else the enclosing scope's) when it must
+// stop: the long file work (ExpandImageSet's glob walk, RequireDistinctImages' hashing)
+// throws Error("cancelled") once *cancel is set. It may read: ReadFile, ExpandImageSet
+// and RequireDistinctImages then take only absolute paths without ".." components,
+// lexically inside one of `roots`, and open only files whose resolved path lies in one of
+// them. `roots` (canonical absolute folders) must outlive the scope; nullptr lifts the
+// limit. The service's workers run inside one (its
 // --image-root folders), so that no path of a request reaches a file outside them.
 class ScopedReadRoots {
  public:
-  explicit ScopedReadRoots(const std::vector<std::string>* roots, const std::atomic<bool>* cancel = nullptr);
+  explicit ScopedReadRoots(const std::vector<std::string>* roots,
+                           const std::atomic<bool>* cancel = nullptr);
   ~ScopedReadRoots();
   ScopedReadRoots(const ScopedReadRoots&) = delete;
   ScopedReadRoots& operator=(const ScopedReadRoots&) = delete;

@@ -21,7 +21,8 @@ namespace flexvi {
 namespace {
 
 // The header of an 8 x 8 PNG (what ImageSizeFromHeader reads).
-const std::string kPng8x8("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
+const std::string kPng8x8(
+    "\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x08\0\0\0\x08\x08\0\0\0\0", 29);
 
 class FilesTest : public ::testing::Test {
  protected:
@@ -260,7 +261,8 @@ TEST_F(FilesTest, ReadRootsHoldForLinksListsGlobsAndWorkers) {
     const std::string link = r + "/shots/to_" + target;
     refused([&] { ReadFile(link, kImageFile); }, "'" + link + "' does not exist inside the service's image roots");
     WriteFileAtomically((root / "one.txt").string(), "shots/to_" + std::string(target) + "\n");
-    refused([&] { ExpandImageSet(r + "/one.txt"); }, "names no image file inside the service's image roots");
+    refused([&] { ExpandImageSet(r + "/one.txt"); },
+            "names no image file inside the service's image roots");
   }
   // A link's target outside is left out of a glob, unnamed and uncounted.
   EXPECT_EQ(ExpandImageSet(r + "/shots/*.png").size(), 2u);
@@ -323,10 +325,10 @@ TEST_F(FilesTest, ImagesAreReadHeaderFirstAndDuplicatesByTheirStart) {
   EXPECT_THROW(RequireDistinctImages({a, b}), Error);
 }
 
-// Attack round 3 (issue 24), finding 1: files alike in their first 4 MiB are judged by their
-// header before either is read whole (12 sparse 1 GiB files with no header held a worker for
-// 5 minutes), each is hashed once (a third file equal to the second, not the first, was
-// missed), and the hashing stops at a cancel.
+// Attack round 3 (issue 24), finding 1: files alike in their first 4 MiB are judged by
+// their header before either is read whole (12 sparse 1 GiB files with no header held a
+// worker for 5 minutes), each is hashed once (a third file equal to the second, not the
+// first, was missed), and the hashing stops at a cancel.
 TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
   std::vector<std::string> sparse;
   for (int k = 0; k < 2; ++k) {
@@ -342,9 +344,12 @@ TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
     RequireDistinctImages(sparse);
     ADD_FAILURE() << "two header-less sparse files passed";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot decode image '" + sparse[0] + "' (corrupt or not an image): remove it from the set");
+    EXPECT_EQ(std::string(e.what()),
+              "cannot decode image '" + sparse[0] +
+                  "' (corrupt or not an image): remove it from the set");
   }
-  const std::string a = (dir_ / "a.png").string(), b = (dir_ / "b.png").string(), c = (dir_ / "c.png").string();
+  const std::string a = (dir_ / "a.png").string(), b = (dir_ / "b.png").string(),
+                    c = (dir_ / "c.png").string();
   std::string bytes = kPng8x8 + std::string((5 << 20) - kPng8x8.size(), 'x');
   WriteFileAtomically(a, bytes);
   bytes.back() = 'y';
@@ -354,7 +359,9 @@ TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
     RequireDistinctImages({a, b, c});
     ADD_FAILURE() << "the copy of b.png was not found";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "'" + b + "' and '" + c + "' hold the same image (identical files): remove the copy");
+    EXPECT_EQ(std::string(e.what()),
+              "'" + b + "' and '" + c +
+                  "' hold the same image (identical files): remove the copy");
   }
   std::atomic<bool> cancel{true};
   const ScopedReadRoots scope(nullptr, &cancel);
@@ -371,7 +378,8 @@ TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
 // cancel.
 TEST_F(FilesTest, GlobsDoNotFollowLinksBackIntoAFolderOnTheirPath) {
   fs::create_directories(dir_ / "gb" / "sub");
-  for (int i = 0; i < 6; ++i) fs::create_symlink(".", dir_ / "gb" / ("l" + std::to_string(i)));
+  for (int i = 0; i < 6; ++i)
+    fs::create_symlink(".", dir_ / "gb" / ("l" + std::to_string(i)));
   WriteFileAtomically((dir_ / "gb" / "x.png").string(), "x");
   WriteFileAtomically((dir_ / "gb" / "sub" / "x.png").string(), "y");
   // Before: 6^3 + 1 paths to two files ("... are the same file").
@@ -384,10 +392,13 @@ TEST_F(FilesTest, GlobsDoNotFollowLinksBackIntoAFolderOnTheirPath) {
   } catch (const Error& e) {
     // Nothing found (before: "... are the same file", 216 paths to one).
     EXPECT_EQ(std::string(e.what()).find("same file"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("matches no image files: check the glob"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("matches no image files: check the glob"),
+              std::string::npos)
+        << e.what();
   }
   // Literal parts are the user's: "." and ".." are walked as glob(3) walks them.
-  EXPECT_EQ(ExpandImageSet((dir_ / "gb" / "." / "sub" / ".." / "*.png").string()).size(), 1u);
+  EXPECT_EQ(ExpandImageSet((dir_ / "gb" / "." / "sub" / ".." / "*.png").string()).size(),
+            1u);
   std::atomic<bool> cancel{true};
   const ScopedReadRoots scope(nullptr, &cancel);
   try {
@@ -398,15 +409,16 @@ TEST_F(FilesTest, GlobsDoNotFollowLinksBackIntoAFolderOnTheirPath) {
   }
 }
 
-// Findings 5 and 6: inside read roots, a folder's entries that lead outside them (to a file,
-// to nothing, to a FIFO, to a folder) get one message; a list's or pairs list's lines are
-// never quoted (the list may be a hard link to any file on the file system).
+// Findings 5 and 6: inside read roots, a folder's entries that lead outside them (to a
+// file, to nothing, to a FIFO, to a folder) get one message; a list's or pairs list's
+// lines are never quoted (the list may be a hard link to any file on the file system).
 TEST_F(FilesTest, InsideRootsFolderEntriesAndListLinesTellNothing) {
   const fs::path root = dir_ / "root", outside = dir_ / "outside";
   fs::create_directories(outside / "folder.png");
   WriteFileAtomically((outside / "exists.png").string(), "x");
   ASSERT_EQ(::mkfifo((outside / "fifo.png").c_str(), 0600), 0);
-  const std::vector<std::string> targets = {"exists.png", "missing.png", "fifo.png", "folder.png"};
+  const std::vector<std::string> targets = {"exists.png", "missing.png", "fifo.png",
+                                            "folder.png"};
   for (const auto& t : targets) {
     fs::create_directories(root / ("d_" + t));
     fs::create_symlink(outside / t, root / ("d_" + t) / "a.png");
@@ -422,22 +434,28 @@ TEST_F(FilesTest, InsideRootsFolderEntriesAndListLinesTellNothing) {
       ExpandImageSet(r + "/d_" + t);
       ADD_FAILURE() << t;
     } catch (const Error& e) {
-      EXPECT_EQ(std::string(e.what()), "'" + link + "' does not exist inside the service's image roots (--image-root), "
-                                       "links resolved: give a file inside them") << t;
+      EXPECT_EQ(std::string(e.what()),
+                "'" + link +
+                    "' does not exist inside the service's image roots (--image-root), "
+                    "links resolved: give a file inside them")
+          << t;
     }
   }
   try {
     ExpandImageSet(r + "/hard.txt");
     ADD_FAILURE();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "image list '" + r + "/hard.txt' line 1 names no image file inside the service's "
-                                     "image roots (links resolved): fix the list");
+    EXPECT_EQ(std::string(e.what()),
+              "image list '" + r +
+                  "/hard.txt' line 1 names no image file inside the service's "
+                  "image roots (links resolved): fix the list");
   }
   try {
     ParsePairsList(ReadFile(r + "/hard2.txt", kListFile), r + "/hard2.txt");
     ADD_FAILURE();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "pairs list '" + r + "/hard2.txt' line 1 is not 'left,right' (one comma)");
+    EXPECT_EQ(std::string(e.what()),
+              "pairs list '" + r + "/hard2.txt' line 1 is not 'left,right' (one comma)");
   }
 }
 

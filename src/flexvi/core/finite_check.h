@@ -21,8 +21,8 @@ void RequireNoNonFiniteNumbers(const std::string& path, const std::string& text)
 std::string FiniteJsonText(const nlohmann::json& j, int indent = 1);
 
 // True when `path` names a text format that RequireNoNonFiniteNumbers applies to
-// (.yaml, .yml, .json, .csv, .txt) and `contents` is not a page (HTML, SVG, XML), whatever
-// its name: a page's text ("infinity" in a label) holds no numbers to read back.
+// (.yaml, .yml, .json, .csv, .txt) and `contents` is not a page (HTML, SVG, XML),
+// whatever its name: a page's text ("infinity" in a label) holds no numbers to read back.
 bool IsCheckedTextOutput(const std::string& path, const std::string& contents);
 
 }  // namespace flexvi

@@ -204,15 +204,18 @@ void RequireNotAnInput(const std::string& path) {
   std::lock_guard<std::mutex> lock(in.mutex);
   const std::string* input = nullptr;
   if (exists) {
-    const auto it = in.by_file.find({static_cast<uint64_t>(st.st_dev), static_cast<uint64_t>(st.st_ino)});
+    const auto it = in.by_file.find(
+        {static_cast<uint64_t>(st.st_dev), static_cast<uint64_t>(st.st_ino)});
     if (it != in.by_file.end()) input = &it->second;
   }
   if (!input && !ec) {
     const auto it = in.by_resolved.find(resolved.string());
     if (it != in.by_resolved.end()) input = &it->second;
   }
-  Require(!input, "will not write '" + path + "': it is the input '" + (input ? *input : "") +
-                      "' (the same file), which the output would destroy: give the output another name");
+  Require(!input, "will not write '" + path + "': it is the input '" +
+                      (input ? *input : "") +
+                      "' (the same file), which the output would destroy: give the "
+                      "output another name");
 }
 
 void CheckOutputFile(const std::string& path) {

@@ -127,8 +127,9 @@ TEST_F(OutputSetTest, RefusesOneFileGivenAsTwoOutputsOrWrittenTwice) {
 }
 
 // Attack round 3 (issue 24), finding 3: an output that is one of the command's inputs (by
-// path, through a link to its folder, by a hard link; a file of an output folder) is refused
-// naming both, when declared or at Commit() for an input read after, and the input is kept.
+// path, through a link to its folder, by a hard link; a file of an output folder) is
+// refused naming both, when declared or at Commit() for an input read after, and the
+// input is kept.
 TEST_F(OutputSetTest, RefusesAnOutputThatIsAnInput) {
   RecordInputs(true);
   struct Off {
@@ -142,32 +143,40 @@ TEST_F(OutputSetTest, RefusesAnOutputThatIsAnInput) {
   fs::create_symlink(dir_, P("sub/up"));
   EXPECT_EQ(ReadFile(P("cam.yaml")), "camera");
   EXPECT_EQ(ReadFile(P("img.png"), kImageFile).size(), 5u);
-  const auto refused = [&](const std::function<void()>& f, const std::string& output, const std::string& input) {
+  const auto refused = [&](const std::function<void()>& f, const std::string& output,
+                           const std::string& input) {
     try {
       f();
       ADD_FAILURE() << output << " was accepted";
     } catch (const Error& e) {
-      EXPECT_EQ(std::string(e.what()), "will not write '" + output + "': it is the input '" + input +
-                                           "' (the same file), which the output would destroy: give the output another "
+      EXPECT_EQ(std::string(e.what()), "will not write '" + output +
+                                           "': it is the input '" + input +
+                                           "' (the same file), which the output would "
+                                           "destroy: give the output another "
                                            "name");
     }
   };
   refused([&] { OutputSet().AddFile(P("cam.yaml")); }, P("cam.yaml"), P("cam.yaml"));
   refused([&] { OutputSet().AddFile(P("hard.yaml")); }, P("hard.yaml"), P("cam.yaml"));
-  refused([&] { OutputSet().AddFile(P("sub/up/cam.yaml")); }, P("sub/up/cam.yaml"), P("cam.yaml"));
-  refused([&] {
-    OutputSet out;
-    out.AddFolder(dir_.string());
-    out.Write(P("img.png"), "undistorted");
-  }, P("img.png"), P("img.png"));
+  refused([&] { OutputSet().AddFile(P("sub/up/cam.yaml")); }, P("sub/up/cam.yaml"),
+          P("cam.yaml"));
+  refused(
+      [&] {
+        OutputSet out;
+        out.AddFolder(dir_.string());
+        out.Write(P("img.png"), "undistorted");
+      },
+      P("img.png"), P("img.png"));
   // Declared before the input is read: refused at Commit().
-  refused([&] {
-    OutputSet out;
-    out.AddFile(P("late.json"));
-    ReadFile(P("late.json"));
-    out.Write(P("late.json"), "result");
-    out.Commit();
-  }, P("late.json"), P("late.json"));
+  refused(
+      [&] {
+        OutputSet out;
+        out.AddFile(P("late.json"));
+        ReadFile(P("late.json"));
+        out.Write(P("late.json"), "result");
+        out.Commit();
+      },
+      P("late.json"), P("late.json"));
   EXPECT_EQ(ReadFile(P("cam.yaml")), "camera");
   EXPECT_EQ(ReadFile(P("img.png")), "image");
   EXPECT_EQ(ReadFile(P("late.json")), "poses");

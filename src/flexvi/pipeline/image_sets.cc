@@ -37,8 +37,9 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
     files = ParsePairsList(ReadFile(pairs_file, kListFile), pairs_file);
     for (size_t i = 0; i < files.size(); ++i) {
       const auto& [l, r] = files[i];
-      // Inside read roots (the service), a name is judged before the file is looked at, and
-      // never quoted (the list may be a hard link to any file: its lines are not told).
+      // Inside read roots (the service), a name is judged before the file is looked at,
+      // and never quoted (the list may be a hard link to any file: its lines are not
+      // told).
       if (const auto* roots = CurrentReadRoots()) {
         try {
           for (const std::string* f : {&l, &r}) RequireLexicallyInside(*roots, *f, "image");
@@ -50,7 +51,8 @@ std::vector<std::pair<std::string, std::string>> StereoImagePairs(const std::str
       }
       Require(FileExistsForReading(l) && FileExistsForReading(r),
               "pairs list " + Quote(pairs_file) + " names a missing file in " +
-                  (CurrentReadRoots() ? "its pair " + std::to_string(i + 1) + " (inside the service's image roots)"
+                  (CurrentReadRoots() ? "its pair " + std::to_string(i + 1) +
+                                            " (inside the service's image roots)"
                                       : Quote(l + "," + r)) +
                   ": fix the list");
     }

@@ -121,7 +121,8 @@ void CheckCaptureRequest(const json& request, const ImageRoots& roots) {
   // Judged resolved first: one message for a folder that is missing and one that lies
   // outside the roots (through a link), so that nothing outside them is told.
   Require(roots.ResolvesInside(parent.string()) && fs::is_directory(parent, ec),
-          "the parent folder of 'out' does not exist inside the service's image roots (--image-root), links "
+          "the parent folder of 'out' does not exist inside the service's image roots "
+          "(--image-root), links "
           "resolved: give a folder inside them");
   ReadCaptureOptions(request);
   CheckCalibrateRequest(CalibrateRequestOfCapture(request), roots);

@@ -211,17 +211,20 @@ TEST_F(ServiceCaptureTest, RefusesBadRequestsAtOnce) {
   EXPECT_EQ(failed["state"], "failed");
   EXPECT_NE(failed.value("error", "").find("no camera 'no-such-camera'"), std::string::npos) << failed.dump();
   EXPECT_FALSE(fs::exists(out));
-  // A folder inside the root that links outside: the frames would land outside. Refused at
-  // once, with the message of a parent folder that is missing (attack round 3, issue 24,
-  // finding 5: a missing parent was refused at once and one outside queued, which told what
-  // exists outside the roots), before any camera is opened; nothing is written there.
+  // A folder inside the root that links outside: the frames would land outside. Refused
+  // at once, with the message of a parent folder that is missing (attack round 3, issue
+  // 24, finding 5: a missing parent was refused at once and one outside queued, which
+  // told what exists outside the roots), before any camera is opened; nothing is written
+  // there.
   fs::create_directories(dir_ / "elsewhere" / "exists");
   fs::create_directory_symlink(dir_ / "elsewhere", dir_ / "root" / "linked");
   const std::string same =
-      "the parent folder of 'out' does not exist inside the service's image roots (--image-root), links resolved: "
+      "the parent folder of 'out' does not exist inside the service's image roots "
+      "(--image-root), links resolved: "
       "give a folder inside them";
   for (const char* parent : {"linked", "linked/exists", "linked/missing", "missing"}) {
-    const json linked = Call(service, Request("no-such-camera", (dir_ / "root" / parent / "views").string()));
+    const json linked = Call(
+        service, Request("no-such-camera", (dir_ / "root" / parent / "views").string()));
     EXPECT_FALSE(linked["ok"].get<bool>()) << parent;
     EXPECT_EQ(linked.value("error", ""), same) << parent;
   }

@@ -151,8 +151,9 @@ void ServeOptions::Check() const {
   Require(max_request_bytes >= 1024 && static_cast<int64_t>(max_request_bytes) <= max_message_bytes,
           "the request size limit must be at least 1024 bytes and at most the message limit");
   Require(client_queue >= 1 && client_queue <= 100000, "--client-queue must be in [1, 100000]");
-  Require(client_queue_bytes >= max_request_bytes && max_queued_bytes >= client_queue_bytes,
-          "the queued-bytes limits must hold at least one request of the largest size");
+  Require(
+      client_queue_bytes >= max_request_bytes && max_queued_bytes >= client_queue_bytes,
+      "the queued-bytes limits must hold at least one request of the largest size");
   Require(max_client_jobs >= 1 && max_client_jobs <= 100000, "--max-client-jobs must be in [1, 100000]");
   Require(max_queued_jobs >= 1 && max_queued_jobs <= 1000000, "--max-queued-jobs must be in [1, 1000000]");
   Require(busy_retry_ms >= 1 && busy_retry_ms <= 3600000, "the busy retry hint must be in [1, 3600000] ms");
@@ -753,8 +754,8 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
     throw Error("cannot bind " + options_.bind + ": " + e.what());
   }
   // Per client, served in turn by deficit round robin: each turn adds kServeQuantum bytes
-  // to a waiting client's credit, and a request is answered once the credit covers its size,
-  // so that a client of 1 MiB requests gets 1/16 of the turns of a client of pings.
+  // to a waiting client's credit, and a request is answered once the credit covers its
+  // size, so that a client of 1 MiB requests gets 1/16 of the turns of a client of pings.
   struct ClientQueue {
     std::deque<Pending> requests;
     size_t bytes = 0;   // of the requests waiting
@@ -781,10 +782,12 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
       if (e.num() == EINTR) continue;
       throw Error(std::string("the service's socket failed: ") + e.what());
     }
-    // Take in what has arrived (at most a batch, of messages and of bytes, so that answering
-    // keeps pace: 512 requests of 1 MiB took seconds to take in, a ping waiting behind them).
+    // Take in what has arrived (at most a batch, of messages and of bytes, so that
+    // answering keeps pace: 512 requests of 1 MiB took seconds to take in, a ping waiting
+    // behind them).
     size_t taken_bytes = 0;
-    for (int n = 0; n < 512 && taken_bytes < kIntakeBytes && (item.revents & ZMQ_POLLIN); ++n) {
+    for (int n = 0; n < 512 && taken_bytes < kIntakeBytes && (item.revents & ZMQ_POLLIN);
+         ++n) {
       std::vector<zmq::message_t> frames;
       for (;;) {
         zmq::message_t m;
@@ -811,21 +814,31 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
       taken_bytes += p.body.size();
       frames.pop_back();
       p.envelope = std::move(frames);
-      ClientQueue& q = queues[p.client];
       const size_t size = p.body.size();
+      if (size > options_.max_request_bytes) {
+        // Answered at once (its error says the limit), without taking a place in a queue.
+        std::string op;
+        bool ok = false;
+        answer(p, Handle(p.body, &op, &ok, p.client), op, "error");
+        continue;
+      }
+      ClientQueue& q = queues[p.client];
       std::string why;
       if (q.requests.size() >= static_cast<size_t>(options_.client_queue)) {
-        why = "this client has " + std::to_string(q.requests.size()) + " requests waiting, the limit (--client-queue)";
+        why = "this client has " + std::to_string(q.requests.size()) +
+              " requests waiting, the limit (--client-queue)";
       } else if (q.bytes + size > options_.client_queue_bytes) {
-        why = "this client has " + std::to_string(q.bytes >> 10) + " KiB of requests waiting, the limit " +
+        why = "this client has " + std::to_string(q.bytes >> 10) +
+              " KiB of requests waiting, the limit " +
               std::to_string(options_.client_queue_bytes >> 10) + " KiB";
       } else if (queued_bytes + size > options_.max_queued_bytes) {
-        why = std::to_string(queued_bytes >> 10) + " KiB of requests are waiting, the service's limit " +
+        why = std::to_string(queued_bytes >> 10) +
+              " KiB of requests are waiting, the service's limit " +
               std::to_string(options_.max_queued_bytes >> 10) + " KiB";
       }
       if (!why.empty()) {
-        // Refused at once, before any parsing beyond the id (of a small request only: parsing
-        // a large one costs what answering it would).
+        // Refused at once, before any parsing beyond the id (of a small request only:
+        // parsing a large one costs what answering it would).
         json reply = BusyReply(why);
         if (q.requests.empty()) queues.erase(p.client);
         if (size <= kIdParseBytes) {
@@ -843,7 +856,8 @@ void Service::Serve(const std::atomic<bool>& stop, const std::function<void(cons
       q.requests.push_back(std::move(p));
       ++waiting;
     }
-    // A turn: credit to each waiting client, and its next request once the credit covers it.
+    // A turn: credit to each waiting client, and its next request once the credit covers
+    // it.
     for (auto it = queues.begin(); it != queues.end();) {
       ClientQueue& q = it->second;
       q.credit += kServeQuantum;

@@ -43,10 +43,10 @@ struct ServeOptions {
   size_t max_request_bytes = 1 << 20;         // larger requests get an error reply
   // Requests larger than this are not even received: ZeroMQ drops the connection
   // (ZMQ_MAXMSGSIZE), so that no client can make the service allocate without bound.
-  // Twice the request limit, so that a request a little too large still gets its error
-  // reply: every connection may hold one message being received, so this bounds memory
-  // per connection (with ZMQ_RCVHWM, a few messages: service.cc).
-  int64_t max_message_bytes = 2 << 20;
+  // Four times the request limit, so that a request somewhat too large still gets its
+  // error reply: every connection may hold a few messages not yet taken in (ZMQ_RCVHWM,
+  // service.cc), so this bounds memory per connection.
+  int64_t max_message_bytes = 4 << 20;
   // CURVE (docs/service.md, Security): with the service's secret key every connection is
   // encrypted, and only clients whose public key `authorized_keys` lists are served (the
   // ZAP handler refuses the others' handshake: they get no reply). Required for a bind
@@ -55,8 +55,9 @@ struct ServeOptions {
   std::string authorized_keys;    // a file of public keys or a folder of *.key files; required with CURVE
   // Fairness. A client is a CURVE key when CURVE is on, else one connection.
   int client_queue = 64;          // requests of one client waiting to be answered; more get `busy`
-  // Bytes of requests waiting to be answered: of one client, and of all; more get `busy`, so
-  // that a flood of large requests from many connections holds a bounded amount of memory.
+  // Bytes of requests waiting to be answered: of one client, and of all; more get `busy`,
+  // so that a flood of large requests from many connections holds a bounded amount of
+  // memory.
   size_t client_queue_bytes = 4 << 20;
   size_t max_queued_bytes = 64 << 20;
   int max_client_jobs = 8;        // calibrations of one client queued or running; more get `busy`
