@@ -2,6 +2,7 @@
 // specification (glob, list file or folder) into a sorted list of paths.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -59,17 +60,20 @@ std::string ReadOwnFile(const std::string& path, const ReadLimit& limit = kOwnFi
 void RequireReadableFile(const std::string& path, const ReadLimit& limit);
 
 // Limits what the calling thread (and the ParallelFor workers it starts, core/parallel.h)
-// may read while it lives: ReadFile, ExpandImageSet and RequireDistinctImages then take
-// only absolute paths without ".." components, lexically inside one of `named` (`roots`
-// when nullptr), and open only files whose resolved path lies in one of `roots`. `roots`
-// (canonical absolute folders) and `named` (the same folders as the user named them, a
-// link among them, and their canonical forms) must outlive the scope; nullptr roots lift
-// the limit. The service's workers run inside one (its --image-root folders), so that no
-// path of a request reaches a file outside them.
+// may read while it lives, and (with `cancel`, else the enclosing scope's) when it must
+// stop: the long file work (ExpandImageSet's glob walk, RequireDistinctImages' hashing)
+// throws Error("cancelled") once *cancel is set. It may read: ReadFile, ExpandImageSet and
+// RequireDistinctImages then take only absolute paths without ".." components, lexically
+// inside one of `named` (`roots` when nullptr), and open only files whose resolved path
+// lies in one of `roots`. `roots` (canonical absolute folders) and `named` (the same
+// folders as the user named them, a link among them, and their canonical forms) must
+// outlive the scope; nullptr roots lift the limit. The service's workers run inside one
+// (its --image-root folders), so that no path of a request reaches a file outside them.
 class ScopedReadRoots {
  public:
   explicit ScopedReadRoots(const std::vector<std::string>* roots,
-                           const std::vector<std::string>* named = nullptr);
+                           const std::vector<std::string>* named = nullptr,
+                           const std::atomic<bool>* cancel = nullptr);
   ~ScopedReadRoots();
   ScopedReadRoots(const ScopedReadRoots&) = delete;
   ScopedReadRoots& operator=(const ScopedReadRoots&) = delete;
@@ -77,12 +81,17 @@ class ScopedReadRoots {
  private:
   const std::vector<std::string>* previous_;
   const std::vector<std::string>* previous_named_;
+  const std::atomic<bool>* previous_cancel_;
 };
 // The calling thread's read roots (canonical), or nullptr.
 const std::vector<std::string>* CurrentReadRoots();
 // The folders paths are judged lexically against (RequireLexicallyInside) inside the
 // calling thread's read roots, or nullptr.
 const std::vector<std::string>* CurrentNamedReadRoots();
+// The calling thread's cancel flag (ScopedReadRoots), or nullptr.
+const std::atomic<bool>* CurrentCancelFlag();
+// Throws Error("cancelled") when the calling thread's cancel flag is set.
+void StopIfCancelled();
 // Throws flexvi::Error unless `path` is absolute, has no ".." component and lies lexically
 // in one of `roots` (the part before the first wildcard, for a glob). `what` names it.
 void RequireLexicallyInside(const std::vector<std::string>& roots, const std::string& path,
@@ -150,6 +159,12 @@ std::vector<std::string> ExpandImageSet(const std::string& spec);
 // "..") or two files with identical contents (by hash, confirmed byte by byte): the same
 // view counted twice would weigh double, and detecting 5,000 copies costs 5,000 times.
 void RequireDistinctImages(const std::vector<std::string>& paths);
+// How RequireDistinctImages judges the header of files alike in their first 4 MiB before
+// it hashes them whole (a sparse or padded file refused unread): image/image_header.cc
+// registers RequireImageHeaderFits when it is loaded (core cannot call image/). Without
+// one, such files are hashed, streamed and cancellable, unjudged.
+using ImageHeadCheck = void (*)(const std::string& path, const std::string& head, uint64_t size);
+void SetImageHeadCheck(ImageHeadCheck check);
 // Throws flexvi::Error unless `path` is valid UTF-8.
 void RequireUtf8FileName(const std::string& path);
 

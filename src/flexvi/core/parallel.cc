@@ -28,9 +28,10 @@ void ParallelFor(size_t count, int threads, const std::function<void(size_t)>& f
   // the caller's reads are.
   const std::vector<std::string>* roots = CurrentReadRoots();
   const std::vector<std::string>* named = CurrentNamedReadRoots();
+  const std::atomic<bool>* cancel = CurrentCancelFlag();
   ReadRecord* record = CurrentReadRecord();
   auto work = [&]() {
-    const ScopedReadRoots scope(roots, named);
+    const ScopedReadRoots scope(roots, named, cancel);
     const ScopedReadRecording recording(record);
     for (size_t i = next++; i < count; i = next++) {
       try {

@@ -41,4 +41,11 @@ void RequireImageSizeWithinLimit(const std::string& path, const std::string& byt
 // refuse it.
 std::string ReadImageFile(const std::string& path);
 
+// Refuses an image whose header (`head`, the first bytes of a file of `size` bytes) flexvi
+// cannot read, or which holds far more than the image it states could (16 bytes a pixel and
+// 16 MiB of metadata): a sparse or padded file, before gigabytes are read. A TIFF may keep
+// its directory at the end: not judged. ReadImageFile and core's duplicate check
+// (SetImageHeadCheck, registered by this file) use it.
+void RequireImageHeaderFits(const std::string& path, const std::string& head, uint64_t size);
+
 }  // namespace flexvi
