@@ -46,7 +46,7 @@ CalibrateCameraResult Finish(const CalibrateCameraRequest& request, const MonoCa
 
 MonoCalibrationOptions WithProgress(MonoCalibrationOptions o, const ProgressFn& progress,
                                     const std::function<bool()>& cancelled) {
-  if (progress) o.std_dev_options.progress = [progress](size_t done, size_t total) { progress("bootstrap", done, total); };
+  if (progress) o.std_dev_options.progress = progress;  // the bootstrap names its stage
   if (cancelled) o.interrupted = cancelled;
   return o;
 }
