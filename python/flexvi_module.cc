@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <pybind11/eigen.h>
@@ -55,11 +56,14 @@
 #include "flexvi/pipeline/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
+#include "flexvi/ops/check_stereo.h"
+#include "flexvi/ops/check_stereo_json.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
 #include "flexvi/target/detect.h"
 #include "flexvi/target/pattern.h"
+#include "option_kwargs.h"
 
 namespace py = pybind11;
 using namespace py::literals;
@@ -235,6 +239,18 @@ Pattern PatternOf(const py::object& pattern) {
   return Pattern::Parse(pattern.cast<std::string>());
 }
 
+// The host's detection options of a call (python/option_kwargs.h kHostDetectionOptions):
+// cache, no_cache, threads, as the command line's --cache, --no-cache, --threads.
+void ReadHostDetectionOptions(const py::kwargs& kwargs, ops::DetectionRequest* d) {
+  if (kwargs.contains("cache") && !kwargs["cache"].is_none()) d->cache = PathText(kwargs["cache"], "cache");
+  if (kwargs.contains("no_cache")) d->no_cache = kwargs["no_cache"].cast<bool>();
+  if (kwargs.contains("threads")) d->threads = kwargs["threads"].cast<int>();
+}
+
+py::object ProgressArgument(const py::kwargs& kwargs) {
+  return kwargs.contains("progress") ? py::reinterpret_borrow<py::object>(kwargs["progress"]) : py::none();
+}
+
 DetectorOptions DetectorOf(const std::string& detector, const py::object& cache, bool no_cache, bool opencv_corners,
                            int threads) {
   Require(detector == "classic" || detector == "sector", "detector must be classic or sector, not " + Quote(detector));
@@ -384,7 +400,11 @@ void RequireBaseline(const Eigen::Vector3d& t) {
 StereoRig RigOf(const py::object& o, std::string* unit = nullptr) {
   Require(!o.is_none(), "give stereo (a flexvi.StereoRig, a stereo calibration or a stereo YAML file)");
   if (py::isinstance<StereoRig>(o)) return o.cast<StereoRig>();
-  if (py::isinstance<StereoCalibrationRun>(o)) return o.cast<const StereoCalibrationRun&>().Rig();
+  if (py::isinstance<StereoCalibrationRun>(o)) {
+    const auto& run = o.cast<const StereoCalibrationRun&>();
+    if (unit) *unit = run.pattern.unit;
+    return run.Rig();
+  }
   if (!IsPath(o)) WrongType("stereo", "flexvi.StereoRig, flexvi.StereoCalibration or a stereo file (str or os.PathLike)", o);
   return ReadStereoRig(PathText(o, "stereo"), unit);
 }
@@ -465,6 +485,9 @@ py::dict TableDict(const std::vector<std::string>& names, const std::vector<std:
   }
   return d;
 }
+
+// A result's JSON (ops' ToJson) as Python's dict: json.loads of the command line's --json text.
+py::object JsonToPython(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(FiniteJsonText(j)); }
 
 }  // namespace
 
@@ -941,35 +964,71 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
         "The image with the lens distortion removed (as `flexvi undistort`); alpha 0 keeps valid pixels only, 1 "
         "every source pixel.");
 
-  m.def("check_stereo",
-        [](const py::object& stereo, const py::object& left, const py::object& right, const py::object& pattern,
-           const py::object& pairs, double max_pair_rms, const py::object& cache, bool no_cache, int threads,
-           py::object progress) {
-          const StereoRig rig = RigOf(stereo);
-          const Pattern p = PatternOf(pattern);
-          std::vector<std::string> unmatched;
-          const auto files = StereoImagePairs(OptionalPath(left, "left"), OptionalPath(right, "right"),
-                                              OptionalPath(pairs, "pairs"), &unmatched);
-          const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
-          LongCall call(progress);
-          auto pf = call.Progress();
-          const auto det = call.Run([&] { return DetectStereoPairs(files, p, d, pf); });
-          const DistanceCheck c = CheckNeighbourDistances(rig, p, det.pairs, max_pair_rms);
-          py::list per_pair;
-          for (const auto& q : c.pairs)
-            per_pair.append(py::dict("left"_a = q.left_file, "right"_a = q.right_file, "mean_error"_a = q.mean_error,
-                                     "mean_abs_error"_a = q.mean_abs_error, "max_abs_error"_a = q.max_abs_error,
-                                     "rigid_rms_px"_a = q.rigid_rms_px, "predicted_bias"_a = q.predicted_bias));
-          return py::dict("pairs_checked"_a = c.pairs_checked, "pairs_skipped"_a = c.pairs_skipped,
-                          "distances"_a = c.distances, "mean_error"_a = c.mean_error, "std_error"_a = c.std_error,
-                          "mean_abs_error"_a = c.mean_abs_error, "max_abs_error"_a = c.max_abs_error,
-                          "errors"_a = py::array(py::cast(c.errors)), "pairs"_a = per_pair, "unit"_a = p.unit);
-        },
-        "stereo"_a, "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), py::kw_only(),
-        "pairs"_a = py::none(), "max_pair_rms"_a = 1.0, "cache"_a = py::none(), "no_cache"_a = false, "threads"_a = 0,
-        "progress"_a = py::none(),
-        "Neighbouring target points triangulated against the spacing (as `flexvi check stereo`): a dict with the "
-        "bias (mean_error), mean_abs_error, every error, per pair.");
+  // --- Operations (src/flexvi/ops/): keyword arguments are the Request's options ---------
+  {
+    // The keywords are the Requests' options: each signature line is printed from its table.
+    py::options signatures;
+    signatures.disable_function_signatures();
+
+    py::class_<ops::CheckStereoResult>(m, "CheckStereoResult", "The result of check_stereo.")
+        .def_property_readonly("pairs_checked", [](const ops::CheckStereoResult& r) { return r.check.pairs_checked; })
+        .def_property_readonly("pairs_skipped", [](const ops::CheckStereoResult& r) { return r.check.pairs_skipped; },
+                               "'file: reason' of each pair left out")
+        .def_property_readonly("distances", [](const ops::CheckStereoResult& r) { return r.check.distances; })
+        .def_property_readonly("mean_error", [](const ops::CheckStereoResult& r) { return r.check.mean_error; },
+                               "the bias: mean of (distance - spacing), target unit")
+        .def_property_readonly("std_error", [](const ops::CheckStereoResult& r) { return r.check.std_error; })
+        .def_property_readonly("mean_abs_error", [](const ops::CheckStereoResult& r) { return r.check.mean_abs_error; })
+        .def_property_readonly("max_abs_error", [](const ops::CheckStereoResult& r) { return r.check.max_abs_error; })
+        .def_property_readonly("errors", [](const ops::CheckStereoResult& r) { return py::array(py::cast(r.check.errors)); },
+                               "every neighbour distance's error, target unit")
+        .def_property_readonly("pairs", [](const ops::CheckStereoResult& r) -> py::object { return JsonToPython(ops::ToJson(r))["pairs"]; },
+                               "per pair: left, right, mean_error, ..., cameras_disagree_along_baseline, predicted_bias")
+        .def_readonly("nominal", &ops::CheckStereoResult::nominal, "the pattern's spacing")
+        .def_readonly("unit", &ops::CheckStereoResult::unit)
+        .def("to_json", [](const ops::CheckStereoResult& r) { return FiniteJsonText(ops::ToJson(r)); },
+             "The JSON text of `flexvi check stereo --json` (ops/check_stereo_json.h: the one implementation).")
+        .def("__getitem__", [](const ops::CheckStereoResult& r, const std::string& key) -> py::object {
+               return JsonToPython(ops::ToJson(r))[py::str(key)];
+             }, "key"_a, "result['mean_error']: a key of to_json()");
+
+    const std::string check_stereo_doc =
+        "check_stereo(stereo: object, left: object = None, right: object = None, pattern: object = None, *, " +
+        SignatureOf<ops::CheckStereoRequest>({"stereo", "left", "right", "pattern"}) +
+        ", progress: object = None) -> flexvi._flexvi.CheckStereoResult\n\n" +
+        R"(Neighbouring target points triangulated against the spacing (as `flexvi check stereo`).
+
+stereo: a StereoRig, StereoCalibration or stereo YAML file (the pattern's unit must be its).
+left, right: image sets (glob, folder, list file), paired by the number in the file names,
+or pairs='pairs.txt' (one 'left,right' line a pair). pattern: 'chessboard:9x7:20' or a
+flexvi.Pattern. Options are the command line's, with '-' as '_' (docs/options.md).
+Returns a flexvi.CheckStereoResult: the bias (mean_error), mean_abs_error, every error, per
+pair; to_json() is the text of `flexvi check stereo --json`.)";
+    m.def("check_stereo",
+          [](const py::object& stereo, const py::object& left, const py::object& right, const py::object& pattern,
+             const py::kwargs& kwargs) {
+            ops::CheckStereoRequest r;
+            std::set<std::string> own = {"pairs", "progress"};
+            own.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+            ReadKwargs(kwargs, &r, own);
+            ReadHostDetectionOptions(kwargs, &r.detection);
+            // Paths or objects: read here, the rest as the command line's.
+            ops::CheckStereoInputs in;
+            in.rig = RigOf(stereo, &in.rig_unit);
+            in.pattern = PatternOf(pattern);
+            r.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+            r.pattern = in.pattern.ToString();
+            r.images.left = OptionalPath(left, "left");
+            r.images.right = OptionalPath(right, "right");
+            r.images.pairs = kwargs.contains("pairs") ? OptionalPath(kwargs["pairs"], "pairs") : "";
+            std::vector<std::string> unmatched;
+            in.pairs = r.images.Pairs(&unmatched);
+            LongCall call(ProgressArgument(kwargs));
+            auto pf = call.Progress();
+            return call.Run([&] { return ops::Run(r, in, pf); });
+          },
+          "stereo"_a, "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), check_stereo_doc.c_str());
+  }
 
   m.def("locate",
         [](const py::object& camera_arg, const py::object& images, const py::object& pattern, const py::object& cache,

@@ -2,7 +2,7 @@ add_executable(flexvi main.cc common.cc calibrate_camera.cc detect.cc undistort.
   calibrate_stereo.cc rectify.cc triangulate.cc check_stereo.cc locate.cc
   experiment_true_intrinsics.cc experiment_handeye_outliers.cc
   experiment_stereo_repeatability.cc serve.cc client.cc keygen.cc board.cc report.cc compare.cc capture.cc validate.cc)
-target_link_libraries(flexvi PRIVATE flexvi_capture flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_image flexvi_core
+target_link_libraries(flexvi PRIVATE flexvi_ops flexvi_capture flexvi_service flexvi_pipeline flexvi_io flexvi_experiments flexvi_report flexvi_handeye flexvi_calib flexvi_target flexvi_synth flexvi_image flexvi_core
   opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 target_compile_options(flexvi PRIVATE -Wall -Wextra)
 set_target_properties(flexvi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

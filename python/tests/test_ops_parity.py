@@ -1,0 +1,91 @@
+"""One implementation per operation (issue 22): the command line's --json and Python's
+to_json() are the same text, key for key and number for number, and a refused input is
+refused by both with the same message (src/flexvi/ops/)."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+import flexvi
+from conftest import PATTERN, run_cli
+from test_stereo_handeye import R_TRUE, T_TRUE, rotation, stereo_arrays
+
+
+def cli_error(*args):
+    code, out, err = run_cli(*args, check=False)
+    assert code == 2 and out == "", (code, out, err)
+    line = err.strip().splitlines()[-1]
+    assert line.startswith("flexvi: error: "), err
+    return line[len("flexvi: error: "):]
+
+
+@pytest.fixture(scope="module")
+def stereo_set(tmp_path_factory):
+    """A rig of two example cameras (test_stereo_handeye's truth), calibrated from arrays
+    and written as stereo YAML, and 6 rendered image pairs of the 9x7 board."""
+    folder = tmp_path_factory.mktemp("stereo_set")
+    cam, O, L, R, _ = stereo_arrays()
+    s = flexvi.calibrate_stereo(object_points=O, left_points=L, right_points=R, image_size=(1360, 1024),
+                                pattern=PATTERN, std_dev_method="covariance", no_metric_scale=True)
+    flexvi.write_stereo(folder / "stereo.yaml", s)
+    T_rl = np.eye(4)
+    T_rl[:3, :3], T_rl[:3, 3] = R_TRUE, T_TRUE
+    rng = np.random.default_rng(11)
+    centre = flexvi.Pattern(PATTERN).points().mean(axis=0)
+    for i in range(6):
+        T = np.eye(4)
+        T[:3, :3] = rotation(rng.uniform(-0.3, 0.3, 3))
+        T[:3, 3] = np.array([rng.uniform(50, 70), rng.uniform(-20, 20), rng.uniform(650, 750)]) - T[:3, :3] @ centre
+        flexvi.render_target(T, seed=2 * i + 1, path=folder / f"left_{i:03d}.png")
+        flexvi.render_target(T_rl @ T, seed=2 * i + 2, path=folder / f"right_{i:03d}.png")
+    return folder
+
+
+def test_check_stereo_python_equals_the_command_line(stereo_set, tmp_path):
+    d = stereo_set
+    text = run_cli("check", "stereo", "--stereo", d / "stereo.yaml", "--left", d / "left_*.png", "--right",
+                   d / "right_*.png", "--pattern", PATTERN, "--cache", tmp_path / "c", "--json")[1]
+    cli = json.loads(text)
+    py = flexvi.check_stereo(str(d / "stereo.yaml"), str(d / "left_*.png"), str(d / "right_*.png"), PATTERN,
+                             cache=tmp_path / "c")
+    assert json.loads(py.to_json()) == cli and py.to_json() + "\n" == text
+    assert cli["pairs_checked"] == 6 and "cameras_disagree_along_baseline" in cli["pairs"][0]
+    # Rendered at the truth, checked with the calibration: 20 mm within a few microns.
+    assert abs(cli["mean_error"]) < 0.01 and cli["nominal"] == 20 and cli["unit"] == "mm"
+    assert py.mean_error == cli["mean_error"] and py["mean_abs_error"] == cli["mean_abs_error"]
+    assert len(py.errors) == cli["distances"]
+    # A rig in memory (no unit) and the same options by keyword: the same object.
+    rig, unit = flexvi.read_stereo(d / "stereo.yaml")
+    assert unit == "mm"
+    py2 = flexvi.check_stereo(rig, pattern=PATTERN, left=d / "left_*.png", right=d / "right_*.png",
+                              max_pair_rms=1.0, detector="classic", no_cache=True)
+    assert json.loads(py2.to_json()) == cli
+
+
+def test_check_stereo_refusals_are_the_same_in_both(stereo_set):
+    d = stereo_set
+    common = ["--stereo", d / "stereo.yaml", "--left", d / "left_*.png", "--right", d / "right_*.png", "--no-cache"]
+    cases = [
+        # The rig in mm, the pattern in metres: every distance 1000 times off.
+        (["--pattern", "chessboard:9x7:0.02m"], dict(pattern="chessboard:9x7:0.02m"), "the stereo file is in mm"),
+        # No pair passes a zero RMS: nothing checked is an error, not a result of zeros.
+        (["--pattern", PATTERN, "--max-pair-rms", "0"], dict(pattern=PATTERN, max_pair_rms=0.0),
+         "no pair is consistent with the rig"),
+    ]
+    for cli_args, kwargs, text in cases:
+        message = cli_error("check", "stereo", *common, *cli_args)
+        assert text in message, message
+        with pytest.raises(flexvi.Error) as e:
+            flexvi.check_stereo(d / "stereo.yaml", d / "left_*.png", d / "right_*.png", no_cache=True, **kwargs)
+        assert str(e.value) == message
+
+
+def test_check_stereo_options_are_the_tables(stereo_set):
+    d = stereo_set
+    with pytest.raises(TypeError, match="unknown keyword argument 'max_pair_rmss'"):
+        flexvi.check_stereo(d / "stereo.yaml", max_pair_rmss=1)
+    with pytest.raises(flexvi.Error, match="'max_pair_rms' must be at least 0 px"):
+        flexvi.check_stereo(d / "stereo.yaml", pattern=PATTERN, max_pair_rms=-1.0)
+    with pytest.raises(flexvi.Error, match="'detector' must be one of classic, sector"):
+        flexvi.check_stereo(d / "stereo.yaml", pattern=PATTERN, detector="fast")
