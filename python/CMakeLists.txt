@@ -4,7 +4,7 @@
 set(_flexvi_py_files __init__.py _arguments.py service_client.py)
 pybind11_add_module(flexvi_python MODULE NO_EXTRAS flexvi_module.cc)
 target_link_libraries(flexvi_python PRIVATE flexvi_ops flexvi_pipeline flexvi_io flexvi_experiments
-  flexvi_synth flexvi_calib flexvi_handeye flexvi_target flexvi_image flexvi_core opencv_imgproc nlohmann_json::nlohmann_json)
+  flexvi_synth flexvi_calib flexvi_handeye flexvi_target flexvi_image flexvi_core opencv_imgproc)
 target_compile_options(flexvi_python PRIVATE -Wall -Wextra)
 set_target_properties(flexvi_python PROPERTIES
   OUTPUT_NAME _flexvi

@@ -58,6 +58,8 @@
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 #include "flexvi/ops/check_stereo.h"
 #include "flexvi/ops/check_stereo_json.h"
+#include "flexvi/ops/locate.h"
+#include "flexvi/ops/locate_json.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -1028,26 +1030,53 @@ pair; to_json() is the text of `flexvi check stereo --json`.)";
             return call.Run([&] { return ops::Run(r, in, pf); });
           },
           "stereo"_a, "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), check_stereo_doc.c_str());
-  }
 
-  m.def("locate",
-        [](const py::object& camera_arg, const py::object& images, const py::object& pattern, const py::object& cache,
-           bool no_cache) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          const Pattern p = PatternOf(pattern);
-          const auto files = ImageFiles(images);
-          Require(files.size() == 1, "give one image (the glob matches " + std::to_string(files.size()) + ")");
-          const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, 0);
-          LongCall call{py::none()};
-          const auto det = call.Run([&] { return DetectImages(files, p, d); });
-          const TargetLocation loc = LocateTarget(camera, p, det[0]);
-          return py::dict("T_camera_target"_a = loc.T_camera_target.Matrix(), "rms_px"_a = loc.rms_px,
-                          "homography_target_to_undistorted_px"_a = loc.homography_target_to_undistorted_px,
-                          "unit"_a = p.unit, "image"_a = loc.image);
-        },
-        "camera"_a, "images"_a, "pattern"_a, py::kw_only(), "cache"_a = py::none(), "no_cache"_a = false,
-        "The pose of a fixed target from one image (as `flexvi locate`): T_camera_target (4x4), rms_px and the "
-        "homography of the target plane.");
+    py::class_<ops::LocateResult>(m, "LocateResult", "The result of locate.")
+        .def_property_readonly("T_camera_target",
+                               [](const ops::LocateResult& r) { return r.location.T_camera_target.Matrix(); },
+                               "4x4, target unit")
+        .def_property_readonly("rms_px", [](const ops::LocateResult& r) { return r.location.rms_px; },
+                               "reprojection RMS of the pattern's points")
+        .def_property_readonly("homography_target_to_undistorted_px",
+                               [](const ops::LocateResult& r) { return r.location.homography_target_to_undistorted_px; },
+                               "target plane (x, y in the target unit) to undistorted pixels")
+        .def_property_readonly("image", [](const ops::LocateResult& r) { return r.location.image; })
+        .def_readonly("unit", &ops::LocateResult::unit)
+        .def("to_json", [](const ops::LocateResult& r) { return FiniteJsonText(ops::ToJson(r)); },
+             "The JSON text of `flexvi locate --json` (ops/locate_json.h: the one implementation).");
+
+    const std::string locate_doc =
+        "locate(camera: object, images: object, pattern: object, *, " +
+        SignatureOf<ops::LocateRequest>({"camera", "images", "pattern"}) +
+        ", progress: object = None) -> flexvi._flexvi.LocateResult\n\n" +
+        R"(The pose of a fixed target from one image (as `flexvi locate`).
+
+camera: a flexvi.Camera, CameraCalibration or OpenCV YAML camera file. images: one image (a
+path, or a glob, folder, list file or list giving one). pattern: 'chessboard:9x7:20' or a
+flexvi.Pattern. Options are the command line's, with '-' as '_' (docs/options.md).
+Returns a flexvi.LocateResult: T_camera_target (4x4), rms_px, the homography of the target
+plane; to_json() is the text of `flexvi locate --json`.)";
+    m.def("locate",
+          [](const py::object& camera, const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+            ops::LocateRequest r;
+            std::set<std::string> own = {"progress"};
+            own.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+            ReadKwargs(kwargs, &r, own);
+            ReadHostDetectionOptions(kwargs, &r.detection);
+            ops::LocateInputs in;
+            in.camera = CameraOf(camera, "camera");
+            in.camera_name = IsPath(camera) ? "camera file " + Quote(PathText(camera, "camera")) : "the camera given";
+            in.pattern = PatternOf(pattern);
+            in.images = ImageFiles(images);
+            r.camera = IsPath(camera) ? PathText(camera, "camera") : "(a flexvi object)";
+            r.images = IsPath(images) ? PathText(images, "images") : "(a list)";
+            r.pattern = in.pattern.ToString();
+            LongCall call(ProgressArgument(kwargs));
+            auto pf = call.Progress();
+            return call.Run([&] { return ops::Run(r, in, pf); });
+          },
+          "camera"_a, "images"_a, "pattern"_a, locate_doc.c_str());
+  }
 
   // --- Hand-eye ------------------------------------------------------------------------
   py::class_<HandEyeCalibration>(m, "HandEyeCalibration", "The result of calibrate_handeye.")

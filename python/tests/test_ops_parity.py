@@ -89,3 +89,43 @@ def test_check_stereo_options_are_the_tables(stereo_set):
         flexvi.check_stereo(d / "stereo.yaml", pattern=PATTERN, max_pair_rms=-1.0)
     with pytest.raises(flexvi.Error, match="'detector' must be one of classic, sector"):
         flexvi.check_stereo(d / "stereo.yaml", pattern=PATTERN, detector="fast")
+
+
+def test_locate_python_equals_the_command_line(synth_set, tmp_path):
+    folder, truth = synth_set
+    image, camera = folder / "img_000.png", folder / "true_camera.yaml"
+    text = run_cli("locate", "--camera", camera, "--images", image, "--pattern", PATTERN, "--no-cache", "--json",
+                   "-o", tmp_path / "l.json")[1]
+    assert open(tmp_path / "l.json").read() == text  # -o writes the same object
+    py = flexvi.locate(camera, image, PATTERN, no_cache=True)
+    assert py.to_json() + "\n" == text
+    cli = json.loads(text)
+    # The same keys in both (Python's dict lacked translation and quaternion_xyzw).
+    assert set(cli) == {"T_camera_target", "translation", "quaternion_xyzw", "unit", "rms_px",
+                        "homography_target_to_undistorted_px", "image"}
+    # The rendered pose: within 0.05 mm and 1e-4 of a rotation at 760 mm.
+    T = np.array(truth["views"][0]["T_camera_target"])
+    assert np.abs(py.T_camera_target[:3, 3] - T[:3, 3]).max() < 0.05
+    assert np.abs(py.T_camera_target[:3, :3] - T[:3, :3]).max() < 1e-4
+    assert py.rms_px < 0.05 and py.unit == "mm"
+    # A camera in memory and a list of one image: the same numbers.
+    again = json.loads(flexvi.locate(flexvi.read_camera(camera), [image], flexvi.Pattern(PATTERN),
+                                     detector="classic", min_corners=8).to_json())
+    assert again == cli
+
+
+def test_locate_refusals_are_the_same_in_both(synth_set):
+    folder, _ = synth_set
+    camera = folder / "true_camera.yaml"
+    message = cli_error("locate", "--camera", camera, "--images", folder / "img_00[01].png", "--pattern", PATTERN,
+                        "--no-cache")
+    assert message == "give one image (the glob matches 2)"
+    with pytest.raises(flexvi.Error) as e:
+        flexvi.locate(camera, str(folder / "img_00[01].png"), PATTERN, no_cache=True)
+    assert str(e.value) == message
+    # Another pattern than the rendered one: not found, the same line in both.
+    message = cli_error("locate", "--camera", camera, "--images", folder / "img_000.png", "--pattern",
+                        "chessboard:7x5:20", "--no-cache")
+    with pytest.raises(flexvi.Error) as e:
+        flexvi.locate(camera, folder / "img_000.png", "chessboard:7x5:20", no_cache=True)
+    assert str(e.value) == message
