@@ -60,6 +60,8 @@
 #include "flexvi/ops/check_stereo_json.h"
 #include "flexvi/ops/locate.h"
 #include "flexvi/ops/locate_json.h"
+#include "flexvi/ops/remap_images.h"
+#include "flexvi/ops/triangulate.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -887,84 +889,22 @@ std_dev_method, bootstrap_samples. Returns a flexvi.StereoCalibration.)");
 
   m.def("triangulate",
         [](const py::object& stereo, const py::object& left_points, const py::object& right_points) {
-          const StereoRig rig = RigOf(stereo);
+          // Pixel pairs in memory through the command line's operation (ops/triangulate.h).
+          ops::TriangulateRequest request;
+          request.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+          ops::TriangulateInputs in;
+          in.rig = RigOf(stereo, &in.unit);
           const auto l = PointsOf<2>(left_points, "left_points");
           const auto r = PointsOf<2>(right_points, "right_points");
           Require(l.size() == r.size(), "left_points and right_points differ in length");
-          std::vector<Eigen::Vector3d> p;
-          py::array_t<double> epi(static_cast<py::ssize_t>(l.size()));
-          auto w = epi.mutable_unchecked<1>();
-          for (size_t i = 0; i < l.size(); ++i) {
-            double e = 0;
-            p.push_back(Triangulate(rig, l[i], r[i], &e));
-            Require(p.back().allFinite() && std::isfinite(e),
-                    "left_points[" + std::to_string(i) + "] and right_points[" + std::to_string(i) +
-                        "] give rays that do not meet (parallel: a point at infinity)");
-            w(i) = e;
-          }
-          return py::make_tuple(PointsArray<3>(p), epi);
+          for (size_t i = 0; i < l.size(); ++i) in.pixels.emplace_back(l[i], r[i]);
+          const ops::TriangulateResult t = ops::Run(request, in);
+          return py::make_tuple(PointsArray<3>(t.points), py::array(py::cast(t.epipolar_px)));
         },
         "stereo"_a, "left_points"_a, "right_points"_a,
         "Points (N, 3) in the left camera frame (target unit) and each right point's distance to its epipolar "
-        "line (N,), px; stereo: a StereoRig, StereoCalibration or stereo YAML file.");
-
-  m.def("rectify",
-        [](const py::object& stereo, double alpha) {
-          const StereoRig rig = RigOf(stereo);
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          RequireMapSize(rig.left);
-          RectifyMaps maps = MakeRectifyMaps(rig, alpha);
-          const auto& r = maps.rectification;
-          return py::dict("R1"_a = r.R1, "R2"_a = r.R2, "P1"_a = r.P1, "P2"_a = r.P2, "Q"_a = r.Q,
-                          "left_map_x"_a = maps.left_x, "left_map_y"_a = maps.left_y, "right_map_x"_a = maps.right_x,
-                          "right_map_y"_a = maps.right_y);
-        },
-        "stereo"_a, py::kw_only(), "alpha"_a = 0.0,
-        "Rectification (R1 R2 P1 P2 Q, cv::stereoRectify's) and the maps (height x width float32, cv::remap's) of "
-        "both cameras, as `flexvi rectify --maps` writes them.");
-
-  m.def("undistort_maps",
-        [](const py::object& camera_arg, double alpha) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          RequireMapSize(camera);
-          UndistortMaps maps = MakeUndistortMaps(camera, alpha);
-          return py::dict("map_x"_a = maps.map_x, "map_y"_a = maps.map_y, "new_camera_matrix"_a = maps.new_camera_matrix);
-        },
-        "camera"_a, py::kw_only(), "alpha"_a = 0.0,
-        "Maps that remove the camera's distortion (height x width float32, cv::remap's) and the new camera matrix.");
-
-  m.def("undistort",
-        [](const py::object& camera_arg, py::array image, double alpha) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          Require(image.ndim() == 2 || (image.ndim() == 3 && image.shape(2) <= 4),
-                  "image must be an (H, W) or (H, W, C) array");
-          Require(image.shape(0) == camera.height() && image.shape(1) == camera.width(),
-                  "the image is not " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) +
-                      " like the camera");
-          int depth = 0;
-          if (image.dtype().is(py::dtype::of<uint8_t>())) depth = CV_8U;
-          else if (image.dtype().is(py::dtype::of<uint16_t>())) depth = CV_16U;
-          else if (image.dtype().is(py::dtype::of<float>())) depth = CV_32F;
-          else throw Error("image must be uint8, uint16 or float32");
-          const int channels = image.ndim() == 3 ? static_cast<int>(image.shape(2)) : 1;
-          py::array in = py::array::ensure(image, py::array::c_style);
-          const cv::Mat src(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), const_cast<void*>(in.data()));
-          UndistortMaps maps = MakeUndistortMaps(camera, alpha);
-          py::array out(image.dtype(), std::vector<py::ssize_t>(image.shape(), image.shape() + image.ndim()));
-          cv::Mat dst(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), out.mutable_data());
-          const cv::Mat mx(camera.height(), camera.width(), CV_32F, maps.map_x.data());
-          const cv::Mat my(camera.height(), camera.width(), CV_32F, maps.map_y.data());
-          {
-            py::gil_scoped_release release;
-            cv::remap(src, dst, mx, my, cv::INTER_LINEAR);
-          }
-          return out;
-        },
-        "camera"_a, "image"_a, py::kw_only(), "alpha"_a = 0.0,
-        "The image with the lens distortion removed (as `flexvi undistort`); alpha 0 keeps valid pixels only, 1 "
-        "every source pixel.");
+        "line (N,), px, as `flexvi triangulate` prints them; stereo: a StereoRig, StereoCalibration or stereo YAML "
+        "file.");
 
   // --- Operations (src/flexvi/ops/): keyword arguments are the Request's options ---------
   {
@@ -1076,6 +1016,78 @@ plane; to_json() is the text of `flexvi locate --json`.)";
             return call.Run([&] { return ops::Run(r, in, pf); });
           },
           "camera"_a, "images"_a, "pattern"_a, locate_doc.c_str());
+
+    // Rectification and undistortion maps: the command line's alpha (ops/remap_images.h).
+    const std::string rectify_doc =
+        "rectify(stereo: object, *, " +
+        SignatureOf<ops::RectifyRequest>({"stereo", "left", "right", "pairs", "lines", "maps"}) +
+        ") -> dict\n\nRectification (R1 R2 P1 P2 Q, cv::stereoRectify's) and the maps (height x width float32, "
+        "cv::remap's) of both cameras, as `flexvi rectify --maps` writes them (rectify_maps.yml.gz).";
+    m.def("rectify",
+          [](const py::object& stereo, const py::kwargs& kwargs) {
+            ops::RectifyRequest r;
+            ReadKwargs(kwargs, &r);
+            r.maps = true;
+            r.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+            const StereoRig rig = RigOf(stereo);
+            RequireMapSize(rig.left);
+            ops::RectifyResult out =
+                ops::Run(r, rig, IsPath(stereo) ? "stereo file " + Quote(r.stereo) : "the stereo rig", nullptr);
+            const auto& q = out.maps.rectification;
+            return py::dict("R1"_a = q.R1, "R2"_a = q.R2, "P1"_a = q.P1, "P2"_a = q.P2, "Q"_a = q.Q,
+                            "left_map_x"_a = out.maps.left_x, "left_map_y"_a = out.maps.left_y,
+                            "right_map_x"_a = out.maps.right_x, "right_map_y"_a = out.maps.right_y);
+          },
+          "stereo"_a, rectify_doc.c_str());
+
+    const std::string undistort_maps_doc =
+        "undistort_maps(camera: object, *, " + SignatureOf<ops::UndistortRequest>({"camera", "images"}) +
+        ") -> dict\n\nMaps that remove the camera's distortion (height x width float32, cv::remap's) and the new "
+        "camera matrix, as `flexvi undistort` uses them.";
+    m.def("undistort_maps",
+          [](const py::object& camera_arg, const py::kwargs& kwargs) {
+            ops::UndistortRequest r;
+            ReadKwargs(kwargs, &r);
+            const Camera camera = CameraOf(camera_arg, "camera");
+            RequireMapSize(camera);
+            UndistortMaps maps = MakeUndistortMaps(camera, r.alpha);
+            return py::dict("map_x"_a = maps.map_x, "map_y"_a = maps.map_y, "new_camera_matrix"_a = maps.new_camera_matrix);
+          },
+          "camera"_a, undistort_maps_doc.c_str());
+
+    const std::string undistort_doc =
+        "undistort(camera: object, image: numpy.ndarray, *, " +
+        SignatureOf<ops::UndistortRequest>({"camera", "images"}) +
+        ") -> numpy.ndarray\n\nThe image with the lens distortion removed (as `flexvi undistort`, the same "
+        "pixels); alpha 0 keeps valid pixels only, 1 every source pixel.";
+    m.def("undistort",
+          [](const py::object& camera_arg, py::array image, const py::kwargs& kwargs) {
+            ops::UndistortRequest r;
+            ReadKwargs(kwargs, &r);
+            const Camera camera = CameraOf(camera_arg, "camera");
+            Require(image.ndim() == 2 || (image.ndim() == 3 && image.shape(2) <= 4),
+                    "image must be an (H, W) or (H, W, C) array");
+            Require(image.shape(0) == camera.height() && image.shape(1) == camera.width(),
+                    "the image is not " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) +
+                        " like the camera");
+            int depth = 0;
+            if (image.dtype().is(py::dtype::of<uint8_t>())) depth = CV_8U;
+            else if (image.dtype().is(py::dtype::of<uint16_t>())) depth = CV_16U;
+            else if (image.dtype().is(py::dtype::of<float>())) depth = CV_32F;
+            else throw Error("image must be uint8, uint16 or float32");
+            const int channels = image.ndim() == 3 ? static_cast<int>(image.shape(2)) : 1;
+            py::array in = py::array::ensure(image, py::array::c_style);
+            const cv::Mat src(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), const_cast<void*>(in.data()));
+            UndistortMaps maps = MakeUndistortMaps(camera, r.alpha);
+            py::array out(image.dtype(), std::vector<py::ssize_t>(image.shape(), image.shape() + image.ndim()));
+            cv::Mat dst(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), out.mutable_data());
+            {
+              py::gil_scoped_release release;
+              ops::RemapImage(maps.map_x, maps.map_y, src, &dst);
+            }
+            return out;
+          },
+          "camera"_a, "image"_a, undistort_doc.c_str());
   }
 
   // --- Hand-eye ------------------------------------------------------------------------

@@ -1,88 +1,33 @@
 // flexvi triangulate: 3D points (left camera frame) from pixel pairs in a CSV file
 // (xl,yl,xr,yr per line), or of the target's points in image pairs; a CSV on stdout
-// (x_UNIT,y_UNIT,z_UNIT,epipolar_px).
-#include <cctype>
-#include <cmath>
+// (x_UNIT,y_UNIT,z_UNIT,epipolar_px) (ops/triangulate.h).
+#include "flexvi/ops/triangulate.h"
+
 #include <cstdio>
-#include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "common.h"
-#include "flexvi/core/error.h"
-#include "flexvi/core/files.h"
-#include "flexvi/core/text.h"
-#include "flexvi/io/point_csv.h"
-#include "flexvi/io/stereo_yaml.h"
+#include "option_binding.h"
 
 namespace flexvi::app {
 
-namespace {
-
-struct TriangulateArgs {
-  std::string stereo;
-  std::string points;
-  StereoImageArgs images;
-};
-
-// The CSV's names carry the units: a plain header row that csv, numpy's genfromtxt
-// (names=True) and pandas read as is (a comment line before it would be read as the names).
-std::string CsvHeader(const std::string& unit) {
-  std::string u = unit;
-  for (char& c : u)
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  return "x_" + u + ",y_" + u + ",z_" + u + ",epipolar_px";
-}
-
-std::string PixelText(const Eigen::Vector2d& p) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.6g,%.6g", p.x(), p.y());
-  return buf;
-}
-
-void Run(const TriangulateArgs& a) {
-  Require(a.points.empty() == a.images.HasImages(),
-          a.points.empty() ? "give --points FILE (a CSV of xl,yl,xr,yr pixels) or image pairs (--left and --right, or "
-                             "--pairs) with --pattern"
-                           : "give either --points or image pairs (--left/--right/--pairs), not both");
-  std::string unit;
-  const StereoRig rig = ReadStereoRig(a.stereo, &unit);
-  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
-  if (!a.points.empty()) {
-    pairs = ParsePointPairsCsv(ReadFile(a.points, kPointFile), a.points);
-  } else {
-    const Pattern pattern = Pattern::Parse(a.images.detection.pattern);
-    const DetectedPairs d = DetectStereoPairs(a.images, pattern);
-    Require(!d.pairs.empty(), "the target was found in no image pair");
-    for (const auto& p : d.pairs)
-      for (size_t i = 0; i < p.left_points.size(); ++i) pairs.emplace_back(p.left_points[i], p.right_points[i]);
-  }
-  Require(!pairs.empty(), "no point pairs to triangulate");
-  // Every point first, printed together: an error on one leaves stdout and stderr clean.
-  std::string csv = CsvHeader(unit) + "\n";
-  char line[160];
-  for (const auto& [l, r] : pairs) {
-    double epi = 0;
-    const Eigen::Vector3d p = Triangulate(rig, l, r, &epi);
-    Require(p.allFinite() && std::isfinite(epi),
-            "the rays of the pixels " + Quote(PixelText(l) + " / " + PixelText(r)) + " do not meet in front of the cameras: check the point pairs");
-    std::snprintf(line, sizeof(line), "%.6f,%.6f,%.6f,%.4f\n", p.x(), p.y(), p.z(), epi);
-    csv += line;
-  }
-  Info("points in the left camera's frame (" + unit + "); epipolar_px: the right pixel's distance from its "
-       "epipolar line");
-  std::fputs(csv.c_str(), stdout);
-}
-
-}  // namespace
-
 void AddTriangulate(CLI::App* app) {
-  auto args = std::make_shared<TriangulateArgs>();
-  auto* cmd = app->add_subcommand("triangulate", "3D points from pixel pairs, with their epipolar error");
-  cmd->add_option("--stereo", args->stereo, "stereo YAML")->required();
-  cmd->add_option("--points", args->points, "CSV of xl,yl,xr,yr (pixels); or image pairs of the target");
-  args->images.Add(cmd, false);
-  cmd->callback([args]() { Run(*args); });
+  auto request = std::make_shared<ops::TriangulateRequest>();
+  auto* cmd = app->add_subcommand(
+      "triangulate", "3D points from pixel pairs, with their epipolar error");
+  BindOptions(cmd, request.get());
+  // The pattern is needed exactly where images are detected.
+  for (const char* images : {"--left", "--right", "--pairs"})
+    cmd->get_option(images)->needs("--pattern");
+  cmd->callback([request]() {
+    // Every point first, printed together: an error on one leaves stdout and stderr
+    // clean.
+    const ops::TriangulateResult r = ops::Run(*request, DetectionProgress);
+    Info("points in the left camera's frame (" + r.unit +
+         "); epipolar_px: the right pixel's distance from its "
+         "epipolar line");
+    std::fputs(ops::ToCsv(r).c_str(), stdout);
+  });
 }
 
 }  // namespace flexvi::app

@@ -75,7 +75,7 @@ BOUNDS = [
      ["calibrate", "camera", "--images", "unused/*.png", "--pattern", PATTERN, "-o", "{d}/c.yaml",
       "--bootstrap-samples", "1000000"]),
     (lambda d: flexvi.calibrate_handeye(poses="unused.json", bootstrap=10 ** 6), r"0\.\.100000", None),
-    (lambda d: flexvi.undistort_maps(flexvi.example_camera(), alpha=2), r"alpha must be in 0\.\.1", None),
+    (lambda d: flexvi.undistort_maps(flexvi.example_camera(), alpha=2), "'alpha' must be between 0 and 1", None),
     (lambda d: flexvi.undistort_maps(flexvi.Camera(np.array([[1e3, 0, 5e4], [0, 1e3, 5e4], [0, 0, 1]]),
                                                    [0, 0, 0, 0], 100000, 100000)), "150 megapixels", None),
     (lambda d: flexvi.Camera(np.eye(3), [0, 0, 0, 0], 200000, 10), r"1\.\.100000", None),

@@ -129,3 +129,60 @@ def test_locate_refusals_are_the_same_in_both(synth_set):
     with pytest.raises(flexvi.Error) as e:
         flexvi.locate(camera, folder / "img_000.png", "chessboard:7x5:20", no_cache=True)
     assert str(e.value) == message
+
+
+def test_triangulate_python_equals_the_command_line(stereo_set, tmp_path):
+    d = stereo_set
+    cam, _, L, R, truth = stereo_arrays(noise=0.0, n=1, seed=5)
+    flexvi.write_point_pairs(tmp_path / "p.csv", L[0], R[0])
+    text = run_cli("triangulate", "--stereo", d / "stereo.yaml", "--points", tmp_path / "p.csv")[1]
+    # The pixels as the file holds them (written to 6 significant digits).
+    points, epi = flexvi.triangulate(d / "stereo.yaml", *flexvi.read_point_pairs(tmp_path / "p.csv"))
+    # The CSV's rows are Python's numbers as printed (%.6f, epipolar %.4f).
+    rows = ["%.6f,%.6f,%.6f,%.4f" % (*p, e) for p, e in zip(points, epi)]
+    assert text == "x_mm,y_mm,z_mm,epipolar_px\n" + "".join(r + "\n" for r in rows)
+    # With the calibrated rig, neighbours along the board's rows 20 mm apart (within 0.02 mm),
+    # and the true points within 1 mm at 650 mm (the calibration's own offset is about 0.5).
+    rows_of_9 = points.reshape(7, 9, 3)
+    assert np.abs(np.linalg.norm(np.diff(rows_of_9, axis=1), axis=2) - 20).max() < 0.02
+    assert np.abs(points - truth[0]).max() < 1
+
+
+def test_rectify_maps_and_images_equal_the_command_lines(stereo_set, tmp_path):
+    cv2 = pytest.importorskip("cv2")
+    d = stereo_set
+    run_cli("rectify", "--stereo", d / "stereo.yaml", "--left", d / "left_00[01].png", "--right",
+            d / "right_00[01].png", "--lines", 0, "--alpha", 0.5, "--maps", "--out-dir", tmp_path / "r")
+    py = flexvi.rectify(d / "stereo.yaml", alpha=0.5)
+    fs = cv2.FileStorage(str(tmp_path / "r" / "rectify_maps.yml.gz"), cv2.FILE_STORAGE_READ)
+    for name in ("left_map_x", "left_map_y", "right_map_x", "right_map_y"):
+        assert np.array_equal(fs.getNode(name).mat(), py[name]), name
+    # Each pair through Python's maps and cv2.remap: the command line's pixels, every one.
+    for i in range(2):
+        left = cv2.imread(str(d / f"left_{i:03d}.png"), cv2.IMREAD_COLOR)
+        right = cv2.imread(str(d / f"right_{i:03d}.png"), cv2.IMREAD_COLOR)
+        lr = cv2.remap(left, py["left_map_x"], py["left_map_y"], cv2.INTER_LINEAR)
+        rr = cv2.remap(right, py["right_map_x"], py["right_map_y"], cv2.INTER_LINEAR)
+        cli = cv2.imread(str(tmp_path / "r" / f"left_{i:03d}_rectified.png"), cv2.IMREAD_COLOR)
+        assert np.array_equal(cli, np.hstack([lr, rr]))
+    # The same bound refused by both.
+    message = cli_error("rectify", "--stereo", d / "stereo.yaml", "--out-dir", tmp_path / "r2", "--lines", "501")
+    assert "--lines" in message
+    with pytest.raises(flexvi.Error, match="'alpha' must be between 0 and 1"):
+        flexvi.rectify(d / "stereo.yaml", alpha=1.5)
+
+
+def test_undistort_equals_the_command_line_pixel_for_pixel(synth_set, tmp_path):
+    cv2 = pytest.importorskip("cv2")
+    folder, _ = synth_set
+    camera = folder / "true_camera.yaml"
+    run_cli("undistort", "--camera", camera, "--images", folder / "img_000.png", "--alpha", 0.3, "--out-dir",
+            tmp_path / "u")
+    cli = cv2.imread(str(tmp_path / "u" / "img_000.png"), cv2.IMREAD_UNCHANGED)
+    image = cv2.imread(str(folder / "img_000.png"), cv2.IMREAD_UNCHANGED)
+    py = flexvi.undistort(camera, image, alpha=0.3)
+    assert py.shape == cli.shape and np.array_equal(py, cli)
+    maps = flexvi.undistort_maps(camera, alpha=0.3)
+    assert np.array_equal(cv2.remap(image, maps["map_x"], maps["map_y"], cv2.INTER_LINEAR), cli)
+    # And not by accident: another alpha gives other pixels.
+    assert not np.array_equal(flexvi.undistort(camera, image, alpha=1.0), cli)
