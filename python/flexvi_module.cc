@@ -61,6 +61,7 @@
 #include "flexvi/pipeline/true_intrinsics_experiment.h"
 #include "flexvi/ops/check_stereo.h"
 #include "flexvi/ops/check_stereo_json.h"
+#include "flexvi/ops/detect.h"
 #include "flexvi/ops/locate.h"
 #include "flexvi/ops/locate_json.h"
 #include "flexvi/ops/remap_images.h"
@@ -590,10 +591,11 @@ PYBIND11_MODULE(_flexvi, m) {
       });
 
   {
-    // The keywords are ops::DetectionRequest's: the signature line is printed from its table.
+    // The keywords are ops::DetectRequest's: the signature line is printed from its table.
     py::options signatures;
     signatures.disable_function_signatures();
-    const std::string doc = "detect(images: object, pattern: object, *, " + SignatureOf<ops::DetectionRequest>() +
+    const std::string doc = "detect(images: object, pattern: object, *, " +
+                            SignatureOf<ops::DetectRequest>({"images", "pattern"}) +
                             ", progress: object = None) -> list[flexvi._flexvi.Detection]\n\n" +
                             R"(Detects the pattern in every image (as `flexvi detect`).
 
@@ -605,12 +607,13 @@ progress: callable(stage, done, total), called as images complete.
 Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no image shows it.)";
     m.def("detect",
           [](const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+            ops::DetectRequest r;
+            r.detection = DetectionOf(kwargs, {"progress"});
             const Pattern p = PatternOf(pattern);
             const auto files = ImageFiles(images);
-            const DetectorOptions o = DetectionOf(kwargs, {"progress"}).ToDetectorOptions();
             LongCall call(ProgressArgument(kwargs));
             auto pf = call.Progress();
-            return call.Run([&] { return DetectImages(files, p, o, pf); });
+            return call.Run([&] { return ops::Run(r, p, files, pf).detections; });
           },
           "images"_a, "pattern"_a, doc.c_str());
   }
