@@ -26,6 +26,7 @@ CheckStereoResult Run(const CheckStereoRequest& request, const CheckStereoInputs
       "the stereo file is in " + in.rig_unit + " but the pattern in " + in.pattern.unit);
   const StereoDetections d = DetectStereoPairs(
       in.pairs, in.pattern, request.detection.ToDetectorOptions(), progress);
+  Require(!d.pairs.empty(), "the target was found in no image pair");
   CheckStereoResult r;
   r.check = CheckNeighbourDistances(in.rig, in.pattern, d.pairs, request.max_pair_rms);
   Require(r.check.pairs_checked > 0,
