@@ -1,6 +1,7 @@
 #include "flexvi/ops/options_page.h"
 
 #include "flexvi/ops/calibrate_camera.h"
+#include "flexvi/ops/calibrate_stereo.h"
 #include "flexvi/ops/check_stereo.h"
 #include "flexvi/ops/detect.h"
 #include "flexvi/ops/detection.h"
@@ -46,6 +47,13 @@ std::string OptionsPage() {
       "`calibration.result`).\n\n";
   page += OptionsMarkdown<CalibrateCameraRequest>();
   page +=
+      "\n## calibrate stereo\n\n"
+      "`flexvi calibrate stereo` and the service's `calibrate` with `kind: stereo` (the image pairs as\n"
+      "`--left`/`--right` or `--pairs`, the service's `left`/`right` or `pairs`, the kept cameras as\n"
+      "`--left-camera`/`--right-camera`, the service's `left_camera`/`right_camera`; the detection options\n"
+      "above), Python's `flexvi.calibrate_stereo(left, right, pattern, **options)` keywords too\n"
+      "(all but `uncertainty_distance`).\n\n";
+  page += OptionsMarkdown<CalibrateStereoRequest>();
       "\n## detect\n\n"
       "`flexvi detect` and Python's `flexvi.detect(images, pattern, **options)` (a list "
       "of detections;\n"
