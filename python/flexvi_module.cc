@@ -61,6 +61,13 @@
 #include "flexvi/calib/remap.h"
 #include "flexvi/pipeline/stereo_pipeline.h"
 #include "flexvi/experiments/true_intrinsics_experiment.h"
+#include "flexvi/ops/check_stereo.h"
+#include "flexvi/ops/check_stereo_json.h"
+#include "flexvi/ops/detect.h"
+#include "flexvi/ops/locate.h"
+#include "flexvi/ops/locate_json.h"
+#include "flexvi/ops/remap_images.h"
+#include "flexvi/ops/triangulate.h"
 #include "flexvi/synth/handeye_poses.h"
 #include "flexvi/synth/projected_views.h"
 #include "flexvi/synth/render.h"
@@ -409,7 +416,11 @@ void RequireBaseline(const Eigen::Vector3d& t) {
 StereoRig RigOf(const py::object& o, std::string* unit = nullptr) {
   Require(!o.is_none(), "give stereo (a flexvi.StereoRig, a stereo calibration or a stereo YAML file)");
   if (py::isinstance<StereoRig>(o)) return o.cast<StereoRig>();
-  if (py::isinstance<StereoCalibrationRun>(o)) return o.cast<const StereoCalibrationRun&>().Rig();
+  if (py::isinstance<StereoCalibrationRun>(o)) {
+    const auto& run = o.cast<const StereoCalibrationRun&>();
+    if (unit) *unit = run.pattern.unit;
+    return run.Rig();
+  }
   if (!IsPath(o)) WrongType("stereo", "flexvi.StereoRig, flexvi.StereoCalibration or a stereo file (str or os.PathLike)", o);
   return ReadStereoRig(PathText(o, "stereo"), unit);
 }
@@ -482,6 +493,9 @@ py::dict TableDict(const std::vector<std::string>& names, const std::vector<std:
   }
   return d;
 }
+
+// A result's JSON (ops' ToJson) as Python's dict: json.loads of the command line's --json text.
+py::object JsonToPython(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(FiniteJsonText(j)); }
 
 }  // namespace
 
@@ -582,10 +596,11 @@ PYBIND11_MODULE(_flexvi, m) {
       });
 
   {
-    // The keywords are ops::DetectionRequest's: the signature line is printed from its table.
+    // The keywords are ops::DetectRequest's: the signature line is printed from its table.
     py::options signatures;
     signatures.disable_function_signatures();
-    const std::string doc = "detect(images: object, pattern: object, *, " + SignatureOf<ops::DetectionRequest>() +
+    const std::string doc = "detect(images: object, pattern: object, *, " +
+                            SignatureOf<ops::DetectRequest>({"images", "pattern"}) +
                             ", progress: object = None) -> list[flexvi._flexvi.Detection]\n\n" +
                             R"(Detects the pattern in every image (as `flexvi detect`).
 
@@ -597,12 +612,13 @@ progress: callable(stage, done, total), called as images complete.
 Returns a list of flexvi.Detection in file order. Raises flexvi.Error when no image shows it.)";
     m.def("detect",
           [](const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+            ops::DetectRequest r;
+            r.detection = DetectionOf(kwargs, {"progress"});
             const Pattern p = PatternOf(pattern);
             const auto files = ImageFiles(images);
-            const DetectorOptions o = DetectionOf(kwargs, {"progress"}).ToDetectorOptions();
             LongCall call(ProgressArgument(kwargs));
             auto pf = call.Progress();
-            return call.Run([&] { return DetectImages(files, p, o, pf); });
+            return call.Run([&] { return ops::Run(r, p, files, pf).detections; });
           },
           "images"_a, "pattern"_a, doc.c_str());
   }
@@ -898,136 +914,206 @@ no_cache, threads. Returns a flexvi.StereoCalibration.)";
 
   m.def("triangulate",
         [](const py::object& stereo, const py::object& left_points, const py::object& right_points) {
-          const StereoRig rig = RigOf(stereo);
+          // Pixel pairs in memory through the command line's operation (ops/triangulate.h).
+          ops::TriangulateRequest request;
+          request.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+          ops::TriangulateInputs in;
+          in.rig = RigOf(stereo, &in.unit);
           const auto l = PointsOf<2>(left_points, "left_points");
           const auto r = PointsOf<2>(right_points, "right_points");
           Require(l.size() == r.size(), "left_points and right_points differ in length");
-          std::vector<Eigen::Vector3d> p;
-          py::array_t<double> epi(static_cast<py::ssize_t>(l.size()));
-          auto w = epi.mutable_unchecked<1>();
-          for (size_t i = 0; i < l.size(); ++i) {
-            double e = 0;
-            p.push_back(Triangulate(rig, l[i], r[i], &e));
-            Require(AtFiniteDepthInFront(rig, l[i], r[i], p.back()) && std::isfinite(e),
-                    "left_points[" + std::to_string(i) + "] and right_points[" +
-                        std::to_string(i) +
-                        "] give rays that do not meet in front of both cameras "
-                        "(parallel: a point at "
-                        "infinity, or meeting behind them: zero or negative disparity)");
-            w(i) = e;
-          }
-          return py::make_tuple(PointsArray<3>(p), epi);
+          for (size_t i = 0; i < l.size(); ++i) in.pixels.emplace_back(l[i], r[i]);
+          const ops::TriangulateResult t = ops::Run(request, in);
+          return py::make_tuple(PointsArray<3>(t.points), py::array(py::cast(t.epipolar_px)));
         },
         "stereo"_a, "left_points"_a, "right_points"_a,
         "Points (N, 3) in the left camera frame (target unit) and each right point's distance to its epipolar "
-        "line (N,), px; stereo: a StereoRig, StereoCalibration or stereo YAML file.");
+        "line (N,), px, as `flexvi triangulate` prints them; stereo: a StereoRig, StereoCalibration or stereo YAML "
+        "file.");
 
-  m.def("rectify",
-        [](const py::object& stereo, double alpha) {
-          const StereoRig rig = RigOf(stereo);
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          RequireMapSize(rig.left);
-          RectifyMaps maps = MakeRectifyMaps(rig, alpha);
-          const auto& r = maps.rectification;
-          return py::dict("R1"_a = r.R1, "R2"_a = r.R2, "P1"_a = r.P1, "P2"_a = r.P2, "Q"_a = r.Q,
-                          "left_map_x"_a = maps.left_x, "left_map_y"_a = maps.left_y, "right_map_x"_a = maps.right_x,
-                          "right_map_y"_a = maps.right_y);
-        },
-        "stereo"_a, py::kw_only(), "alpha"_a = 0.0,
-        "Rectification (R1 R2 P1 P2 Q, cv::stereoRectify's) and the maps (height x width float32, cv::remap's) of "
-        "both cameras, as `flexvi rectify --maps` writes them.");
+  // --- Operations (src/flexvi/ops/): keyword arguments are the Request's options ---------
+  {
+    // The keywords are the Requests' options: each signature line is printed from its table.
+    py::options signatures;
+    signatures.disable_function_signatures();
 
-  m.def("undistort_maps",
-        [](const py::object& camera_arg, double alpha) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          RequireMapSize(camera);
-          UndistortMaps maps = MakeUndistortMaps(camera, alpha);
-          return py::dict("map_x"_a = maps.map_x, "map_y"_a = maps.map_y, "new_camera_matrix"_a = maps.new_camera_matrix);
-        },
-        "camera"_a, py::kw_only(), "alpha"_a = 0.0,
-        "Maps that remove the camera's distortion (height x width float32, cv::remap's) and the new camera matrix.");
+    py::class_<ops::CheckStereoResult>(m, "CheckStereoResult", "The result of check_stereo.")
+        .def_property_readonly("pairs_checked", [](const ops::CheckStereoResult& r) { return r.check.pairs_checked; })
+        .def_property_readonly("pairs_skipped", [](const ops::CheckStereoResult& r) { return r.check.pairs_skipped; },
+                               "'file: reason' of each pair left out")
+        .def_property_readonly("distances", [](const ops::CheckStereoResult& r) { return r.check.distances; })
+        .def_property_readonly("mean_error", [](const ops::CheckStereoResult& r) { return r.check.mean_error; },
+                               "the bias: mean of (distance - spacing), target unit")
+        .def_property_readonly("std_error", [](const ops::CheckStereoResult& r) { return r.check.std_error; })
+        .def_property_readonly("mean_abs_error", [](const ops::CheckStereoResult& r) { return r.check.mean_abs_error; })
+        .def_property_readonly("max_abs_error", [](const ops::CheckStereoResult& r) { return r.check.max_abs_error; })
+        .def_property_readonly("errors", [](const ops::CheckStereoResult& r) { return py::array(py::cast(r.check.errors)); },
+                               "every neighbour distance's error, target unit")
+        .def_property_readonly("pairs", [](const ops::CheckStereoResult& r) -> py::object { return JsonToPython(ops::ToJson(r))["pairs"]; },
+                               "per pair: left, right, mean_error, ..., cameras_disagree_along_baseline, predicted_bias")
+        .def_readonly("nominal", &ops::CheckStereoResult::nominal, "the pattern's spacing")
+        .def_readonly("unit", &ops::CheckStereoResult::unit)
+        .def("to_json", [](const ops::CheckStereoResult& r) { return FiniteJsonText(ops::ToJson(r)); },
+             "The JSON text of `flexvi check stereo --json` (ops/check_stereo_json.h: the one implementation).")
+        .def("__getitem__", [](const ops::CheckStereoResult& r, const std::string& key) -> py::object {
+               return JsonToPython(ops::ToJson(r))[py::str(key)];
+             }, "key"_a, "result['mean_error']: a key of to_json()");
 
-  m.def("undistort",
-        [](const py::object& camera_arg, py::array image, double alpha) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          RequireIn("alpha", alpha, 0, 1, "--alpha");
-          Require(image.ndim() == 2 || (image.ndim() == 3 && image.shape(2) <= 4),
-                  "image must be an (H, W) or (H, W, C) array");
-          Require(image.shape(0) == camera.height() && image.shape(1) == camera.width(),
-                  "the image is not " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) +
-                      " like the camera");
-          int depth = 0;
-          if (image.dtype().is(py::dtype::of<uint8_t>())) depth = CV_8U;
-          else if (image.dtype().is(py::dtype::of<uint16_t>())) depth = CV_16U;
-          else if (image.dtype().is(py::dtype::of<float>())) depth = CV_32F;
-          else throw Error("image must be uint8, uint16 or float32");
-          const int channels = image.ndim() == 3 ? static_cast<int>(image.shape(2)) : 1;
-          py::array in = py::array::ensure(image, py::array::c_style);
-          const cv::Mat src(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), const_cast<void*>(in.data()));
-          UndistortMaps maps = MakeUndistortMaps(camera, alpha);
-          py::array out(image.dtype(), std::vector<py::ssize_t>(image.shape(), image.shape() + image.ndim()));
-          cv::Mat dst(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), out.mutable_data());
-          const cv::Mat mx(camera.height(), camera.width(), CV_32F, maps.map_x.data());
-          const cv::Mat my(camera.height(), camera.width(), CV_32F, maps.map_y.data());
-          {
-            py::gil_scoped_release release;
-            cv::remap(src, dst, mx, my, cv::INTER_LINEAR);
-          }
-          return out;
-        },
-        "camera"_a, "image"_a, py::kw_only(), "alpha"_a = 0.0,
-        "The image with the lens distortion removed (as `flexvi undistort`); alpha 0 keeps valid pixels only, 1 "
-        "every source pixel.");
+    const std::string check_stereo_doc =
+        "check_stereo(stereo: object, left: object = None, right: object = None, pattern: object = None, *, " +
+        SignatureOf<ops::CheckStereoRequest>({"stereo", "left", "right", "pattern"}) +
+        ", progress: object = None) -> flexvi._flexvi.CheckStereoResult\n\n" +
+        R"(Neighbouring target points triangulated against the spacing (as `flexvi check stereo`).
 
-  m.def("check_stereo",
-        [](const py::object& stereo, const py::object& left, const py::object& right, const py::object& pattern,
-           const py::object& pairs, double max_pair_rms, const py::object& cache, bool no_cache, int threads,
-           py::object progress) {
-          const StereoRig rig = RigOf(stereo);
-          const Pattern p = PatternOf(pattern);
-          std::vector<std::string> unmatched;
-          const auto files = StereoImagePairs(OptionalPath(left, "left"), OptionalPath(right, "right"),
-                                              OptionalPath(pairs, "pairs"), &unmatched);
-          const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, threads);
-          LongCall call(progress);
-          auto pf = call.Progress();
-          const auto det = call.Run([&] { return DetectStereoPairs(files, p, d, pf); });
-          const DistanceCheck c = CheckNeighbourDistances(rig, p, det.pairs, max_pair_rms);
-          py::list per_pair;
-          for (const auto& q : c.pairs)
-            per_pair.append(py::dict("left"_a = q.left_file, "right"_a = q.right_file, "mean_error"_a = q.mean_error,
-                                     "mean_abs_error"_a = q.mean_abs_error, "max_abs_error"_a = q.max_abs_error,
-                                     "rigid_rms_px"_a = q.rigid_rms_px, "predicted_bias"_a = q.predicted_bias));
-          return py::dict("pairs_checked"_a = c.pairs_checked, "pairs_skipped"_a = c.pairs_skipped,
-                          "distances"_a = c.distances, "mean_error"_a = c.mean_error, "std_error"_a = c.std_error,
-                          "mean_abs_error"_a = c.mean_abs_error, "max_abs_error"_a = c.max_abs_error,
-                          "errors"_a = py::array(py::cast(c.errors)), "pairs"_a = per_pair, "unit"_a = p.unit);
-        },
-        "stereo"_a, "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), py::kw_only(),
-        "pairs"_a = py::none(), "max_pair_rms"_a = 1.0, "cache"_a = py::none(), "no_cache"_a = false, "threads"_a = 0,
-        "progress"_a = py::none(),
-        "Neighbouring target points triangulated against the spacing (as `flexvi check stereo`): a dict with the "
-        "bias (mean_error), mean_abs_error, every error, per pair.");
+stereo: a StereoRig, StereoCalibration or stereo YAML file (the pattern's unit must be its).
+left, right: image sets (glob, folder, list file), paired by the number in the file names,
+or pairs='pairs.txt' (one 'left,right' line a pair). pattern: 'chessboard:9x7:20' or a
+flexvi.Pattern. Options are the command line's, with '-' as '_' (docs/options.md).
+Returns a flexvi.CheckStereoResult: the bias (mean_error), mean_abs_error, every error, per
+pair; to_json() is the text of `flexvi check stereo --json`.)";
+    m.def("check_stereo",
+          [](const py::object& stereo, const py::object& left, const py::object& right, const py::object& pattern,
+             const py::kwargs& kwargs) {
+            ops::CheckStereoRequest r;
+            std::set<std::string> own = {"pairs", "progress"};
+            own.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+            ReadKwargs(kwargs, &r, own);
+            ReadHostDetectionOptions(kwargs, &r.detection);
+            // Paths or objects: read here, the rest as the command line's.
+            ops::CheckStereoInputs in;
+            in.rig = RigOf(stereo, &in.rig_unit);
+            in.pattern = PatternOf(pattern);
+            r.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+            r.pattern = in.pattern.ToString();
+            r.images.left = OptionalPath(left, "left");
+            r.images.right = OptionalPath(right, "right");
+            r.images.pairs = kwargs.contains("pairs") ? OptionalPath(kwargs["pairs"], "pairs") : "";
+            std::vector<std::string> unmatched;
+            in.pairs = r.images.Pairs(&unmatched);
+            LongCall call(ProgressArgument(kwargs));
+            auto pf = call.Progress();
+            return call.Run([&] { return ops::Run(r, in, pf); });
+          },
+          "stereo"_a, "left"_a = py::none(), "right"_a = py::none(), "pattern"_a = py::none(), check_stereo_doc.c_str());
 
-  m.def("locate",
-        [](const py::object& camera_arg, const py::object& images, const py::object& pattern, const py::object& cache,
-           bool no_cache) {
-          const Camera camera = CameraOf(camera_arg, "camera");
-          const Pattern p = PatternOf(pattern);
-          const auto files = ImageFiles(images);
-          Require(files.size() == 1, "give one image (the glob matches " + std::to_string(files.size()) + ")");
-          const DetectorOptions d = DetectorOf("classic", cache, no_cache, false, 0);
-          LongCall call{py::none()};
-          const auto det = call.Run([&] { return DetectImages(files, p, d); });
-          const TargetLocation loc = LocateTarget(camera, p, det[0]);
-          return py::dict("T_camera_target"_a = loc.T_camera_target.Matrix(), "rms_px"_a = loc.rms_px,
-                          "homography_target_to_undistorted_px"_a = loc.homography_target_to_undistorted_px,
-                          "unit"_a = p.unit, "image"_a = loc.image);
-        },
-        "camera"_a, "images"_a, "pattern"_a, py::kw_only(), "cache"_a = py::none(), "no_cache"_a = false,
-        "The pose of a fixed target from one image (as `flexvi locate`): T_camera_target (4x4), rms_px and the "
-        "homography of the target plane.");
+    py::class_<ops::LocateResult>(m, "LocateResult", "The result of locate.")
+        .def_property_readonly("T_camera_target",
+                               [](const ops::LocateResult& r) { return r.location.T_camera_target.Matrix(); },
+                               "4x4, target unit")
+        .def_property_readonly("rms_px", [](const ops::LocateResult& r) { return r.location.rms_px; },
+                               "reprojection RMS of the pattern's points")
+        .def_property_readonly("homography_target_to_undistorted_px",
+                               [](const ops::LocateResult& r) { return r.location.homography_target_to_undistorted_px; },
+                               "target plane (x, y in the target unit) to undistorted pixels")
+        .def_property_readonly("image", [](const ops::LocateResult& r) { return r.location.image; })
+        .def_readonly("unit", &ops::LocateResult::unit)
+        .def("to_json", [](const ops::LocateResult& r) { return FiniteJsonText(ops::ToJson(r)); },
+             "The JSON text of `flexvi locate --json` (ops/locate_json.h: the one implementation).");
+
+    const std::string locate_doc =
+        "locate(camera: object, images: object, pattern: object, *, " +
+        SignatureOf<ops::LocateRequest>({"camera", "images", "pattern"}) +
+        ", progress: object = None) -> flexvi._flexvi.LocateResult\n\n" +
+        R"(The pose of a fixed target from one image (as `flexvi locate`).
+
+camera: a flexvi.Camera, CameraCalibration or OpenCV YAML camera file. images: one image (a
+path, or a glob, folder, list file or list giving one). pattern: 'chessboard:9x7:20' or a
+flexvi.Pattern. Options are the command line's, with '-' as '_' (docs/options.md).
+Returns a flexvi.LocateResult: T_camera_target (4x4), rms_px, the homography of the target
+plane; to_json() is the text of `flexvi locate --json`.)";
+    m.def("locate",
+          [](const py::object& camera, const py::object& images, const py::object& pattern, const py::kwargs& kwargs) {
+            ops::LocateRequest r;
+            std::set<std::string> own = {"progress"};
+            own.insert(kHostDetectionOptions.begin(), kHostDetectionOptions.end());
+            ReadKwargs(kwargs, &r, own);
+            ReadHostDetectionOptions(kwargs, &r.detection);
+            ops::LocateInputs in;
+            in.camera = CameraOf(camera, "camera");
+            in.camera_name = IsPath(camera) ? "camera file " + Quote(PathText(camera, "camera")) : "the camera given";
+            in.pattern = PatternOf(pattern);
+            in.images = ImageFiles(images);
+            r.camera = IsPath(camera) ? PathText(camera, "camera") : "(a flexvi object)";
+            r.images = IsPath(images) ? PathText(images, "images") : "(a list)";
+            r.pattern = in.pattern.ToString();
+            LongCall call(ProgressArgument(kwargs));
+            auto pf = call.Progress();
+            return call.Run([&] { return ops::Run(r, in, pf); });
+          },
+          "camera"_a, "images"_a, "pattern"_a, locate_doc.c_str());
+
+    // Rectification and undistortion maps: the command line's alpha (ops/remap_images.h).
+    const std::string rectify_doc =
+        "rectify(stereo: object, *, " +
+        SignatureOf<ops::RectifyRequest>({"stereo", "left", "right", "pairs", "lines", "maps"}) +
+        ") -> dict\n\nRectification (R1 R2 P1 P2 Q, cv::stereoRectify's) and the maps (height x width float32, "
+        "cv::remap's) of both cameras, as `flexvi rectify --maps` writes them (rectify_maps.yml.gz).";
+    m.def("rectify",
+          [](const py::object& stereo, const py::kwargs& kwargs) {
+            ops::RectifyRequest r;
+            ReadKwargs(kwargs, &r);
+            r.maps = true;
+            r.stereo = IsPath(stereo) ? PathText(stereo, "stereo") : "(a flexvi object)";
+            const StereoRig rig = RigOf(stereo);
+            RequireMapSize(rig.left);
+            ops::RectifyResult out =
+                ops::Run(r, rig, IsPath(stereo) ? "stereo file " + Quote(r.stereo) : "the stereo rig", nullptr);
+            const auto& q = out.maps.rectification;
+            return py::dict("R1"_a = q.R1, "R2"_a = q.R2, "P1"_a = q.P1, "P2"_a = q.P2, "Q"_a = q.Q,
+                            "left_map_x"_a = out.maps.left_x, "left_map_y"_a = out.maps.left_y,
+                            "right_map_x"_a = out.maps.right_x, "right_map_y"_a = out.maps.right_y);
+          },
+          "stereo"_a, rectify_doc.c_str());
+
+    const std::string undistort_maps_doc =
+        "undistort_maps(camera: object, *, " + SignatureOf<ops::UndistortRequest>({"camera", "images"}) +
+        ") -> dict\n\nMaps that remove the camera's distortion (height x width float32, cv::remap's) and the new "
+        "camera matrix, as `flexvi undistort` uses them.";
+    m.def("undistort_maps",
+          [](const py::object& camera_arg, const py::kwargs& kwargs) {
+            ops::UndistortRequest r;
+            ReadKwargs(kwargs, &r);
+            const Camera camera = CameraOf(camera_arg, "camera");
+            RequireMapSize(camera);
+            UndistortMaps maps = MakeUndistortMaps(camera, r.alpha);
+            return py::dict("map_x"_a = maps.map_x, "map_y"_a = maps.map_y, "new_camera_matrix"_a = maps.new_camera_matrix);
+          },
+          "camera"_a, undistort_maps_doc.c_str());
+
+    const std::string undistort_doc =
+        "undistort(camera: object, image: numpy.ndarray, *, " +
+        SignatureOf<ops::UndistortRequest>({"camera", "images"}) +
+        ") -> numpy.ndarray\n\nThe image with the lens distortion removed (as `flexvi undistort`, the same "
+        "pixels); alpha 0 keeps valid pixels only, 1 every source pixel.";
+    m.def("undistort",
+          [](const py::object& camera_arg, py::array image, const py::kwargs& kwargs) {
+            ops::UndistortRequest r;
+            ReadKwargs(kwargs, &r);
+            const Camera camera = CameraOf(camera_arg, "camera");
+            Require(image.ndim() == 2 || (image.ndim() == 3 && image.shape(2) <= 4),
+                    "image must be an (H, W) or (H, W, C) array");
+            Require(image.shape(0) == camera.height() && image.shape(1) == camera.width(),
+                    "the image is not " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()) +
+                        " like the camera");
+            int depth = 0;
+            if (image.dtype().is(py::dtype::of<uint8_t>())) depth = CV_8U;
+            else if (image.dtype().is(py::dtype::of<uint16_t>())) depth = CV_16U;
+            else if (image.dtype().is(py::dtype::of<float>())) depth = CV_32F;
+            else throw Error("image must be uint8, uint16 or float32");
+            const int channels = image.ndim() == 3 ? static_cast<int>(image.shape(2)) : 1;
+            py::array in = py::array::ensure(image, py::array::c_style);
+            const cv::Mat src(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), const_cast<void*>(in.data()));
+            UndistortMaps maps = MakeUndistortMaps(camera, r.alpha);
+            py::array out(image.dtype(), std::vector<py::ssize_t>(image.shape(), image.shape() + image.ndim()));
+            cv::Mat dst(camera.height(), camera.width(), CV_MAKETYPE(depth, channels), out.mutable_data());
+            {
+              py::gil_scoped_release release;
+              ops::RemapImage(maps.map_x, maps.map_y, src, &dst);
+            }
+            return out;
+          },
+          "camera"_a, "image"_a, undistort_doc.c_str());
+  }
 
   // --- Hand-eye ------------------------------------------------------------------------
   py::class_<HandEyeCalibration>(m, "HandEyeCalibration", "The result of calibrate_handeye.")
