@@ -139,12 +139,12 @@ def test_triangulate_never_returns_nan_or_infinity():
         flexvi.StereoRig(cam, cam, np.eye(3), [1e10, 0, 0])
     rig = flexvi.StereoRig(cam, cam, np.eye(3), [-120, 0, 0])
     # The same pixel in both cameras of a rectified rig: parallel rays, a point at infinity.
-    with pytest.raises(flexvi.Error, match="do not meet"):
+    with pytest.raises(flexvi.Error, match="no finite depth"):
         flexvi.triangulate(rig, [[684.0, 506.0]], [[684.0, 506.0]])
     # Off the centre, zero disparity gave z = 3.4e21 (rounding of a point at infinity), and
     # negative disparity a point behind the cameras: neither is a point.
     for left, right in (([700.0, 500.0], [700.0, 500.0]), ([650.0, 500.0], [700.0, 500.0])):
-        with pytest.raises(flexvi.Error, match="do not meet in front of both cameras"):
+        with pytest.raises(flexvi.Error, match="point pair 2 .* has no finite depth in front of both cameras"):
             flexvi.triangulate(rig, [[700.0, 500.0], left], [[650.0, 500.0], right])
     # A point 1 m ahead is found (the truth), finite.
     p = np.array([[10.0, -20.0, 1000.0]])
