@@ -58,6 +58,14 @@ void ParseSplit(const std::string& text, CrossValidationOptions* o) {
   }
 }
 
+// --runs N [--min-runs M] onto the options' counts (the library's minimum, or N if fewer).
+void SetRunCounts(int runs, int min_runs, int* out_min, int* out_max) {
+  Require(min_runs <= runs, "--min-runs " + std::to_string(min_runs) + " is above --runs " + std::to_string(runs) +
+                                ": give --min-runs at most --runs");
+  *out_max = runs;
+  *out_min = min_runs > 0 ? min_runs : std::min(*out_min, runs);
+}
+
 std::string BaseName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
 nlohmann::json PairJson(const CrossValidationPair& p) {
@@ -79,10 +87,7 @@ std::string ModelText(const MonoCalibrationOptions& o) {
 void Run(const ValidateCameraArgs& a) {
   CrossValidationOptions o;
   ParseSplit(a.split, &o);
-  o.max_runs = a.runs;
-  Require(a.min_runs <= a.runs, "--min-runs " + std::to_string(a.min_runs) + " is above --runs " +
-                                    std::to_string(a.runs) + ": give --min-runs at most --runs");
-  o.min_runs = a.min_runs > 0 ? a.min_runs : std::min(o.min_runs, a.runs);
+  SetRunCounts(a.runs, a.min_runs, &o.min_runs, &o.max_runs);
   o.seed = a.seed;
   o.threads = a.detection.request.threads;
   CameraCalibrationChoices choices = a.choices;
@@ -163,15 +168,12 @@ void RunStereo(const ValidateStereoArgs& a) {
   StereoCrossValidationOptions o;
   o.split = split.split;
   o.parts = split.parts;
-  o.max_runs = a.runs;
-  Require(a.min_runs <= a.runs, "--min-runs " + std::to_string(a.min_runs) + " is above --runs " +
-                                    std::to_string(a.runs) + ": give --min-runs at most --runs");
-  o.min_runs = a.min_runs > 0 ? a.min_runs : std::min(o.min_runs, a.runs);
+  SetRunCounts(a.runs, a.min_runs, &o.min_runs, &o.max_runs);
   o.seed = a.seed;
-  o.threads = a.images.detection.threads;
+  o.threads = a.images.detection.request.threads;
   o.transfer_depth = a.depth;
   CameraCalibrationChoices choices = a.choices;
-  choices.threads = a.images.detection.threads;
+  choices.threads = a.images.detection.request.threads;
   if (choices.opencv_compatible) o.calibration = StereoCalibrationOptions::OpenCVCompatible();
   o.calibration.mono = choices.ToOptions();
   o.Check();

@@ -71,15 +71,8 @@ std::vector<ViewObservations> Select(const std::vector<ViewObservations>& views,
 }  // namespace
 
 void CrossValidationOptions::Check() const {
-  Require(parts >= 2 && parts <= 1000, "cross-validation needs 2..1000 parts");
-  Require(min_views_per_part >= 3, "a part needs at least 3 views");
-  Require(min_runs >= 2 && max_runs >= min_runs && max_runs <= 100000,
-          "the noise-only runs must be at least 2 (and at most 100000)");
-  Require(std::isfinite(target_relative_se) && target_relative_se > 0 && target_relative_se < 1,
-          "the target standard error must be between 0 and 1");
-  Require(threads >= 0, "threads must be 0 (all cores) or positive");
-  Require(std::isfinite(cell_px) && cell_px >= 0, "the cell size must be 0 or positive");
-  Require(max_pixels >= 10, "at least 10 pixels must be compared");
+  cross_validation::CheckRunOptions(parts, min_views_per_part, "views", min_runs, max_runs, target_relative_se,
+                                    threads, cell_px, max_pixels);
   calibration.Check();
   compare.Check();
 }
@@ -297,6 +290,19 @@ std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<d
       break;
   }
   return runs;
+}
+
+void CheckRunOptions(int parts, int min_per_part, const char* unit, int min_runs, int max_runs,
+                     double target_relative_se, int threads, double cell_px, int max_pixels) {
+  Require(parts >= 2 && parts <= 1000, "cross-validation needs 2..1000 parts");
+  Require(min_per_part >= 3, std::string("a part needs at least 3 ") + unit);
+  Require(min_runs >= 2 && max_runs >= min_runs && max_runs <= 100000,
+          "the noise-only runs must be at least 2 (and at most 100000)");
+  Require(std::isfinite(target_relative_se) && target_relative_se > 0 && target_relative_se < 1,
+          "the target standard error must be between 0 and 1");
+  Require(threads >= 0, "threads must be 0 (all cores) or positive");
+  Require(std::isfinite(cell_px) && cell_px >= 0, "the cell size must be 0 or positive");
+  Require(max_pixels >= 10, "at least 10 pixels must be compared");
 }
 
 void FillRatio(const std::vector<double>& runs, CrossValidationPair* p) {

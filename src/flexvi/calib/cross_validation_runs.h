@@ -33,6 +33,11 @@ std::vector<std::vector<double>> NoiseOnlyRuns(const std::function<std::vector<d
                                                int max_runs, double target_relative_se, int threads,
                                                const ProgressFn& progress, int* failed);
 
+// The checks both options structs share: parts, a part's least size (`unit`: "views" or
+// "pairs"), the runs, their target standard error, threads, the cell and pixel counts.
+void CheckRunOptions(int parts, int min_per_part, const char* unit, int min_runs, int max_runs,
+                     double target_relative_se, int threads, double cell_px, int max_pixels);
+
 // observed_px already set: the noise-only mean and sd of `runs`, the ratio, its standard
 // error and the model error.
 void FillRatio(const std::vector<double>& runs, CrossValidationPair* p);

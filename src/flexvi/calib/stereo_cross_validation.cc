@@ -99,15 +99,8 @@ std::string Times(double ratio) {
 }  // namespace
 
 void StereoCrossValidationOptions::Check() const {
-  Require(parts >= 2 && parts <= 1000, "cross-validation needs 2..1000 parts");
-  Require(min_pairs_per_part >= 3, "a part needs at least 3 pairs");
-  Require(min_runs >= 2 && max_runs >= min_runs && max_runs <= 100000,
-          "the noise-only runs must be at least 2 (and at most 100000)");
-  Require(std::isfinite(target_relative_se) && target_relative_se > 0 && target_relative_se < 1,
-          "the target standard error must be between 0 and 1");
-  Require(threads >= 0, "threads must be 0 (all cores) or positive");
-  Require(std::isfinite(cell_px) && cell_px >= 0, "the cell size must be 0 or positive");
-  Require(max_pixels >= 10, "at least 10 pixels must be compared");
+  cross_validation::CheckRunOptions(parts, min_pairs_per_part, "pairs", min_runs, max_runs, target_relative_se,
+                                    threads, cell_px, max_pixels);
   Require(std::isfinite(transfer_depth) && transfer_depth >= 0, "the comparison depth must be 0 or positive");
   calibration.Check();
   compare.Check();
