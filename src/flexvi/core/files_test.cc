@@ -389,14 +389,18 @@ TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
     ASSERT_EQ(::pwrite(fd, &byte, 1, (off_t{1} << 30) - 2), 1);
     ::close(fd);
   }
+  // The header is judged by the check image/ registers (ImageHeaderTest has the real one):
+  // here a stand-in that refuses every file, so nothing is read whole first.
+  SetImageHeadCheck([](const std::string& path, const std::string&, uint64_t) {
+    throw Error("judged " + path);
+  });
   try {
     RequireDistinctImages(sparse);
     ADD_FAILURE() << "two header-less sparse files passed";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "cannot decode image '" + sparse[0] +
-                  "' (corrupt or not an image): remove it from the set");
+    EXPECT_EQ(std::string(e.what()), "judged " + sparse[0]);
   }
+  SetImageHeadCheck(nullptr);
   const std::string a = (dir_ / "a.png").string(), b = (dir_ / "b.png").string(),
                     c = (dir_ / "c.png").string();
   std::string bytes = kPng8x8 + std::string((5 << 20) - kPng8x8.size(), 'x');

@@ -11,6 +11,7 @@
 
 #include "flexvi/core/error.h"
 #include "flexvi/image/image_codec.h"
+#include "flexvi/core/files.h"
 #include "flexvi/image/image_header.h"
 
 namespace flexvi {
@@ -171,6 +172,37 @@ TEST(ImageHeader, PaddedFileIsRefusedFromItsHeaderBeforeItIsRead) {
   }
   fs::remove(png);
   EXPECT_NE(message.find("far more than a 8x8 image needs"), std::string::npos) << "a padded PNG was read: " << message;
+}
+
+}  // namespace
+}  // namespace flexvi
+
+namespace flexvi {
+namespace {
+
+// The duplicate check of core/files.h judges the header of files alike in their first 4 MiB
+// through the check this area registers: two sparse 1 GiB files without a header are
+// refused before either is read whole (12 of them held a service worker for 5 minutes).
+TEST(ImageHeader, DuplicateCheckJudgesHeadersBeforeReadingSparseFilesWhole) {
+  const auto dir = std::filesystem::temp_directory_path() / ("flexvi_head_check_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> sparse;
+  for (int k = 0; k < 2; ++k) {
+    sparse.push_back((dir / ("z" + std::to_string(k) + ".png")).string());
+    const int fd = ::open(sparse.back().c_str(), O_WRONLY | O_CREAT, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, (off_t{1} << 30) - 1), 0);
+    const char byte = static_cast<char>(k);
+    ASSERT_EQ(::pwrite(fd, &byte, 1, (off_t{1} << 30) - 2), 1);
+    ::close(fd);
+  }
+  try {
+    RequireDistinctImages(sparse);
+    ADD_FAILURE() << "two header-less sparse files passed";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot decode image '" + sparse[0] + "' (corrupt or not an image): remove it from the set");
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
