@@ -77,6 +77,18 @@ nlohmann::json PairJson(const CrossValidationPair& p) {
   return j;
 }
 
+// The keys every validation's JSON has beside its measures.
+void AddRunKeys(const std::string& verdict, int runs, int failed_runs, double relative_se, const char* split,
+                const std::string& model, uint64_t seed, nlohmann::json* j) {
+  (*j)["verdict"] = verdict;
+  (*j)["runs"] = runs;
+  (*j)["failed_runs"] = failed_runs;
+  (*j)["noise_only_relative_se"] = relative_se;
+  (*j)["split"] = split;
+  (*j)["model"] = model;
+  (*j)["seed"] = seed;
+}
+
 std::string ModelText(const MonoCalibrationOptions& o) {
   std::string s = DistortionModelName(o.model);
   s += o.estimate_board_warp ? ", board bow" : ", flat board";
@@ -109,13 +121,8 @@ void Run(const ValidateCameraArgs& a) {
   if (r.failed_runs) Info("warning: " + std::to_string(r.failed_runs) + " noise-only runs did not calibrate (left out)");
   if (a.json) {
     nlohmann::json j = PairJson(r.overall);
-    j["verdict"] = r.verdict;
-    j["runs"] = r.runs;
-    j["failed_runs"] = r.failed_runs;
-    j["noise_only_relative_se"] = r.noise_only_relative_se;
-    j["split"] = split_name;
-    j["model"] = ModelText(o.calibration);
-    j["seed"] = a.seed;
+    AddRunKeys(r.verdict, r.runs, r.failed_runs, r.noise_only_relative_se, split_name, ModelText(o.calibration), a.seed,
+               &j);
     j["pairs"] = nlohmann::json::array();
     for (const auto& p : r.pairs) j["pairs"].push_back(PairJson(p));
     j["parts_detail"] = nlohmann::json::array();
@@ -201,15 +208,10 @@ void RunStereo(const ValidateStereoArgs& a) {
   };
   if (a.json) {
     nlohmann::json j = measures(r.overall);
-    j["verdict"] = r.verdict;
+    AddRunKeys(r.verdict, r.runs, r.failed_runs, r.noise_only_relative_se, split_name,
+               ModelText(o.calibration.mono), a.seed, &j);
     j["rig_depth"] = r.transfer_depth;
     j["unit"] = pattern.unit;
-    j["runs"] = r.runs;
-    j["failed_runs"] = r.failed_runs;
-    j["noise_only_relative_se"] = r.noise_only_relative_se;
-    j["split"] = split_name;
-    j["model"] = ModelText(o.calibration.mono);
-    j["seed"] = a.seed;
     j["pairs"] = nlohmann::json::array();
     for (const auto& p : r.pairs) j["pairs"].push_back(measures(p));
     j["parts_detail"] = nlohmann::json::array();

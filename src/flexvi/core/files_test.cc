@@ -1,4 +1,5 @@
 #include "flexvi/core/files.h"
+#include "flexvi/testing/sparse_file.h"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -382,12 +383,7 @@ TEST_F(FilesTest, FilesAlikeInTheirStartAreJudgedByTheirHeaderThenHashedOnce) {
   std::vector<std::string> sparse;
   for (int k = 0; k < 2; ++k) {
     sparse.push_back((dir_ / ("z" + std::to_string(k) + ".png")).string());
-    const int fd = ::open(sparse.back().c_str(), O_WRONLY | O_CREAT, 0600);
-    ASSERT_GE(fd, 0);
-    ASSERT_EQ(::ftruncate(fd, (off_t{1} << 30) - 1), 0);
-    const char byte = static_cast<char>(k);
-    ASSERT_EQ(::pwrite(fd, &byte, 1, (off_t{1} << 30) - 2), 1);
-    ::close(fd);
+    ASSERT_TRUE(testing::WriteSparseFile(sparse.back(), (int64_t{1} << 30) - 1, static_cast<char>(k)));
   }
   // The header is judged by the check image/ registers (ImageHeaderTest has the real one):
   // here a stand-in that refuses every file, so nothing is read whole first.

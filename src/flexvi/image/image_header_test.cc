@@ -13,6 +13,7 @@
 #include "flexvi/image/image_codec.h"
 #include "flexvi/core/files.h"
 #include "flexvi/image/image_header.h"
+#include "flexvi/testing/sparse_file.h"
 
 namespace flexvi {
 namespace {
@@ -189,12 +190,7 @@ TEST(ImageHeader, DuplicateCheckJudgesHeadersBeforeReadingSparseFilesWhole) {
   std::vector<std::string> sparse;
   for (int k = 0; k < 2; ++k) {
     sparse.push_back((dir / ("z" + std::to_string(k) + ".png")).string());
-    const int fd = ::open(sparse.back().c_str(), O_WRONLY | O_CREAT, 0600);
-    ASSERT_GE(fd, 0);
-    ASSERT_EQ(::ftruncate(fd, (off_t{1} << 30) - 1), 0);
-    const char byte = static_cast<char>(k);
-    ASSERT_EQ(::pwrite(fd, &byte, 1, (off_t{1} << 30) - 2), 1);
-    ::close(fd);
+    ASSERT_TRUE(testing::WriteSparseFile(sparse.back(), (int64_t{1} << 30) - 1, static_cast<char>(k)));
   }
   try {
     RequireDistinctImages(sparse);
